@@ -1,0 +1,3 @@
+from faceinspect.cli.main import main
+
+raise SystemExit(main())
