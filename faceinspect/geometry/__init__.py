@@ -1,0 +1,1 @@
+"""Geometry as small functions over arrays."""

@@ -250,9 +250,15 @@ def build_default_mask(head: HeadMesh, shapes: Blendshapes, options: MaskOptions
 
 def _triangulate(vertices, head_vertex, region, eyes, spacing) -> np.ndarray:
     xy = vertices[head_vertex, :2]
-    tri = Delaunay(xy).simplices
     roles = np.full(len(head_vertex), "", dtype=object)
     roles[:18] = [r[2] for r in CANDIDE_LIP_ROLES]
+    # The slit is about a millimetre high, so in plain x-y a Delaunay triangle of one lip would
+    # reach over to the other. Connectivity is computed with the lips pulled apart; positions
+    # stay the head's.
+    spread = xy.copy()
+    spread[roles == "upper", 1] += 0.2 * spacing
+    spread[roles == "lower", 1] -= 0.2 * spacing
+    tri = Delaunay(spread).simplices
     upper_lip = roles[tri] == "upper"
     lower_lip = roles[tri] == "lower"
     jaw = region[tri] == 1

@@ -21,13 +21,3 @@ def write_text_atomic(path: Path, text: str) -> None:
         raise
 
 
-def free_directory(path: Path, overwrite: bool) -> Path:
-    """The export folder to use: ``path`` if it holds no earlier export or overwriting is
-    allowed, else the first free ``path-2``, ``path-3``... so nothing is silently replaced."""
-    path = Path(path)
-    if overwrite or not path.exists() or not any(path.iterdir()):
-        return path
-    n = 2
-    while (candidate := path.with_name(f"{path.name}-{n}")).exists():
-        n += 1
-    return candidate

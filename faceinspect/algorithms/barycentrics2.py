@@ -1,0 +1,24 @@
+"""``barycentrics2``: barycentric coordinates for every vertex (SPEC-algorithms §5.1).
+
+``lambda`` are the barycentric coordinates of the projection of P on the plane of the element
+(thesis eq. 2.22-2.23, the same as eq. 1.1): they sum to 1 and are negative outside, so the
+plane's affine motion is extrapolated. ``D^k(P) = sum_j lambda_j D_j``; weighted variants blend
+the elements within the radius (§5.0 template)."""
+
+from __future__ import annotations
+
+from faceinspect.algorithms.base import Algorithm, LinearBinding, pairs_matrix
+from faceinspect.geometry.triangles import plane_barycentrics
+
+
+class Barycentrics2(Algorithm):
+    name = "barycentrics2"
+    title = "Barycentrics 2"
+    equation = "thesis eq. 2.22-2.23 (eq. 1.1 extended outside)"
+
+    def bind(self, ctx, pairs, params):
+        corners = ctx.element_corners[pairs.element]
+        lam = plane_barycentrics(ctx.head_vertices[pairs.vertex], corners[:, 0], corners[:, 1], corners[:, 2])
+        control = ctx.control_faces[pairs.element]  # (p, 3)
+        value = lam * pairs.weight[:, None]
+        return LinearBinding(pairs_matrix(ctx, pairs.vertex.repeat(3), control.ravel(), value.ravel()))

@@ -1,0 +1,166 @@
+"""What every binding needs from the rest pose, computed once per scene and shared by variants:
+control elements, geodesic distances, reachability, closest elements (SPEC-algorithms §5.0)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from faceinspect.geometry.geodesic import edge_geodesics
+from faceinspect.geometry.topology import mean_edge_length
+from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_distance
+
+DISCONTINUITIES = ("geodesic", "mask", "none")
+INSIDE_EPS = 1e-9
+CLOSEST_CANDIDATES = 24  # elements tried first per vertex, by a lower bound of their distance
+
+
+@dataclass
+class BindContext:
+    """Rest-pose geometry. ``control_points`` are the control vertices' projected head
+    positions (so control points sit on the head); ``control_head`` their head vertex indices."""
+
+    head_vertices: np.ndarray  # (n, 3)
+    head_faces: np.ndarray  # (m, 3)
+    control_points: np.ndarray  # (c, 3)
+    control_faces: np.ndarray  # (k, 3)
+    control_head: np.ndarray  # (c,)
+    movable: np.ndarray  # (n,) bool: not nape
+    discontinuity: str = "geodesic"
+    reach_factor: float = 3.0
+    head_region: np.ndarray | None = None  # (n,) 0 upper face / 1 lower jaw, for discontinuity=mask
+    control_region: np.ndarray | None = None  # (c,)
+    chunk: int = 4096
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        if self.discontinuity not in DISCONTINUITIES:
+            raise ValueError(f"discontinuity must be one of {', '.join(DISCONTINUITIES)}, got {self.discontinuity!r}")
+        if self.discontinuity == "mask" and (self.head_region is None or self.control_region is None):
+            raise ValueError("discontinuity=mask needs region labels (a jaw-opening unit on the head or control mesh)")
+
+    # -- sizes and basic geometry ------------------------------------------------------------
+    @property
+    def n_head(self) -> int:
+        return len(self.head_vertices)
+
+    @property
+    def n_control(self) -> int:
+        return len(self.control_points)
+
+    @property
+    def n_elements(self) -> int:
+        return len(self.control_faces)
+
+    @cached_property
+    def vertices_to_bind(self) -> np.ndarray:
+        return np.flatnonzero(self.movable)
+
+    @cached_property
+    def mean_edge(self) -> float:
+        return mean_edge_length(self.head_vertices, self.head_faces)
+
+    @cached_property
+    def element_corners(self) -> np.ndarray:
+        return self.control_points[self.control_faces]  # (k, 3, 3)
+
+    @cached_property
+    def element_longest_edge(self) -> np.ndarray:
+        c = self.element_corners
+        return np.linalg.norm(c - np.roll(c, 1, axis=1), axis=2).max(axis=1)
+
+    @cached_property
+    def element_region(self) -> np.ndarray | None:
+        if self.control_region is None:
+            return None
+        return (self.control_region[self.control_faces].mean(axis=1) > 0.5).astype(int)
+
+    @cached_property
+    def geodesic(self) -> np.ndarray:
+        """(c, n) edge-geodesic distance from each control point's head vertex."""
+        return edge_geodesics(self.head_vertices, self.head_faces, self.control_head)
+
+    # -- distances between head vertices and control points / elements ---------------------
+    def point_distances(self, vertices: np.ndarray, euclidean: bool = False) -> np.ndarray:
+        """(len(vertices), c) distance to each control point: geodesic when
+        ``discontinuity=geodesic`` (and not ``euclidean``), else Euclidean."""
+        if self.discontinuity == "geodesic" and not euclidean:
+            return self.geodesic[:, vertices].T
+        return np.linalg.norm(self.head_vertices[vertices, None, :] - self.control_points[None], axis=2)
+
+    def point_reachable(self, vertices: np.ndarray) -> np.ndarray:
+        """(len(vertices), c) bool: control point may influence the vertex."""
+        if self.discontinuity == "none":
+            return np.ones((len(vertices), self.n_control), bool)
+        if self.discontinuity == "mask":
+            return self.head_region[vertices, None] == self.control_region[None, :]
+        euclid = self.point_distances(vertices, euclidean=True)
+        return self.geodesic[:, vertices].T <= self.reach_factor * euclid + self.mean_edge
+
+    def element_reachable(self, vertices: np.ndarray) -> np.ndarray:
+        """(len(vertices), k) bool. Geodesic: the element's nearest point along the surface is
+        within ``reach_factor`` times its nearest Euclidean vertex distance plus one mean edge
+        (paths through the mouth cavity are refused). Mask: same region."""
+        if self.discontinuity == "none":
+            return np.ones((len(vertices), self.n_elements), bool)
+        if self.discontinuity == "mask":
+            return self.head_region[vertices, None] == self.element_region[None, :]
+        euclid = self.point_distances(vertices, euclidean=True)[:, self.control_faces].min(axis=2)
+        geo = self.geodesic[:, vertices].T[:, self.control_faces].min(axis=2)
+        return geo <= self.reach_factor * euclid + self.mean_edge
+
+    def element_distances(self, vertices: np.ndarray) -> np.ndarray:
+        """(len(vertices), k) distance to each element's nearest vertex (thesis §3.3: the
+        distance weights use), geodesic when ``discontinuity=geodesic``."""
+        return self.point_distances(vertices)[:, self.control_faces].min(axis=2)
+
+    # -- closest element ----------------------------------------------------------------------
+    @cached_property
+    def closest(self) -> "Closest":
+        """Closest reachable element of every vertex to bind (by point-triangle distance)."""
+        verts = self.vertices_to_bind
+        element = np.full(len(verts), -1)
+        distance = np.full(len(verts), np.inf)
+        centroids = self.element_corners.mean(axis=1)
+        spans = np.linalg.norm(self.element_corners - centroids[:, None], axis=2).max(axis=1)
+        k = min(CLOSEST_CANDIDATES, self.n_elements)
+        for start in range(0, len(verts), self.chunk):
+            block = verts[start : start + self.chunk]
+            # No point of an element is nearer than its centroid distance minus its span.
+            bound = np.linalg.norm(self.head_vertices[block, None] - centroids[None], axis=2) - spans[None]
+            order = np.argsort(bound, axis=1)
+            e, d = self._closest_among(block, order[:, :k])
+            if k < self.n_elements:  # a vertex whose best beats no remaining bound needs all
+                unsure = np.flatnonzero(d > np.take_along_axis(bound, order[:, k : k + 1], axis=1)[:, 0])
+                if len(unsure):
+                    e[unsure], d[unsure] = self._closest_among(block[unsure], order[unsure])
+            element[start : start + len(block)], distance[start : start + len(block)] = e, d
+        found = element >= 0
+        verts, element, distance = verts[found], element[found], distance[found]
+        corners = self.element_corners[element]
+        bary = plane_barycentrics(self.head_vertices[verts], corners[:, 0], corners[:, 1], corners[:, 2])
+        return Closest(verts, element, distance, bary, (bary >= -INSIDE_EPS).all(axis=1))
+
+    def _closest_among(self, block: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        rows = np.repeat(np.arange(len(block)), candidates.shape[1])
+        elems = candidates.ravel()
+        corners = self.element_corners[elems]
+        dist = point_triangle_distance(self.head_vertices[block[rows]], corners[:, 0], corners[:, 1], corners[:, 2])
+        dist = dist.reshape(candidates.shape)
+        reach = np.take_along_axis(self.element_reachable(block), candidates, axis=1)
+        dist = np.where(reach, dist, np.inf)
+        best = np.argmin(dist, axis=1)
+        best_d = dist[np.arange(len(block)), best]
+        best_e = np.where(np.isfinite(best_d), candidates[np.arange(len(block)), best], -1)
+        return best_e, best_d
+
+
+@dataclass(frozen=True)
+class Closest:
+    vertex: np.ndarray  # (v,) head vertices that have a reachable element
+    element: np.ndarray  # (v,)
+    distance: np.ndarray  # (v,) point-triangle distance
+    barycentric: np.ndarray  # (v, 3) of the projection on the element's plane
+    inside: np.ndarray  # (v,) bool

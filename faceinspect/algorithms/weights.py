@@ -1,0 +1,74 @@
+"""Weight systems (SPEC-algorithms §5.9) and the association of head vertices with the control
+elements that drive them (§5.0 template)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from faceinspect.algorithms.context import BindContext
+from faceinspect.io.setup import Radius
+
+WEIGHT_SYSTEMS = ("none", "distance", "planarbones")
+
+
+def distance_weight(d: np.ndarray, local: float) -> np.ndarray:
+    """Thesis eq. 2.5: ``w = 1 / (1 + d^local)``."""
+    return 1.0 / (1.0 + np.power(d, local))
+
+
+def planarbones_weight(d: np.ndarray, r: np.ndarray, n: float) -> np.ndarray:
+    """Thesis eq. 2.16: ``w = (0.5 (1 + cos(pi d / r)))^n`` for ``d < r``."""
+    return np.power(0.5 * (1.0 + np.cos(np.pi * np.minimum(d / r, 1.0))), n)
+
+
+@dataclass(frozen=True)
+class Pairs:
+    """Which element drives which head vertex and how much; weights sum to 1 per vertex."""
+
+    vertex: np.ndarray
+    element: np.ndarray
+    weight: np.ndarray
+    distance: np.ndarray  # vertex-to-element distance the weight came from (nearest vertex)
+
+
+def associate(ctx: BindContext, system: str, radius: Radius | None, local: float = 2.0, n: float = 1.0) -> Pairs:
+    """Unweighted (``none``, radius 0 or missing): the closest reachable element alone.
+    Weighted: every reachable element whose nearest vertex is within the radius (absolute, or
+    a percentage of that element's longest edge), weighted by the system and normalised; a
+    vertex with no element within the radius keeps its closest element alone."""
+    if system not in WEIGHT_SYSTEMS:
+        raise ValueError(f"weights must be one of {', '.join(WEIGHT_SYSTEMS)}, got {system!r}")
+    closest = ctx.closest
+    if system == "none" or radius is None or radius.value == 0:
+        return Pairs(closest.vertex, closest.element, np.ones(len(closest.vertex)), closest.distance)
+    verts_out, elems_out, weights_out, dist_out = [], [], [], []
+    covered = np.zeros(ctx.n_head, bool)
+    for start in range(0, len(closest.vertex), ctx.chunk):
+        block = closest.vertex[start : start + ctx.chunk]
+        d = ctx.element_distances(block)
+        r = ctx.element_longest_edge[None, :] * (radius.value / 100.0) if radius.percent else np.full((1, ctx.n_elements), radius.value)
+        within = (d < r) & ctx.element_reachable(block)
+        if system == "distance":
+            w = distance_weight(d, local)
+        else:
+            w = planarbones_weight(d, np.broadcast_to(r, d.shape), n)
+        w = np.where(within, w, 0.0)
+        total = w.sum(axis=1)
+        rows, cols = np.nonzero(w > 0)
+        keep = total[rows] > 0
+        rows, cols = rows[keep], cols[keep]
+        verts_out.append(block[rows])
+        elems_out.append(cols)
+        weights_out.append(w[rows, cols] / total[rows])
+        dist_out.append(d[rows, cols])
+        covered[block[np.unique(rows)]] = True
+    lone = ~covered[closest.vertex]
+    verts_out.append(closest.vertex[lone])
+    elems_out.append(closest.element[lone])
+    weights_out.append(np.ones(lone.sum()))
+    dist_out.append(closest.distance[lone])
+    vertex = np.concatenate(verts_out)
+    order = np.argsort(vertex, kind="stable")
+    return Pairs(vertex[order], np.concatenate(elems_out)[order], np.concatenate(weights_out)[order], np.concatenate(dist_out)[order])

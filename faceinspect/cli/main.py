@@ -1,0 +1,273 @@
+"""``faceinspect``: one entry point (SPEC §10). Errors are one line on stderr and a non-zero
+exit code, never a traceback (set FACEINSPECT_DEBUG=1 to see one)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+EXIT_INPUT = 2  # bad input or usage
+EXIT_INTERNAL = 70  # a bug: please report
+
+
+def _add_profile_options(p: argparse.ArgumentParser, variant: bool = True) -> None:
+    p.add_argument("--setup", type=Path, help="setup file (default: the embedded setups/setup.txt)")
+    p.add_argument("--profile", help="profile name in the setup file (default: the one with default=1)")
+    p.add_argument("--control", type=Path, help="control mesh .wfm overriding the profile's controlpath")
+    if variant:
+        p.add_argument("--algorithm", help="interpolation algorithm (see 'faceinspect algorithms')")
+        p.add_argument("--weights", help="weight system: none, distance or planarbones")
+        p.add_argument("--radius", help="weight radius: head units (mm on the default head) or N%% of the element's longest edge")
+        p.add_argument("--discontinuity", help="geodesic (default), mask or none")
+        p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                       help="an algorithm parameter, repeatable (e.g. --param local=2)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="faceinspect",
+        description="Inspect facial animation by control-point interpolation: lip roughness per frame, lip vertex and syllable.",
+    )
+    parser.add_argument("--version", action="store_true", help="print the version and exit")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    run = sub.add_parser("run", help="run a profile's variant over the whole animation and export its metrics")
+    _add_profile_options(run)
+    run.add_argument("--export", type=Path, required=True, metavar="DIR", help="folder for dataMetrics.txt, resultados.txt, syllables.csv")
+    run.add_argument("--overwrite", action="store_true", help="replace an earlier export in DIR instead of writing DIR-2")
+    run.add_argument("--threshold", default="mean", help="agreement threshold: mean, median or pNN")
+
+    rough = sub.add_parser("roughness", help="min/max/mean roughness of any mesh file trimesh reads")
+    rough.add_argument("mesh", type=Path)
+    rough.add_argument("--csv", type=Path, help="write 'triangle,roughness' per triangle, in file order")
+
+    agree = sub.add_parser("agreement", help="agreement of a per-syllable roughness table with perceptual scores")
+    agree.add_argument("--roughness", type=Path, required=True, help="CSV with columns syllable,mean_roughness")
+    agree.add_argument("--perceptual", type=Path, help="perceptual CSV (default: the thesis' appendix C)")
+    agree.add_argument("--threshold", default="mean", help="mean, median or pNN")
+    agree.add_argument("--json", type=Path, help="write the report as JSON")
+
+    reg = sub.add_parser("register", help="fit a control mesh onto a profile's head and save the registration")
+    _add_profile_options(reg, variant=False)
+    reg.add_argument("--out", type=Path, required=True, help="registration file to write")
+
+    mask = sub.add_parser("mask", help="generate a control mask on the default head at another density")
+    mask.add_argument("--spacing", type=float, default=17.0, help="millimetres between fill points (default 17)")
+    mask.add_argument("--out", type=Path, required=True, help=".wfm to write (a .json sidecar goes beside it)")
+
+    sub.add_parser("algorithms", help="list the algorithms, weight systems and their parameters")
+    return parser
+
+
+def _params(pairs: list[str]) -> dict:
+    from faceinspect.errors import InputError
+
+    out = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        if not sep or not name.strip():
+            raise InputError(None, None, f"--param: expected NAME=VALUE, got {pair!r}")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def _load(args):
+    from faceinspect.engine.scene import load_scene
+    from faceinspect.io.setup import read_setup
+    from faceinspect import paths
+
+    setup = read_setup(args.setup or paths.DEFAULT_SETUP)
+    scene = load_scene(setup, args.profile, args.control)
+    return setup, scene
+
+
+def cmd_run(args) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from faceinspect.engine.profiles import variant_from_profile
+    from faceinspect.engine.run import Engine
+    from faceinspect.metrics.agreement import agreement_for
+    from faceinspect.reports.exports import export_run
+
+    console = Console(stderr=False)
+    _, scene = _load(args)
+    variant = variant_from_profile(scene.profile, args.algorithm, args.weights, args.radius, _params(args.param), args.discontinuity)
+    engine = Engine(scene)
+    with console.status(f"running {variant.label} on {scene.name}") as status:
+        result = engine.run(variant, progress=lambda f, m: status.update(m))
+    report = agreement_for(result.syllables.syllables, result.syllables.mean_roughness, scene.perceptual, args.threshold)
+    predicted = None
+    if report is not None:
+        predicted = [s in report["predicted_difficult"] for s in result.syllables.syllables]
+    folder = export_run(result, args.export, scene.perceptual, predicted, args.overwrite)
+
+    mean, var = result.mean_variance
+    table = Table(title=f"{scene.name}: {variant.label}", show_header=False)
+    table.add_row("head", f"{scene.head.n_vertices} vertices, {len(scene.head.faces)} triangles")
+    table.add_row("control", f"{len(scene.control.vertices)} vertices, {len(scene.control.faces)} triangles; registration: {scene.registration.source}"
+                  + (f" (rms {scene.registration.rms:.2f})" if scene.registration.rms else ""))
+    table.add_row("animation", f"{result.n_frames} frames, {len(scene.labels)} syllables")
+    table.add_row("roughness", f"mean {mean:.6g}, variance {var:.6g} over syllables")
+    for name, values in result.errors.items():
+        table.add_row(name, f"{values.mean():.6g} (mean over frames)")
+    table.add_row("control residual", f"{result.control_residual.max():.3g} (max)")
+    if report is not None:
+        for key in ("animation", "real_video"):
+            r = report[key]
+            table.add_row(f"agreement {key}", f"hits {r['hits']}/{r['difficult']}, Spearman {r['spearman']:.3f}, p={r['p_value']:.3f}")
+    table.add_row("time", f"{result.seconds['total']:.2f} s (bind {result.seconds['bind']:.2f} s)")
+    console.print(table)
+    print(f"wrote {folder / 'dataMetrics.txt'}, {folder / 'resultados.txt'}, {folder / 'syllables.csv'}")
+    return 0
+
+
+def cmd_roughness(args) -> int:
+    import numpy as np
+
+    from faceinspect.io.atomic import write_text_atomic
+    from faceinspect.io.mesh import load_mesh_arrays
+    from faceinspect.metrics.roughness import triangle_roughness
+
+    vertices, faces = load_mesh_arrays(args.mesh)
+    rho = triangle_roughness(vertices, faces)
+    print(f"{args.mesh}: {len(faces)} triangles, roughness min {rho.min():g} max {rho.max():g} mean {rho.mean():g}")
+    if args.csv:
+        rows = "".join(f"{i},{r:g}\n" for i, r in enumerate(np.asarray(rho)))
+        write_text_atomic(args.csv, "triangle,roughness\n" + rows)
+        print(f"wrote {args.csv}")
+    return 0
+
+
+def read_roughness_table(path: Path):
+    import csv
+
+    from faceinspect.errors import InputError
+
+    try:
+        rows = list(csv.DictReader(path.read_text().splitlines()))
+    except FileNotFoundError:
+        raise InputError(path, None, "roughness table not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(path, None, f"cannot read the roughness table ({exc})") from None
+    if not rows or "syllable" not in rows[0] or "mean_roughness" not in rows[0]:
+        raise InputError(path, 1, "expected a header with columns syllable,mean_roughness")
+    names, values = [], []
+    for number, row in enumerate(rows, start=2):
+        try:
+            value = float(row["mean_roughness"])
+        except (TypeError, ValueError):
+            raise InputError(path, number, f"mean_roughness: expected a number, got {row['mean_roughness']!r}") from None
+        names.append(row["syllable"].strip())
+        values.append(value)
+    return names, values
+
+
+def cmd_agreement(args) -> int:
+    from faceinspect import paths
+    from faceinspect.errors import InputError
+    from faceinspect.io.atomic import write_text_atomic
+    from faceinspect.io.perceptual import read_perceptual
+    from faceinspect.metrics.agreement import agreement_for
+
+    names, values = read_roughness_table(args.roughness)
+    perceptual = read_perceptual(args.perceptual or paths.PERCEPTUAL_TABLE)
+    try:
+        report = agreement_for(names, values, perceptual, args.threshold)
+    except ValueError as exc:
+        raise InputError(None, None, f"--threshold: {exc}") from None
+    if report is None:
+        raise InputError(args.roughness, None, "expected at least two syllables that the perceptual table scores")
+    print(f"threshold ({args.threshold}) {report['threshold']:g}; predicted difficult: {' '.join(report['predicted_difficult'])}")
+    for key in ("animation", "real_video"):
+        r = report[key]
+        print(f"{key}: {r['hits']} of {r['difficult']} difficult syllables predicted "
+              f"(chance {r['chance_hits']:.2f}, p={r['p_value']:.3f}); Spearman {r['spearman']:.3f}")
+    if args.json:
+        write_text_atomic(args.json, json.dumps(report, indent=2) + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
+def cmd_register(args) -> int:
+    from faceinspect.io.registration import write_registration
+
+    _, scene = _load(args)
+    reg = scene.registration
+    write_registration(args.out, reg.similarity, reg.shape_parameters, reg.rms)
+    rms = f", landmark rms {reg.rms:.2f}" if reg.rms is not None else ""
+    print(f"registration of {scene.control.path} on {scene.head.path} ({reg.source}{rms}): wrote {args.out}")
+    return 0
+
+
+def cmd_mask(args) -> int:
+    from faceinspect import paths
+    from faceinspect.errors import InputError
+    from faceinspect.geometry.mask import MaskOptions, build_default_mask
+    from faceinspect.io.blendshapes import load_blendshapes
+    from faceinspect.io.mesh import load_head
+    from faceinspect.io.wfm import write_wfm
+
+    if not 4.0 <= args.spacing <= 60.0:
+        raise InputError(None, None, f"--spacing: expected 4 to 60 mm, got {args.spacing:g}")
+    head = load_head(paths.DEFAULT_HEAD)
+    shapes = load_blendshapes(paths.DEFAULT_BLENDSHAPES, head.n_vertices)
+    mask = build_default_mask(head, shapes, MaskOptions(spacing=args.spacing))
+    write_wfm(args.out, mask.wireframe)
+    mask.write_sidecar(args.out.with_suffix(".json"))
+    print(f"mask: {len(mask.wireframe.vertices)} vertices, {len(mask.wireframe.faces)} triangles; wrote {args.out}")
+    return 0
+
+
+def cmd_algorithms(args) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
+
+    table = Table(title="algorithms")
+    for column in ("name", "title", "weightable", "parameters"):
+        table.add_column(column)
+    for name, cls in REGISTRY.items():
+        params = ", ".join(f"{p.name}={p.default}" for p in parameters_of(name))
+        table.add_row(name, cls.title, "yes" if cls.weightable else "no", params)
+    Console().print(table)
+    print("weight systems: " + ", ".join(WEIGHT_SYSTEMS))
+    return 0
+
+
+COMMANDS = {
+    "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
+    "register": cmd_register, "mask": cmd_mask, "algorithms": cmd_algorithms,
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.version:
+        from faceinspect import __version__
+
+        print(f"faceinspect {__version__}")
+        return 0
+    if args.command is None:
+        parser.print_help()
+        return 0
+    from faceinspect.errors import FaceinspectError
+
+    try:
+        return COMMANDS[args.command](args)
+    except FaceinspectError as exc:
+        print(f"faceinspect: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("faceinspect: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # noqa: BLE001 - the promise is one line, not a traceback
+        if os.environ.get("FACEINSPECT_DEBUG"):
+            raise
+        print(f"faceinspect: internal error: {type(exc).__name__}: {exc} (FACEINSPECT_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return EXIT_INTERNAL

@@ -1,0 +1,1 @@
+"""The pipeline: load → register → project → bind → deform → measure (SPEC §4)."""

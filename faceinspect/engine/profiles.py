@@ -1,0 +1,59 @@
+"""The variant a profile asks for, with command-line (or UI) overrides, validated with the
+profile's file and line when the bad value came from it."""
+
+from __future__ import annotations
+
+from faceinspect.algorithms import REGISTRY, parameters_of
+from faceinspect.errors import InputError
+from faceinspect.engine.variant import Variant
+from faceinspect.io.setup import Profile, Radius
+
+
+def variant_from_profile(
+    profile: Profile | None,
+    algorithm: str | None = None,
+    weights: str | None = None,
+    radius: str | None = None,
+    params: dict | None = None,
+    discontinuity: str | None = None,
+) -> Variant:
+    """Overrides win over the profile; the profile's parameters that the chosen algorithm does
+    not declare are left alone (a setup's ``alpha`` is Renato's, not Barycentrics')."""
+    get = (lambda k: profile.get(k)) if profile is not None else (lambda k: None)
+    chosen = algorithm or get("interpolation") or "barycentrics2"
+    if chosen not in REGISTRY:
+        return _fail(profile, "interpolation" if algorithm is None else None,
+                     f"unknown algorithm {chosen!r} (known: {', '.join(REGISTRY)})")
+    declared = {p.name for p in parameters_of(chosen)}
+    merged = {k: v for k, v in (profile.parameters() if profile else {}).items() if k in declared}
+    merged.update(params or {})
+    w = weights or get("weights") or "none"
+    r = radius if radius is not None else get("radius")
+    if isinstance(r, str):
+        try:
+            r = Radius.parse(r)
+        except ValueError:
+            raise InputError(None, None, f"--radius: expected a number, optionally with %, got {r!r}") from None
+    d = discontinuity or get("discontinuity") or "geodesic"
+    try:
+        return Variant.create(chosen, w, r, merged, d)
+    except ValueError as exc:
+        key = None
+        text = str(exc)
+        if weights is None and "weight" in text:
+            key = "weights"
+        elif radius is None and "radius" in text:
+            key = "radius"
+        elif discontinuity is None and "discontinuity" in text:
+            key = "discontinuity"
+        else:
+            for name in merged:
+                if text.startswith(f"{name}:") and not (params and name in params):
+                    key = name
+        return _fail(profile, key, text)
+
+
+def _fail(profile: Profile | None, key: str | None, message: str):
+    if profile is not None and key is not None and profile.line_of(key) is not None:
+        raise profile.error(key, message)
+    raise InputError(None, None, message)

@@ -1,0 +1,167 @@
+"""Bind → deform → measure a variant over every frame of a scene (SPEC §4).
+
+Bindings are cached per variant. Frames are processed in chunks (bounded memory on long
+animations and big heads); the roughness metric is computed only on the lip regions and their
+one-ring, from a deformation restricted to the vertices those need.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Callable
+
+import numpy as np
+
+from faceinspect.algorithms import get_algorithm
+from faceinspect.algorithms.base import Binding
+from faceinspect.algorithms.weights import associate
+from faceinspect.engine.scene import Scene
+from faceinspect.engine.variant import Variant
+from faceinspect.metrics.aggregate import SyllableTable, per_syllable, variant_summary
+from faceinspect.metrics.errors import GroundTruthProbe
+from faceinspect.metrics.lips import LipRegions
+
+Progress = Callable[[float, str], None]
+
+
+class Cancelled(Exception):
+    """A run stopped because its caller asked (a newer run superseded it)."""
+
+
+@dataclass
+class RunResult:
+    variant: Variant
+    scene_name: str
+    times: np.ndarray  # (F,)
+    lip_labels: np.ndarray  # (L,) control indices
+    per_lip: np.ndarray  # (F, L, 3) min, max, mean roughness
+    summary: np.ndarray  # (F, 3)
+    control_residual: np.ndarray  # (F,) max over control points, head units
+    errors: dict[str, np.ndarray]  # per-frame ground-truth errors (empty without ground truth)
+    per_lip_error: np.ndarray | None  # (F, L) max L2 error in each lip region, head units
+    syllables: SyllableTable
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.times)
+
+    @cached_property
+    def mean_variance(self) -> tuple[float, float]:
+        return variant_summary(self.syllables)
+
+
+class Engine:
+    """Runs variants against one scene, caching what depends only on the rest pose."""
+
+    def __init__(self, scene: Scene, chunk: int = 128):
+        self.scene = scene
+        self.chunk = chunk
+        self._bindings: dict[tuple, Binding] = {}
+        self._restricted: dict[tuple, Binding] = {}
+
+    @cached_property
+    def regions(self) -> LipRegions:
+        s = self.scene
+        return LipRegions.build(s.head.n_vertices, s.head.faces, s.lip_control, s.projection[s.lip_control], s.rings)
+
+    @cached_property
+    def roughness(self):
+        return self.regions.operator(self.scene.head.n_vertices, self.scene.head.faces)
+
+    @cached_property
+    def probe(self) -> GroundTruthProbe | None:
+        s = self.scene
+        if not s.has_ground_truth:
+            return None
+        return GroundTruthProbe.build(s.head, self.regions, s.head_region_for_mask, self.roughness.vertices_needed)
+
+    @cached_property
+    def measured_vertices(self) -> np.ndarray:
+        """Head vertices a run deforms: roughness' vertices, the control points' and, with
+        ground truth, every vertex the errors compare."""
+        parts = [self.roughness.vertices_needed, self.scene.projection]
+        if self.probe is not None:
+            parts.append(self.probe.vertices)
+        return np.unique(np.concatenate(parts))
+
+    def binding(self, variant: Variant) -> Binding:
+        key = variant.key
+        if key not in self._bindings:
+            params = variant.param_values()
+            ctx = self.scene.bind_context(variant.discontinuity, float(params.get("reach", 3.0)))
+            pairs = associate(ctx, variant.weights, variant.radius, params.get("local", 2.0), params.get("n", 1.0))
+            self._bindings[key] = get_algorithm(variant.algorithm).bind(ctx, pairs, params)
+        return self._bindings[key]
+
+    def _measuring_binding(self, variant: Variant) -> Binding:
+        key = variant.key
+        if key not in self._restricted:
+            self._restricted[key] = self.binding(variant).restricted(self.measured_vertices)
+        return self._restricted[key]
+
+    def deformed(self, variant: Variant, frames) -> np.ndarray:
+        """(F, n, 3) deformed head positions of whole frames (for snapshots and mesh export)."""
+        s = self.scene
+        disp = self.binding(variant).deform(s.control_displacements(frames))
+        disp[:, s.head.nape] = 0.0
+        return s.head.vertices[None] + disp
+
+    def run(self, variant: Variant, progress: Progress | None = None, cancelled: Callable[[], bool] | None = None) -> RunResult:
+        s = self.scene
+        t0 = time.perf_counter()
+        if progress:
+            progress(0.0, f"binding {variant.label}")
+        binding = self._measuring_binding(variant)
+        t_bind = time.perf_counter() - t0
+
+        measured = self.measured_vertices
+        local = {name: np.searchsorted(measured, idx) for name, idx in (
+            ("rough", self.roughness.vertices_needed), ("control", s.projection[s.element_vertices]))}
+        rest = s.head.vertices[measured]
+        still = s.head.nape[measured]
+        n = s.n_frames
+        per_lip = np.zeros((n, len(s.lip_control), 3))
+        summary = np.zeros((n, 3))
+        residual = np.zeros(n)
+        errors: dict[str, np.ndarray] = {}
+        per_lip_error = None
+        probe = self.probe
+        if probe is not None:
+            errors = {name: np.zeros(n) for name in probe.names}
+            per_lip_error = np.zeros((n, len(s.lip_control)))
+        t_deform = t_measure = 0.0
+        for start in range(0, n, self.chunk):
+            if cancelled is not None and cancelled():
+                raise Cancelled(variant.label)
+            frames = slice(start, min(n, start + self.chunk))
+            t1 = time.perf_counter()
+            control = s.control_displacements(frames)
+            disp = binding.deform(control)
+            disp[:, still] = 0.0
+            positions = rest[None] + disp
+            t2 = time.perf_counter()
+            rough = self.roughness(positions[:, local["rough"]])
+            per_lip[frames], summary[frames] = self.regions.statistics(rough)
+            residual[frames] = np.linalg.norm(disp[:, local["control"]] - control[:, s.element_vertices], axis=2).max(axis=1)
+            if probe is not None:
+                truth = s.true_displacements(frames)
+                frame_errors, lip_error = probe.measure(positions, measured, s.head.vertices[None] + truth)
+                for name, values in frame_errors.items():
+                    errors[name][frames] = values
+                per_lip_error[frames] = lip_error
+            t_measure += time.perf_counter() - t2
+            t_deform += t2 - t1
+            if progress:
+                progress(frames.stop / n, f"{variant.label}: frame {frames.stop}/{n}")
+        series = {"roughness": summary[:, 2], **errors}
+        table = per_syllable(s.labels, s.times, series)
+        total = time.perf_counter() - t0
+        return RunResult(
+            variant=variant, scene_name=s.name, times=s.times, lip_labels=s.lip_control,
+            per_lip=per_lip, summary=summary, control_residual=residual, errors=errors,
+            per_lip_error=per_lip_error, syllables=table,
+            seconds={"bind": t_bind, "deform": t_deform, "measure": t_measure, "total": total},
+        )

@@ -1,0 +1,90 @@
+"""Registration files: a saved fit of a control mesh onto a head (the thesis' "ajuste").
+
+Plain ``key=value`` lines, ``#`` comments::
+
+    # faceinspect registration
+    scale=231.5
+    rotation=1 0 0 0 1 0 0 0 1      # 3x3, row-major, acting on column vectors
+    translation=0 668.2 121.0
+    shape_parameters=0 0.12 ...     # one per shape unit of the control mesh (may be empty)
+    rms_mm=2.31                     # landmark residual of the fit, informative
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from faceinspect.errors import InputError
+from faceinspect.geometry.registration import Similarity
+from faceinspect.io.atomic import write_text_atomic
+
+KEYS = ("scale", "rotation", "translation", "shape_parameters", "rms_mm", "landmarks")
+
+
+def format_registration(sim: Similarity, shape_parameters: np.ndarray, rms: float | None = None) -> str:
+    lines = [
+        "# faceinspect registration",
+        f"scale={sim.scale:.12g}",
+        "rotation=" + " ".join(f"{x:.12g}" for x in sim.rotation.ravel()),
+        "translation=" + " ".join(f"{x:.12g}" for x in sim.translation),
+        "shape_parameters=" + " ".join(f"{x:.12g}" for x in shape_parameters),
+    ]
+    if rms is not None:
+        lines.append(f"rms_mm={rms:.6g}")
+    return "\n".join(lines) + "\n"
+
+
+def write_registration(path: Path, sim: Similarity, shape_parameters: np.ndarray, rms: float | None = None) -> None:
+    write_text_atomic(Path(path), format_registration(sim, shape_parameters, rms))
+
+
+def parse_registration(text: str, path: str | Path = "<registration>", n_shape_units: int | None = None):
+    path = Path(path)
+    values: dict[str, np.ndarray] = {}
+    for number, line in enumerate(text.splitlines(), start=1):
+        content = line.split("#", 1)[0].strip()
+        if not content:
+            continue
+        key, sep, raw = content.partition("=")
+        key = key.strip().lower()
+        if not sep or key not in KEYS:
+            raise InputError(path, number, f"expected one of {', '.join(k + '=' for k in KEYS)}, got {content!r}")
+        try:
+            numbers = np.array([float(x) for x in raw.split()])
+        except ValueError:
+            raise InputError(path, number, f"{key}: expected numbers, got {raw.strip()!r}") from None
+        if not np.all(np.isfinite(numbers)):
+            raise InputError(path, number, f"{key}: expected finite numbers")
+        expected = {"scale": 1, "rotation": 9, "translation": 3, "rms_mm": 1}.get(key)
+        if expected is not None and len(numbers) != expected:
+            raise InputError(path, number, f"{key}: expected {expected} numbers, got {len(numbers)}")
+        if key == "scale" and numbers[0] <= 0:
+            raise InputError(path, number, "scale: expected a positive number")
+        if key == "rotation":
+            r = numbers.reshape(3, 3)
+            if not np.allclose(r @ r.T, np.eye(3), atol=1e-6) or np.linalg.det(r) <= 0:
+                raise InputError(path, number, "rotation: expected a proper rotation matrix (orthonormal, det +1)")
+        if key == "shape_parameters" and n_shape_units is not None and len(numbers) not in (0, n_shape_units):
+            raise InputError(path, number, f"shape_parameters: expected {n_shape_units} numbers, got {len(numbers)}")
+        values[key] = numbers
+    for key in ("scale", "rotation", "translation"):
+        if key not in values:
+            raise InputError(path, None, f"expected a '{key}=' line")
+    sim = Similarity(float(values["scale"][0]), values["rotation"].reshape(3, 3), values["translation"])
+    shape = values.get("shape_parameters", np.zeros(0))
+    if n_shape_units and len(shape) == 0:
+        shape = np.zeros(n_shape_units)
+    return sim, shape
+
+
+def read_registration(path: str | Path, n_shape_units: int | None = None):
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise InputError(path, None, "registration file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(path, None, f"cannot read the registration file ({exc})") from None
+    return parse_registration(text, path, n_shape_units)

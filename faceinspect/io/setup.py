@@ -1,0 +1,209 @@
+"""Setup profiles (``setups/*.txt``, SPEC §3.1): blocks of ``key=value`` lines separated by blank
+lines, ``#`` comments. Legacy keys of the thesis' application are kept; new keys are optional.
+
+Paths are relative to the setup file. The parser checks syntax, numbers and files; the names of
+algorithms and weight systems are checked against the registry by the engine, which reports the
+key's line kept here in ``Profile.lines``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from faceinspect.errors import InputError
+
+LEGACY_KEYS = (
+    "name", "meshpath", "teethpath", "position", "rotation", "meshindex",
+    "alpha", "registration", "animation", "interpolation", "default",
+)
+NEW_KEYS = (
+    "controlpath", "weights", "radius", "labels", "fps", "perceptual", "blendshapes",
+    "discontinuity", "reach", "rings", "local", "n", "epsilon", "kernel", "kshirsagar",
+    "smoothing", "neighbors", "seed", "variant", "lipvertices",
+)
+PATH_KEYS = ("meshpath", "teethpath", "registration", "animation", "controlpath", "labels", "perceptual", "blendshapes")
+# Values that name something built in rather than a file.
+BUILTIN = {"meshpath": ("default",), "controlpath": ("default", "mask"), "animation": ("syllables",),
+           "labels": ("syllables",), "perceptual": ("thesis",), "blendshapes": ("default",),
+           "registration": ("", "auto")}
+
+
+@dataclass(frozen=True)
+class Radius:
+    """A weight-system radius: absolute (head units) or a percentage of the element's longest edge."""
+
+    value: float
+    percent: bool = False
+
+    @classmethod
+    def parse(cls, text: str) -> "Radius":
+        text = text.strip()
+        percent = text.endswith("%")
+        value = float(text[:-1] if percent else text)
+        if not np.isfinite(value) or value < 0:
+            raise ValueError("radius must be a non-negative number")
+        return cls(value, percent)
+
+    def __str__(self) -> str:
+        return f"{self.value:g}{'%' if self.percent else ''}"
+
+
+@dataclass
+class Profile:
+    name: str
+    values: dict[str, object]
+    lines: dict[str, int]
+    path: Path
+    default: bool = False
+
+    def get(self, key: str, fallback=None):
+        return self.values.get(key, fallback)
+
+    def line_of(self, key: str) -> int | None:
+        return self.lines.get(key)
+
+    def error(self, key: str, expected: str) -> InputError:
+        return InputError(self.path, self.line_of(key), f"{key}: {expected}")
+
+    def path_value(self, key: str, what: str) -> Path | str | None:
+        """A path-valued key, checked to exist now (profiles are parsed without touching the
+        disk so one profile's missing file does not break the others)."""
+        value = self.values.get(key)
+        if isinstance(value, Path) and not value.exists():
+            raise self.error(key, f"{what} not found: {value}")
+        return value
+
+    def parameters(self) -> dict[str, object]:
+        """Per-algorithm parameters given in the profile (alpha, local, n, ...)."""
+        skip = set(PATH_KEYS) | {"name", "position", "rotation", "meshindex", "interpolation", "default",
+                                 "weights", "radius", "fps", "variant", "rings", "lipvertices",
+                                 "discontinuity", "reach"}
+        return {k: v for k, v in self.values.items() if k not in skip}
+
+
+@dataclass
+class SetupFile:
+    path: Path
+    profiles: list[Profile] = field(default_factory=list)
+
+    def names(self) -> list[str]:
+        return [p.name for p in self.profiles]
+
+    def profile(self, name: str | None = None) -> Profile:
+        if name is None:
+            for p in self.profiles:
+                if p.default:
+                    return p
+            return self.profiles[0]
+        for p in self.profiles:
+            if p.name == name:
+                return p
+        raise InputError(self.path, None, f"no profile named {name!r} (profiles: {', '.join(self.names())})")
+
+
+def _numbers(text: str, count: int) -> np.ndarray:
+    parts = text.split()
+    if len(parts) != count:
+        raise ValueError(f"expected {count} numbers")
+    values = np.array([float(p) for p in parts])
+    if not np.all(np.isfinite(values)):
+        raise ValueError("expected finite numbers")
+    return values
+
+
+def _convert(key: str, raw: str, base: Path):
+    if key in ("position", "rotation"):
+        return _numbers(raw, 3), "three numbers 'x y z'"
+    if key == "lipvertices":
+        values = [int(v) for v in raw.replace(",", " ").split()]
+        if not values or min(values) < 0:
+            raise ValueError
+        return tuple(values), ""
+    if key in ("meshindex", "rings", "neighbors", "seed"):
+        return int(raw), "an integer"
+    if key == "default":
+        if raw not in ("0", "1"):
+            raise ValueError
+        return raw == "1", "0 or 1"
+    if key in ("alpha", "fps", "local", "n", "epsilon", "smoothing", "reach"):
+        value = float(raw)
+        if not np.isfinite(value):
+            raise ValueError
+        return value, "a number"
+    if key == "radius":
+        return Radius.parse(raw), "a number, optionally with a % suffix"
+    if key in PATH_KEYS:
+        if raw in BUILTIN.get(key, ()):
+            return raw, ""
+        return (base / raw).resolve(), ""
+    return raw, ""
+
+
+EXPECTED = {
+    "position": "three numbers 'x y z'", "rotation": "three numbers (degrees about x y z)",
+    "meshindex": "an integer", "rings": "an integer", "neighbors": "an integer", "seed": "an integer",
+    "default": "0 or 1", "lipvertices": "control vertex indices separated by spaces or commas", "radius": "a non-negative number, optionally with a % suffix",
+}
+
+
+def parse_setup(text: str, path: str | Path = "<setup>", check_files: bool = False) -> SetupFile:
+    path = Path(path)
+    base = path.parent
+    setup = SetupFile(path)
+    block: list[tuple[int, str]] = []
+
+    def close_block():
+        if not block:
+            return
+        values: dict[str, object] = {}
+        lines: dict[str, int] = {}
+        for number, line in block:
+            key, sep, raw = line.partition("=")
+            key, raw = key.strip().lower(), raw.strip()
+            if not sep or not key:
+                raise InputError(path, number, f"expected 'key=value', got {line!r}")
+            if key not in LEGACY_KEYS and key not in NEW_KEYS:
+                raise InputError(path, number, f"unknown key {key!r} (known: {', '.join(LEGACY_KEYS + NEW_KEYS)})")
+            if key in values:
+                raise InputError(path, number, f"key {key!r} given twice in this profile (first on line {lines[key]})")
+            try:
+                value, _ = _convert(key, raw, base)
+            except ValueError:
+                raise InputError(path, number, f"{key}: expected {EXPECTED.get(key, 'a number')}, got {raw!r}") from None
+            if check_files and key in PATH_KEYS and isinstance(value, Path) and raw and not value.exists():
+                raise InputError(path, number, f"{key}: file not found: {raw}")
+            values[key] = value
+            lines[key] = number
+        name = str(values.get("name", f"profile {len(setup.profiles) + 1}"))
+        if name in setup.names():
+            raise InputError(path, lines.get("name", block[0][0]), f"name: profile {name!r} defined twice")
+        setup.profiles.append(Profile(name, values, lines, path, bool(values.get("default", False))))
+        block.clear()
+
+    for number, line in enumerate(text.splitlines(), start=1):
+        stripped = line.split("#", 1)[0].strip() if not line.lstrip().startswith("#") else ""
+        if not line.strip():
+            close_block()
+        elif stripped:
+            block.append((number, stripped))
+    close_block()
+    if not setup.profiles:
+        raise InputError(path, None, "expected at least one profile (blocks of key=value lines)")
+    defaults = [p for p in setup.profiles if p.default]
+    if len(defaults) > 1:
+        raise InputError(path, defaults[1].line_of("default"), "default: more than one profile has default=1")
+    return setup
+
+
+def read_setup(path: str | Path, check_files: bool = False) -> SetupFile:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise InputError(path, None, "setup file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(path, None, f"cannot read the setup file as text ({exc})") from None
+    return parse_setup(text, path, check_files)

@@ -1,0 +1,1 @@
+"""Metrics: roughness, lip regions, aggregation, ground-truth errors, agreement (SPEC §6)."""

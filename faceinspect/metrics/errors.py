@@ -1,0 +1,77 @@
+"""Ground-truth errors for blendshape-driven animations (SPEC §6).
+
+Per frame:
+- ``lve_mm2``: lip vertex error as the speech-driven animation field computes it (e.g.
+  FaceFormer, CodeTalker): the maximum over lip-region head vertices of the squared L2 error,
+  in mm²; averaged over frames by the caller's aggregation.
+- ``lve_mm``: the same maximum as a plain L2 distance, in mm.
+- ``mve_mm``: mean L2 error over every animated (non-nape) head vertex, in mm.
+- ``aperture_ratio``: reconstructed over true inner-lip gap, the gap being the mean distance of
+  the slit's vertex pairs (upper-lip vertex nearest to each lower-lip vertex at rest, the eight
+  closest pairs, control points excluded so the interpolation is what is measured). Below 1
+  the mouth opens too little (flattened); above 1, too much.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from faceinspect.io.mesh import HeadMesh
+from faceinspect.metrics.lips import LipRegions
+
+SLIT_PAIRS = 8
+
+
+@dataclass
+class GroundTruthProbe:
+    vertices: np.ndarray  # head vertices the errors read
+    lip_vertices: np.ndarray  # union of lip-region vertices
+    region_vertex_members: list[np.ndarray]  # per lip control vertex, its region's vertices
+    animated: np.ndarray
+    slit_upper: np.ndarray | None
+    slit_lower: np.ndarray | None
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        base = ("lve_mm2", "lve_mm", "mve_mm")
+        return base + ("aperture_ratio",) if self.slit_upper is not None else base
+
+    @classmethod
+    def build(cls, head: HeadMesh, regions: LipRegions, head_region: np.ndarray | None, exclude: np.ndarray | None = None) -> "GroundTruthProbe":
+        faces = head.faces
+        members = [np.unique(faces[regions.region_faces(i)]) for i in range(len(regions.labels))]
+        lips = np.unique(np.concatenate(members))
+        animated = np.flatnonzero(~head.nape)
+        upper = lower = None
+        if head_region is not None:
+            candidates = np.setdiff1d(lips, regions.seeds)
+            up, low = candidates[head_region[candidates] == 0], candidates[head_region[candidates] == 1]
+            if len(up) and len(low):
+                distance, nearest = cKDTree(head.vertices[up]).query(head.vertices[low])
+                best = np.argsort(distance)[:SLIT_PAIRS]
+                upper, lower = up[nearest[best]], low[best]
+        vertices = np.unique(np.concatenate([lips, animated]))
+        return cls(vertices, lips, members, animated, upper, lower)
+
+    def measure(self, positions: np.ndarray, measured: np.ndarray, truth: np.ndarray) -> tuple[dict, np.ndarray]:
+        """``positions`` ``(F, len(measured), 3)`` rows for head vertices ``measured``;
+        ``truth`` ``(F, n, 3)`` true positions of every head vertex."""
+        def rows(idx):
+            return np.searchsorted(measured, idx)
+
+        error = np.linalg.norm(positions - truth[:, measured], axis=2)  # (F, len(measured))
+        lip_error = error[:, rows(self.lip_vertices)]
+        out = {
+            "lve_mm2": (lip_error**2).max(axis=1),
+            "lve_mm": lip_error.max(axis=1),
+            "mve_mm": error[:, rows(self.animated)].mean(axis=1),
+        }
+        if self.slit_upper is not None:
+            recon = np.linalg.norm(positions[:, rows(self.slit_lower)] - positions[:, rows(self.slit_upper)], axis=2).mean(axis=1)
+            true = np.linalg.norm(truth[:, self.slit_lower] - truth[:, self.slit_upper], axis=2).mean(axis=1)
+            out["aperture_ratio"] = recon / np.maximum(true, 1e-9)
+        per_lip = np.stack([error[:, rows(m)].max(axis=1) for m in self.region_vertex_members], axis=1)
+        return out, per_lip

@@ -1,0 +1,80 @@
+"""Surface roughness of Wu et al. (2001), thesis §3.2 and SPEC §6.
+
+For an interior edge with adjacent unit normals nA, nB: ``rho_d = 1 - nA . nB``. For a vertex v,
+``G(v)`` and ``V(v)`` are the mean and (population) variance of rho_d over the interior edges
+incident to v (the dihedral angles between consecutive triangles around v). For a triangle
+``rho(T) = sum_i G(v_i) V(v_i) / sum_i V(v_i)``, 0 where the variance sum is 0 (flat).
+Boundary and non-manifold edges are skipped, and so are edges next to a degenerate (zero-area)
+triangle in that frame, so the result is always finite.
+
+``RoughnessOperator`` precomputes the topology for a chosen set of target triangles and then
+evaluates any number of frames at once, touching only the faces and edges those targets need.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from faceinspect.geometry.topology import face_normals, interior_edge_faces
+
+FLAT = 1e-15  # variance sums below this are flat surface: roughness 0
+
+
+class RoughnessOperator:
+    def __init__(self, n_vertices: int, faces: np.ndarray, targets: np.ndarray | None = None):
+        faces = np.asarray(faces, int)
+        targets = np.arange(len(faces)) if targets is None else np.asarray(targets, int)
+        self.targets = targets
+        target_vertices = np.unique(faces[targets])
+        edges, pair = interior_edge_faces(faces)
+        touches = np.isin(edges, target_vertices).any(axis=1)
+        edges, pair = edges[touches], pair[touches]
+        self.faces_needed = np.unique(np.concatenate([pair.ravel(), targets]))
+        local_face = -np.ones(len(faces), int)
+        local_face[self.faces_needed] = np.arange(len(self.faces_needed))
+        self.pair = local_face[pair]  # (e, 2) positions in faces_needed
+        self.face_vertices = faces[self.faces_needed]
+        self.vertices_needed = np.unique(self.face_vertices)
+        self.n_vertices = n_vertices
+        self._subset_faces = np.searchsorted(self.vertices_needed, self.face_vertices)
+        local_vertex = -np.ones(n_vertices, int)
+        local_vertex[target_vertices] = np.arange(len(target_vertices))
+        # vertex-edge incidence restricted to the target triangles' vertices
+        rows = local_vertex[edges.ravel()]
+        cols = np.repeat(np.arange(len(edges)), 2)
+        keep = rows >= 0
+        self.incidence = sp.csr_matrix(
+            (np.ones(keep.sum()), (rows[keep], cols[keep])), shape=(len(target_vertices), len(edges))
+        )
+        self.target_corners = local_vertex[faces[targets]]  # (t, 3) rows of the incidence matrix
+
+    def __call__(self, positions: np.ndarray) -> np.ndarray:
+        """Roughness of the target triangles, ``(frames, t)`` for positions ``(frames, n, 3)``
+        (or ``(t,)`` for a single ``(n, 3)`` frame). Positions may also hold only the
+        ``vertices_needed`` rows, in that order (what a restricted deformation computes)."""
+        single = positions.ndim == 2
+        frames = positions[None] if single else positions
+        subset = frames.shape[1] == len(self.vertices_needed) and frames.shape[1] != self.n_vertices
+        face_vertices = self._subset_faces if subset else self.face_vertices
+        normals = face_normals(frames, face_vertices)  # (F, f, 3), zero where degenerate
+        n_a, n_b = normals[:, self.pair[:, 0]], normals[:, self.pair[:, 1]]
+        valid = ((np.abs(n_a).sum(-1) > 0) & (np.abs(n_b).sum(-1) > 0)).astype(float)  # (F, e)
+        rho = (1.0 - np.einsum("fek,fek->fe", n_a, n_b)) * valid
+        count = (self.incidence @ valid.T).T  # (F, v)
+        total = (self.incidence @ rho.T).T
+        total_sq = (self.incidence @ (rho * rho).T).T
+        safe = np.maximum(count, 1.0)
+        mean = total / safe
+        variance = np.maximum(total_sq / safe - mean * mean, 0.0)
+        g = mean[:, self.target_corners]  # (F, t, 3)
+        v = variance[:, self.target_corners]
+        v_sum = v.sum(axis=2)
+        gv = (g * v).sum(axis=2)
+        out = np.divide(gv, v_sum, out=np.zeros_like(gv), where=v_sum > FLAT)
+        return out[0] if single else out
+
+
+def triangle_roughness(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Roughness of every triangle of one mesh, in face order."""
+    return RoughnessOperator(len(vertices), faces)(np.asarray(vertices, float))

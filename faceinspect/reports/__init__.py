@@ -1,0 +1,1 @@
+"""Reports and exports of run results (thesis formats, CSV)."""
