@@ -14,6 +14,7 @@ from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_di
 
 DISCONTINUITIES = ("geodesic", "mask", "none")
 INSIDE_EPS = 1e-9
+TIE = 1e-12  # relative: distances this close count as equal
 CLOSEST_CANDIDATES = 24  # elements tried first per vertex, by a lower bound of their distance
 
 
@@ -151,8 +152,10 @@ class BindContext:
         dist = dist.reshape(candidates.shape)
         reach = np.take_along_axis(self.element_reachable(block), candidates, axis=1)
         dist = np.where(reach, dist, np.inf)
-        best = np.argmin(dist, axis=1)
-        best_d = dist[np.arange(len(block)), best]
+        best_d = dist.min(axis=1)
+        # Ties (a vertex over an edge two elements share) go to the lowest element index.
+        tied = dist <= best_d[:, None] * (1 + TIE) + 1e-300
+        best = np.argmin(np.where(tied, candidates, np.iinfo(candidates.dtype).max), axis=1)
         best_e = np.where(np.isfinite(best_d), candidates[np.arange(len(block)), best], -1)
         return best_e, best_d
 

@@ -193,11 +193,12 @@ def cmd_agreement(args) -> int:
 
 
 def cmd_register(args) -> int:
-    from faceinspect.io.registration import write_registration
+    from faceinspect.io.registration import SavedRegistration, write_registration
 
     _, scene = _load(args)
     reg = scene.registration
-    write_registration(args.out, reg.similarity, reg.shape_parameters, reg.rms)
+    sim = reg.similarity
+    write_registration(args.out, SavedRegistration(sim.scale, sim.rotation, sim.translation, reg.shape_parameters, reg.rms))
     rms = f", landmark rms {reg.rms:.2f}" if reg.rms is not None else ""
     print(f"registration of {scene.control.path} on {scene.head.path} ({reg.source}{rms}): wrote {args.out}")
     return 0

@@ -220,7 +220,8 @@ def fit_candide(control: Wireframe, head: HeadMesh) -> tuple[Registration, np.nd
 def register(control: Wireframe, meta: dict, head: HeadMesh, profile: Profile | None):
     reg_value = profile.path_value("registration", "registration file") if profile else None
     if isinstance(reg_value, Path):
-        sim, shape = read_registration(reg_value, len(control.shape_units))
+        saved = read_registration(reg_value, len(control.shape_units))
+        sim, shape = Similarity(saved.scale, saved.rotation, saved.translation), saved.shape_parameters
         shaped = control.shaped(shape) if len(control.shape_units) else control.vertices
         return Registration(sim, shape, None, str(reg_value)), sim.apply(shaped), None
     head_vertex = meta.get("head_vertex")
@@ -287,7 +288,8 @@ def load_scene(
         projection = fixed_projection
     else:
         opening = registration.similarity.apply_vectors(jaw) if jaw is not None else None
-        projection = project_one_to_one(registered, head.vertices, ~head.nape, control_region, head_region, opening)
+        projection = project_one_to_one(registered, head.vertices, ~head.nape, control_region, head_region, opening,
+                                        coincide_at=control.vertices)
     lips = _lip_vertices(control, meta, profile)
 
     animation = _load_animation(profile, shapes, control)

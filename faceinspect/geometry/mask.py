@@ -146,9 +146,11 @@ def _eye_landmarks(vertices: np.ndarray, shapes: Blendshapes, name: str) -> np.n
     still = np.flatnonzero(amount < 0.25 * amount[upper])
     lower = int(still[np.argmin(np.linalg.norm(vertices[still] - closed_at, axis=1))])
     mid_y = 0.5 * (vertices[upper, 1] + vertices[lower, 1])
-    lid = np.flatnonzero((amount > 0.2 * amount[upper]) & (np.abs(vertices[:, 1] - mid_y) < 3.0))
     side = np.sign(vertices[upper, 0])
-    inner = lid[np.argmin(np.abs(vertices[lid, 0]))]
+    lid = np.flatnonzero(
+        (amount > 0.2 * amount[upper]) & (np.abs(vertices[:, 1] - mid_y) < 3.0) & (side * vertices[:, 0] > 0)
+    )
+    inner = lid[np.argmin(side * vertices[lid, 0])]
     outer = lid[np.argmax(side * vertices[lid, 0])]
     return np.array([inner, upper, outer, lower])
 

@@ -29,6 +29,7 @@ def project_one_to_one(
     head_region: np.ndarray | None = None,
     opening: np.ndarray | None = None,
     tolerance: float | None = None,
+    coincide_at: np.ndarray | None = None,
 ) -> np.ndarray:
     """Head vertex index for each control point, all distinct.
 
@@ -36,16 +37,19 @@ def project_one_to_one(
     the next. Where control points coincide, each goes to the nearest head vertex of its own
     region: by ``head_region`` labels when the head has them, else by the side of the slit given
     by ``opening`` (each point's jaw-opening direction: lower-lip points take head vertices ahead
-    of it along that direction, upper-lip points those behind).
+    of it along that direction, upper-lip points those behind). Coincidence is judged on
+    ``coincide_at`` when given (the control mesh's own rest shape: shape units may pull a pair
+    slightly apart after registration), else on ``points``.
     """
     n = len(points)
     allowed_idx = np.arange(len(head_vertices)) if allowed is None else np.flatnonzero(allowed)
     if len(allowed_idx) < n:
         raise ValueError(f"cannot project {n} control points one-to-one onto {len(allowed_idx)} head vertices")
-    scale = np.linalg.norm(np.ptp(head_vertices, axis=0))
+    reference = points if coincide_at is None else coincide_at
+    scale = np.linalg.norm(np.ptp(reference, axis=0))
     tolerance = 1e-6 * scale if tolerance is None else tolerance
     special: dict[int, np.ndarray] = {}
-    for group in coinciding_groups(points, tolerance):
+    for group in coinciding_groups(reference, tolerance):
         if control_region is None:
             continue
         for i in group:

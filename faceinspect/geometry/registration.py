@@ -49,7 +49,7 @@ def fit_shape(
     shape_basis: np.ndarray,
     landmarks: np.ndarray,
     targets: np.ndarray,
-    iterations: int = 20,
+    iterations: int = 200,
     ridge: float = 1e-2,
     bound: float = 2.0,
 ) -> tuple[Similarity, np.ndarray]:

@@ -102,13 +102,13 @@ def parse_fau(text: str, path: str | Path, au_names: tuple[str, ...] | None = No
     lines = [(i, l) for i, l in lines if l]
     if not lines:
         raise InputError(path, None, "expected AU frames: 'time a_0 a_1 ... a_n' per line")
-    first = lines[0][1].replace(",", " ").split()
+    first = lines[0][1].replace(",", " ").split() or [""]
     order = None
     try:
         float(first[0])
     except ValueError:
         header = [h.strip() for h in next(csv.reader([lines[0][1]]))]
-        if header[0].lower() != "time":
+        if not header or header[0].lower() != "time":
             raise InputError(path, lines[0][0], "expected a header starting with 'time' or a numeric frame line")
         names = header[1:]
         if au_names is not None:

@@ -12,35 +12,46 @@ Plain ``key=value`` lines, ``#`` comments::
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from faceinspect.errors import InputError
-from faceinspect.geometry.registration import Similarity
 from faceinspect.io.atomic import write_text_atomic
 
-KEYS = ("scale", "rotation", "translation", "shape_parameters", "rms_mm", "landmarks")
+KEYS = ("scale", "rotation", "translation", "shape_parameters", "rms_mm")
 
 
-def format_registration(sim: Similarity, shape_parameters: np.ndarray, rms: float | None = None) -> str:
+@dataclass(frozen=True)
+class SavedRegistration:
+    """``x -> scale * x @ rotation.T + translation`` after ``shape_parameters`` are applied."""
+
+    scale: float
+    rotation: np.ndarray  # (3, 3), acting on column vectors
+    translation: np.ndarray  # (3,)
+    shape_parameters: np.ndarray
+    rms: float | None = None
+
+
+def format_registration(reg: SavedRegistration) -> str:
     lines = [
         "# faceinspect registration",
-        f"scale={sim.scale:.12g}",
-        "rotation=" + " ".join(f"{x:.12g}" for x in sim.rotation.ravel()),
-        "translation=" + " ".join(f"{x:.12g}" for x in sim.translation),
-        "shape_parameters=" + " ".join(f"{x:.12g}" for x in shape_parameters),
+        f"scale={reg.scale:.12g}",
+        "rotation=" + " ".join(f"{x:.12g}" for x in np.ravel(reg.rotation)),
+        "translation=" + " ".join(f"{x:.12g}" for x in reg.translation),
+        "shape_parameters=" + " ".join(f"{x:.12g}" for x in reg.shape_parameters),
     ]
-    if rms is not None:
-        lines.append(f"rms_mm={rms:.6g}")
+    if reg.rms is not None:
+        lines.append(f"rms_mm={reg.rms:.6g}")
     return "\n".join(lines) + "\n"
 
 
-def write_registration(path: Path, sim: Similarity, shape_parameters: np.ndarray, rms: float | None = None) -> None:
-    write_text_atomic(Path(path), format_registration(sim, shape_parameters, rms))
+def write_registration(path: Path, reg: SavedRegistration) -> None:
+    write_text_atomic(Path(path), format_registration(reg))
 
 
-def parse_registration(text: str, path: str | Path = "<registration>", n_shape_units: int | None = None):
+def parse_registration(text: str, path: str | Path = "<registration>", n_shape_units: int | None = None) -> SavedRegistration:
     path = Path(path)
     values: dict[str, np.ndarray] = {}
     for number, line in enumerate(text.splitlines(), start=1):
@@ -72,14 +83,14 @@ def parse_registration(text: str, path: str | Path = "<registration>", n_shape_u
     for key in ("scale", "rotation", "translation"):
         if key not in values:
             raise InputError(path, None, f"expected a '{key}=' line")
-    sim = Similarity(float(values["scale"][0]), values["rotation"].reshape(3, 3), values["translation"])
     shape = values.get("shape_parameters", np.zeros(0))
     if n_shape_units and len(shape) == 0:
         shape = np.zeros(n_shape_units)
-    return sim, shape
+    rms = float(values["rms_mm"][0]) if "rms_mm" in values else None
+    return SavedRegistration(float(values["scale"][0]), values["rotation"].reshape(3, 3), values["translation"], shape, rms)
 
 
-def read_registration(path: str | Path, n_shape_units: int | None = None):
+def read_registration(path: str | Path, n_shape_units: int | None = None) -> SavedRegistration:
     path = Path(path)
     try:
         text = path.read_text()

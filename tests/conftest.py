@@ -1,0 +1,71 @@
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _candide_path() -> Path | None:
+    """The real CANDIDE-3 lives outside the repository (it is not ours to commit)."""
+    candidates = []
+    if os.environ.get("FACEINSPECT_CANDIDE"):
+        candidates.append(Path(os.environ["FACEINSPECT_CANDIDE"]))
+    for parent in [REPO, *REPO.parents]:
+        candidates.append(parent.parent / "shared" / "data" / "candide3" / "candide3.wfm")
+        candidates.append(parent / "shared" / "data" / "candide3" / "candide3.wfm")
+    candidates.append(Path("/work/shared/data/candide3/candide3.wfm"))
+    return next((c for c in candidates if c.is_file()), None)
+
+
+CANDIDE = _candide_path()
+
+
+@pytest.fixture(scope="session")
+def candide_path() -> Path:
+    if CANDIDE is None:
+        if os.environ.get("CI"):
+            pytest.fail("CANDIDE-3 not found (set FACEINSPECT_CANDIDE); CI must test with it")
+        pytest.skip("CANDIDE-3 wireframe not available here")
+    return CANDIDE
+
+
+@pytest.fixture(scope="session")
+def default_scene():
+    from faceinspect.engine.scene import load_scene
+
+    return load_scene()
+
+
+@pytest.fixture(scope="session")
+def default_engine(default_scene):
+    from faceinspect.engine.run import Engine
+
+    return Engine(default_scene)
+
+
+@pytest.fixture(scope="session")
+def default_result(default_engine):
+    from faceinspect.engine.variant import Variant
+
+    return default_engine.run(Variant.create())
+
+
+@pytest.fixture(scope="session")
+def candide_scene(candide_path):
+    from faceinspect.engine.scene import load_scene
+
+    return load_scene(control_override=candide_path)
+
+
+def grid_mesh(n: int = 11, size: float = 2.0):
+    """A flat n x n vertex grid in the z=0 plane, two triangles per cell."""
+    x, y = np.meshgrid(np.linspace(-size / 2, size / 2, n), np.linspace(-size / 2, size / 2, n))
+    vertices = np.stack([x.ravel(), y.ravel(), np.zeros(n * n)], axis=1)
+    faces = []
+    for i in range(n - 1):
+        for j in range(n - 1):
+            a = i * n + j
+            faces += [[a, a + 1, a + n + 1], [a, a + n + 1, a + n]]
+    return vertices, np.array(faces)

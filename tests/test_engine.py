@@ -1,0 +1,107 @@
+import numpy as np
+import pytest
+
+from faceinspect.engine.run import Cancelled, Engine
+from faceinspect.engine.scene import load_scene
+from faceinspect.engine.variant import Variant
+from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
+from faceinspect.io.syllables import THESIS_SYLLABLES
+
+
+def test_default_profile_runs_every_frame(default_scene, default_result):
+    r = default_result
+    assert r.n_frames == default_scene.n_frames > 400
+    assert r.per_lip.shape == (r.n_frames, 18, 3) and r.summary.shape == (r.n_frames, 3)
+    assert np.isfinite(r.per_lip).all() and np.isfinite(r.summary).all()
+    lo, hi, mean = r.summary.T
+    assert np.all(lo <= mean) and np.all(mean <= hi) and lo.min() >= 0
+    assert r.syllables.syllables == list(THESIS_SYLLABLES)
+    assert np.all(r.syllables.n_frames > 5)
+    mean, var = r.mean_variance
+    assert mean > 0 and var > 0
+
+
+def test_roughness_changes_with_the_animation(default_result):
+    summary = default_result.summary[:, 2]
+    assert np.ptp(summary) > 0.005  # speech moves the lips; the metric sees it
+
+
+def test_barycentrics2_follows_its_control_points_and_nape_stays(default_engine, default_result):
+    assert default_result.control_residual.max() < 1e-9
+    scene = default_engine.scene
+    frame = int(np.argmax(scene.animation.weights[:, scene.blendshapes.index("jawOpen")]))
+    deformed = default_engine.deformed(Variant.create(), slice(frame, frame + 1))[0]
+    np.testing.assert_array_equal(deformed[scene.head.nape], scene.head.vertices[scene.head.nape])
+    moved = np.linalg.norm(deformed - scene.head.vertices, axis=1)
+    assert moved.max() > 5  # the jaw opens by several millimetres
+
+
+def test_ground_truth_errors_are_reported(default_result):
+    errors = default_result.errors
+    assert set(errors) == {"lve_mm2", "lve_mm", "mve_mm", "aperture_ratio"}
+    np.testing.assert_allclose(errors["lve_mm2"], errors["lve_mm"] ** 2)
+    assert 0 < errors["mve_mm"].mean() < errors["lve_mm"].mean()
+    assert 0.3 < errors["aperture_ratio"].mean() < 1.5
+    assert default_result.per_lip_error.shape == (default_result.n_frames, 18)
+    assert set(default_result.syllables.extra) == set(errors)
+
+
+def test_ground_truth_is_the_blendshape_motion(default_scene):
+    truth = default_scene.true_displacements(slice(10, 12))
+    w = default_scene.animation.weights[10:12]
+    expected = np.einsum("fs,svk->fvk", w, default_scene.blendshapes.matrix.toarray().reshape(52, -1, 3))
+    np.testing.assert_allclose(truth, expected, atol=1e-9)
+    np.testing.assert_allclose(default_scene.control_displacements(slice(10, 12)), truth[:, default_scene.projection], atol=1e-9)
+
+
+def test_bindings_are_cached_and_variants_differ(default_engine, default_result):
+    v = Variant.create("barycentrics2", "distance", "10")
+    assert default_engine.binding(v) is default_engine.binding(Variant.create("barycentrics2", "distance", 10.0))
+    weighted = default_engine.run(v)
+    assert not np.allclose(weighted.summary, default_result.summary)
+
+
+def test_progress_is_reported_and_runs_can_be_cancelled(default_engine):
+    seen = []
+    default_engine.run(Variant.create(), progress=lambda f, m: seen.append(f))
+    assert seen[0] == 0.0 and seen[-1] == 1.0 and seen == sorted(seen)
+    with pytest.raises(Cancelled):
+        default_engine.run(Variant.create(), cancelled=lambda: True)
+
+
+def test_chunk_size_does_not_change_results(default_scene, default_result):
+    small = Engine(default_scene, chunk=7).run(Variant.create())
+    np.testing.assert_allclose(small.per_lip, default_result.per_lip)
+    np.testing.assert_allclose(small.errors["lve_mm"], default_result.errors["lve_mm"])
+
+
+def test_real_candide3_on_the_default_head(candide_scene):
+    s = candide_scene
+    assert s.lip_control.tolist() == list(CANDIDE_LIP_VERTICES)
+    assert s.registration.rms < 10  # mm over the lip, eye and nose landmarks
+    assert len(set(s.projection.tolist())) == 113
+    # the inner-lip pairs coincide in CANDIDE-3 but land on their own lips
+    for upper, lower in ((81, 83), (82, 84), (87, 40)):
+        assert s.head_region[s.projection[upper]] == 0 and s.head_region[s.projection[lower]] == 1
+    # the lip vertices land on the default head's lips
+    lips = set(s.head.groups["lip_upper"]) | set(s.head.groups["lip_lower"])
+    on_lips = sum(int(v) in lips for v in s.projection[s.lip_control])
+    assert on_lips >= 14
+    r = Engine(s).run(Variant.create())
+    assert np.isfinite(r.per_lip).all() and r.lip_labels.tolist() == list(CANDIDE_LIP_VERTICES)
+    assert r.control_residual.max() < 1e-9
+
+
+def test_scene_from_an_au_track_drives_candide(tmp_path, candide_path):
+    fau = tmp_path / "talk.fau"
+    fau.write_text("".join(f"{k / 25:.2f} 0 0 0 {0.5 * np.sin(k / 4) ** 2:.4f}\n" for k in range(30)))
+    setup = tmp_path / "setup.txt"
+    setup.write_text(f"name=au\nmeshpath=default\ncontrolpath={candide_path}\nanimation=talk.fau\n")
+    scene = load_scene(setup)
+    assert scene.animation.kind == "au" and not scene.has_ground_truth
+    assert len(scene.labels) == 1 and scene.perceptual is None
+    d = scene.control_displacements(slice(None))
+    jaw = scene.control.animation_units[3]
+    assert np.abs(d[:, jaw.vertices]).max() > 1  # mm: the jaw drop moves its vertices
+    r = Engine(scene).run(Variant.create())
+    assert r.errors == {} and np.isfinite(r.summary).all()
