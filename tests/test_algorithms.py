@@ -6,7 +6,7 @@ from scipy.spatial import Delaunay
 
 from faceinspect.algorithms import REGISTRY, get_algorithm
 from faceinspect.algorithms.context import BindContext
-from faceinspect.algorithms.reference import REFERENCES
+from faceinspect.algorithms.reference import REFERENCE_ALGORITHMS, reference_deform
 from faceinspect.algorithms.weights import associate
 from faceinspect.io.setup import Radius
 
@@ -18,6 +18,7 @@ WEIGHTINGS = [("none", None), ("distance", Radius(0.8)), ("planarbones", Radius(
 def small_scene(discontinuity="geodesic"):
     v, f = grid_mesh(13, 4.0)
     v = v.copy()
+    v[:, :2] += np.random.default_rng(11).normal(scale=0.02, size=(len(v), 2))  # no distance ties
     v[:, 2] = 0.3 * np.sin(v[:, 0]) * np.cos(v[:, 1])  # curved, so projections leave the plane
     chosen = np.array([i * 13 + j for i in range(0, 13, 3) for j in range(0, 13, 3)])
     control_faces = Delaunay(v[chosen, :2]).simplices
@@ -28,13 +29,31 @@ def small_scene(discontinuity="geodesic"):
                        head_region=region, control_region=region[chosen])
 
 
-def bind(ctx, algorithm, system, radius):
+def defaults(algorithm, **overrides):
+    from faceinspect.algorithms import parameters_of
+
+    values = {p.name: p.default for p in parameters_of(algorithm)}
+    values.update(overrides)
+    return values
+
+
+def bind(ctx, algorithm, system, radius, **params):
     pairs = associate(ctx, system, radius)
-    return get_algorithm(algorithm).bind(ctx, pairs, {})
+    return get_algorithm(algorithm).bind(ctx, pairs, defaults(algorithm, **params))
 
 
-@pytest.mark.parametrize("algorithm", list(REGISTRY))
-@pytest.mark.parametrize("system, radius", WEIGHTINGS)
+def combinations():
+    for algorithm, cls in REGISTRY.items():
+        for system, radius in (WEIGHTINGS if cls.weightable else WEIGHTINGS[:1]):
+            yield algorithm, system, radius
+
+
+# Equation 1.2 (exp falloff, not normalised) does not reproduce motion outside the elements:
+# the thesis' own algorithms with it only follow a translation inside.
+FALLOFF_OUTSIDE = {"barycentrics1", "renato2", "renato3", "renato1"}
+
+
+@pytest.mark.parametrize("algorithm, system, radius", list(combinations()))
 @pytest.mark.parametrize("discontinuity", ["geodesic", "mask", "none"])
 def test_rigid_translation_is_reproduced(algorithm, system, radius, discontinuity):
     ctx = small_scene(discontinuity)
@@ -42,8 +61,42 @@ def test_rigid_translation_is_reproduced(algorithm, system, radius, discontinuit
     shift = np.array([0.3, -1.2, 0.7])
     out = binding.deform(np.broadcast_to(shift, (2, ctx.n_control, 3)).copy())
     moving = ctx.movable & np.isin(np.arange(ctx.n_head), ctx.closest.vertex)
+    if algorithm in FALLOFF_OUTSIDE:
+        closest = ctx.closest
+        inside_all = closest.vertex[closest.inside]
+        if system != "none":  # a weighted vertex blends elements it may be outside of
+            pairs = associate(ctx, system, radius)
+            lam_ok = (get_barycentrics(ctx, pairs) >= -1e-9).all(axis=1)
+            outside_any = np.unique(pairs.vertex[~lam_ok])
+            inside_all = np.setdiff1d(inside_all, outside_any)
+        moving = np.zeros(ctx.n_head, bool)
+        moving[inside_all] = True
+        moving &= ctx.movable
+        if system == "none":
+            assert moving.sum() > 10
     np.testing.assert_allclose(out[:, moving], np.broadcast_to(shift, out[:, moving].shape), atol=1e-12)
     assert np.all(out[:, ~ctx.movable] == 0)
+
+
+def get_barycentrics(ctx, pairs):
+    from faceinspect.algorithms.base import pair_barycentrics
+
+    return pair_barycentrics(ctx, pairs)
+
+
+@pytest.mark.parametrize("algorithm", ["surfaceoriented", "planarbones"])
+@pytest.mark.parametrize("system, radius", WEIGHTINGS)
+def test_frame_algorithms_reproduce_a_rigid_rotation(algorithm, system, radius):
+    ctx = small_scene("none")
+    binding = bind(ctx, algorithm, system, radius)
+    angle = 0.4
+    r = np.array([[np.cos(angle), 0, np.sin(angle)], [0, 1, 0], [-np.sin(angle), 0, np.cos(angle)]])
+    t = np.array([0.2, -0.1, 0.5])
+    moved = ctx.control_points @ r.T + t
+    out = binding.deform((moved - ctx.control_points)[None])[0]
+    expected = ctx.head_vertices @ r.T + t - ctx.head_vertices
+    moving = ctx.movable
+    np.testing.assert_allclose(out[moving], expected[moving], atol=1e-9)
 
 
 def test_barycentrics_reproduce_affine_maps_inside():
@@ -64,14 +117,51 @@ def test_barycentrics_reproduce_affine_maps_inside():
     np.testing.assert_allclose(out[ctx.control_head[moving]], control[moving], atol=1e-10)
 
 
-@pytest.mark.parametrize("algorithm", list(REFERENCES))
-@pytest.mark.parametrize("system, radius", WEIGHTINGS)
+@pytest.mark.parametrize("algorithm, system, radius", [c for c in combinations() if c[0] in REFERENCE_ALGORITHMS])
 @pytest.mark.parametrize("discontinuity", ["geodesic", "mask"])
 def test_vectorised_binding_matches_the_loop_reference(algorithm, system, radius, discontinuity):
     ctx = small_scene(discontinuity)
     binding = bind(ctx, algorithm, system, radius)
-    reference = REFERENCES[algorithm](ctx, system, radius)
-    np.testing.assert_allclose(binding.matrix.toarray(), reference, atol=1e-9)
+    rng = np.random.default_rng(7)
+    displacement = rng.normal(scale=0.3, size=(ctx.n_control, 3))  # not rigid: every term counts
+    expected = reference_deform(algorithm, ctx, system, radius, defaults(algorithm), displacement)
+    np.testing.assert_allclose(binding.deform(displacement[None])[0], expected, atol=1e-9)
+
+
+@pytest.mark.parametrize("kernel", ["thin_plate_spline", "gaussian", "multiquadric", "inverse_multiquadric", "inverse_quadratic"])
+def test_rbf_is_scipy_rbf_per_region(kernel):
+    from scipy.interpolate import RBFInterpolator
+
+    ctx = small_scene("mask")
+    binding = bind(ctx, "rbf", "none", None, kernel=kernel, epsilon=0.8)
+    displacement = np.random.default_rng(2).normal(size=(ctx.n_control, 3))
+    out = binding.deform(displacement[None])[0]
+    used = np.unique(ctx.control_faces)
+    for region in (0, 1):
+        centres = used[ctx.control_region[used] == region]
+        targets = np.flatnonzero(ctx.movable & (ctx.head_region == region))
+        direct = RBFInterpolator(ctx.control_points[centres], displacement[centres], kernel=kernel, epsilon=0.8, degree=1)
+        np.testing.assert_allclose(out[targets], direct(ctx.head_vertices[targets]), atol=1e-8)
+
+
+def test_wendland_rbf_interpolates_and_has_compact_support():
+    from faceinspect.algorithms.rbf import wendland_c2
+
+    assert wendland_c2(np.array([0.0, 1.0, 2.0]), 1.0).tolist() == [1.0, 0.0, 0.0]
+    ctx = small_scene("none")
+    binding = bind(ctx, "rbf", "none", None, kernel="wendland_c2", support=3.0)
+    displacement = np.random.default_rng(3).normal(size=(ctx.n_control, 3))
+    out = binding.deform(displacement[None])[0]
+    heads = ctx.control_head[ctx.movable[ctx.control_head]]
+    np.testing.assert_allclose(out[heads], displacement[ctx.movable[ctx.control_head]], atol=1e-8)
+
+
+def test_geometric_readings_differ_only_in_the_normalisation():
+    ctx = small_scene()
+    disp = np.random.default_rng(4).normal(size=(1, ctx.n_control, 3))
+    thesis = bind(ctx, "geometric", "distance", Radius(1.5)).deform(disp)
+    attenuated = bind(ctx, "geometric", "distance", Radius(1.5), kshirsagar="attenuated").deform(disp)
+    assert np.linalg.norm(attenuated, axis=2).sum() < np.linalg.norm(thesis, axis=2).sum()
 
 
 def test_restricted_binding_computes_the_same_rows():

@@ -2,12 +2,25 @@
 
 from __future__ import annotations
 
+from faceinspect.algorithms.barycentrics1 import Barycentrics1
 from faceinspect.algorithms.barycentrics2 import Barycentrics2
 from faceinspect.algorithms.base import COMMON_PARAMETERS, Algorithm, Parameter
+from faceinspect.algorithms.geometric import Geometric
+from faceinspect.algorithms.planarbones import PlanarBones
+from faceinspect.algorithms.pointdistance import PointDistance3, PointDistanceAll
+from faceinspect.algorithms.rbf import RBF
+from faceinspect.algorithms.renato1 import Renato1
+from faceinspect.algorithms.renato2 import Renato2
+from faceinspect.algorithms.renato3 import Renato3
+from faceinspect.algorithms.surfaceoriented import SoffdThesis, SurfaceOriented
 from faceinspect.algorithms.weights import WEIGHT_SYSTEMS
 
 REGISTRY: dict[str, type[Algorithm]] = {
-    Barycentrics2.name: Barycentrics2,
+    cls.name: cls
+    for cls in (
+        Barycentrics1, Barycentrics2, Renato1, Renato2, Renato3, Geometric, SurfaceOriented, SoffdThesis,
+        PlanarBones, PointDistance3, PointDistanceAll, RBF,
+    )
 }
 
 
@@ -19,7 +32,10 @@ def get_algorithm(name: str) -> Algorithm:
 
 
 def parameters_of(name: str) -> tuple[Parameter, ...]:
-    return COMMON_PARAMETERS + REGISTRY[name].parameters
+    """The parameters a variant of ``name`` takes: the weight systems' when it is weightable,
+    then its own."""
+    cls = REGISTRY[name]
+    return (COMMON_PARAMETERS if cls.weightable else ()) + cls.parameters
 
 
 __all__ = ["REGISTRY", "WEIGHT_SYSTEMS", "get_algorithm", "parameters_of"]

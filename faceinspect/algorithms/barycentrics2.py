@@ -7,8 +7,7 @@ the elements within the radius (§5.0 template)."""
 
 from __future__ import annotations
 
-from faceinspect.algorithms.base import Algorithm, LinearBinding, pairs_matrix
-from faceinspect.geometry.triangles import plane_barycentrics
+from faceinspect.algorithms.base import Algorithm, LinearBinding, pair_barycentrics, pairs_matrix
 
 
 class Barycentrics2(Algorithm):
@@ -17,8 +16,7 @@ class Barycentrics2(Algorithm):
     equation = "thesis eq. 2.22-2.23 (eq. 1.1 extended outside)"
 
     def bind(self, ctx, pairs, params):
-        corners = ctx.element_corners[pairs.element]
-        lam = plane_barycentrics(ctx.head_vertices[pairs.vertex], corners[:, 0], corners[:, 1], corners[:, 2])
-        control = ctx.control_faces[pairs.element]  # (p, 3)
+        lam = pair_barycentrics(ctx, pairs)
         value = lam * pairs.weight[:, None]
+        control = ctx.control_faces[pairs.element]
         return LinearBinding(pairs_matrix(ctx, pairs.vertex.repeat(3), control.ravel(), value.ravel()))

@@ -11,6 +11,7 @@ import scipy.sparse as sp
 
 from faceinspect.algorithms.context import BindContext
 from faceinspect.algorithms.weights import Pairs
+from faceinspect.geometry.triangles import plane_barycentrics
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,46 @@ class Binding:
         raise NotImplementedError
 
 
+class FrameBinding(Binding):
+    """Non-linear (frame-based) algorithms. Each frame, ``features(deformed_control)`` gives a
+    few vectors per control element (``(F, m, 3)``: deformed origins and frame rows); each
+    pair's deformed position is a fixed linear combination of them (its local coordinates), so
+    after blending by the pair weights the whole head is one sparse product ``G @ features``.
+    Pairs that are not linear in their element's features (Planar Bones' corner regions) are
+    ``extra``: ``(evaluate(features) -> (F, q, 3), blend (n x q))``."""
+
+    def __init__(self, ctx: BindContext, features, matrix: sp.spmatrix, extra=None, rows: np.ndarray | None = None):
+        self.ctx, self.features, self.extra = ctx, features, extra
+        self.full_matrix = sp.csr_matrix(matrix)
+        self.rows = np.arange(ctx.n_head) if rows is None else np.asarray(rows)
+        self.matrix = self.full_matrix if rows is None else self.full_matrix[self.rows]
+        self.extra_blend = None
+        weight = np.asarray(abs(self.matrix).sum(axis=1)).ravel()
+        if extra is not None:
+            self.extra_blend = sp.csr_matrix(extra[1]) if rows is None else sp.csr_matrix(extra[1])[self.rows]
+            weight += np.asarray(abs(self.extra_blend).sum(axis=1)).ravel()
+        self.bound = weight > 0
+        self.rest = ctx.head_vertices[self.rows]
+
+    @staticmethod
+    def apply(matrix, values):
+        """``matrix (r x m)`` applied to ``values (F, m, 3)`` frame by frame: ``(F, r, 3)``."""
+        f, m, _ = values.shape
+        out = matrix @ np.ascontiguousarray(values.transpose(1, 0, 2)).reshape(m, f * 3)
+        return out.reshape(matrix.shape[0], f, 3).transpose(1, 0, 2)
+
+    def deform(self, control_displacements: np.ndarray) -> np.ndarray:
+        deformed = self.ctx.control_points[None] + control_displacements
+        features = self.features(deformed)
+        positions = self.apply(self.matrix, features)
+        if self.extra is not None:
+            positions = positions + self.apply(self.extra_blend, self.extra[0](features))
+        return np.where(self.bound[None, :, None], positions - self.rest[None], 0.0)
+
+    def restricted(self, rows: np.ndarray) -> "FrameBinding":
+        return FrameBinding(self.ctx, self.features, self.full_matrix, self.extra, self.rows[rows])
+
+
 class LinearBinding(Binding):
     """``D = W @ D_control``: one sparse matrix (head vertices x control points), all frames."""
 
@@ -86,3 +127,40 @@ class Algorithm:
 def pairs_matrix(ctx: BindContext, vertex: np.ndarray, control: np.ndarray, value: np.ndarray) -> sp.csr_matrix:
     """Sum duplicate (vertex, control point) entries into a head x control sparse matrix."""
     return sp.csr_matrix((value, (vertex, control)), shape=(ctx.n_head, ctx.n_control))
+
+
+def pair_barycentrics(ctx: BindContext, pairs: Pairs) -> np.ndarray:
+    """(p, 3) barycentrics of each pair's vertex projected on its element's plane."""
+    corners = ctx.element_corners[pairs.element]
+    return plane_barycentrics(ctx.head_vertices[pairs.vertex], corners[:, 0], corners[:, 1], corners[:, 2])
+
+
+def exponential_falloff(ctx: BindContext, vertex: np.ndarray, control: np.ndarray, alpha: float) -> np.ndarray:
+    """Thesis eq. 1.2 weights ``exp(-|P - C_j| / alpha^2)`` (not normalised), pairwise."""
+    d = np.linalg.norm(ctx.head_vertices[vertex] - ctx.control_points[control], axis=-1)
+    return np.exp(-d / alpha**2)
+
+
+def nearest_points(ctx: BindContext, vertices: np.ndarray, k: int | None, reachable: bool, euclidean: bool = False):
+    """For each vertex, its ``k`` nearest control points (all when ``k`` is None), optionally
+    only reachable ones: ``(rows, points, distances)`` flat arrays, rows indexing ``vertices``.
+    Distances are geodesic under ``discontinuity=geodesic`` unless ``euclidean``."""
+    rows_out, points_out, dist_out = [], [], []
+    for start in range(0, len(vertices), ctx.chunk):
+        block = vertices[start : start + ctx.chunk]
+        d = ctx.point_distances(block, euclidean=euclidean)
+        if reachable:
+            d = np.where(ctx.point_reachable(block), d, np.inf)
+        if k is not None and k < d.shape[1]:
+            idx = np.argpartition(d, k - 1, axis=1)[:, :k]
+        else:
+            idx = np.broadcast_to(np.arange(d.shape[1]), d.shape)
+        dd = np.take_along_axis(d, idx, axis=1)
+        rows, cols = np.nonzero(np.isfinite(dd))
+        rows_out.append(rows + start)
+        points_out.append(idx[rows, cols])
+        dist_out.append(dd[rows, cols])
+    return np.concatenate(rows_out), np.concatenate(points_out), np.concatenate(dist_out)
+
+
+ALPHA = Parameter("alpha", float, 2.0, "eq. 1.2 falloff exp(-d/alpha^2); alpha^2 is a length in head units (mm)", minimum=1e-6)

@@ -118,19 +118,223 @@ def associate_one(ctx: BindContext, v: int, system: str, radius: Radius | None, 
     return [(k, w / total) for k, w in out]
 
 
-def barycentrics2_matrix(ctx: BindContext, system="none", radius=None, local=2.0, n=1.0) -> np.ndarray:
-    """Dense (head x control) matrix of ``barycentrics2``, one vertex at a time (§5.1)."""
-    out = np.zeros((ctx.n_head, ctx.n_control))
-    for v in range(ctx.n_head):
-        if not ctx.movable[v]:
+def _point_reachable(ctx: BindContext, v: int, j: int) -> bool:
+    if ctx.discontinuity == "none":
+        return True
+    if ctx.discontinuity == "mask":
+        return int(ctx.head_region[v]) == int(ctx.control_region[j])
+    euclid = _norm(_sub(tuple(ctx.head_vertices[v]), tuple(ctx.control_points[j])))
+    return float(ctx.geodesic[j, v]) <= ctx.reach_factor * euclid + ctx.mean_edge
+
+
+def _point_distance(ctx: BindContext, v: int, j: int, euclidean: bool = False) -> float:
+    if ctx.discontinuity == "geodesic" and not euclidean:
+        return float(ctx.geodesic[j, v])
+    return _norm(_sub(tuple(ctx.head_vertices[v]), tuple(ctx.control_points[j])))
+
+
+def _nearest(ctx, v, k, reachable, euclidean=False):
+    found = []
+    for j in range(ctx.n_control):
+        if reachable and not _point_reachable(ctx, v, j):
             continue
-        p = tuple(ctx.head_vertices[v])
-        for k, w in associate_one(ctx, v, system, radius, local, n):
+        found.append((_point_distance(ctx, v, j, euclidean), j))
+    found.sort()
+    return found if k is None else found[:k]
+
+
+def _falloff(p, c, alpha):
+    return math.exp(-_norm(_sub(p, c)) / alpha**2)
+
+
+def _frame(rows):
+    return np.array(rows, dtype=float)
+
+
+def _unit(v):
+    n = _norm(v)
+    return (0.0, 0.0, 0.0) if n == 0 else (v[0] / n, v[1] / n, v[2] / n)
+
+
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _inverse(m):
+    det = np.linalg.det(m)
+    if abs(det) <= 1e-12 * max(np.linalg.norm(m) ** 3, 1e-300):
+        return np.linalg.pinv(m)
+    return np.linalg.inv(m)
+
+
+def _linear_one(algorithm, ctx, v, system, radius, params, disp):
+    """Displacement of head vertex v for the algorithms that are linear in the control motion."""
+    p = tuple(ctx.head_vertices[v])
+    cp = [tuple(c) for c in ctx.control_points]
+    out = [0.0, 0.0, 0.0]
+
+    def add(j, w):
+        for i in range(3):
+            out[i] += w * disp[j][i]
+
+    if algorithm in ("pointdistance3", "pointdistance_all"):
+        near = _nearest(ctx, v, 3 if algorithm == "pointdistance3" else None, reachable=True)
+        ws = [(j, 1.0 / (1.0 + d ** params["local"])) for d, j in near]
+        total = sum(w for _, w in ws)
+        for j, w in ws:
+            add(j, w / total)
+        return out
+    if algorithm == "rbf":
+        raise ValueError("rbf has no loop reference: it is scipy's RBFInterpolator (tested against it)")
+    assoc = associate_one(ctx, v, system, radius, params.get("local", 2.0), params.get("n", 1.0))
+    if algorithm == "geometric":
+        terms = []
+        for k, w in assoc:
             corners = [int(j) for j in ctx.control_faces[k]]
-            lam = plane_barycentrics_one(p, *(tuple(ctx.control_points[j]) for j in corners))
+            dists = [_norm(_sub(p, cp[j])) for j in corners]
+            fp1 = corners[dists.index(min(dists))]
+            d1p = min(dists)
+            if d1p == 0:
+                add(fp1, 1.0)
+                return out
+            neighbours = sorted({int(x) for f in ctx.control_faces for x in f if fp1 in f} - {fp1})
+            cands = []
+            for j in neighbours:
+                to_p, to_j = _sub(p, cp[fp1]), _sub(cp[j], cp[fp1])
+                if _norm(to_j) == 0:
+                    continue
+                cos = _dot(to_p, to_j) / (_norm(to_p) * _norm(to_j))
+                if cos > 0:
+                    cands.append((-cos, _norm(to_j)))
+            cands.sort()
+            cands = cands[:2]
+            if cands:
+                d = sum(dj * -c for c, dj in cands) / sum(-c for c, _ in cands)
+                wf = min(1.0, max(0.0, math.sin(math.pi / 2 * (1 - d1p / d))))
+            else:
+                wf = 1.0
+            terms.append((fp1, w / d1p**2, wf))
+        attenuated = params.get("kshirsagar", "thesis") == "attenuated"
+        total = sum(c * (1 if attenuated else wf) for _, c, wf in terms)
+        if total > 0:
+            for fp1, c, wf in terms:
+                add(fp1, c * wf / total)
+        return out
+    for k, w in assoc:
+        corners = [int(j) for j in ctx.control_faces[k]]
+        lam = plane_barycentrics_one(p, *(cp[j] for j in corners))
+        inside = min(lam) >= -1e-9
+        if algorithm == "barycentrics2" or algorithm == "soffd-thesis" or inside:
             for j, l in zip(corners, lam):
-                out[v, j] += w * l
+                add(j, w * l)
+        elif algorithm == "renato1":
+            for j, l in zip(corners, lam):
+                add(j, w * abs(l))
+        elif algorithm == "renato3":
+            for j in corners:
+                add(j, w * _falloff(p, cp[j], params["alpha"]))
+        elif algorithm in ("barycentrics1", "renato2"):
+            reach = algorithm == "renato2"
+            for _, j in _nearest(ctx, v, 3, reachable=reach, euclidean=not reach):
+                add(j, _falloff(p, cp[j], params["alpha"]))
+        else:
+            raise ValueError(algorithm)
     return out
 
 
-REFERENCES = {"barycentrics2": barycentrics2_matrix}
+def _surface_oriented_one(ctx, v, pairs, deformed):
+    p = ctx.head_vertices[v]
+    total = np.zeros(3)
+    for k, w in pairs:
+        a, b, c = (ctx.control_points[j] for j in ctx.control_faces[k])
+        a2, b2, c2 = (deformed[j] for j in ctx.control_faces[k])
+        q = _frame([b - a, c - a, _unit(_cross(tuple(b - a), tuple(c - a)))])
+        q2 = _frame([b2 - a2, c2 - a2, _unit(_cross(tuple(b2 - a2), tuple(c2 - a2)))])
+        total += w * (a2 + (p - a) @ _inverse(q) @ q2)
+    return total - p
+
+
+def _planar_frames(v0, v1, v2):
+    """RA, RB_0..2, RC_0..2 frames (rows) of one triangle, and whether each is usable."""
+    corners = [tuple(v0), tuple(v1), tuple(v2)]
+    n = _unit(_cross(_sub(corners[1], corners[0]), _sub(corners[2], corners[0])))
+    frames = [_frame([_sub(corners[1], corners[0]), _sub(corners[2], corners[0]), n])]
+    edges = [_sub(corners[(i + 1) % 3], corners[i]) for i in range(3)]
+    sides = [_unit(_cross(e, n)) for e in edges]
+    frames += [_frame([edges[i], sides[i], n]) for i in range(3)]
+    frames += [_frame([sides[i], sides[i - 1], n]) for i in range(3)]
+    usable = []
+    for f in frames:
+        det = abs(np.linalg.det(f))
+        usable.append(det > 1e-9 * max(np.linalg.norm(f) ** 3, 1e-300) and _norm(n) > 0)
+    return frames, usable
+
+
+def _planar_one(ctx, v, pairs, deformed):
+    p = ctx.head_vertices[v]
+    total = np.zeros(3)
+    for k, w in pairs:
+        idx = [int(j) for j in ctx.control_faces[k]]
+        rest = [ctx.control_points[j] for j in idx]
+        moved = [deformed[j] for j in idx]
+        frames, usable = _planar_frames(*rest)
+        frames2, usable2 = _planar_frames(*moved)
+        lam = plane_barycentrics_one(tuple(p), *(tuple(r) for r in rest))
+        n = frames[0][2]
+        s = p - ((p - rest[0]) @ n) * n
+        if min(lam) >= -1e-9:
+            slot, origin, corner = 0, 0, False
+        else:
+            # closest feature of the triangle to S: the vertex or edge its closest point lies on
+            best = (math.inf, None)
+            for i in range(3):
+                d = _norm(_sub(tuple(s), tuple(rest[i])))
+                best = min(best, (d, ("C", i)))
+                e = rest[(i + 1) % 3] - rest[i]
+                t = float((s - rest[i]) @ e / max(e @ e, 1e-300))
+                if 1e-9 < t < 1 - 1e-9:
+                    best = min(best, (float(np.linalg.norm(s - rest[i] - t * e)) - 1e-12, ("B", i)))
+            kind, i = best[1]
+            slot, origin, corner = (1 + i, i, False) if kind == "B" else (4 + i, i, True)
+        if not usable[slot]:
+            slot, origin, corner = 0, 0, False
+        m, m2 = frames[slot], frames2[slot] if usable2[slot] else frames2[0]
+        local = (p - rest[origin]) @ _inverse(m)
+        if corner:
+            mapped = (s - rest[origin]) @ _inverse(m) @ m2
+            d = np.linalg.norm(mapped)
+            scale = np.linalg.norm(s - rest[origin]) / d if d > 0 else 1.0
+            local = local * np.array([scale, scale, 1.0])
+        total += w * (moved[origin] + local @ m2)
+    return total - p
+
+
+def reference_deform(algorithm, ctx: BindContext, system="none", radius=None, params=None, displacement=None) -> np.ndarray:
+    """(n, 3) head displacement for one frame of control ``displacement`` (c, 3), one head
+    vertex at a time."""
+    from faceinspect.algorithms import parameters_of
+
+    values = {p.name: p.default for p in parameters_of(algorithm)}
+    values.update(params or {})
+    disp = [tuple(d) for d in np.asarray(displacement, float)]
+    deformed = ctx.control_points + np.asarray(displacement, float)
+    out = np.zeros((ctx.n_head, 3))
+    for v in range(ctx.n_head):
+        if not ctx.movable[v]:
+            continue
+        if algorithm in ("surfaceoriented", "planarbones"):
+            pairs = associate_one(ctx, v, system, radius, values.get("local", 2.0), values.get("n", 1.0))
+            if pairs:
+                one = _surface_oriented_one if algorithm == "surfaceoriented" else _planar_one
+                out[v] = one(ctx, v, pairs, deformed)
+        else:
+            if not associate_one(ctx, v, "none", None, 2.0, 1.0) and algorithm not in ("pointdistance3", "pointdistance_all"):
+                continue
+            out[v] = _linear_one(algorithm, ctx, v, system, radius, values, disp)
+    return out
+
+
+REFERENCE_ALGORITHMS = (
+    "barycentrics1", "barycentrics2", "renato1", "renato2", "renato3", "geometric", "surfaceoriented",
+    "soffd-thesis", "planarbones", "pointdistance3", "pointdistance_all",
+)

@@ -1,0 +1,138 @@
+"""``planarbones``: Planar Bones (Sánchez Lorenzo & Maddock 2003; thesis §2.4.3;
+SPEC-algorithms §5.7).
+
+The projection S of P on the element's plane is classified by its closest feature of the
+triangle [decision: this Voronoi partition is the thesis' regions of figure 2.5 and its c_i
+tests]:
+- ``RA`` (inside), eq. 2.8: ``p = a + (P - A) [B-A; C-A; n]^-1 [b-a; c-a; n']``;
+- ``RB_i`` (closest to the interior of edge i, from vertex i to i+1): edge frames
+  ``[e_i; (e_i x n)/|e_i x n|; n]``, rest with the rest normal and deformed with ``e_i', n'``;
+  ``P' = a_i + (P - A_i) B_i^-1 B_i'``;
+- ``RC_i`` (closest to vertex i): corner frames ``[(e_i x n)/|.|; (e_{i-1} x n)/|.|; n]``,
+  ``P' = a_i + (P - A_i) C_i^-1 diag(D_i/d_i, D_i/d_i, 1) C_i'`` with ``D_i = |S - A_i|`` and
+  ``d_i = |(S - A_i) C_i^-1 C_i'|``, which keeps the in-plane distance to the corner.
+Degenerate frames (zero-area element, parallel edges) fall back to the RA frame; never NaN.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import trimesh
+
+from faceinspect.algorithms.base import Algorithm, FrameBinding, pair_barycentrics
+from faceinspect.algorithms.context import INSIDE_EPS
+from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
+from faceinspect.geometry.triangles import plane_barycentrics
+
+RA, RB, RC = 0, 1, 2
+
+
+def _unit(v):
+    length = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, length, out=np.zeros_like(v), where=length > 0), length[..., 0]
+
+
+def all_frames(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Frames ``(..., 7, 3, 3)``: RA, RB_0..2, RC_0..2, and whether each is usable."""
+    ra = element_frames(corners)
+    n = ra[..., 2, :]
+    edges = np.stack([corners[..., (i + 1) % 3, :] - corners[..., i, :] for i in range(3)], axis=-2)  # e_i
+    side, side_len = _unit(np.cross(edges, n[..., None, :]))  # (e_i x n)/|.|
+    rb = np.stack([edges, side, np.broadcast_to(n[..., None, :], edges.shape)], axis=-2)  # (..., 3, 3, 3)
+    prev = np.roll(side, 1, axis=-2)  # (e_{i-1} x n)/|.|
+    rc = np.stack([side, prev, np.broadcast_to(n[..., None, :], side.shape)], axis=-2)
+    frames = np.concatenate([ra[..., None, :, :], rb, rc], axis=-3)
+    area_ok = np.linalg.norm(n, axis=-1) > 0
+    det = np.abs(np.linalg.det(frames))
+    usable = (det > 1e-9 * np.maximum(np.linalg.norm(frames, axis=(-2, -1)) ** 3, 1e-300)) & area_ok[..., None]
+    return frames, usable
+
+
+def classify(lam_closest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Region and feature from the barycentrics of the closest point on the triangle."""
+    zero = lam_closest <= 1e-9
+    n_zero = zero.sum(axis=1)
+    kind = np.where(n_zero == 0, RA, np.where(n_zero == 1, RB, RC))
+    # RB: the zero coordinate is the vertex opposite edge i = (i, i+1), i.e. i = zero + 1
+    edge = (np.argmax(zero, axis=1) + 1) % 3
+    corner = np.argmax(lam_closest, axis=1)
+    feature = np.where(kind == RB, edge, np.where(kind == RC, corner, 0))
+    return kind, feature
+
+
+class PlanarBones(Algorithm):
+    name = "planarbones"
+    title = "Planar Bones"
+    equation = "thesis eq. 2.8-2.15 (Sánchez Lorenzo & Maddock 2003)"
+
+    def bind(self, ctx, pairs, params):
+        corners = ctx.element_corners[pairs.element]  # (p, 3, 3)
+        p = ctx.head_vertices[pairs.vertex]
+        lam = pair_barycentrics(ctx, pairs)
+        closest = trimesh.triangles.closest_point(corners, p)
+        lam_closest = plane_barycentrics(closest, corners[:, 0], corners[:, 1], corners[:, 2])
+        kind, feature = classify(np.clip(lam_closest, 0, None))
+        kind = np.where((lam >= -INSIDE_EPS).all(axis=1), RA, kind)
+        slot = np.where(kind == RA, 0, np.where(kind == RB, 1 + feature, 4 + feature))
+        frames, usable = all_frames(corners)
+        rows = np.arange(len(slot))
+        fallback = ~usable[rows, slot]
+        slot[fallback], kind[fallback], feature[fallback] = 0, RA, 0
+        origin_index = np.where(kind == RA, 0, feature)
+        origin = corners[rows, origin_index]
+        inverse = safe_inverse(frames[rows, slot])
+        local = np.einsum("pj,pjk->pk", p - origin, inverse)
+        normal = frames[rows, 0, 2]
+        s = p - np.einsum("pj,pj->p", p - corners[:, 0], normal)[:, None] * normal  # projection S
+        in_plane = np.einsum("pj,pjk->pk", s - origin, inverse)
+        corner_distance = np.linalg.norm(s - origin, axis=1)
+        is_corner = kind == RC
+        # Per element features each frame: origins a'_0..2 (3 vectors) then the 7 frames' rows
+        # (21 vectors), a degenerate frame replaced by the RA frame.
+        per = 3 + 7 * 3
+        linear = ~is_corner
+        origin_col = per * pairs.element + origin_index
+        frame_col = per * pairs.element[:, None] + 3 + 3 * slot[:, None] + np.arange(3)
+        coefficient = np.column_stack([np.ones(len(local)), local]) * pairs.weight[:, None]
+        columns = np.column_stack([origin_col, frame_col])
+        matrix = sp.csr_matrix(
+            (coefficient[linear].ravel(), (pairs.vertex[linear].repeat(4), columns[linear].ravel())),
+            shape=(ctx.n_head, per * ctx.n_elements),
+        )
+
+        def features(deformed):
+            moved = deformed[:, ctx.control_faces]  # (F, k, 3, 3)
+            frames, usable = all_frames(moved)  # (F, k, 7, 3, 3), (F, k, 7)
+            frames = np.where(usable[..., None, None], frames, frames[:, :, :1])
+            stacked = np.concatenate([moved, frames.reshape(len(deformed), ctx.n_elements, 21, 3)], axis=2)
+            return stacked.reshape(len(deformed), -1, 3)
+
+        corner = np.flatnonzero(is_corner)
+        extra = None
+        if len(corner):
+            # RC: P' = a' + s (L_0 r_0 + L_1 r_1) + L_2 r_2 with s = D / |Ls_0 r_0 + Ls_1 r_1|, where
+            # r_j are the corner frame's deformed rows: three sparse maps of the same features.
+            q = len(corner)
+            rows_q = np.arange(q)
+            col = frame_col[corner]
+
+            def rows_matrix(columns, values):
+                return sp.csr_matrix((values.ravel(), (np.repeat(rows_q, columns.shape[1]), columns.ravel())),
+                                     shape=(q, per * ctx.n_elements))
+
+            in_plane_part = rows_matrix(col[:, :2], local[corner, :2])
+            normal_part = rows_matrix(np.column_stack([origin_col[corner], col[:, 2]]),
+                                      np.column_stack([np.ones(q), local[corner, 2]]))
+            mapped_part = rows_matrix(col[:, :2], in_plane[corner, :2])
+            target = corner_distance[corner]
+
+            def corner_positions(feats):
+                apply = FrameBinding.apply
+                mapped = np.linalg.norm(apply(mapped_part, feats), axis=2)  # (F, q)
+                scale = np.divide(target, mapped, out=np.ones_like(mapped), where=mapped > 0)
+                return apply(normal_part, feats) + scale[..., None] * apply(in_plane_part, feats)
+
+            blend = sp.csr_matrix((pairs.weight[corner], (pairs.vertex[corner], rows_q)), shape=(ctx.n_head, q))
+            extra = (corner_positions, blend)
+        return FrameBinding(ctx, features, matrix, extra)

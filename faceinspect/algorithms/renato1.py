@@ -1,0 +1,23 @@
+"""``renato1``: Cerda et al. with absolute barycentric weights outside (SPEC-algorithms §5.3).
+
+Inside: eq. 1.1. Outside: eq. 1.1 on the closest reachable element with
+``mu = (|mu0|, |mu1|, |mu2|)``, not renormalised. The thesis reports spikes at the chin and lips
+with it; reproducing them is correct behaviour."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from faceinspect.algorithms.base import Algorithm, LinearBinding, pair_barycentrics, pairs_matrix
+
+
+class Renato1(Algorithm):
+    name = "renato1"
+    title = "Renato 1"
+    equation = "thesis eq. 1.1, |mu| outside"
+
+    def bind(self, ctx, pairs, params):
+        lam = np.abs(pair_barycentrics(ctx, pairs))  # inside, all are >= 0 already
+        value = lam * pairs.weight[:, None]
+        control = ctx.control_faces[pairs.element]
+        return LinearBinding(pairs_matrix(ctx, pairs.vertex.repeat(3), control.ravel(), value.ravel()))
