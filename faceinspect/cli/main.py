@@ -9,6 +9,8 @@ import os
 import sys
 from pathlib import Path
 
+import numpy as np
+
 EXIT_INPUT = 2  # bad input or usage
 EXIT_INTERNAL = 70  # a bug: please report
 
@@ -57,6 +59,13 @@ def build_parser() -> argparse.ArgumentParser:
     mask = sub.add_parser("mask", help="generate a control mask on the default head at another density")
     mask.add_argument("--spacing", type=float, default=17.0, help="millimetres between fill points (default 17)")
     mask.add_argument("--out", type=Path, required=True, help=".wfm to write (a .json sidecar goes beside it)")
+
+    study = sub.add_parser("study", help="run the thesis' 18 variants (setups/study.txt) on a profile and compare")
+    _add_profile_options(study, variant=False)
+    study.add_argument("--variants", type=Path, help="study file of variants (default: setups/study.txt)")
+    study.add_argument("--csv", type=Path, help="write the table as CSV")
+    study.add_argument("--workers", type=int, default=None, help="processes (default: one per core; 1 runs in this process)")
+    study.add_argument("--threshold", default="mean", help="agreement threshold: mean, median or pNN")
 
     sub.add_parser("algorithms", help="list the algorithms, weight systems and their parameters")
     return parser
@@ -240,9 +249,56 @@ def cmd_algorithms(args) -> int:
     return 0
 
 
+def cmd_study(args) -> int:
+    from rich.console import Console
+    from rich.progress import Progress
+    from rich.table import Table
+
+    from faceinspect import paths
+    from faceinspect.engine.study import CSV_COLUMNS, read_study, run_study, study_records
+    from faceinspect.errors import InputError
+    from faceinspect.io.atomic import write_text_atomic
+    from faceinspect.reports.exports import format_csv
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(None, None, f"--workers: expected at least 1, got {args.workers}")
+    variants = read_study(args.variants)
+    console = Console()
+    if not console.is_terminal:
+        console = Console(width=140)  # a pipe or file gets the whole table
+    with Progress(console=console, transient=True) as bar:
+        task = bar.add_task("study", total=len(variants))
+        rows, wall = run_study(args.setup or paths.DEFAULT_SETUP, args.profile, args.control, variants, args.workers,
+                               progress=lambda i, n, row: bar.update(task, completed=i, description=f"{row.letter} done"),
+                               threshold=args.threshold)
+    records = study_records(rows)
+    table = Table(title=f"thesis study: {len(rows)} variants in {wall:.1f} s", header_style="bold")
+    spec = [("#", "letter", "{}"), ("variant", "short", "{}"), ("mean", "mean_roughness", "{:.4f}"),
+            ("var", "variance", "{:.1e}"), ("LVE mm²", "lve", "{:.1f}"), ("MVE", "mve", "{:.2f}"),
+            ("aper", "aperture_ratio", "{:.2f}"), ("s", "seconds", "{:.1f}"),
+            ("thesis", "thesis_mean", "{:.4f}"), ("th.var", "thesis_variance", "{:.1e}"), ("hits", "hits_animation", "{}")]
+    for title, _, _ in spec:
+        table.add_column(title, no_wrap=True)
+    for rec, row in zip(records, rows):
+        rec["short"] = row.variant.algorithm + ("" if row.variant.weights == "none" else f" {row.variant.weights[:4]} {row.variant.radius}")
+        table.add_row(*[("" if rec[k] == "" else fmt.format(rec[k])) for _, k, fmt in spec])
+    console.print(table)
+    theirs = [r.thesis_mean for r in rows]
+    if all(t is not None for t in theirs):
+        from scipy.stats import spearmanr
+
+        rho = spearmanr([r.mean for r in rows], theirs).statistic
+        console.print(f"rank correlation of mean roughness with the thesis' (Spearman): {rho:.3f}")
+    if args.csv:
+        text = format_csv([{c: rec.get(c, "") for c in CSV_COLUMNS} for rec in records])
+        write_text_atomic(args.csv, text)
+        console.print(f"wrote {args.csv}")
+    return 0
+
+
 COMMANDS = {
     "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
-    "register": cmd_register, "mask": cmd_mask, "algorithms": cmd_algorithms,
+    "register": cmd_register, "mask": cmd_mask, "algorithms": cmd_algorithms, "study": cmd_study,
 }
 
 

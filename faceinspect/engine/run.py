@@ -156,7 +156,7 @@ class Engine:
             t_deform += t2 - t1
             if progress:
                 progress(frames.stop / n, f"{variant.label}: frame {frames.stop}/{n}")
-        series = {"roughness": summary[:, 2], **errors}
+        series = {"roughness": summary[:, 2], **errors, "control_residual": residual}
         table = per_syllable(s.labels, s.times, series)
         total = time.perf_counter() - t0
         return RunResult(

@@ -1,0 +1,158 @@
+"""The thesis' study (SPEC §7): every variant of ``setups/study.txt`` on one scene, in
+parallel processes through a standard ``concurrent.futures`` executor."""
+
+from __future__ import annotations
+
+import csv
+import os
+import time
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from faceinspect import paths
+from faceinspect.engine.profiles import variant_from_profile
+from faceinspect.engine.run import Engine, RunResult
+from faceinspect.engine.scene import Scene, load_scene
+from faceinspect.engine.variant import Variant
+from faceinspect.io.setup import read_setup
+from faceinspect.metrics.agreement import agreement_for
+
+
+@dataclass(frozen=True)
+class StudyVariant:
+    letter: str
+    title: str
+    variant: Variant
+
+
+@dataclass
+class StudyRow:
+    letter: str
+    title: str
+    variant: Variant
+    mean: float
+    variance: float
+    errors: dict[str, float]  # mean over frames of each ground-truth error
+    control_residual: float
+    seconds: float
+    syllable_roughness: np.ndarray
+    summary: np.ndarray  # (F,) per-frame summary mean roughness
+    agreement: dict | None = None
+    thesis_mean: float | None = None
+    thesis_variance: float | None = None
+    extra: dict = field(default_factory=dict)
+
+
+def read_study(path: Path | str | None = None) -> list[StudyVariant]:
+    setup = read_setup(path or paths.STUDY_SETUP)
+    out = []
+    for profile in setup.profiles:
+        v = variant_from_profile(profile)
+        out.append(StudyVariant(profile.name, str(profile.get("variant", v.label)), v))
+    return out
+
+
+def thesis_table() -> dict[str, tuple[float, float]]:
+    with open(paths.THESIS_TABLE_E1, newline="") as handle:
+        return {r["letter"]: (float(r["mean_roughness"]), float(r["variance"])) for r in csv.DictReader(handle)}
+
+
+def row_from_result(study: StudyVariant, result: RunResult, scene: Scene, threshold: str = "mean") -> StudyRow:
+    mean, var = result.mean_variance
+    thesis = thesis_table().get(study.letter) if study.letter else None
+    return StudyRow(
+        letter=study.letter, title=study.title, variant=study.variant, mean=mean, variance=var,
+        errors={k: float(v.mean()) for k, v in result.errors.items()},
+        control_residual=float(result.control_residual.max()), seconds=result.seconds["total"],
+        syllable_roughness=result.syllables.mean_roughness, summary=result.summary[:, 2],
+        agreement=agreement_for(result.syllables.syllables, result.syllables.mean_roughness, scene.perceptual, threshold),
+        thesis_mean=thesis[0] if thesis else None, thesis_variance=thesis[1] if thesis else None,
+    )
+
+
+# -- worker processes -----------------------------------------------------------------------
+_WORKER: dict = {}
+
+
+def _init_worker(setup, profile, control):
+    scene = load_scene(setup, profile, control)
+    _WORKER["engine"] = Engine(scene)
+
+
+def _run_in_worker(study: StudyVariant, threshold: str) -> StudyRow:
+    engine = _WORKER["engine"]
+    return row_from_result(study, engine.run(study.variant), engine.scene, threshold)
+
+
+def run_study(
+    setup: Path | str | None = None,
+    profile: str | None = None,
+    control: Path | str | None = None,
+    variants: list[StudyVariant] | None = None,
+    workers: int | None = None,
+    progress: Callable[[int, int, StudyRow], None] | None = None,
+    threshold: str = "mean",
+    executor: Executor | None = None,
+) -> tuple[list[StudyRow], float]:
+    """Rows in study order and the wall time. ``workers=1`` runs in this process; otherwise a
+    process pool (or the given ``executor``, e.g. a Dask client's) whose workers each load the
+    scene once."""
+    variants = read_study() if variants is None else variants
+    workers = workers or min(len(variants), os.cpu_count() or 1)
+    start = time.perf_counter()
+    rows: dict[str, StudyRow] = {}
+    if workers <= 1 and executor is None:
+        scene = load_scene(setup or paths.DEFAULT_SETUP, profile, control)
+        engine = Engine(scene)
+        for i, study in enumerate(variants):
+            rows[study.letter] = row_from_result(study, engine.run(study.variant), scene, threshold)
+            if progress:
+                progress(i + 1, len(variants), rows[study.letter])
+    else:
+        pool = executor or ProcessPoolExecutor(workers, initializer=_init_worker,
+                                               initargs=(setup or paths.DEFAULT_SETUP, profile, control))
+        try:
+            futures = {pool.submit(_run_in_worker, s, threshold): s for s in variants}
+            for i, future in enumerate(as_completed(futures)):
+                row = future.result()
+                rows[row.letter] = row
+                if progress:
+                    progress(i + 1, len(variants), row)
+        finally:
+            if executor is None:
+                pool.shutdown()
+    return [rows[s.letter] for s in variants], time.perf_counter() - start
+
+
+CSV_COLUMNS = (
+    "letter", "variant", "algorithm", "weights", "radius", "mean_roughness", "variance", "lve", "lve_mm",
+    "mve", "aperture_ratio", "control_residual", "seconds", "thesis_mean", "thesis_variance",
+    "hits_animation", "difficult_animation", "spearman_animation", "hits_real_video", "difficult_real_video",
+    "spearman_real_video",
+)
+
+
+def study_records(rows: list[StudyRow]) -> list[dict]:
+    out = []
+    for r in rows:
+        a = r.agreement or {}
+        rec = {
+            "letter": r.letter, "variant": r.title, "algorithm": r.variant.algorithm, "weights": r.variant.weights,
+            "radius": "" if r.variant.radius is None else str(r.variant.radius),
+            "mean_roughness": r.mean, "variance": r.variance,
+            "lve": r.errors.get("lve_mm2", ""), "lve_mm": r.errors.get("lve_mm", ""), "mve": r.errors.get("mve_mm", ""),
+            "aperture_ratio": r.errors.get("aperture_ratio", ""), "control_residual": r.control_residual,
+            "seconds": r.seconds, "thesis_mean": "" if r.thesis_mean is None else r.thesis_mean,
+            "thesis_variance": "" if r.thesis_variance is None else r.thesis_variance,
+        }
+        for key in ("animation", "real_video"):
+            report = a.get(key, {})
+            rec[f"hits_{key}"] = report.get("hits", "")
+            rec[f"difficult_{key}"] = report.get("difficult", "")
+            rec[f"spearman_{key}"] = report.get("spearman", "")
+        out.append(rec)
+    return out

@@ -1,0 +1,44 @@
+import csv
+
+import numpy as np
+import pytest
+
+from faceinspect import paths
+from faceinspect.cli.main import main
+from faceinspect.engine.study import read_study, run_study
+
+REQUIRED = ["letter", "variant", "algorithm", "weights", "radius", "mean_roughness", "variance", "lve", "mve",
+            "aperture_ratio", "seconds", "thesis_mean", "thesis_variance"]
+
+
+def test_study_file_is_table_e1():
+    variants = read_study()
+    thesis = list(csv.DictReader(paths.THESIS_TABLE_E1.open()))
+    assert [v.letter for v in variants] == [r["letter"] for r in thesis] == list("ABCDEFGHIJKLMNOPQR")
+    for v, r in zip(variants, thesis):
+        assert v.variant.algorithm == r["algorithm"] and v.variant.weights == r["weights"]
+    radii = {v.letter: str(v.variant.radius) for v in variants}
+    assert radii["C"] == "10" and radii["D"] == "30" and radii["J"] == "50%" and radii["K"] == "100%"
+
+
+def test_study_in_process_matches_single_runs(default_engine):
+    variants = [v for v in read_study() if v.letter in "BHK"]
+    rows, wall = run_study(variants=variants, workers=1)
+    assert [r.letter for r in rows] == ["B", "H", "K"] and wall > 0
+    single = default_engine.run(variants[0].variant)
+    assert rows[0].mean == pytest.approx(single.mean_variance[0])
+    assert rows[0].thesis_mean == pytest.approx(0.0414719)
+    assert rows[0].agreement["animation"]["difficult"] == 13
+
+
+def test_cli_study_runs_all_18_in_parallel(tmp_path, capsys):
+    out = tmp_path / "study.csv"
+    assert main(["study", "--workers", "2", "--csv", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "thesis study: 18 variants" in printed
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 18 and set(REQUIRED) <= set(rows[0])
+    means = [float(r["mean_roughness"]) for r in rows]
+    assert all(np.isfinite(means)) and len(set(means)) == 18  # finite and distinct
+    for column in ("variance", "lve", "mve", "aperture_ratio", "thesis_mean", "thesis_variance"):
+        assert all(np.isfinite(float(r[column])) for r in rows)
