@@ -60,6 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     mask.add_argument("--spacing", type=float, default=17.0, help="millimetres between fill points (default 17)")
     mask.add_argument("--out", type=Path, required=True, help=".wfm to write (a .json sidecar goes beside it)")
 
+    # the study forks its workers from the CLI: rich's progress thread holds no state they use
     study = sub.add_parser("study", help="run the thesis' 18 variants (setups/study.txt) on a profile and compare")
     _add_profile_options(study, variant=False)
     study.add_argument("--variants", type=Path, help="study file of variants (default: setups/study.txt)")
@@ -68,6 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--threshold", default="mean", help="agreement threshold: mean, median or pNN")
 
     sub.add_parser("algorithms", help="list the algorithms, weight systems and their parameters")
+
+    tui = sub.add_parser("tui", help="open the terminal inspector (also: faceinspect with no command)")
+    _add_profile_options(tui, variant=False)
     return parser
 
 
@@ -270,7 +274,7 @@ def cmd_study(args) -> int:
         task = bar.add_task("study", total=len(variants))
         rows, wall = run_study(args.setup or paths.DEFAULT_SETUP, args.profile, args.control, variants, args.workers,
                                progress=lambda i, n, row: bar.update(task, completed=i, description=f"{row.letter} done"),
-                               threshold=args.threshold)
+                               threshold=args.threshold, start_method="fork" if os.name == "posix" else None)
     records = study_records(rows)
     table = Table(title=f"thesis study: {len(rows)} variants in {wall:.1f} s", header_style="bold")
     spec = [("#", "letter", "{}"), ("variant", "short", "{}"), ("mean", "mean_roughness", "{:.4f}"),
@@ -296,9 +300,15 @@ def cmd_study(args) -> int:
     return 0
 
 
+def cmd_tui(args) -> int:
+    from faceinspect.tui.app import run_tui
+
+    return run_tui(args.setup, args.profile, args.control)
+
+
 COMMANDS = {
     "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
-    "register": cmd_register, "mask": cmd_mask, "algorithms": cmd_algorithms, "study": cmd_study,
+    "register": cmd_register, "mask": cmd_mask, "algorithms": cmd_algorithms, "study": cmd_study, "tui": cmd_tui,
 }
 
 
@@ -311,8 +321,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"faceinspect {__version__}")
         return 0
     if args.command is None:
-        parser.print_help()
-        return 0
+        args = parser.parse_args(["tui"])
     from faceinspect.errors import FaceinspectError
 
     try:

@@ -4,7 +4,9 @@ parallel processes through a standard ``concurrent.futures`` executor."""
 from __future__ import annotations
 
 import csv
+import multiprocessing
 import os
+import threading
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -97,10 +99,12 @@ def run_study(
     progress: Callable[[int, int, StudyRow], None] | None = None,
     threshold: str = "mean",
     executor: Executor | None = None,
+    start_method: str | None = None,
 ) -> tuple[list[StudyRow], float]:
     """Rows in study order and the wall time. ``workers=1`` runs in this process; otherwise a
     process pool (or the given ``executor``, e.g. a Dask client's) whose workers each load the
-    scene once."""
+    scene once. ``start_method`` of the pool: default fork when this process has one thread,
+    else spawn (forking a threaded program can deadlock a child)."""
     variants = read_study() if variants is None else variants
     workers = workers or min(len(variants), os.cpu_count() or 1)
     start = time.perf_counter()
@@ -113,7 +117,10 @@ def run_study(
             if progress:
                 progress(i + 1, len(variants), rows[study.letter])
     else:
-        pool = executor or ProcessPoolExecutor(workers, initializer=_init_worker,
+        # fork is fastest but unsafe from a threaded program (the TUI runs this in a worker thread)
+        method = start_method or ("fork" if threading.active_count() == 1 and os.name == "posix" else "spawn")
+        pool = executor or ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method),
+                                               initializer=_init_worker,
                                                initargs=(setup or paths.DEFAULT_SETUP, profile, control))
         try:
             futures = {pool.submit(_run_in_worker, s, threshold): s for s in variants}

@@ -41,7 +41,9 @@ class Variant:
         for name, value in (params or {}).items():
             if name not in declared:
                 raise ValueError(f"{algorithm} has no parameter {name!r} (parameters: {', '.join(declared) or 'none'})")
-            values[name] = declared[name].validate(value)
+            value = declared[name].validate(value)
+            if value != declared[name].default:  # defaults are implied: equal variants, equal keys
+                values[name] = value
         return cls(algorithm, weights, radius if weights != "none" else None, tuple(sorted(values.items())),
                    discontinuity, letter)
 

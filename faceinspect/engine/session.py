@@ -1,0 +1,75 @@
+"""An interactive session over one setup file: the scene of the current profile, an engine,
+results cached per variant and the variants pinned for comparison. No UI here: the TUI drives
+it from worker threads, a script can drive it directly."""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from faceinspect import paths
+from faceinspect.engine.profiles import variant_from_profile
+from faceinspect.engine.run import Engine, Progress, RunResult
+from faceinspect.engine.scene import Scene, load_scene
+from faceinspect.engine.variant import Variant
+from faceinspect.io.setup import SetupFile, read_setup
+from faceinspect.metrics.agreement import agreement_for
+
+
+@dataclass
+class Session:
+    setup_path: Path = paths.DEFAULT_SETUP
+    setup: SetupFile | None = None
+    scene: Scene | None = None
+    engine: Engine | None = None
+    results: dict[tuple, RunResult] = field(default_factory=dict)  # variant key -> result, run order
+    pinned: set[tuple] = field(default_factory=set)
+    threshold: str = "mean"
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    def read(self) -> SetupFile:
+        self.setup = read_setup(self.setup_path)
+        return self.setup
+
+    def load(self, profile: str | None = None, control: Path | None = None) -> Scene:
+        """Load a profile's scene (the setup's default when None). Results of another scene are
+        dropped: they describe a different head or animation."""
+        setup = self.setup or self.read()
+        scene = load_scene(setup, profile, control)
+        with self._lock:
+            if self.scene is None or scene.name != self.scene.name:
+                self.results.clear()
+                self.pinned.clear()
+            self.scene, self.engine = scene, Engine(scene)
+        return scene
+
+    def profile_variant(self, **overrides) -> Variant:
+        return variant_from_profile(self.scene.profile if self.scene else None, **overrides)
+
+    def cached(self, variant: Variant) -> RunResult | None:
+        return self.results.get(variant.key)
+
+    def run(self, variant: Variant, progress: Progress | None = None, cancelled=None) -> RunResult:
+        hit = self.cached(variant)
+        if hit is not None:
+            return hit
+        result = self.engine.run(variant, progress=progress, cancelled=cancelled)
+        with self._lock:
+            self.results[variant.key] = result
+        return result
+
+    def add(self, result: RunResult) -> None:
+        with self._lock:
+            self.results[result.variant.key] = result
+
+    def toggle_pin(self, variant: Variant) -> bool:
+        with self._lock:
+            if variant.key in self.pinned:
+                self.pinned.discard(variant.key)
+                return False
+            self.pinned.add(variant.key)
+            return True
+
+    def agreement(self, result: RunResult) -> dict | None:
+        return agreement_for(result.syllables.syllables, result.syllables.mean_roughness, self.scene.perceptual, self.threshold)

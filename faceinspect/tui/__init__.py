@@ -1,0 +1,1 @@
+"""The Textual inspector (SPEC §8). Only this package imports textual."""

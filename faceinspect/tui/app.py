@@ -1,0 +1,406 @@
+"""The faceinspect app: pick a variant, run it in a worker, browse frames, syllables and the
+comparison of everything run in the session; export and snapshot (SPEC §8)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from textual import on, work
+from textual.app import App, ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
+from textual.widgets import DataTable, Footer, Header, Input, Label, ProgressBar, Select, TabbedContent, TabPane
+from textual.worker import get_current_worker
+
+from faceinspect import paths
+from faceinspect.engine.run import Cancelled, RunResult
+from faceinspect.engine.session import Session
+from faceinspect.errors import FaceinspectError
+from faceinspect.tui.messages import RunFinished, RunProgress, SceneLoaded, StudyFinished, StudyProgress, WorkFailed
+from faceinspect.tui.widgets.compare import CompareView
+from faceinspect.tui.widgets.dialogs import ExportScreen, HelpScreen
+from faceinspect.tui.widgets.frames import FramesView
+from faceinspect.tui.widgets.pickers import Pickers
+from faceinspect.tui.widgets.syllables import SyllablesView
+
+PLAY_INTERVAL = 0.08  # seconds between playback updates
+
+
+def message_of(exc: BaseException) -> str:
+    return str(exc) if isinstance(exc, (FaceinspectError, ValueError, KeyError)) else f"{type(exc).__name__}: {exc}"
+
+
+class FaceInspectApp(App):
+    TITLE = "faceinspect"
+    CSS_PATH = "app.tcss"
+    BINDINGS = [
+        Binding("ctrl+q", "quit", "quit", priority=True),
+        Binding("question_mark,f1", "help", "help"),
+        Binding("space", "play", "play/pause"),
+        Binding("left", "step(-1)", "prev", show=False),
+        Binding("right", "step(1)", "next", show=False),
+        Binding("home", "first", "first", show=False),
+        Binding("end", "last", "last", show=False),
+        Binding("g", "goto", "go to frame", show=False),
+        Binding("e", "export", "export"),
+        Binding("n", "snapshot", "snapshot"),
+        Binding("p", "pin", "pin"),
+        Binding("S", "study", "study"),
+        Binding("1", "tab('frames')", "frames", show=False),
+        Binding("2", "tab('syllables')", "syllables", show=False),
+        Binding("3", "tab('compare')", "compare", show=False),
+    ]
+    HELP = [
+        ("←/→", "previous / next frame"), ("Home/End", "first / last frame"), ("g", "go to a frame"),
+        ("space", "play / pause"), ("1 2 3", "frames / syllables / compare view"),
+        ("e", "export the current variant (dataMetrics.txt, resultados.txt, syllables.csv)"),
+        ("n", "snapshot of the current frame (PNG)"), ("p", "pin / unpin the variant for comparison"),
+        ("S", "run the thesis' 18-variant study in the background"), ("?", "this help"), ("ctrl+q", "quit"),
+    ]
+
+    def __init__(self, setup: Path | None = None, profile: str | None = None, control: Path | None = None):
+        super().__init__()
+        self.session = Session(Path(setup) if setup else paths.DEFAULT_SETUP)
+        self.start_profile = profile
+        self.control = control
+        self.result: RunResult | None = None
+        self.frame = 0
+        self.playing = None
+        self._suspend_pickers = False
+        self.profiles: list[str] = []
+        self.setup_error: str | None = None
+        try:
+            self.profiles = self.session.read().names()
+        except FaceinspectError as exc:
+            self.setup_error = str(exc)
+
+    # -- layout ---------------------------------------------------------------------------------
+    def compose(self) -> ComposeResult:
+        yield Header(show_clock=False)
+        with Horizontal(id="main"):
+            yield Pickers(self.profiles, id="pickers")
+            with Vertical(id="views"):
+                with Horizontal(id="status-bar"):
+                    yield Label("starting…", id="status")
+                    yield ProgressBar(total=1.0, show_eta=False, show_percentage=False, id="progress")
+                with TabbedContent(id="tabs", initial="frames"):
+                    with TabPane("Frames", id="frames"):
+                        yield FramesView(id="frames-view")
+                    with TabPane("Syllables", id="syllables"):
+                        yield SyllablesView(id="syllables-view")
+                    with TabPane("Compare", id="compare"):
+                        yield CompareView(id="compare-view")
+        yield Footer()
+
+    def on_mount(self) -> None:
+        if self.setup_error:
+            self.notify(self.setup_error, title="setup", severity="error", timeout=15)
+            self.query_one("#status", Label).update("no setup loaded")
+            return
+        if self.start_profile and self.start_profile in self.profiles:
+            self.query_one("#profile", Select).value = self.start_profile
+        self.load_profile(self.start_profile)
+
+    # -- workers --------------------------------------------------------------------------------
+    @work(thread=True, exclusive=True, group="run")
+    def load_profile(self, profile: str | None) -> None:
+        self.post_message(RunProgress(0.0, f"loading profile {profile or '(default)'}…"))
+        try:
+            scene = self.session.load(profile, self.control)
+            variant = self.session.profile_variant()
+        except Exception as exc:  # noqa: BLE001 - shown to the user, app stays usable
+            self.post_message(WorkFailed("profile", message_of(exc)))
+            return
+        self.post_message(SceneLoaded(scene))
+        self._run(variant)
+
+    @work(thread=True, exclusive=True, group="run")
+    def run_variant(self, values: dict) -> None:
+        try:
+            variant = self.session.profile_variant(**values)
+        except Exception as exc:  # noqa: BLE001
+            self.post_message(WorkFailed("variant", message_of(exc)))
+            return
+        self._run(variant)
+
+    def _run(self, variant) -> None:
+        worker = get_current_worker()
+        cached = self.session.cached(variant) is not None
+        try:
+            result = self.session.run(variant, progress=lambda f, m: self.post_message(RunProgress(f, m)),
+                                      cancelled=lambda: worker.is_cancelled)
+        except Cancelled:
+            return
+        except Exception as exc:  # noqa: BLE001
+            self.post_message(WorkFailed("run", message_of(exc)))
+            return
+        if not worker.is_cancelled:
+            self.post_message(RunFinished(result, cached))
+
+    @work(thread=True, exclusive=True, group="study")
+    def run_study(self) -> None:
+        from faceinspect.engine.study import read_study, run_study
+
+        try:
+            variants = read_study()
+            rows, seconds = run_study(self.session.setup_path, self.session.scene.name, self.control, variants,
+                                      progress=lambda i, n, row: self.post_message(StudyProgress(i, n, row.letter)))
+        except Exception as exc:  # noqa: BLE001
+            self.post_message(WorkFailed("study", message_of(exc)))
+            return
+        self.post_message(StudyFinished(rows, seconds))
+
+    @work(thread=True, group="export")
+    def export(self, folder: str) -> None:
+        from faceinspect.reports.exports import export_run
+
+        result = self.result
+        try:
+            report = self.session.agreement(result)
+            predicted = None if report is None else [s in report["predicted_difficult"] for s in result.syllables.syllables]
+            written = export_run(result, Path(folder).expanduser(), self.session.scene.perceptual, predicted)
+        except Exception as exc:  # noqa: BLE001
+            self.post_message(WorkFailed("export", message_of(exc)))
+            return
+        self.call_from_thread(self.notify, f"wrote {written}/dataMetrics.txt, resultados.txt, syllables.csv", title="export")
+
+    @work(thread=True, group="snapshot")
+    def snapshot(self, frame: int) -> None:
+        try:
+            from faceinspect.render.snapshot import snapshot_path, render_frame  # renderer made in this thread
+        except ImportError:
+            self.call_from_thread(self.notify, "snapshots need the render package (faceinspect[render]); "
+                                  "see 'faceinspect doctor'", title="snapshot", severity="warning")
+            return
+        try:
+            path = snapshot_path(self.result, frame)
+            render_frame(self.session.engine, self.result.variant, frame, path)
+        except Exception as exc:  # noqa: BLE001
+            self.post_message(WorkFailed("snapshot", message_of(exc)))
+            return
+        self.call_from_thread(self.notify, f"wrote {path}", title="snapshot")
+
+    # -- messages from workers ------------------------------------------------------------------
+    def on_run_progress(self, message: RunProgress) -> None:
+        self.query_one("#status", Label).update(message.text)
+        self.query_one("#progress", ProgressBar).update(progress=message.fraction)
+
+    async def on_scene_loaded(self, message: SceneLoaded) -> None:
+        scene = message.scene
+        self.sub_title = f"{scene.name}: {scene.head.n_vertices} head vertices, {len(scene.control.vertices)} control, {scene.n_frames} frames"
+        variant = self.session.profile_variant()
+        self._suspend_pickers = True
+        try:
+            self.query_one("#algorithm", Select).value = variant.algorithm
+            self.query_one("#weights", Select).value = variant.weights
+            self.query_one("#radius", Input).value = "" if variant.radius is None else str(variant.radius)
+            await self.query_one(Pickers).show_parameters(variant.algorithm, variant.param_values())
+        finally:
+            self.call_after_refresh(self._release_pickers)
+
+    def _release_pickers(self) -> None:
+        self._suspend_pickers = False
+
+    def on_run_finished(self, message: RunFinished) -> None:
+        result = message.result
+        self.result = result
+        self.frame = min(self.frame, result.n_frames - 1)
+        self.query_one("#progress", ProgressBar).update(progress=1.0)
+        mean, var = result.mean_variance
+        cached = " (cached)" if message.cached else ""  # times are in the compare view
+        self.query_one("#status", Label).update(f"{result.variant.label}: mean {mean:.5f}{cached}")
+        self.refresh_views()
+
+    def on_work_failed(self, message: WorkFailed) -> None:
+        self.query_one("#status", Label).update(f"{message.what} failed")
+        self.notify(message.error, title=message.what, severity="error", timeout=10)
+
+    def on_study_progress(self, message: StudyProgress) -> None:
+        bar = self.query_one("#study-progress", ProgressBar)
+        bar.display = True
+        bar.update(total=message.total, progress=message.done)
+
+    def on_study_finished(self, message: StudyFinished) -> None:
+        self.study_rows = {r.variant.key: r for r in message.rows}
+        self.query_one("#study-progress", ProgressBar).display = False
+        self.notify(f"study: {len(message.rows)} variants in {message.seconds:.1f} s", title="study")
+        self.refresh_compare()
+
+    # -- views ----------------------------------------------------------------------------------
+    def syllable_at(self, frame: int) -> str:
+        t = self.result.times[frame]
+        return next((l.text for l in self.session.scene.labels if l.start - 1e-9 <= t < l.end - 1e-9), "")
+
+    def refresh_views(self) -> None:
+        if self.result is None:
+            return
+        self.query_one(FramesView).show(self.result, self.frame, self.syllable_at(self.frame))
+        report = self.session.agreement(self.result)
+        self.query_one(SyllablesView).show(self.result, self.session.scene.perceptual, report)
+        self.refresh_compare()
+
+    def refresh_frame(self) -> None:
+        if self.result is not None:
+            self.query_one(FramesView).show(self.result, self.frame, self.syllable_at(self.frame))
+
+    def refresh_compare(self) -> None:
+        from faceinspect.engine.study import read_study, thesis_table
+
+        thesis = thesis_table()
+        letters = {s.variant.key: s.letter for s in read_study()}
+        entries = []
+        for key, result in self.session.results.items():
+            mean, var = result.mean_variance
+            letter = letters.get(key, "")
+            t = thesis.get(letter)
+            errors = result.errors
+            entries.append({
+                "key": repr(key), "pin": "★" if key in self.session.pinned else "", "#": letter,
+                "variant": result.variant.label, "mean": mean, "var": var,
+                "LVE mm²": float(errors["lve_mm2"].mean()) if "lve_mm2" in errors else None,
+                "MVE": float(errors["mve_mm"].mean()) if "mve_mm" in errors else None,
+                "aper": float(errors["aperture_ratio"].mean()) if "aperture_ratio" in errors else None,
+                "s": result.seconds["total"], "thesis": t[0] if t else None, "th.var": t[1] if t else None,
+            })
+        for key, row in getattr(self, "study_rows", {}).items():
+            if key in self.session.results:
+                continue
+            t = (row.thesis_mean, row.thesis_variance)
+            entries.append({
+                "key": repr(key), "pin": "★" if key in self.session.pinned else "", "#": row.letter,
+                "variant": row.variant.label, "mean": row.mean, "var": row.variance,
+                "LVE mm²": row.errors.get("lve_mm2"), "MVE": row.errors.get("mve_mm"),
+                "aper": row.errors.get("aperture_ratio"), "s": row.seconds, "thesis": t[0], "th.var": t[1],
+            })
+        entries.sort(key=lambda e: e["pin"] != "★")  # pinned first
+        self.query_one(CompareView).show(entries)
+
+    # -- picker events --------------------------------------------------------------------------
+    @on(Select.Changed, "#profile")
+    def profile_changed(self, event: Select.Changed) -> None:
+        if self.session.scene is not None and event.value != self.session.scene.name:
+            self.load_profile(str(event.value))
+
+    @on(Select.Changed, "#algorithm")
+    async def algorithm_changed(self, event: Select.Changed) -> None:
+        if self._suspend_pickers or self.session.scene is None:
+            return
+        await self.query_one(Pickers).show_parameters(str(event.value))
+        self.apply_pickers()
+
+    @on(Select.Changed, "#weights")
+    @on(Select.Changed, ".param")
+    def select_changed(self, event: Select.Changed) -> None:
+        if not self._suspend_pickers and self.session.scene is not None:
+            self.apply_pickers()
+
+    @on(Input.Submitted, "#radius")
+    @on(Input.Submitted, ".param")
+    def input_submitted(self, event: Input.Submitted) -> None:
+        if event.validation_result is not None and not event.validation_result.is_valid:
+            self.notify(f"{event.input.id}: {'; '.join(event.validation_result.failure_descriptions)}",
+                        severity="error", title="input")
+            return
+        self.apply_pickers()
+
+    @on(Input.Submitted, "#goto")
+    def goto_submitted(self, event: Input.Submitted) -> None:
+        if self.result is None or not event.value.strip():
+            return
+        try:
+            frame = int(event.value)
+        except ValueError:
+            self.notify(f"frame: expected a whole number, got {event.value!r}", severity="error")
+            return
+        if not 0 <= frame < self.result.n_frames:
+            self.notify(f"frame: expected 0..{self.result.n_frames - 1}, got {frame}", severity="error")
+            return
+        self.frame = frame
+        self.refresh_frame()
+        self.query_one("#lips", DataTable).focus()
+
+    def apply_pickers(self) -> None:
+        values = self.query_one(Pickers).values()
+        if values["weights"] != "none" and not values["radius"]:
+            self.notify("weights need a radius: type one (e.g. 10 or 50%) and press Enter", title="radius", severity="warning")
+            return
+        self.run_variant(values)
+
+    def on_data_table_row_highlighted(self, event: DataTable.RowHighlighted) -> None:
+        if event.data_table.id == "lips" and self.result is not None:
+            self.query_one(FramesView).show_vertex(self.result, self.frame)
+
+    # -- actions --------------------------------------------------------------------------------
+    def action_step(self, delta: int) -> None:
+        if self.result is not None:
+            self.frame = (self.frame + delta) % self.result.n_frames
+            self.refresh_frame()
+
+    def action_first(self) -> None:
+        if self.result is not None:
+            self.frame = 0
+            self.refresh_frame()
+
+    def action_last(self) -> None:
+        if self.result is not None:
+            self.frame = self.result.n_frames - 1
+            self.refresh_frame()
+
+    def action_goto(self) -> None:
+        self.action_tab("frames")
+        self.query_one("#goto", Input).focus()
+
+    def action_play(self) -> None:
+        if self.result is None:
+            return
+        if self.playing is not None:
+            self.playing.stop()
+            self.playing = None
+            return
+        fps = self.session.scene.animation.fps or 25.0
+        step = max(1, round(fps * PLAY_INTERVAL))
+        self.playing = self.set_interval(PLAY_INTERVAL, lambda: self.action_step(step))
+
+    def action_tab(self, name: str) -> None:
+        self.query_one(TabbedContent).active = name
+
+    def action_help(self) -> None:
+        self.push_screen(HelpScreen(self.HELP))
+
+    def action_export(self) -> None:
+        if self.result is None:
+            self.notify("nothing to export yet: the run is still going", severity="warning")
+            return
+        default = f"faceinspect-export/{self.session.scene.name}-{self.result.variant.algorithm}"
+
+        def chosen(folder: str | None) -> None:
+            if folder:
+                self.export(folder)
+
+        self.push_screen(ExportScreen(default), chosen)
+
+    def action_snapshot(self) -> None:
+        if self.result is None:
+            self.notify("nothing to render yet: the run is still going", severity="warning")
+            return
+        self.snapshot(self.frame)
+
+    def action_pin(self) -> None:
+        if self.result is None:
+            return
+        pinned = self.session.toggle_pin(self.result.variant)
+        self.notify(f"{'pinned' if pinned else 'unpinned'} {self.result.variant.label}", title="compare")
+        self.refresh_compare()
+
+    def action_study(self) -> None:
+        if self.session.scene is None:
+            self.notify("load a profile first", severity="warning")
+            return
+        self.notify("running the 18 variants of the thesis' study in the background…", title="study")
+        self.action_tab("compare")
+        self.run_study()
+
+
+def run_tui(setup: Path | None = None, profile: str | None = None, control: Path | None = None) -> int:
+    FaceInspectApp(setup, profile, control).run()
+    return 0

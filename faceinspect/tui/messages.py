@@ -1,0 +1,44 @@
+"""Messages posted from worker threads back to the app."""
+
+from __future__ import annotations
+
+from textual.message import Message
+
+from faceinspect.engine.run import RunResult
+from faceinspect.engine.scene import Scene
+
+
+class SceneLoaded(Message):
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        super().__init__()
+
+
+class RunProgress(Message):
+    def __init__(self, fraction: float, text: str) -> None:
+        self.fraction, self.text = fraction, text
+        super().__init__()
+
+
+class RunFinished(Message):
+    def __init__(self, result: RunResult, cached: bool) -> None:
+        self.result, self.cached = result, cached
+        super().__init__()
+
+
+class WorkFailed(Message):
+    def __init__(self, what: str, error: str) -> None:
+        self.what, self.error = what, error
+        super().__init__()
+
+
+class StudyProgress(Message):
+    def __init__(self, done: int, total: int, letter: str) -> None:
+        self.done, self.total, self.letter = done, total, letter
+        super().__init__()
+
+
+class StudyFinished(Message):
+    def __init__(self, rows: list, seconds: float) -> None:
+        self.rows, self.seconds = rows, seconds
+        super().__init__()

@@ -1,0 +1,83 @@
+"""Frames view: the lip-vertex table of the current frame, frame controls, sparklines."""
+
+from __future__ import annotations
+
+import numpy as np
+from rich.text import Text
+from textual.app import ComposeResult
+from textual.binding import Binding
+from textual.containers import Horizontal, Vertical
+from textual.widgets import DataTable, Input, Label, Sparkline, Static
+
+from faceinspect.engine.run import RunResult
+
+
+class LipTable(DataTable):
+    """Arrow keys step frames here (rows move with up/down), like everywhere else in the app."""
+
+    BINDINGS = [
+        Binding("left", "app.step(-1)", "prev frame", show=False),
+        Binding("right", "app.step(1)", "next frame", show=False),
+        Binding("home", "app.first", "first frame", show=False),
+        Binding("end", "app.last", "last frame", show=False),
+    ]
+
+
+class Marker(Static):
+    """A caret under a sparkline at the current frame."""
+
+    def mark(self, position: float) -> None:
+        width = max(1, self.size.width)
+        column = int(round(np.clip(position, 0.0, 1.0) * (width - 1)))
+        self.update(" " * column + "▲")
+
+
+class FramesView(Vertical):
+    def compose(self) -> ComposeResult:
+        with Horizontal(id="frame-bar"):
+            yield Label("frame –", id="frame-label")
+            yield Input(placeholder="go to frame", id="goto", type="integer", compact=True)
+        yield LipTable(id="lips", cursor_type="row", zebra_stripes=True)
+        yield Label("summary roughness over frames", classes="spark-title")
+        yield Sparkline([], id="spark-frames", summary_function=max)
+        yield Marker("", id="mark-frames")
+        yield Label("highlighted lip vertex", classes="spark-title", id="vertex-title")
+        yield Sparkline([], id="spark-vertex", summary_function=max)
+        yield Marker("", id="mark-vertex")
+
+    def on_mount(self) -> None:
+        table = self.query_one(LipTable)
+        table.add_columns("vertex", "min", "max", "mean", "err mm")
+
+    def show(self, result: RunResult, frame: int, syllable: str) -> None:
+        table = self.query_one(LipTable)
+        row = table.cursor_row
+        table.clear()
+        errors = result.per_lip_error[frame] if result.per_lip_error is not None else None
+        for i, label in enumerate(result.lip_labels):
+            lo, hi, mean = result.per_lip[frame, i]
+            err = f"{errors[i]:.2f}" if errors is not None else "–"
+            table.add_row(str(int(label)), f"{lo:.5f}", f"{hi:.5f}", f"{mean:.5f}", err)
+        lo, hi, mean = result.summary[frame]
+        table.add_row(Text("all", style="bold"), f"{lo:.5f}", f"{hi:.5f}", Text(f"{mean:.5f}", style="bold"), "")
+        if 0 <= row < table.row_count:
+            table.move_cursor(row=row, animate=False)
+        t = result.times[frame]
+        self.query_one("#frame-label", Label).update(
+            f"frame {frame}/{result.n_frames - 1}  t={t:.2f}s  {syllable or '(rest)'}")
+        self.query_one("#spark-frames", Sparkline).data = list(result.summary[:, 2])
+        position = frame / max(1, result.n_frames - 1)
+        self.query_one("#mark-frames", Marker).mark(position)
+        self.show_vertex(result, frame)
+
+    def show_vertex(self, result: RunResult, frame: int) -> None:
+        row = self.query_one(LipTable).cursor_row
+        if 0 <= row < len(result.lip_labels):
+            series = result.per_lip[:, row, 2]
+            title = f"lip vertex {int(result.lip_labels[row])}: mean roughness over frames"
+        else:
+            series = result.summary[:, 2]
+            title = "all lip vertices: mean roughness over frames"
+        self.query_one("#vertex-title", Label).update(title)
+        self.query_one("#spark-vertex", Sparkline).data = list(series)
+        self.query_one("#mark-vertex", Marker).mark(frame / max(1, result.n_frames - 1))

@@ -1,0 +1,161 @@
+"""The inspector driven as a user would, through Textual's pilot, plus SVG snapshots."""
+
+import asyncio
+import csv
+
+import pytest
+from textual.widgets import DataTable, Input, Select
+
+from faceinspect.tui.app import FaceInspectApp
+
+
+async def until(pilot, condition, timeout=60.0):
+    for _ in range(int(timeout / 0.05)):
+        if condition():
+            return
+        await pilot.pause(0.05)
+    raise AssertionError("timed out waiting for the app")
+
+
+def lip_rows(app):
+    table = app.query_one("#lips", DataTable)
+    return [[str(c) for c in table.get_row_at(i)] for i in range(table.row_count)]
+
+
+@pytest.mark.asyncio
+async def test_opens_on_the_default_profile_and_steps_frames():
+    app = FaceInspectApp()
+    async with app.run_test(size=(100, 32)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        assert app.result.variant.algorithm == "barycentrics2"
+        rows = lip_rows(app)
+        assert len(rows) == 19 and rows[0][0] == "0" and rows[-1][0] == "all"
+        frame0 = rows
+        app.query_one("#lips", DataTable).focus()
+        for _ in range(16):
+            await pilot.press("right")
+        assert app.frame == 16
+        frame16 = lip_rows(app)
+        assert frame16 != frame0  # the mouth opens for "pa"; the numbers follow
+        assert "pa" in str(app.query_one("#frame-label").render())
+        await pilot.press("end")
+        assert app.frame == app.result.n_frames - 1
+        await pilot.press("home")
+        assert app.frame == 0 and lip_rows(app) == frame0
+        await pilot.press("left")
+        assert app.frame == app.result.n_frames - 1  # wraps
+
+
+@pytest.mark.asyncio
+async def test_picking_an_algorithm_reruns_and_caches():
+    app = FaceInspectApp()
+    async with app.run_test(size=(100, 32)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        first = app.result
+        app.query_one("#algorithm", Select).value = "pointdistance_all"
+        await until(pilot, lambda: app.result is not first)
+        assert app.result.variant.algorithm == "pointdistance_all"
+        assert app.query_one("#weights", Select).disabled  # not weightable
+        app.query_one("#algorithm", Select).value = "barycentrics2"
+        await until(pilot, lambda: app.result is first)  # back to the cached result at once
+        assert len(app.session.results) == 2
+
+
+@pytest.mark.asyncio
+async def test_weights_radius_and_bad_input_leave_the_app_usable():
+    app = FaceInspectApp()
+    async with app.run_test(size=(100, 32)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        first = app.result
+        app.query_one("#weights", Select).value = "distance"
+        await pilot.pause(0.2)
+        assert app.result is first  # no radius yet: a warning, no run
+        radius = app.query_one("#radius", Input)
+        radius.value = "ten"
+        radius.focus()
+        await pilot.press("enter")
+        await pilot.pause(0.2)
+        assert app.result is first and any("radius" in n.message for n in app._notifications)
+        radius.value = "10"
+        await pilot.press("enter")
+        await until(pilot, lambda: app.result is not first)
+        assert app.result.variant.weights == "distance" and str(app.result.variant.radius) == "10"
+
+
+@pytest.mark.asyncio
+async def test_syllables_view_and_agreement():
+    app = FaceInspectApp()
+    async with app.run_test(size=(100, 32)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        await pilot.press("2")
+        table = app.query_one("#syllable-table", DataTable)
+        assert table.row_count == 27
+        assert [str(table.get_row_at(i)[0]) for i in range(3)] == ["pa", "pi", "pu"]
+        agreement = str(app.query_one("#agreement").render())
+        assert "animation:" in agreement and "/13 hits" in agreement
+
+
+@pytest.mark.asyncio
+async def test_export_and_read_back(tmp_path):
+    app = FaceInspectApp()
+    async with app.run_test(size=(100, 32)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        await pilot.press("e")
+        await pilot.pause(0.2)
+        field = app.screen.query_one("#export-path", Input)
+        field.value = str(tmp_path / "exp")
+        await pilot.press("enter")
+        await until(pilot, lambda: (tmp_path / "exp" / "syllables.csv").exists())
+        data = (tmp_path / "exp" / "dataMetrics.txt").read_text().splitlines()
+        assert len(data) == 19 * app.result.n_frames
+        rows = list(csv.DictReader((tmp_path / "exp" / "syllables.csv").open()))
+        assert len(rows) == 27
+
+
+@pytest.mark.asyncio
+async def test_pin_compare_help_and_quit():
+    app = FaceInspectApp()
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        await pilot.press("p")
+        await pilot.press("3")
+        table = app.query_one("#compare-table", DataTable)
+        assert table.row_count == 1 and str(table.get_row_at(0)[0]) == "★"
+        assert str(table.get_row_at(0)[1]) == "B"  # barycentrics2 unweighted is the thesis' B
+        await pilot.press("question_mark")
+        assert app.screen.__class__.__name__ == "HelpScreen"
+        await pilot.press("escape")
+        await pilot.press("ctrl+q")
+    assert app.return_code == 0
+
+
+@pytest.mark.asyncio
+async def test_a_bad_setup_shows_an_error_not_a_crash(tmp_path):
+    setup = tmp_path / "s.txt"
+    setup.write_text("name=x\nalpha=many\n")
+    app = FaceInspectApp(setup)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await pilot.pause(0.3)
+        assert any("alpha" in n.message for n in app._notifications)
+        await pilot.press("ctrl+q")
+    assert app.return_code == 0
+
+
+async def settled(pilot):
+    app = pilot.app
+    await until(pilot, lambda: app.result is not None)
+    await pilot.pause(0.3)
+
+
+@pytest.mark.parametrize("size", [(80, 24), (120, 40)])
+def test_snapshot_frames_view(snap_compare, size):
+    assert snap_compare(FaceInspectApp(), terminal_size=size, run_before=settled)
+
+
+def test_snapshot_syllables_view(snap_compare):
+    async def syllables(pilot):
+        await settled(pilot)
+        await pilot.press("2")
+        await pilot.pause(0.2)
+
+    assert snap_compare(FaceInspectApp(), terminal_size=(120, 40), run_before=syllables)
