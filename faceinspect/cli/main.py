@@ -28,6 +28,24 @@ def _add_profile_options(p: argparse.ArgumentParser, variant: bool = True) -> No
                        help="an algorithm parameter, repeatable (e.g. --param local=2)")
 
 
+def _add_render_options(p: argparse.ArgumentParser, default_size: str = "800x800", default_view: str = "front") -> None:
+    p.add_argument("--frame", type=int, default=0, help="frame number (default 0)")
+    p.add_argument("--size", default=default_size, help=f"WxH pixels (default {default_size})")
+    p.add_argument("--view", default=default_view, choices=("front", "three-quarter", "lips"))
+
+
+def _size(text: str) -> tuple[int, int]:
+    from faceinspect.errors import InputError
+
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise InputError(None, None, f"--size: expected WxH such as 800x800, got {text!r}") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise InputError(None, None, f"--size: expected 16 to 8192 pixels a side, got {text!r}")
+    return w, h
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="faceinspect",
@@ -69,6 +87,31 @@ def build_parser() -> argparse.ArgumentParser:
     study.add_argument("--threshold", default="mean", help="agreement threshold: mean, median or pNN")
 
     sub.add_parser("algorithms", help="list the algorithms, weight systems and their parameters")
+
+    snap = sub.add_parser("snapshot", help="render a frame of a variant (or the ground truth) to PNG")
+    _add_profile_options(snap)
+    _add_render_options(snap)
+    snap.add_argument("--out", type=Path, required=True, help="PNG to write")
+    snap.add_argument("--heatmap", action="store_true", help="colour triangles by roughness, with a legend")
+    snap.add_argument("--ground-truth", action="store_true", help="render the true motion instead of the variant")
+    snap.add_argument("--mesh", type=Path, help="also write the deformed mesh (.obj, .ply, ...) for Blender or MeshLab")
+
+    strip = sub.add_parser("strip", help="render several variants side by side at the same frame")
+    _add_profile_options(strip, variant=False)
+    _add_render_options(strip, default_size="400x400", default_view="lips")
+    strip.add_argument("--variants", required=True,
+                       help="comma-separated study letters (A-R) or algorithm[/weights/radius], e.g. A,H,O")
+    strip.add_argument("--out", type=Path, required=True)
+    strip.add_argument("--heatmap", action="store_true")
+
+    chart = sub.add_parser("chart", help="the thesis' plots: syllables (fig. 4.2) or variants (fig. 4.3-4.4)")
+    _add_profile_options(chart)
+    chart.add_argument("kind", choices=("syllables", "variants"))
+    chart.add_argument("--out", type=Path, required=True)
+    chart.add_argument("--workers", type=int, default=None)
+
+    doctor = sub.add_parser("doctor", help="check offscreen rendering and render a test image")
+    doctor.add_argument("--out", type=Path, help="where to write the test image (default: a temporary file)")
 
     tui = sub.add_parser("tui", help="open the terminal inspector (also: faceinspect with no command)")
     _add_profile_options(tui, variant=False)
@@ -306,9 +349,161 @@ def cmd_tui(args) -> int:
     return run_tui(args.setup, args.profile, args.control)
 
 
+def _engine_and_variant(args):
+    from faceinspect.engine.profiles import variant_from_profile
+    from faceinspect.engine.run import Engine
+
+    _, scene = _load(args)
+    variant = variant_from_profile(scene.profile, args.algorithm, args.weights, args.radius, _params(args.param), args.discontinuity)
+    return Engine(scene), variant
+
+
+def _render_errors(func):
+    """Rendering and frame problems become input errors (one line, exit 2)."""
+    from faceinspect.errors import InputError
+
+    def wrapped(args):
+        from faceinspect.render.backend import RenderUnavailable
+
+        try:
+            return func(args)
+        except RenderUnavailable as exc:
+            raise InputError(None, None, str(exc)) from None
+        except ValueError as exc:
+            raise InputError(None, None, str(exc)) from None
+
+    return wrapped
+
+
+@_render_errors
+def cmd_snapshot(args) -> int:
+    import time
+
+    from faceinspect.render.snapshot import frame_vertices, render_frame
+    from faceinspect.reports.meshes import export_mesh
+
+    engine, variant = _engine_and_variant(args)
+    chosen = None if args.ground_truth else variant
+    start = time.perf_counter()
+    info = render_frame(engine, chosen, args.frame, args.out, _size(args.size), args.view, args.heatmap)
+    seconds = time.perf_counter() - start
+    what = "ground truth" if chosen is None else variant.label
+    extra = "".join(f", {k} {v:.4g}" for k, v in info.items())
+    print(f"wrote {args.out} ({what}, frame {args.frame}{extra}; {seconds:.2f} s)")
+    if args.mesh:
+        export_mesh(frame_vertices(engine, chosen, args.frame), engine.scene.head.faces, args.mesh)
+        print(f"wrote {args.mesh}")
+    return 0
+
+
+def resolve_variants(text: str, scene):
+    """Study letters (A-R) or ``algorithm[/weights/radius]`` names, comma-separated."""
+    from faceinspect.engine.profiles import variant_from_profile
+    from faceinspect.engine.study import read_study
+    from faceinspect.errors import InputError
+
+    study = {s.letter: s for s in read_study()}
+    out = []
+    for item in [t.strip() for t in text.split(",") if t.strip()]:
+        if item in study:
+            out.append((f"{item}: {study[item].variant.label}", study[item].variant))
+            continue
+        parts = item.split("/")
+        if len(parts) not in (1, 3):
+            raise InputError(None, None, f"--variants: expected a study letter A-R or algorithm[/weights/radius], got {item!r}")
+        algorithm = parts[0]
+        weights, radius = (parts[1], parts[2]) if len(parts) == 3 else (None, None)
+        v = variant_from_profile(None, algorithm, weights, radius)
+        out.append((v.label, v))
+    if not out:
+        raise InputError(None, None, "--variants: expected at least one variant")
+    return out
+
+
+@_render_errors
+def cmd_strip(args) -> int:
+    from faceinspect.engine.run import Engine
+    from faceinspect.render.snapshot import GROUND_TRUTH, render_strip
+
+    _, scene = _load(args)
+    engine = Engine(scene)
+    panels = resolve_variants(args.variants, scene)
+    if scene.has_ground_truth:
+        panels = [(GROUND_TRUTH, None)] + panels
+    measured = render_strip(engine, panels, args.frame, args.out, _size(args.size), args.view, args.heatmap)
+    for m in measured:
+        lve = f", LVE {m['lve_mm']:.2f} mm" if "lve_mm" in m else ""
+        print(f"  {m['panel']}: lip roughness {m['roughness']:.4f}{lve}")
+    print(f"wrote {args.out} ({len(panels)} panels, frame {args.frame})")
+    return 0
+
+
+def cmd_chart(args) -> int:
+    from faceinspect import paths
+    from faceinspect.render.charts import syllable_chart, variant_chart
+
+    if args.kind == "syllables":
+        from faceinspect.engine.profiles import variant_from_profile
+        from faceinspect.engine.run import Engine
+
+        _, scene = _load(args)
+        variant = variant_from_profile(scene.profile, args.algorithm, args.weights, args.radius, _params(args.param), args.discontinuity)
+        result = Engine(scene).run(variant)
+        from faceinspect.metrics.agreement import agreement_for
+
+        report = agreement_for(result.syllables.syllables, result.syllables.mean_roughness, scene.perceptual)
+        predicted = set(report["predicted_difficult"]) if report else set()
+        syllable_chart(result.syllables.syllables, result.syllables.mean_roughness, scene.perceptual, predicted,
+                       f"{scene.name}: {variant.label}", args.out)
+    else:
+        from faceinspect.engine.study import run_study
+
+        rows, _ = run_study(args.setup or paths.DEFAULT_SETUP, args.profile, args.control, workers=args.workers,
+                            start_method="fork" if os.name == "posix" else None)
+        variant_chart(rows, "roughness per variant of the thesis' study", args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_doctor(args) -> int:
+    import tempfile
+    import time
+
+    from faceinspect.render.backend import DEBIAN_PACKAGES, available_platforms, choose_platform
+
+    found = available_platforms()
+    print(f"offscreen OpenGL libraries found: {', '.join(found) or 'none'}")
+    platform = choose_platform()
+    if platform is None:
+        print(f"cannot render: install Mesa EGL (apt-get install {DEBIAN_PACKAGES['egl']}) "
+              f"or OSMesa (apt-get install {DEBIAN_PACKAGES['osmesa']})", file=sys.stderr)
+        return 1
+    print(f"PYOPENGL_PLATFORM={platform}")
+    import numpy as np
+    import trimesh
+
+    from faceinspect.render.annotate import save_png
+    from faceinspect.render.scene3d import framing_for, render_mesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=3)
+    out = args.out or Path(tempfile.mkdtemp()) / "faceinspect-doctor.png"
+    start = time.perf_counter()
+    try:
+        image = render_mesh(sphere.vertices, sphere.faces, framing_for("front", sphere.vertices), (256, 256))
+    except Exception as exc:  # noqa: BLE001 - the report is the point
+        print(f"rendering failed with {platform}: {type(exc).__name__}: {exc}", file=sys.stderr)
+        print(f"install: apt-get install {DEBIAN_PACKAGES.get(platform, DEBIAN_PACKAGES['egl'])}", file=sys.stderr)
+        return 1
+    save_png(image, out)
+    shaded = int((np.abs(image.astype(int) - 255).sum(axis=2) > 30).sum())
+    print(f"rendered a 256x256 test sphere in {time.perf_counter() - start:.2f} s ({shaded} shaded pixels): {out}")
+    return 0 if shaded > 1000 else 1
+
+
 COMMANDS = {
     "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
     "register": cmd_register, "mask": cmd_mask, "algorithms": cmd_algorithms, "study": cmd_study, "tui": cmd_tui,
+    "snapshot": cmd_snapshot, "strip": cmd_strip, "chart": cmd_chart, "doctor": cmd_doctor,
 }
 
 

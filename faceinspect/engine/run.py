@@ -109,6 +109,26 @@ class Engine:
         disp[:, s.head.nape] = 0.0
         return s.head.vertices[None] + disp
 
+    def frame_metrics(self, variant: Variant | None, frame: int) -> tuple[np.ndarray, dict[str, float]]:
+        """Summary roughness ``(min, max, mean)`` and ground-truth errors of one frame, without a
+        whole run; ``variant=None`` measures the ground truth itself (errors are then zero)."""
+        s = self.scene
+        frames = slice(frame, frame + 1)
+        truth = s.true_displacements(frames)
+        if variant is None:
+            if truth is None:
+                raise ValueError("this animation has no ground truth (it does not drive the head's blendshapes)")
+            positions = s.head.vertices[None] + truth
+        else:
+            positions = self.deformed(variant, frames)
+        _, summary = self.regions.statistics(self.roughness(positions))
+        errors = {}
+        if self.probe is not None:
+            measured = self.measured_vertices
+            frame_errors, _ = self.probe.measure(positions[:, measured], measured, s.head.vertices[None] + truth)
+            errors = {k: float(v[0]) for k, v in frame_errors.items()}
+        return summary[0], errors
+
     def run(self, variant: Variant, progress: Progress | None = None, cancelled: Callable[[], bool] | None = None) -> RunResult:
         s = self.scene
         t0 = time.perf_counter()

@@ -1,0 +1,1 @@
+"""Offscreen rendering (SPEC §9). Only this package imports pyrender / OpenGL."""

@@ -1,0 +1,89 @@
+"""Labels, legends and side-by-side strips on rendered images (Pillow)."""
+
+from __future__ import annotations
+
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+
+def font(size: int):
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1
+        return ImageFont.load_default()
+
+
+def heat_colors(values: np.ndarray, vmin: float, vmax: float) -> np.ndarray:
+    """RGBA uint8 colours of the inferno map for ``values``."""
+    from matplotlib import colormaps
+
+    scaled = np.clip((values - vmin) / max(vmax - vmin, 1e-12), 0.0, 1.0)
+    return (colormaps["inferno"](scaled) * 255).astype(np.uint8)
+
+
+def add_legend(image: np.ndarray, vmin: float, vmax: float, title: str = "roughness") -> np.ndarray:
+    """A vertical colour bar with its range on the right edge."""
+    img = Image.fromarray(image)
+    w, h = img.size
+    size = max(12, h // 45)
+    f = font(size)
+    draw = ImageDraw.Draw(img)
+    labels = (f"{vmax:.3g}", f"{vmin:.3g}")
+    text_w = max(draw.textlength(t, font=f) for t in labels)
+    title_w = draw.textlength(title, font=f)
+    bar_w, bar_h = max(12, w // 40), h // 2
+    x0 = int(w - bar_w - text_w - 16)
+    y0 = h // 4
+    ramp = heat_colors(np.linspace(vmax, vmin, bar_h), vmin, vmax)[:, :3]
+    left = int(min(x0, w - title_w - 4)) - 4
+    draw.rectangle([left, y0 - 2 * size - 4, w - 2, y0 + bar_h + size], fill=(255, 255, 255))
+    img.paste(Image.fromarray(np.repeat(ramp[:, None, :], bar_w, axis=1)), (x0, y0))
+    draw = ImageDraw.Draw(img)
+    draw.text((x0 + bar_w + 6, y0 - size // 2), labels[0], fill=(0, 0, 0), font=f)
+    draw.text((x0 + bar_w + 6, y0 + bar_h - size // 2), labels[1], fill=(0, 0, 0), font=f)
+    draw.text((min(x0, w - title_w - 4), y0 - 2 * size), title, fill=(0, 0, 0), font=f)
+    return np.asarray(img)
+
+
+def caption(image: np.ndarray, lines: list[str]) -> np.ndarray:
+    """Text lines under the image on a white band."""
+    img = Image.fromarray(image)
+    w, h = img.size
+    size = max(12, w // 28)
+    band = int(size * 1.35 * len(lines) + size * 0.6)
+    out = Image.new("RGB", (w, h + band), (255, 255, 255))
+    out.paste(img, (0, 0))
+    draw = ImageDraw.Draw(out)
+    f = font(size)
+    for i, line in enumerate(lines):
+        draw.text((size // 2, h + size // 3 + i * size * 1.35), line, fill=(0, 0, 0), font=f)
+    return np.asarray(out)
+
+
+def side_by_side(panels: list[np.ndarray], gap: int = 8) -> np.ndarray:
+    height = max(p.shape[0] for p in panels)
+    width = sum(p.shape[1] for p in panels) + gap * (len(panels) - 1)
+    out = np.full((height, width, 3), 255, np.uint8)
+    x = 0
+    for p in panels:
+        out[: p.shape[0], x : x + p.shape[1]] = p
+        x += p.shape[1] + gap
+    return out
+
+
+def save_png(image: np.ndarray, path) -> None:
+    from pathlib import Path
+    import os
+    import tempfile
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        Image.fromarray(image).save(tmp, format="PNG")
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

@@ -1,0 +1,90 @@
+"""The thesis' plots (matplotlib, Agg): figure 4.2, per-syllable roughness against the
+perceptual scores with the 70% line; figures 4.3-4.4, mean and variance of roughness per
+variant with the mean line, ours beside the thesis'."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+DIFFICULT = 70.0
+
+
+def _save(fig, path: Path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, format="png")
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+
+
+def syllable_chart(syllables, roughness, perceptual, predicted: set[str], title: str, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = np.arange(len(syllables))
+    fig, ax = plt.subplots(figsize=(12, 4.8))
+    ax.plot(x, roughness, "o-", color="purple", label="roughness per syllable (left axis)")
+    ax.axhline(np.mean(roughness), color="purple", ls=":", lw=1, label="mean roughness (prediction threshold)")
+    ax.set_ylabel("mean lip roughness")
+    ax.set_xticks(x, syllables)
+    for tick, name in zip(ax.get_xticklabels(), syllables):
+        if name in predicted:
+            tick.set_color("purple")
+            tick.set_fontweight("bold")
+    if perceptual is not None:
+        other = ax.twinx()
+        scores = np.array([perceptual.lookup(s) if s in perceptual.syllables else (np.nan, np.nan) for s in syllables])
+        other.plot(x, scores[:, 0], "s-", color="green", label="animation recognition %")
+        other.plot(x, scores[:, 1], "^-", color="red", label="real video recognition %")
+        other.axhline(DIFFICULT, color="black", lw=1.2, label="70%: difficult below")
+        other.set_ylabel("recognition (%)")
+        other.set_ylim(0, 105)
+        lines = ax.get_legend_handles_labels()
+        more = other.get_legend_handles_labels()
+        ax.legend(lines[0] + more[0], lines[1] + more[1], loc="lower left", fontsize=8, ncol=2)
+    else:
+        ax.legend(loc="lower left", fontsize=8)
+    ax.set_title(title + " (bold purple: predicted difficult)")
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def variant_chart(rows, title: str, path: Path) -> None:
+    """``rows``: StudyRow-like objects with letter, mean, variance, thesis_mean, thesis_variance."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    letters = [r.letter for r in rows]
+    x = np.arange(len(rows))
+    fig, axes = plt.subplots(2, 2, figsize=(13, 7))
+    series = [("mean roughness (ours)", [r.mean for r in rows], "tab:blue"),
+              ("variance (ours)", [r.variance for r in rows], "tab:blue"),
+              ("mean roughness (thesis, fig. 4.3)", [r.thesis_mean or np.nan for r in rows], "tab:gray"),
+              ("variance (thesis, fig. 4.4)", [r.thesis_variance or np.nan for r in rows], "tab:gray")]
+    for ax, (name, values, color) in zip(axes.T.ravel(), series):
+        values = np.asarray(values, float)
+        ax.bar(x, values, color=color)
+        ax.axhline(np.nanmean(values), color="black", lw=1.2)
+        ax.set_xticks(x, letters)
+        ax.set_title(name, fontsize=10)
+        finite = values[np.isfinite(values)]
+        if len(finite):
+            ax.set_ylim(finite.min() * 0.9 if finite.min() > 0 else 0, finite.max() * 1.05)
+    fig.suptitle(title + " — black line: mean over variants")
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)

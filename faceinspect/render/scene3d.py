@@ -1,0 +1,98 @@
+"""Render a mesh offscreen with pyrender: smooth shading, three lights, a camera framed from
+the mesh's own bounds (pyrender's Scene.bounds fails on numpy 2)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from faceinspect.render.backend import RenderUnavailable, require_platform
+
+VIEWS = ("front", "three-quarter", "lips")
+FOV = np.radians(30.0)
+
+
+@dataclass(frozen=True)
+class Framing:
+    target: np.ndarray  # point looked at
+    radius: float  # half-size of what must fit
+    yaw: float = 0.0  # degrees about the vertical, + turns the camera to the head's +x side
+    pitch: float = 0.0  # degrees, + looks from above
+
+
+def framing_for(view: str, vertices: np.ndarray, lips: np.ndarray | None = None) -> Framing:
+    """Camera framing from the head's vertices (and its lip points for ``lips``); assumes the
+    face looks along +z with +y up, as the default head and CANDIDE-3 do."""
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    centre = 0.5 * (lo + hi)
+    if view == "front":
+        return Framing(centre, 0.5 * max(hi[0] - lo[0], hi[1] - lo[1]) * 0.9)
+    if view == "three-quarter":
+        return Framing(centre, 0.5 * max(hi[2] - lo[2], hi[1] - lo[1], hi[0] - lo[0]) * 0.9, yaw=35.0, pitch=8.0)
+    if view == "lips":
+        points = vertices if lips is None or len(lips) == 0 else lips
+        plo, phi = points.min(axis=0), points.max(axis=0)
+        return Framing(0.5 * (plo + phi), 0.5 * max(phi[0] - plo[0], phi[1] - plo[1]) * 1.15 + 2.0, pitch=4.0)
+    raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {view!r}")
+
+
+def look_at(eye: np.ndarray, target: np.ndarray, up=np.array([0.0, 1.0, 0.0])) -> np.ndarray:
+    forward = target - eye
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    true_up = np.cross(right, forward)
+    pose = np.eye(4)
+    pose[:3, 0], pose[:3, 1], pose[:3, 2], pose[:3, 3] = right, true_up, -forward, eye
+    return pose
+
+
+def camera_pose(framing: Framing, aspect: float) -> np.ndarray:
+    fit = framing.radius / np.tan(FOV / 2) / min(1.0, aspect)
+    yaw, pitch = np.radians(framing.yaw), np.radians(framing.pitch)
+    direction = np.array([np.sin(yaw) * np.cos(pitch), np.sin(pitch), np.cos(yaw) * np.cos(pitch)])
+    return look_at(framing.target + direction * (fit + framing.radius), framing.target)
+
+
+def render_mesh(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    framing: Framing,
+    size: tuple[int, int] = (800, 800),
+    face_colors: np.ndarray | None = None,
+    base_color=(0.80, 0.60, 0.52),
+) -> np.ndarray:
+    """RGB image ``(h, w, 3)`` uint8. Creates and frees its renderer in the calling thread."""
+    require_platform()
+    import pyrender
+    import trimesh
+
+    width, height = size
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    if face_colors is not None:
+        mesh.visual.face_colors = face_colors
+        node = pyrender.Mesh.from_trimesh(mesh, smooth=False)
+    else:
+        material = pyrender.MetallicRoughnessMaterial(baseColorFactor=(*base_color, 1.0), metallicFactor=0.0,
+                                                      roughnessFactor=0.75, doubleSided=True)
+        node = pyrender.Mesh.from_trimesh(mesh, material=material, smooth=True)
+    scene = pyrender.Scene(bg_color=(1.0, 1.0, 1.0, 1.0), ambient_light=(0.12, 0.12, 0.12))
+    scene.add(node)
+    pose = camera_pose(framing, width / height)
+    scene.add(pyrender.PerspectiveCamera(yfov=FOV, aspectRatio=width / height,
+                                         znear=framing.radius * 0.05, zfar=framing.radius * 40), pose=pose)
+    target = framing.target
+    # key light above right, fill from the left, a weak one from below: reads the lips' shape
+    for offset, intensity in ((np.array([0.5, 0.6, 1.0]), 2.2), (np.array([-0.9, 0.1, 0.5]), 0.8), (np.array([0.1, -0.7, 0.7]), 0.35)):
+        scene.add(pyrender.DirectionalLight(intensity=intensity), pose=look_at(target + offset * 100.0, target))
+    try:
+        renderer = pyrender.OffscreenRenderer(width, height)
+    except Exception as exc:  # the platform's libraries are missing or broken
+        raise RenderUnavailable(f"cannot create an offscreen renderer ({type(exc).__name__}: {exc}); "
+                                "run 'faceinspect doctor'") from None
+    try:
+        color, _ = renderer.render(scene)
+    finally:
+        renderer.delete()
+    return np.asarray(color[..., :3], np.uint8)

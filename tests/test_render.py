@@ -1,0 +1,107 @@
+"""Offscreen snapshots, strips, charts and mesh export. These render for real: without
+OpenGL they skip locally and fail in CI."""
+
+import os
+
+import numpy as np
+import pytest
+import trimesh
+from PIL import Image
+
+from faceinspect.cli.main import main
+from faceinspect.render.backend import available_platforms
+
+
+@pytest.fixture(scope="module", autouse=True)
+def opengl():
+    if not available_platforms() and not os.environ.get("PYOPENGL_PLATFORM"):
+        if os.environ.get("CI"):
+            pytest.fail("no offscreen OpenGL in CI: .ci/run must install libegl1 libegl-mesa0 libgl1-mesa-dri")
+        pytest.skip("no offscreen OpenGL (install libegl1 libegl-mesa0 libgl1-mesa-dri)")
+
+
+def load(path):
+    return np.asarray(Image.open(path).convert("RGB")).astype(int)
+
+
+def shaded_fraction(image):
+    return float((np.abs(image - 255).sum(axis=2) > 30).mean())
+
+
+def test_doctor_renders(tmp_path, capsys):
+    assert main(["doctor", "--out", str(tmp_path / "d.png")]) == 0
+    assert "PYOPENGL_PLATFORM=" in capsys.readouterr().out
+    assert shaded_fraction(load(tmp_path / "d.png")) > 0.1
+
+
+def test_snapshot_shows_the_head_and_exports_the_mesh(tmp_path, default_engine):
+    out, mesh = tmp_path / "f.png", tmp_path / "f.obj"
+    assert main(["snapshot", "--frame", "16", "--size", "320x240", "--out", str(out), "--mesh", str(mesh)]) == 0
+    image = load(out)
+    assert image.shape[1] == 320 and image.shape[0] > 240  # caption band below
+    head = image[:240]
+    assert 0.15 < shaded_fraction(head) < 0.95
+    skin = head[np.abs(head - 255).sum(axis=2) > 30]
+    assert skin[:, 0].mean() > skin[:, 2].mean()  # skin tone, reddish
+    from faceinspect.engine.variant import Variant
+
+    exported = trimesh.load(mesh, process=False)
+    expected = default_engine.deformed(Variant.create(), slice(16, 17))[0]
+    np.testing.assert_allclose(exported.vertices, expected, atol=1e-5)
+
+
+def test_views_differ_and_heatmap_is_coloured(tmp_path):
+    paths = {}
+    for view in ("front", "three-quarter", "lips"):
+        paths[view] = tmp_path / f"{view}.png"
+        assert main(["snapshot", "--frame", "16", "--size", "200x200", "--view", view, "--out", str(paths[view])]) == 0
+    front, quarter, lips = (load(paths[v])[:200] for v in ("front", "three-quarter", "lips"))
+    assert np.abs(front - quarter).mean() > 5 and np.abs(front - lips).mean() > 5
+    assert shaded_fraction(lips) > shaded_fraction(front)  # the close-up fills the frame
+    heat = tmp_path / "heat.png"
+    assert main(["snapshot", "--frame", "16", "--size", "300x300", "--view", "lips", "--heatmap", "--out", str(heat)]) == 0
+    pixels = load(heat)[:300]
+    shaded = pixels[np.abs(pixels - 255).sum(axis=2) > 30]
+    skin = lips[np.abs(lips - 255).sum(axis=2) > 30]
+    # inferno's low end is purple (blue above red); skin is red above blue
+    assert (shaded[:, 2] > shaded[:, 0]).mean() > 0.5 and (skin[:, 2] > skin[:, 0]).mean() < 0.05
+
+
+def test_ground_truth_and_strip(tmp_path, capsys):
+    truth = tmp_path / "t.png"
+    assert main(["snapshot", "--ground-truth", "--frame", "16", "--size", "160x160", "--out", str(truth)]) == 0
+    strip = tmp_path / "s.png"
+    assert main(["strip", "--variants", "A,H,barycentrics2/distance/10", "--frame", "16", "--size", "150x150",
+                 "--out", str(strip)]) == 0
+    out = capsys.readouterr().out
+    assert "ground truth" in out and "H: pointdistance_all" in out and "LVE" in out
+    image = load(strip)
+    assert image.shape[1] == 4 * 150 + 3 * 8  # ground truth + three variants
+
+
+def test_strip_rejects_unknown_variants(tmp_path):
+    assert main(["strip", "--variants", "Z", "--out", str(tmp_path / "x.png")]) == 2
+
+
+def test_syllable_chart(tmp_path):
+    out = tmp_path / "c.png"
+    assert main(["chart", "syllables", "--out", str(out)]) == 0
+    image = load(out)
+    assert image.shape[0] > 300 and shaded_fraction(image) > 0.02
+
+
+@pytest.mark.asyncio
+async def test_tui_snapshot_key_renders_the_current_frame(tmp_path, monkeypatch):
+    from faceinspect.tui.app import FaceInspectApp
+    from test_tui import until
+
+    monkeypatch.chdir(tmp_path)
+    app = FaceInspectApp()
+    async with app.run_test(size=(100, 32)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        await pilot.press("right", "right")
+        await pilot.press("n")
+        await until(pilot, lambda: any((tmp_path / "faceinspect-snapshots").glob("*.png")), timeout=30)
+        files = list((tmp_path / "faceinspect-snapshots").glob("*.png"))
+        assert files[0].name.endswith("f0002.png")
+        await until(pilot, lambda: any("wrote" in n.message for n in app._notifications), timeout=10)
