@@ -5,7 +5,7 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "faceinspect"
-ORDER = ["io", "geometry", "metrics", "algorithms", "engine", "reports", "render", "tui", "cli"]
+ORDER = ["io", "geometry", "metrics", "algorithms", "engine", "reports", "bench", "render", "tui", "cli"]
 
 
 def imports_of(path: Path) -> set[str]:

@@ -62,19 +62,20 @@ class FrameBinding(Binding):
     few vectors per control element (``(F, m, 3)``: deformed origins and frame rows); each
     pair's deformed position is a fixed linear combination of them (its local coordinates), so
     after blending by the pair weights the whole head is one sparse product ``G @ features``.
-    Pairs that are not linear in their element's features (Planar Bones' corner regions) are
-    ``extra``: ``(evaluate(features) -> (F, q, 3), blend (n x q))``."""
+    Pairs that are not linear in their element's features (Planar Bones' corner regions) come
+    as ``extra = (make(rows) -> evaluate(features) -> (F, len(rows), 3), weight (n,))``: the
+    blended contribution to the given head rows, and how much weight each vertex has there."""
 
     def __init__(self, ctx: BindContext, features, matrix: sp.spmatrix, extra=None, rows: np.ndarray | None = None):
         self.ctx, self.features, self.extra = ctx, features, extra
         self.full_matrix = sp.csr_matrix(matrix)
         self.rows = np.arange(ctx.n_head) if rows is None else np.asarray(rows)
         self.matrix = self.full_matrix if rows is None else self.full_matrix[self.rows]
-        self.extra_blend = None
         weight = np.asarray(abs(self.matrix).sum(axis=1)).ravel()
+        self.extra_evaluate = None
         if extra is not None:
-            self.extra_blend = sp.csr_matrix(extra[1]) if rows is None else sp.csr_matrix(extra[1])[self.rows]
-            weight += np.asarray(abs(self.extra_blend).sum(axis=1)).ravel()
+            self.extra_evaluate = extra[0](self.rows)
+            weight = weight + extra[1][self.rows]
         self.bound = weight > 0
         self.rest = ctx.head_vertices[self.rows]
 
@@ -89,8 +90,8 @@ class FrameBinding(Binding):
         deformed = self.ctx.control_points[None] + control_displacements
         features = self.features(deformed)
         positions = self.apply(self.matrix, features)
-        if self.extra is not None:
-            positions = positions + self.apply(self.extra_blend, self.extra[0](features))
+        if self.extra_evaluate is not None:
+            positions = positions + self.extra_evaluate(features)
         return np.where(self.bound[None, :, None], positions - self.rest[None], 0.0)
 
     def restricted(self, rows: np.ndarray) -> "FrameBinding":

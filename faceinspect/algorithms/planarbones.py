@@ -111,28 +111,63 @@ class PlanarBones(Algorithm):
         corner = np.flatnonzero(is_corner)
         extra = None
         if len(corner):
-            # RC: P' = a' + s (L_0 r_0 + L_1 r_1) + L_2 r_2 with s = D / |Ls_0 r_0 + Ls_1 r_1|, where
-            # r_j are the corner frame's deformed rows: three sparse maps of the same features.
-            q = len(corner)
-            rows_q = np.arange(q)
-            col = frame_col[corner]
-
-            def rows_matrix(columns, values):
-                return sp.csr_matrix((values.ravel(), (np.repeat(rows_q, columns.shape[1]), columns.ravel())),
-                                     shape=(q, per * ctx.n_elements))
-
-            in_plane_part = rows_matrix(col[:, :2], local[corner, :2])
-            normal_part = rows_matrix(np.column_stack([origin_col[corner], col[:, 2]]),
-                                      np.column_stack([np.ones(q), local[corner, 2]]))
-            mapped_part = rows_matrix(col[:, :2], in_plane[corner, :2])
-            target = corner_distance[corner]
-
-            def corner_positions(feats):
-                apply = FrameBinding.apply
-                mapped = np.linalg.norm(apply(mapped_part, feats), axis=2)  # (F, q)
-                scale = np.divide(target, mapped, out=np.ones_like(mapped), where=mapped > 0)
-                return apply(normal_part, feats) + scale[..., None] * apply(in_plane_part, feats)
-
-            blend = sp.csr_matrix((pairs.weight[corner], (pairs.vertex[corner], rows_q)), shape=(ctx.n_head, q))
-            extra = (corner_positions, blend)
+            extra = self._corner_part(ctx, pairs, corner, slot, origin_index, local, in_plane, corner_distance, per)
+            # their linear part, a'_i + L_2 n', joins the matrix
+            linear_part = sp.csr_matrix(
+                (np.column_stack([np.ones(len(corner)), local[corner, 2]]).ravel() * pairs.weight[corner].repeat(2),
+                 (pairs.vertex[corner].repeat(2), np.column_stack([origin_col[corner], frame_col[corner, 2]]).ravel())),
+                shape=matrix.shape)
+            matrix = matrix + linear_part
         return FrameBinding(ctx, features, matrix, extra)
+
+    @staticmethod
+    def _corner_part(ctx, pairs, corner, slot, origin_index, local, in_plane, corner_distance, per):
+        """RC pairs: ``P' = a' + s (L_0 r_0 + L_1 r_1) + L_2 n'`` with ``s = D / |Ls_0 r_0 + Ls_1 r_1|``.
+        There are only 3 corner frames per element, so per frame the Gram entries of their rows
+        give every pair's ``s``, and the in-plane part is a sparse product whose values change
+        with the frame but whose pattern does not."""
+        e = pairs.element[corner]
+        i = slot[corner] - 4  # corner index 0..2
+        frame_id = 3 * e + i  # (element, corner)
+        ls0, ls1 = in_plane[corner, 0], in_plane[corner, 1]
+        goal = corner_distance[corner]
+        w = pairs.weight[corner]
+        weight = np.bincount(pairs.vertex[corner], np.abs(w), minlength=ctx.n_head)
+        n_frames_id = 3 * ctx.n_elements
+
+        def make(rows):
+            position = -np.ones(ctx.n_head, int)
+            position[rows] = np.arange(len(rows))
+            keep = position[pairs.vertex[corner]] >= 0
+            target = position[pairs.vertex[corner][keep]]
+            fid = frame_id[keep]
+            pattern = sp.csr_matrix((np.arange(1, keep.sum() + 1, dtype=float), (target, fid)), shape=(len(rows), n_frames_id))
+            order = pattern.data.astype(int) - 1  # where each pair sits in the CSR data
+            a0 = (w * local[corner, 0])[keep][order]
+            a1 = (w * local[corner, 1])[keep][order]
+            s0, s1, g = ls0[keep][order], ls1[keep][order], goal[keep][order]
+            fid_sorted = fid[order]
+
+            def evaluate(feats):
+                f = len(feats)
+                table = feats.reshape(f, ctx.n_elements, per, 3)
+                corner_rows = table[:, :, 3 + 3 * 4 :].reshape(f, ctx.n_elements, 3, 3, 3)  # (F, k, corner, row, 3)
+                r0 = corner_rows[:, :, :, 0].reshape(f, n_frames_id, 3)
+                r1 = corner_rows[:, :, :, 1].reshape(f, n_frames_id, 3)
+                g00 = np.einsum("fck,fck->fc", r0, r0)[:, fid_sorted]
+                g01 = np.einsum("fck,fck->fc", r0, r1)[:, fid_sorted]
+                g11 = np.einsum("fck,fck->fc", r1, r1)[:, fid_sorted]
+                d = np.sqrt(np.maximum(s0 * s0 * g00 + 2 * s0 * s1 * g01 + s1 * s1 * g11, 0.0))
+                scale = np.divide(g, d, out=np.ones_like(d), where=d > 0)  # (F, q)
+                out = np.empty((f, len(rows), 3))
+                m0, m1 = pattern.copy(), pattern.copy()
+                for k in range(f):  # per frame: only the values of two fixed-pattern matrices change
+                    m0.data = a0 * scale[k]
+                    m1.data = a1 * scale[k]
+                    out[k] = m0 @ r0[k] + m1 @ r1[k]
+                return out
+
+            return evaluate
+
+        return make, weight
+

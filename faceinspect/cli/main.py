@@ -110,6 +110,10 @@ def build_parser() -> argparse.ArgumentParser:
     chart.add_argument("--out", type=Path, required=True)
     chart.add_argument("--workers", type=int, default=None)
 
+    bench = sub.add_parser("bench", help="time every stage against its baseline, with scaling to subdivided heads")
+    bench.add_argument("--quick", action="store_true", help="fewer variants and vertices in the slow baselines")
+    bench.add_argument("--json", type=Path, help="write the figures as JSON")
+
     doctor = sub.add_parser("doctor", help="check offscreen rendering and render a test image")
     doctor.add_argument("--out", type=Path, help="where to write the test image (default: a temporary file)")
 
@@ -500,10 +504,47 @@ def cmd_doctor(args) -> int:
     return 0 if shaded > 1000 else 1
 
 
+def cmd_bench(args) -> int:
+    from rich.console import Console
+    from rich.table import Table
+
+    from faceinspect.bench import run_bench
+    from faceinspect.io.atomic import write_text_atomic
+
+    console = Console()
+    report = run_bench(quick=args.quick, progress=lambda m: console.print(f"[dim]{m}[/dim]"))
+    table = Table(title="faceinspect bench", show_header=True)
+    for c in ("figure", "value", "baseline / note"):
+        table.add_column(c)
+    table.add_row("study (18 variants, cold)", f"{report['study_seconds']:.2f} s", "target < 10 s")
+    table.add_row("deform + roughness per frame", f"{report['per_frame_ms']:.3f} ms", "median over variants; target < 2 ms")
+    table.add_row("vectorised vs loop reference", f"{report['speedup_vs_reference']:.0f}x", "median; target >= 100x")
+    p = report["projection"]
+    table.add_row("projection (kd-tree)", f"{p['kdtree_ms']:.2f} ms", f"brute force {p['brute_force_ms']:.2f} ms ({p['speedup']:.1f}x)")
+    r = report["roughness"]
+    table.add_row("roughness, whole head", f"{r['whole_head_ms']:.2f} ms", f"trimesh {r['trimesh_whole_head_ms']:.2f} ms; lip regions {r['lip_regions_ms']:.2f} ms")
+    table.add_row("bind context (geodesics, closest)", f"{report['bind_context_s']:.3f} s", "shared by all variants")
+    for v in report["variants"]:
+        table.add_row(f"  {v['letter']} {v['variant']}", f"bind {v['bind_s']:.3f} s", f"{v['per_frame_ms']:.3f} ms/frame")
+    for s_ in report["reference"]:
+        table.add_row(f"  reference: {s_['algorithm']}", f"{s_['speedup']:.0f}x",
+                      f"{s_['vertices']} vertices x {s_['frames']} frames: {s_['reference_s']:.2f} s vs {s_['vectorised_s'] * 1000:.1f} ms")
+    for row in report["scaling"]:
+        table.add_row(f"head x{4 ** row['subdivisions']} ({row['vertices']} vertices)",
+                      f"{row['per_frame_ms_median']:.3f} ms/frame",
+                      f"bind {row['bind_s_median']:.2f} s, run {row['run_s_median']:.2f} s, peak {row['peak_memory_mb']:.0f} MB")
+    table.add_row("peak memory (this process)", f"{report['peak_memory_mb']:.0f} MB", "")
+    console.print(table)
+    if args.json:
+        write_text_atomic(args.json, json.dumps(report, indent=2) + "\n")
+        console.print(f"wrote {args.json}")
+    return 0
+
+
 COMMANDS = {
     "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
     "register": cmd_register, "mask": cmd_mask, "algorithms": cmd_algorithms, "study": cmd_study, "tui": cmd_tui,
-    "snapshot": cmd_snapshot, "strip": cmd_strip, "chart": cmd_chart, "doctor": cmd_doctor,
+    "snapshot": cmd_snapshot, "bench": cmd_bench, "strip": cmd_strip, "chart": cmd_chart, "doctor": cmd_doctor,
 }
 
 

@@ -1,0 +1,244 @@
+"""``faceinspect bench``: every stage of the engine timed against its baseline, on the default
+profile and on the default head subdivided once and twice (SPEC §11). Timings come from this
+machine and this run; nothing here is a target check (the README's Performance section
+states the targets and the figures measured)."""
+
+from __future__ import annotations
+
+import gc
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import replace
+
+import numpy as np
+import scipy.sparse as sp
+
+from faceinspect.algorithms import get_algorithm
+from faceinspect.algorithms.context import BindContext
+from faceinspect.algorithms.reference import reference_deform
+from faceinspect.algorithms.weights import associate
+from faceinspect.engine.run import Engine
+from faceinspect.engine.scene import Scene, load_scene
+from faceinspect.engine.study import read_study, run_study
+from faceinspect.engine.variant import Variant
+from faceinspect.geometry.projection import project_one_to_one
+from faceinspect.io.blendshapes import Blendshapes
+from faceinspect.io.mesh import HeadMesh
+from faceinspect.metrics.roughness import RoughnessOperator, triangle_roughness
+
+
+def peak_memory_mb() -> float:
+    """Peak resident set of this process (Linux reports kilobytes)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def timed(func, repeat: int = 1):
+    best, value = np.inf, None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        value = func()
+        best = min(best, time.perf_counter() - start)
+    return best, value
+
+
+# -- baselines ----------------------------------------------------------------------------------
+def brute_force_projection(points: np.ndarray, head_vertices: np.ndarray, allowed: np.ndarray) -> np.ndarray:
+    """Nearest allowed head vertex of each point by computing every distance (no tree, no
+    one-to-one repair): the naive projection the kd-tree version is compared with."""
+    candidates = np.flatnonzero(allowed)
+    out = np.empty(len(points), int)
+    for i, p in enumerate(points):  # one control point at a time, all head vertices at once
+        out[i] = candidates[np.argmin(((head_vertices[candidates] - p) ** 2).sum(axis=1))]
+    return out
+
+
+def trimesh_roughness(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """The straightforward computation with trimesh's adjacency, rebuilt every frame."""
+    import trimesh
+
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    adjacency, edges = mesh.face_adjacency, mesh.face_adjacency_edges
+    normals = mesh.face_normals
+    rho = 1.0 - np.einsum("ij,ij->i", normals[adjacency[:, 0]], normals[adjacency[:, 1]])
+    n = len(vertices)
+    count = np.bincount(edges.ravel(), minlength=n).astype(float)
+    total = np.bincount(edges.ravel(), np.repeat(rho, 2), minlength=n)
+    total_sq = np.bincount(edges.ravel(), np.repeat(rho**2, 2), minlength=n)
+    mean = np.divide(total, count, out=np.zeros(n), where=count > 0)
+    var = np.maximum(np.divide(total_sq, count, out=np.zeros(n), where=count > 0) - mean**2, 0)
+    g, v = mean[faces], var[faces]
+    s = v.sum(axis=1)
+    return np.divide((g * v).sum(axis=1), s, out=np.zeros(len(faces)), where=s > 1e-15)
+
+
+# -- stages ---------------------------------------------------------------------------------------
+def deform_and_roughness_ms(engine: Engine, variant: Variant) -> tuple[float, float]:
+    """Bind seconds and per-frame milliseconds of deformation + lip roughness (what a run
+    without ground truth does per frame), over every frame in the engine's chunks."""
+    scene = engine.scene
+    start = time.perf_counter()
+    full = engine.binding(variant)
+    bind_s = time.perf_counter() - start
+    op = engine.roughness
+    binding = full.restricted(op.vertices_needed)
+    rest = scene.head.vertices[op.vertices_needed]
+    still = scene.head.nape[op.vertices_needed]
+    control = scene.control_displacements(slice(None))  # the animation source, not timed
+    n = scene.n_frames
+    start = time.perf_counter()
+    for first in range(0, n, engine.chunk):
+        disp = binding.deform(control[first : first + engine.chunk])
+        disp[:, still] = 0.0
+        engine.regions.statistics(op(rest[None] + disp))
+    return bind_s, (time.perf_counter() - start) / n * 1000.0
+
+
+def reference_speedup(scene: Scene, variant: Variant, n_vertices: int, frames: list[int]) -> dict:
+    """Vectorised bind + deform against the loop reference on the same head vertices (the
+    lip-region ones first, then nearest to them) and frames."""
+    ctx_full = scene.bind_context(variant.discontinuity)
+    geodesic = ctx_full.geodesic
+    lips = np.unique(scene.head.faces[Engine(scene).regions.faces])
+    chosen = lips[~scene.head.nape[lips]][:n_vertices]
+    movable = np.zeros(scene.head.n_vertices, bool)
+    movable[chosen] = True
+    ctx = replace(ctx_full, movable=movable, _cache={})
+    ctx.__dict__["geodesic"] = geodesic  # rest-pose input to both, computed once
+    displacements = scene.control_displacements(np.asarray(frames))
+    params = variant.param_values()
+
+    def vectorised():
+        fresh = replace(ctx, _cache={})
+        fresh.__dict__["geodesic"] = geodesic
+        pairs = associate(fresh, variant.weights, variant.radius, params.get("local", 2.0), params.get("n", 1.0))
+        binding = get_algorithm(variant.algorithm).bind(fresh, pairs, params)
+        return binding.restricted(chosen).deform(displacements)
+
+    def loops():
+        return np.stack([reference_deform(variant.algorithm, ctx, variant.weights, variant.radius, params, d)[chosen]
+                         for d in displacements])
+
+    fast_s, fast = timed(vectorised, repeat=3)
+    slow_s, slow = timed(loops)
+    return {
+        "algorithm": variant.label, "vertices": int(len(chosen)), "frames": len(frames),
+        "vectorised_s": fast_s, "reference_s": slow_s, "speedup": slow_s / fast_s,
+        "max_difference": float(np.abs(fast - slow).max()),
+    }
+
+
+def subdivided_scene(scene: Scene, times: int) -> Scene:
+    """The default scene on its head subdivided ``times`` (midpoints; originals keep their
+    indices, so the mask's projection holds); blendshapes and nape interpolate."""
+    import trimesh
+
+    vertices, faces = scene.head.vertices, scene.head.faces
+    dense = scene.blendshapes.matrix.toarray().reshape(len(scene.blendshapes.names), -1, 3)
+    attributes = {f"s{i}": dense[i] for i in range(len(dense))}
+    attributes["nape"] = scene.head.nape.astype(float)
+    for _ in range(times):
+        vertices, faces, attributes = trimesh.remesh.subdivide(vertices, faces, vertex_attributes=attributes)
+    shapes = np.stack([attributes[f"s{i}"] for i in range(len(dense))]).reshape(len(dense), -1)
+    matrix = sp.csr_matrix(np.where(np.abs(shapes) > 1e-9, shapes, 0.0))
+    head = HeadMesh(vertices, faces, attributes["nape"] > 0.999, None, scene.head.units, {})
+    return replace(scene, head=head, blendshapes=Blendshapes(scene.blendshapes.names, matrix), _contexts={},
+                   head_region=None)
+
+
+def scaling_point(times: int, chunk: int, variants: list[Variant]) -> dict:
+    """Figures for one head size; meant to run in its own process so peak memory is its own."""
+    start = time.perf_counter()
+    base = load_scene()
+    scene = subdivided_scene(base, times) if times else base
+    setup_s = time.perf_counter() - start
+    engine = Engine(scene, chunk=chunk)
+    row = {"subdivisions": times, "vertices": int(scene.head.n_vertices), "triangles": int(len(scene.head.faces)),
+           "setup_s": setup_s}
+    bind, per_frame, run_s = [], [], []
+    for v in variants:
+        b, ms = deform_and_roughness_ms(engine, v)
+        bind.append(b)
+        per_frame.append(ms)
+        run_s.append(timed(lambda: engine.run(v))[0])
+    row.update(bind_s_median=statistics.median(bind), per_frame_ms_median=statistics.median(per_frame),
+               run_s_median=statistics.median(run_s))
+    frame = scene.head.vertices
+    row["whole_head_roughness_ms"] = timed(lambda: triangle_roughness(frame, scene.head.faces), repeat=3)[0] * 1000
+    row["peak_memory_mb"] = peak_memory_mb()
+    return row
+
+
+def run_scaling_subprocess(times: int, chunk: int, quick: bool) -> dict:
+    code = (
+        "import json, sys; from faceinspect.bench import scaling_point, SCALING_VARIANTS, QUICK_SCALING;"
+        f"print(json.dumps(scaling_point({times}, {chunk}, QUICK_SCALING if {quick} else SCALING_VARIANTS)))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    import json
+
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+SCALING_VARIANTS = [Variant.create("barycentrics2"), Variant.create("barycentrics2", "distance", "10"),
+                    Variant.create("surfaceoriented", "distance", "10"), Variant.create("planarbones"),
+                    Variant.create("pointdistance_all")]
+QUICK_SCALING = SCALING_VARIANTS[:2]
+SPEEDUP_VARIANTS = [Variant.create("barycentrics2", "distance", "10"), Variant.create("planarbones", "planarbones", "50%"),
+                    Variant.create("geometric")]
+
+
+def run_bench(quick: bool = False, progress=print) -> dict:
+    report: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
+                                "platform": platform.platform(), "processor": platform.processor() or platform.machine()}}
+    # 1. the study, cold: its workers load the scene themselves
+    progress("study (18 variants, cold)…")
+    rows, wall = run_study(workers=None, start_method="fork" if os.name == "posix" else None)
+    report["study_seconds"] = wall
+    report["study_variants"] = len(rows)
+
+    progress("scene and projection…")
+    load_s, scene = timed(load_scene)
+    report["scene_load_s"] = load_s
+    points = scene.registered
+    allowed = ~scene.head.nape
+    kd_s, kd = timed(lambda: project_one_to_one(points, scene.head.vertices, allowed), repeat=5)
+    brute_s, brute = timed(lambda: brute_force_projection(points, scene.head.vertices, allowed), repeat=5)
+    report["projection"] = {"kdtree_ms": kd_s * 1000, "brute_force_ms": brute_s * 1000, "speedup": brute_s / kd_s,
+                            "same_vertices": int((kd == brute).sum()), "control_points": int(len(points))}
+
+    progress("bind and per-frame deform + roughness, every study variant…")
+    engine = Engine(scene)
+    ctx_s, _ = timed(lambda: scene.bind_context().closest)
+    report["bind_context_s"] = ctx_s
+    per_variant = []
+    for study in read_study():
+        bind_s, ms = deform_and_roughness_ms(engine, study.variant)
+        per_variant.append({"letter": study.letter, "variant": study.variant.label, "bind_s": bind_s, "per_frame_ms": ms})
+    report["variants"] = per_variant
+    report["per_frame_ms"] = statistics.median(v["per_frame_ms"] for v in per_variant)
+
+    progress("roughness against trimesh…")
+    frame = engine.deformed(Variant.create(), slice(16, 17))[0]
+    ours_s, ours = timed(lambda: triangle_roughness(frame, scene.head.faces), repeat=5)
+    tm_s, theirs = timed(lambda: trimesh_roughness(frame, scene.head.faces), repeat=5)
+    lips_op = engine.roughness
+    lips_s, _ = timed(lambda: lips_op(frame[None]), repeat=5)
+    report["roughness"] = {"whole_head_ms": ours_s * 1000, "trimesh_whole_head_ms": tm_s * 1000,
+                           "lip_regions_ms": lips_s * 1000, "speedup_vs_trimesh": tm_s / ours_s,
+                           "max_difference": float(np.abs(ours - theirs).max())}
+
+    progress("vectorised against the loop reference…")
+    speedups = [reference_speedup(scene, v, 120 if quick else 400, [16] if quick else [16, 100]) for v in SPEEDUP_VARIANTS]
+    report["reference"] = speedups
+    report["speedup_vs_reference"] = statistics.median(s["speedup"] for s in speedups)
+
+    gc.collect()
+    report["peak_memory_mb"] = peak_memory_mb()
+    progress("scaling: the head subdivided once and twice (separate processes)…")
+    report["scaling"] = [run_scaling_subprocess(t, 32 if t == 2 else 128, quick) for t in (0, 1, 2)]
+    return report
