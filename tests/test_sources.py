@@ -138,3 +138,32 @@ def test_registration_file_round_trip_and_validation():
         parse_registration(text.replace("rotation=", "rotation=2 "), "r.txt")
     with pytest.raises(InputError, match="shape_parameters"):
         parse_registration(text, "r.txt", 5)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.text(alphabet=st.sampled_from(list("abc=#%0123456789 .-\n\tnamealphradiusweights")), max_size=200))
+def test_setup_fuzz(text):
+    from faceinspect.io.setup import parse_setup
+
+    try:
+        parse_setup(text, "s.txt")
+    except InputError:
+        pass
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.text(alphabet=st.sampled_from(list("0123456789.\t\n -pa\\")), max_size=200))
+def test_label_fuzz(text):
+    try:
+        parse_labels(text, "l.txt")
+    except InputError:
+        pass
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(min_value=0, max_value=len(LLF)))
+def test_truncated_live_link_files_fail_cleanly(cut):
+    try:
+        parse_live_link_csv(LLF[:cut], "take.csv", NAMES)
+    except InputError:
+        pass

@@ -159,3 +159,26 @@ def test_snapshot_syllables_view(snap_compare):
         await pilot.pause(0.2)
 
     assert snap_compare(FaceInspectApp(), terminal_size=(120, 40), run_before=syllables)
+
+
+@pytest.mark.asyncio
+async def test_play_pause_and_goto():
+    app = FaceInspectApp()
+    async with app.run_test(size=(100, 32)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        app.query_one("#lips", DataTable).focus()
+        await pilot.press("space")
+        await until(pilot, lambda: app.frame >= 6, timeout=10)
+        await pilot.press("space")
+        stopped = app.frame
+        await pilot.pause(0.3)
+        assert app.frame == stopped
+        await pilot.press("g")
+        goto = app.query_one("#goto", Input)
+        goto.value = "200"
+        await pilot.press("enter")
+        assert app.frame == 200
+        goto.value = "99999"
+        goto.focus()
+        await pilot.press("enter")
+        assert app.frame == 200 and any("frame" in n.message for n in app._notifications)

@@ -522,7 +522,8 @@ def cmd_bench(args) -> int:
     p = report["projection"]
     table.add_row("projection (kd-tree)", f"{p['kdtree_ms']:.2f} ms", f"brute force {p['brute_force_ms']:.2f} ms ({p['speedup']:.1f}x)")
     r = report["roughness"]
-    table.add_row("roughness, whole head", f"{r['whole_head_ms']:.2f} ms", f"trimesh {r['trimesh_whole_head_ms']:.2f} ms; lip regions {r['lip_regions_ms']:.2f} ms")
+    table.add_row("roughness per frame, whole head", f"{r['whole_head_ms']:.2f} ms",
+                  f"trimesh {r['trimesh_whole_head_ms']:.2f} ms; lip regions only {r['lip_regions_ms']:.2f} ms")
     table.add_row("bind context (geodesics, closest)", f"{report['bind_context_s']:.3f} s", "shared by all variants")
     for v in report["variants"]:
         table.add_row(f"  {v['letter']} {v['variant']}", f"bind {v['bind_s']:.3f} s", f"{v['per_frame_ms']:.3f} ms/frame")

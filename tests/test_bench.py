@@ -1,0 +1,46 @@
+"""The benchmark's baselines compute the same things as the engine (so its ratios compare
+like with like); no timing is asserted here (SPEC §11: targets are the benchmark's)."""
+
+import numpy as np
+
+from faceinspect.bench import (
+    brute_force_projection, deform_and_roughness_ms, reference_speedup, subdivided_scene, trimesh_roughness,
+)
+from faceinspect.engine.run import Engine
+from faceinspect.engine.variant import Variant
+from faceinspect.geometry.projection import project_one_to_one
+from faceinspect.metrics.roughness import triangle_roughness
+
+
+def test_brute_force_projection_agrees_with_the_kd_tree(default_scene):
+    s = default_scene
+    allowed = ~s.head.nape
+    points = s.head.vertices[s.projection] + 0.01
+    np.testing.assert_array_equal(brute_force_projection(points, s.head.vertices, allowed),
+                                  project_one_to_one(points, s.head.vertices, allowed))
+
+
+def test_trimesh_roughness_is_the_same_quantity(default_scene):
+    v, f = default_scene.head.vertices, default_scene.head.faces
+    np.testing.assert_allclose(trimesh_roughness(v, f), triangle_roughness(v, f), atol=1e-12)
+
+
+def test_reference_comparison_checks_equality(default_scene):
+    row = reference_speedup(default_scene, Variant.create("barycentrics2", "distance", "10"), 30, [16])
+    assert row["vertices"] == 30 and row["max_difference"] < 1e-9 and row["speedup"] > 1
+
+
+def test_per_frame_timing_runs_every_frame(default_engine):
+    bind_s, ms = deform_and_roughness_ms(default_engine, Variant.create())
+    assert bind_s >= 0 and ms > 0
+
+
+def test_subdivided_head_keeps_the_mask_and_the_ground_truth(default_scene):
+    dense = subdivided_scene(default_scene, 1)
+    assert 3.9 * default_scene.head.n_vertices < dense.head.n_vertices < 4.1 * default_scene.head.n_vertices
+    n = default_scene.head.n_vertices
+    np.testing.assert_array_equal(dense.head.vertices[:n], default_scene.head.vertices)
+    truth = dense.true_displacements(slice(16, 17))[0]
+    np.testing.assert_allclose(truth[:n], default_scene.true_displacements(slice(16, 17))[0], atol=1e-6)
+    r = Engine(dense, chunk=64).run(Variant.create())
+    assert np.isfinite(r.summary).all() and r.control_residual.max() < 1e-9
