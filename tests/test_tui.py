@@ -1,6 +1,5 @@
 """The inspector driven as a user would, through Textual's pilot, plus SVG snapshots."""
 
-import asyncio
 import csv
 
 import pytest

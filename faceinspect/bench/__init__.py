@@ -19,7 +19,6 @@ import numpy as np
 import scipy.sparse as sp
 
 from faceinspect.algorithms import get_algorithm
-from faceinspect.algorithms.context import BindContext
 from faceinspect.algorithms.reference import reference_deform
 from faceinspect.algorithms.weights import associate
 from faceinspect.engine.run import Engine

@@ -186,7 +186,6 @@ def cmd_run(args) -> int:
 
 
 def cmd_roughness(args) -> int:
-    import numpy as np
 
     from faceinspect.io.atomic import write_text_atomic
     from faceinspect.io.mesh import load_mesh_arrays
@@ -207,12 +206,9 @@ def read_roughness_table(path: Path):
 
     from faceinspect.errors import InputError
 
-    try:
-        rows = list(csv.DictReader(path.read_text().splitlines()))
-    except FileNotFoundError:
-        raise InputError(path, None, "roughness table not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, f"cannot read the roughness table ({exc})") from None
+    from faceinspect.io.atomic import read_text
+
+    rows = list(csv.DictReader(read_text(path, "roughness table").splitlines()))
     if not rows or "syllable" not in rows[0] or "mean_roughness" not in rows[0]:
         raise InputError(path, 1, "expected a header with columns syllable,mean_roughness")
     names, values = [], []
@@ -483,7 +479,6 @@ def cmd_doctor(args) -> int:
               f"or OSMesa (apt-get install {DEBIAN_PACKAGES['osmesa']})", file=sys.stderr)
         return 1
     print(f"PYOPENGL_PLATFORM={platform}")
-    import numpy as np
     import trimesh
 
     from faceinspect.render.annotate import save_png

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
+from faceinspect.io.atomic import read_text
 from faceinspect.io.labels import Label
 
 
@@ -40,15 +41,6 @@ class Animation:
 
 
 LLF_TIMECODE = re.compile(r"^(\d+):(\d+):(\d+):(\d+)(?:\.(\d+))?$")
-
-
-def _read_text(path: Path, what: str) -> str:
-    try:
-        return path.read_text()
-    except FileNotFoundError:
-        raise InputError(path, None, f"{what} not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, f"cannot read the {what} as text ({exc})") from None
 
 
 def parse_live_link_csv(text: str, path: str | Path, known_names: tuple[str, ...], fps: float = 60.0) -> Animation:
@@ -190,7 +182,7 @@ def read_animation(path: str | Path, blendshape_names=(), au_names=None, n_contr
     suffix = path.suffix.lower()
     if suffix == ".npz":
         return read_npz_animation(path, n_control)
-    text = _read_text(path, "animation file")
+    text = read_text(path, "animation file")
     if text.startswith("Timecode,"):
         return parse_live_link_csv(text, path, tuple(blendshape_names), fps or 60.0)
     return parse_fau(text, path, au_names)

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
-from faceinspect.io.atomic import write_text_atomic
+from faceinspect.io.atomic import read_text, write_text_atomic
 
 
 @dataclass(frozen=True)
@@ -43,13 +43,7 @@ def parse_labels(text: str, path: str | Path = "<labels>") -> list[Label]:
 
 
 def read_labels(path: str | Path) -> list[Label]:
-    path = Path(path)
-    try:
-        return parse_labels(path.read_text(), path)
-    except FileNotFoundError:
-        raise InputError(path, None, "label file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, f"cannot read the label file ({exc})") from None
+    return parse_labels(read_text(path, "label file"), path)
 
 
 def format_labels(labels: list[Label]) -> str:

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
+from faceinspect.io.atomic import read_text
 
 COLUMNS = ("syllable", "animation_recognition_pct", "real_video_recognition_pct")
 
@@ -27,12 +28,7 @@ class PerceptualTable:
 
 def read_perceptual(path: str | Path) -> PerceptualTable:
     path = Path(path)
-    try:
-        rows = list(csv.reader(path.read_text().splitlines()))
-    except FileNotFoundError:
-        raise InputError(path, None, "perceptual table not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, f"cannot read the perceptual table ({exc})") from None
+    rows = list(csv.reader(read_text(path, "perceptual table").splitlines()))
     if not rows or tuple(c.strip() for c in rows[0]) != COLUMNS:
         raise InputError(path, 1, f"expected the header {','.join(COLUMNS)}")
     names, anim, real = [], [], []

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
-from faceinspect.io.atomic import write_text_atomic
+from faceinspect.io.atomic import read_text, write_text_atomic
 
 KEYS = ("scale", "rotation", "translation", "shape_parameters", "rms_mm")
 
@@ -91,11 +91,4 @@ def parse_registration(text: str, path: str | Path = "<registration>", n_shape_u
 
 
 def read_registration(path: str | Path, n_shape_units: int | None = None) -> SavedRegistration:
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError(path, None, "registration file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, f"cannot read the registration file ({exc})") from None
-    return parse_registration(text, path, n_shape_units)
+    return parse_registration(read_text(path, "registration file"), path, n_shape_units)

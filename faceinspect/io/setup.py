@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
+from faceinspect.io.atomic import read_text
 
 LEGACY_KEYS = (
     "name", "meshpath", "teethpath", "position", "rotation", "meshindex",
@@ -199,11 +200,4 @@ def parse_setup(text: str, path: str | Path = "<setup>", check_files: bool = Fal
 
 
 def read_setup(path: str | Path, check_files: bool = False) -> SetupFile:
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError(path, None, "setup file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, f"cannot read the setup file as text ({exc})") from None
-    return parse_setup(text, path, check_files)
+    return parse_setup(read_text(path, "setup file"), path, check_files)

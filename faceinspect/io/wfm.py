@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
-from faceinspect.io.atomic import write_text_atomic
+from faceinspect.io.atomic import read_text, write_text_atomic
 
 SECTIONS = (
     "VERTEX LIST",
@@ -294,14 +294,7 @@ def _read_global_motion(lines: _Lines) -> GlobalMotion:
 
 
 def read_wfm(path: str | Path) -> Wireframe:
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError(path, None, "file not found (expected a CANDIDE .wfm wireframe)") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(path, None, f"cannot read as a text .wfm file ({exc})") from None
-    return parse_wfm(text, path)
+    return parse_wfm(read_text(path, "CANDIDE .wfm wireframe"), path)
 
 
 def _fmt(x: float) -> str:

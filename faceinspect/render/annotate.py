@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from faceinspect.io.atomic import atomic_output
+
 
 def font(size: int):
     try:
@@ -72,18 +74,5 @@ def side_by_side(panels: list[np.ndarray], gap: int = 8) -> np.ndarray:
 
 
 def save_png(image: np.ndarray, path) -> None:
-    from pathlib import Path
-    import os
-    import tempfile
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_output(path) as tmp:
         Image.fromarray(image).save(tmp, format="PNG")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise

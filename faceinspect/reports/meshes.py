@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from faceinspect.errors import InputError
+from faceinspect.io.atomic import atomic_output
 
 MESH_FORMATS = (".obj", ".ply", ".stl", ".off", ".glb")
 
@@ -20,14 +19,6 @@ def export_mesh(vertices: np.ndarray, faces: np.ndarray, path: Path) -> Path:
     path = Path(path)
     if path.suffix.lower() not in MESH_FORMATS:
         raise InputError(path, None, f"expected a mesh file name ending in {', '.join(MESH_FORMATS)}")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_output(path) as tmp:
         trimesh.Trimesh(vertices, faces, process=False).export(tmp)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
