@@ -243,11 +243,16 @@ class FaceInspectApp(App):
         if self.result is not None:
             self.query_one(FramesView).show(self.result, self.frame, self.syllable_at(self.frame))
 
-    def refresh_compare(self) -> None:
-        from faceinspect.engine.study import read_study, thesis_table
+    def study_letters(self) -> tuple[dict, dict]:
+        """Variant key -> study letter, and letter -> the thesis' (mean, variance); read once."""
+        if not hasattr(self, "_study_letters"):
+            from faceinspect.engine.study import read_study, thesis_table
 
-        thesis = thesis_table()
-        letters = {s.variant.key: s.letter for s in read_study()}
+            self._study_letters = ({s.variant.key: s.letter for s in read_study()}, thesis_table())
+        return self._study_letters
+
+    def refresh_compare(self) -> None:
+        letters, thesis = self.study_letters()
         entries = []
         for key, result in self.session.results.items():
             mean, var = result.mean_variance
