@@ -105,3 +105,14 @@ def test_scene_from_an_au_track_drives_candide(tmp_path, candide_path):
     assert np.abs(d[:, jaw.vertices]).max() > 1  # mm: the jaw drop moves its vertices
     r = Engine(scene).run(Variant.create())
     assert r.errors == {} and np.isfinite(r.summary).all()
+
+
+def test_a_control_mesh_without_registration_is_a_clear_error(tmp_path):
+    from faceinspect.errors import InputError
+
+    (tmp_path / "tri.wfm").write_text("# VERTEX LIST:\n3\n0 0 0\n1 0 0\n0 1 0\n\n# FACE LIST:\n1\n0 1 2\n\n# END OF FILE\n")
+    setup = tmp_path / "setup.txt"
+    setup.write_text("name=t\nmeshpath=default\ncontrolpath=tri.wfm\nlipvertices=0 1 2\n")
+    with pytest.raises(InputError) as info:
+        load_scene(setup)
+    assert info.value.line == 3 and "registration" in str(info.value)

@@ -232,9 +232,8 @@ def register(control: Wireframe, meta: dict, head: HeadMesh, profile: Profile | 
     if default_head_landmarks(head) and len(control.vertices) >= max(CANDIDE_LIP_VERTICES) + 1:
         reg, registered = fit_candide(control, head)
         return reg, registered, None
-    where = profile.error("controlpath", "") if profile else None
     raise InputError(
-        where.path if where else control.path, where.line if where else None,
+        profile.path if profile else control.path, profile.line_of("controlpath") if profile else None,
         "this control mesh needs a registration onto this head: add registration=FILE to the profile "
         "(faceinspect register writes one for CANDIDE-3 on the default head)",
     )
