@@ -167,3 +167,23 @@ def test_truncated_live_link_files_fail_cleanly(cut):
         parse_live_link_csv(LLF[:cut], "take.csv", NAMES)
     except InputError:
         pass
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.text(alphabet=st.sampled_from(list("scalerotintp_=0123456789 .-e\n#")), max_size=200))
+def test_registration_fuzz(text):
+    try:
+        parse_registration(text, "r.txt", 2)
+    except InputError:
+        pass
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.text(alphabet=st.sampled_from(list("syllabe_ntiomcrgp,0123456789.\n-")), max_size=200))
+def test_perceptual_fuzz(tmp_path_factory, text):
+    path = tmp_path_factory.mktemp("p") / "p.csv"
+    path.write_text("syllable,animation_recognition_pct,real_video_recognition_pct\n" + text)
+    try:
+        read_perceptual(path)
+    except InputError:
+        pass

@@ -193,6 +193,7 @@ class FaceInspectApp(App):
         try:
             self.query_one("#algorithm", Select).value = variant.algorithm
             self.query_one("#weights", Select).value = variant.weights
+            self.query_one("#discontinuity", Select).value = variant.discontinuity
             self.query_one("#radius", Input).value = "" if variant.radius is None else str(variant.radius)
             await self.query_one(Pickers).show_parameters(variant.algorithm, variant.param_values())
         finally:
@@ -294,6 +295,7 @@ class FaceInspectApp(App):
         self.apply_pickers()
 
     @on(Select.Changed, "#weights")
+    @on(Select.Changed, "#discontinuity")
     @on(Select.Changed, ".param")
     def select_changed(self, event: Select.Changed) -> None:
         if not self._suspend_pickers and self.session.scene is not None:

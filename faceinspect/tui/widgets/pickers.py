@@ -9,6 +9,7 @@ from textual.validation import Function
 from textual.widgets import Input, Label, Select
 
 from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
+from faceinspect.algorithms.context import DISCONTINUITIES
 from faceinspect.io.setup import Radius
 
 
@@ -35,6 +36,8 @@ class Pickers(VerticalScroll):
         yield Select([(name, name) for name in REGISTRY], allow_blank=False, id="algorithm", value="barycentrics2", compact=True)
         yield Label("weights")
         yield Select([(w, w) for w in WEIGHT_SYSTEMS], allow_blank=False, id="weights", value="none", compact=True)
+        yield Label("discontinuity")
+        yield Select([(d, d) for d in DISCONTINUITIES], allow_blank=False, id="discontinuity", value="geodesic", compact=True)
         yield Label("radius (mm or N%)")
         yield Input(placeholder="e.g. 10 or 50%", id="radius", validators=[Function(valid_radius, "a number, optionally with %")],
                     compact=True)
@@ -65,4 +68,6 @@ class Pickers(VerticalScroll):
         for widget in self.query(".param"):
             name = widget.id.removeprefix("param-")
             params[name] = widget.value
-        return {"algorithm": algorithm, "weights": weights, "radius": radius, "params": params}
+        discontinuity = self.query_one("#discontinuity", Select).value
+        return {"algorithm": algorithm, "weights": weights, "radius": radius, "params": params,
+                "discontinuity": discontinuity}
