@@ -144,6 +144,18 @@ def test_rbf_is_scipy_rbf_per_region(kernel):
         np.testing.assert_allclose(out[targets], direct(ctx.head_vertices[targets]), atol=1e-8)
 
 
+@pytest.mark.parametrize("kernel", ["thin_plate_spline", "gaussian", "multiquadric", "inverse_multiquadric",
+                                    "inverse_quadratic", "wendland_c2"])
+@pytest.mark.parametrize("discontinuity", ["mask", "none"])
+def test_rbf_matches_its_written_out_reference(kernel, discontinuity):
+    ctx = small_scene(discontinuity)
+    params = defaults("rbf", kernel=kernel, epsilon=0.8, support=3.0)
+    binding = bind(ctx, "rbf", "none", None, kernel=kernel, epsilon=0.8, support=3.0)
+    displacement = np.random.default_rng(5).normal(size=(ctx.n_control, 3))
+    expected = reference_deform("rbf", ctx, "none", None, params, displacement)
+    np.testing.assert_allclose(binding.deform(displacement[None])[0], expected, atol=1e-8)
+
+
 def test_wendland_rbf_interpolates_and_has_compact_support():
     from faceinspect.algorithms.rbf import wendland_c2
 

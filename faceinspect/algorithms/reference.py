@@ -184,8 +184,6 @@ def _linear_one(algorithm, ctx, v, system, radius, params, disp):
         for j, w in ws:
             add(j, w / total)
         return out
-    if algorithm == "rbf":
-        raise ValueError("rbf has no loop reference: it is scipy's RBFInterpolator (tested against it)")
     assoc = associate_one(ctx, v, system, radius, params.get("local", 2.0), params.get("n", 1.0))
     if algorithm == "geometric":
         terms = []
@@ -309,6 +307,65 @@ def _planar_one(ctx, v, pairs, deformed):
     return total - p
 
 
+def _kernel(name: str, r: float, epsilon: float, support: float) -> float:
+    """The radial functions as scipy's RBFInterpolator defines them (evaluated at epsilon r),
+    and Wendland C2 with compact support."""
+    if name == "wendland_c2":
+        q = min(r / support, 1.0)
+        return (1.0 - q) ** 4 * (4.0 * q + 1.0)
+    x = epsilon * r
+    if name == "gaussian":
+        return math.exp(-x * x)
+    if name == "multiquadric":
+        return -math.sqrt(1.0 + x * x)
+    if name == "inverse_multiquadric":
+        return 1.0 / math.sqrt(1.0 + x * x)
+    if name == "inverse_quadratic":
+        return 1.0 / (1.0 + x * x)
+    if name == "thin_plate_spline":
+        return 0.0 if x == 0 else x * x * math.log(x)
+    raise ValueError(name)
+
+
+def _rbf_region(ctx, params, centres, targets, disp, out):
+    """Eq. 2.17-2.21 written out: build [[M P], [P^T 0]] entry by entry, solve, then evaluate
+    s(X) = sum_i alpha_i phi(|X - X_i|) + p(X) one head vertex at a time."""
+    n = len(centres)
+    kernel, eps, support, smooth = params["kernel"], params["epsilon"], params["support"], params["smoothing"]
+    system = np.zeros((n + 4, n + 4))
+    for a in range(n):
+        pa = tuple(ctx.control_points[centres[a]])
+        for b in range(n):
+            system[a, b] = _kernel(kernel, _norm(_sub(pa, tuple(ctx.control_points[centres[b]]))), eps, support)
+        system[a, a] += smooth
+        system[a, n] = system[n, a] = 1.0
+        for k in range(3):
+            system[a, n + 1 + k] = system[n + 1 + k, a] = pa[k]
+    rhs = np.zeros((n + 4, 3))
+    rhs[:n] = [disp[c] for c in centres]
+    coefficients = np.linalg.lstsq(system, rhs, rcond=None)[0]
+    for v in targets:
+        p = tuple(ctx.head_vertices[v])
+        value = coefficients[n] + sum(coefficients[n + 1 + k] * p[k] for k in range(3))
+        for a in range(n):
+            value = value + coefficients[a] * _kernel(kernel, _norm(_sub(p, tuple(ctx.control_points[centres[a]]))), eps, support)
+        out[v] = value
+
+
+def _rbf(ctx, params, disp):
+    out = np.zeros((ctx.n_head, 3))
+    used = sorted({int(j) for f in ctx.control_faces for j in f})
+    movable = [v for v in range(ctx.n_head) if ctx.movable[v]]
+    if ctx.discontinuity != "none" and ctx.head_region is not None and ctx.control_region is not None:
+        groups = [([c for c in used if ctx.control_region[c] == r], [v for v in movable if ctx.head_region[v] == r]) for r in (0, 1)]
+    else:
+        groups = [(used, movable)]
+    for centres, targets in groups:
+        if len(centres) >= 4 and targets:
+            _rbf_region(ctx, params, centres, targets, disp, out)
+    return out
+
+
 def reference_deform(algorithm, ctx: BindContext, system="none", radius=None, params=None, displacement=None) -> np.ndarray:
     """(n, 3) head displacement for one frame of control ``displacement`` (c, 3), one head
     vertex at a time."""
@@ -318,6 +375,8 @@ def reference_deform(algorithm, ctx: BindContext, system="none", radius=None, pa
     values.update(params or {})
     disp = [tuple(d) for d in np.asarray(displacement, float)]
     deformed = ctx.control_points + np.asarray(displacement, float)
+    if algorithm == "rbf":
+        return _rbf(ctx, values, disp)
     out = np.zeros((ctx.n_head, 3))
     for v in range(ctx.n_head):
         if not ctx.movable[v]:
@@ -336,5 +395,5 @@ def reference_deform(algorithm, ctx: BindContext, system="none", radius=None, pa
 
 REFERENCE_ALGORITHMS = (
     "barycentrics1", "barycentrics2", "renato1", "renato2", "renato3", "geometric", "surfaceoriented",
-    "soffd-thesis", "planarbones", "pointdistance3", "pointdistance_all",
+    "soffd-thesis", "planarbones", "pointdistance3", "pointdistance_all", "rbf",
 )
