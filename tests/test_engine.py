@@ -116,3 +116,15 @@ def test_a_control_mesh_without_registration_is_a_clear_error(tmp_path):
     with pytest.raises(InputError) as info:
         load_scene(setup)
     assert info.value.line == 3 and "registration" in str(info.value)
+
+
+def test_head_placement_moves_mask_and_blendshapes_with_it(tmp_path, default_result):
+    setup = tmp_path / "setup.txt"
+    setup.write_text("name=placed\nmeshpath=default\ncontrolpath=default\nposition=10 -650 40\nrotation=0 110 0\n")
+    scene = load_scene(setup)
+    assert scene.registration.source.startswith("identity")
+    r = Engine(scene).run(Variant.create())
+    # a rigid placement changes nothing the metrics measure
+    np.testing.assert_allclose(r.summary, default_result.summary, atol=1e-9)
+    np.testing.assert_allclose(r.errors["lve_mm"], default_result.errors["lve_mm"], atol=1e-6)
+    assert r.control_residual.max() < 1e-9

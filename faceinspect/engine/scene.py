@@ -9,13 +9,14 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
 from faceinspect import paths
 from faceinspect.algorithms.context import BindContext
 from faceinspect.errors import InputError
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
 from faceinspect.geometry.projection import project_one_to_one
-from faceinspect.geometry.registration import Similarity, fit_shape
+from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
 from faceinspect.io.animation import Animation, read_animation
 from faceinspect.io.blendshapes import Blendshapes, load_blendshapes
 from faceinspect.io.labels import Label, read_labels
@@ -27,6 +28,7 @@ from faceinspect.io.syllables import syllable_animation
 from faceinspect.io.wfm import GlobalMotion, Wireframe, read_wfm
 
 JAW_UNITS = ("jaw drop", "jawopen")
+CANDIDE3_VERTICES = 113
 LOWER_JAW_FRACTION = 0.3  # of the largest jaw-opening move: beyond it a vertex is lower jaw
 
 # CANDIDE-3 vertex -> landmark of the default control mask with the same meaning, used to fit
@@ -167,6 +169,7 @@ def _resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None
     mesh_value = profile.path_value("meshpath", "head mesh") if profile else None
     default_head = mesh_value in (None, "default")
     head = load_head(paths.DEFAULT_HEAD if default_head else mesh_value, profile.get("meshindex") if profile else None)
+    motion = None
     if profile and (profile.get("position") is not None or profile.get("rotation") is not None):
         rotation = np.radians(profile.get("rotation", np.zeros(3)))
         motion = GlobalMotion(rotation=rotation, translation=np.asarray(profile.get("position", np.zeros(3))))
@@ -179,6 +182,9 @@ def _resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None
     shapes = None
     if shapes_path is not None:
         shapes = load_blendshapes(shapes_path, head.n_vertices)
+        if motion is not None:  # the deltas turn with the head they move
+            turned = (shapes.matrix.toarray().reshape(len(shapes.names), -1, 3) @ motion.matrix()).reshape(len(shapes.names), -1)
+            shapes = Blendshapes(shapes.names, sp.csr_matrix(turned))
     return head, shapes
 
 
@@ -227,9 +233,14 @@ def register(control: Wireframe, meta: dict, head: HeadMesh, profile: Profile | 
     head_vertex = meta.get("head_vertex")
     if head_vertex is not None and len(head_vertex) == len(control.vertices):
         hv = np.asarray(head_vertex, int)
-        if hv.max() < head.n_vertices and np.allclose(head.vertices[hv], control.vertices, atol=1e-3):
-            return Registration(Similarity(), np.zeros(len(control.shape_units)), 0.0, "identity (mask on its own head)"), control.vertices.copy(), hv
-    if default_head_landmarks(head) and len(control.vertices) >= max(CANDIDE_LIP_VERTICES) + 1:
+        if hv.max() < head.n_vertices:
+            # A mask made on this head: its vertices are head vertices, up to the head's placement.
+            sim = fit_similarity(control.vertices, head.vertices[hv])
+            residual = np.abs(sim.apply(control.vertices) - head.vertices[hv]).max()
+            if residual < 1e-3 * max(1.0, float(np.ptp(head.vertices, axis=0).max())) / 100:
+                return (Registration(sim, np.zeros(len(control.shape_units)), 0.0, "identity (mask on its own head)"),
+                        sim.apply(control.vertices), hv)
+    if default_head_landmarks(head) and len(control.vertices) == CANDIDE3_VERTICES:
         reg, registered = fit_candide(control, head)
         return reg, registered, None
     raise InputError(
@@ -247,7 +258,7 @@ def _lip_vertices(control: Wireframe, meta: dict, profile: Profile | None) -> np
         return lips
     if "lip_vertices" in meta:
         return np.asarray(meta["lip_vertices"], int)
-    if len(control.vertices) == 113:
+    if len(control.vertices) == CANDIDE3_VERTICES:
         return np.asarray(CANDIDE_LIP_VERTICES)
     raise InputError(profile.path if profile else control.path, None,
                      "lipvertices: expected the control vertices of the lips (e.g. lipvertices=7 8 31 ...)")
