@@ -128,3 +128,13 @@ def test_head_placement_moves_mask_and_blendshapes_with_it(tmp_path, default_res
     np.testing.assert_allclose(r.summary, default_result.summary, atol=1e-9)
     np.testing.assert_allclose(r.errors["lve_mm"], default_result.errors["lve_mm"], atol=1e-6)
     assert r.control_residual.max() < 1e-9
+
+
+def test_profile_reach_sets_the_geodesic_test(tmp_path, default_scene):
+    setup = tmp_path / "setup.txt"
+    setup.write_text("name=strict\nmeshpath=default\ncontrolpath=default\nreach=1.0\n")
+    strict = load_scene(setup)
+    assert strict.bind_context().reach_factor == 1.0 and default_scene.bind_context().reach_factor == 3.0
+    loose, tight = default_scene.bind_context().closest, strict.bind_context().closest
+    assert len(tight.vertex) <= len(loose.vertex)
+    assert not (np.array_equal(loose.vertex, tight.vertex) and np.array_equal(loose.element, tight.element))

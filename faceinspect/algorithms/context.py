@@ -4,6 +4,7 @@ control elements, geodesic distances, reachability, closest elements (SPEC-algor
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Callable
 from functools import cached_property
 
 import numpy as np
@@ -34,7 +35,7 @@ class BindContext:
     head_region: np.ndarray | None = None  # (n,) 0 upper face / 1 lower jaw, for discontinuity=mask
     control_region: np.ndarray | None = None  # (c,)
     chunk: int = 4096
-    _cache: dict = field(default_factory=dict, repr=False)
+    geodesic_source: Callable[[], np.ndarray] | None = field(default=None, repr=False)  # shared (c, n) matrix
 
     def __post_init__(self):
         if self.discontinuity not in DISCONTINUITIES:
@@ -80,7 +81,10 @@ class BindContext:
 
     @cached_property
     def geodesic(self) -> np.ndarray:
-        """(c, n) edge-geodesic distance from each control point's head vertex."""
+        """(c, n) edge-geodesic distance from each control point's head vertex (from
+        ``geodesic_source`` when the caller shares one matrix between contexts)."""
+        if self.geodesic_source is not None:
+            return self.geodesic_source()
         return edge_geodesics(self.head_vertices, self.head_faces, self.control_head)
 
     # -- distances between head vertices and control points / elements ---------------------

@@ -110,14 +110,12 @@ def reference_speedup(scene: Scene, variant: Variant, n_vertices: int, frames: l
     chosen = np.concatenate([lips, others])[:n_vertices]
     movable = np.zeros(scene.head.n_vertices, bool)
     movable[chosen] = True
-    ctx = replace(ctx_full, movable=movable, _cache={})
-    ctx.__dict__["geodesic"] = geodesic  # rest-pose input to both, computed once
+    ctx = replace(ctx_full, movable=movable, geodesic_source=lambda: geodesic)  # rest-pose input to both
     displacements = scene.control_displacements(np.asarray(frames))
     params = variant.param_values()
 
     def vectorised():
-        fresh = replace(ctx, _cache={})
-        fresh.__dict__["geodesic"] = geodesic
+        fresh = replace(ctx)  # no cached closest elements: binding is timed whole
         pairs = associate(fresh, variant.weights, variant.radius, params.get("local", 2.0), params.get("n", 1.0))
         binding = get_algorithm(variant.algorithm).bind(fresh, pairs, params)
         return binding.restricted(chosen).deform(displacements)

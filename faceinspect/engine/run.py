@@ -76,7 +76,7 @@ class Engine:
         s = self.scene
         if not s.has_ground_truth:
             return None
-        return GroundTruthProbe.build(s.head, self.regions, s.head_region_for_mask, self.roughness.vertices_needed)
+        return GroundTruthProbe.build(s.head, self.regions, s.head_region_for_mask)
 
     @cached_property
     def measured_vertices(self) -> np.ndarray:
@@ -91,7 +91,7 @@ class Engine:
         key = variant.key
         if key not in self._bindings:
             params = variant.param_values()
-            ctx = self.scene.bind_context(variant.discontinuity, float(params.get("reach", 3.0)))
+            ctx = self.scene.bind_context(variant.discontinuity)
             pairs = associate(ctx, variant.weights, variant.radius, params.get("local", 2.0), params.get("n", 1.0))
             self._bindings[key] = get_algorithm(variant.algorithm).bind(ctx, pairs, params)
         return self._bindings[key]

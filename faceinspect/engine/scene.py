@@ -14,6 +14,7 @@ import scipy.sparse as sp
 from faceinspect import paths
 from faceinspect.algorithms.context import BindContext
 from faceinspect.errors import InputError
+from faceinspect.geometry.geodesic import edge_geodesics
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
 from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
@@ -80,6 +81,7 @@ class Scene:
     perceptual: PerceptualTable | None
     profile: Profile | None = None
     rings: int = 2
+    reach: float = 3.0  # geodesic reachability factor (SPEC-algorithms §5.0)
     _contexts: dict = field(default_factory=dict, repr=False)
 
     # -- geometry ------------------------------------------------------------------------------
@@ -102,18 +104,20 @@ class Scene:
     def times(self) -> np.ndarray:
         return self.animation.times
 
-    def bind_context(self, discontinuity: str = "geodesic", reach: float = 3.0) -> BindContext:
-        key = (discontinuity, reach)
-        if key not in self._contexts:
-            shared = next(iter(self._contexts.values()), None)
-            ctx = BindContext(
+    @cached_property
+    def geodesic(self) -> np.ndarray:
+        """(c, n) edge-geodesic distances from the control points' head vertices: rest pose
+        only, so one matrix serves the region labels and every bind context."""
+        return edge_geodesics(self.head.vertices, self.head.faces, self.projection)
+
+    def bind_context(self, discontinuity: str = "geodesic") -> BindContext:
+        if discontinuity not in self._contexts:
+            self._contexts[discontinuity] = BindContext(
                 self.head.vertices, self.head.faces, self.control_points, self.control.faces, self.projection,
-                ~self.head.nape, discontinuity, reach, self.head_region_for_mask, self.control_region,
+                ~self.head.nape, discontinuity, self.reach, self.head_region_for_mask, self.control_region,
+                geodesic_source=lambda: self.geodesic,
             )
-            if shared is not None and "geodesic" in shared.__dict__:
-                ctx.__dict__["geodesic"] = shared.__dict__["geodesic"]  # rest-pose only: share it
-            self._contexts[key] = ctx
-        return self._contexts[key]
+        return self._contexts[discontinuity]
 
     @cached_property
     def head_region_for_mask(self) -> np.ndarray | None:
@@ -123,10 +127,7 @@ class Scene:
             return self.head_region
         if self.control_region is None:
             return None
-        from faceinspect.geometry.geodesic import edge_geodesics
-
-        geo = edge_geodesics(self.head.vertices, self.head.faces, self.projection)
-        return self.control_region[np.argmin(geo, axis=0)]
+        return self.control_region[np.argmin(self.geodesic, axis=0)]
 
     # -- motion ----------------------------------------------------------------------------------
     @property
@@ -310,7 +311,7 @@ def load_scene(
         registration=registration, registered=registered, projection=projection,
         control_region=control_region, head_region=head_region, lip_control=lips,
         animation=animation, labels=labels, perceptual=perceptual, profile=profile,
-        rings=int(profile.get("rings", 2)),
+        rings=int(profile.get("rings", 2)), reach=float(profile.get("reach", 3.0)),
     )
 
 

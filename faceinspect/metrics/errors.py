@@ -40,7 +40,7 @@ class GroundTruthProbe:
         return base + ("aperture_ratio",) if self.slit_upper is not None else base
 
     @classmethod
-    def build(cls, head: HeadMesh, regions: LipRegions, head_region: np.ndarray | None, exclude: np.ndarray | None = None) -> "GroundTruthProbe":
+    def build(cls, head: HeadMesh, regions: LipRegions, head_region: np.ndarray | None) -> "GroundTruthProbe":
         faces = head.faces
         members = [np.unique(faces[regions.region_faces(i)]) for i in range(len(regions.labels))]
         lips = np.unique(np.concatenate(members))
