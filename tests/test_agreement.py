@@ -68,3 +68,17 @@ def test_thresholds():
         threshold_value(values, "p120")
     with pytest.raises(ValueError):
         threshold_value(values, "max")
+
+
+def test_agreement_reads_a_runs_own_syllables_csv(tmp_path, default_result, default_scene):
+    from faceinspect.metrics.agreement import agreement_for
+    from faceinspect.reports.exports import export_run
+
+    folder = export_run(default_result, tmp_path / "run", default_scene.perceptual)
+    out = tmp_path / "a.json"
+    assert main(["agreement", "--roughness", str(folder / "syllables.csv"), "--json", str(out)]) == 0
+    expected = agreement_for(default_result.syllables.syllables, default_result.syllables.mean_roughness,
+                             default_scene.perceptual)
+    report = json.loads(out.read_text())
+    assert report["animation"]["hits"] == expected["animation"]["hits"]
+    assert report["predicted_difficult"] == expected["predicted_difficult"]

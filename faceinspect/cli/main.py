@@ -160,10 +160,7 @@ def cmd_run(args) -> int:
     with console.status(f"running {variant.label} on {scene.name}") as status:
         result = engine.run(variant, progress=lambda f, m: status.update(m))
     report = agreement_for(result.syllables.syllables, result.syllables.mean_roughness, scene.perceptual, args.threshold)
-    predicted = None
-    if report is not None:
-        predicted = [s in report["predicted_difficult"] for s in result.syllables.syllables]
-    folder = export_run(result, args.export, scene.perceptual, predicted, args.overwrite)
+    folder = export_run(result, args.export, scene.perceptual, report, args.overwrite)
 
     mean, var = result.mean_variance
     table = Table(title=f"{scene.name}: {variant.label}", show_header=False)
@@ -201,35 +198,14 @@ def cmd_roughness(args) -> int:
     return 0
 
 
-def read_roughness_table(path: Path):
-    import csv
-
-    from faceinspect.errors import InputError
-
-    from faceinspect.io.atomic import read_text
-
-    rows = list(csv.DictReader(read_text(path, "roughness table").splitlines()))
-    if not rows or "syllable" not in rows[0] or "mean_roughness" not in rows[0]:
-        raise InputError(path, 1, "expected a header with columns syllable,mean_roughness")
-    names, values = [], []
-    for number, row in enumerate(rows, start=2):
-        try:
-            value = float(row["mean_roughness"])
-        except (TypeError, ValueError):
-            raise InputError(path, number, f"mean_roughness: expected a number, got {row['mean_roughness']!r}") from None
-        names.append(row["syllable"].strip())
-        values.append(value)
-    return names, values
-
-
 def cmd_agreement(args) -> int:
     from faceinspect import paths
     from faceinspect.errors import InputError
     from faceinspect.io.atomic import write_text_atomic
-    from faceinspect.io.perceptual import read_perceptual
+    from faceinspect.io.perceptual import read_perceptual, read_syllable_roughness
     from faceinspect.metrics.agreement import agreement_for
 
-    names, values = read_roughness_table(args.roughness)
+    names, values = read_syllable_roughness(args.roughness)
     perceptual = read_perceptual(args.perceptual or paths.PERCEPTUAL_TABLE)
     try:
         report = agreement_for(names, values, perceptual, args.threshold)

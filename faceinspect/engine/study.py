@@ -4,6 +4,7 @@ parallel processes through a standard ``concurrent.futures`` executor."""
 from __future__ import annotations
 
 import csv
+import functools
 import multiprocessing
 import os
 import threading
@@ -58,7 +59,9 @@ def read_study(path: Path | str | None = None) -> list[StudyVariant]:
     return out
 
 
+@functools.cache
 def thesis_table() -> dict[str, tuple[float, float]]:
+    """Table E.1's mean and variance per letter (an asset: read once per process)."""
     with open(paths.THESIS_TABLE_E1, newline="") as handle:
         return {r["letter"]: (float(r["mean_roughness"]), float(r["variance"])) for r in csv.DictReader(handle)}
 

@@ -49,3 +49,23 @@ def read_perceptual(path: str | Path) -> PerceptualTable:
         anim.append(a)
         real.append(r)
     return PerceptualTable(tuple(names), np.array(anim), np.array(real))
+
+
+def read_syllable_roughness(path: str | Path) -> tuple[list[str], list[float]]:
+    """A per-syllable roughness table (``syllable,mean_roughness``, e.g. thesis appendix D or
+    a run's ``syllables.csv``)."""
+    path = Path(path)
+    rows = list(csv.DictReader(read_text(path, "roughness table").splitlines()))
+    if not rows or "syllable" not in rows[0] or "mean_roughness" not in rows[0]:
+        raise InputError(path, 1, "expected a header with columns syllable,mean_roughness")
+    names, values = [], []
+    for number, row in enumerate(rows, start=2):
+        try:
+            value = float(row["mean_roughness"])
+        except (TypeError, ValueError):
+            raise InputError(path, number, f"mean_roughness: expected a number, got {row['mean_roughness']!r}") from None
+        if not np.isfinite(value):
+            raise InputError(path, number, "mean_roughness: expected a finite number")
+        names.append(row["syllable"].strip())
+        values.append(value)
+    return names, values

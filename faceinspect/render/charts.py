@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.io.atomic import atomic_output
+from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
-DIFFICULT = 70.0
 
 
 def _save(fig, path: Path) -> None:
@@ -39,7 +39,7 @@ def syllable_chart(syllables, roughness, perceptual, predicted: set[str], title:
         scores = np.array([perceptual.lookup(s) if s in perceptual.syllables else (np.nan, np.nan) for s in syllables])
         other.plot(x, scores[:, 0], "s-", color="green", label="animation recognition %")
         other.plot(x, scores[:, 1], "^-", color="red", label="real video recognition %")
-        other.axhline(DIFFICULT, color="black", lw=1.2, label="70%: difficult below")
+        other.axhline(DIFFICULT_BELOW_PCT, color="black", lw=1.2, label="70%: difficult below")
         other.set_ylabel("recognition (%)")
         other.set_ylim(0, 105)
         lines = ax.get_legend_handles_labels()

@@ -11,14 +11,13 @@ import csv
 import io
 from pathlib import Path
 
-import numpy as np
 
 from faceinspect.engine.run import RunResult
 from faceinspect.io.atomic import write_text_atomic
 from faceinspect.io.perceptual import PerceptualTable
+from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
 EXPORT_FILES = ("dataMetrics.txt", "resultados.txt", "syllables.csv")
-DIFFICULT_BELOW_PCT = 70.0
 
 
 def g(x: float) -> str:
@@ -42,8 +41,10 @@ def format_resultados(result: RunResult) -> str:
     return "".join(f"{s} {g(m)} {int(n)}\n" for s, m, n in zip(table.syllables, table.mean_roughness, table.n_frames))
 
 
-def syllable_rows(result: RunResult, perceptual: PerceptualTable | None, predicted: np.ndarray | None = None) -> list[dict]:
+def syllable_rows(result: RunResult, perceptual: PerceptualTable | None, report: dict | None = None) -> list[dict]:
+    """One row per syllable; ``report`` is the run's agreement report (predicted flags)."""
     table = result.syllables
+    predicted = None if report is None else set(report["predicted_difficult"])
     rows = []
     for i, syllable in enumerate(table.syllables):
         row = {"syllable": syllable, "n_frames": int(table.n_frames[i]), "mean_roughness": float(table.mean_roughness[i])}
@@ -54,7 +55,7 @@ def syllable_rows(result: RunResult, perceptual: PerceptualTable | None, predict
             row.update(animation_recognition_pct=anim, real_video_recognition_pct=real,
                        difficult_animation=int(anim < DIFFICULT_BELOW_PCT), difficult_real_video=int(real < DIFFICULT_BELOW_PCT))
         if predicted is not None:
-            row["predicted_difficult"] = int(predicted[i])
+            row["predicted_difficult"] = int(syllable in predicted)
         rows.append(row)
     return rows
 
@@ -86,9 +87,9 @@ def export_folder(path: Path, overwrite: bool = False) -> Path:
 
 
 def export_run(result: RunResult, folder: Path, perceptual: PerceptualTable | None = None,
-               predicted: np.ndarray | None = None, overwrite: bool = False) -> Path:
+               report: dict | None = None, overwrite: bool = False) -> Path:
     folder = export_folder(folder, overwrite)
     write_text_atomic(folder / "dataMetrics.txt", format_data_metrics(result))
     write_text_atomic(folder / "resultados.txt", format_resultados(result))
-    write_text_atomic(folder / "syllables.csv", format_csv(syllable_rows(result, perceptual, predicted)))
+    write_text_atomic(folder / "syllables.csv", format_csv(syllable_rows(result, perceptual, report)))
     return folder

@@ -156,9 +156,8 @@ class FaceInspectApp(App):
 
         result = self.result
         try:
-            report = self.session.agreement(result)
-            predicted = None if report is None else [s in report["predicted_difficult"] for s in result.syllables.syllables]
-            written = export_run(result, Path(folder).expanduser(), self.session.scene.perceptual, predicted)
+            written = export_run(result, Path(folder).expanduser(), self.session.scene.perceptual,
+                                 self.session.agreement(result))
         except Exception as exc:  # noqa: BLE001
             self.post_message(WorkFailed("export", message_of(exc)))
             return
@@ -244,40 +243,29 @@ class FaceInspectApp(App):
         if self.result is not None:
             self.query_one(FramesView).show(self.result, self.frame, self.syllable_at(self.frame))
 
-    def study_letters(self) -> tuple[dict, dict]:
-        """Variant key -> study letter, and letter -> the thesis' (mean, variance); read once."""
+    def study_letters(self) -> dict:
+        """Variant key -> letter of the thesis' study; read once."""
         if not hasattr(self, "_study_letters"):
-            from faceinspect.engine.study import read_study, thesis_table
+            from faceinspect.engine.study import read_study
 
-            self._study_letters = ({s.variant.key: s.letter for s in read_study()}, thesis_table())
+            self._study_letters = {s.variant.key: s.letter for s in read_study()}
         return self._study_letters
 
     def refresh_compare(self) -> None:
-        letters, thesis = self.study_letters()
-        entries = []
-        for key, result in self.session.results.items():
-            mean, var = result.mean_variance
-            letter = letters.get(key, "")
-            t = thesis.get(letter)
-            errors = result.errors
-            entries.append({
-                "key": repr(key), "pin": "★" if key in self.session.pinned else "", "#": letter,
-                "variant": result.variant.label, "mean": mean, "var": var,
-                "LVE mm²": float(errors["lve_mm2"].mean()) if "lve_mm2" in errors else None,
-                "MVE": float(errors["mve_mm"].mean()) if "mve_mm" in errors else None,
-                "aper": float(errors["aperture_ratio"].mean()) if "aperture_ratio" in errors else None,
-                "s": result.seconds["total"], "thesis": t[0] if t else None, "th.var": t[1] if t else None,
-            })
-        for key, row in getattr(self, "study_rows", {}).items():
-            if key in self.session.results:
-                continue
-            t = (row.thesis_mean, row.thesis_variance)
-            entries.append({
-                "key": repr(key), "pin": "★" if key in self.session.pinned else "", "#": row.letter,
-                "variant": row.variant.label, "mean": row.mean, "var": row.variance,
-                "LVE mm²": row.errors.get("lve_mm2"), "MVE": row.errors.get("mve_mm"),
-                "aper": row.errors.get("aperture_ratio"), "s": row.seconds, "thesis": t[0], "th.var": t[1],
-            })
+        from faceinspect.engine.study import StudyVariant, row_from_result
+
+        letters = self.study_letters()
+        rows = dict(getattr(self, "study_rows", {}))
+        for key, result in self.session.results.items():  # runs of this session win over the study's
+            study = StudyVariant(letters.get(key, ""), result.variant.label, result.variant)
+            rows[key] = row_from_result(study, result, self.session.scene)
+        entries = [{
+            "key": repr(key), "pin": "★" if key in self.session.pinned else "", "#": row.letter,
+            "variant": row.variant.label, "mean": row.mean, "var": row.variance,
+            "LVE mm²": row.errors.get("lve_mm2"), "MVE": row.errors.get("mve_mm"),
+            "aper": row.errors.get("aperture_ratio"), "s": row.seconds,
+            "thesis": row.thesis_mean, "th.var": row.thesis_variance,
+        } for key, row in rows.items()]
         entries.sort(key=lambda e: e["pin"] != "★")  # pinned first
         self.query_one(CompareView).show(entries)
 

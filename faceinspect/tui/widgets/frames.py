@@ -48,6 +48,7 @@ class FramesView(Vertical):
     def on_mount(self) -> None:
         table = self.query_one(LipTable)
         table.add_columns("vertex", "min", "max", "mean", "err mm")
+        self._series_of = None  # (result, row) whose series the sparklines hold
 
     def show(self, result: RunResult, frame: int, syllable: str) -> None:
         table = self.query_one(LipTable)
@@ -65,19 +66,22 @@ class FramesView(Vertical):
         t = result.times[frame]
         self.query_one("#frame-label", Label).update(
             f"frame {frame}/{result.n_frames - 1}  t={t:.2f}s  {syllable or '(rest)'}")
-        self.query_one("#spark-frames", Sparkline).data = list(result.summary[:, 2])
+        if self._series_of is None or self._series_of[0] is not result:  # stepping frames keeps the series
+            self.query_one("#spark-frames", Sparkline).data = list(result.summary[:, 2])
         position = frame / max(1, result.n_frames - 1)
         self.query_one("#mark-frames", Marker).mark(position)
         self.show_vertex(result, frame)
 
     def show_vertex(self, result: RunResult, frame: int) -> None:
         row = self.query_one(LipTable).cursor_row
-        if 0 <= row < len(result.lip_labels):
-            series = result.per_lip[:, row, 2]
-            title = f"lip vertex {int(result.lip_labels[row])}: mean roughness over frames"
-        else:
-            series = result.summary[:, 2]
-            title = "all lip vertices: mean roughness over frames"
-        self.query_one("#vertex-title", Label).update(title)
-        self.query_one("#spark-vertex", Sparkline).data = list(series)
+        if self._series_of is None or self._series_of[0] is not result or self._series_of[1] != row:
+            if 0 <= row < len(result.lip_labels):
+                series = result.per_lip[:, row, 2]
+                title = f"lip vertex {int(result.lip_labels[row])}: mean roughness over frames"
+            else:
+                series = result.summary[:, 2]
+                title = "all lip vertices: mean roughness over frames"
+            self.query_one("#vertex-title", Label).update(title)
+            self.query_one("#spark-vertex", Sparkline).data = list(series)
+            self._series_of = (result, row)
         self.query_one("#mark-vertex", Marker).mark(frame / max(1, result.n_frames - 1))

@@ -9,8 +9,8 @@ from textual.widgets import DataTable, Label, Sparkline, Static
 
 from faceinspect.engine.run import RunResult
 from faceinspect.io.perceptual import PerceptualTable
+from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
-DIFFICULT = 70.0
 
 
 class SyllablesView(Vertical):
@@ -34,7 +34,7 @@ class SyllablesView(Vertical):
             anim = real = None
             if perceptual is not None and name in perceptual.syllables:
                 anim, real = perceptual.lookup(name)
-            hard = "".join(flag for flag, score in (("A", anim), ("V", real)) if score is not None and score < DIFFICULT)
+            hard = "".join(flag for flag, score in (("A", anim), ("V", real)) if score is not None and score < DIFFICULT_BELOW_PCT)
             pred = Text("yes", style="bold red") if name in predicted else ""
             table.add_row(
                 name, str(int(t.n_frames[i])), f"{t.mean_roughness[i]:.5f}",
