@@ -8,7 +8,6 @@ import pytest
 from faceinspect.cli.main import main
 from faceinspect.reports.exports import export_run, format_data_metrics, format_resultados, g
 
-THESIS_DATA = None
 
 
 def test_numbers_print_like_cpp_streams():

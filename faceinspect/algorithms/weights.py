@@ -30,7 +30,6 @@ class Pairs:
     vertex: np.ndarray
     element: np.ndarray
     weight: np.ndarray
-    distance: np.ndarray  # vertex-to-element distance the weight came from (nearest vertex)
 
 
 def associate(ctx: BindContext, system: str, radius: Radius | None, local: float = 2.0, n: float = 1.0) -> Pairs:
@@ -42,8 +41,8 @@ def associate(ctx: BindContext, system: str, radius: Radius | None, local: float
         raise ValueError(f"weights must be one of {', '.join(WEIGHT_SYSTEMS)}, got {system!r}")
     closest = ctx.closest
     if system == "none" or radius is None or radius.value == 0:
-        return Pairs(closest.vertex, closest.element, np.ones(len(closest.vertex)), closest.distance)
-    verts_out, elems_out, weights_out, dist_out = [], [], [], []
+        return Pairs(closest.vertex, closest.element, np.ones(len(closest.vertex)))
+    verts_out, elems_out, weights_out = [], [], []
     covered = np.zeros(ctx.n_head, bool)
     for start in range(0, len(closest.vertex), ctx.chunk):
         block = closest.vertex[start : start + ctx.chunk]
@@ -56,19 +55,15 @@ def associate(ctx: BindContext, system: str, radius: Radius | None, local: float
             w = planarbones_weight(d, np.broadcast_to(r, d.shape), n)
         w = np.where(within, w, 0.0)
         total = w.sum(axis=1)
-        rows, cols = np.nonzero(w > 0)
-        keep = total[rows] > 0
-        rows, cols = rows[keep], cols[keep]
+        rows, cols = np.nonzero(w > 0)  # so total > 0 on every such row
         verts_out.append(block[rows])
         elems_out.append(cols)
         weights_out.append(w[rows, cols] / total[rows])
-        dist_out.append(d[rows, cols])
         covered[block[np.unique(rows)]] = True
     lone = ~covered[closest.vertex]
     verts_out.append(closest.vertex[lone])
     elems_out.append(closest.element[lone])
     weights_out.append(np.ones(lone.sum()))
-    dist_out.append(closest.distance[lone])
     vertex = np.concatenate(verts_out)
     order = np.argsort(vertex, kind="stable")
-    return Pairs(vertex[order], np.concatenate(elems_out)[order], np.concatenate(weights_out)[order], np.concatenate(dist_out)[order])
+    return Pairs(vertex[order], np.concatenate(elems_out)[order], np.concatenate(weights_out)[order])

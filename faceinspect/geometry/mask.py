@@ -212,7 +212,7 @@ def build_default_mask(head: HeadMesh, shapes: Blendshapes, options: MaskOptions
 
     fixed = np.concatenate([lips, *eyes, brows, [nose_tip, chin]])
     names = [r[1] for r in CANDIDE_LIP_ROLES]
-    for side, eye in zip(("+x", "-x"), eyes):
+    for side in ("+x", "-x"):  # eyes[0] is eyeBlinkLeft's, on +x
         names += [f"eye {side}, {n}" for n in eye_names]
     names += ["brow +x", "brow -x", "nose tip", "chin"]
 
