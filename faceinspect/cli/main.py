@@ -56,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a profile's variant over the whole animation and export its metrics")
     _add_profile_options(run)
-    run.add_argument("--export", type=Path, required=True, metavar="DIR", help="folder for dataMetrics.txt, resultados.txt, syllables.csv")
+    run.add_argument("--export", type=Path, required=True, metavar="DIR", help="folder for dataMetrics.txt, resultados.txt, syllables.csv, segments.csv")
     run.add_argument("--overwrite", action="store_true", help="replace an earlier export in DIR instead of writing DIR-2")
     run.add_argument("--threshold", default="mean", help="agreement threshold: mean, median or pNN")
 
@@ -141,6 +141,8 @@ def _load(args):
 
     setup = read_setup(args.setup or paths.DEFAULT_SETUP)
     scene = load_scene(setup, args.profile, args.control)
+    for warning in scene.warnings:
+        print(f"faceinspect: warning: {warning}", file=sys.stderr)
     return setup, scene
 
 
@@ -151,7 +153,7 @@ def cmd_run(args) -> int:
     from faceinspect.engine.profiles import variant_from_profile
     from faceinspect.engine.run import Engine
     from faceinspect.metrics.agreement import agreement_for
-    from faceinspect.reports.exports import export_run
+    from faceinspect.reports.exports import EXPORT_FILES, export_run
 
     console = Console(stderr=False)
     _, scene = _load(args)
@@ -167,8 +169,12 @@ def cmd_run(args) -> int:
     table.add_row("head", f"{scene.head.n_vertices} vertices, {len(scene.head.faces)} triangles")
     table.add_row("control", f"{len(scene.control.vertices)} vertices, {len(scene.control.faces)} triangles; registration: {scene.registration.source}"
                   + (f" (rms {scene.registration.rms:.2f})" if scene.registration.rms else ""))
-    table.add_row("animation", f"{result.n_frames} frames, {len(scene.labels)} syllables")
-    table.add_row("roughness", f"mean {mean:.6g}, variance {var:.6g} over syllables")
+    labels = result.syllables
+    table.add_row("animation", f"{result.n_frames} frames")
+    table.add_row("labels", f"{len(labels.syllables)} labels in {len(scene.labels)} segments"
+                  + (f" (tier {scene.label_tier})" if scene.label_tier else "")
+                  + f"; {labels.frames_outside} frames outside every segment")
+    table.add_row("roughness", f"mean {mean:.6g}, " + (f"variance {var:.6g} over labels" if labels.has_variance else "no variance (one label)"))
     for name, values in result.errors.items():
         table.add_row(name, f"{values.mean():.6g} (mean over frames)")
     table.add_row("control residual", f"{result.control_residual.max():.3g} (max)")
@@ -178,7 +184,7 @@ def cmd_run(args) -> int:
             table.add_row(f"agreement {key}", f"hits {r['hits']}/{r['difficult']}, Spearman {r['spearman']:.3f}, p={r['p_value']:.3f}")
     table.add_row("time", f"{result.seconds['total']:.2f} s (bind {result.seconds['bind']:.2f} s)")
     console.print(table)
-    print(f"wrote {folder / 'dataMetrics.txt'}, {folder / 'resultados.txt'}, {folder / 'syllables.csv'}")
+    print(f"wrote {', '.join(str(folder / name) for name in EXPORT_FILES)}")
     return 0
 
 

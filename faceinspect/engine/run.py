@@ -7,6 +7,7 @@ one-ring, from a deformation restricted to the vertices those need.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -51,6 +52,14 @@ class RunResult:
     @cached_property
     def mean_variance(self) -> tuple[float, float]:
         return variant_summary(self.syllables)
+
+    def per_frame_series(self) -> dict[str, np.ndarray]:
+        """The per-frame series the label tables average: summary roughness, errors, residual."""
+        return {"roughness": self.summary[:, 2], **self.errors, "control_residual": self.control_residual}
+
+    def relabelled(self, labels: list) -> "RunResult":
+        """The same run with its label tables computed over other labels (no re-run needed)."""
+        return dataclasses.replace(self, syllables=per_syllable(labels, self.times, self.per_frame_series()))
 
 
 class Engine:
@@ -176,8 +185,7 @@ class Engine:
             t_deform += t2 - t1
             if progress:
                 progress(frames.stop / n, f"{variant.label}: frame {frames.stop}/{n}")
-        series = {"roughness": summary[:, 2], **errors, "control_residual": residual}
-        table = per_syllable(s.labels, s.times, series)
+        table = per_syllable(s.labels, s.times, {"roughness": summary[:, 2], **errors, "control_residual": residual})
         total = time.perf_counter() - t0
         return RunResult(
             variant=variant, scene_name=s.name, times=s.times, lip_labels=s.lip_control,

@@ -20,7 +20,7 @@ from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
 from faceinspect.io.animation import Animation, read_animation
 from faceinspect.io.blendshapes import Blendshapes, load_blendshapes
-from faceinspect.io.labels import Label, read_labels
+from faceinspect.io.labels import Label, clip_labels, is_textgrid, read_labels
 from faceinspect.io.mesh import HeadMesh, load_head
 from faceinspect.io.perceptual import PerceptualTable, read_perceptual
 from faceinspect.io.registration import read_registration
@@ -82,7 +82,21 @@ class Scene:
     profile: Profile | None = None
     rings: int = 2
     reach: float = 3.0  # geodesic reachability factor (SPEC-algorithms §5.0)
+    warnings: list[str] = field(default_factory=list)  # one line each: stderr in the CLI, notices in the TUI
+    label_tiers: tuple[str, ...] = ()  # interval tiers of a TextGrid label file
+    label_tier: str | None = None  # the tier the labels come from
     _contexts: dict = field(default_factory=dict, repr=False)
+
+    def relabel(self, tier: str) -> list[Label]:
+        """Take the labels from another interval tier of the profile's TextGrid."""
+        if tier not in self.label_tiers:
+            raise ValueError(f"no interval tier {tier!r} (tiers: {', '.join(self.label_tiers)})")
+        self.labels, warning, _ = _load_labels(self.profile, self.animation, tier)
+        self.label_tier = tier
+        self.perceptual = _load_perceptual(self.profile, self.labels)
+        if warning:
+            self.warnings.append(warning)
+        return self.labels
 
     # -- geometry ------------------------------------------------------------------------------
     @property
@@ -304,7 +318,7 @@ def load_scene(
     lips = _lip_vertices(control, meta, profile)
 
     animation = _load_animation(profile, shapes, control)
-    labels = _load_labels(profile, animation)
+    labels, label_warning, tiers = _load_labels(profile, animation, profile.get("labeltier"))
     perceptual = _load_perceptual(profile, labels)
     return Scene(
         name=profile.name, head=head, blendshapes=shapes, control=control, control_meta=meta,
@@ -312,6 +326,8 @@ def load_scene(
         control_region=control_region, head_region=head_region, lip_control=lips,
         animation=animation, labels=labels, perceptual=perceptual, profile=profile,
         rings=int(profile.get("rings", 2)), reach=float(profile.get("reach", 3.0)),
+        warnings=[*animation.warnings, *([label_warning] if label_warning else [])],
+        label_tiers=tiers, label_tier=(profile.get("labeltier") or (tiers[0] if tiers else None)),
     )
 
 
@@ -330,16 +346,41 @@ def _load_animation(profile: Profile, shapes: Blendshapes | None, control: Wiref
     return anim
 
 
-def _load_labels(profile: Profile, animation: Animation) -> list[Label]:
+WHOLE_TAKE = "whole take"
+
+
+def _load_labels(profile: Profile, animation: Animation, tier: str | None) -> tuple[list[Label], str | None, tuple[str, ...]]:
+    """The profile's labels clipped to the animation, a warning if they had to be, and the
+    interval tiers to choose from (a TextGrid's). Without labels: one segment, the whole take."""
     value = profile.path_value("labels", "label file")
+    tiers: tuple[str, ...] = ()
     if isinstance(value, Path):
-        return read_labels(value)
-    if value == "syllables" and animation.labels is None:
+        if is_textgrid(value):
+            from faceinspect.io.textgrid import TierNotFound, interval_tier_names, read_textgrid, tier_labels
+
+            grid = read_textgrid(value)
+            tiers = interval_tier_names(grid)
+            try:
+                labels = tier_labels(grid, value, tier)
+            except TierNotFound as exc:
+                raise profile.error("labeltier", str(exc)) from None
+        else:
+            if tier is not None:
+                raise profile.error("labeltier", f"applies to Praat TextGrid labels only, not {value.name}")
+            labels = read_labels(value)
+    elif value == "syllables" and animation.labels is None:
         raise profile.error("labels", "labels=syllables only applies to animation=syllables")
-    if animation.labels is not None:
-        return animation.labels
-    end = float(animation.times[-1]) + (1.0 / animation.fps if animation.fps else 1e-6)
-    return [Label(0.0, end, "all")]
+    elif animation.labels is not None:
+        labels = animation.labels
+    else:
+        return [Label(float(animation.times[0]), animation.end, WHOLE_TAKE)], None, ()
+    try:
+        labels, warning = clip_labels(labels, float(animation.times[0]), animation.end)
+    except ValueError as exc:
+        raise profile.error("labels", f"{value}: {exc}") from None
+    if warning:
+        warning = f"{value}: {warning}"
+    return labels, warning, tiers
 
 
 def _load_perceptual(profile: Profile, labels: list[Label]) -> PerceptualTable | None:

@@ -59,6 +59,12 @@ class Session:
             self.results[variant.key] = result
         return result
 
+    def relabel(self, tier: str) -> None:
+        """Label tables from another TextGrid tier, for the scene and every cached result."""
+        labels = self.scene.relabel(tier)
+        with self._lock:
+            self.results = {key: result.relabelled(labels) for key, result in self.results.items()}
+
     def add(self, result: RunResult) -> None:
         with self._lock:
             self.results[result.variant.key] = result

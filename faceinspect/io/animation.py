@@ -1,7 +1,8 @@
-"""Animation sources (SPEC §3.4). Each keeps its own frames and times; frame k of the source is
-frame k of every table and export.
+"""Animation sources. Each keeps its own frames and times; frame k of the source is frame k of
+every table and export.
 
-- ``blendshapes``: per-frame blendshape weights (the built-in syllables, Live Link Face CSV);
+- ``blendshapes``: per-frame blendshape weights (the built-in syllables, a Live Link Face take
+  ``io/livelinkface.py``, any ARKit-named CSV ``io/arkit_csv.py``);
   the true dense motion is known when the head has those blendshapes (ground truth).
 - ``au``: per-frame CANDIDE animation-unit values (``.fau``: ``time a_0 ... a_n`` per line, or a
   CSV with AU names as headers); drives a CANDIDE control mesh directly.
@@ -11,7 +12,6 @@ frame k of every table and export.
 from __future__ import annotations
 
 import csv
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -34,56 +34,23 @@ class Animation:
     path: Path | None = None
     fps: float | None = None
     extra: dict = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)  # one line each, for stderr or the TUI
 
     @property
     def n_frames(self) -> int:
         return len(self.times)
 
-
-LLF_TIMECODE = re.compile(r"^(\d+):(\d+):(\d+):(\d+)(?:\.(\d+))?$")
-
-
-def parse_live_link_csv(text: str, path: str | Path, known_names: tuple[str, ...], fps: float = 60.0) -> Animation:
-    """Live Link Face export: ``Timecode,BlendshapeCount,EyeBlinkLeft,...`` then head and eye
-    rotations. ``Timecode`` is ``HH:MM:SS:FF.mmm`` (FF frames at ``fps``, mmm thousandths of a
-    frame). Columns are matched to ``known_names`` case-insensitively."""
-    path = Path(path)
-    rows = list(csv.reader(text.splitlines()))
-    if not rows or len(rows[0]) < 3 or rows[0][0].strip() != "Timecode" or rows[0][1].strip() != "BlendshapeCount":
-        raise InputError(path, 1, "expected a Live Link Face header 'Timecode,BlendshapeCount,<52 ARKit names>,...'")
-    header = [h.strip() for h in rows[0]]
-    lookup = {n.lower(): i for i, n in enumerate(known_names)}
-    columns = [(c, lookup[h.lower()]) for c, h in enumerate(header) if h.lower() in lookup]
-    if not columns:
-        raise InputError(path, 1, "expected ARKit blendshape names in the header (e.g. JawOpen)")
-    times, weights = [], []
-    for number, row in enumerate(rows[1:], start=2):
-        if not row or not "".join(row).strip():
-            continue
-        if len(row) < len(header):
-            raise InputError(path, number, f"expected {len(header)} columns, got {len(row)} (truncated row?)")
-        match = LLF_TIMECODE.match(row[0].strip())
-        if not match:
-            raise InputError(path, number, f"expected a timecode HH:MM:SS:FF.mmm, got {row[0]!r}")
-        h, m, s, f = (int(g) for g in match.groups()[:4])
-        sub = float("0." + match.group(5)) if match.group(5) else 0.0
-        times.append(h * 3600 + m * 60 + s + (f + sub) / fps)
-        w = np.zeros(len(known_names))
-        for c, i in columns:
-            try:
-                w[i] = float(row[c])
-            except ValueError:
-                raise InputError(path, number, f"column {header[c]}: expected a number, got {row[c]!r}") from None
-        if not np.all(np.isfinite(w)):
-            raise InputError(path, number, "expected finite blendshape weights")
-        weights.append(w)
-    if not times:
-        raise InputError(path, None, "expected at least one frame after the header")
-    times = np.asarray(times) - times[0]
-    if np.any(np.diff(times) < 0):
-        bad = int(np.flatnonzero(np.diff(times) < 0)[0]) + 3
-        raise InputError(path, bad, "expected increasing timecodes")
-    return Animation("blendshapes", times, tuple(known_names), np.asarray(weights), path=path, fps=fps)
+    @property
+    def end(self) -> float:
+        """End of the last frame: its time plus one frame period (the median step when the
+        source gives no frame rate)."""
+        if self.fps:
+            step = 1.0 / self.fps
+        elif self.n_frames > 1:
+            step = float(np.median(np.diff(self.times)))
+        else:
+            step = 0.0
+        return float(self.times[-1]) + (step if step > 0 else 1e-3)
 
 
 def parse_fau(text: str, path: str | Path, au_names: tuple[str, ...] | None = None) -> Animation:
@@ -172,9 +139,23 @@ def read_npz_animation(path: str | Path, n_control: int | None = None) -> Animat
         times = np.asarray(data["times"], float).ravel()
         if len(times) != len(arr):
             raise InputError(path, None, f"times: expected {len(arr)} entries, got {len(times)}")
+        if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
+            raise InputError(path, None, "times: expected finite, non-decreasing seconds")
     else:
         times = np.arange(len(arr)) / (fps or 25.0)
     return Animation("positions", times, positions=arr, displacements=key == "displacements", path=path, fps=fps)
+
+
+def _text_formats():
+    """The text animation formats, each recognised by its first line, in the order tried; the
+    CANDIDE AU track (``.fau`` or a ``time,<AU names>`` CSV) is the fallback."""
+    from faceinspect.io.arkit_csv import is_arkit_csv_header, parse_arkit_csv
+    from faceinspect.io.livelinkface import DEFAULT_FPS, is_live_link_header, parse_live_link_csv
+
+    return (
+        (is_live_link_header, lambda text, path, names, au, fps: parse_live_link_csv(text, path, names, fps or DEFAULT_FPS)),
+        (is_arkit_csv_header, lambda text, path, names, au, fps: parse_arkit_csv(text, path, names, fps)),
+    )
 
 
 def read_animation(path: str | Path, blendshape_names=(), au_names=None, n_control=None, fps=None) -> Animation:
@@ -182,7 +163,9 @@ def read_animation(path: str | Path, blendshape_names=(), au_names=None, n_contr
     suffix = path.suffix.lower()
     if suffix == ".npz":
         return read_npz_animation(path, n_control)
-    text = read_text(path, "animation file")
-    if text.startswith("Timecode,"):
-        return parse_live_link_csv(text, path, tuple(blendshape_names), fps or 60.0)
+    text = read_text(path, "animation file").lstrip("\ufeff")
+    first = text.splitlines()[0] if text.strip() else ""
+    for recognises, parse in _text_formats():
+        if recognises(first):
+            return parse(text, path, tuple(blendshape_names), au_names, fps)
     return parse_fau(text, path, au_names)

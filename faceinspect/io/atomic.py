@@ -15,7 +15,7 @@ def read_text(path: Path | str, what: str) -> str:
     """The file's text, or an InputError naming it and what was expected."""
     path = Path(path)
     try:
-        return path.read_text()
+        return path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputError(path, None, f"{what} not found") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -40,4 +40,4 @@ def atomic_output(path: Path | str):
 
 def write_text_atomic(path: Path | str, text: str) -> None:
     with atomic_output(path) as tmp:
-        tmp.write_text(text, newline="\n")
+        tmp.write_text(text, encoding="utf-8", newline="\n")

@@ -1,4 +1,9 @@
-"""Syllable labels: Audacity label tracks (``start<TAB>end<TAB>label``, seconds)."""
+"""Labels: segments of the animation's time line, each with a text (a syllable, a word, a phone).
+
+Read from an Audacity label track (``start<TAB>end<TAB>label``, seconds; here), a Praat TextGrid
+(``io/textgrid.py``) or a plain ``start,end,label`` CSV (``io/label_csv.py``), chosen by the file
+name's ending.
+"""
 
 from __future__ import annotations
 
@@ -42,8 +47,26 @@ def parse_labels(text: str, path: str | Path = "<labels>") -> list[Label]:
     return labels
 
 
-def read_labels(path: str | Path) -> list[Label]:
-    return parse_labels(read_text(path, "label file"), path)
+def is_textgrid(path: str | Path) -> bool:
+    return Path(path).suffix.lower() == ".textgrid"
+
+
+def read_labels(path: str | Path, tier: str | None = None) -> list[Label]:
+    """The labels of a label file; ``tier`` picks a TextGrid's tier (default: the first interval
+    tier) and is an error for other formats."""
+    path = Path(path)
+    if is_textgrid(path):
+        from faceinspect.io.textgrid import read_textgrid, tier_labels
+
+        return tier_labels(read_textgrid(path), path, tier)
+    if tier is not None:
+        raise InputError(path, None, f"labeltier={tier} applies to Praat TextGrids only")
+    text = read_text(path, "label file")
+    if path.suffix.lower() == ".csv":
+        from faceinspect.io.label_csv import parse_label_csv
+
+        return parse_label_csv(text, path)
+    return parse_labels(text, path)
 
 
 def format_labels(labels: list[Label]) -> str:
@@ -54,11 +77,34 @@ def write_labels(path: Path, labels: list[Label]) -> None:
     write_text_atomic(Path(path), format_labels(labels))
 
 
+TIME_TOLERANCE = 1e-9  # seconds: a frame time printed and re-read is still in its segment
+
+
+def frame_ranges(labels: list[Label], times: np.ndarray) -> np.ndarray:
+    """``(S, 2)`` first and past-the-last frame of each segment: frame ``f`` belongs to a segment
+    when ``start <= times[f] < end``. ``times`` must be non-decreasing."""
+    starts = np.array([l.start for l in labels], float) - TIME_TOLERANCE
+    ends = np.array([l.end for l in labels], float) - TIME_TOLERANCE
+    lo = np.searchsorted(times, starts, side="left")
+    hi = np.maximum(np.searchsorted(times, ends, side="left"), lo)
+    return np.stack([lo, hi], axis=1).reshape(-1, 2)
+
+
 def frames_of(labels: list[Label], times: np.ndarray) -> list[np.ndarray]:
-    """Frame indices inside each label (``start <= t < end``; the last frame of the animation
-    belongs to a label ending at or after it)."""
-    out = []
-    for label in labels:
-        inside = (times >= label.start - 1e-9) & (times < label.end - 1e-9)
-        out.append(np.flatnonzero(inside))
-    return out
+    """Frame indices inside each label (``start <= t < end``)."""
+    return [np.arange(lo, hi) for lo, hi in frame_ranges(labels, times)]
+
+
+def clip_labels(labels: list[Label], start: float, end: float) -> tuple[list[Label], str | None]:
+    """The labels within an animation from ``start`` to ``end`` seconds, and a warning when some
+    had to be clipped or dropped at its end; ``ValueError`` when none overlaps the animation."""
+    if not any(l.start < end - TIME_TOLERANCE and l.end > start + TIME_TOLERANCE for l in labels):
+        raise ValueError(f"no label overlaps the animation ({start:g} to {end:g} s; the labels span "
+                         f"{min(l.start for l in labels):g} to {max(l.end for l in labels):g} s)")
+    kept = [Label(l.start, min(l.end, end), l.text) for l in labels if l.start < end - TIME_TOLERANCE]
+    last = max(l.end for l in labels)
+    if last <= end + TIME_TOLERANCE:
+        return labels, None
+    dropped = len(labels) - len(kept)
+    return kept, (f"the labels end at {last:g} s, after the animation ({end:g} s): clipped"
+                  + (f", {dropped} label(s) after its end dropped" if dropped else ""))

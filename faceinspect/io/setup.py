@@ -24,6 +24,7 @@ NEW_KEYS = (
     "controlpath", "weights", "radius", "labels", "fps", "perceptual", "blendshapes",
     "discontinuity", "reach", "rings", "local", "n", "epsilon", "kernel", "kshirsagar",
     "smoothing", "neighbors", "seed", "variant", "lipvertices",
+    "labeltier",
 )
 PATH_KEYS = ("meshpath", "teethpath", "registration", "animation", "controlpath", "labels", "perceptual", "blendshapes")
 # Values that name something built in rather than a file.
@@ -81,7 +82,7 @@ class Profile:
         """Per-algorithm parameters given in the profile (alpha, local, n, ...)."""
         skip = set(PATH_KEYS) | {"name", "position", "rotation", "meshindex", "interpolation", "default",
                                  "weights", "radius", "fps", "variant", "rings", "lipvertices",
-                                 "discontinuity", "reach"}
+                                 "discontinuity", "reach", "labeltier"}
         return {k: v for k, v in self.values.items() if k not in skip}
 
 

@@ -1,4 +1,8 @@
-"""``dataMetrics.txt``, ``resultados.txt`` and ``syllables.csv`` (SPEC §6, thesis §3.2.2).
+"""``dataMetrics.txt``, ``resultados.txt``, ``syllables.csv`` and ``segments.csv`` (thesis §3.2.2).
+
+``resultados.txt`` and ``syllables.csv`` have one row per label (a label said several times is
+one row over all its segments), in order of first appearance; ``segments.csv`` one row per
+segment, in the label file's order. Text is UTF-8.
 
 Numbers are printed as C++ streams print them by default (6 significant digits, ``%g``), so
 files are comparable with the thesis' own. Files are written atomically, into a folder that
@@ -17,7 +21,7 @@ from faceinspect.io.atomic import write_text_atomic
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
-EXPORT_FILES = ("dataMetrics.txt", "resultados.txt", "syllables.csv")
+EXPORT_FILES = ("dataMetrics.txt", "resultados.txt", "syllables.csv", "segments.csv")
 
 
 def g(x: float) -> str:
@@ -48,6 +52,8 @@ def syllable_rows(result: RunResult, perceptual: PerceptualTable | None, report:
     rows = []
     for i, syllable in enumerate(table.syllables):
         row = {"syllable": syllable, "n_frames": int(table.n_frames[i]), "mean_roughness": float(table.mean_roughness[i])}
+        if len(table.n_segments):
+            row["n_segments"] = int(table.n_segments[i])
         for name, values in table.extra.items():
             row[name] = float(values[i])
         if perceptual is not None and syllable in perceptual.syllables:
@@ -56,6 +62,22 @@ def syllable_rows(result: RunResult, perceptual: PerceptualTable | None, report:
                        difficult_animation=int(anim < DIFFICULT_BELOW_PCT), difficult_real_video=int(real < DIFFICULT_BELOW_PCT))
         if predicted is not None:
             row["predicted_difficult"] = int(syllable in predicted)
+        rows.append(row)
+    return rows
+
+
+def segment_rows(result: RunResult) -> list[dict]:
+    """One row per segment: ``label,start_s,end_s,n_frames,mean_roughness`` and the per-frame
+    ground-truth errors averaged over the segment's frames."""
+    segments = result.syllables.segments
+    if segments is None:
+        return []
+    rows = []
+    for i, label in enumerate(segments.labels):
+        row = {"label": label, "start_s": float(segments.starts[i]), "end_s": float(segments.ends[i]),
+               "n_frames": int(segments.n_frames[i]), "mean_roughness": float(segments.mean_roughness[i])}
+        for name, values in segments.extra.items():
+            row[name] = float(values[i])
         rows.append(row)
     return rows
 
@@ -92,4 +114,5 @@ def export_run(result: RunResult, folder: Path, perceptual: PerceptualTable | No
     write_text_atomic(folder / "dataMetrics.txt", format_data_metrics(result))
     write_text_atomic(folder / "resultados.txt", format_resultados(result))
     write_text_atomic(folder / "syllables.csv", format_csv(syllable_rows(result, perceptual, report)))
+    write_text_atomic(folder / "segments.csv", format_csv(segment_rows(result)))
     return folder

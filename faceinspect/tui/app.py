@@ -198,6 +198,22 @@ class FaceInspectApp(App):
         finally:
             self.call_after_refresh(self._release_pickers)
 
+        for warning in scene.warnings:
+            self.notify(warning, title="input", severity="warning", timeout=10)
+
+    def on_syllables_view_tier_picked(self, message: SyllablesView.TierPicked) -> None:
+        """Another TextGrid tier: the label tables of every cached run are recomputed, no re-run."""
+        if self.session.scene is None or message.tier == self.session.scene.label_tier:
+            return
+        try:
+            self.session.relabel(message.tier)
+        except Exception as exc:  # noqa: BLE001 - shown to the user, app stays usable
+            self.notify(message_of(exc), title="labels", severity="error", timeout=10)
+            return
+        if self.result is not None:
+            self.result = self.session.cached(self.result.variant) or self.result
+        self.refresh_views()
+
     def _release_pickers(self) -> None:
         self._suspend_pickers = False
 
@@ -236,7 +252,8 @@ class FaceInspectApp(App):
             return
         self.query_one(FramesView).show(self.result, self.frame, self.syllable_at(self.frame))
         report = self.session.agreement(self.result)
-        self.query_one(SyllablesView).show(self.result, self.session.scene.perceptual, report)
+        scene = self.session.scene
+        self.query_one(SyllablesView).show(self.result, scene.perceptual, report, scene.label_tiers, scene.label_tier)
         self.refresh_compare()
 
     def refresh_frame(self) -> None:

@@ -1,30 +1,73 @@
-"""Syllables view: per-syllable roughness, ground-truth error, perceptual scores, predictions."""
+"""Syllables view: one row per label of the profile (syllables, words, phones; "whole take" when
+the take has no labels) with its segments, frames, roughness, ground-truth error, perceptual
+scores and predictions; a tier picker when the labels are a TextGrid with several interval tiers."""
 
 from __future__ import annotations
 
 from rich.text import Text
 from textual.app import ComposeResult
-from textual.containers import Vertical
-from textual.widgets import DataTable, Label, Sparkline, Static
+from textual.containers import Horizontal, Vertical
+from textual.message import Message
+from textual.widgets import DataTable, Label, Select, Sparkline, Static
 
 from faceinspect.engine.run import RunResult
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
 
-
 class SyllablesView(Vertical):
+    DEFAULT_CSS = """
+    SyllablesView #tier-row { height: auto; }
+    SyllablesView #tier-row Label { padding: 1 1 0 0; }
+    SyllablesView #label-tier { width: 40; }
+    """
+
+    class TierPicked(Message):
+        """The user chose another interval tier of the TextGrid."""
+
+        def __init__(self, tier: str) -> None:
+            self.tier = tier
+            super().__init__()
+
     def compose(self) -> ComposeResult:
+        with Horizontal(id="tier-row"):
+            yield Label("tier")
+            yield Select([], id="label-tier", allow_blank=True, prompt="tier")
         yield Static("", id="agreement")
+        yield Static("", id="label-summary")
         yield DataTable(id="syllable-table", cursor_type="row", zebra_stripes=True)
-        yield Label("roughness per syllable", classes="spark-title")
+        yield Label("roughness per label", classes="spark-title")
         yield Sparkline([], id="spark-syllables", summary_function=max)
 
     def on_mount(self) -> None:
+        self.query_one("#tier-row").display = False
+        self._tiers: tuple[str, ...] = ()
+        self._tier: str | None = None
         self.query_one("#syllable-table", DataTable).add_columns(
-            "syl", "frames", "rough", "LVE mm²", "anim%", "video%", "hard", "pred")
+            "label", "segs", "frames", "rough", "LVE mm²", "anim%", "video%", "hard", "pred")
 
-    def show(self, result: RunResult, perceptual: PerceptualTable | None, report: dict | None) -> None:
+    def show_tiers(self, tiers: tuple[str, ...], tier: str | None) -> None:
+        """Offer the tiers when there is a choice (two or more interval tiers)."""
+        self._tier = tier
+        select = self.query_one("#label-tier", Select)
+        if tiers != self._tiers:
+            self._tiers = tiers
+            select.set_options([(name, name) for name in tiers])
+        if tier is not None and select.value != tier:
+            select.value = tier
+        self.query_one("#tier-row").display = len(tiers) > 1
+
+    def on_select_changed(self, event: Select.Changed) -> None:
+        if event.select.id != "label-tier":
+            return
+        event.stop()
+        if isinstance(event.value, str) and event.value != self._tier:
+            self._tier = event.value
+            self.post_message(self.TierPicked(event.value))
+
+    def show(self, result: RunResult, perceptual: PerceptualTable | None, report: dict | None,
+             tiers: tuple[str, ...] = (), tier: str | None = None) -> None:
+        self.show_tiers(tiers, tier)
         table = self.query_one("#syllable-table", DataTable)
         table.clear()
         t = result.syllables
@@ -36,17 +79,24 @@ class SyllablesView(Vertical):
                 anim, real = perceptual.lookup(name)
             hard = "".join(flag for flag, score in (("A", anim), ("V", real)) if score is not None and score < DIFFICULT_BELOW_PCT)
             pred = Text("yes", style="bold red") if name in predicted else ""
+            segments = str(int(t.n_segments[i])) if len(t.n_segments) else "–"
             table.add_row(
-                name, str(int(t.n_frames[i])), f"{t.mean_roughness[i]:.5f}",
+                name, segments, str(int(t.n_frames[i])), f"{t.mean_roughness[i]:.5f}",
                 "–" if lve is None else f"{lve[i]:.1f}",
                 "–" if anim is None else f"{anim:.0f}", "–" if real is None else f"{real:.0f}", hard, pred,
             )
         self.query_one("#spark-syllables", Sparkline).data = list(t.mean_roughness)
+        mean, var = result.mean_variance
+        spread = f"variance {var:.3g}" if t.has_variance else "no variance (one label)"
+        n_segments = int(t.n_segments.sum()) if len(t.n_segments) else len(t.syllables)
+        self.query_one("#label-summary", Static).update(
+            f"{len(t.syllables)} labels in {n_segments} segments; mean {mean:.5f}, {spread}; "
+            f"{t.frames_outside} frames outside every segment")
         if report:
             a, v = report["animation"], report["real_video"]
             text = (f"threshold {report['threshold']:.5f} ({report['threshold_rule']}); predicted {len(predicted)}\n"
                     f"animation: {a['hits']}/{a['difficult']} hits, Spearman {a['spearman']:+.2f}, p={a['p_value']:.2f}\n"
                     f"real video: {v['hits']}/{v['difficult']} hits, Spearman {v['spearman']:+.2f}, p={v['p_value']:.2f}")
         else:
-            text = "no perceptual scores for these syllables"
+            text = "no perceptual scores for these labels"
         self.query_one("#agreement", Static).update(text)

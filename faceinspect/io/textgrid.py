@@ -1,0 +1,118 @@
+"""Praat TextGrids (``labels=FILE.TextGrid``), in either of Praat's text formats (long, "short"),
+read with praatio's parser.
+
+Praat writes ASCII when every label is ASCII and UTF-16 with a byte-order mark otherwise (its
+default text-writing preference), or UTF-8 / ISO Latin-1 when asked; the bytes are decoded here
+by their byte-order mark, so that a UTF-8 file is never mistaken for UTF-16. Only interval tiers
+give segments; empty (or blank) intervals are not segments.
+"""
+
+from __future__ import annotations
+
+import codecs
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from praatio.utilities import textgrid_io
+
+from faceinspect.errors import InputError
+from faceinspect.io.labels import Label
+
+INTERVAL_TIER = "IntervalTier"
+_CLASS_LINE = re.compile(r'^\s*(?:class\s*=\s*)?"(IntervalTier|TextTier)"\s*$')
+
+
+@dataclass(frozen=True)
+class Tier:
+    name: str
+    kind: str  # "IntervalTier" or "TextTier" (a point tier)
+    line: int | None  # line of the tier's class in the file
+    labels: tuple[Label, ...]  # non-empty intervals (interval tiers only)
+
+
+def decode_textgrid(data: bytes, path: Path) -> str:
+    for bom, encoding in ((codecs.BOM_UTF16_BE, "utf-16-be"), (codecs.BOM_UTF16_LE, "utf-16-le"),
+                          (codecs.BOM_UTF8, "utf-8")):
+        if data.startswith(bom):
+            try:
+                return data[len(bom):].decode(encoding)
+            except UnicodeDecodeError as exc:
+                raise InputError(path, None, f"cannot decode the TextGrid as {encoding} ({exc.reason})") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        return data.decode("latin-1")  # Praat's "ISO Latin-1" text-writing preference
+
+
+def _class_lines(text: str) -> list[int]:
+    return [n for n, line in enumerate(text.splitlines(), start=1) if _CLASS_LINE.match(line)]
+
+
+def parse_textgrid(text: str, path: str | Path = "<TextGrid>") -> list[Tier]:
+    path = Path(path)
+    if '"ooTextFile' not in text.split("\n", 1)[0] or '"TextGrid"' not in text[:200]:
+        raise InputError(path, 1, "expected a Praat TextGrid text file ('File type = \"ooTextFile\"', 'Object class = \"TextGrid\"')")
+    try:
+        grid = textgrid_io.parseTextgridStr(text, includeEmptyIntervals=True)
+        raw_tiers = [(str(t["class"]), str(t["name"]), list(t["entries"])) for t in grid["tiers"]]
+    except Exception as exc:  # noqa: BLE001 - praatio raises IndexError, ValueError... on bad files
+        raise InputError(path, None, f"cannot read as a Praat TextGrid, long or short text format "
+                                     f"({type(exc).__name__}: {exc})") from None
+    lines = _class_lines(text)
+    tiers = []
+    for i, (kind, name, entries) in enumerate(raw_tiers):
+        line = lines[i] if len(lines) == len(raw_tiers) else None
+        labels: list[Label] = []
+        if kind == INTERVAL_TIER:
+            for entry in entries:
+                try:
+                    start, end, text_value = float(entry[0]), float(entry[1]), str(entry[2])
+                except (TypeError, ValueError, IndexError):
+                    raise InputError(path, line, f"tier {name!r}: expected intervals 'xmin xmax text', got {entry!r}") from None
+                if not (start == start and end == end) or end < start:  # NaN or reversed
+                    raise InputError(path, line, f"tier {name!r}: expected xmin <= xmax, got {start:g} and {end:g}")
+                if text_value.strip():
+                    labels.append(Label(start, end, text_value.strip()))
+        tiers.append(Tier(name, kind, line, tuple(labels)))
+    if not tiers:
+        raise InputError(path, None, "expected at least one tier in the TextGrid")
+    return tiers
+
+
+def read_textgrid(path: str | Path) -> list[Tier]:
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise InputError(path, None, "label file not found") from None
+    except OSError as exc:
+        raise InputError(path, None, f"cannot read the label file ({exc})") from None
+    return parse_textgrid(decode_textgrid(data, path), path)
+
+
+def interval_tier_names(tiers: list[Tier]) -> tuple[str, ...]:
+    return tuple(t.name for t in tiers if t.kind == INTERVAL_TIER)
+
+
+class TierNotFound(LookupError):
+    """``labeltier=`` names no tier of the TextGrid; the caller knows the setup line."""
+
+
+def tier_labels(tiers: list[Tier], path: Path, name: str | None = None) -> list[Label]:
+    """The segments of tier ``name`` (default: the first interval tier)."""
+    if name is None:
+        tier = next((t for t in tiers if t.kind == INTERVAL_TIER), None)
+        if tier is None:
+            raise InputError(path, tiers[0].line, "expected an interval tier; this TextGrid has only point tiers "
+                                                  f"({', '.join(t.name for t in tiers)})")
+    else:
+        tier = next((t for t in tiers if t.name == name), None)
+        if tier is None:
+            raise TierNotFound(f"no tier named {name!r} in {path} (interval tiers: {', '.join(interval_tier_names(tiers)) or 'none'})")
+        if tier.kind != INTERVAL_TIER:
+            raise InputError(path, tier.line, f"tier {name!r} is a point tier; labeltier= must name an interval tier "
+                                              f"({', '.join(interval_tier_names(tiers)) or 'none here'})")
+    if not tier.labels:
+        raise InputError(path, tier.line, f"tier {tier.name!r} has no labelled interval (all are empty)")
+    return list(tier.labels)
