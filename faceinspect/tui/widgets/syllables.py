@@ -15,11 +15,15 @@ from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
 
+COLUMNS = ("label", "segs", "frames", "rough", "LVE mm²", "anim%", "video%", "hard", "pred")
+
+
 class SyllablesView(Vertical):
     DEFAULT_CSS = """
     SyllablesView #tier-row { height: auto; }
     SyllablesView #tier-row Label { padding: 1 1 0 0; }
     SyllablesView #label-tier { width: 40; }
+    SyllablesView #label-summary { padding: 0 1; }
     """
 
     class TierPicked(Message):
@@ -32,7 +36,7 @@ class SyllablesView(Vertical):
     def compose(self) -> ComposeResult:
         with Horizontal(id="tier-row"):
             yield Label("tier")
-            yield Select([], id="label-tier", allow_blank=True, prompt="tier")
+            yield Select([("(no tiers)", "")], id="label-tier", allow_blank=False)
         yield Static("", id="agreement")
         yield Static("", id="label-summary")
         yield DataTable(id="syllable-table", cursor_type="row", zebra_stripes=True)
@@ -43,14 +47,12 @@ class SyllablesView(Vertical):
         self.query_one("#tier-row").display = False
         self._tiers: tuple[str, ...] = ()
         self._tier: str | None = None
-        self.query_one("#syllable-table", DataTable).add_columns(
-            "label", "segs", "frames", "rough", "LVE mm²", "anim%", "video%", "hard", "pred")
 
     def show_tiers(self, tiers: tuple[str, ...], tier: str | None) -> None:
         """Offer the tiers when there is a choice (two or more interval tiers)."""
         self._tier = tier
         select = self.query_one("#label-tier", Select)
-        if tiers != self._tiers:
+        if tiers and tiers != self._tiers:
             self._tiers = tiers
             select.set_options([(name, name) for name in tiers])
         if tier is not None and select.value != tier:
@@ -61,7 +63,7 @@ class SyllablesView(Vertical):
         if event.select.id != "label-tier":
             return
         event.stop()
-        if isinstance(event.value, str) and event.value != self._tier:
+        if isinstance(event.value, str) and event.value and event.value != self._tier:
             self._tier = event.value
             self.post_message(self.TierPicked(event.value))
 
@@ -69,10 +71,10 @@ class SyllablesView(Vertical):
              tiers: tuple[str, ...] = (), tier: str | None = None) -> None:
         self.show_tiers(tiers, tier)
         table = self.query_one("#syllable-table", DataTable)
-        table.clear()
         t = result.syllables
         lve = t.extra.get("lve_mm2")
         predicted = set(report["predicted_difficult"]) if report else set()
+        rows = []
         for i, name in enumerate(t.syllables):
             anim = real = None
             if perceptual is not None and name in perceptual.syllables:
@@ -80,11 +82,16 @@ class SyllablesView(Vertical):
             hard = "".join(flag for flag, score in (("A", anim), ("V", real)) if score is not None and score < DIFFICULT_BELOW_PCT)
             pred = Text("yes", style="bold red") if name in predicted else ""
             segments = str(int(t.n_segments[i])) if len(t.n_segments) else "–"
-            table.add_row(
+            rows.append((
                 name, segments, str(int(t.n_frames[i])), f"{t.mean_roughness[i]:.5f}",
                 "–" if lve is None else f"{lve[i]:.1f}",
                 "–" if anim is None else f"{anim:.0f}", "–" if real is None else f"{real:.0f}", hard, pred,
-            )
+            ))
+        # Columns are rebuilt to the widths of these labels (a tier's words are wider than syllables).
+        table.clear(columns=True)
+        for c, title in enumerate(COLUMNS):
+            table.add_column(title, width=max([len(title)] + [len(str(row[c])) for row in rows]))
+        table.add_rows(rows)
         self.query_one("#spark-syllables", Sparkline).data = list(t.mean_roughness)
         mean, var = result.mean_variance
         spread = f"variance {var:.3g}" if t.has_variance else "no variance (one label)"
