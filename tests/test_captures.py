@@ -398,6 +398,7 @@ def test_bad_live_link_takes(tmp_path, capsys, kind, words):
     ("time,jawOpen\n0,0.1\n0.1\n", 3, ["expected 2 fields"]),
     ("frame,jawOpen\n0,0.1\n1.5,0.2\n", 3, ["whole frame number"]),
     ("time,jawOpen,JAWOPEN\n0,0.1,0.1\n", 1, ["given twice"]),
+    ("time,jawOpn\n0,0.1\n", 1, ["unknown", "'jawOpn'"]),  # read as the mask's AU track: names it too
 ])
 def test_bad_arkit_csvs(tmp_path, capsys, body, line, words):
     path = tmp_path / "bad.csv"
@@ -435,3 +436,48 @@ def test_bad_label_files(take_folder, tmp_path, capsys):
     points.write_text(textgrid_text([("TextTier", "bell", [Label(0.5, 0.5, "ding")])], 1.0))
     setup = write_setup(tmp_path, str((take_folder / "take.csv").resolve()), "points.TextGrid")
     _run_expecting(tmp_path, capsys, setup, points.resolve(), 10, "only point tiers")  # its class line
+
+
+@pytest.mark.parametrize("short", [False, True], ids=["long", "short"])
+def test_a_truncated_textgrid_is_an_error_never_fewer_labels(short):
+    from faceinspect.errors import InputError
+
+    xmax, tiers = take_tiers(take())
+    text = textgrid_text(tiers, xmax, short)
+    full = parse_textgrid(text, "t.TextGrid")
+    for cut in range(1, len(text) - 1):
+        try:
+            parsed = parse_textgrid(text[:cut], "t.TextGrid")
+        except InputError:
+            continue
+        assert parsed == full, f"cut at {cut} read as fewer labels"
+
+
+def test_truncated_takes_fail_cleanly():
+    from faceinspect.errors import InputError
+    from faceinspect.io.arkit_csv import parse_arkit_csv
+
+    anim = take()
+    for text, parse in ((live_link_text(anim)[:8000], parse_live_link_csv), (camel_csv_text(anim)[:8000], parse_arkit_csv)):
+        for cut in range(0, len(text), 5):
+            try:
+                parse(text[:cut], "t.csv", NAMES)
+            except InputError:
+                pass
+
+
+def test_a_truncated_textgrid_through_the_cli(take_folder, tmp_path, capsys):
+    xmax, tiers = take_tiers(take())
+    setup = write_setup(tmp_path, str((take_folder / "take.csv").resolve()), "cut.TextGrid")
+    grid = tmp_path / "cut.TextGrid"
+    text = textgrid_text(tiers, xmax)
+    grid.write_text(text[:text.index("intervals [3]")], encoding="utf-8")
+    _run_expecting(tmp_path, capsys, setup, grid.resolve(), 7, "declares 3 tiers but has 1")  # 'size = 3 '
+    text = textgrid_text(tiers[:1], xmax)
+    cut = text[:text.index("intervals [3]")]
+    grid.write_text(cut, encoding="utf-8")
+    lines = cut.splitlines()
+    line = next(n for n, l in enumerate(lines, start=1) if l.startswith("        intervals: size = "))
+    size = int(lines[line - 1].split("=")[1])
+    assert size > 2
+    _run_expecting(tmp_path, capsys, setup, grid.resolve(), line, f"declares {size} intervals but has 2")

@@ -168,4 +168,10 @@ def read_animation(path: str | Path, blendshape_names=(), au_names=None, n_contr
     for recognises, parse in _text_formats():
         if recognises(first):
             return parse(text, path, tuple(blendshape_names), au_names, fps)
+    if not au_names and first.split(",", 1)[0].strip().lower() in ("time", "frame"):
+        # No animation units to drive: a named CSV can only be blendshapes, so its reader
+        # names the column it does not know (a misspelt ARKit name, say).
+        from faceinspect.io.arkit_csv import parse_arkit_csv
+
+        return parse_arkit_csv(text, path, tuple(blendshape_names), fps)
     return parse_fau(text, path, au_names)

@@ -49,6 +49,44 @@ def _class_lines(text: str) -> list[int]:
     return [n for n, line in enumerate(text.splitlines(), start=1) if _CLASS_LINE.match(line)]
 
 
+def _declared_count(lines: list[str], after: int, nth: int) -> tuple[int, int | None]:
+    """The count Praat writes on the ``nth`` non-blank line after line ``after`` (1-based): the
+    number of tiers after the ``Object class`` line, or of a tier's intervals/points after its
+    class line (``size = 3`` / ``intervals: size = 3`` in the long format, ``3`` in the short
+    one). Returns the line number and the count (None when that line is no count)."""
+    seen = 0
+    for number in range(after + 1, len(lines) + 1):
+        if lines[number - 1].strip():
+            seen += 1
+            if seen == nth:
+                match = re.search(r"(\d+)\s*$", lines[number - 1])
+                return number, int(match.group(1)) if match else None
+    return len(lines), None
+
+
+def _check_complete(text: str, path: Path, raw_tiers: list, class_lines: list[int]) -> None:
+    """A truncated TextGrid parses as fewer tiers or entries than it declares: an error, not
+    lost labels."""
+    lines = text.splitlines()
+    header = next((n for n, line in enumerate(lines, start=1) if "Object class" in line), None)
+    if header is None:
+        return
+    number, tiers = _declared_count(lines, header, 4)
+    if tiers is None and number >= len(lines):
+        raise InputError(path, number, "expected the number of tiers (truncated file?)")
+    if tiers is not None and tiers != len(raw_tiers):
+        raise InputError(path, number, f"the TextGrid declares {tiers} tiers but has {len(raw_tiers)} (truncated file?)")
+    if len(class_lines) != len(raw_tiers):
+        return
+    for (kind, name, entries), line in zip(raw_tiers, class_lines):
+        number, size = _declared_count(lines, line, 4)
+        if size is None and number >= len(lines):
+            raise InputError(path, number, f"tier {name!r}: expected its number of entries (truncated file?)")
+        if size is not None and size != len(entries):
+            what = "intervals" if kind == INTERVAL_TIER else "points"
+            raise InputError(path, number, f"tier {name!r} declares {size} {what} but has {len(entries)} (truncated file?)")
+
+
 def parse_textgrid(text: str, path: str | Path = "<TextGrid>") -> list[Tier]:
     path = Path(path)
     if '"ooTextFile' not in text.split("\n", 1)[0] or '"TextGrid"' not in text[:200]:
@@ -60,6 +98,7 @@ def parse_textgrid(text: str, path: str | Path = "<TextGrid>") -> list[Tier]:
         raise InputError(path, None, f"cannot read as a Praat TextGrid, long or short text format "
                                      f"({type(exc).__name__}: {exc})") from None
     lines = _class_lines(text)
+    _check_complete(text, path, raw_tiers, lines)
     tiers = []
     for i, (kind, name, entries) in enumerate(raw_tiers):
         line = lines[i] if len(lines) == len(raw_tiers) else None
