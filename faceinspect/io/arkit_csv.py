@@ -41,7 +41,8 @@ def parse_arkit_csv(text: str, path: str | Path, head_names: tuple[str, ...], fp
     skip = {i for i, h in enumerate(lower) if h in TIME_COLUMNS}
     columns = match_blendshape_columns(header, path, names, skip, IGNORED)
     rate = fps or DEFAULT_FPS
-    stamps, weights = [], []
+    stamps: list[float] = []
+    weights: list[np.ndarray] = []
     for number, fields in enumerate(csv.reader(lines[1:]), start=2):
         if not fields or not "".join(fields).strip():
             continue

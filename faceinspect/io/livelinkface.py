@@ -56,7 +56,8 @@ def parse_live_link_csv(text: str, path: str | Path, head_names: tuple[str, ...]
     if len(header) < 3 or lower[0] != "timecode" or lower[1] != "blendshapecount":
         raise InputError(path, 1, "expected a Live Link Face header 'Timecode,BlendShapeCount,<52 ARKit names>,<9 rotations>'")
     columns = match_blendshape_columns(header, path, names, {0, 1}, ROTATIONS)
-    frames, weights = [], []
+    frames: list[float] = []
+    weights: list[np.ndarray] = []
     for number, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue

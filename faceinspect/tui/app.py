@@ -53,7 +53,7 @@ class FaceInspectApp(App):
     HELP = [
         ("←/→", "previous / next frame"), ("Home/End", "first / last frame"), ("g", "go to a frame"),
         ("space", "play / pause"), ("1 2 3", "frames / syllables / compare view"),
-        ("e", "export the current variant (dataMetrics.txt, resultados.txt, syllables.csv)"),
+        ("e", "export the current variant (dataMetrics.txt, resultados.txt, syllables.csv, segments.csv)"),
         ("n", "snapshot of the current frame (PNG)"), ("p", "pin / unpin the variant for comparison"),
         ("S", "run the thesis' 18-variant study in the background"), ("?", "this help"), ("ctrl+q", "quit"),
     ]
@@ -161,7 +161,7 @@ class FaceInspectApp(App):
         except Exception as exc:  # noqa: BLE001
             self.post_message(WorkFailed("export", message_of(exc)))
             return
-        self.call_from_thread(self.notify, f"wrote {written}/dataMetrics.txt, resultados.txt, syllables.csv", title="export")
+        self.call_from_thread(self.notify, f"wrote {written}/dataMetrics.txt, resultados.txt, syllables.csv, segments.csv", title="export")
 
     @work(thread=True, group="snapshot")
     def snapshot(self, frame: int) -> None:

@@ -33,7 +33,7 @@ class ExportScreen(ModalScreen[str | None]):
 
     def compose(self) -> ComposeResult:
         with Vertical(id="export-box"):
-            yield Label("export dataMetrics.txt, resultados.txt, syllables.csv to folder:")
+            yield Label("export dataMetrics.txt, resultados.txt, syllables.csv, segments.csv to folder:")
             yield Input(self.default, id="export-path")
             yield Button("export", variant="primary", id="export-go")
 
