@@ -131,11 +131,15 @@ def take_tiers(anim):
                   ("IntervalTier", "words", contiguous(words, xmax))]
 
 
-def write_textgrid(path: Path, anim, short=False, utf16=False) -> Path:
+def write_textgrid(path: Path, anim, short=False, utf16=False, little_endian=False) -> Path:
     xmax, tiers = take_tiers(anim)
     text = textgrid_text(tiers, xmax, short)
-    # Praat writes UTF-16 (big-endian, with a byte-order mark) when a label is not ASCII.
-    path.write_bytes(b"\xfe\xff" + text.encode("utf-16-be") if utf16 else text.encode("utf-8"))
+    # Praat writes UTF-16 with a byte-order mark when a label is not ASCII.
+    if utf16:
+        data = b"\xff\xfe" + text.encode("utf-16-le") if little_endian else b"\xfe\xff" + text.encode("utf-16-be")
+    else:
+        data = text.encode("utf-8")
+    path.write_bytes(data)
     return path
 
 
@@ -230,6 +234,9 @@ def test_textgrid_both_formats_both_encodings(tmp_path, short, utf16):
     path = write_textgrid(tmp_path / "t.TextGrid", anim, short, utf16)
     raw = path.read_bytes()
     assert raw.startswith(b"\xfe\xff") == utf16
+    if utf16:
+        little = write_textgrid(tmp_path / "le.TextGrid", anim, short, utf16, little_endian=True)
+        assert read_textgrid(little) == read_textgrid(path)
     if not short:
         assert b'item []: ' in raw.replace(b"\x00", b"")
     tiers = read_textgrid(path)
