@@ -6,8 +6,7 @@ from hypothesis import given, settings, strategies as st
 
 from faceinspect import paths
 from faceinspect.errors import InputError
-from faceinspect.io.animation import parse_fau, read_animation, read_npz_animation
-from faceinspect.io.livelinkface import parse_live_link_csv
+from faceinspect.io.animation import parse_fau, parse_live_link_csv, read_animation, read_npz_animation
 from faceinspect.io.blendshapes import load_blendshapes
 from faceinspect.io.labels import Label, format_labels, frames_of, parse_labels
 from faceinspect.io.perceptual import read_perceptual

@@ -175,3 +175,13 @@ def read_animation(path: str | Path, blendshape_names=(), au_names=None, n_contr
 
         return parse_arkit_csv(text, path, tuple(blendshape_names), fps)
     return parse_fau(text, path, au_names)
+
+
+def __getattr__(name: str):
+    """``parse_live_link_csv`` lives in ``io/livelinkface.py`` (one module per format); it is
+    still importable from here, lazily, since that module builds on ``Animation``."""
+    if name == "parse_live_link_csv":
+        from faceinspect.io.livelinkface import parse_live_link_csv
+
+        return parse_live_link_csv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
