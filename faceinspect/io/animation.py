@@ -19,6 +19,8 @@ import numpy as np
 
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import read_text
+from faceinspect.io.checks import MAX_COORDINATE, MAX_TIME_S, MAX_WEIGHT, check_finite_array, check_fps, check_times, csv_rows, parse_number
+from faceinspect.io.npz import numeric, read_npz, scalar
 from faceinspect.io.labels import Label
 
 
@@ -99,7 +101,7 @@ def parse_fau(text: str, path: str | Path, au_names: tuple[str, ...] | None = No
     try:
         float(first[0])
     except ValueError:
-        header = [h.strip() for h in next(csv.reader([lines[0][1]]))]
+        header = [h.strip() for h in (csv_rows(lines[0][1], path) or [(1, [""])])[0][1]]
         if not header or header[0].lower() != "time":
             raise InputError(path, lines[0][0], "expected a header starting with 'time' or a numeric frame line")
         names = header[1:]
@@ -116,23 +118,19 @@ def parse_fau(text: str, path: str | Path, au_names: tuple[str, ...] | None = No
     width = None
     for number, line in lines:
         parts = line.replace(",", " ").split()
-        try:
-            values = [float(p) for p in parts]
-        except ValueError:
-            raise InputError(path, number, f"expected numbers 'time a_0 ... a_n', got {line!r}") from None
         if width is None:
-            width = len(values)
-        if len(values) != width or width < 2:
-            raise InputError(path, number, f"expected {width if width and width >= 2 else 'at least 2'} numbers per line, got {len(values)}")
-        if not np.all(np.isfinite(values)):
-            raise InputError(path, number, "expected finite numbers")
+            width = len(parts) if names is None else len(names) + 1
+        if len(parts) != width or width < 2:
+            raise InputError(path, number, f"expected {width if width >= 2 else 'at least 2'} numbers per line "
+                                           f"({'time and one value per AU of the header' if names is not None else 'time a_0 ... a_n'}), got {len(parts)}")
+        values = [parse_number(parts[0], path, number, "time", 0.0, MAX_TIME_S)]
+        values += [parse_number(p, path, number, f"AU value {i}", -MAX_WEIGHT, MAX_WEIGHT) for i, p in enumerate(parts[1:])]
         rows.append(values)
     if not rows:
         raise InputError(path, None, "expected at least one AU frame")
     data = np.asarray(rows)
     times, values = data[:, 0], data[:, 1:]
-    if np.any(np.diff(times) < 0):
-        raise InputError(path, lines[int(np.flatnonzero(np.diff(times) < 0)[0]) + 1][0], "expected increasing times")
+    check_times(times, path, "time", [number for number, _ in lines])
     if au_names is not None:
         weights = np.zeros((len(times), len(au_names)))
         if order is not None:
@@ -151,27 +149,22 @@ def parse_fau(text: str, path: str | Path, au_names: tuple[str, ...] | None = No
 def read_npz_animation(path: str | Path, n_control: int | None = None) -> Animation:
     """``positions`` or ``displacements`` ``(frames, n_control, 3)``; ``times`` or ``fps``."""
     path = Path(path)
-    try:
-        data = np.load(path)
-    except FileNotFoundError:
-        raise InputError(path, None, "animation file not found") from None
-    except (OSError, ValueError) as exc:
-        raise InputError(path, None, f"cannot read as .npz ({exc})") from None
+    data = read_npz(path, "animation file")
     key = "positions" if "positions" in data else "displacements" if "displacements" in data else None
     if key is None:
         raise InputError(path, None, "expected an array 'positions' or 'displacements' of shape (frames, control points, 3)")
-    arr = np.asarray(data[key], float)
-    if arr.ndim != 3 or arr.shape[2] != 3 or len(arr) == 0:
+    arr = numeric(data, key, path)
+    if arr.ndim != 3 or arr.shape[2] != 3 or len(arr) == 0 or arr.shape[1] == 0:
         raise InputError(path, None, f"{key}: expected shape (frames, control points, 3), got {arr.shape}")
     if n_control is not None and arr.shape[1] != n_control:
         raise InputError(path, None, f"{key}: expected {n_control} control points, got {arr.shape[1]}")
-    if not np.all(np.isfinite(arr)):
-        raise InputError(path, None, f"{key}: expected finite numbers")
-    fps = float(data["fps"]) if "fps" in data else None
+    arr = check_finite_array(arr, path, key, MAX_COORDINATE)
+    fps = check_fps(scalar(data, "fps", path), path) if "fps" in data else None
     if "times" in data:
-        times = np.asarray(data["times"], float).ravel()
-        if len(times) != len(arr):
-            raise InputError(path, None, f"times: expected {len(arr)} entries, got {len(times)}")
+        times = numeric(data, "times", path)
+        if times.ndim != 1 or len(times) != len(arr):
+            raise InputError(path, None, f"times: expected {len(arr)} entries (one per frame), got shape {times.shape}")
+        times = check_times(times, path)
     else:
         times = np.arange(len(arr)) / (fps or 25.0)
     return Animation("positions", times, positions=arr, displacements=key == "displacements", path=path, fps=fps)

@@ -9,6 +9,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from faceinspect.errors import InputError
+from faceinspect.io.checks import MAX_COORDINATE, check_finite_array, check_indices
+from faceinspect.io.npz import numeric, read_npz, scalar
 
 
 @dataclass(frozen=True)
@@ -37,18 +39,31 @@ class Blendshapes:
 
 
 def load_blendshapes(path: str | Path, n_vertices: int | None = None) -> Blendshapes:
+    """A blendshape ``.npz``: ``names`` (shapes,) strings, ``unit`` and ``vertex`` (k,) integer
+    indices, ``delta`` (k, 3) displacements, ``n_vertices`` the head's vertex count."""
     path = Path(path)
-    try:
-        data = np.load(path)
-        names = tuple(str(n) for n in data["names"])
-        unit, vertex, delta = data["unit"].astype(int), data["vertex"].astype(int), data["delta"].astype(float)
-        n = int(data["n_vertices"])
-    except FileNotFoundError:
-        raise InputError(path, None, "file not found (expected a blendshape .npz)") from None
-    except (KeyError, ValueError, OSError) as exc:
-        raise InputError(path, None, f"expected an npz with names, unit, vertex, delta, n_vertices ({exc})") from None
+    data = read_npz(path, "blendshape .npz")
+    missing = [k for k in ("names", "unit", "vertex", "delta", "n_vertices") if k not in data]
+    if missing:
+        raise InputError(path, None, f"expected a blendshape .npz with names, unit, vertex, delta, n_vertices (missing {', '.join(missing)})")
+    names_array = data["names"]
+    if names_array.dtype.kind != "U" or names_array.ndim != 1 or names_array.size == 0:
+        raise InputError(path, None, f"names: expected a list of blendshape names, got {names_array.dtype} of shape {names_array.shape}")
+    names = tuple(str(n) for n in names_array)
+    n = int(scalar(data, "n_vertices", path, "iu"))
+    if not 1 <= n <= 10**8:
+        raise InputError(path, None, f"n_vertices: expected a positive vertex count, got {n}")
     if n_vertices is not None and n != n_vertices:
         raise InputError(path, None, f"expected blendshapes for {n_vertices} vertices, found {n}")
+    unit = numeric(data, "unit", path, "iu")
+    vertex = numeric(data, "vertex", path, "iu")
+    delta = numeric(data, "delta", path)
+    if unit.ndim != 1 or vertex.shape != unit.shape or delta.shape != (len(unit), 3):
+        raise InputError(path, None, f"expected unit (k,), vertex (k,) and delta (k, 3) of one length k, "
+                                     f"got {unit.shape}, {vertex.shape} and {delta.shape}")
+    unit = check_indices(unit, path, "unit", len(names))
+    vertex = check_indices(vertex, path, "vertex", n)
+    delta = check_finite_array(delta, path, "delta", MAX_COORDINATE)
     rows = np.repeat(unit, 3)
     cols = (3 * vertex[:, None] + np.arange(3)).ravel()
     matrix = sp.csr_matrix((delta.ravel(), (rows, cols)), shape=(len(names), 3 * n))

@@ -1,8 +1,9 @@
 """``dataMetrics.txt``, ``resultados.txt`` and ``syllables.csv`` (SPEC §6, thesis §3.2.2).
 
 Numbers are printed as C++ streams print them by default (6 significant digits, ``%g``), so
-files are comparable with the thesis' own. Files are written atomically, into a folder that
-holds no earlier export unless overwriting is asked for (else ``DIR-2``, ``DIR-3``...).
+files are comparable with the thesis' own. The three files are written atomically as
+a set, into a folder that holds no earlier export unless overwriting is asked for (else
+``DIR-2``, ``DIR-3``...).
 """
 
 from __future__ import annotations
@@ -12,8 +13,11 @@ import io
 from pathlib import Path
 
 
+import numpy as np
+
 from faceinspect.engine.run import RunResult
-from faceinspect.io.atomic import write_text_atomic
+from faceinspect.errors import FaceinspectError
+from faceinspect.io.folders import plan_folder, write_folder_set
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
@@ -75,21 +79,42 @@ def format_csv(rows: list[dict]) -> str:
 
 
 def export_folder(path: Path, overwrite: bool = False) -> Path:
-    """``path`` unless it already holds an export and ``overwrite`` is off; then the first free
-    ``path-N``."""
-    path = Path(path)
-    if overwrite or not any((path / f).exists() for f in EXPORT_FILES):
-        return path
-    n = 2
-    while any((path.with_name(f"{path.name}-{n}") / f).exists() for f in EXPORT_FILES):
-        n += 1
-    return path.with_name(f"{path.name}-{n}")
+    """Check, before any work, that an export can go to ``path`` (a new or empty folder, one
+    holding an earlier export, or with ``overwrite`` only an earlier export); the absolute path.
+    Where the set lands (``path`` or the first free ``path-N``) is decided atomically when it is
+    written."""
+    return plan_folder(path, EXPORT_FILES, overwrite)
+
+
+class NonFiniteResult(FaceinspectError):
+    """A run produced NaN or infinity: nothing is exported (bad input slipped past a reader)."""
+
+
+def check_finite_export(result: RunResult, rows: list[dict]) -> None:
+    """Refuse to export a NaN or an infinity: every number of the three files is finite."""
+    arrays = {"time": result.times, "per-lip roughness": result.per_lip, "summary roughness": result.summary,
+              "syllable mean roughness": result.syllables.mean_roughness}
+    for name, values in arrays.items():
+        values = np.asarray(values, float)
+        if not np.all(np.isfinite(values)):
+            frame = int(np.flatnonzero(~np.isfinite(values).reshape(len(values), -1).all(axis=1))[0]) if values.ndim else 0
+            raise NonFiniteResult(f"refusing to export {result.variant.label}: {name} is not finite (entry {frame}); "
+                                  "check the animation and the algorithm parameters")
+    for row in rows:
+        for column, value in row.items():
+            if isinstance(value, float) and not np.isfinite(value):
+                raise NonFiniteResult(f"refusing to export {result.variant.label}: {column} of syllable "
+                                      f"{row.get('syllable')!r} is {value}; check the animation and the algorithm parameters")
 
 
 def export_run(result: RunResult, folder: Path, perceptual: PerceptualTable | None = None,
                report: dict | None = None, overwrite: bool = False) -> Path:
-    folder = export_folder(folder, overwrite)
-    write_text_atomic(folder / "dataMetrics.txt", format_data_metrics(result))
-    write_text_atomic(folder / "resultados.txt", format_resultados(result))
-    write_text_atomic(folder / "syllables.csv", format_csv(syllable_rows(result, perceptual, report)))
-    return folder
+    """Write the three files as one set (see ``faceinspect.io.folders``); the folder used."""
+    rows = syllable_rows(result, perceptual, report)
+    check_finite_export(result, rows)
+    files = {
+        "dataMetrics.txt": format_data_metrics(result),
+        "resultados.txt": format_resultados(result),
+        "syllables.csv": format_csv(rows),
+    }
+    return write_folder_set(folder, files, overwrite)
