@@ -520,6 +520,22 @@ COMMANDS = {
 }
 
 
+def _quietly(command, args) -> int:
+    """Run ``command`` with Python warnings (numpy's RuntimeWarnings above all) recorded, never
+    printed raw: inputs are checked by the readers, and a number that still goes bad is caught
+    at the export boundary as a one-line error. FACEINSPECT_DEBUG=1 lists what was recorded."""
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            return command(args)
+        finally:
+            if caught and os.environ.get("FACEINSPECT_DEBUG"):
+                for w in caught:
+                    print(f"faceinspect: debug: {w.category.__name__}: {w.message} ({w.filename}:{w.lineno})", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -533,7 +549,10 @@ def main(argv: list[str] | None = None) -> int:
     from faceinspect.errors import FaceinspectError
 
     try:
-        return COMMANDS[args.command](args)
+        from faceinspect.cli.options import check_options
+
+        check_options(args)
+        return _quietly(COMMANDS[args.command], args)
     except FaceinspectError as exc:
         print(f"faceinspect: error: {exc}", file=sys.stderr)
         return EXIT_INPUT

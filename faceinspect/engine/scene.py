@@ -3,7 +3,6 @@ register → project, SPEC §4). Variants are bound and run against a scene by `
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -26,6 +25,8 @@ from faceinspect.io.perceptual import PerceptualTable, read_perceptual
 from faceinspect.io.registration import read_registration
 from faceinspect.io.setup import Profile, SetupFile, read_setup
 from faceinspect.io.syllables import syllable_animation
+from faceinspect.io.checks import MAX_COORDINATE, check_finite_array, check_fps
+from faceinspect.io.validate import read_json_object, validate_control_sidecar, validate_mesh_arrays
 from faceinspect.io.wfm import GlobalMotion, Wireframe, read_wfm
 
 JAW_UNITS = ("jaw drop", "jawopen")
@@ -174,7 +175,10 @@ def _resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None
     if profile and (profile.get("position") is not None or profile.get("rotation") is not None):
         rotation = np.radians(profile.get("rotation", np.zeros(3)))
         motion = GlobalMotion(rotation=rotation, translation=np.asarray(profile.get("position", np.zeros(3))))
-        head = HeadMesh(motion.apply(head.vertices), head.faces, head.nape, head.path, head.units, head.groups)
+        placed = motion.apply(head.vertices)
+        key = "position" if profile.get("position") is not None else "rotation"
+        check_finite_array(placed, profile.path, "position: the placed head's coordinates", MAX_COORDINATE, profile.line_of(key))
+        head = HeadMesh(placed, head.faces, head.nape, head.path, head.units, head.groups)
     shapes_value = profile.path_value("blendshapes", "blendshape file") if profile else None
     if shapes_value == "default" or (shapes_value is None and default_head):
         shapes_path = paths.DEFAULT_BLENDSHAPES
@@ -193,10 +197,7 @@ def _read_sidecar(wfm_path: Path) -> dict:
     sidecar = Path(wfm_path).with_suffix(".json")
     if not sidecar.is_file():
         return {}
-    try:
-        return json.loads(sidecar.read_text())
-    except ValueError as exc:
-        raise InputError(sidecar, None, f"expected the control mesh's JSON sidecar ({exc})") from None
+    return read_json_object(sidecar, "control mesh's JSON sidecar")
 
 
 def default_head_landmarks(head: HeadMesh) -> dict[str, int]:
@@ -284,7 +285,8 @@ def load_scene(
         value = profile.path_value("controlpath", "control mesh")
         control_path = paths.DEFAULT_MASK if value in (None, "default", "mask") else value
     control = read_wfm(control_path)
-    meta = _read_sidecar(control_path)
+    validate_mesh_arrays(control.vertices, control.faces, control_path, "control mesh")
+    meta = validate_control_sidecar(_read_sidecar(control_path), control_path.with_suffix(".json"), len(control.vertices))
     registration, registered, fixed_projection = register(control, meta, head, profile)
 
     jaw = _jaw_unit(control)
@@ -318,6 +320,8 @@ def load_scene(
 def _load_animation(profile: Profile, shapes: Blendshapes | None, control: Wireframe) -> Animation:
     value = profile.path_value("animation", "animation file")
     fps = profile.get("fps")
+    if fps is not None:
+        check_fps(fps, profile.path, profile.line_of("fps"))
     if value in (None, "syllables"):
         if shapes is None:
             raise profile.error("animation", "the built-in syllables drive blendshapes; this head has none (set blendshapes=FILE)")

@@ -7,13 +7,14 @@ upper and lower lip vermilion, used to place the control mask's lip landmarks).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from faceinspect.errors import InputError
+from faceinspect.io.checks import check_path
+from faceinspect.io.validate import read_json_object, validate_head_sidecar, validate_mesh_arrays
 
 
 @dataclass(frozen=True)
@@ -36,8 +37,7 @@ def load_mesh_arrays(path: str | Path, submesh: int | None = None) -> tuple[np.n
     import trimesh
 
     path = Path(path)
-    if not path.is_file():
-        raise InputError(path, None, "file not found (expected a mesh trimesh can read: obj, ply, stl, off, glb)")
+    check_path(path, "mesh file (obj, ply, stl, off, glb)")
     try:
         loaded = trimesh.load(path, process=False, maintain_order=True, skip_materials=True)
     except Exception as exc:  # trimesh raises many kinds for malformed files
@@ -56,10 +56,7 @@ def load_mesh_arrays(path: str | Path, submesh: int | None = None) -> tuple[np.n
         mesh = loaded
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise InputError(path, None, "expected a mesh with triangles (found points or lines only)")
-    vertices = np.asarray(mesh.vertices, float)
-    if not np.all(np.isfinite(vertices)):
-        raise InputError(path, None, "expected finite vertex coordinates (found NaN or infinity)")
-    return vertices, np.asarray(mesh.faces, int)
+    return validate_mesh_arrays(mesh.vertices, mesh.faces, path)
 
 
 def load_head(path: str | Path, submesh: int | None = None) -> HeadMesh:
@@ -70,15 +67,7 @@ def load_head(path: str | Path, submesh: int | None = None) -> HeadMesh:
     groups: dict[str, np.ndarray] = {}
     sidecar = path.with_suffix(".json")
     if sidecar.is_file():
-        try:
-            meta = json.loads(sidecar.read_text())
-            idx = np.asarray(meta.get("nape", []), int)
-            units = str(meta.get("units", units))
-            groups = {str(k): np.asarray(v, int) for k, v in meta.get("groups", {}).items()}
-        except (ValueError, TypeError, AttributeError) as exc:
-            raise InputError(sidecar, None, f"expected a JSON object with 'nape' and 'groups' vertex indices ({exc})") from None
-        for name, members in [("nape", idx), *groups.items()]:
-            if members.size and (members.min() < 0 or members.max() >= len(vertices)):
-                raise InputError(sidecar, None, f"expected '{name}' indices in 0..{len(vertices) - 1}")
+        meta = read_json_object(sidecar, "head's JSON sidecar")
+        idx, units, groups = validate_head_sidecar(meta, sidecar, len(vertices))
         nape[idx] = True
     return HeadMesh(vertices, faces, nape, path, units, groups)

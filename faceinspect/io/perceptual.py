@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,6 +10,7 @@ import numpy as np
 
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import read_text
+from faceinspect.io.checks import csv_rows, parse_number
 
 COLUMNS = ("syllable", "animation_recognition_pct", "real_video_recognition_pct")
 
@@ -28,24 +28,23 @@ class PerceptualTable:
 
 def read_perceptual(path: str | Path) -> PerceptualTable:
     path = Path(path)
-    rows = list(csv.reader(read_text(path, "perceptual table").splitlines()))
-    if not rows or tuple(c.strip() for c in rows[0]) != COLUMNS:
+    rows = csv_rows(read_text(path, "perceptual table"), path)
+    if not rows or tuple(c.strip() for c in rows[0][1]) != COLUMNS:
         raise InputError(path, 1, f"expected the header {','.join(COLUMNS)}")
     names, anim, real = [], [], []
-    for number, row in enumerate(rows[1:], start=2):
-        if not row:
+    for number, row in rows[1:]:
+        if not row or not "".join(row).strip():
             continue
         if len(row) != 3:
             raise InputError(path, number, f"expected 3 columns ({','.join(COLUMNS)}), got {len(row)}")
-        try:
-            a, r = float(row[1]), float(row[2])
-        except ValueError:
-            raise InputError(path, number, f"expected percentages, got {row[1]!r} and {row[2]!r}") from None
-        if not (0 <= a <= 100 and 0 <= r <= 100):
-            raise InputError(path, number, "expected percentages between 0 and 100")
-        if row[0].strip() in names:
-            raise InputError(path, number, f"syllable {row[0].strip()!r} listed twice")
-        names.append(row[0].strip())
+        a = parse_number(row[1], path, number, COLUMNS[1], 0.0, 100.0)
+        r = parse_number(row[2], path, number, COLUMNS[2], 0.0, 100.0)
+        name = row[0].strip()
+        if not name:
+            raise InputError(path, number, "syllable: expected a name")
+        if name in names:
+            raise InputError(path, number, f"syllable {name!r} listed twice")
+        names.append(name)
         anim.append(a)
         real.append(r)
     return PerceptualTable(tuple(names), np.array(anim), np.array(real))
@@ -55,17 +54,22 @@ def read_syllable_roughness(path: str | Path) -> tuple[list[str], list[float]]:
     """A per-syllable roughness table (``syllable,mean_roughness``, e.g. thesis appendix D or
     a run's ``syllables.csv``)."""
     path = Path(path)
-    rows = list(csv.DictReader(read_text(path, "roughness table").splitlines()))
-    if not rows or "syllable" not in rows[0] or "mean_roughness" not in rows[0]:
+    rows = csv_rows(read_text(path, "roughness table"), path)
+    header = [c.strip() for c in rows[0][1]] if rows else []
+    if "syllable" not in header or "mean_roughness" not in header:
         raise InputError(path, 1, "expected a header with columns syllable,mean_roughness")
+    name_at, value_at = header.index("syllable"), header.index("mean_roughness")
     names, values = [], []
-    for number, row in enumerate(rows, start=2):
-        try:
-            value = float(row["mean_roughness"])
-        except (TypeError, ValueError):
-            raise InputError(path, number, f"mean_roughness: expected a number, got {row['mean_roughness']!r}") from None
-        if not np.isfinite(value):
-            raise InputError(path, number, "mean_roughness: expected a finite number")
-        names.append(row["syllable"].strip())
-        values.append(value)
+    for number, row in rows[1:]:
+        if not row or not "".join(row).strip():
+            continue
+        if len(row) != len(header):
+            raise InputError(path, number, f"expected {len(header)} columns as in the header, got {len(row)}")
+        name = row[name_at].strip()
+        if not name:
+            raise InputError(path, number, "syllable: expected a name")
+        names.append(name)
+        values.append(parse_number(row[value_at], path, number, "mean_roughness", 0.0))
+    if not names:
+        raise InputError(path, None, "expected at least one syllable row after the header")
     return names, values

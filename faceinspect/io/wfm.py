@@ -16,6 +16,7 @@ import numpy as np
 
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import read_text, write_text_atomic
+from faceinspect.io.checks import MAX_COORDINATE
 
 SECTIONS = (
     "VERTEX LIST",
@@ -154,6 +155,8 @@ class _Lines:
             raise self.error(number, f"expected {what} as numbers, got {text!r}") from None
         if kind is float and not all(np.isfinite(values)):
             raise self.error(number, f"expected finite numbers for {what}, got {text!r}")
+        if kind is float and max(map(abs, values), default=0.0) > MAX_COORDINATE:
+            raise self.error(number, f"expected {what} of magnitude up to {MAX_COORDINATE:g}, got {text!r}")
         return values
 
 
@@ -287,7 +290,7 @@ def _read_global_motion(lines: _Lines) -> GlobalMotion:
             vec = np.asarray([float(p) for p in numbers])
         except ValueError:
             raise lines.error(number, f"expected numbers for {key}, got {text!r}") from None
-        if len(vec) not in allowed or not np.all(np.isfinite(vec)):
+        if len(vec) not in allowed or not np.all(np.isfinite(vec)) or np.any(np.abs(vec) > MAX_COORDINATE):
             raise lines.error(number, f"expected {' or '.join(map(str, allowed))} finite numbers for {key}")
         values[key] = np.repeat(vec, 3) if len(vec) == 1 else vec
     return GlobalMotion(**values)

@@ -1,0 +1,82 @@
+"""Checks of the command line's own values, run before any work starts: a bad ``--threshold`` or
+an export folder that cannot be written is reported at once, not after a whole run."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from faceinspect.errors import InputError
+
+
+def check_threshold(rule: str, option: str = "--threshold") -> str:
+    from faceinspect.metrics.agreement import threshold_value
+
+    try:
+        threshold_value(np.array([0.0, 1.0]), rule)
+    except ValueError as exc:
+        raise InputError(None, None, f"{option}: {exc}") from None
+    return rule
+
+
+def check_variant_options(args: argparse.Namespace) -> None:
+    """Names and values given on the command line for a variant: algorithm, weight system,
+    radius, discontinuity and ``--param NAME=VALUE`` (checked against the algorithm when it is
+    given, since a profile may choose another)."""
+    from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
+    from faceinspect.algorithms.context import DISCONTINUITIES
+    from faceinspect.io.setup import Radius
+
+    algorithm = getattr(args, "algorithm", None)
+    if algorithm is not None and algorithm not in REGISTRY:
+        raise InputError(None, None, f"--algorithm: unknown algorithm {algorithm!r} (known: {', '.join(REGISTRY)})")
+    weights = getattr(args, "weights", None)
+    if weights is not None and weights not in WEIGHT_SYSTEMS:
+        raise InputError(None, None, f"--weights: unknown weight system {weights!r} (known: {', '.join(WEIGHT_SYSTEMS)})")
+    radius = getattr(args, "radius", None)
+    if radius is not None:
+        try:
+            Radius.parse(radius)
+        except ValueError:
+            raise InputError(None, None, f"--radius: expected a non-negative number, optionally with %, got {radius!r}") from None
+    discontinuity = getattr(args, "discontinuity", None)
+    if discontinuity is not None and discontinuity not in DISCONTINUITIES:
+        raise InputError(None, None, f"--discontinuity: expected one of {', '.join(DISCONTINUITIES)}, got {discontinuity!r}")
+    pairs = getattr(args, "param", None) or []
+    declared = {p.name: p for p in parameters_of(algorithm)} if algorithm is not None else {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        if not sep or not name.strip():
+            raise InputError(None, None, f"--param: expected NAME=VALUE, got {pair!r}")
+        parameter = declared.get(name.strip())
+        if parameter is not None:
+            try:
+                checked = parameter.validate(value.strip())
+            except ValueError as exc:
+                raise InputError(None, None, f"--param {exc}") from None
+            if isinstance(checked, float) and not np.isfinite(checked):
+                raise InputError(None, None, f"--param {name.strip()}: expected a finite number, got {value.strip()!r}")
+
+
+def check_options(args: argparse.Namespace) -> None:
+    """Every option of ``args.command`` that can be checked without loading anything."""
+    command = args.command
+    if getattr(args, "threshold", None) is not None:
+        check_threshold(args.threshold)
+    if command in ("run", "snapshot", "chart"):
+        check_variant_options(args)
+    workers = getattr(args, "workers", None)
+    if workers is not None and workers < 1:
+        raise InputError(None, None, f"--workers: expected at least 1, got {workers}")
+    frame = getattr(args, "frame", None)
+    if frame is not None and frame < 0:
+        raise InputError(None, None, f"--frame: expected a frame number 0 or more, got {frame}")
+    if command in ("snapshot", "strip"):
+        from faceinspect.cli.main import _size
+
+        _size(args.size)
+    if command == "run":
+        from faceinspect.reports.exports import export_folder
+
+        export_folder(args.export, args.overwrite)
