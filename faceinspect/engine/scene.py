@@ -301,6 +301,10 @@ def load_scene(
         projection = fixed_projection
     else:
         opening = registration.similarity.apply_vectors(jaw) if jaw is not None else None
+        movable = int((~head.nape).sum())
+        if movable < len(control.vertices):
+            raise InputError(head.path, None, f"expected a head with at least {len(control.vertices)} movable vertices "
+                                              f"(one per control vertex of {control_path.name}), got {movable}")
         projection = project_one_to_one(registered, head.vertices, ~head.nape, control_region, head_region, opening,
                                         coincide_at=control.vertices)
     lips = _lip_vertices(control, meta, profile)

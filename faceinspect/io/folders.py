@@ -5,7 +5,9 @@ Claiming ``DIR``, ``DIR-2``, ``DIR-3``... is the rename itself: ``rename(2)`` of
 path succeeds only if nothing or an empty folder is there, so two concurrent runs can never
 pick the same folder. Replacing an earlier set (``overwrite``) swaps the two folders in one
 ``renameat2(RENAME_EXCHANGE)`` where Linux offers it; elsewhere the old folder is moved aside
-first (a kill between the two renames leaves no set, never a mixed one).
+first (a kill between the two renames leaves no set, never a mixed one). The one exception:
+a folder this process stands in (``--export .``) is filled in place, file by file, so that the
+user's shell is not left in a removed folder.
 """
 
 from __future__ import annotations
@@ -77,6 +79,8 @@ def write_folder_set(target: Path | str, files: dict[str, str], overwrite: bool 
                 os.fsync(handle.fileno())
             os.chmod(staging / name, 0o644)
         os.chmod(staging, 0o755)
+        if _holds_cwd(target) and target.is_dir() and (overwrite or not any(target.iterdir())):
+            return _fill_in_place(staging, target)
         if overwrite and target.is_dir():
             return _replace(staging, target)
         return _claim(staging, target)
@@ -85,6 +89,24 @@ def write_folder_set(target: Path | str, files: dict[str, str], overwrite: bool 
     finally:
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)
+
+
+def _holds_cwd(target: Path) -> bool:
+    """Whether ``target`` is the working directory or one of its parents: replacing that folder
+    would leave this process (and the user's shell) in a removed folder."""
+    try:
+        cwd = Path(os.getcwd())
+    except OSError:
+        return False
+    return cwd == target or target in cwd.parents
+
+
+def _fill_in_place(staging: Path, target: Path) -> Path:
+    """Move the staged files into ``target`` itself, one ``rename`` each (the set is complete
+    within microseconds, but not in one step: the one case that is not atomic as a set)."""
+    for entry in sorted(staging.iterdir()):
+        os.replace(entry, target / entry.name)
+    return target
 
 
 def _claim(staging: Path, target: Path) -> Path:
