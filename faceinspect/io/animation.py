@@ -42,7 +42,7 @@ class Animation:
         return len(self.times)
 
 
-LLF_TIMECODE = re.compile(r"^(\d+):(\d+):(\d+):(\d+)(?:\.(\d+))?$")
+LLF_TIMECODE = re.compile(r"^(\d{1,9}):(\d{1,9}):(\d{1,9}):(\d{1,9})(?:\.(\d{1,9}))?$")  # bounded: no 1000-digit ints
 
 
 def parse_live_link_csv(text: str, path: str | Path, known_names: tuple[str, ...], fps: float = 60.0) -> Animation:
@@ -50,7 +50,7 @@ def parse_live_link_csv(text: str, path: str | Path, known_names: tuple[str, ...
     rotations. ``Timecode`` is ``HH:MM:SS:FF.mmm`` (FF frames at ``fps``, mmm thousandths of a
     frame). Columns are matched to ``known_names`` case-insensitively."""
     path = Path(path)
-    rows = list(csv.reader(text.splitlines()))
+    rows = [row for _, row in csv_rows(text, path)]
     if not rows or len(rows[0]) < 3 or rows[0][0].strip() != "Timecode" or rows[0][1].strip() != "BlendshapeCount":
         raise InputError(path, 1, "expected a Live Link Face header 'Timecode,BlendshapeCount,<52 ARKit names>,...'")
     header = [h.strip() for h in rows[0]]
@@ -76,8 +76,8 @@ def parse_live_link_csv(text: str, path: str | Path, known_names: tuple[str, ...
                 w[i] = float(row[c])
             except ValueError:
                 raise InputError(path, number, f"column {header[c]}: expected a number, got {row[c]!r}") from None
-        if not np.all(np.isfinite(w)):
-            raise InputError(path, number, "expected finite blendshape weights")
+        if not np.all(np.isfinite(w)) or np.abs(w).max(initial=0.0) > MAX_WEIGHT:
+            raise InputError(path, number, f"expected finite blendshape weights of magnitude up to {MAX_WEIGHT:g}")
         weights.append(w)
     if not times:
         raise InputError(path, None, "expected at least one frame after the header")

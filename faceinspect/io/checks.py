@@ -104,7 +104,7 @@ def check_fps(value: float, path: str | Path | None, line: int | None = None, wh
 
 def check_indices(values, path: str | Path | None, what: str, size: int, line: int | None = None) -> np.ndarray:
     """A list or 1-d array of integer indices in ``0..size-1`` (JSON sidecars, npz index arrays)."""
-    if isinstance(values, (str, bytes, dict)) or np.isscalar(values):
+    if not isinstance(values, (list, tuple, np.ndarray)):
         raise InputError(path, line, f"{what}: expected a list of vertex indices, got {_shown(repr(values))}")
     if isinstance(values, np.ndarray):
         array = values

@@ -301,7 +301,7 @@ def read_wfm(path: str | Path) -> Wireframe:
 
 
 def _fmt(x: float) -> str:
-    return f"{x:.6g}"
+    return f"{x:.10g}"  # 10 digits: a round trip keeps sub-micrometre detail of a metre-sized mesh
 
 
 def format_wfm(w: Wireframe) -> str:
