@@ -14,19 +14,34 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from faceinspect.errors import InputError
-from faceinspect.io.animation import parse_fau, parse_live_link_csv, read_animation, read_npz_animation
+from faceinspect.io.animation import (
+    parse_fau,
+    parse_live_link_csv,
+    read_animation,
+    read_npz_animation,
+)
 from faceinspect.io.blendshapes import load_blendshapes
 from faceinspect.io.checks import MAX_COORDINATE
 from faceinspect.io.labels import Label, format_labels, parse_labels, read_labels
 from faceinspect.io.mesh import load_head, load_mesh_arrays
 from faceinspect.io.perceptual import read_perceptual, read_syllable_roughness
-from faceinspect.io.registration import SavedRegistration, format_registration, parse_registration, read_registration
+from faceinspect.io.registration import (
+    SavedRegistration,
+    format_registration,
+    parse_registration,
+    read_registration,
+)
 from faceinspect.io.setup import read_setup
-from faceinspect.io.validate import read_json_object, validate_control_sidecar, validate_head_sidecar
+from faceinspect.io.validate import (
+    read_json_object,
+    validate_control_sidecar,
+    validate_head_sidecar,
+)
 from faceinspect.io.wfm import Unit, Wireframe, format_wfm, parse_wfm, read_wfm
 
 FUZZ_EXAMPLES = int(os.environ.get("FACEINSPECT_FUZZ_EXAMPLES", "5000"))

@@ -56,6 +56,12 @@ def _npz_bytes(**arrays) -> bytes:
     return buffer.getvalue()
 
 
+def _npy_bytes(array: np.ndarray) -> bytes:
+    buffer = io.BytesIO()
+    np.save(buffer, array)
+    return buffer.getvalue()
+
+
 def _bad_crc(data: bytes) -> bytes:
     """The same archive with one byte of the first member's data flipped (zip CRC mismatch)."""
     raw = bytearray(data)
@@ -69,7 +75,7 @@ BAD_ANIMATIONS = {
     "empty": b"",
     "truncated": GOOD_ANIMATION[: len(GOOD_ANIMATION) // 2],
     "bad crc": _bad_crc(GOOD_ANIMATION),
-    "npy content": (lambda b: (np.save(b, np.zeros((4, 5, 3))), b.getvalue())[1])(io.BytesIO()),
+    "npy content": _npy_bytes(np.zeros((4, 5, 3))),
     "object array": _npz_bytes(positions=np.array([None] * 3, dtype=object)),
     "string array": _npz_bytes(positions=np.array(["a", "b"])),
     "structured array": _npz_bytes(positions=np.zeros(3, dtype=[("x", float), ("y", float)])),

@@ -10,8 +10,9 @@ from __future__ import annotations
 import csv
 import errno
 import os
+import stat
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 
@@ -152,15 +153,9 @@ def check_path(path: str | Path, what: str) -> Path:
     except OSError as exc:
         reason = "the path is too long" if exc.errno == errno.ENAMETOOLONG else exc.strerror or str(exc)
         raise InputError(_short(path), None, f"cannot open the {what}: {reason}") from None
-    if not os.path.isfile(path) and not _is_regular(st.st_mode):
-        raise InputError(path, None, f"expected the {what} to be a file")
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(path, None, f"expected the {what} to be a file, found a folder")
     return path
-
-
-def _is_regular(mode: int) -> bool:
-    import stat
-
-    return stat.S_ISREG(mode)
 
 
 def _short(path: Path) -> str:

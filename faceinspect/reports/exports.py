@@ -12,7 +12,6 @@ import csv
 import io
 from pathlib import Path
 
-
 import numpy as np
 
 from faceinspect.engine.run import RunResult
