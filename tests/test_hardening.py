@@ -206,6 +206,9 @@ def test_a_path_too_long_is_an_input_error(tmp_path):
         with pytest.raises(InputError, match="too long"):
             reader(long)
     assert main(["run", "--export", str(tmp_path / ("b" * 300))]) == 2
+    setup = tmp_path / "s.txt"
+    setup.write_text(f"name=t\nmeshpath={'c' * 300}.obj\n")
+    assert main(["run", "--setup", str(setup), "--export", str(tmp_path / "x")]) == 2
 
 
 def test_fau_header_and_row_widths_must_agree():

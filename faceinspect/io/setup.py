@@ -73,8 +73,13 @@ class Profile:
         """A path-valued key, checked to exist now (profiles are parsed without touching the
         disk so one profile's missing file does not break the others)."""
         value = self.values.get(key)
-        if isinstance(value, Path) and not value.exists():
-            raise self.error(key, f"{what} not found: {value}")
+        if isinstance(value, Path):
+            try:
+                found = value.exists()
+            except OSError as exc:  # e.g. a name too long for the file system
+                raise self.error(key, f"cannot open the {what}: {exc.strerror or exc}") from None
+            if not found:
+                raise self.error(key, f"{what} not found: {value}")
         return value
 
     def parameters(self) -> dict[str, object]:
