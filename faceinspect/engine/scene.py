@@ -19,14 +19,18 @@ from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
 from faceinspect.io.animation import Animation, read_animation
 from faceinspect.io.blendshapes import Blendshapes, load_blendshapes
+from faceinspect.io.checks import MAX_COORDINATE, check_finite_array, check_fps
 from faceinspect.io.labels import Label, read_labels
 from faceinspect.io.mesh import HeadMesh, load_head
 from faceinspect.io.perceptual import PerceptualTable, read_perceptual
 from faceinspect.io.registration import read_registration
 from faceinspect.io.setup import Profile, SetupFile, read_setup
 from faceinspect.io.syllables import syllable_animation
-from faceinspect.io.checks import MAX_COORDINATE, check_finite_array, check_fps
-from faceinspect.io.validate import read_json_object, validate_control_sidecar, validate_mesh_arrays
+from faceinspect.io.validate import (
+    read_json_object,
+    validate_control_sidecar,
+    validate_mesh_arrays,
+)
 from faceinspect.io.wfm import GlobalMotion, Wireframe, read_wfm
 
 JAW_UNITS = ("jaw drop", "jawopen")

@@ -10,7 +10,6 @@ frame k of every table and export.
 
 from __future__ import annotations
 
-import csv
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,9 +18,18 @@ import numpy as np
 
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import read_text
-from faceinspect.io.checks import MAX_COORDINATE, MAX_TIME_S, MAX_WEIGHT, check_finite_array, check_fps, check_times, csv_rows, parse_number
-from faceinspect.io.npz import numeric, read_npz, scalar
+from faceinspect.io.checks import (
+    MAX_COORDINATE,
+    MAX_TIME_S,
+    MAX_WEIGHT,
+    check_finite_array,
+    check_fps,
+    check_times,
+    csv_rows,
+    parse_number,
+)
 from faceinspect.io.labels import Label
+from faceinspect.io.npz import numeric, read_npz, scalar
 
 
 @dataclass

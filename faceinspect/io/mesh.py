@@ -14,7 +14,11 @@ import numpy as np
 
 from faceinspect.errors import InputError
 from faceinspect.io.checks import check_path
-from faceinspect.io.validate import read_json_object, validate_head_sidecar, validate_mesh_arrays
+from faceinspect.io.validate import (
+    read_json_object,
+    validate_head_sidecar,
+    validate_mesh_arrays,
+)
 
 
 @dataclass(frozen=True)
