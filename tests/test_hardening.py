@@ -162,6 +162,17 @@ def test_cli_param_nan_is_rejected_before_any_work(tmp_path):
         assert proc.returncode == 2 and param.split("=")[0] in proc.stderr and "missing.txt" not in proc.stderr, proc.stderr
 
 
+def test_registration_numbers_are_bounded(tmp_path):
+    from faceinspect.io.registration import read_registration
+
+    for line, bad in ((3, "translation=0 0 1e300"), (1, "scale=1e300"), (4, "shape_parameters=1e200 0")):
+        path = tmp_path / "r.txt"
+        lines = ["scale=1", "rotation=1 0 0 0 1 0 0 0 1", "translation=0 0 0", "shape_parameters=0 0"]
+        lines[line - 1] = bad
+        path.write_text("\n".join(lines) + "\n")
+        assert _raises_naming(path, read_registration, path, 2).line == line
+
+
 def test_fau_values_and_times_are_bounded():
     with pytest.raises(InputError, match="AU value"):
         parse_fau("0 1e308\n", "a.fau")

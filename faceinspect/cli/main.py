@@ -526,14 +526,21 @@ def _quietly(command, args) -> int:
     at the export boundary as a one-line error. FACEINSPECT_DEBUG=1 lists what was recorded."""
     import warnings
 
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    caught: list[str] = []
+
+    def record(message, category, filename, lineno, file=None, line=None):
+        if len(caught) < 100:  # bounded: a long TUI session may warn many times
+            caught.append(f"{category.__name__}: {message} ({filename}:{lineno})")
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")  # once per place, as Python does by default
+        warnings.showwarning = record
         try:
             return command(args)
         finally:
             if caught and os.environ.get("FACEINSPECT_DEBUG"):
-                for w in caught:
-                    print(f"faceinspect: debug: {w.category.__name__}: {w.message} ({w.filename}:{w.lineno})", file=sys.stderr)
+                for text in caught:
+                    print(f"faceinspect: debug: {text}", file=sys.stderr)
 
 
 def main(argv: list[str] | None = None) -> int:

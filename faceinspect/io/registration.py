@@ -19,6 +19,7 @@ import numpy as np
 
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import read_text, write_text_atomic
+from faceinspect.io.checks import MAX_COORDINATE, MAX_WEIGHT
 
 KEYS = ("scale", "rotation", "translation", "shape_parameters", "rms_mm")
 
@@ -68,6 +69,9 @@ def parse_registration(text: str, path: str | Path = "<registration>", n_shape_u
             raise InputError(path, number, f"{key}: expected numbers, got {raw.strip()!r}") from None
         if not np.all(np.isfinite(numbers)):
             raise InputError(path, number, f"{key}: expected finite numbers")
+        limit = MAX_WEIGHT if key == "shape_parameters" else MAX_COORDINATE
+        if numbers.size and np.abs(numbers).max() > limit:
+            raise InputError(path, number, f"{key}: expected magnitudes up to {limit:g}, got {np.abs(numbers).max():g}")
         expected = {"scale": 1, "rotation": 9, "translation": 3, "rms_mm": 1}.get(key)
         if expected is not None and len(numbers) != expected:
             raise InputError(path, number, f"{key}: expected {expected} numbers, got {len(numbers)}")
