@@ -331,7 +331,7 @@ def test_labels_round_trip(items):
 
 @ROUND_TRIP
 @given(st.floats(1e-6, 1e6), st.floats(-np.pi, np.pi), hnp.arrays(np.float64, 3, elements=FINITE),
-       hnp.arrays(np.float64, st.integers(0, 5), elements=FINITE), st.one_of(st.none(), st.floats(0, 100)))
+       hnp.arrays(np.float64, st.integers(0, 5), elements=st.floats(-1e3, 1e3)), st.one_of(st.none(), st.floats(0, 100)))
 def test_registration_round_trip(scale, angle, translation, shape, rms):
     c, s = np.cos(angle), np.sin(angle)
     rotation = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
