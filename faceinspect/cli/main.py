@@ -526,6 +526,29 @@ COMMANDS = {
 }
 
 
+def _quietly(command, args) -> int:
+    """Run ``command`` with Python warnings (numpy's RuntimeWarnings above all) recorded, never
+    printed raw: inputs are checked by the readers, and a number that still goes bad is caught
+    at the export boundary as a one-line error. FACEINSPECT_DEBUG=1 lists what was recorded."""
+    import warnings
+
+    caught: list[str] = []
+
+    def record(message, category, filename, lineno, file=None, line=None):
+        if len(caught) < 100:  # bounded: a long TUI session may warn many times
+            caught.append(f"{category.__name__}: {message} ({filename}:{lineno})")
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")  # once per place, as Python does by default
+        warnings.showwarning = record
+        try:
+            return command(args)
+        finally:
+            if caught and os.environ.get("FACEINSPECT_DEBUG"):
+                for text in caught:
+                    print(f"faceinspect: debug: {text}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -539,7 +562,10 @@ def main(argv: list[str] | None = None) -> int:
     from faceinspect.errors import FaceinspectError
 
     try:
-        return COMMANDS[args.command](args)
+        from faceinspect.cli.options import check_options
+
+        check_options(args)
+        return _quietly(COMMANDS[args.command], args)
     except FaceinspectError as exc:
         print(f"faceinspect: error: {exc}", file=sys.stderr)
         return EXIT_INPUT

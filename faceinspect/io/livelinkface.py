@@ -18,11 +18,12 @@ import numpy as np
 from faceinspect.errors import InputError
 from faceinspect.io.animation import Animation
 from faceinspect.io.arkit import ARKIT_NAMES, match_blendshape_columns
+from faceinspect.io.checks import MAX_WEIGHT
 
 ROTATIONS = frozenset(n.lower() for n in (
     "HeadYaw", "HeadPitch", "HeadRoll", "LeftEyeYaw", "LeftEyePitch", "LeftEyeRoll",
     "RightEyeYaw", "RightEyePitch", "RightEyeRoll"))
-TIMECODE = re.compile(r"^(\d+):(\d{1,2}):(\d{1,2}):(\d+)(?:\.(\d+))?$")
+TIMECODE = re.compile(r"^(\d{1,9}):(\d{1,2}):(\d{1,2}):(\d{1,9})(?:\.(\d{1,9}))?$")  # bounded: no 1000-digit ints
 DEFAULT_FPS = 60.0
 
 
@@ -72,8 +73,8 @@ def parse_live_link_csv(text: str, path: str | Path, head_names: tuple[str, ...]
         except ValueError:
             bad = next(c for c, v in enumerate(fields[1:], start=1) if not _is_number(v))
             raise InputError(path, number, f"column {header[bad]}: expected a number, got {fields[bad].strip()!r}") from None
-        if not np.all(np.isfinite(values)):
-            raise InputError(path, number, "expected finite numbers")
+        if not np.all(np.isfinite(values)) or np.abs(values).max(initial=0.0) > MAX_WEIGHT:
+            raise InputError(path, number, f"expected finite numbers of magnitude up to {MAX_WEIGHT:g}")
         frames.append(frame)
         weights.append(columns.weights([0.0, *values], len(names)))
     if not frames:
