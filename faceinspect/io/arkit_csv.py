@@ -6,12 +6,12 @@ category is ignored. Times are kept as the file gives them.
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
 
 from faceinspect.errors import InputError
+from faceinspect.io.checks import MAX_WEIGHT, check_times, csv_rows
 from faceinspect.io.animation import Animation
 from faceinspect.io.arkit import ARKIT_NAMES, is_arkit_name, match_blendshape_columns
 
@@ -29,8 +29,8 @@ def is_arkit_csv_header(first_line: str) -> bool:
 def parse_arkit_csv(text: str, path: str | Path, head_names: tuple[str, ...], fps: float | None = None) -> Animation:
     path = Path(path)
     names = tuple(head_names) or ARKIT_NAMES
-    lines = text.lstrip("\ufeff").splitlines()
-    header = [h.strip() for h in next(csv.reader(lines[:1]), [])]
+    rows = csv_rows(text.lstrip("\ufeff"), path)
+    header = [h.strip() for h in rows[0][1]] if rows else []
     lower = [h.lower() for h in header]
     if "time" in lower:
         clock, column = "time", lower.index("time")
@@ -43,7 +43,7 @@ def parse_arkit_csv(text: str, path: str | Path, head_names: tuple[str, ...], fp
     rate = fps or DEFAULT_FPS
     stamps: list[float] = []
     weights: list[np.ndarray] = []
-    for number, fields in enumerate(csv.reader(lines[1:]), start=2):
+    for number, fields in rows[1:]:
         if not fields or not "".join(fields).strip():
             continue
         if len(fields) != len(header):
@@ -54,8 +54,9 @@ def parse_arkit_csv(text: str, path: str | Path, head_names: tuple[str, ...], fp
                 value = float(text_value)
             except ValueError:
                 raise InputError(path, number, f"column {header[c]}: expected a number, got {text_value.strip()!r}") from None
-            if not np.isfinite(value):
-                raise InputError(path, number, f"column {header[c]}: expected a finite number, got {text_value.strip()!r}")
+            if not np.isfinite(value) or (c != column and abs(value) > MAX_WEIGHT):
+                raise InputError(path, number, f"column {header[c]}: expected a finite number"
+                                               f"{'' if c == column else f' of magnitude up to {MAX_WEIGHT:g}'}, got {text_value.strip()!r}")
             values.append(value)
         stamp = values[column]
         if clock == "frame" and stamp != int(stamp):
@@ -66,6 +67,6 @@ def parse_arkit_csv(text: str, path: str | Path, head_names: tuple[str, ...], fp
         weights.append(columns.weights(values, len(names)))
     if not stamps:
         raise InputError(path, None, "expected at least one frame after the header")
-    times = np.asarray(stamps) / rate if clock == "frame" else np.asarray(stamps)
+    times = check_times(np.asarray(stamps) / rate if clock == "frame" else np.asarray(stamps), path, clock)
     return Animation("blendshapes", times, names, np.asarray(weights), path=path,
                      fps=rate if clock == "frame" else fps, warnings=list(columns.warnings))

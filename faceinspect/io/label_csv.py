@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
 
 from faceinspect.errors import InputError
+from faceinspect.io.checks import csv_rows
 from faceinspect.io.labels import Label
 
 HEADER = ("start", "end", "label")
@@ -16,7 +16,7 @@ HEADER = ("start", "end", "label")
 def parse_label_csv(text: str, path: str | Path = "<labels.csv>") -> list[Label]:
     path = Path(path)
     labels = []
-    for number, row in enumerate(csv.reader(text.lstrip("\ufeff").splitlines()), start=1):
+    for number, row in csv_rows(text.lstrip("\ufeff"), path):
         if not row or not "".join(row).strip():
             continue
         if number == 1 and tuple(c.strip().lower() for c in row) == HEADER:
