@@ -1,5 +1,7 @@
 """Binding oracles (SPEC-algorithms §5.12) on a small curved mesh."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from scipy.spatial import Delaunay
@@ -51,12 +53,17 @@ def combinations():
 # Equation 1.2 (exp falloff, not normalised) does not reproduce motion outside the elements:
 # the thesis' own algorithms with it only follow a translation inside.
 FALLOFF_OUTSIDE = {"barycentrics1", "renato2", "renato3", "renato1"}
+# Handle-based deformation holds the nape still as a boundary, so it reproduces a translation
+# when nothing is held (test_handle_deformation_* checks the nape boundary).
+HANDLE_BASED = {"harmonic", "biharmonic"}
 
 
 @pytest.mark.parametrize("algorithm, system, radius", list(combinations()))
 @pytest.mark.parametrize("discontinuity", ["geodesic", "mask", "none"])
 def test_rigid_translation_is_reproduced(algorithm, system, radius, discontinuity):
     ctx = small_scene(discontinuity)
+    if algorithm in HANDLE_BASED:
+        ctx = replace(ctx, movable=np.ones(ctx.n_head, bool))
     binding = bind(ctx, algorithm, system, radius)
     shift = np.array([0.3, -1.2, 0.7])
     out = binding.deform(np.broadcast_to(shift, (2, ctx.n_control, 3)).copy())

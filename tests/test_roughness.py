@@ -97,3 +97,19 @@ def test_lip_region_statistics():
         np.testing.assert_allclose(per_lip[0, i], [values.min(), values.max(), values.mean()])
     union = rho[regions.faces]
     np.testing.assert_allclose(summary[0], [union.min(), union.max(), union.mean()])
+
+
+def test_roughness_does_not_depend_on_winding():
+    # One triangle wound the other way on a flat patch is still flat (it used to score 1).
+    v, f = grid_mesh()
+    flipped = f.copy()
+    flipped[40] = flipped[40, ::-1]
+    assert np.all(triangle_roughness(v, flipped) == 0)
+    # On a curved patch, every face wound either way gives the same roughness.
+    v, f = bumped(0.4)
+    rng = np.random.default_rng(3)
+    mixed = f.copy()
+    turn = rng.random(len(f)) < 0.4
+    mixed[turn] = mixed[turn][:, ::-1]
+    np.testing.assert_allclose(triangle_roughness(v, mixed), triangle_roughness(v, f), atol=1e-12)
+    assert triangle_roughness(v, f).max() > 0.01

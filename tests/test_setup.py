@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from faceinspect import paths
-from faceinspect.engine.profiles import variant_from_profile
+from faceinspect.algorithms import REGISTRY, parameters_of
+from faceinspect.engine.profiles import check_parameters, variant_from_profile
 from faceinspect.engine.scene import load_scene
 from faceinspect.errors import InputError
 from faceinspect.io.setup import Radius, parse_setup, read_setup
@@ -28,7 +29,7 @@ def test_thesis_legacy_profile_parses():
     p = setup.profile()
     assert p.name == "Juan Carlos" and p.default
     np.testing.assert_allclose(p.get("rotation"), [0, 110, 0])
-    assert p.get("meshindex") == 5 and p.get("alpha") == pytest.approx(0.4)
+    assert p.get("meshindex") == 5 and check_parameters(p)["alpha"] == pytest.approx(0.4)
     assert p.get("meshpath") == Path("/data/JuanCarlos/FaceComplete.mesh")
     assert p.get("interpolation") == "renato3"
 
@@ -50,8 +51,6 @@ def test_blocks_comments_and_radius_percent():
 @pytest.mark.parametrize(
     "text, line, words",
     [
-        ("name=a\ncolour=red\n", 2, "unknown key 'colour'"),
-        ("name=a\nalpha=lots\n", 2, "alpha: expected a number"),
         ("name=a\nposition=1 2\n", 2, "position"),
         ("name=a\nradius=-3\n", 2, "radius"),
         ("name=a\nalpha=1\nalpha=2\n", 3, "twice"),
@@ -65,6 +64,45 @@ def test_bad_setups_name_file_line_and_key(text, line, words):
         parse_setup(text, "s.txt")
     assert info.value.line == line and str(info.value.path) == "s.txt"
     assert words in str(info.value)
+
+
+@pytest.mark.parametrize(
+    "text, line, words",
+    [
+        ("name=a\ncolour=red\n", 2, "unknown key 'colour'"),
+        ("name=a\nalpha=lots\n", 2, "alpha: expected a number"),
+        ("name=a\nalpha=nan\n", 2, "alpha: expected a finite number"),
+        ("name=a\ninterpolation=rbf\nsupport=inf\n", 3, "support: expected a finite number"),
+        ("name=a\nlocal=-1\n", 2, "local: expected at least 0"),
+        ("name=a\nkshirsagar=sideways\n", 2, "kshirsagar: expected one of thesis, attenuated"),
+    ],
+)
+def test_algorithm_parameters_are_checked_against_the_registry(text, line, words):
+    profile = parse_setup(text, "s.txt").profile()
+    for check in (check_parameters, variant_from_profile):
+        with pytest.raises(InputError) as info:
+            check(profile)
+        assert info.value.line == line and str(info.value.path) == "s.txt"
+        assert words in str(info.value)
+
+
+def test_every_registry_parameter_is_a_setup_key():
+    # support= for rbf used to be refused ("unknown key 'support'"): the parser kept its own list.
+    for name in REGISTRY:
+        for parameter in parameters_of(name):
+            text = f"name=a\ninterpolation={name}\n{parameter.name}={parameter.default}\n"
+            variant = variant_from_profile(parse_setup(text, "s.txt").profile())
+            assert variant.param_values()[parameter.name] == parameter.default
+    v = variant_from_profile(parse_setup("name=a\ninterpolation=rbf\nkernel=wendland_c2\nsupport=45\n").profile())
+    assert v.param_values()["support"] == 45.0
+
+
+@pytest.mark.parametrize("text, line, key", [("name=a\nrings=0\n", 2, "rings"), ("name=a\nrings=-2\n", 2, "rings"),
+                                             ("name=a\nreach=0\n", 2, "reach"), ("name=a\nreach=-1\n", 2, "reach")])
+def test_rings_and_reach_must_be_positive(text, line, key):
+    with pytest.raises(InputError) as info:
+        parse_setup(text, "s.txt")
+    assert info.value.line == line and key in str(info.value)
 
 
 def test_missing_file_is_reported_with_its_line_when_the_profile_loads(tmp_path):

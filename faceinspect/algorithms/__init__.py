@@ -5,7 +5,9 @@ from __future__ import annotations
 from faceinspect.algorithms.barycentrics1 import Barycentrics1
 from faceinspect.algorithms.barycentrics2 import Barycentrics2
 from faceinspect.algorithms.base import COMMON_PARAMETERS, Algorithm, Parameter
+from faceinspect.algorithms.biharmonic import Biharmonic
 from faceinspect.algorithms.geometric import Geometric
+from faceinspect.algorithms.harmonic import Harmonic
 from faceinspect.algorithms.planarbones import PlanarBones
 from faceinspect.algorithms.pointdistance import PointDistance3, PointDistanceAll
 from faceinspect.algorithms.rbf import RBF
@@ -20,6 +22,8 @@ REGISTRY: dict[str, type[Algorithm]] = {
     for cls in (
         Barycentrics1, Barycentrics2, Renato1, Renato2, Renato3, Geometric, SurfaceOriented, SoffdThesis,
         PlanarBones, PointDistance3, PointDistanceAll, RBF,
+        Harmonic,
+        Biharmonic,
     )
 }
 

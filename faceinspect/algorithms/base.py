@@ -3,6 +3,7 @@ binds a variant to the rest pose; the binding deforms whole frames at once."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -27,12 +28,26 @@ class Parameter:
     maximum: float | None = None
 
     def validate(self, value):
+        """``value`` converted to the parameter's kind and checked; ValueError (naming the
+        parameter and what was expected) otherwise. NaN and infinities are never valid."""
+        expected = {float: "a number", int: "an integer"}.get(self.kind, self.kind.__name__)
+        if self.choices:
+            expected = "one of " + ", ".join(map(str, self.choices))
         try:
-            value = self.kind(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"{self.name}: expected {self.kind.__name__}, got {value!r}") from None
+            if self.kind is int and isinstance(value, str):
+                value = int(value.strip())
+            elif self.kind is int and isinstance(value, float):
+                if not value.is_integer():
+                    raise ValueError
+                value = int(value)
+            else:
+                value = self.kind(value)
+        except (TypeError, ValueError, OverflowError):
+            raise ValueError(f"{self.name}: expected {expected}, got {value!r}") from None
+        if self.kind in (float, int) and not math.isfinite(value):
+            raise ValueError(f"{self.name}: expected a finite number, got {value!r}")
         if self.choices and value not in self.choices:
-            raise ValueError(f"{self.name}: expected one of {', '.join(map(str, self.choices))}, got {value!r}")
+            raise ValueError(f"{self.name}: expected {expected}, got {value!r}")
         if self.minimum is not None and value < self.minimum:
             raise ValueError(f"{self.name}: expected at least {self.minimum:g}, got {value!r}")
         if self.maximum is not None and value > self.maximum:
@@ -145,11 +160,13 @@ def exponential_falloff(ctx: BindContext, vertex: np.ndarray, control: np.ndarra
 def nearest_points(ctx: BindContext, vertices: np.ndarray, k: int | None, reachable: bool, euclidean: bool = False):
     """For each vertex, its ``k`` nearest control points (all when ``k`` is None), optionally
     only reachable ones: ``(rows, points, distances)`` flat arrays, rows indexing ``vertices``.
-    Distances are geodesic under ``discontinuity=geodesic`` unless ``euclidean``."""
+    Distances are geodesic under ``discontinuity=geodesic`` unless ``euclidean``. Control points
+    of no control triangle are never chosen (``BindContext.point_in_element``)."""
     rows_out, points_out, dist_out = [], [], []
     for start in range(0, len(vertices), ctx.chunk):
         block = vertices[start : start + ctx.chunk]
         d = ctx.point_distances(block, euclidean=euclidean)
+        d = np.where(ctx.point_in_element[None], d, np.inf)
         if reachable:
             d = np.where(ctx.point_reachable(block), d, np.inf)
         if k is not None and k < d.shape[1]:

@@ -57,6 +57,15 @@ class BindContext:
         return len(self.control_faces)
 
     @cached_property
+    def point_in_element(self) -> np.ndarray:
+        """(c,) bool: the control point is a corner of some control triangle. Only those carry
+        motion, in every algorithm (CANDIDE-3 lists 9 that belong to no triangle); see
+        docs/algorithms.md."""
+        used = np.zeros(self.n_control, bool)
+        used[np.asarray(self.control_faces, int).ravel()] = True
+        return used
+
+    @cached_property
     def vertices_to_bind(self) -> np.ndarray:
         return np.flatnonzero(self.movable)
 

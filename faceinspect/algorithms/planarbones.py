@@ -12,6 +12,12 @@ tests]:
   ``P' = a_i + (P - A_i) C_i^-1 diag(D_i/d_i, D_i/d_i, 1) C_i'`` with ``D_i = |S - A_i|`` and
   ``d_i = |(S - A_i) C_i^-1 C_i'|``, which keeps the in-plane distance to the corner.
 Degenerate frames (zero-area element, parallel edges) fall back to the RA frame; never NaN.
+
+Blending, eq. 2.15: ``P' = sum_i w_i P'_i`` over the elements within the radius. The thesis
+prints it without normalisation; by default (``normalize=1``) the weights are normalised to sum
+to 1, so a rigid motion is reproduced. ``normalize=0`` runs the printed equation: where the
+weights sum to s, the deformed position is about s times the rest position (a vertex with no
+element within the radius keeps its closest element at weight 1).
 """
 
 from __future__ import annotations
@@ -20,12 +26,15 @@ import numpy as np
 import scipy.sparse as sp
 import trimesh
 
-from faceinspect.algorithms.base import Algorithm, FrameBinding, pair_barycentrics
+from faceinspect.algorithms.base import Algorithm, FrameBinding, Parameter, pair_barycentrics
 from faceinspect.algorithms.context import INSIDE_EPS
+from faceinspect.algorithms.weights import Pairs
 from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
 from faceinspect.geometry.triangles import plane_barycentrics
 
 RA, RB, RC = 0, 1, 2
+NORMALIZE = Parameter("normalize", int, 1, "1: eq. 2.15 with weights normalised to sum 1; 0: as printed, unnormalised",
+                      choices=(0, 1))
 
 
 def _unit(v):
@@ -65,8 +74,11 @@ class PlanarBones(Algorithm):
     name = "planarbones"
     title = "Planar Bones"
     equation = "thesis eq. 2.8-2.15 (Sánchez Lorenzo & Maddock 2003)"
+    parameters = (NORMALIZE,)
 
     def bind(self, ctx, pairs, params):
+        if not params.get("normalize", 1):
+            pairs = Pairs(pairs.vertex, pairs.element, pairs.unnormalised)
         corners = ctx.element_corners[pairs.element]  # (p, 3, 3)
         p = ctx.head_vertices[pairs.vertex]
         lam = pair_barycentrics(ctx, pairs)

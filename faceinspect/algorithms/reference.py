@@ -81,8 +81,10 @@ def _element_distance(ctx: BindContext, v: int, k: int) -> float:
     return min(_norm(_sub(p, tuple(ctx.control_points[j]))) for j in corners)
 
 
-def associate_one(ctx: BindContext, v: int, system: str, radius: Radius | None, local: float, n: float):
-    """[(element, weight)] for head vertex v (weights normalised), or [] when still."""
+def associate_one(ctx: BindContext, v: int, system: str, radius: Radius | None, local: float, n: float,
+                  normalise: bool = True):
+    """[(element, weight)] for head vertex v (weights normalised unless ``normalise`` is
+    false), or [] when still."""
     p = tuple(ctx.head_vertices[v])
     best, best_d = -1, math.inf
     for k in range(ctx.n_elements):
@@ -115,7 +117,7 @@ def associate_one(ctx: BindContext, v: int, system: str, radius: Radius | None, 
     total = sum(w for _, w in out)
     if not out or total <= 0:
         return [(best, 1.0)]
-    return [(k, w / total) for k, w in out]
+    return [(k, w / total if normalise else w) for k, w in out]
 
 
 def _point_reachable(ctx: BindContext, v: int, j: int) -> bool:
@@ -133,9 +135,15 @@ def _point_distance(ctx: BindContext, v: int, j: int, euclidean: bool = False) -
     return _norm(_sub(tuple(ctx.head_vertices[v]), tuple(ctx.control_points[j])))
 
 
+def _in_some_triangle(ctx, j):
+    return any(int(j) in (int(a), int(b), int(c)) for a, b, c in ctx.control_faces)
+
+
 def _nearest(ctx, v, k, reachable, euclidean=False):
     found = []
     for j in range(ctx.n_control):
+        if not _in_some_triangle(ctx, j):  # a control point of no triangle drives nothing
+            continue
         if reachable and not _point_reachable(ctx, v, j):
             continue
         found.append((_point_distance(ctx, v, j, euclidean), j))
@@ -186,12 +194,21 @@ def _linear_one(algorithm, ctx, v, system, radius, params, disp):
         return out
     assoc = associate_one(ctx, v, system, radius, params.get("local", 2.0), params.get("n", 1.0))
     if algorithm == "geometric":
+        geodesic = params.get("kshirsagar_distance", "euclidean") == "geodesic"
+
+        def dist(j, vertex=None):  # FP1 (a control point) to vertex v, or to control point j
+            if vertex is None:
+                return float(ctx.geodesic[j, v]) if geodesic else _norm(_sub(p, cp[j]))
+            return float(ctx.geodesic[j, int(ctx.control_head[vertex])]) if geodesic else _norm(_sub(cp[vertex], cp[j]))
+
+        def feature(k):
+            corners = [int(j) for j in ctx.control_faces[k]]
+            dists = [dist(j) for j in corners]
+            return corners[dists.index(min(dists))], min(dists)
+
         terms = []
         for k, w in assoc:
-            corners = [int(j) for j in ctx.control_faces[k]]
-            dists = [_norm(_sub(p, cp[j])) for j in corners]
-            fp1 = corners[dists.index(min(dists))]
-            d1p = min(dists)
+            fp1, d1p = feature(k)
             if d1p == 0:
                 add(fp1, 1.0)
                 return out
@@ -199,11 +216,11 @@ def _linear_one(algorithm, ctx, v, system, radius, params, disp):
             cands = []
             for j in neighbours:
                 to_p, to_j = _sub(p, cp[fp1]), _sub(cp[j], cp[fp1])
-                if _norm(to_j) == 0:
+                if _norm(to_j) == 0 or _norm(to_p) == 0:
                     continue
                 cos = _dot(to_p, to_j) / (_norm(to_p) * _norm(to_j))
                 if cos > 0:
-                    cands.append((-cos, _norm(to_j)))
+                    cands.append((-cos, dist(fp1, j)))
             cands.sort()
             cands = cands[:2]
             if cands:
@@ -217,6 +234,9 @@ def _linear_one(algorithm, ctx, v, system, radius, params, disp):
         if total > 0:
             for fp1, c, wf in terms:
                 add(fp1, c * wf / total)
+        elif not attenuated:  # 0/0: P copies the FP1 of its closest element
+            (closest, _), = associate_one(ctx, v, "none", None, 2.0, 1.0)
+            add(feature(closest)[0], 1.0)
         return out
     for k, w in assoc:
         corners = [int(j) for j in ctx.control_faces[k]]
@@ -366,6 +386,81 @@ def _rbf(ctx, params, disp):
     return out
 
 
+def _dense_laplacian(ctx):
+    """The cotangent Laplacian written out: for each triangle and each corner, the edge opposite
+    it gets -cot(angle)/2 (edges across the region cut get nothing), then diagonals balance."""
+    n = ctx.n_head
+    cut = None if ctx.discontinuity == "none" or ctx.head_region is None else ctx.head_region
+    lap = np.zeros((n, n))
+    for face in ctx.head_faces:
+        corners = [int(x) for x in face]
+        for i in range(3):
+            o, a, b = corners[i], corners[(i + 1) % 3], corners[(i + 2) % 3]
+            u = _sub(tuple(ctx.head_vertices[a]), tuple(ctx.head_vertices[o]))
+            w = _sub(tuple(ctx.head_vertices[b]), tuple(ctx.head_vertices[o]))
+            twice_area = _norm(_cross(u, w))
+            if twice_area <= 1e-12 * (_dot(u, u) + 1e-12):
+                continue
+            if cut is not None and cut[a] != cut[b]:
+                continue
+            weight = 0.5 * _dot(u, w) / twice_area
+            lap[a, b] -= weight
+            lap[b, a] -= weight
+    for i in range(n):
+        lap[i, i] = -sum(lap[i, j] for j in range(n) if j != i)
+    return lap, cut
+
+
+def _handle_based(algorithm, ctx, disp):
+    """Harmonic / biharmonic by one dense solve: E_ff d_f = -E_fh d_h with E = L or
+    L M^-1 L, the nape fixed at 0, parts of the cut mesh with no constraint still."""
+    n = ctx.n_head
+    lap, cut = _dense_laplacian(ctx)
+    if algorithm == "biharmonic":
+        mass = [0.0] * n
+        for face in ctx.head_faces:
+            p0, p1, p2 = (tuple(ctx.head_vertices[int(x)]) for x in face)
+            area = 0.5 * _norm(_cross(_sub(p1, p0), _sub(p2, p0)))
+            for x in face:
+                mass[int(x)] += area / 3.0
+        energy = lap.T @ np.diag([1.0 / max(m, 1e-300) for m in mass]) @ lap
+    else:
+        energy = lap
+    value = np.zeros((n, 3))
+    fixed = [not ctx.movable[v] for v in range(n)]
+    for j in range(ctx.n_control):
+        h = int(ctx.control_head[j])
+        if _in_some_triangle(ctx, j) and ctx.movable[h]:
+            fixed[h] = True
+            value[h] = disp[j]
+    # parts of the (cut) mesh: flood fill over the edges the cut keeps
+    part = [-1] * n
+    neighbours = [set() for _ in range(n)]
+    for face in ctx.head_faces:
+        for i in range(3):
+            a, b = int(face[i]), int(face[(i + 1) % 3])
+            if cut is None or cut[a] == cut[b]:
+                neighbours[a].add(b)
+                neighbours[b].add(a)
+    for start in range(n):
+        if part[start] >= 0:
+            continue
+        part[start], stack = start, [start]
+        while stack:
+            for b in neighbours[stack.pop()]:
+                if part[b] < 0:
+                    part[b] = start
+                    stack.append(b)
+    anchored = {part[v] for v in range(n) if fixed[v]}
+    free = [v for v in range(n) if not fixed[v] and part[v] in anchored]
+    known = [v for v in range(n) if fixed[v]]
+    if free:
+        rhs = -energy[np.ix_(free, known)] @ value[known]
+        value[free] = np.linalg.solve(energy[np.ix_(free, free)], rhs)
+    value[[v for v in range(n) if not ctx.movable[v]]] = 0.0
+    return value
+
+
 def reference_deform(algorithm, ctx: BindContext, system="none", radius=None, params=None, displacement=None) -> np.ndarray:
     """(n, 3) head displacement for one frame of control ``displacement`` (c, 3), one head
     vertex at a time."""
@@ -377,12 +472,15 @@ def reference_deform(algorithm, ctx: BindContext, system="none", radius=None, pa
     deformed = ctx.control_points + np.asarray(displacement, float)
     if algorithm == "rbf":
         return _rbf(ctx, values, disp)
+    if algorithm in ("harmonic", "biharmonic"):
+        return _handle_based(algorithm, ctx, disp)
     out = np.zeros((ctx.n_head, 3))
     for v in range(ctx.n_head):
         if not ctx.movable[v]:
             continue
         if algorithm in ("surfaceoriented", "planarbones"):
-            pairs = associate_one(ctx, v, system, radius, values.get("local", 2.0), values.get("n", 1.0))
+            pairs = associate_one(ctx, v, system, radius, values.get("local", 2.0), values.get("n", 1.0),
+                                  normalise=bool(values.get("normalize", 1)))
             if pairs:
                 one = _surface_oriented_one if algorithm == "surfaceoriented" else _planar_one
                 out[v] = one(ctx, v, pairs, deformed)
@@ -395,5 +493,5 @@ def reference_deform(algorithm, ctx: BindContext, system="none", radius=None, pa
 
 REFERENCE_ALGORITHMS = (
     "barycentrics1", "barycentrics2", "renato1", "renato2", "renato3", "geometric", "surfaceoriented",
-    "soffd-thesis", "planarbones", "pointdistance3", "pointdistance_all", "rbf",
+    "soffd-thesis", "planarbones", "pointdistance3", "pointdistance_all", "rbf", "harmonic", "biharmonic",
 )

@@ -25,11 +25,18 @@ def planarbones_weight(d: np.ndarray, r: np.ndarray, n: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Pairs:
-    """Which element drives which head vertex and how much; weights sum to 1 per vertex."""
+    """Which element drives which head vertex and how much; ``weight`` sums to 1 per vertex,
+    ``raw`` is the weight system's value before that normalisation (1 for a lone closest
+    element), for algorithms that print their equation unnormalised (Planar Bones eq. 2.15)."""
 
     vertex: np.ndarray
     element: np.ndarray
     weight: np.ndarray
+    raw: np.ndarray | None = None
+
+    @property
+    def unnormalised(self) -> np.ndarray:
+        return self.weight if self.raw is None else self.raw
 
 
 def associate(ctx: BindContext, system: str, radius: Radius | None, local: float = 2.0, n: float = 1.0) -> Pairs:
@@ -42,7 +49,7 @@ def associate(ctx: BindContext, system: str, radius: Radius | None, local: float
     closest = ctx.closest
     if system == "none" or radius is None or radius.value == 0:
         return Pairs(closest.vertex, closest.element, np.ones(len(closest.vertex)))
-    verts_out, elems_out, weights_out = [], [], []
+    verts_out, elems_out, weights_out, raw_out = [], [], [], []
     covered = np.zeros(ctx.n_head, bool)
     for start in range(0, len(closest.vertex), ctx.chunk):
         block = closest.vertex[start : start + ctx.chunk]
@@ -59,11 +66,14 @@ def associate(ctx: BindContext, system: str, radius: Radius | None, local: float
         verts_out.append(block[rows])
         elems_out.append(cols)
         weights_out.append(w[rows, cols] / total[rows])
+        raw_out.append(w[rows, cols])
         covered[block[np.unique(rows)]] = True
     lone = ~covered[closest.vertex]
     verts_out.append(closest.vertex[lone])
     elems_out.append(closest.element[lone])
     weights_out.append(np.ones(lone.sum()))
+    raw_out.append(np.ones(lone.sum()))
     vertex = np.concatenate(verts_out)
     order = np.argsort(vertex, kind="stable")
-    return Pairs(vertex[order], np.concatenate(elems_out)[order], np.concatenate(weights_out)[order])
+    return Pairs(vertex[order], np.concatenate(elems_out)[order], np.concatenate(weights_out)[order],
+                 np.concatenate(raw_out)[order])

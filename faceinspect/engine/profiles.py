@@ -6,7 +6,35 @@ from __future__ import annotations
 from faceinspect.algorithms import REGISTRY, parameters_of
 from faceinspect.errors import InputError
 from faceinspect.engine.variant import Variant
-from faceinspect.io.setup import Profile, Radius
+from faceinspect.io.setup import LEGACY_KEYS, NEW_KEYS, Profile, Radius
+
+
+def registry_parameters() -> dict:
+    """Every algorithm parameter of the registry by name (one declaration may serve several
+    algorithms, e.g. ``alpha`` or ``local``)."""
+    out = {}
+    for name in REGISTRY:
+        for parameter in parameters_of(name):
+            out.setdefault(parameter.name, parameter)
+    return out
+
+
+def check_parameters(profile: Profile | None) -> dict[str, object]:
+    """The profile's algorithm parameters, each converted and validated by the registry's
+    declaration; an unknown key or a bad value is an error naming the profile's file and line."""
+    if profile is None:
+        return {}
+    declared = registry_parameters()
+    out = {}
+    for key, value in profile.parameters().items():
+        if key not in declared:
+            known = ", ".join(LEGACY_KEYS + NEW_KEYS + tuple(sorted(declared)))
+            raise profile.error(key, f"unknown key {key!r} (known: {known})")
+        try:
+            out[key] = declared[key].validate(value)
+        except ValueError as exc:
+            raise InputError(profile.path, profile.line_of(key), str(exc)) from None
+    return out
 
 
 def variant_from_profile(
@@ -25,7 +53,7 @@ def variant_from_profile(
         return _fail(profile, "interpolation" if algorithm is None else None,
                      f"unknown algorithm {chosen!r} (known: {', '.join(REGISTRY)})")
     declared = {p.name for p in parameters_of(chosen)}
-    merged = {k: v for k, v in (profile.parameters() if profile else {}).items() if k in declared}
+    merged = {k: v for k, v in check_parameters(profile).items() if k in declared}
     merged.update(params or {})
     w = weights or get("weights") or "none"
     r = radius if radius is not None else get("radius")

@@ -13,6 +13,7 @@ import scipy.sparse as sp
 
 from faceinspect import paths
 from faceinspect.algorithms.context import BindContext
+from faceinspect.engine.profiles import check_parameters
 from faceinspect.errors import InputError
 from faceinspect.geometry.geodesic import edge_geodesics
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
@@ -276,6 +277,7 @@ def load_scene(
     if not isinstance(setup, SetupFile):
         setup = read_setup(setup)
     profile = setup.profile(profile_name)
+    check_parameters(profile)  # a mistyped key fails here, with its line, whatever the command
     head, shapes = _resolve_head(profile)
 
     if control_override is not None:

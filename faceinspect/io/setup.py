@@ -3,7 +3,9 @@ lines, ``#`` comments. Legacy keys of the thesis' application are kept; new keys
 
 Paths are relative to the setup file. The parser checks syntax, numbers and files; the names of
 algorithms and weight systems are checked against the registry by the engine, which reports the
-key's line kept here in ``Profile.lines``.
+key's line kept here in ``Profile.lines``. Algorithm parameters are not listed here: any key that
+is not a setup key is kept as written and the engine checks it against the algorithm registry
+(``parameters_of()``, the one list of parameter names), with its line.
 """
 
 from __future__ import annotations
@@ -16,14 +18,15 @@ import numpy as np
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import read_text
 
+# The setup's own keys; algorithm parameters (the legacy ``alpha`` among them) come from the
+# algorithm registry instead.
 LEGACY_KEYS = (
     "name", "meshpath", "teethpath", "position", "rotation", "meshindex",
-    "alpha", "registration", "animation", "interpolation", "default",
+    "registration", "animation", "interpolation", "default",
 )
 NEW_KEYS = (
     "controlpath", "weights", "radius", "labels", "fps", "perceptual", "blendshapes",
-    "discontinuity", "reach", "rings", "local", "n", "epsilon", "kernel", "kshirsagar",
-    "smoothing", "neighbors", "seed", "variant", "lipvertices",
+    "discontinuity", "reach", "rings", "variant", "lipvertices",
 )
 PATH_KEYS = ("meshpath", "teethpath", "registration", "animation", "controlpath", "labels", "perceptual", "blendshapes")
 # Values that name something built in rather than a file.
@@ -78,11 +81,9 @@ class Profile:
         return value
 
     def parameters(self) -> dict[str, object]:
-        """Per-algorithm parameters given in the profile (alpha, local, n, ...)."""
-        skip = set(PATH_KEYS) | {"name", "position", "rotation", "meshindex", "interpolation", "default",
-                                 "weights", "radius", "fps", "variant", "rings", "lipvertices",
-                                 "discontinuity", "reach"}
-        return {k: v for k, v in self.values.items() if k not in skip}
+        """Keys that are not setup keys, as written: algorithm parameters (alpha, local, n, ...),
+        which the engine checks against the algorithm registry."""
+        return {k: v for k, v in self.values.items() if k not in LEGACY_KEYS and k not in NEW_KEYS}
 
 
 @dataclass
@@ -123,17 +124,27 @@ def _convert(key: str, raw: str, base: Path):
         if not values or min(values) < 0:
             raise ValueError
         return tuple(values), ""
-    if key in ("meshindex", "rings", "neighbors", "seed"):
+    if key == "meshindex":
         return int(raw), "an integer"
+    if key == "rings":
+        value = int(raw)
+        if value < 1:
+            raise ValueError
+        return value, ""
     if key == "default":
         if raw not in ("0", "1"):
             raise ValueError
         return raw == "1", "0 or 1"
-    if key in ("alpha", "fps", "local", "n", "epsilon", "smoothing", "reach"):
+    if key == "fps":
         value = float(raw)
         if not np.isfinite(value):
             raise ValueError
         return value, "a number"
+    if key == "reach":
+        value = float(raw)
+        if not np.isfinite(value) or value <= 0:
+            raise ValueError
+        return value, "a positive number"
     if key == "radius":
         return Radius.parse(raw), "a number, optionally with a % suffix"
     if key in PATH_KEYS:
@@ -145,7 +156,8 @@ def _convert(key: str, raw: str, base: Path):
 
 EXPECTED = {
     "position": "three numbers 'x y z'", "rotation": "three numbers (degrees about x y z)",
-    "meshindex": "an integer", "rings": "an integer", "neighbors": "an integer", "seed": "an integer",
+    "meshindex": "an integer", "rings": "an integer of at least 1",
+    "reach": "a positive number",
     "default": "0 or 1", "lipvertices": "control vertex indices separated by spaces or commas", "radius": "a non-negative number, optionally with a % suffix",
 }
 
@@ -166,8 +178,6 @@ def parse_setup(text: str, path: str | Path = "<setup>", check_files: bool = Fal
             key, raw = key.strip().lower(), raw.strip()
             if not sep or not key:
                 raise InputError(path, number, f"expected 'key=value', got {line!r}")
-            if key not in LEGACY_KEYS and key not in NEW_KEYS:
-                raise InputError(path, number, f"unknown key {key!r} (known: {', '.join(LEGACY_KEYS + NEW_KEYS)})")
             if key in values:
                 raise InputError(path, number, f"key {key!r} given twice in this profile (first on line {lines[key]})")
             try:

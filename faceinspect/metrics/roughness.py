@@ -7,6 +7,10 @@ incident to v (the dihedral angles between consecutive triangles around v). For 
 Boundary and non-manifold edges are skipped, and so are edges next to a degenerate (zero-area)
 triangle in that frame, so the result is always finite.
 
+The metric does not depend on how the triangles are wound: where the two faces of an edge run
+it the same way (inconsistent winding), one of their normals is turned before the dot product,
+so ``nA . nB`` always compares the normals of one consistent orientation of the pair.
+
 ``RoughnessOperator`` precomputes the topology for a chosen set of target triangles and then
 evaluates any number of frames at once, touching only the faces and edges those targets need.
 """
@@ -34,6 +38,9 @@ class RoughnessOperator:
         local_face = -np.ones(len(faces), int)
         local_face[self.faces_needed] = np.arange(len(self.faces_needed))
         self.pair = local_face[pair]  # (e, 2) positions in faces_needed
+        # +1 where the two faces run the edge in opposite directions (consistent winding), -1 where
+        # they run it the same way, so the dot product of normals ignores the winding.
+        self.orientation = np.where(runs_forward(faces[pair[:, 0]], edges) == runs_forward(faces[pair[:, 1]], edges), -1.0, 1.0)
         self.face_vertices = faces[self.faces_needed]
         self.vertices_needed = np.unique(self.face_vertices)
         self.n_vertices = n_vertices
@@ -60,7 +67,7 @@ class RoughnessOperator:
         normals = face_normals(frames, face_vertices)  # (F, f, 3), zero where degenerate
         n_a, n_b = normals[:, self.pair[:, 0]], normals[:, self.pair[:, 1]]
         valid = ((np.abs(n_a).sum(-1) > 0) & (np.abs(n_b).sum(-1) > 0)).astype(float)  # (F, e)
-        rho = (1.0 - np.einsum("fek,fek->fe", n_a, n_b)) * valid
+        rho = (1.0 - self.orientation * np.einsum("fek,fek->fe", n_a, n_b)) * valid
         count = (self.incidence @ valid.T).T  # (F, v)
         total = (self.incidence @ rho.T).T
         total_sq = (self.incidence @ (rho * rho).T).T
@@ -73,6 +80,12 @@ class RoughnessOperator:
         gv = (g * v).sum(axis=2)
         out = np.divide(gv, v_sum, out=np.zeros_like(gv), where=v_sum > FLAT)
         return out[0] if single else out
+
+
+def runs_forward(faces: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """(e,) bool: face ``faces[i]`` visits ``edges[i, 0]`` then ``edges[i, 1]`` in its winding."""
+    start = np.argmax(faces == edges[:, :1], axis=1)
+    return faces[np.arange(len(faces)), (start + 1) % 3] == edges[:, 1]
 
 
 def triangle_roughness(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
