@@ -14,7 +14,8 @@ REQUIRED = ["letter", "variant", "algorithm", "weights", "radius", "mean_roughne
 def test_study_file_is_table_e1():
     variants = read_study()
     thesis = list(csv.DictReader(paths.THESIS_TABLE_E1.open()))
-    assert [v.letter for v in variants] == [r["letter"] for r in thesis] == list("ABCDEFGHIJKLMNOPQR")
+    assert [v.letter for v in variants][:18] == [r["letter"] for r in thesis] == list("ABCDEFGHIJKLMNOPQR")
+    assert [(v.letter, v.variant.algorithm) for v in variants[18:]] == [("S", "harmonic"), ("T", "biharmonic")]
     for v, r in zip(variants, thesis):
         assert v.variant.algorithm == r["algorithm"] and v.variant.weights == r["weights"]
     radii = {v.letter: str(v.variant.radius) for v in variants}
@@ -31,14 +32,17 @@ def test_study_in_process_matches_single_runs(default_engine):
     assert rows[0].agreement["animation"]["difficult"] == 13
 
 
-def test_cli_study_runs_all_18_in_parallel(tmp_path, capsys):
+def test_cli_study_runs_all_20_in_parallel(tmp_path, capsys):
     out = tmp_path / "study.csv"
     assert main(["study", "--workers", "2", "--csv", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert "thesis study: 18 variants" in printed
+    assert "thesis study: 20 variants" in printed
     rows = list(csv.DictReader(out.open()))
-    assert len(rows) == 18 and set(REQUIRED) <= set(rows[0])
+    assert len(rows) == 20 and set(REQUIRED) <= set(rows[0])
     means = [float(r["mean_roughness"]) for r in rows]
-    assert all(np.isfinite(means)) and len(set(means)) == 18  # finite and distinct
-    for column in ("variance", "lve", "mve", "aperture_ratio", "thesis_mean", "thesis_variance"):
+    assert all(np.isfinite(means)) and len(set(means)) == 20  # finite and distinct
+    for column in ("variance", "lve", "mve", "aperture_ratio"):
         assert all(np.isfinite(float(r[column])) for r in rows)
+    for column in ("thesis_mean", "thesis_variance"):  # S and T are beyond the thesis
+        assert all(np.isfinite(float(r[column])) for r in rows[:18]) and rows[18][column] == rows[19][column] == ""
+    assert [r["letter"] for r in rows[18:]] == ["S", "T"]

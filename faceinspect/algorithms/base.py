@@ -55,6 +55,8 @@ class Parameter:
         return value
 
 
+DENSE_FILL = 0.25  # a linear map with more non-zeros than this fraction is multiplied dense
+
 # Parameters every variant has (the weight systems' own knobs).
 LOCAL = Parameter("local", float, 2.0, "exponent of the Distance weights w = 1/(1+d^local) (eq. 2.5)", minimum=0.0)
 PLANAR_N = Parameter("n", float, 1.0, "exponent of the Planar Bones weights (eq. 2.16)", minimum=0.0)
@@ -114,10 +116,14 @@ class FrameBinding(Binding):
 
 
 class LinearBinding(Binding):
-    """``D = W @ D_control``: one sparse matrix (head vertices x control points), all frames."""
+    """``D = W @ D_control``: one matrix (head vertices x control points), all frames. A ``W``
+    with most entries non-zero (harmonic, Point Distance over all points, rbf) is kept dense so
+    the product is one BLAS call instead of a sparse loop over its entries."""
 
-    def __init__(self, matrix: sp.csr_matrix):
-        self.matrix = sp.csr_matrix(matrix)
+    def __init__(self, matrix: sp.spmatrix | np.ndarray):
+        if sp.issparse(matrix) and matrix.nnz > DENSE_FILL * matrix.shape[0] * matrix.shape[1]:
+            matrix = matrix.toarray()
+        self.matrix = matrix if isinstance(matrix, np.ndarray) else sp.csr_matrix(matrix)
 
     def deform(self, control_displacements: np.ndarray) -> np.ndarray:
         frames, c, _ = control_displacements.shape

@@ -33,6 +33,7 @@ from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
 from faceinspect.geometry.triangles import plane_barycentrics
 
 RA, RB, RC = 0, 1, 2
+CORNER_BUDGET = 1 << 21  # (frames x corner pairs) evaluated at once
 NORMALIZE = Parameter("normalize", int, 1, "1: eq. 2.15 with weights normalised to sum 1; 0: as printed, unnormalised",
                       choices=(0, 1))
 
@@ -52,9 +53,12 @@ def all_frames(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     prev = np.roll(side, 1, axis=-2)  # (e_{i-1} x n)/|.|
     rc = np.stack([side, prev, np.broadcast_to(n[..., None, :], side.shape)], axis=-2)
     frames = np.concatenate([ra[..., None, :, :], rb, rc], axis=-3)
-    area_ok = np.linalg.norm(n, axis=-1) > 0
-    det = np.abs(np.linalg.det(frames))
-    usable = (det > 1e-9 * np.maximum(np.linalg.norm(frames, axis=(-2, -1)) ** 3, 1e-300)) & area_ok[..., None]
+    area_ok = np.einsum("...k,...k->...", n, n) > 0
+    # det of rows (r0, r1, r2) as the triple product; the Frobenius norm without linalg's
+    # per-matrix loop (this runs on every element of every frame)
+    det = np.abs(np.einsum("...k,...k->...", np.cross(frames[..., 0, :], frames[..., 1, :]), frames[..., 2, :]))
+    size = np.sqrt(np.einsum("...ij,...ij->...", frames, frames))
+    usable = (det > 1e-9 * np.maximum(size**3, 1e-300)) & area_ok[..., None]
     return frames, usable
 
 
@@ -87,15 +91,17 @@ class PlanarBones(Algorithm):
         kind, feature = classify(np.clip(lam_closest, 0, None))
         kind = np.where((lam >= -INSIDE_EPS).all(axis=1), RA, kind)
         slot = np.where(kind == RA, 0, np.where(kind == RB, 1 + feature, 4 + feature))
-        frames, usable = all_frames(corners)
+        # the 7 frames of each element and their inverses, once per element (not per pair)
+        element_frames_, element_usable = all_frames(ctx.element_corners)
+        element_inverse = safe_inverse(element_frames_)
         rows = np.arange(len(slot))
-        fallback = ~usable[rows, slot]
+        fallback = ~element_usable[pairs.element, slot]
         slot[fallback], kind[fallback], feature[fallback] = 0, RA, 0
         origin_index = np.where(kind == RA, 0, feature)
         origin = corners[rows, origin_index]
-        inverse = safe_inverse(frames[rows, slot])
+        inverse = element_inverse[pairs.element, slot]
         local = np.einsum("pj,pjk->pk", p - origin, inverse)
-        normal = frames[rows, 0, 2]
+        normal = element_frames_[pairs.element, 0, 2]
         s = p - np.einsum("pj,pj->p", p - corners[:, 0], normal)[:, None] * normal  # projection S
         in_plane = np.einsum("pj,pjk->pk", s - origin, inverse)
         corner_distance = np.linalg.norm(s - origin, axis=1)
@@ -153,31 +159,35 @@ class PlanarBones(Algorithm):
             keep = position[pairs.vertex[corner]] >= 0
             target = position[pairs.vertex[corner][keep]]
             fid = frame_id[keep]
-            pattern = sp.csr_matrix((np.arange(1, keep.sum() + 1, dtype=float), (target, fid)), shape=(len(rows), n_frames_id))
-            order = pattern.data.astype(int) - 1  # where each pair sits in the CSR data
-            a0 = (w * local[corner, 0])[keep][order]
-            a1 = (w * local[corner, 1])[keep][order]
-            s0, s1, g = ls0[keep][order], ls1[keep][order], goal[keep][order]
-            fid_sorted = fid[order]
+            a0, a1 = (w * local[corner, 0])[keep], (w * local[corner, 1])[keep]
+            s0, s1, g = ls0[keep], ls1[keep], goal[keep]
+            # sums each pair's contribution into its head row
+            gather = sp.csr_matrix((np.ones(len(target)), (target, np.arange(len(target)))), shape=(len(rows), len(target)))
+            step = max(1, CORNER_BUDGET // max(len(target), 1))  # frames per block: bounded memory
 
             def evaluate(feats):
                 f = len(feats)
                 table = feats.reshape(f, ctx.n_elements, per, 3)
                 corner_rows = table[:, :, 3 + 3 * 4 :].reshape(f, ctx.n_elements, 3, 3, 3)  # (F, k, corner, row, 3)
-                r0 = corner_rows[:, :, :, 0].reshape(f, n_frames_id, 3)
-                r1 = corner_rows[:, :, :, 1].reshape(f, n_frames_id, 3)
-                g00 = np.einsum("fck,fck->fc", r0, r0)[:, fid_sorted]
-                g01 = np.einsum("fck,fck->fc", r0, r1)[:, fid_sorted]
-                g11 = np.einsum("fck,fck->fc", r1, r1)[:, fid_sorted]
-                d = np.sqrt(np.maximum(s0 * s0 * g00 + 2 * s0 * s1 * g01 + s1 * s1 * g11, 0.0))
-                scale = np.divide(g, d, out=np.ones_like(d), where=d > 0)  # (F, q)
-                out = np.empty((f, len(rows), 3))
-                m0, m1 = pattern.copy(), pattern.copy()
-                for k in range(f):  # per frame: only the values of two fixed-pattern matrices change
-                    m0.data = a0 * scale[k]
-                    m1.data = a1 * scale[k]
-                    out[k] = m0 @ r0[k] + m1 @ r1[k]
-                return out
+                # (corner frame, F, 3) layout: gathering a pair's frame is then one contiguous row
+                r0 = np.ascontiguousarray(corner_rows[:, :, :, 0].reshape(f, n_frames_id, 3).transpose(1, 0, 2))
+                r1 = np.ascontiguousarray(corner_rows[:, :, :, 1].reshape(f, n_frames_id, 3).transpose(1, 0, 2))
+                g00 = np.einsum("cfk,cfk->cf", r0, r0)[fid]  # (q, F)
+                g01 = np.einsum("cfk,cfk->cf", r0, r1)[fid]
+                g11 = np.einsum("cfk,cfk->cf", r1, r1)[fid]
+                d = np.sqrt(np.maximum((s0 * s0)[:, None] * g00 + (2 * s0 * s1)[:, None] * g01 + (s1 * s1)[:, None] * g11, 0.0))
+                scale = np.divide(g[:, None], d, out=np.ones_like(d), where=d > 0)  # (q, F)
+                c0, c1 = scale * a0[:, None], scale * a1[:, None]
+                out = np.empty((len(rows), f, 3))
+                for start in range(0, f, step):  # in place, a block of frames at a time
+                    block = slice(start, min(f, start + step))
+                    part = r0[fid, block]  # (q, b, 3)
+                    part *= c0[:, block, None]
+                    other = r1[fid, block]
+                    other *= c1[:, block, None]
+                    part += other
+                    out[:, block] = (gather @ part.reshape(len(fid), -1)).reshape(len(rows), -1, 3)
+                return out.transpose(1, 0, 2)
 
             return evaluate
 

@@ -24,6 +24,7 @@ from faceinspect.metrics.errors import GroundTruthProbe
 from faceinspect.metrics.lips import LipRegions
 
 Progress = Callable[[float, str], None]
+TRUTH_CACHE_BYTES = 128 << 20  # true positions of a whole run kept for every variant up to this size
 
 
 class Cancelled(Exception):
@@ -77,6 +78,21 @@ class Engine:
         if not s.has_ground_truth:
             return None
         return GroundTruthProbe.build(s.head, self.regions, s.head_region_for_mask)
+
+    @cached_property
+    def _true_positions_all(self) -> np.ndarray | None:
+        """(F, n, 3) true positions of every frame, the same for every variant: computed once
+        when small enough (the default head: 51 MB), else per chunk."""
+        s = self.scene
+        if not s.has_ground_truth or s.n_frames * s.head.n_vertices * 24 > TRUTH_CACHE_BYTES:
+            return None
+        return s.head.vertices[None] + s.true_displacements(slice(None))
+
+    def true_positions(self, frames: slice) -> np.ndarray:
+        cached = self._true_positions_all
+        if cached is not None:
+            return cached[frames]
+        return self.scene.head.vertices[None] + self.scene.true_displacements(frames)
 
     @cached_property
     def measured_vertices(self) -> np.ndarray:
@@ -167,8 +183,7 @@ class Engine:
             per_lip[frames], summary[frames] = self.regions.statistics(rough)
             residual[frames] = np.linalg.norm(disp[:, local["control"]] - control[:, s.element_vertices], axis=2).max(axis=1)
             if probe is not None:
-                truth = s.true_displacements(frames)
-                frame_errors, lip_error = probe.measure(positions, measured, s.head.vertices[None] + truth)
+                frame_errors, lip_error = probe.measure(positions, measured, self.true_positions(frames))
                 for name, values in frame_errors.items():
                     errors[name][frames] = values
                 per_lip_error[frames] = lip_error
