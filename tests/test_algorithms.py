@@ -132,7 +132,7 @@ def test_vectorised_binding_matches_the_loop_reference(algorithm, system, radius
     rng = np.random.default_rng(7)
     displacement = rng.normal(scale=0.3, size=(ctx.n_control, 3))  # not rigid: every term counts
     expected = reference_deform(algorithm, ctx, system, radius, defaults(algorithm), displacement)
-    np.testing.assert_allclose(binding.deform(displacement[None])[0], expected, atol=1e-9)
+    np.testing.assert_allclose(binding.deform(displacement[None])[0], expected, atol=1e-12)
 
 
 @pytest.mark.parametrize("kernel", ["thin_plate_spline", "gaussian", "multiquadric", "inverse_multiquadric", "inverse_quadratic"])

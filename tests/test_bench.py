@@ -44,3 +44,12 @@ def test_subdivided_head_keeps_the_mask_and_the_ground_truth(default_scene):
     np.testing.assert_allclose(truth[:n], default_scene.true_displacements(slice(16, 17))[0], atol=1e-6)
     r = Engine(dense, chunk=64).run(Variant.create())
     assert np.isfinite(r.summary).all() and r.control_residual.max() < 1e-9
+
+
+def test_switch_seconds_cover_every_study_variant(default_scene):
+    from faceinspect.bench import switch_seconds
+    from faceinspect.engine.study import read_study
+
+    rows = switch_seconds(default_scene)
+    assert [r["letter"] for r in rows] == [s.letter for s in read_study()]
+    assert all(r["seconds"] > 0 for r in rows)

@@ -55,6 +55,7 @@ class Parameter:
         return value
 
 
+FRAME_BLOCK = 8  # frames a frame-based binding evaluates at once
 DENSE_FILL = 0.25  # a linear map with more non-zeros than this fraction is multiplied dense
 
 # Parameters every variant has (the weight systems' own knobs).
@@ -104,12 +105,18 @@ class FrameBinding(Binding):
         return out.reshape(matrix.shape[0], f, 3).transpose(1, 0, 2)
 
     def deform(self, control_displacements: np.ndarray) -> np.ndarray:
-        deformed = self.ctx.control_points[None] + control_displacements
-        features = self.features(deformed)
-        positions = self.apply(self.matrix, features)
-        if self.extra_evaluate is not None:
-            positions = positions + self.extra_evaluate(features)
-        return np.where(self.bound[None, :, None], positions - self.rest[None], 0.0)
+        out = np.empty((len(control_displacements), len(self.rows), 3))
+        # a few frames at a time: the per-frame features and corner terms then stay in cache,
+        # which made Planar Bones at large radii about twice as fast as whole chunks
+        for start in range(0, len(control_displacements), FRAME_BLOCK):
+            block = slice(start, start + FRAME_BLOCK)
+            deformed = self.ctx.control_points[None] + control_displacements[block]
+            features = self.features(deformed)
+            positions = self.apply(self.matrix, features)
+            if self.extra_evaluate is not None:
+                positions += self.extra_evaluate(features)
+            out[block] = np.where(self.bound[None, :, None], positions - self.rest[None], 0.0)
+        return out
 
     def restricted(self, rows: np.ndarray) -> "FrameBinding":
         return FrameBinding(self.ctx, self.features, self.full_matrix, self.extra, self.rows[rows])

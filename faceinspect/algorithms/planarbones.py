@@ -33,7 +33,6 @@ from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
 from faceinspect.geometry.triangles import plane_barycentrics
 
 RA, RB, RC = 0, 1, 2
-CORNER_BUDGET = 1 << 21  # (frames x corner pairs) evaluated at once
 NORMALIZE = Parameter("normalize", int, 1, "1: eq. 2.15 with weights normalised to sum 1; 0: as printed, unnormalised",
                       choices=(0, 1))
 
@@ -159,35 +158,39 @@ class PlanarBones(Algorithm):
             keep = position[pairs.vertex[corner]] >= 0
             target = position[pairs.vertex[corner][keep]]
             fid = frame_id[keep]
-            a0, a1 = (w * local[corner, 0])[keep], (w * local[corner, 1])[keep]
-            s0, s1, g = ls0[keep], ls1[keep], goal[keep]
-            # sums each pair's contribution into its head row
-            gather = sp.csr_matrix((np.ones(len(target)), (target, np.arange(len(target)))), shape=(len(rows), len(target)))
-            step = max(1, CORNER_BUDGET // max(len(target), 1))  # frames per block: bounded memory
+            q = len(fid)
+            # Two matrices with one fixed pattern (head rows x corner frames); per frame only
+            # their values change. A (vertex, element) pair has one corner, so no entry repeats
+            # and the pattern's CSR order is a permutation of the pairs: everything per pair is
+            # kept in that order.
+            pattern = sp.csr_matrix((np.arange(1, q + 1, dtype=float), (target, fid)), shape=(len(rows), n_frames_id))
+            order = pattern.data.astype(int) - 1
+            s0, s1, g, fid_sorted = ls0[keep][order], ls1[keep][order], goal[keep][order], fid[order]
+            a0, a1 = (w * local[corner, 0])[keep][order], (w * local[corner, 1])[keep][order]
+            # |Ls_0 r_0 + Ls_1 r_1|^2 = [s0^2, 2 s0 s1, s1^2] . [r0.r0, r0.r1, r1.r1] of the pair's
+            # corner frame: one sparse product with the frames' Gram entries
+            quadratic = sp.csr_matrix(
+                (np.column_stack([s0 * s0, 2 * s0 * s1, s1 * s1]).ravel(),
+                 (np.repeat(np.arange(q), 3), (fid_sorted[:, None] + n_frames_id * np.arange(3)).ravel())),
+                shape=(q, 3 * n_frames_id))
+            m0, m1 = pattern.copy(), pattern.copy()
 
             def evaluate(feats):
                 f = len(feats)
                 table = feats.reshape(f, ctx.n_elements, per, 3)
                 corner_rows = table[:, :, 3 + 3 * 4 :].reshape(f, ctx.n_elements, 3, 3, 3)  # (F, k, corner, row, 3)
-                # (corner frame, F, 3) layout: gathering a pair's frame is then one contiguous row
-                r0 = np.ascontiguousarray(corner_rows[:, :, :, 0].reshape(f, n_frames_id, 3).transpose(1, 0, 2))
-                r1 = np.ascontiguousarray(corner_rows[:, :, :, 1].reshape(f, n_frames_id, 3).transpose(1, 0, 2))
-                g00 = np.einsum("cfk,cfk->cf", r0, r0)[fid]  # (q, F)
-                g01 = np.einsum("cfk,cfk->cf", r0, r1)[fid]
-                g11 = np.einsum("cfk,cfk->cf", r1, r1)[fid]
-                d = np.sqrt(np.maximum((s0 * s0)[:, None] * g00 + (2 * s0 * s1)[:, None] * g01 + (s1 * s1)[:, None] * g11, 0.0))
-                scale = np.divide(g[:, None], d, out=np.ones_like(d), where=d > 0)  # (q, F)
-                c0, c1 = scale * a0[:, None], scale * a1[:, None]
-                out = np.empty((len(rows), f, 3))
-                for start in range(0, f, step):  # in place, a block of frames at a time
-                    block = slice(start, min(f, start + step))
-                    part = r0[fid, block]  # (q, b, 3)
-                    part *= c0[:, block, None]
-                    other = r1[fid, block]
-                    other *= c1[:, block, None]
-                    part += other
-                    out[:, block] = (gather @ part.reshape(len(fid), -1)).reshape(len(rows), -1, 3)
-                return out.transpose(1, 0, 2)
+                r0 = corner_rows[:, :, :, 0].reshape(f, n_frames_id, 3)
+                r1 = corner_rows[:, :, :, 1].reshape(f, n_frames_id, 3)
+                gram = np.concatenate([np.einsum("fck,fck->cf", r0, r0), np.einsum("fck,fck->cf", r0, r1),
+                                       np.einsum("fck,fck->cf", r1, r1)])  # (3 corner frames, F)
+                d = np.sqrt(np.maximum(quadratic @ gram, 0.0))  # (q, F)
+                scale = np.divide(g[:, None], d, out=np.ones_like(d), where=d > 0).T  # (F, q)
+                values0, values1 = scale * a0, scale * a1
+                out = np.empty((f, len(rows), 3))
+                for k in range(f):  # per frame only the values of the fixed-pattern matrices change
+                    m0.data, m1.data = values0[k], values1[k]
+                    out[k] = m0 @ r0[k] + m1 @ r1[k]
+                return out
 
             return evaluate
 

@@ -97,6 +97,21 @@ def deform_and_roughness_ms(engine: Engine, variant: Variant) -> tuple[float, fl
     return bind_s, (time.perf_counter() - start) / n * 1000.0
 
 
+def switch_seconds(scene: Scene) -> list[dict]:
+    """Bind + run of every study variant with the scene loaded and everything the variants
+    share (bind context, lip regions, ground truth) already computed: what switching variant in
+    the inspector waits for."""
+    engine = Engine(scene)
+    scene.bind_context().closest
+    engine.measured_vertices, engine.probe, engine.true_positions(slice(0, 1))
+    out = []
+    for study in read_study():
+        start = time.perf_counter()
+        engine.run(study.variant)  # first run of this variant: binds it
+        out.append({"letter": study.letter, "variant": study.variant.label, "seconds": time.perf_counter() - start})
+    return out
+
+
 def reference_speedup(scene: Scene, variant: Variant, n_vertices: int, frames: list[int]) -> dict:
     """Vectorised bind + deform against the loop reference on the same head vertices (the
     lip-region ones first, then nearest to them) and frames."""
@@ -197,7 +212,7 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     report: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
                                 "platform": platform.platform(), "processor": platform.processor() or platform.machine()}}
     # 1. the study, cold: its workers load the scene themselves
-    progress("study (18 variants, cold)…")
+    progress("study (every variant of setups/study.txt, cold)…")
     rows, wall = run_study(workers=None, start_method="fork" if os.name == "posix" else None)
     report["study_seconds"] = wall
     report["study_variants"] = len(rows)
@@ -211,6 +226,11 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     brute_s, brute = timed(lambda: brute_force_projection(points, scene.head.vertices, allowed), repeat=5)
     report["projection"] = {"kdtree_ms": kd_s * 1000, "brute_force_ms": brute_s * 1000, "speedup": brute_s / kd_s,
                             "same_vertices": int((kd == brute).sum()), "control_points": int(len(points))}
+
+    progress("switching variant: bind + run of every study variant, scene loaded…")
+    switches = switch_seconds(scene)
+    report["switch_seconds"] = {row["letter"]: row["seconds"] for row in switches}
+    report["switch_seconds_max"] = max(row["seconds"] for row in switches)
 
     progress("bind and per-frame deform + roughness, every study variant…")
     engine = Engine(scene)

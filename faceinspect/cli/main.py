@@ -487,7 +487,9 @@ def cmd_bench(args) -> int:
     table = Table(title="faceinspect bench", show_header=True)
     for c in ("figure", "value", "baseline / note"):
         table.add_column(c)
-    table.add_row("study (18 variants, cold)", f"{report['study_seconds']:.2f} s", "target < 10 s")
+    table.add_row(f"study ({report['study_variants']} variants, cold)", f"{report['study_seconds']:.2f} s", "target < 10 s")
+    slowest = max(report["switch_seconds"], key=report["switch_seconds"].get)
+    table.add_row("switch variant (bind + run), worst", f"{report['switch_seconds_max']:.2f} s", f"variant {slowest}; target <= 0.4 s")
     table.add_row("deform + roughness per frame", f"{report['per_frame_ms']:.3f} ms", "median over variants; target < 2 ms")
     table.add_row("vectorised vs loop reference", f"{report['speedup_vs_reference']:.0f}x", "median; target >= 100x")
     p = report["projection"]
