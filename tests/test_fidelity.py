@@ -5,6 +5,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from test_algorithms import bind, defaults, small_scene
 
 from faceinspect.algorithms import REGISTRY, get_algorithm, parameters_of
 from faceinspect.algorithms.base import Parameter
@@ -13,8 +14,6 @@ from faceinspect.algorithms.reference import reference_deform
 from faceinspect.algorithms.weights import associate
 from faceinspect.engine.variant import Variant
 from faceinspect.io.setup import Radius
-
-from test_algorithms import bind, defaults, small_scene
 
 
 def test_geometric_moves_every_bound_vertex_of_the_default_head_with_a_translation(default_scene, default_engine):
@@ -72,7 +71,7 @@ def test_parameter_values_refuse_nan_and_infinity():
             alpha.validate(bad)
     with pytest.raises(ValueError, match="expected a number"):
         alpha.validate("two")
-    normalize = dict((p.name, p) for p in parameters_of("planarbones"))["normalize"]
+    normalize = {p.name: p for p in parameters_of("planarbones")}["normalize"]
     assert normalize.validate("0") == 0
     with pytest.raises(ValueError):
         normalize.validate("2")

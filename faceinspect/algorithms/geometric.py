@@ -22,7 +22,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from faceinspect.algorithms.base import Algorithm, LinearBinding, Parameter, pairs_matrix
+from faceinspect.algorithms.base import (
+    Algorithm,
+    LinearBinding,
+    Parameter,
+    pairs_matrix,
+)
 
 DISTANCE = Parameter("kshirsagar_distance", str, "euclidean", "distances of eq. 2.2-2.4: straight (euclidean) or "
                      "along the surface (geodesic)", choices=("euclidean", "geodesic"))

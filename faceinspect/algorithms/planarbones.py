@@ -26,15 +26,20 @@ import numpy as np
 import scipy.sparse as sp
 import trimesh
 
-from faceinspect.algorithms.base import Algorithm, FrameBinding, Parameter, pair_barycentrics
+from faceinspect.algorithms.base import (
+    Algorithm,
+    FrameBinding,
+    Parameter,
+    pair_barycentrics,
+)
 from faceinspect.algorithms.context import INSIDE_EPS
-from faceinspect.algorithms.weights import Pairs
 from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
+from faceinspect.algorithms.weights import Pairs
 from faceinspect.geometry.triangles import plane_barycentrics
 
 RA, RB, RC = 0, 1, 2
 NORMALIZE = Parameter("normalize", int, 1, "1: eq. 2.15 with weights normalised to sum 1; 0: as printed, unnormalised",
-                      choices=(0, 1))
+                      minimum=0, maximum=1)
 
 
 def _unit(v):

@@ -102,13 +102,13 @@ def switch_seconds(scene: Scene) -> list[dict]:
     share (bind context, lip regions, ground truth) already computed: what switching variant in
     the inspector waits for."""
     engine = Engine(scene)
-    scene.bind_context().closest
-    engine.measured_vertices, engine.probe, engine.true_positions(slice(0, 1))
+    shared = (scene.bind_context().closest, engine.measured_vertices, engine.probe, engine.true_positions(slice(0, 1)))
     out = []
     for study in read_study():
         start = time.perf_counter()
         engine.run(study.variant)  # first run of this variant: binds it
         out.append({"letter": study.letter, "variant": study.variant.label, "seconds": time.perf_counter() - start})
+    del shared
     return out
 
 

@@ -62,7 +62,8 @@ class GroundTruthProbe:
         def rows(idx):
             return np.searchsorted(measured, idx)
 
-        error = np.linalg.norm(positions - truth[:, measured], axis=2)  # (F, len(measured))
+        difference = positions - truth[:, measured]
+        error = np.sqrt(np.einsum("fvk,fvk->fv", difference, difference))  # (F, len(measured)); no squares temporary
         lip_error = error[:, rows(self.lip_vertices)]
         out = {
             "lve_mm2": (lip_error**2).max(axis=1),
