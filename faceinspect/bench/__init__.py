@@ -227,15 +227,15 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     report["projection"] = {"kdtree_ms": kd_s * 1000, "brute_force_ms": brute_s * 1000, "speedup": brute_s / kd_s,
                             "same_vertices": int((kd == brute).sum()), "control_points": int(len(points))}
 
+    progress("bind and per-frame deform + roughness, every study variant…")
+    engine = Engine(scene)
+    ctx_s, _ = timed(lambda: scene.bind_context().closest)
+    report["bind_context_s"] = ctx_s
     progress("switching variant: bind + run of every study variant, scene loaded…")
     switches = switch_seconds(scene)
     report["switch_seconds"] = {row["letter"]: row["seconds"] for row in switches}
     report["switch_seconds_max"] = max(row["seconds"] for row in switches)
 
-    progress("bind and per-frame deform + roughness, every study variant…")
-    engine = Engine(scene)
-    ctx_s, _ = timed(lambda: scene.bind_context().closest)
-    report["bind_context_s"] = ctx_s
     per_variant = []
     for study in read_study():
         bind_s, ms = deform_and_roughness_ms(engine, study.variant)
