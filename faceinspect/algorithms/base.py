@@ -3,6 +3,7 @@ binds a variant to the rest pose; the binding deforms whole frames at once."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -27,18 +28,35 @@ class Parameter:
     maximum: float | None = None
 
     def validate(self, value):
+        """``value`` converted to the parameter's kind and checked; ValueError (naming the
+        parameter and what was expected) otherwise. NaN and infinities are never valid."""
+        expected = {float: "a number", int: "an integer"}.get(self.kind, self.kind.__name__)
+        if self.choices:
+            expected = "one of " + ", ".join(map(str, self.choices))
         try:
-            value = self.kind(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"{self.name}: expected {self.kind.__name__}, got {value!r}") from None
+            if self.kind is int and isinstance(value, str):
+                value = int(value.strip())
+            elif self.kind is int and isinstance(value, float):
+                if not value.is_integer():
+                    raise ValueError
+                value = int(value)
+            else:
+                value = self.kind(value)
+        except (TypeError, ValueError, OverflowError):
+            raise ValueError(f"{self.name}: expected {expected}, got {value!r}") from None
+        if self.kind in (float, int) and not math.isfinite(value):
+            raise ValueError(f"{self.name}: expected a finite number, got {value!r}")
         if self.choices and value not in self.choices:
-            raise ValueError(f"{self.name}: expected one of {', '.join(map(str, self.choices))}, got {value!r}")
+            raise ValueError(f"{self.name}: expected {expected}, got {value!r}")
         if self.minimum is not None and value < self.minimum:
             raise ValueError(f"{self.name}: expected at least {self.minimum:g}, got {value!r}")
         if self.maximum is not None and value > self.maximum:
             raise ValueError(f"{self.name}: expected at most {self.maximum:g}, got {value!r}")
         return value
 
+
+FRAME_BLOCK = 8  # frames a frame-based binding evaluates at once
+DENSE_FILL = 0.25  # a linear map with more non-zeros than this fraction is multiplied dense
 
 # Parameters every variant has (the weight systems' own knobs).
 LOCAL = Parameter("local", float, 2.0, "exponent of the Distance weights w = 1/(1+d^local) (eq. 2.5)", minimum=0.0)
@@ -87,22 +105,32 @@ class FrameBinding(Binding):
         return out.reshape(matrix.shape[0], f, 3).transpose(1, 0, 2)
 
     def deform(self, control_displacements: np.ndarray) -> np.ndarray:
-        deformed = self.ctx.control_points[None] + control_displacements
-        features = self.features(deformed)
-        positions = self.apply(self.matrix, features)
-        if self.extra_evaluate is not None:
-            positions = positions + self.extra_evaluate(features)
-        return np.where(self.bound[None, :, None], positions - self.rest[None], 0.0)
+        out = np.empty((len(control_displacements), len(self.rows), 3))
+        # a few frames at a time: the per-frame features and corner terms then stay in cache,
+        # which made Planar Bones at large radii about twice as fast as whole chunks
+        for start in range(0, len(control_displacements), FRAME_BLOCK):
+            block = slice(start, start + FRAME_BLOCK)
+            deformed = self.ctx.control_points[None] + control_displacements[block]
+            features = self.features(deformed)
+            positions = self.apply(self.matrix, features)
+            if self.extra_evaluate is not None:
+                positions += self.extra_evaluate(features)
+            out[block] = np.where(self.bound[None, :, None], positions - self.rest[None], 0.0)
+        return out
 
     def restricted(self, rows: np.ndarray) -> "FrameBinding":
         return FrameBinding(self.ctx, self.features, self.full_matrix, self.extra, self.rows[rows])
 
 
 class LinearBinding(Binding):
-    """``D = W @ D_control``: one sparse matrix (head vertices x control points), all frames."""
+    """``D = W @ D_control``: one matrix (head vertices x control points), all frames. A ``W``
+    with most entries non-zero (harmonic, Point Distance over all points, rbf) is kept dense so
+    the product is one BLAS call instead of a sparse loop over its entries."""
 
-    def __init__(self, matrix: sp.csr_matrix):
-        self.matrix = sp.csr_matrix(matrix)
+    def __init__(self, matrix: sp.spmatrix | np.ndarray):
+        if sp.issparse(matrix) and matrix.nnz > DENSE_FILL * matrix.shape[0] * matrix.shape[1]:
+            matrix = matrix.toarray()
+        self.matrix = matrix if isinstance(matrix, np.ndarray) else sp.csr_matrix(matrix)
 
     def deform(self, control_displacements: np.ndarray) -> np.ndarray:
         frames, c, _ = control_displacements.shape
@@ -145,11 +173,13 @@ def exponential_falloff(ctx: BindContext, vertex: np.ndarray, control: np.ndarra
 def nearest_points(ctx: BindContext, vertices: np.ndarray, k: int | None, reachable: bool, euclidean: bool = False):
     """For each vertex, its ``k`` nearest control points (all when ``k`` is None), optionally
     only reachable ones: ``(rows, points, distances)`` flat arrays, rows indexing ``vertices``.
-    Distances are geodesic under ``discontinuity=geodesic`` unless ``euclidean``."""
+    Distances are geodesic under ``discontinuity=geodesic`` unless ``euclidean``. Control points
+    of no control triangle are never chosen (``BindContext.point_in_element``)."""
     rows_out, points_out, dist_out = [], [], []
     for start in range(0, len(vertices), ctx.chunk):
         block = vertices[start : start + ctx.chunk]
         d = ctx.point_distances(block, euclidean=euclidean)
+        d = np.where(ctx.point_in_element[None], d, np.inf)
         if reachable:
             d = np.where(ctx.point_reachable(block), d, np.inf)
         if k is not None and k < d.shape[1]:

@@ -12,6 +12,12 @@ tests]:
   ``P' = a_i + (P - A_i) C_i^-1 diag(D_i/d_i, D_i/d_i, 1) C_i'`` with ``D_i = |S - A_i|`` and
   ``d_i = |(S - A_i) C_i^-1 C_i'|``, which keeps the in-plane distance to the corner.
 Degenerate frames (zero-area element, parallel edges) fall back to the RA frame; never NaN.
+
+Blending, eq. 2.15: ``P' = sum_i w_i P'_i`` over the elements within the radius. The thesis
+prints it without normalisation; by default (``normalize=1``) the weights are normalised to sum
+to 1, so a rigid motion is reproduced. ``normalize=0`` runs the printed equation: where the
+weights sum to s, the deformed position is about s times the rest position (a vertex with no
+element within the radius keeps its closest element at weight 1).
 """
 
 from __future__ import annotations
@@ -20,12 +26,20 @@ import numpy as np
 import scipy.sparse as sp
 import trimesh
 
-from faceinspect.algorithms.base import Algorithm, FrameBinding, pair_barycentrics
+from faceinspect.algorithms.base import (
+    Algorithm,
+    FrameBinding,
+    Parameter,
+    pair_barycentrics,
+)
 from faceinspect.algorithms.context import INSIDE_EPS
 from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
+from faceinspect.algorithms.weights import Pairs
 from faceinspect.geometry.triangles import plane_barycentrics
 
 RA, RB, RC = 0, 1, 2
+NORMALIZE = Parameter("normalize", int, 1, "1: eq. 2.15 with weights normalised to sum 1; 0: as printed, unnormalised",
+                      minimum=0, maximum=1)
 
 
 def _unit(v):
@@ -43,9 +57,12 @@ def all_frames(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     prev = np.roll(side, 1, axis=-2)  # (e_{i-1} x n)/|.|
     rc = np.stack([side, prev, np.broadcast_to(n[..., None, :], side.shape)], axis=-2)
     frames = np.concatenate([ra[..., None, :, :], rb, rc], axis=-3)
-    area_ok = np.linalg.norm(n, axis=-1) > 0
-    det = np.abs(np.linalg.det(frames))
-    usable = (det > 1e-9 * np.maximum(np.linalg.norm(frames, axis=(-2, -1)) ** 3, 1e-300)) & area_ok[..., None]
+    area_ok = np.einsum("...k,...k->...", n, n) > 0
+    # det of rows (r0, r1, r2) as the triple product; the Frobenius norm without linalg's
+    # per-matrix loop (this runs on every element of every frame)
+    det = np.abs(np.einsum("...k,...k->...", np.cross(frames[..., 0, :], frames[..., 1, :]), frames[..., 2, :]))
+    size = np.sqrt(np.einsum("...ij,...ij->...", frames, frames))
+    usable = (det > 1e-9 * np.maximum(size**3, 1e-300)) & area_ok[..., None]
     return frames, usable
 
 
@@ -65,8 +82,11 @@ class PlanarBones(Algorithm):
     name = "planarbones"
     title = "Planar Bones"
     equation = "thesis eq. 2.8-2.15 (Sánchez Lorenzo & Maddock 2003)"
+    parameters = (NORMALIZE,)
 
     def bind(self, ctx, pairs, params):
+        if not params.get("normalize", 1):
+            pairs = Pairs(pairs.vertex, pairs.element, pairs.unnormalised)
         corners = ctx.element_corners[pairs.element]  # (p, 3, 3)
         p = ctx.head_vertices[pairs.vertex]
         lam = pair_barycentrics(ctx, pairs)
@@ -75,15 +95,17 @@ class PlanarBones(Algorithm):
         kind, feature = classify(np.clip(lam_closest, 0, None))
         kind = np.where((lam >= -INSIDE_EPS).all(axis=1), RA, kind)
         slot = np.where(kind == RA, 0, np.where(kind == RB, 1 + feature, 4 + feature))
-        frames, usable = all_frames(corners)
+        # the 7 frames of each element and their inverses, once per element (not per pair)
+        element_frames_, element_usable = all_frames(ctx.element_corners)
+        element_inverse = safe_inverse(element_frames_)
         rows = np.arange(len(slot))
-        fallback = ~usable[rows, slot]
+        fallback = ~element_usable[pairs.element, slot]
         slot[fallback], kind[fallback], feature[fallback] = 0, RA, 0
         origin_index = np.where(kind == RA, 0, feature)
         origin = corners[rows, origin_index]
-        inverse = safe_inverse(frames[rows, slot])
+        inverse = element_inverse[pairs.element, slot]
         local = np.einsum("pj,pjk->pk", p - origin, inverse)
-        normal = frames[rows, 0, 2]
+        normal = element_frames_[pairs.element, 0, 2]
         s = p - np.einsum("pj,pj->p", p - corners[:, 0], normal)[:, None] * normal  # projection S
         in_plane = np.einsum("pj,pjk->pk", s - origin, inverse)
         corner_distance = np.linalg.norm(s - origin, axis=1)
@@ -141,12 +163,22 @@ class PlanarBones(Algorithm):
             keep = position[pairs.vertex[corner]] >= 0
             target = position[pairs.vertex[corner][keep]]
             fid = frame_id[keep]
-            pattern = sp.csr_matrix((np.arange(1, keep.sum() + 1, dtype=float), (target, fid)), shape=(len(rows), n_frames_id))
-            order = pattern.data.astype(int) - 1  # where each pair sits in the CSR data
-            a0 = (w * local[corner, 0])[keep][order]
-            a1 = (w * local[corner, 1])[keep][order]
-            s0, s1, g = ls0[keep][order], ls1[keep][order], goal[keep][order]
-            fid_sorted = fid[order]
+            q = len(fid)
+            # Two matrices with one fixed pattern (head rows x corner frames); per frame only
+            # their values change. A (vertex, element) pair has one corner, so no entry repeats
+            # and the pattern's CSR order is a permutation of the pairs: everything per pair is
+            # kept in that order.
+            pattern = sp.csr_matrix((np.arange(1, q + 1, dtype=float), (target, fid)), shape=(len(rows), n_frames_id))
+            order = pattern.data.astype(int) - 1
+            s0, s1, g, fid_sorted = ls0[keep][order], ls1[keep][order], goal[keep][order], fid[order]
+            a0, a1 = (w * local[corner, 0])[keep][order], (w * local[corner, 1])[keep][order]
+            # |Ls_0 r_0 + Ls_1 r_1|^2 = [s0^2, 2 s0 s1, s1^2] . [r0.r0, r0.r1, r1.r1] of the pair's
+            # corner frame: one sparse product with the frames' Gram entries
+            quadratic = sp.csr_matrix(
+                (np.column_stack([s0 * s0, 2 * s0 * s1, s1 * s1]).ravel(),
+                 (np.repeat(np.arange(q), 3), (fid_sorted[:, None] + n_frames_id * np.arange(3)).ravel())),
+                shape=(q, 3 * n_frames_id))
+            m0, m1 = pattern.copy(), pattern.copy()
 
             def evaluate(feats):
                 f = len(feats)
@@ -154,16 +186,14 @@ class PlanarBones(Algorithm):
                 corner_rows = table[:, :, 3 + 3 * 4 :].reshape(f, ctx.n_elements, 3, 3, 3)  # (F, k, corner, row, 3)
                 r0 = corner_rows[:, :, :, 0].reshape(f, n_frames_id, 3)
                 r1 = corner_rows[:, :, :, 1].reshape(f, n_frames_id, 3)
-                g00 = np.einsum("fck,fck->fc", r0, r0)[:, fid_sorted]
-                g01 = np.einsum("fck,fck->fc", r0, r1)[:, fid_sorted]
-                g11 = np.einsum("fck,fck->fc", r1, r1)[:, fid_sorted]
-                d = np.sqrt(np.maximum(s0 * s0 * g00 + 2 * s0 * s1 * g01 + s1 * s1 * g11, 0.0))
-                scale = np.divide(g, d, out=np.ones_like(d), where=d > 0)  # (F, q)
+                gram = np.concatenate([np.einsum("fck,fck->cf", r0, r0), np.einsum("fck,fck->cf", r0, r1),
+                                       np.einsum("fck,fck->cf", r1, r1)])  # (3 corner frames, F)
+                d = np.sqrt(np.maximum(quadratic @ gram, 0.0))  # (q, F)
+                scale = np.divide(g[:, None], d, out=np.ones_like(d), where=d > 0).T  # (F, q)
+                values0, values1 = scale * a0, scale * a1
                 out = np.empty((f, len(rows), 3))
-                m0, m1 = pattern.copy(), pattern.copy()
-                for k in range(f):  # per frame: only the values of two fixed-pattern matrices change
-                    m0.data = a0 * scale[k]
-                    m1.data = a1 * scale[k]
+                for k in range(f):  # per frame only the values of the fixed-pattern matrices change
+                    m0.data, m1.data = values0[k], values1[k]
                     out[k] = m0 @ r0[k] + m1 @ r1[k]
                 return out
 

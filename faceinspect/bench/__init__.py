@@ -97,6 +97,21 @@ def deform_and_roughness_ms(engine: Engine, variant: Variant) -> tuple[float, fl
     return bind_s, (time.perf_counter() - start) / n * 1000.0
 
 
+def switch_seconds(scene: Scene) -> list[dict]:
+    """Bind + run of every study variant with the scene loaded and everything the variants
+    share (bind context, lip regions, ground truth) already computed: what switching variant in
+    the inspector waits for."""
+    engine = Engine(scene)
+    shared = (scene.bind_context().closest, engine.measured_vertices, engine.probe, engine.true_positions(slice(0, 1)))
+    out = []
+    for study in read_study():
+        start = time.perf_counter()
+        engine.run(study.variant)  # first run of this variant: binds it
+        out.append({"letter": study.letter, "variant": study.variant.label, "seconds": time.perf_counter() - start})
+    del shared
+    return out
+
+
 def reference_speedup(scene: Scene, variant: Variant, n_vertices: int, frames: list[int]) -> dict:
     """Vectorised bind + deform against the loop reference on the same head vertices (the
     lip-region ones first, then nearest to them) and frames."""
@@ -197,7 +212,7 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     report: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
                                 "platform": platform.platform(), "processor": platform.processor() or platform.machine()}}
     # 1. the study, cold: its workers load the scene themselves
-    progress("study (18 variants, cold)…")
+    progress("study (every variant of setups/study.txt, cold)…")
     rows, wall = run_study(workers=None, start_method="fork" if os.name == "posix" else None)
     report["study_seconds"] = wall
     report["study_variants"] = len(rows)
@@ -216,6 +231,11 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     engine = Engine(scene)
     ctx_s, _ = timed(lambda: scene.bind_context().closest)
     report["bind_context_s"] = ctx_s
+    progress("switching variant: bind + run of every study variant, scene loaded…")
+    switches = switch_seconds(scene)
+    report["switch_seconds"] = {row["letter"]: row["seconds"] for row in switches}
+    report["switch_seconds_max"] = max(row["seconds"] for row in switches)
+
     per_variant = []
     for study in read_study():
         bind_s, ms = deform_and_roughness_ms(engine, study.variant)
