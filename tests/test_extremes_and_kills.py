@@ -62,7 +62,8 @@ def _sets_are_whole(root: Path, stem: str) -> list[str]:
 EXPORT_LOOP = """
 import sys
 from faceinspect.io.folders import write_folder_set
-files = {name: ("x" * 199 + "\\n") * 20000 for name in ("dataMetrics.txt", "resultados.txt", "syllables.csv")}
+from faceinspect.reports.exports import EXPORT_FILES
+files = {name: ("x" * 199 + "\\n") * 20000 for name in EXPORT_FILES}
 print("ready", flush=True)
 while True:
     write_folder_set(sys.argv[1], files)
