@@ -9,9 +9,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from faceinspect import paths
+from faceinspect.engine.loading import load_scene
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, Progress, RunResult
-from faceinspect.engine.scene import Scene, load_scene
+from faceinspect.engine.scene import Scene
 from faceinspect.engine.variant import Variant
 from faceinspect.io.setup import SetupFile, read_setup
 from faceinspect.metrics.agreement import agreement_for

@@ -17,9 +17,10 @@ from typing import Callable
 import numpy as np
 
 from faceinspect import paths
+from faceinspect.engine.loading import load_scene
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
-from faceinspect.engine.scene import Scene, load_scene
+from faceinspect.engine.scene import Scene
 from faceinspect.engine.variant import Variant
 from faceinspect.io.setup import read_setup
 from faceinspect.metrics.agreement import agreement_for

@@ -1,0 +1,230 @@
+"""Loading a scene from a setup profile: head and blendshapes, control mesh, registration,
+projection, animation, labels, perceptual table (load → register → project)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from faceinspect import paths
+from faceinspect.engine.scene import Registration, Scene, jaw_regions
+from faceinspect.errors import InputError
+from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
+from faceinspect.geometry.projection import project_one_to_one
+from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
+from faceinspect.io.animation import Animation, read_animation
+from faceinspect.io.blendshapes import Blendshapes, load_blendshapes
+from faceinspect.io.labels import Label, read_labels
+from faceinspect.io.mesh import HeadMesh, load_head
+from faceinspect.io.perceptual import PerceptualTable, read_perceptual
+from faceinspect.io.registration import read_registration
+from faceinspect.io.setup import Profile, SetupFile, read_setup
+from faceinspect.io.syllables import syllable_animation
+from faceinspect.io.wfm import GlobalMotion, Wireframe, read_wfm
+
+CANDIDE3_VERTICES = 113
+JAW_UNITS = ("jaw drop", "jawopen")
+# CANDIDE-3 vertex -> landmark of the default control mask with the same meaning, used to fit
+# a CANDIDE-3 wireframe onto the default head without a saved registration.
+CANDIDE_EYE_LANDMARKS = {
+    23: "eye +x, inner corner", 21: "eye +x, upper lid", 20: "eye +x, outer corner", 22: "eye +x, lower lid",
+    56: "eye -x, inner corner", 54: "eye -x, upper lid", 53: "eye -x, outer corner", 55: "eye -x, lower lid",
+    5: "nose tip",
+}
+
+
+def _jaw_unit(wireframe: Wireframe) -> np.ndarray | None:
+    for unit in wireframe.animation_units:
+        if unit.name.strip().lower() in JAW_UNITS:
+            return unit.dense(len(wireframe.vertices))
+    return None
+
+
+def _resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None]:
+    mesh_value = profile.path_value("meshpath", "head mesh") if profile else None
+    default_head = mesh_value in (None, "default")
+    head = load_head(paths.DEFAULT_HEAD if default_head else mesh_value, profile.get("meshindex") if profile else None)
+    motion = None
+    if profile and (profile.get("position") is not None or profile.get("rotation") is not None):
+        rotation = np.radians(profile.get("rotation", np.zeros(3)))
+        motion = GlobalMotion(rotation=rotation, translation=np.asarray(profile.get("position", np.zeros(3))))
+        head = HeadMesh(motion.apply(head.vertices), head.faces, head.nape, head.path, head.units, head.groups)
+    shapes_value = profile.path_value("blendshapes", "blendshape file") if profile else None
+    if shapes_value == "default" or (shapes_value is None and default_head):
+        shapes_path = paths.DEFAULT_BLENDSHAPES
+    else:
+        shapes_path = shapes_value
+    shapes = None
+    if shapes_path is not None:
+        shapes = load_blendshapes(shapes_path, head.n_vertices)
+        if motion is not None:  # the deltas turn with the head they move
+            turned = (shapes.matrix.toarray().reshape(len(shapes.names), -1, 3) @ motion.matrix()).reshape(len(shapes.names), -1)
+            shapes = Blendshapes(shapes.names, sp.csr_matrix(turned))
+    return head, shapes
+
+
+def _read_sidecar(wfm_path: Path) -> dict:
+    sidecar = Path(wfm_path).with_suffix(".json")
+    if not sidecar.is_file():
+        return {}
+    try:
+        return json.loads(sidecar.read_text())
+    except ValueError as exc:
+        raise InputError(sidecar, None, f"expected the control mesh's JSON sidecar ({exc})") from None
+
+
+def default_head_landmarks(head: HeadMesh) -> dict[str, int]:
+    """Named landmarks of the default head (from the default mask), when ``head`` is it."""
+    meta = _read_sidecar(paths.DEFAULT_MASK)
+    if not meta or head.path is None or head.path.resolve() != paths.DEFAULT_HEAD.resolve():
+        return {}
+    return {name: int(v) for name, v in zip(meta["names"], meta["head_vertex"])}
+
+
+def fit_candide(control: Wireframe, head: HeadMesh) -> tuple[Registration, np.ndarray]:
+    """Fit a CANDIDE-3 wireframe to the default head from the lip, eye and nose landmarks the
+    default mask shares with it; returns the registration and the registered vertices."""
+    landmarks = default_head_landmarks(head)
+    meta = _read_sidecar(paths.DEFAULT_MASK)
+    pairs = {c: meta["names"][i] for i, c in enumerate(CANDIDE_LIP_VERTICES)}
+    pairs.update(CANDIDE_EYE_LANDMARKS)
+    pairs = {c: n for c, n in pairs.items() if n in landmarks and c < len(control.vertices)}
+    source = np.array(sorted(pairs))
+    targets = head.vertices[[landmarks[pairs[c]] for c in source]]
+    sim, shape = fit_shape(control.vertices, control.su_basis(), source, targets)
+    shaped = control.shaped(shape) if len(control.shape_units) else control.vertices
+    registered = sim.apply(shaped)
+    rms = float(np.sqrt(((registered[source] - targets) ** 2).sum(axis=1).mean()))
+    return Registration(sim, shape, rms, "fitted to the default head's landmarks"), registered
+
+
+def register(control: Wireframe, meta: dict, head: HeadMesh, profile: Profile | None):
+    reg_value = profile.path_value("registration", "registration file") if profile else None
+    if isinstance(reg_value, Path):
+        saved = read_registration(reg_value, len(control.shape_units))
+        sim, shape = Similarity(saved.scale, saved.rotation, saved.translation), saved.shape_parameters
+        shaped = control.shaped(shape) if len(control.shape_units) else control.vertices
+        return Registration(sim, shape, None, str(reg_value)), sim.apply(shaped), None
+    head_vertex = meta.get("head_vertex")
+    if head_vertex is not None and len(head_vertex) == len(control.vertices):
+        hv = np.asarray(head_vertex, int)
+        if hv.max() < head.n_vertices:
+            # A mask made on this head: its vertices are head vertices, up to the head's placement.
+            sim = fit_similarity(control.vertices, head.vertices[hv])
+            residual = np.abs(sim.apply(control.vertices) - head.vertices[hv]).max()
+            if residual < 1e-3 * max(1.0, float(np.ptp(head.vertices, axis=0).max())) / 100:
+                return (Registration(sim, np.zeros(len(control.shape_units)), 0.0, "identity (mask on its own head)"),
+                        sim.apply(control.vertices), hv)
+    if default_head_landmarks(head) and len(control.vertices) == CANDIDE3_VERTICES:
+        reg, registered = fit_candide(control, head)
+        return reg, registered, None
+    raise InputError(
+        profile.path if profile else control.path, profile.line_of("controlpath") if profile else None,
+        "this control mesh needs a registration onto this head: add registration=FILE to the profile "
+        "(faceinspect register writes one for CANDIDE-3 on the default head)",
+    )
+
+
+def _lip_vertices(control: Wireframe, meta: dict, profile: Profile | None) -> np.ndarray:
+    if profile is not None and profile.get("lipvertices") is not None:
+        lips = np.asarray(profile.get("lipvertices"), int)
+        if lips.max() >= len(control.vertices):
+            raise profile.error("lipvertices", f"expected indices below {len(control.vertices)}")
+        return lips
+    if "lip_vertices" in meta:
+        return np.asarray(meta["lip_vertices"], int)
+    if len(control.vertices) == CANDIDE3_VERTICES:
+        return np.asarray(CANDIDE_LIP_VERTICES)
+    raise InputError(profile.path if profile else control.path, None,
+                     "lipvertices: expected the control vertices of the lips (e.g. lipvertices=7 8 31 ...)")
+
+
+def load_scene(
+    setup: SetupFile | Path | str | None = None,
+    profile_name: str | None = None,
+    control_override: Path | str | None = None,
+) -> Scene:
+    """Load a setup profile (the default profile of the default setup when nothing is given)."""
+    if setup is None:
+        setup = paths.DEFAULT_SETUP
+    if not isinstance(setup, SetupFile):
+        setup = read_setup(setup)
+    profile = setup.profile(profile_name)
+    head, shapes = _resolve_head(profile)
+
+    if control_override is not None:
+        control_path = Path(control_override)
+    else:
+        value = profile.path_value("controlpath", "control mesh")
+        control_path = paths.DEFAULT_MASK if value in (None, "default", "mask") else value
+    control = read_wfm(control_path)
+    meta = _read_sidecar(control_path)
+    registration, registered, fixed_projection = register(control, meta, head, profile)
+
+    jaw = _jaw_unit(control)
+    control_region = jaw_regions(jaw) if jaw is not None else None
+    head_region = None
+    if shapes is not None:
+        try:
+            head_region = jaw_regions(shapes.delta("jawOpen"))
+        except KeyError:
+            head_region = None
+    if fixed_projection is not None:
+        projection = fixed_projection
+    else:
+        opening = registration.similarity.apply_vectors(jaw) if jaw is not None else None
+        projection = project_one_to_one(registered, head.vertices, ~head.nape, control_region, head_region, opening,
+                                        coincide_at=control.vertices)
+    lips = _lip_vertices(control, meta, profile)
+
+    animation = _load_animation(profile, shapes, control)
+    labels = _load_labels(profile, animation)
+    perceptual = _load_perceptual(profile, labels)
+    return Scene(
+        name=profile.name, head=head, blendshapes=shapes, control=control, control_meta=meta,
+        registration=registration, registered=registered, projection=projection,
+        control_region=control_region, head_region=head_region, lip_control=lips,
+        animation=animation, labels=labels, perceptual=perceptual, profile=profile,
+        rings=int(profile.get("rings", 2)), reach=float(profile.get("reach", 3.0)),
+    )
+
+
+def _load_animation(profile: Profile, shapes: Blendshapes | None, control: Wireframe) -> Animation:
+    value = profile.path_value("animation", "animation file")
+    fps = profile.get("fps")
+    if value in (None, "syllables"):
+        if shapes is None:
+            raise profile.error("animation", "the built-in syllables drive blendshapes; this head has none (set blendshapes=FILE)")
+        return syllable_animation(shapes.names, fps=fps or 25.0)
+    anim = read_animation(value, shapes.names if shapes else (), tuple(control.au_names) or None, len(control.vertices), fps)
+    if anim.kind == "blendshapes" and shapes is None:
+        raise profile.error("animation", "a blendshape animation needs a head with blendshapes (blendshapes=FILE)")
+    if anim.kind == "au" and not control.animation_units:
+        raise profile.error("animation", "an AU track needs a control mesh with animation units")
+    return anim
+
+
+def _load_labels(profile: Profile, animation: Animation) -> list[Label]:
+    value = profile.path_value("labels", "label file")
+    if isinstance(value, Path):
+        return read_labels(value)
+    if value == "syllables" and animation.labels is None:
+        raise profile.error("labels", "labels=syllables only applies to animation=syllables")
+    if animation.labels is not None:
+        return animation.labels
+    end = float(animation.times[-1]) + (1.0 / animation.fps if animation.fps else 1e-6)
+    return [Label(0.0, end, "all")]
+
+
+def _load_perceptual(profile: Profile, labels: list[Label]) -> PerceptualTable | None:
+    value = profile.path_value("perceptual", "perceptual table")
+    if isinstance(value, Path):
+        return read_perceptual(value)
+    if value == "thesis" or value is None:
+        table = read_perceptual(paths.PERCEPTUAL_TABLE)
+        if value == "thesis" or all(l.text in table.syllables for l in labels):
+            return table
+    return None
