@@ -7,23 +7,23 @@ import json
 from pathlib import Path
 
 import numpy as np
-import scipy.sparse as sp
 
 from faceinspect import paths
+from faceinspect.engine.heads import resolve_head
 from faceinspect.engine.scene import Registration, Scene, jaw_regions
 from faceinspect.errors import InputError
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
 from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
 from faceinspect.io.animation import Animation, read_animation
-from faceinspect.io.blendshapes import Blendshapes, load_blendshapes
+from faceinspect.io.blendshapes import Blendshapes
 from faceinspect.io.labels import Label, read_labels
-from faceinspect.io.mesh import HeadMesh, load_head
+from faceinspect.io.mesh import HeadMesh
 from faceinspect.io.perceptual import PerceptualTable, read_perceptual
 from faceinspect.io.registration import read_registration
 from faceinspect.io.setup import Profile, SetupFile, read_setup
 from faceinspect.io.syllables import syllable_animation
-from faceinspect.io.wfm import GlobalMotion, Wireframe, read_wfm
+from faceinspect.io.wfm import Wireframe, read_wfm
 
 CANDIDE3_VERTICES = 113
 JAW_UNITS = ("jaw drop", "jawopen")
@@ -41,29 +41,6 @@ def _jaw_unit(wireframe: Wireframe) -> np.ndarray | None:
         if unit.name.strip().lower() in JAW_UNITS:
             return unit.dense(len(wireframe.vertices))
     return None
-
-
-def _resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None]:
-    mesh_value = profile.path_value("meshpath", "head mesh") if profile else None
-    default_head = mesh_value in (None, "default")
-    head = load_head(paths.DEFAULT_HEAD if default_head else mesh_value, profile.get("meshindex") if profile else None)
-    motion = None
-    if profile and (profile.get("position") is not None or profile.get("rotation") is not None):
-        rotation = np.radians(profile.get("rotation", np.zeros(3)))
-        motion = GlobalMotion(rotation=rotation, translation=np.asarray(profile.get("position", np.zeros(3))))
-        head = HeadMesh(motion.apply(head.vertices), head.faces, head.nape, head.path, head.units, head.groups)
-    shapes_value = profile.path_value("blendshapes", "blendshape file") if profile else None
-    if shapes_value == "default" or (shapes_value is None and default_head):
-        shapes_path = paths.DEFAULT_BLENDSHAPES
-    else:
-        shapes_path = shapes_value
-    shapes = None
-    if shapes_path is not None:
-        shapes = load_blendshapes(shapes_path, head.n_vertices)
-        if motion is not None:  # the deltas turn with the head they move
-            turned = (shapes.matrix.toarray().reshape(len(shapes.names), -1, 3) @ motion.matrix()).reshape(len(shapes.names), -1)
-            shapes = Blendshapes(shapes.names, sp.csr_matrix(turned))
-    return head, shapes
 
 
 def _read_sidecar(wfm_path: Path) -> dict:
@@ -153,7 +130,7 @@ def load_scene(
     if not isinstance(setup, SetupFile):
         setup = read_setup(setup)
     profile = setup.profile(profile_name)
-    head, shapes = _resolve_head(profile)
+    head, shapes = resolve_head(profile)
 
     if control_override is not None:
         control_path = Path(control_override)

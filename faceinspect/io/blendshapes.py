@@ -1,4 +1,5 @@
-"""Blendshape sets (the default head's 52 ARKit Face Units), stored as sparse deltas."""
+"""Blendshape sets, stored as sparse deltas: the default head's 52 ARKit Face Units (``.npz``),
+a head file's own ARKit-named morph targets (glTF), or an OBJ shape set (``io.shapeset``)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,33 @@ import numpy as np
 import scipy.sparse as sp
 
 from faceinspect.errors import InputError
+
+# Apple ARKit's 52 blend shape locations, as ARKit spells them.
+ARKIT_NAMES = (
+    "browDownLeft", "browDownRight", "browInnerUp", "browOuterUpLeft", "browOuterUpRight", "cheekPuff",
+    "cheekSquintLeft", "cheekSquintRight", "eyeBlinkLeft", "eyeBlinkRight", "eyeLookDownLeft", "eyeLookDownRight",
+    "eyeLookInLeft", "eyeLookInRight", "eyeLookOutLeft", "eyeLookOutRight", "eyeLookUpLeft", "eyeLookUpRight",
+    "eyeSquintLeft", "eyeSquintRight", "eyeWideLeft", "eyeWideRight", "jawForward", "jawLeft", "jawOpen",
+    "jawRight", "mouthClose", "mouthDimpleLeft", "mouthDimpleRight", "mouthFrownLeft", "mouthFrownRight",
+    "mouthFunnel", "mouthLeft", "mouthLowerDownLeft", "mouthLowerDownRight", "mouthPressLeft", "mouthPressRight",
+    "mouthPucker", "mouthRight", "mouthRollLower", "mouthRollUpper", "mouthShrugLower", "mouthShrugUpper",
+    "mouthSmileLeft", "mouthSmileRight", "mouthStretchLeft", "mouthStretchRight", "mouthUpperUpLeft",
+    "mouthUpperUpRight", "noseSneerLeft", "noseSneerRight", "tongueOut",
+)
+_ARKIT_KEYS = {n.lower(): n for n in ARKIT_NAMES}
+
+
+def arkit_name(name: str) -> str | None:
+    """ARKit's spelling of a shape name written in any case, with an exporter's prefix
+    (``blendShape1.jawOpen``, ``ARKit_jawOpen``) or ``_L``/``_R`` for Left/Right; else None."""
+    tail = name.strip().rsplit(".", 1)[-1]
+    for candidate in (tail, tail.rsplit("_", 1)[-1] if "_" in tail and not tail.lower().endswith(("_l", "_r")) else tail):
+        key = candidate.replace("_", "").replace(" ", "").lower()
+        if key.endswith(("l", "r")) and candidate.lower().endswith(("_l", "_r")):
+            key = key[:-1] + ("left" if key.endswith("l") else "right")
+        if key in _ARKIT_KEYS:
+            return _ARKIT_KEYS[key]
+    return None
 
 
 @dataclass(frozen=True)
@@ -30,6 +58,28 @@ class Blendshapes:
     def delta(self, name: str) -> np.ndarray:
         return self.matrix[self.index(name)].toarray().reshape(-1, 3)
 
+    def arkit(self) -> Blendshapes | None:
+        """The ARKit-named shapes only, renamed to ARKit's spelling (None when there are none)."""
+        found = [(i, arkit_name(n)) for i, n in enumerate(self.names)]
+        found = [(i, a) for i, a in found if a is not None]
+        if not found:
+            return None
+        first: dict[str, int] = {}
+        for i, a in found:
+            first.setdefault(a, i)
+        rows = list(first.values())
+        return Blendshapes(tuple(first), self.matrix[rows])
+
+    def restricted(self, vertices: np.ndarray) -> Blendshapes:
+        """The shapes on a subset (or re-ordering) of the vertices: new vertex i is old ``vertices[i]``."""
+        cols = (3 * np.asarray(vertices)[:, None] + np.arange(3)).ravel()
+        return Blendshapes(self.names, sp.csr_matrix(self.matrix[:, cols]))
+
+    def transformed(self, linear: np.ndarray, factor: float = 1.0) -> Blendshapes:
+        """Deltas turned by ``linear`` (row vectors times ``linear``) and scaled."""
+        dense = self.matrix.toarray().reshape(len(self.names), -1, 3) @ linear * factor
+        return Blendshapes(self.names, sp.csr_matrix(dense.reshape(len(self.names), -1)))
+
     def displacements(self, weights: np.ndarray) -> np.ndarray:
         """(frames, n_vertices, 3) dense motion for (frames, n_shapes) weights."""
         weights = np.atleast_2d(np.asarray(weights, float))
@@ -37,7 +87,12 @@ class Blendshapes:
 
 
 def load_blendshapes(path: str | Path, n_vertices: int | None = None) -> Blendshapes:
+    """A blendshape ``.npz``, or a folder holding an OBJ shape set (``io.shapeset``)."""
     path = Path(path)
+    if path.is_dir():
+        from faceinspect.io.shapeset import read_shape_set
+
+        return read_shape_set(path, n_vertices)
     try:
         data = np.load(path)
         names = tuple(str(n) for n in data["names"])

@@ -1,4 +1,7 @@
-"""Head meshes: anything trimesh reads, triangulated, vertex order kept (SPEC §3.3).
+"""Head meshes, one reader per format registered in ``READERS``: glTF 2.0 (``io.gltf``, with
+its morph targets and eyes/teeth primitives) and anything else trimesh reads, triangulated,
+vertex order kept. Heads come out in millimetres: glTF's metres are detected and scaled, and a
+profile's ``scale=`` (head units → mm) overrides any detection.
 
 A head may carry a JSON sidecar (same stem, ``.json``) with ``nape``: the indices of vertices that
 never move (back of head, neck), ``units``, and ``groups``: named vertex sets (the default head's
@@ -8,12 +11,29 @@ upper and lower lip vermilion, used to place the control mask's lip landmarks).
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
 from faceinspect.errors import InputError
+from faceinspect.io.blendshapes import Blendshapes
+
+MM_PER_UNIT = {"m": 1000.0, "cm": 10.0, "mm": 1.0}
+TYPICAL_HEAD_MM = 250.0  # chin to crown, for telling a file's units from its size
+
+
+@dataclass(frozen=True)
+class Accessory:
+    """Eyes or teeth: rendered and moved with the face, never measured."""
+
+    kind: str  # "eyes" or "teeth"
+    vertices: np.ndarray  # (n, 3) mm, head frame
+    faces: np.ndarray  # (m, 3)
+    shapes: Blendshapes | None = None  # its own face units, when the file has them
+    source: str = ""
 
 
 @dataclass(frozen=True)
@@ -24,6 +44,17 @@ class HeadMesh:
     path: Path | None = None
     units: str = "mm"
     groups: dict = field(default_factory=dict)  # name -> vertex indices (e.g. "lip_upper")
+    shapes: Blendshapes | None = None  # morph targets the head file itself carries (glTF)
+    accessories: tuple[Accessory, ...] = ()
+    notices: tuple[str, ...] = ()  # one-line remarks on what loading detected or repaired
+    file_vertex: np.ndarray | None = None  # (n,) vertex in the file of each vertex, when repair renumbered them
+
+    def from_file_vertex(self, index: int) -> int | None:
+        """This head's vertex for a vertex number of the file (None when repair dropped it)."""
+        if self.file_vertex is None:
+            return index if 0 <= index < self.n_vertices else None
+        hits = np.flatnonzero(self.file_vertex == index)
+        return int(hits[0]) if len(hits) else None
 
     @property
     def n_vertices(self) -> int:
@@ -62,9 +93,78 @@ def load_mesh_arrays(path: str | Path, submesh: int | None = None) -> tuple[np.n
     return vertices, np.asarray(mesh.faces, int)
 
 
-def load_head(path: str | Path, submesh: int | None = None) -> HeadMesh:
+@dataclass(frozen=True)
+class HeadOptions:
+    submesh: int | None = None  # ``meshindex``
+    name: str | None = None  # ``meshname``
+    scale: float | None = None  # head units -> mm (``scale``); None: detect
+
+
+def _shapes(names, deltas: np.ndarray) -> Blendshapes | None:
+    if not len(names):
+        return None
+    return Blendshapes(tuple(names), sp.csr_matrix(deltas.reshape(len(names), -1)))
+
+
+def detected_mm_per_unit(vertices: np.ndarray) -> tuple[float, str]:
+    """The unit (m, cm, mm) that makes the head's height closest to a real head's."""
+    height = float(np.ptp(vertices[:, 1])) if len(vertices) else 0.0
+    if height <= 0:
+        return 1000.0, "m"
+    unit = min(MM_PER_UNIT, key=lambda u: abs(np.log(height * MM_PER_UNIT[u] / TYPICAL_HEAD_MM)))
+    return MM_PER_UNIT[unit], unit
+
+
+def _read_gltf_head(path: Path, options: HeadOptions) -> HeadMesh:
+    from faceinspect.io.gltf import choose_head, read_gltf
+
+    primitives = read_gltf(path)
+    head = choose_head(primitives, path, options.submesh, options.name)
+    notices = []
+    if options.scale is not None:
+        factor = options.scale
+    else:
+        factor, unit = detected_mm_per_unit(head.vertices)
+        if unit != "m":
+            notices.append(f"{path.name}: the head is {np.ptp(head.vertices[:, 1]):.3g} units tall, read as {unit} "
+                           "rather than glTF's metres (scale= overrides)")
+    accessories = tuple(
+        Accessory(kind, p.vertices * factor, p.faces, _shapes(p.target_names, p.target_deltas * factor),
+                  p.mesh_name or p.node_name)
+        for p in primitives if p is not head and (kind := p.accessory()) is not None
+    )
+    label = head.mesh_name or head.node_name or f"primitive {head.index}"
+    notices.append(f"{path.name}: head is {label!r} ({len(head.vertices)} vertices, {len(head.target_names)} morph targets)"
+                   + (f"; kept for rendering: {', '.join(a.source or a.kind for a in accessories)}" if accessories else ""))
+    return HeadMesh(head.vertices * factor, head.faces, np.zeros(len(head.vertices), bool), path, "mm", {},
+                    _shapes(head.target_names, head.target_deltas * factor), accessories, tuple(notices))
+
+
+def _read_trimesh_head(path: Path, options: HeadOptions) -> HeadMesh:
+    vertices, faces = load_mesh_arrays(path, options.submesh)
+    head = _with_sidecar(path, vertices, faces)
+    if options.scale is not None:
+        head = HeadMesh(head.vertices * options.scale, head.faces, head.nape, path, "mm", head.groups)
+    return head
+
+
+READERS: dict[str, Callable[[Path, HeadOptions], HeadMesh]] = {
+    ".glb": _read_gltf_head,
+    ".gltf": _read_gltf_head,
+}
+
+
+def load_head(path: str | Path, submesh: int | None = None, name: str | None = None,
+              scale: float | None = None) -> HeadMesh:
+    """A head in millimetres, by the reader registered for its suffix (trimesh for the rest)."""
     path = Path(path)
-    vertices, faces = load_mesh_arrays(path, submesh)
+    if scale is not None and not (np.isfinite(scale) and scale > 0):
+        raise InputError(path, None, f"scale: expected a positive number (head units to mm), got {scale}")
+    reader = READERS.get(path.suffix.lower(), _read_trimesh_head)
+    return reader(path, HeadOptions(submesh, name, scale))
+
+
+def _with_sidecar(path: Path, vertices: np.ndarray, faces: np.ndarray) -> HeadMesh:
     nape = np.zeros(len(vertices), bool)
     units = "mm"
     groups: dict[str, np.ndarray] = {}

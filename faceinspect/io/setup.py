@@ -24,12 +24,14 @@ NEW_KEYS = (
     "controlpath", "weights", "radius", "labels", "fps", "perceptual", "blendshapes",
     "discontinuity", "reach", "rings", "local", "n", "epsilon", "kernel", "kshirsagar",
     "smoothing", "neighbors", "seed", "variant", "lipvertices",
+    "meshname", "scale", "landmarks", "eyespath",
 )
-PATH_KEYS = ("meshpath", "teethpath", "registration", "animation", "controlpath", "labels", "perceptual", "blendshapes")
+PATH_KEYS = ("meshpath", "teethpath", "registration", "animation", "controlpath", "labels", "perceptual", "blendshapes",
+             "landmarks", "eyespath")
 # Values that name something built in rather than a file.
 BUILTIN = {"meshpath": ("default",), "controlpath": ("default", "mask"), "animation": ("syllables",),
            "labels": ("syllables",), "perceptual": ("thesis",), "blendshapes": ("default",),
-           "registration": ("", "auto")}
+           "registration": ("", "auto"), "teethpath": ("default",), "eyespath": ("default",)}
 
 
 @dataclass(frozen=True)
@@ -81,7 +83,7 @@ class Profile:
         """Per-algorithm parameters given in the profile (alpha, local, n, ...)."""
         skip = set(PATH_KEYS) | {"name", "position", "rotation", "meshindex", "interpolation", "default",
                                  "weights", "radius", "fps", "variant", "rings", "lipvertices",
-                                 "discontinuity", "reach"}
+                                 "discontinuity", "reach", "meshname", "scale"}
         return {k: v for k, v in self.values.items() if k not in skip}
 
 
@@ -134,6 +136,11 @@ def _convert(key: str, raw: str, base: Path):
         if not np.isfinite(value):
             raise ValueError
         return value, "a number"
+    if key == "scale":
+        value = float(raw)
+        if not (np.isfinite(value) and value > 0):
+            raise ValueError
+        return value, "a positive number"
     if key == "radius":
         return Radius.parse(raw), "a number, optionally with a % suffix"
     if key in PATH_KEYS:
@@ -147,6 +154,7 @@ EXPECTED = {
     "position": "three numbers 'x y z'", "rotation": "three numbers (degrees about x y z)",
     "meshindex": "an integer", "rings": "an integer", "neighbors": "an integer", "seed": "an integer",
     "default": "0 or 1", "lipvertices": "control vertex indices separated by spaces or commas", "radius": "a non-negative number, optionally with a % suffix",
+    "scale": "a positive number (millimetres per head unit)",
 }
 
 
