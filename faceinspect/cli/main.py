@@ -74,9 +74,17 @@ def build_parser() -> argparse.ArgumentParser:
     _add_profile_options(reg, variant=False)
     reg.add_argument("--out", type=Path, required=True, help="registration file to write")
 
-    mask = sub.add_parser("mask", help="generate a control mask on the default head at another density")
+    mask = sub.add_parser("mask", help="generate the control mask on a profile's head (default: the embedded head)")
+    mask.add_argument("--setup", type=Path, help="setup file (default: the embedded setups/setup.txt)")
+    mask.add_argument("--profile", help="profile whose head gets the mask (its own control mesh is ignored)")
     mask.add_argument("--spacing", type=float, default=17.0, help="millimetres between fill points (default 17)")
     mask.add_argument("--out", type=Path, required=True, help=".wfm to write (a .json sidecar goes beside it)")
+
+    marks = sub.add_parser("landmarks", help="render a profile's head front and side with the mask's landmarks named")
+    marks.add_argument("--setup", type=Path, help="setup file (default: the embedded setups/setup.txt)")
+    marks.add_argument("--profile", help="profile name in the setup file")
+    marks.add_argument("--out", type=Path, required=True, help="PNG to write")
+    marks.add_argument("--size", default="900x900", help="WxH pixels of each view (default 900x900)")
 
     # the study forks its workers from the CLI: rich's progress thread holds no state they use
     study = sub.add_parser("study", help="run the thesis' 18 variants (setups/study.txt) on a profile and compare")
@@ -135,13 +143,19 @@ def _params(pairs: list[str]) -> dict:
 
 
 def _load(args):
+    from faceinspect import paths
     from faceinspect.engine.scene import load_scene
     from faceinspect.io.setup import read_setup
-    from faceinspect import paths
 
     setup = read_setup(args.setup or paths.DEFAULT_SETUP)
     scene = load_scene(setup, args.profile, args.control)
+    _print_notices(scene.head.notices)
     return setup, scene
+
+
+def _print_notices(notices) -> None:
+    for notice in notices:
+        print(f"faceinspect: {notice}", file=sys.stderr)
 
 
 def cmd_run(args) -> int:
@@ -238,20 +252,46 @@ def cmd_register(args) -> int:
 
 def cmd_mask(args) -> int:
     from faceinspect import paths
+    from faceinspect.engine.heads import resolve_head
+    from faceinspect.engine.masks import mask_for_head
     from faceinspect.errors import InputError
-    from faceinspect.geometry.mask import MaskOptions, build_default_mask
-    from faceinspect.io.blendshapes import load_blendshapes
-    from faceinspect.io.mesh import load_head
+    from faceinspect.geometry.mask import MaskOptions
+    from faceinspect.io.setup import read_setup
     from faceinspect.io.wfm import write_wfm
 
     if not 4.0 <= args.spacing <= 60.0:
         raise InputError(None, None, f"--spacing: expected 4 to 60 mm, got {args.spacing:g}")
-    head = load_head(paths.DEFAULT_HEAD)
-    shapes = load_blendshapes(paths.DEFAULT_BLENDSHAPES, head.n_vertices)
-    mask = build_default_mask(head, shapes, MaskOptions(spacing=args.spacing))
+    profile = read_setup(args.setup or paths.DEFAULT_SETUP).profile(args.profile)
+    head, shapes = resolve_head(profile)
+    _print_notices(head.notices)
+    mask, landmarks = mask_for_head(head, shapes, profile, MaskOptions(spacing=args.spacing))
     write_wfm(args.out, mask.wireframe)
     mask.write_sidecar(args.out.with_suffix(".json"))
-    print(f"mask: {len(mask.wireframe.vertices)} vertices, {len(mask.wireframe.faces)} triangles; wrote {args.out}")
+    print(f"mask on {head.path.name if head.path else profile.name}: {len(mask.wireframe.vertices)} vertices, "
+          f"{len(mask.wireframe.faces)} triangles, landmarks from {landmarks.source}; wrote {args.out}")
+    return 0
+
+
+def cmd_landmarks(args) -> int:
+    from faceinspect import paths
+    from faceinspect.engine.heads import resolve_head
+    from faceinspect.engine.masks import head_landmarks
+    from faceinspect.errors import InputError
+    from faceinspect.io.setup import read_setup
+    from faceinspect.render.backend import RenderUnavailable
+    from faceinspect.render.landmarks import render_landmarks
+
+    profile = read_setup(args.setup or paths.DEFAULT_SETUP).profile(args.profile)
+    head, shapes = resolve_head(profile)
+    _print_notices(head.notices)
+    landmarks = head_landmarks(head, shapes, profile)
+    size = _size(args.size)
+    try:
+        render_landmarks(head, landmarks, args.out, size)
+    except RenderUnavailable as exc:
+        raise InputError(None, None, str(exc)) from None
+    print(f"{len(landmarks.named())} landmarks from {landmarks.source} on {head.path.name if head.path else profile.name}; "
+          f"wrote {args.out}")
     return 0
 
 
@@ -278,7 +318,12 @@ def cmd_study(args) -> int:
     from rich.table import Table
 
     from faceinspect import paths
-    from faceinspect.engine.study import CSV_COLUMNS, read_study, run_study, study_records
+    from faceinspect.engine.study import (
+        CSV_COLUMNS,
+        read_study,
+        run_study,
+        study_records,
+    )
     from faceinspect.errors import InputError
     from faceinspect.io.atomic import write_text_atomic
     from faceinspect.reports.exports import format_csv
@@ -445,7 +490,11 @@ def cmd_doctor(args) -> int:
     import tempfile
     import time
 
-    from faceinspect.render.backend import DEBIAN_PACKAGES, available_platforms, choose_platform
+    from faceinspect.render.backend import (
+        DEBIAN_PACKAGES,
+        available_platforms,
+        choose_platform,
+    )
 
     found = available_platforms()
     print(f"offscreen OpenGL libraries found: {', '.join(found) or 'none'}")
@@ -515,7 +564,7 @@ def cmd_bench(args) -> int:
 
 COMMANDS = {
     "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
-    "register": cmd_register, "mask": cmd_mask, "algorithms": cmd_algorithms, "study": cmd_study, "tui": cmd_tui,
+    "register": cmd_register, "mask": cmd_mask, "landmarks": cmd_landmarks, "algorithms": cmd_algorithms, "study": cmd_study, "tui": cmd_tui,
     "snapshot": cmd_snapshot, "bench": cmd_bench, "strip": cmd_strip, "chart": cmd_chart, "doctor": cmd_doctor,
 }
 

@@ -10,6 +10,7 @@ import numpy as np
 
 from faceinspect import paths
 from faceinspect.engine.heads import resolve_head
+from faceinspect.engine.masks import mask_for_head
 from faceinspect.engine.scene import Registration, Scene, jaw_regions
 from faceinspect.errors import InputError
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
@@ -132,13 +133,16 @@ def load_scene(
     profile = setup.profile(profile_name)
     head, shapes = resolve_head(profile)
 
-    if control_override is not None:
-        control_path = Path(control_override)
+    value = profile.path_value("controlpath", "control mesh") if control_override is None else Path(control_override)
+    own_head = head.path is None or head.path.resolve() != paths.DEFAULT_HEAD.resolve()
+    if own_head and value in (None, "default", "mask"):
+        # The embedded mask belongs to the embedded head: a head of one's own gets its own mask.
+        mask, _ = mask_for_head(head, shapes, profile)
+        control, meta = mask.wireframe, mask.sidecar()
     else:
-        value = profile.path_value("controlpath", "control mesh")
         control_path = paths.DEFAULT_MASK if value in (None, "default", "mask") else value
-    control = read_wfm(control_path)
-    meta = _read_sidecar(control_path)
+        control = read_wfm(control_path)
+        meta = _read_sidecar(control_path)
     registration, registered, fixed_projection = register(control, meta, head, profile)
 
     jaw = _jaw_unit(control)

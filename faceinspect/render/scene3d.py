@@ -55,6 +55,31 @@ def camera_pose(framing: Framing, aspect: float) -> np.ndarray:
     return look_at(framing.target + direction * (fit + framing.radius), framing.target)
 
 
+@dataclass(frozen=True)
+class Part:
+    """A mesh drawn beside the head (eyes, teeth), in one flat colour."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    color: tuple[float, float, float]
+
+
+PART_COLORS = {"eyes": (0.93, 0.93, 0.90), "teeth": (0.95, 0.92, 0.82)}
+
+
+def project(points: np.ndarray, framing: Framing, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel coordinates ``(k, 2)`` (column, row) of world points in ``render_mesh``'s image, and
+    their distance in front of the camera ``(k,)``."""
+    width, height = size
+    pose = camera_pose(framing, width / height)
+    local = (np.c_[points, np.ones(len(points))] @ np.linalg.inv(pose).T)[:, :3]
+    depth = -local[:, 2]
+    t = np.tan(FOV / 2)
+    x_ndc = local[:, 0] / np.maximum(depth, 1e-9) / (t * width / height)
+    y_ndc = local[:, 1] / np.maximum(depth, 1e-9) / t
+    return np.c_[(x_ndc + 1) / 2 * width, (1 - y_ndc) / 2 * height], depth
+
+
 def render_mesh(
     vertices: np.ndarray,
     faces: np.ndarray,
@@ -62,8 +87,11 @@ def render_mesh(
     size: tuple[int, int] = (800, 800),
     face_colors: np.ndarray | None = None,
     base_color=(0.80, 0.60, 0.52),
+    parts: tuple[Part, ...] = (),
+    depth_out: list | None = None,
 ) -> np.ndarray:
-    """RGB image ``(h, w, 3)`` uint8. Creates and frees its renderer in the calling thread."""
+    """RGB image ``(h, w, 3)`` uint8, the head with ``parts`` beside it; ``depth_out`` (a list)
+    receives the depth image. Creates and frees its renderer in the calling thread."""
     require_platform()
     import pyrender
     import trimesh
@@ -79,6 +107,11 @@ def render_mesh(
         node = pyrender.Mesh.from_trimesh(mesh, material=material, smooth=True)
     scene = pyrender.Scene(bg_color=(1.0, 1.0, 1.0, 1.0), ambient_light=(0.12, 0.12, 0.12))
     scene.add(node)
+    for part in parts:
+        material = pyrender.MetallicRoughnessMaterial(baseColorFactor=(*part.color, 1.0), metallicFactor=0.0,
+                                                      roughnessFactor=0.4, doubleSided=True)
+        scene.add(pyrender.Mesh.from_trimesh(trimesh.Trimesh(part.vertices, part.faces, process=False),
+                                             material=material, smooth=True))
     pose = camera_pose(framing, width / height)
     scene.add(pyrender.PerspectiveCamera(yfov=FOV, aspectRatio=width / height,
                                          znear=framing.radius * 0.05, zfar=framing.radius * 40), pose=pose)
@@ -92,7 +125,9 @@ def render_mesh(
         raise RenderUnavailable(f"cannot create an offscreen renderer ({type(exc).__name__}: {exc}); "
                                 "run 'faceinspect doctor'") from None
     try:
-        color, _ = renderer.render(scene)
+        color, depth = renderer.render(scene)
     finally:
         renderer.delete()
+    if depth_out is not None:
+        depth_out.append(depth)
     return np.asarray(color[..., :3], np.uint8)

@@ -10,7 +10,13 @@ import numpy as np
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.variant import Variant
 from faceinspect.metrics.roughness import triangle_roughness
-from faceinspect.render.annotate import add_legend, caption, heat_colors, save_png, side_by_side
+from faceinspect.render.annotate import (
+    add_legend,
+    caption,
+    heat_colors,
+    save_png,
+    side_by_side,
+)
 from faceinspect.render.scene3d import framing_for, render_mesh
 
 GROUND_TRUTH = "ground truth"

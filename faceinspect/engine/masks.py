@@ -1,0 +1,59 @@
+"""The control mask on a profile's own head: its landmarks (found from the ARKit shapes, or read
+from ``landmarks=FILE.json``) and the mask generated on them. Only the head matters here: the
+profile's control mesh is ignored, even the default mask made for another head."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from faceinspect.errors import InputError
+from faceinspect.geometry.landmarks import (
+    LANDMARK_NAMES,
+    FaceLandmarks,
+    MissingLandmarks,
+    find_landmarks,
+    landmarks_from_mapping,
+)
+from faceinspect.geometry.mask import ControlMask, MaskOptions, build_default_mask
+from faceinspect.io.blendshapes import Blendshapes
+from faceinspect.io.landmarks import read_landmarks
+from faceinspect.io.mesh import HeadMesh
+from faceinspect.io.setup import Profile
+
+
+def head_landmarks(head: HeadMesh, shapes: Blendshapes | None, profile: Profile | None) -> FaceLandmarks:
+    """The landmarks file when the profile gives one, else those found from the shapes."""
+    value = profile.path_value("landmarks", "landmarks file") if profile is not None else None
+    where = head.path if head.path is not None else (profile.path if profile else None)
+    if isinstance(value, Path):
+        given = read_landmarks(value)
+        unknown = sorted(set(given) - set(LANDMARK_NAMES))
+        if unknown:
+            raise InputError(value, None, f"unknown landmark names {unknown} (known: {', '.join(LANDMARK_NAMES)})")
+        mapping = {}
+        for name, file_vertex in given.items():
+            vertex = head.from_file_vertex(file_vertex)
+            if vertex is None:
+                raise InputError(value, None, f"{name}: vertex {file_vertex} is not on the head "
+                                              f"(the head file has vertices 0..{_file_vertex_count(head) - 1})")
+            mapping[name] = vertex
+        try:
+            return landmarks_from_mapping(mapping, head.n_vertices, str(value))
+        except MissingLandmarks as exc:
+            raise InputError(value, None, f"the mask needs these landmarks too: {exc}") from None
+    try:
+        return find_landmarks(head.vertices, head.faces, shapes, head.groups)
+    except MissingLandmarks as exc:
+        raise InputError(where, profile.line_of("meshpath") if profile and where == profile.path else None,
+                         f"the control mask needs landmarks this head lacks: {exc} "
+                         "(give landmarks=FILE.json; the README lists the names)") from None
+
+
+def _file_vertex_count(head: HeadMesh) -> int:
+    return head.n_vertices if head.file_vertex is None else int(head.file_vertex.max()) + 1
+
+
+def mask_for_head(head: HeadMesh, shapes: Blendshapes | None, profile: Profile | None,
+                  options: MaskOptions = MaskOptions()) -> tuple[ControlMask, FaceLandmarks]:
+    landmarks = head_landmarks(head, shapes, profile)
+    return build_default_mask(head, shapes, options, landmarks), landmarks
