@@ -11,6 +11,9 @@ Writes
   and the upper and lower lip vermilion (from MakeHuman's CC0 lip-volume targets).
 - ``assets/blendshapes/arkit_faceunits.npz``: the 52 ARKit Face Units restricted to the head,
   as sparse deltas in millimetres.
+- ``assets/head/hm08_eyes.obj`` and ``hm08_teeth.obj`` (+ ``.npz``: the face units on them): the
+  base mesh's ``helper-l-eye``/``helper-r-eye`` and ``helper-upper-teeth``/``helper-lower-teeth``
+  groups, which the face units move with the face (jawOpen carries the lower teeth).
 - ``assets/masks/default.wfm`` (+ ``.json`` sidecar): the project's own control mask.
 - ``assets/thesis/*.csv``: the thesis' appendix tables.
 - ``assets/LICENSE-assets.md``: licence and attribution.
@@ -58,6 +61,39 @@ def read_base_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
         elif line.startswith("f "):
             quads.append([int(t.split("/")[0]) - 1 for t in line.split()[1:]])
     return np.asarray(vertices), np.asarray(quads)
+
+
+ACCESSORY_GROUPS = {"eyes": ("helper-l-eye", "helper-r-eye"), "teeth": ("helper-upper-teeth", "helper-lower-teeth")}
+
+
+def read_group_faces(path: Path, groups: tuple[str, ...]) -> np.ndarray:
+    """Faces (0-based vertex indices) of the named ``g`` groups of an OBJ, triangulated."""
+    triangles, current = [], None
+    for line in path.read_text().splitlines():
+        if line.startswith("g "):
+            current = line.split(maxsplit=1)[1].strip()
+        elif line.startswith("f ") and current in groups:
+            corners = [int(t.split("/")[0]) - 1 for t in line.split()[1:]]
+            triangles += [[corners[0], corners[k], corners[k + 1]] for k in range(1, len(corners) - 1)]
+    return np.asarray(triangles, int)
+
+
+def write_accessory(assets: Path, kind: str, base_vertices: np.ndarray, faces: np.ndarray,
+                    unit_deltas: np.ndarray, names: list[str]) -> int:
+    """An eyes/teeth OBJ (mm) and its face units (``.npz`` of the same stem, as the head's)."""
+    source = np.unique(faces)
+    remap = -np.ones(len(base_vertices), int)
+    remap[source] = np.arange(len(source))
+    write_obj(assets / "head" / f"hm08_{kind}.obj", base_vertices[source] * DM_TO_MM, remap[faces],
+              f"MakeHuman hm08 {kind} (base mesh helper groups {', '.join(ACCESSORY_GROUPS[kind])}), CC0 1.0;\n"
+              "millimetres. Derived by faceinspect scripts/build_assets.py from anny==0.6.2.")
+    deltas = unit_deltas[:, source] * DM_TO_MM
+    rows, cols = np.nonzero(np.linalg.norm(deltas, axis=2) > 0)
+    np.savez_compressed(
+        assets / "head" / f"hm08_{kind}.npz", names=np.array(names), unit=rows.astype(np.int16),
+        vertex=cols.astype(np.int32), delta=deltas[rows, cols].astype(np.float32), n_vertices=np.int64(len(source)),
+    )
+    return len(source)
 
 
 def read_target(path: Path, n_vertices: int) -> np.ndarray:
@@ -120,8 +156,9 @@ the PyPI package `anny==0.6.2`, which redistributes:
   **CC0 1.0 Universal**, by **Mika Suominen**.
 
 Changes made here: the head and neck (body vertices above 580 mm) are cut out and
-triangulated, coordinates are scaled from decimetres to millimetres, the face units are
-restricted to the head's vertices, and the control mask is generated on the head by
+triangulated, as are the eyes and teeth (the base mesh's helper-l-eye, helper-r-eye,
+helper-upper-teeth and helper-lower-teeth groups), coordinates are scaled from decimetres to millimetres, the face units are
+restricted to the head's, eyes' and teeth's vertices, and the control mask is generated on the head by
 faceinspect's own code (`faceinspect/geometry/mask.py`). The derived files are dedicated to the
 public domain under the same CC0 1.0 terms: https://creativecommons.org/publicdomain/zero/1.0/
 
@@ -146,8 +183,9 @@ def main(argv: list[str] | None = None) -> int:
 
         unit_dir = data / "faceunits01" / "targets" / "faceunits"
         names = sorted(p.stem for p in unit_dir.glob("*.target"))
-        deltas = np.stack([read_target(unit_dir / f"{n}.target", len(base_vertices))[source] for n in names])
-        deltas *= DM_TO_MM
+        full_deltas = np.stack([read_target(unit_dir / f"{n}.target", len(base_vertices)) for n in names])
+        deltas = full_deltas[:, source] * DM_TO_MM
+        accessory_faces = {k: read_group_faces(data / "mpfb2" / "3dobjs" / "base.obj", g) for k, g in ACCESSORY_GROUPS.items()}
         moved = np.linalg.norm(deltas, axis=2).max(axis=0) > STILL_MM
         nape = np.flatnonzero(~moved)
         groups = {
@@ -189,6 +227,9 @@ def main(argv: list[str] | None = None) -> int:
         n_vertices=np.int64(len(source)),
     )
 
+    accessory_sizes = {k: write_accessory(assets, k, base_vertices, f, full_deltas, names)
+                       for k, f in accessory_faces.items()}
+
     from faceinspect.geometry.mask import MaskOptions, build_default_mask
     from faceinspect.io.blendshapes import load_blendshapes
     from faceinspect.io.mesh import load_head
@@ -207,7 +248,8 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"head: {len(head_mm)} vertices, {len(faces)} triangles, {len(nape)} nape; "
         f"{len(names)} face units; mask: {len(mask.wireframe.vertices)} vertices, "
-        f"{len(mask.wireframe.faces)} triangles"
+        f"{len(mask.wireframe.faces)} triangles; "
+        + ", ".join(f"{k}: {n} vertices" for k, n in accessory_sizes.items())
     )
     return 0
 

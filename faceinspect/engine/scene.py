@@ -10,12 +10,13 @@ from functools import cached_property
 import numpy as np
 
 from faceinspect.algorithms.context import BindContext
+from faceinspect.engine.accessories import AccessoryRig, rig_accessory
 from faceinspect.geometry.geodesic import edge_geodesics
 from faceinspect.geometry.registration import Similarity
 from faceinspect.io.animation import Animation
 from faceinspect.io.blendshapes import Blendshapes
 from faceinspect.io.labels import Label
-from faceinspect.io.mesh import HeadMesh
+from faceinspect.io.mesh import Accessory, HeadMesh
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.io.setup import Profile
 from faceinspect.io.wfm import Wireframe
@@ -132,6 +133,19 @@ class Scene:
     @cached_property
     def _au_basis(self) -> np.ndarray:
         return self.registration.similarity.apply_vectors(self.control.au_basis())
+
+    @cached_property
+    def accessory_rigs(self) -> tuple[AccessoryRig, ...]:
+        """Eyes and teeth with what moves them (``engine.accessories``); never measured."""
+        return tuple(rig_accessory(a, self.head, self.blendshapes) for a in self.head.accessories)
+
+    def accessories_at(self, frame: int, head_vertices: np.ndarray, truth: bool) -> list[tuple[Accessory, np.ndarray]]:
+        """Every accessory's positions at ``frame``, for a head deformed to ``head_vertices``: by
+        its own face units in the ground truth (``truth``), else following the head."""
+        displacement = head_vertices - self.head.vertices
+        weights = self._weights(slice(frame, frame + 1))[0] if truth and self.has_ground_truth else None
+        return [(rig.accessory, rig.truth(weights, displacement) if weights is not None else rig.follow(displacement))
+                for rig in self.accessory_rigs]
 
     def true_displacements(self, frames: slice | np.ndarray = slice(None)) -> np.ndarray | None:
         """(F, n, 3) ground-truth head motion, when the animation drives the head's blendshapes."""

@@ -17,7 +17,7 @@ from faceinspect.render.annotate import (
     save_png,
     side_by_side,
 )
-from faceinspect.render.scene3d import framing_for, render_mesh
+from faceinspect.render.scene3d import PART_COLORS, Part, framing_for, render_mesh
 
 GROUND_TRUTH = "ground truth"
 
@@ -40,6 +40,13 @@ def lip_points(engine: Engine, vertices: np.ndarray) -> np.ndarray:
     return vertices[engine.regions.seeds]
 
 
+def accessory_parts(engine: Engine, variant: Variant | None, frame: int, vertices: np.ndarray) -> tuple[Part, ...]:
+    """Eyes and teeth at this frame: by their face units in the ground truth, else following
+    the deformed head (``engine.accessories``)."""
+    return tuple(Part(moved, accessory.faces, PART_COLORS.get(accessory.kind, (0.9, 0.9, 0.9)))
+                 for accessory, moved in engine.scene.accessories_at(frame, vertices, truth=variant is None))
+
+
 def render_panel(engine: Engine, variant: Variant | None, frame: int, size, view: str, heat_range=None) -> np.ndarray:
     vertices = frame_vertices(engine, variant, frame)
     faces = engine.scene.head.faces
@@ -47,7 +54,7 @@ def render_panel(engine: Engine, variant: Variant | None, frame: int, size, view
     colors = None
     if heat_range is not None:
         colors = heat_colors(triangle_roughness(vertices, faces), *heat_range)
-    return render_mesh(vertices, faces, framing, size, colors)
+    return render_mesh(vertices, faces, framing, size, colors, parts=accessory_parts(engine, variant, frame, vertices))
 
 
 def heat_range_of(engine: Engine, variants: list[Variant | None], frame: int) -> tuple[float, float]:

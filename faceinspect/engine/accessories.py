@@ -1,0 +1,88 @@
+"""Eyes and teeth in motion: drawn with the head, never measured.
+
+In the ground truth an accessory with its own face units (the default head's, a glTF
+primitive's morph targets) moves by them. Everywhere else it follows the head: each connected
+piece (an eye, the upper teeth, the lower teeth) is anchored to the head vertices that move most
+like it over the face units (the lower teeth to the lower jaw), or, without face units, to the
+head vertices nearest it, and translates by their mean displacement. A variant therefore moves
+the lower teeth as it moves the jaw: a jaw that opens wrongly shows in the teeth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from faceinspect.io.blendshapes import Blendshapes
+from faceinspect.io.mesh import Accessory, HeadMesh
+
+ANCHORS = 12  # head vertices per piece
+
+
+@dataclass(frozen=True)
+class AccessoryRig:
+    accessory: Accessory
+    piece: np.ndarray  # (a,) piece of each accessory vertex
+    anchors: np.ndarray  # (pieces, ANCHORS) head vertices
+    own: sp.csr_matrix | None  # (scene shapes, 3a): the accessory's deltas per scene shape, when known
+
+    def follow(self, head_displacement: np.ndarray) -> np.ndarray:
+        """(a, 3) accessory positions for a head displacement field ``(n, 3)``."""
+        per_piece = head_displacement[self.anchors].mean(axis=1)
+        return self.accessory.vertices + per_piece[self.piece]
+
+    def truth(self, weights: np.ndarray, head_displacement: np.ndarray) -> np.ndarray:
+        """(a, 3) ground-truth positions at one frame's shape ``weights``."""
+        if self.own is None:
+            return self.follow(head_displacement)
+        return self.accessory.vertices + np.asarray(self.own.T @ weights).reshape(-1, 3)
+
+
+def pieces(faces: np.ndarray, n_vertices: int) -> np.ndarray:
+    """(n,) connected piece of every vertex."""
+    rows = np.repeat(np.arange(len(faces)), 3)
+    incidence = sp.csr_matrix((np.ones(3 * len(faces)), (rows, faces.ravel())), shape=(len(faces), n_vertices))
+    return connected_components(incidence.T @ incidence, directed=False)[1]
+
+
+def aligned_shapes(own: Blendshapes | None, names: tuple[str, ...], n_vertices: int) -> sp.csr_matrix | None:
+    """The accessory's deltas as rows in the order of the scene's shape ``names`` (zero rows for
+    shapes it lacks); None when it has none of them."""
+    if own is None:
+        return None
+    lookup = {n.lower(): i for i, n in enumerate(own.names)}
+    rows = [lookup.get(n.lower()) for n in names]
+    if all(r is None for r in rows):
+        return None
+    dense = np.zeros((len(names), 3 * n_vertices))
+    for i, r in enumerate(rows):
+        if r is not None:
+            dense[i] = own.matrix[r].toarray().ravel()
+    return sp.csr_matrix(dense)
+
+
+def rig_accessory(accessory: Accessory, head: HeadMesh, shapes: Blendshapes | None) -> AccessoryRig:
+    n = len(accessory.vertices)
+    piece = pieces(accessory.faces, n)
+    movable = np.flatnonzero(~head.nape) if (~head.nape).any() else np.arange(head.n_vertices)
+    own = aligned_shapes(accessory.shapes, shapes.names, n) if shapes is not None else None
+    anchors = []
+    head_deltas = None
+    if own is not None:
+        head_deltas = shapes.matrix.toarray().reshape(len(shapes.names), -1, 3)[:, movable]  # (k, m, 3)
+        own_deltas = own.toarray().reshape(len(shapes.names), n, 3)
+    for p in range(piece.max() + 1):
+        members = piece == p
+        if own is not None and np.abs(own_deltas[:, members]).max() > 0:
+            motion = own_deltas[:, members].mean(axis=1)  # (k, 3)
+            mismatch = np.linalg.norm(head_deltas - motion[:, None, :], axis=2).sum(axis=0)
+            anchors.append(movable[np.argsort(mismatch)[:ANCHORS]])
+        else:
+            centre = accessory.vertices[members].mean(axis=0)
+            k = min(ANCHORS, len(movable))
+            anchors.append(movable[np.atleast_1d(cKDTree(head.vertices[movable]).query(centre, k=k)[1])])
+    return AccessoryRig(accessory, piece, np.asarray(anchors), own)
