@@ -55,6 +55,7 @@ JAW_FRACTION = 0.3  # of the largest jawOpen move: beyond it a vertex is lower j
 UPPER_VERMILION = (("mouthRollUpper", 0.3), ("mouthPucker", 0.6))
 LOWER_VERMILION = (("mouthRollLower", 0.3), ("mouthFunnel", 0.3))
 MOUTH_SHAPES = ("mouthFunnel", "mouthPucker", "mouthRollUpper", "mouthRollLower")
+PROFILE_STEP_MM = 1.0  # how far behind the lip's front the surface must step to end the vermilion
 
 
 class MissingLandmarks(ValueError):
@@ -100,10 +101,36 @@ def visible_from_front(vertices: np.ndarray, faces: np.ndarray, candidates: np.n
     return np.asarray(visible, int)
 
 
-def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray) -> np.ndarray:
-    """The 18 lip landmarks on the vermilion: corners at its x extremes, then per CANDIDE-3
-    role the highest or lowest vermilion vertex of the column at the role's fraction of the
-    half mouth width."""
+def _column(members: np.ndarray, x: np.ndarray, target: float, half_width: float) -> np.ndarray:
+    distance = np.abs(x[members] - target)
+    return members[distance <= max(distance.min() + 1.5, 0.06 * half_width)]
+
+
+def profile_edge(column: np.ndarray, vertices: np.ndarray, upward: bool, step_back: float = PROFILE_STEP_MM) -> int:
+    """Outer contour of a lip along one column of its surface: walking from the mouth slit
+    outward (up for the upper lip), the last vertex before the surface steps back (towards -z)
+    more than ``step_back`` behind the lip's most forward point so far. The vermilion border is
+    where the lip's forward bulge ends (the philtrum above, the mentolabial fold below)."""
+    order = column[np.argsort(vertices[column, 1])]
+    if not upward:
+        order = order[::-1]
+    front = -np.inf
+    pick = int(order[0])
+    for v in order:
+        front = max(front, vertices[v, 2])
+        if vertices[v, 2] < front - step_back:
+            break
+        pick = int(v)
+    return pick
+
+
+def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray,
+                  surfaces: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """The 18 lip landmarks: corners at the vermilion's x extremes, then per CANDIDE-3 role the
+    vertex of the column at the role's fraction of the half mouth width: the vermilion's
+    highest or lowest vertex; or, given ``surfaces`` (the visible upper-face and lower-jaw
+    vertices around the mouth, when the vermilion is only estimated), the outer contours by
+    ``profile_edge`` and the lower lip's inner contour as the jaw surface's highest vertex."""
     x, y = vertices[:, 0], vertices[:, 1]
     lips = np.concatenate([upper, lower])
     corner = {1.0: lips[np.argmax(x[lips])], -1.0: lips[np.argmin(x[lips])]}
@@ -117,12 +144,17 @@ def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray) ->
             continue
         members = upper if lip == "upper" else lower
         side = 1.0 if fraction >= 0 else -1.0
+        target = centre_x + fraction * half_width
+        if surfaces is not None and (contour == "outer" or lip == "lower"):
+            surface = surfaces[0] if lip == "upper" else surfaces[1]
+            column = _column(surface, x, target, half_width)
+            pick = column[np.argmax(y[column])] if contour == "inner" else profile_edge(column, vertices, lip == "upper")
+            chosen.append(pick)
+            continue
         if lip == "upper" and contour == "outer" and abs(fraction) > 0.3:
             # The vermilion border falls from the cupid's bow peaks towards the corners.
             members = members[y[members] <= bow_peak[side]]
-        target = centre_x + fraction * half_width
-        distance = np.abs(x[members] - target)
-        column = members[distance <= max(distance.min() + 1.5, 0.06 * half_width)]
+        column = _column(members, x, target, half_width)
         # outer contour of the upper lip and inner contour of the lower lip are the highest points
         highest = (lip == "upper") == (contour == "outer")
         pick = column[np.argmax(y[column]) if highest else np.argmin(y[column])]
@@ -178,9 +210,10 @@ def _strong(candidates: np.ndarray, rules, shapes) -> np.ndarray:
     return candidates[keep]
 
 
-def vermilion_from_shapes(vertices: np.ndarray, faces: np.ndarray, shapes) -> tuple[np.ndarray, np.ndarray]:
+def vermilion_from_shapes(vertices: np.ndarray, faces: np.ndarray, shapes):
     """Upper and lower lip vermilion from the ARKit lip shapes, split at the mouth slit by
-    jawOpen (the lower lip goes with the jaw)."""
+    jawOpen (the lower lip goes with the jaw), and the visible upper-face and lower-jaw
+    surfaces around the mouth they were taken from."""
     normals = vertex_normals(vertices, faces)
     mouth = np.zeros(len(vertices), bool)
     for name in MOUTH_SHAPES:
@@ -193,7 +226,7 @@ def vermilion_from_shapes(vertices: np.ndarray, faces: np.ndarray, shapes) -> tu
     lower = _strong(candidates[lower_jaw], LOWER_VERMILION, shapes)
     if len(upper) < 5 or len(lower) < 3:
         raise MissingLandmarks("the lips: mouthRoll*/mouthPucker/mouthFunnel move too few visible vertices")
-    return upper, lower
+    return upper, lower, (candidates[~lower_jaw], candidates[lower_jaw])
 
 
 def find_landmarks(vertices: np.ndarray, faces: np.ndarray, shapes, groups: dict | None = None) -> FaceLandmarks:
@@ -207,10 +240,11 @@ def find_landmarks(vertices: np.ndarray, faces: np.ndarray, shapes, groups: dict
         upper = visible_from_front(vertices, faces, upper[normals[upper, 2] > FRONTAL_COS])
         lower = visible_from_front(vertices, faces, lower[normals[lower, 2] > FRONTAL_COS])
         source = "the head's vermilion groups and its ARKit shapes"
+        surfaces = None
     else:
-        upper, lower = vermilion_from_shapes(vertices, faces, shapes)
+        upper, lower, surfaces = vermilion_from_shapes(vertices, faces, shapes)
         source = "the head's ARKit shapes"
-    lips = lip_landmarks(vertices, upper, lower)
+    lips = lip_landmarks(vertices, upper, lower, surfaces)
     centre_x = 0.5 * float(vertices[lips[2], 0] + vertices[lips[5], 0])  # between the mouth corners
     eyes = []
     for name in ("eyeBlinkLeft", "eyeBlinkRight"):
