@@ -21,10 +21,11 @@ class Repair:
     vertex_source: np.ndarray  # (n',) original vertex of each repaired vertex
     faces: np.ndarray  # (m', 3) in repaired indices
     notices: tuple[str, ...]
+    n_input: int  # vertices before repair
 
     @property
     def changed_vertices(self) -> bool:
-        return not np.array_equal(self.vertex_source, np.arange(len(self.vertex_source)))
+        return not np.array_equal(self.vertex_source, np.arange(self.n_input))
 
     def old_to_new(self, n_old: int) -> np.ndarray:
         """(n_old,) repaired index of each original vertex that survives (merged duplicates map
@@ -109,4 +110,4 @@ def repair_head(vertices: np.ndarray, faces: np.ndarray, keep_all_pieces: bool =
     faces, flipped = consistent_winding(kept, faces)
     if flipped:
         notices.append(f"repaired the winding of {flipped} triangles")
-    return Repair(used, faces, tuple(notices))
+    return Repair(used, faces, tuple(notices), n)
