@@ -71,9 +71,10 @@ def default_head_glb(path: Path, translation=(0.1, 1.6, -0.05), rotation=(0.0, 0
               "target_names": names, "deltas": deltas / 1000.0}]
     if with_accessories:
         for kind, mesh in (("Eyes", paths.DEFAULT_EYES), ("Teeth", paths.DEFAULT_TEETH)):
-            if mesh.is_file():
-                part = load_head(mesh)
-                parts.append({"name": kind, "vertices": part.vertices / 1000.0, "faces": part.faces})
+            part = load_head(mesh)
+            own = load_blendshapes(mesh.with_suffix(".npz"), part.n_vertices)
+            parts.append({"name": kind, "vertices": part.vertices / 1000.0, "faces": part.faces, "target_names": own.names,
+                          "deltas": own.matrix.toarray().reshape(len(own.names), -1, 3) / 1000.0})
     return write_glb(path, parts, translation, rotation)
 
 

@@ -13,20 +13,25 @@ import pytest
 import trimesh
 
 sys.path.insert(0, str(Path(__file__).parent))
-from gltf_heads import default_head_and_units, default_head_glb, subdivided_default, write_glb  # noqa: E402
+from gltf_heads import (
+    default_head_and_units,
+    default_head_glb,
+    subdivided_default,
+    write_glb,
+)
 
-from faceinspect import paths  # noqa: E402
-from faceinspect.cli.main import main  # noqa: E402
-from faceinspect.engine.heads import resolve_head  # noqa: E402
-from faceinspect.engine.loading import load_scene  # noqa: E402
-from faceinspect.engine.masks import head_landmarks  # noqa: E402
-from faceinspect.errors import InputError  # noqa: E402
-from faceinspect.geometry.landmarks import LANDMARK_NAMES, LIP_NAMES  # noqa: E402
-from faceinspect.geometry.repair import repair_head  # noqa: E402
-from faceinspect.io.blendshapes import ARKIT_NAMES, arkit_name  # noqa: E402
-from faceinspect.io.mesh import load_head  # noqa: E402
-from faceinspect.io.setup import parse_setup  # noqa: E402
-from faceinspect.metrics.roughness import triangle_roughness  # noqa: E402
+from faceinspect import paths
+from faceinspect.cli.main import main
+from faceinspect.engine.heads import resolve_head
+from faceinspect.engine.loading import load_scene
+from faceinspect.engine.masks import head_landmarks
+from faceinspect.errors import InputError
+from faceinspect.geometry.landmarks import LANDMARK_NAMES, LIP_NAMES
+from faceinspect.geometry.repair import repair_head
+from faceinspect.io.blendshapes import ARKIT_NAMES, arkit_name
+from faceinspect.io.mesh import load_head
+from faceinspect.io.setup import parse_setup
+from faceinspect.metrics.roughness import triangle_roughness
 
 TRANSLATION_M = np.array([0.1, 1.6, -0.05])
 DEFAULT = load_head(paths.DEFAULT_HEAD)
@@ -107,7 +112,7 @@ def test_landmarks_found_on_the_subdivided_head(heads):
 
 
 def test_run_on_a_two_line_glb_profile_gives_a_finite_ground_truth(heads, tmp_path):
-    folder, glb, _, _ = heads
+    _, glb, _, _ = heads
     setup = tmp_path / "me.txt"
     setup.write_text(f"name=me\nmeshpath={glb}\n")
     assert main(["run", "--setup", str(setup), "--export", str(tmp_path / "out")]) == 0
@@ -225,11 +230,11 @@ def test_default_head_has_its_eyes_and_teeth_moved_by_the_face_units(default_sce
     frame = int(np.argmax(default_scene.animation.weights[:, default_scene.blendshapes.index("jawOpen")]))
     rest = default_scene.head.vertices
     truth = rest + default_scene.true_displacements(slice(frame, frame + 1))[0]
-    parts = dict((a.kind, v) for a, v in default_scene.accessories_at(frame, truth, truth=True))
+    parts = {a.kind: v for a, v in default_scene.accessories_at(frame, truth, truth=True)}
     lowered = parts["teeth"][moved] - teeth.accessory.vertices[moved]
     assert lowered[:, 1].mean() < -3.0  # the lower teeth drop with the jaw
     variant = default_engine.deformed(Variant.create(), slice(frame, frame + 1))[0]
-    followed = dict((a.kind, v) for a, v in default_scene.accessories_at(frame, variant, truth=False))
+    followed = {a.kind: v for a, v in default_scene.accessories_at(frame, variant, truth=False)}
     assert (followed["teeth"][moved] - teeth.accessory.vertices[moved])[:, 1].mean() < -1.0
     assert default_scene.head.n_vertices == DEFAULT.n_vertices  # never part of what is measured
 
@@ -243,7 +248,7 @@ def test_landmarks_command_renders_front_and_side(heads, tmp_path):
         if os.environ.get("CI"):
             pytest.fail("no offscreen OpenGL in CI")
         pytest.skip("no offscreen OpenGL")
-    folder, glb, _, _ = heads
+    _, glb, _, _ = heads
     setup = tmp_path / "me.txt"
     setup.write_text(f"name=me\nmeshpath={glb}\n")
     out = tmp_path / "marks.png"

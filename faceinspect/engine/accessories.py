@@ -4,7 +4,7 @@ In the ground truth an accessory with its own face units (the default head's, a 
 primitive's morph targets) moves by them. Everywhere else it follows the head: each connected
 piece (an eye, the upper teeth, the lower teeth) is anchored to the head vertices that move most
 like it over the face units (the lower teeth to the lower jaw), or, without face units, to the
-head vertices nearest it, and translates by their mean displacement. A variant therefore moves
+head vertices closest to its surface, and translates by their mean displacement. A variant therefore moves
 the lower teeth as it moves the jaw: a jaw that opens wrongly shows in the teeth.
 """
 
@@ -17,7 +17,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from faceinspect.io.blendshapes import Blendshapes
+from faceinspect.io.blendshapes import Blendshapes, arkit_name
 from faceinspect.io.mesh import Accessory, HeadMesh
 
 ANCHORS = 12  # head vertices per piece
@@ -54,7 +54,7 @@ def aligned_shapes(own: Blendshapes | None, names: tuple[str, ...], n_vertices: 
     shapes it lacks); None when it has none of them."""
     if own is None:
         return None
-    lookup = {n.lower(): i for i, n in enumerate(own.names)}
+    lookup = {(arkit_name(n) or n).lower(): i for i, n in enumerate(own.names)}
     rows = [lookup.get(n.lower()) for n in names]
     if all(r is None for r in rows):
         return None
@@ -81,8 +81,7 @@ def rig_accessory(accessory: Accessory, head: HeadMesh, shapes: Blendshapes | No
             motion = own_deltas[:, members].mean(axis=1)  # (k, 3)
             mismatch = np.linalg.norm(head_deltas - motion[:, None, :], axis=2).sum(axis=0)
             anchors.append(movable[np.argsort(mismatch)[:ANCHORS]])
-        else:
-            centre = accessory.vertices[members].mean(axis=0)
-            k = min(ANCHORS, len(movable))
-            anchors.append(movable[np.atleast_1d(cKDTree(head.vertices[movable]).query(centre, k=k)[1])])
+        else:  # the head vertices closest to the piece's surface (the gums, the eye socket)
+            gap = cKDTree(accessory.vertices[members]).query(head.vertices[movable])[0]
+            anchors.append(movable[np.argsort(gap)[:ANCHORS]])
     return AccessoryRig(accessory, piece, np.asarray(anchors), own)

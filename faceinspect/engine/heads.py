@@ -82,9 +82,9 @@ def resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None]
     elif head.shapes is not None:
         shapes = head.shapes.arkit()
         if shapes is not None and len(shapes.names) < len(head.shapes.names):
-            head = replace(head, notices=head.notices + (
-                f"{head.path.name}: {len(shapes.names)} of {len(head.shapes.names)} morph targets have ARKit names "
-                "and drive the ground truth",))
+            note = (f"{head.path.name}: {len(shapes.names)} of {len(head.shapes.names)} morph targets have ARKit "
+                    "names and drive the ground truth")
+            head = replace(head, notices=(*head.notices, note))
     # Accessories are loaded before the head is turned so they turn with it.
     factor = float(scale) if scale is not None else 1.0
     extra = []

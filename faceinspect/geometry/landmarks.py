@@ -268,7 +268,7 @@ def landmarks_from_mapping(mapping: dict[str, int], n_vertices: int, source: str
     if bad:
         raise MissingLandmarks(f"valid vertex numbers (0..{n_vertices - 1}) for {', '.join(bad)}")
     lips = np.array([mapping[n] for n in LIP_NAMES], int)
-    eye = lambda side: np.array([mapping[f"eye {side}, {p}"] for p in EYE_PARTS], int)  # noqa: E731
+    eye = lambda side: np.array([mapping[f"eye {side}, {p}"] for p in EYE_PARTS], int)
     roles = np.array([r[2] for r in CANDIDE_LIP_ROLES])
     return FaceLandmarks(lips, (eye("+x"), eye("-x")), int(mapping["nose tip"]), int(mapping["chin"]),
                          lips[roles != "lower"], lips[roles == "lower"], source)

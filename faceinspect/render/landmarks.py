@@ -39,7 +39,7 @@ def _marked_view(head: HeadMesh, named: dict[str, int], yaw: float, size) -> Ima
     text = font(max(11, size[1] // 60))
     r = max(3, size[0] // 180)
     for number, ((u, v), d) in enumerate(zip(pixels, depth), start=1):
-        col, row = int(round(u)), int(round(v))
+        col, row = round(u), round(v)
         if not (0 <= col < size[0] and 0 <= row < size[1]):
             continue
         surface = rendered[row, col]
