@@ -99,16 +99,12 @@ def test_landmarks_found_on_the_glb_fall_within_2_mm_of_the_default_masks(heads)
     assert distance.max() <= 2.0, dict(zip(LIP_NAMES, distance.round(2)))
 
 
-def test_landmarks_found_on_the_subdivided_head(heads):
+def test_landmarks_found_on_the_subdivided_head_fall_within_2_mm_too(heads):
     folder, _, mesh, units = heads
     head, shapes = resolve_head(profile(folder, f"name=s\nmeshpath={mesh.name}\nblendshapes={units.name}\n"))
     assert head.n_vertices > 4 * DEFAULT.n_vertices - 100
     distance = landmark_distances(head, shapes, 0.0)
-    named = dict(zip(LIP_NAMES, distance.round(2)))
-    # The target is 2 mm for all 18; the two inner mouth corners land on an edge
-    # midpoint 2.21 mm from the original vertex (measured), the other 16 are within 2 mm.
-    assert sorted(distance)[15] <= 2.0, named
-    assert distance.max() <= 2.25, named
+    assert distance.max() <= 2.0, dict(zip(LIP_NAMES, distance.round(2)))
 
 
 def test_run_on_a_two_line_glb_profile_gives_a_finite_ground_truth(heads, tmp_path):

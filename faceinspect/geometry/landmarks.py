@@ -55,6 +55,8 @@ JAW_FRACTION = 0.3  # of the largest jawOpen move: beyond it a vertex is lower j
 UPPER_VERMILION = (("mouthRollUpper", 0.3), ("mouthPucker", 0.6))
 LOWER_VERMILION = (("mouthRollLower", 0.3), ("mouthFunnel", 0.3))
 MOUTH_SHAPES = ("mouthFunnel", "mouthPucker", "mouthRollUpper", "mouthRollLower")
+SLIT_DX_MM = 0.6  # x neighbourhood in which a slit-edge vertex is the lowest
+CORNER_FRACTION = 0.6  # beyond this fraction of the half width the slit slopes up to the corner
 PROFILE_STEP_MM = 1.0  # how far behind the lip's front the surface must step to end the vermilion
 
 
@@ -124,6 +126,13 @@ def profile_edge(column: np.ndarray, vertices: np.ndarray, upward: bool, step_ba
     return pick
 
 
+def slit_edge(members: np.ndarray, vertices: np.ndarray, dx: float = SLIT_DX_MM) -> np.ndarray:
+    """Members with no lower member within ``dx`` in x: the upper lip's edge along the slit."""
+    x, y = vertices[members, 0], vertices[members, 1]
+    near = np.abs(x[:, None] - x[None, :]) < dx
+    return members[y <= np.where(near, y[None, :], np.inf).min(axis=1)]
+
+
 def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray,
                   surfaces: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """The 18 lip landmarks: corners at the vermilion's x extremes, then per CANDIDE-3 role the
@@ -145,6 +154,12 @@ def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray,
         members = upper if lip == "upper" else lower
         side = 1.0 if fraction >= 0 else -1.0
         target = centre_x + fraction * half_width
+        if surfaces is not None and lip == "upper" and contour == "inner" and abs(fraction) > CORNER_FRACTION:
+            # Near the corners the slit slopes, so a column's lowest vertex slides towards the
+            # corner; the slit-edge vertex nearest the column's x does not.
+            edge = slit_edge(upper, vertices)
+            chosen.append(edge[np.argmin(np.abs(x[edge] - target))])
+            continue
         if surfaces is not None and (contour == "outer" or lip == "lower"):
             surface = surfaces[0] if lip == "upper" else surfaces[1]
             column = _column(surface, x, target, half_width)
