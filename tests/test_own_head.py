@@ -253,3 +253,47 @@ def test_landmarks_command_renders_front_and_side(heads, tmp_path):
     assert image.shape[0] >= 400 and image.shape[1] > 800  # two 400x400 views and the names
     red = (image[..., 0] > 150) & (image[..., 1] < 80) & (image[..., 2] < 80)
     assert red[:, :400].sum() > 100 and red[:, 400:800].sum() > 30  # marks in both views
+
+
+def test_bad_gltf_files_are_one_line_errors(tmp_path):
+    broken = tmp_path / "broken.glb"
+    broken.write_bytes(b"glTF\x02\x00\x00\x00garbage")
+    with pytest.raises(InputError, match=r"broken\.glb: cannot read as glTF 2.0"):
+        load_head(broken)
+    with pytest.raises(InputError, match="file not found"):
+        load_head(tmp_path / "missing.glb")
+    empty = write_glb(tmp_path / "points.glb", [])
+    with pytest.raises(InputError, match="expected a mesh with triangles"):
+        load_head(empty)
+
+
+def test_teethpath_gives_an_obj_head_its_teeth(tmp_path):
+    obj = tmp_path / "head.obj"
+    trimesh.Trimesh(DEFAULT.vertices, DEFAULT.faces, process=False).export(obj)
+    teeth = tmp_path / "teeth.obj"
+    teeth.write_text(paths.DEFAULT_TEETH.read_text())
+    setup = tmp_path / "s.txt"
+    setup.write_text(f"name=t\nmeshpath=head.obj\nblendshapes={paths.DEFAULT_BLENDSHAPES}\nteethpath=teeth.obj\n")
+    scene = load_scene(setup)
+    (rig,) = scene.accessory_rigs
+    assert rig.accessory.kind == "teeth" and rig.own is None  # no teeth.npz: they follow the head
+    frame = int(np.argmax(scene.animation.weights[:, scene.blendshapes.index("jawOpen")]))
+    truth = scene.head.vertices + scene.true_displacements(slice(frame, frame + 1))[0]
+    ((_, moved),) = scene.accessories_at(frame, truth, truth=True)
+    drop = (moved - rig.accessory.vertices)[:, 1]
+    # the lower teeth go with the jaw; the upper ones stay within 1.5 mm (following the head is
+    # an approximation: with their own face units, as the default has them, they do not move)
+    assert drop.min() < -5.0 and drop.max() > -1.5
+
+
+def test_the_mask_made_on_a_glb_keeps_the_mouth_and_eyes_open(heads):
+    from faceinspect.geometry.landmarks import CANDIDE_LIP_ROLES
+
+    folder, glb, _, _ = heads
+    scene = load_scene(parse_setup(f"name=me\nmeshpath={glb.name}\n", folder / "s.txt"))
+    upper = {i for i, r in enumerate(CANDIDE_LIP_ROLES) if r[2] == "upper"}
+    lower = {i for i, r in enumerate(CANDIDE_LIP_ROLES) if r[2] == "lower"}
+    for face in scene.control.faces:
+        f = set(face.tolist())
+        assert not (f & upper and f & lower), f"triangle {face} spans the mouth"
+    assert scene.control_region is not None and 0 < scene.control_region.sum() < len(scene.control_region)

@@ -21,6 +21,7 @@ from faceinspect.io.blendshapes import Blendshapes, arkit_name
 from faceinspect.io.mesh import Accessory, HeadMesh
 
 ANCHORS = 12  # head vertices per piece
+JAW_FRACTION = 0.3  # of jawOpen's largest move: beyond it a head vertex is lower jaw
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,14 @@ def rig_accessory(accessory: Accessory, head: HeadMesh, shapes: Blendshapes | No
     own = aligned_shapes(accessory.shapes, shapes.names, n) if shapes is not None else None
     anchors = []
     head_deltas = None
+    jaw = None
+    if shapes is not None:
+        try:
+            amount = np.linalg.norm(shapes.delta("jawOpen"), axis=1)
+            jaw = amount > JAW_FRACTION * amount.max()
+        except KeyError:
+            jaw = None
+        motion = np.linalg.norm(shapes.matrix.toarray().reshape(len(shapes.names), -1, 3), axis=2).sum(axis=0)
     if own is not None:
         head_deltas = shapes.matrix.toarray().reshape(len(shapes.names), -1, 3)[:, movable]  # (k, m, 3)
         own_deltas = own.toarray().reshape(len(shapes.names), n, 3)
@@ -83,5 +92,12 @@ def rig_accessory(accessory: Accessory, head: HeadMesh, shapes: Blendshapes | No
             anchors.append(movable[np.argsort(mismatch)[:ANCHORS]])
         else:  # the head vertices closest to the piece's surface (the gums, the eye socket)
             gap = cKDTree(accessory.vertices[members]).query(head.vertices[movable])[0]
-            anchors.append(movable[np.argsort(gap)[:ANCHORS]])
+            nearest = np.argsort(gap)
+            if jaw is not None:
+                # One side of the mouth only (upper teeth must not follow the lower jaw), and of
+                # the nearest there the stillest: teeth sit on bone, not on the lips.
+                side = jaw[movable[nearest[:ANCHORS]]].mean() > 0.5
+                nearest = nearest[jaw[movable[nearest]] == side][: 3 * ANCHORS]
+                nearest = nearest[np.argsort(motion[movable[nearest]], kind="stable")]
+            anchors.append(movable[nearest[:ANCHORS]])
     return AccessoryRig(accessory, piece, np.asarray(anchors), own)
