@@ -297,3 +297,34 @@ def test_the_mask_made_on_a_glb_keeps_the_mouth_and_eyes_open(heads):
         f = set(face.tolist())
         assert not (f & upper and f & lower), f"triangle {face} spans the mouth"
     assert scene.control_region is not None and 0 < scene.control_region.sum() < len(scene.control_region)
+
+
+def test_sparse_morph_targets_as_blender_writes_them(tmp_path):
+    import pygltflib
+
+    from faceinspect.io.gltf import read_gltf
+
+    vertices = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]], np.float32)
+    faces = np.array([[0, 1, 2], [1, 3, 2]], np.uint32)
+    moved = np.array([3], np.uint16)
+    delta = np.array([[0, 0, 0.5]], np.float32)
+    blob = vertices.tobytes() + faces.tobytes() + moved.tobytes() + b"\0\0" + delta.tobytes()
+    views = [pygltflib.BufferView(buffer=0, byteOffset=0, byteLength=48),
+             pygltflib.BufferView(buffer=0, byteOffset=48, byteLength=24),
+             pygltflib.BufferView(buffer=0, byteOffset=72, byteLength=2),
+             pygltflib.BufferView(buffer=0, byteOffset=76, byteLength=12)]
+    sparse = pygltflib.Sparse(count=1, indices=pygltflib.AccessorSparseIndices(bufferView=2, componentType=pygltflib.UNSIGNED_SHORT),
+                              values=pygltflib.AccessorSparseValues(bufferView=3))
+    accessors = [pygltflib.Accessor(bufferView=0, componentType=pygltflib.FLOAT, count=4, type="VEC3"),
+                 pygltflib.Accessor(bufferView=1, componentType=pygltflib.UNSIGNED_INT, count=6, type="SCALAR"),
+                 pygltflib.Accessor(componentType=pygltflib.FLOAT, count=4, type="VEC3", sparse=sparse)]
+    mesh = pygltflib.Mesh(name="Head", extras={"targetNames": ["JawOpen"]}, primitives=[pygltflib.Primitive(
+        attributes=pygltflib.Attributes(POSITION=0), indices=1, targets=[pygltflib.Attributes(POSITION=2)])])
+    gltf = pygltflib.GLTF2(scene=0, scenes=[pygltflib.Scene(nodes=[0])], nodes=[pygltflib.Node(mesh=0, scale=[2, 2, 2])],
+                           meshes=[mesh], accessors=accessors, bufferViews=views, buffers=[pygltflib.Buffer(byteLength=len(blob))])
+    gltf.set_binary_blob(blob)
+    gltf.save_binary(str(tmp_path / "sparse.glb"))
+    (prim,) = read_gltf(tmp_path / "sparse.glb")
+    np.testing.assert_allclose(prim.vertices, vertices * 2)  # the node's scale applied
+    np.testing.assert_allclose(prim.target_deltas[0], [[0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 1.0]])
+    assert prim.target_names == ("JawOpen",) and prim.faces.tolist() == faces.tolist()

@@ -23,6 +23,8 @@ from faceinspect.errors import InputError
 COMPONENT = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
 WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
+# Geometry compression this reader cannot decode: such a file needs re-exporting without it.
+UNSUPPORTED_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression")
 ACCESSORY_WORDS = {"eyes": ("eye",), "teeth": ("teeth", "tooth", "tongue")}
 
 
@@ -146,6 +148,10 @@ def read_gltf(path: str | Path) -> list[GltfPrimitive]:
         raise InputError(path, None, f"cannot read as glTF 2.0 ({type(exc).__name__}: {exc})") from None
     if gltf is None:
         raise InputError(path, None, "cannot read as glTF 2.0 (not a .gltf or .glb file)")
+    compressed = [e for e in (gltf.extensionsRequired or []) if e in UNSUPPORTED_EXTENSIONS]
+    if compressed:
+        raise InputError(path, None, f"the geometry is compressed with {', '.join(compressed)}, which faceinspect does not "
+                                     "decode: export it again without compression (in Blender: glTF export, Compression off)")
     blobs = _buffers(gltf, path)
 
     children = {c for n in gltf.nodes for c in (n.children or [])}
