@@ -250,9 +250,9 @@ def test_landmarks_command_renders_front_and_side(heads, tmp_path):
     out = tmp_path / "marks.png"
     assert main(["landmarks", "--setup", str(setup), "--out", str(out), "--size", "400x400"]) == 0
     image = np.asarray(Image.open(out).convert("RGB")).astype(int)
-    assert image.shape[0] >= 400 and image.shape[1] > 800  # two 400x400 views and the names
+    assert image.shape[0] >= 400 and image.shape[1] > 1200  # three 400x400 views and the names
     red = (image[..., 0] > 150) & (image[..., 1] < 80) & (image[..., 2] < 80)
-    assert red[:, :400].sum() > 100 and red[:, 400:800].sum() > 30  # marks in both views
+    assert all(red[:, k * 408 : k * 408 + 400].sum() > 30 for k in range(3))  # marks in every view
 
 
 def test_bad_gltf_files_are_one_line_errors(tmp_path):

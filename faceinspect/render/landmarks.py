@@ -1,6 +1,6 @@
-"""``faceinspect landmarks``: the head from the front and from its +x side with every landmark the
-control mask is built on marked and numbered, and the numbers named in a column beside, so a
-user can check them before trusting a mask."""
+"""``faceinspect landmarks``: the head from the front, its lips close up, and the head from its +x
+side, with every landmark the control mask is built on marked and numbered, and the numbers
+named in a column beside, so a user can check them before trusting a mask."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
-from faceinspect.geometry.landmarks import FaceLandmarks
+from faceinspect.geometry.landmarks import LIP_NAMES, FaceLandmarks
 from faceinspect.io.mesh import HeadMesh
 from faceinspect.render.annotate import font, save_png
 from faceinspect.render.scene3d import PART_COLORS, Framing, Part, project, render_mesh
@@ -18,18 +18,20 @@ MARK = (200, 30, 30)
 HIDDEN_MM = 2.0  # a landmark this far behind the rendered surface is hidden in that view
 
 
-def face_framing(points: np.ndarray, yaw: float) -> Framing:
+def face_framing(points: np.ndarray, yaw: float, margin: float = 1.35) -> Framing:
     """Framing of the landmarks' extent (eyes to chin) with a margin, from ``yaw`` degrees."""
     lo, hi = points.min(axis=0), points.max(axis=0)
     centre = 0.5 * (lo + hi)
     extent = max(hi[1] - lo[1], hi[0] - lo[0] if yaw == 0 else hi[2] - lo[2])
-    return Framing(centre, 0.5 * extent * 1.35 + 5.0, yaw=yaw)
+    return Framing(centre, 0.5 * extent * margin + 5.0, yaw=yaw)
 
 
-def _marked_view(head: HeadMesh, named: dict[str, int], yaw: float, size) -> Image.Image:
+def _marked_view(head: HeadMesh, named: dict[str, int], yaw: float, size, only: int | None = None) -> Image.Image:
+    """One view with the landmarks numbered; ``only``: frame (and number) the first ``only``
+    landmarks alone (the lips' close-up)."""
     vertices = head.vertices
     points = vertices[list(named.values())]
-    framing = face_framing(points, yaw)
+    framing = face_framing(points, yaw) if only is None else face_framing(points[:only], yaw, margin=0.75)
     parts = tuple(Part(a.vertices, a.faces, PART_COLORS.get(a.kind, (0.9, 0.9, 0.9))) for a in head.accessories)
     depth_image: list = []
     image = Image.fromarray(render_mesh(vertices, head.faces, framing, size, parts=parts, depth_out=depth_image))
@@ -39,6 +41,8 @@ def _marked_view(head: HeadMesh, named: dict[str, int], yaw: float, size) -> Ima
     text = font(max(11, size[1] // 60))
     r = max(3, size[0] // 180)
     for number, ((u, v), d) in enumerate(zip(pixels, depth), start=1):
+        if only is not None and number > only:
+            break
         col, row = round(u), round(v)
         if not (0 <= col < size[0] and 0 <= row < size[1]):
             continue
@@ -52,7 +56,8 @@ def _marked_view(head: HeadMesh, named: dict[str, int], yaw: float, size) -> Ima
 
 def render_landmarks(head: HeadMesh, landmarks: FaceLandmarks, path: Path, size=(900, 900)) -> None:
     named = landmarks.named()
-    views = [_marked_view(head, named, yaw, size) for yaw in (0.0, 90.0)]
+    views = [_marked_view(head, named, 0.0, size), _marked_view(head, named, 0.0, size, only=len(LIP_NAMES)),
+             _marked_view(head, named, 90.0, size)]
     text = font(max(12, size[1] // 50))
     line = int(text.size * 1.3) if hasattr(text, "size") else 16
     legend_lines = [f"landmarks from {landmarks.source}", ""] + [
@@ -61,12 +66,12 @@ def render_landmarks(head: HeadMesh, landmarks: FaceLandmarks, path: Path, size=
     probe = ImageDraw.Draw(Image.new("RGB", (1, 1)))
     legend_w = int(max(probe.textlength(t, font=text) for t in legend_lines)) + 24
     height = max(size[1], line * len(legend_lines) + 24)
-    out = Image.new("RGB", (2 * size[0] + legend_w + 16, height), (255, 255, 255))
-    out.paste(views[0], (0, 0))
-    out.paste(views[1], (size[0] + 8, 0))
+    out = Image.new("RGB", (len(views) * (size[0] + 8) + legend_w + 8, height), (255, 255, 255))
     draw = ImageDraw.Draw(out)
+    for k, (view, title) in enumerate(zip(views, ("front", "lips", "side (+x)"))):
+        out.paste(view, (k * (size[0] + 8), 0))
+        draw.text((k * (size[0] + 8) + 10, 8), title, fill=(60, 60, 60), font=text)
+    left = len(views) * (size[0] + 8) + 16
     for i, t in enumerate(legend_lines):
-        draw.text((2 * size[0] + 24, 12 + i * line), t, fill=(0, 0, 0) if i else (60, 60, 60), font=text)
-    draw.text((10, 8), "front", fill=(60, 60, 60), font=text)
-    draw.text((size[0] + 18, 8), "side (+x)", fill=(60, 60, 60), font=text)
+        draw.text((left, 12 + i * line), t, fill=(0, 0, 0) if i else (60, 60, 60), font=text)
     save_png(np.asarray(out), path)
