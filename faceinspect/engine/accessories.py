@@ -80,15 +80,15 @@ def rig_accessory(accessory: Accessory, head: HeadMesh, shapes: Blendshapes | No
             jaw = amount > JAW_FRACTION * amount.max()
         except KeyError:
             jaw = None
-        motion = np.linalg.norm(shapes.matrix.toarray().reshape(len(shapes.names), -1, 3), axis=2).sum(axis=0)
-    if own is not None:
+        stillness = np.linalg.norm(shapes.matrix.toarray().reshape(len(shapes.names), -1, 3), axis=2).sum(axis=0)
+    if own is not None and shapes is not None:
         head_deltas = shapes.matrix.toarray().reshape(len(shapes.names), -1, 3)[:, movable]  # (k, m, 3)
         own_deltas = own.toarray().reshape(len(shapes.names), n, 3)
     for p in range(piece.max() + 1):
         members = piece == p
         if own is not None and np.abs(own_deltas[:, members]).max() > 0:
-            motion = own_deltas[:, members].mean(axis=1)  # (k, 3)
-            mismatch = np.linalg.norm(head_deltas - motion[:, None, :], axis=2).sum(axis=0)
+            piece_motion = own_deltas[:, members].mean(axis=1)  # (k, 3)
+            mismatch = np.linalg.norm(head_deltas - piece_motion[:, None, :], axis=2).sum(axis=0)
             anchors.append(movable[np.argsort(mismatch)[:ANCHORS]])
         else:  # the head vertices closest to the piece's surface (the gums, the eye socket)
             gap = cKDTree(accessory.vertices[members]).query(head.vertices[movable])[0]
@@ -98,6 +98,6 @@ def rig_accessory(accessory: Accessory, head: HeadMesh, shapes: Blendshapes | No
                 # the nearest there the stillest: teeth sit on bone, not on the lips.
                 side = jaw[movable[nearest[:ANCHORS]]].mean() > 0.5
                 nearest = nearest[jaw[movable[nearest]] == side][: 3 * ANCHORS]
-                nearest = nearest[np.argsort(motion[movable[nearest]], kind="stable")]
+                nearest = nearest[np.argsort(stillness[movable[nearest]], kind="stable")]
             anchors.append(movable[nearest[:ANCHORS]])
     return AccessoryRig(accessory, piece, np.asarray(anchors), own)

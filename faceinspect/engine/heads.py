@@ -69,7 +69,8 @@ def resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None]
     mesh_value = profile.path_value("meshpath", "head mesh") if profile else None
     default_head = mesh_value in (None, "default")
     scale = get("scale")
-    head = load_head(paths.DEFAULT_HEAD if default_head else mesh_value, get("meshindex"), get("meshname"), scale)
+    head_path = paths.DEFAULT_HEAD if default_head or mesh_value is None else Path(mesh_value)
+    head = load_head(head_path, get("meshindex"), get("meshname"), scale)
 
     shapes_value = profile.path_value("blendshapes", "blendshape file") if profile else None
     shapes: Blendshapes | None = None
@@ -82,7 +83,7 @@ def resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None]
     elif head.shapes is not None:
         shapes = head.shapes.arkit()
         if shapes is not None and len(shapes.names) < len(head.shapes.names):
-            note = (f"{head.path.name}: {len(shapes.names)} of {len(head.shapes.names)} morph targets have ARKit "
+            note = (f"{head_path.name}: {len(shapes.names)} of {len(head.shapes.names)} morph targets have ARKit "
                     "names and drive the ground truth")
             head = replace(head, notices=(*head.notices, note))
     # Accessories are loaded before the head is turned so they turn with it.
@@ -100,12 +101,13 @@ def resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None]
 
     head, shapes = _repaired(head, shapes, keep_all_pieces=get("meshindex") is not None)
     if not default_head and shapes is not None:
-        rotation = face_rotation(head.vertices, lambda name: _delta_or_none(shapes, name))
+        found = shapes
+        rotation = face_rotation(head.vertices, lambda name: _delta_or_none(found, name))
         if rotation is not None and not np.allclose(rotation, np.eye(3)):
             head, shapes = _turn(head, shapes, rotation, np.zeros(3))
             up = "xyz"[int(np.argmax(np.abs(rotation[:, 1])))]
             head = replace(head, notices=head.notices + (
-                f"{head.path.name}: turned to face +z with +y up (the file's up axis is {up}; its face units say so)",))
+                f"{head_path.name}: turned to face +z with +y up (the file's up axis is {up}; its face units say so)",))
     if not default_head and shapes is not None and not head.nape.any():
         motion = np.sqrt(np.asarray(shapes.matrix.multiply(shapes.matrix).sum(axis=0))).reshape(-1, 3).sum(axis=1)
         head = replace(head, nape=motion <= STILL_MM)

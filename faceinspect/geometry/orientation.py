@@ -6,6 +6,8 @@ axes (no tilt is introduced: the head keeps its pose up to 90-degree turns).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 
@@ -35,7 +37,7 @@ def axis_rotation(up: np.ndarray, front: np.ndarray) -> np.ndarray:
     return source.T  # v @ R: new y = v . up axis, new z = v . front axis
 
 
-def face_rotation(vertices: np.ndarray, delta_of) -> np.ndarray | None:
+def face_rotation(vertices: np.ndarray, delta_of: Callable[[str], np.ndarray | None]) -> np.ndarray | None:
     """Rotation to faceinspect's frame from ARKit shapes (``delta_of(name)`` returns a shape's
     deltas or None): up runs from the jaw (jawOpen) to the eyes (eyeBlink*), front is where
     mouthPucker (else mouthFunnel, jawForward) pushes the lips. None when the shapes are missing."""

@@ -28,11 +28,13 @@ _ARKIT_KEYS = {n.lower(): n for n in ARKIT_NAMES}
 
 def arkit_name(name: str) -> str | None:
     """ARKit's spelling of a shape name written in any case, with an exporter's prefix
-    (``blendShape1.jawOpen``, ``ARKit_jawOpen``) or ``_L``/``_R`` for Left/Right; else None."""
+    (``blendShape1.jawOpen``, ``ARKit_jawOpen``), underscores (``mouth_smile_left``) or
+    ``_L``/``_R`` for Left/Right; None when it is no ARKit name."""
     tail = name.strip().rsplit(".", 1)[-1]
-    for candidate in (tail, tail.rsplit("_", 1)[-1] if "_" in tail and not tail.lower().endswith(("_l", "_r")) else tail):
+    candidates = [tail] + ([tail.split("_", 1)[1]] if "_" in tail else [])
+    for candidate in candidates:
         key = candidate.replace("_", "").replace(" ", "").lower()
-        if key.endswith(("l", "r")) and candidate.lower().endswith(("_l", "_r")):
+        if candidate.lower().endswith(("_l", "_r")):
             key = key[:-1] + ("left" if key.endswith("l") else "right")
         if key in _ARKIT_KEYS:
             return _ARKIT_KEYS[key]

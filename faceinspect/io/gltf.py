@@ -102,7 +102,7 @@ def _accessor(gltf, blobs, path: Path, index: int) -> np.ndarray:
             raise InputError(path, None, f"accessor {index}: sparse index beyond its {acc.count} elements")
         data[idx] = vals
     if acc.normalized and np.issubdtype(dtype, np.integer):
-        return np.maximum(data / np.iinfo(dtype).max, -1.0)
+        return np.maximum(data / float(np.iinfo(np.dtype(dtype)).max), -1.0)
     return data.astype(float) if np.issubdtype(dtype, np.floating) else data.astype(np.int64)
 
 
