@@ -7,12 +7,7 @@ the elements within the radius (§5.0 template)."""
 
 from __future__ import annotations
 
-from faceinspect.algorithms.base import (
-    Algorithm,
-    LinearBinding,
-    pair_barycentrics,
-    pairs_matrix,
-)
+from faceinspect.algorithms.base import Algorithm, LinearBinding, pair_barycentrics, pairs_matrix
 
 
 class Barycentrics2(Algorithm):

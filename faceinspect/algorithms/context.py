@@ -4,8 +4,8 @@ control elements, geodesic distances, reachability, closest elements (SPEC-algor
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property
 from typing import Callable
+from functools import cached_property
 
 import numpy as np
 

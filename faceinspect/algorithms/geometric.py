@@ -15,12 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from faceinspect.algorithms.base import (
-    Algorithm,
-    LinearBinding,
-    Parameter,
-    pairs_matrix,
-)
+from faceinspect.algorithms.base import Algorithm, LinearBinding, Parameter, pairs_matrix
 
 KSHIRSAGAR = Parameter("kshirsagar", str, "thesis", "thesis: normalise by sum c W (P copies FP1 with one element); "
                        "attenuated: normalise by sum c (motion fades with W)", choices=("thesis", "attenuated"))

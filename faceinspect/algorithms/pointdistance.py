@@ -11,13 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from faceinspect.algorithms.base import (
-    LOCAL,
-    Algorithm,
-    LinearBinding,
-    nearest_points,
-    pairs_matrix,
-)
+from faceinspect.algorithms.base import LOCAL, Algorithm, LinearBinding, nearest_points, pairs_matrix
 from faceinspect.algorithms.weights import distance_weight
 
 

@@ -8,12 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from faceinspect.algorithms.base import (
-    Algorithm,
-    LinearBinding,
-    pair_barycentrics,
-    pairs_matrix,
-)
+from faceinspect.algorithms.base import Algorithm, LinearBinding, pair_barycentrics, pairs_matrix
 
 
 class Renato1(Algorithm):

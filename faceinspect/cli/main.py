@@ -143,9 +143,9 @@ def _params(pairs: list[str]) -> dict:
 
 
 def _load(args):
-    from faceinspect import paths
     from faceinspect.engine.scene import load_scene
     from faceinspect.io.setup import read_setup
+    from faceinspect import paths
 
     setup = read_setup(args.setup or paths.DEFAULT_SETUP)
     scene = load_scene(setup, args.profile, args.control)
@@ -318,12 +318,7 @@ def cmd_study(args) -> int:
     from rich.table import Table
 
     from faceinspect import paths
-    from faceinspect.engine.study import (
-        CSV_COLUMNS,
-        read_study,
-        run_study,
-        study_records,
-    )
+    from faceinspect.engine.study import CSV_COLUMNS, read_study, run_study, study_records
     from faceinspect.errors import InputError
     from faceinspect.io.atomic import write_text_atomic
     from faceinspect.reports.exports import format_csv
@@ -490,11 +485,7 @@ def cmd_doctor(args) -> int:
     import tempfile
     import time
 
-    from faceinspect.render.backend import (
-        DEBIAN_PACKAGES,
-        available_platforms,
-        choose_platform,
-    )
+    from faceinspect.render.backend import DEBIAN_PACKAGES, available_platforms, choose_platform
 
     found = available_platforms()
     print(f"offscreen OpenGL libraries found: {', '.join(found) or 'none'}")

@@ -4,8 +4,8 @@ profile's file and line when the bad value came from it."""
 from __future__ import annotations
 
 from faceinspect.algorithms import REGISTRY, parameters_of
-from faceinspect.engine.variant import Variant
 from faceinspect.errors import InputError
+from faceinspect.engine.variant import Variant
 from faceinspect.io.setup import Profile, Radius
 
 

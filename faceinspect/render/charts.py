@@ -12,6 +12,7 @@ from faceinspect.io.atomic import atomic_output
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
 
+
 def _save(fig, path: Path) -> None:
     with atomic_output(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")

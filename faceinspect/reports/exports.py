@@ -11,6 +11,7 @@ import csv
 import io
 from pathlib import Path
 
+
 from faceinspect.engine.run import RunResult
 from faceinspect.io.atomic import write_text_atomic
 from faceinspect.io.perceptual import PerceptualTable

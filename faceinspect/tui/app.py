@@ -9,31 +9,14 @@ from textual import on, work
 from textual.app import App, ComposeResult
 from textual.binding import Binding
 from textual.containers import Horizontal, Vertical
-from textual.widgets import (
-    DataTable,
-    Footer,
-    Header,
-    Input,
-    Label,
-    ProgressBar,
-    Select,
-    TabbedContent,
-    TabPane,
-)
+from textual.widgets import DataTable, Footer, Header, Input, Label, ProgressBar, Select, TabbedContent, TabPane
 from textual.worker import get_current_worker
 
 from faceinspect import paths
 from faceinspect.engine.run import Cancelled, RunResult
 from faceinspect.engine.session import Session
 from faceinspect.errors import FaceinspectError
-from faceinspect.tui.messages import (
-    RunFinished,
-    RunProgress,
-    SceneLoaded,
-    StudyFinished,
-    StudyProgress,
-    WorkFailed,
-)
+from faceinspect.tui.messages import RunFinished, RunProgress, SceneLoaded, StudyFinished, StudyProgress, WorkFailed
 from faceinspect.tui.widgets.compare import CompareView
 from faceinspect.tui.widgets.dialogs import ExportScreen, HelpScreen
 from faceinspect.tui.widgets.frames import FramesView
@@ -183,10 +166,7 @@ class FaceInspectApp(App):
     @work(thread=True, group="snapshot")
     def snapshot(self, frame: int) -> None:
         try:
-            from faceinspect.render.snapshot import (  # renderer made in this thread
-                render_frame,
-                snapshot_path,
-            )
+            from faceinspect.render.snapshot import snapshot_path, render_frame  # renderer made in this thread
         except ImportError:
             self.call_from_thread(self.notify, "snapshots need the render package (faceinspect[render]); "
                                   "see 'faceinspect doctor'", title="snapshot", severity="warning")

@@ -12,6 +12,7 @@ from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
 
+
 class SyllablesView(Vertical):
     def compose(self) -> ComposeResult:
         yield Static("", id="agreement")
