@@ -328,3 +328,17 @@ def test_sparse_morph_targets_as_blender_writes_them(tmp_path):
     np.testing.assert_allclose(prim.vertices, vertices * 2)  # the node's scale applied
     np.testing.assert_allclose(prim.target_deltas[0], [[0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 1.0]])
     assert prim.target_names == ("JawOpen",) and prim.faces.tolist() == faces.tolist()
+
+
+def test_a_node_rotation_is_applied(tmp_path):
+    head, names, deltas = default_head_and_units()
+    to_z_up = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])
+    half = np.sqrt(0.5)
+    path = write_glb(tmp_path / "rotated.glb",
+                     [{"name": "Head", "vertices": head.vertices @ to_z_up / 1000, "faces": head.faces,
+                       "target_names": names, "deltas": deltas @ to_z_up / 1000}],
+                     node_rotation=(-half, 0.0, 0.0, half))  # -90 degrees about x: the exporter's Y-up fix
+    placed, shapes = resolve_head(profile(tmp_path, f"name=r\nmeshpath={path.name}\n"))
+    np.testing.assert_allclose(placed.vertices, head.vertices, atol=0.02)
+    np.testing.assert_allclose(shapes.delta("jawOpen"), deltas[names.index("jawOpen")], atol=0.01)
+    assert not any("turned" in n for n in placed.notices)
