@@ -342,3 +342,18 @@ def test_a_node_rotation_is_applied(tmp_path):
     np.testing.assert_allclose(placed.vertices, head.vertices, atol=0.02)
     np.testing.assert_allclose(shapes.delta("jawOpen"), deltas[names.index("jawOpen")], atol=0.01)
     assert not any("turned" in n for n in placed.notices)
+
+
+def test_a_partial_landmarks_file_corrects_found_landmarks(heads, tmp_path):
+    folder, glb, _, _ = heads
+    marks = folder / "fix.json"
+    marks.write_text(json.dumps({"chin": 100, "mouth corner, +x": 2601}))
+    prof = profile(folder, f"name=me\nmeshpath={glb.name}\nlandmarks={marks.name}\n")
+    head, shapes = resolve_head(prof)
+    fixed = head_landmarks(head, shapes, prof)
+    found = head_landmarks(head, shapes, None)
+    assert fixed.chin == 100 and fixed.named()["mouth corner, +x"] == 2601
+    assert fixed.nose_tip == found.nose_tip and fixed.source.startswith("fix.json over")
+    marks.write_text(json.dumps({"chin": 99999}))
+    with pytest.raises(InputError, match="chin: vertex 99999 is not on the head"):
+        head_landmarks(head, shapes, prof)

@@ -4,6 +4,7 @@ profile's control mesh is ignored, even the default mask made for another head."
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 from faceinspect.errors import InputError
@@ -22,7 +23,8 @@ from faceinspect.io.setup import Profile
 
 
 def head_landmarks(head: HeadMesh, shapes: Blendshapes | None, profile: Profile | None) -> FaceLandmarks:
-    """The landmarks file when the profile gives one, else those found from the shapes."""
+    """The landmarks file when the profile gives one, else those found from the shapes; a
+    file naming only some landmarks corrects those found (when the head has ARKit shapes)."""
     value = profile.path_value("landmarks", "landmarks file") if profile is not None else None
     where = head.path if head.path is not None else (profile.path if profile else None)
     if isinstance(value, Path):
@@ -37,6 +39,14 @@ def head_landmarks(head: HeadMesh, shapes: Blendshapes | None, profile: Profile 
                 raise InputError(value, None, f"{name}: vertex {file_vertex} is not on the head "
                                               f"(the head file has vertices 0..{_file_vertex_count(head) - 1})")
             mapping[name] = vertex
+        if shapes is not None and set(LANDMARK_NAMES) - set(mapping):
+            try:
+                found = find_landmarks(head.vertices, head.faces, shapes, head.groups)
+            except MissingLandmarks as exc:
+                raise InputError(value, None, f"the mask needs these landmarks too: {exc}") from None
+            merged = landmarks_from_mapping({**found.named(), **mapping}, head.n_vertices, "")
+            return replace(merged, lip_upper=found.lip_upper, lip_lower=found.lip_lower,
+                           source=f"{value.name} over {found.source}")
         try:
             return landmarks_from_mapping(mapping, head.n_vertices, str(value))
         except MissingLandmarks as exc:
