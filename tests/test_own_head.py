@@ -357,3 +357,14 @@ def test_a_partial_landmarks_file_corrects_found_landmarks(heads, tmp_path):
     marks.write_text(json.dumps({"chin": 99999}))
     with pytest.raises(InputError, match="chin: vertex 99999 is not on the head"):
         head_landmarks(head, shapes, prof)
+
+
+def test_units_of_a_centimetre_export_and_of_a_whole_avatar_in_metres(tmp_path):
+    head, names, deltas = default_head_and_units()
+    cm = write_glb(tmp_path / "cm.glb", [{"name": "Head", "vertices": head.vertices / 10, "faces": head.faces}])
+    read = load_head(cm)
+    np.testing.assert_allclose(read.vertices, head.vertices, atol=0.01)
+    assert any("read as cm" in n for n in read.notices)
+    tall = head.vertices * np.array([1.0, 7.0, 1.0])  # 1.9 m tall, like a full-body avatar
+    body = load_head(write_glb(tmp_path / "body.glb", [{"name": "Body", "vertices": tall / 1000, "faces": head.faces}]))
+    np.testing.assert_allclose(body.vertices, tall, atol=0.05)

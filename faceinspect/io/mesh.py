@@ -22,7 +22,7 @@ from faceinspect.errors import InputError
 from faceinspect.io.blendshapes import Blendshapes
 
 MM_PER_UNIT = {"m": 1000.0, "cm": 10.0, "mm": 1.0}
-TYPICAL_HEAD_MM = 250.0  # chin to crown, for telling a file's units from its size
+PLAUSIBLE_MM = (100.0, 2200.0)  # a head to a whole avatar, tall: how a file's unit is told from its size
 
 
 @dataclass(frozen=True)
@@ -107,12 +107,14 @@ def _shapes(names, deltas: np.ndarray) -> Blendshapes | None:
 
 
 def detected_mm_per_unit(vertices: np.ndarray) -> tuple[float, str]:
-    """The unit (m, cm, mm) that makes the head's height closest to a real head's."""
+    """The file's unit: glTF's metres unless they make the mesh implausibly tall or short for a
+    head or a whole avatar (``PLAUSIBLE_MM``), then centimetres (a common exporter slip), then
+    millimetres."""
     height = float(np.ptp(vertices[:, 1])) if len(vertices) else 0.0
-    if height <= 0:
-        return 1000.0, "m"
-    unit = min(MM_PER_UNIT, key=lambda u: abs(np.log(height * MM_PER_UNIT[u] / TYPICAL_HEAD_MM)))
-    return MM_PER_UNIT[unit], unit
+    for unit in ("m", "cm", "mm"):
+        if PLAUSIBLE_MM[0] <= height * MM_PER_UNIT[unit] <= PLAUSIBLE_MM[1]:
+            return MM_PER_UNIT[unit], unit
+    return 1000.0, "m"
 
 
 def _read_gltf_head(path: Path, options: HeadOptions) -> HeadMesh:
