@@ -27,12 +27,14 @@ LEGACY_KEYS = (
 NEW_KEYS = (
     "controlpath", "weights", "radius", "labels", "fps", "perceptual", "blendshapes",
     "discontinuity", "reach", "rings", "variant", "lipvertices", "labeltier",
+    "meshname", "scale", "landmarks", "eyespath",
 )
-PATH_KEYS = ("meshpath", "teethpath", "registration", "animation", "controlpath", "labels", "perceptual", "blendshapes")
+PATH_KEYS = ("meshpath", "teethpath", "registration", "animation", "controlpath", "labels", "perceptual", "blendshapes",
+             "landmarks", "eyespath")
 # Values that name something built in rather than a file.
 BUILTIN = {"meshpath": ("default",), "controlpath": ("default", "mask"), "animation": ("syllables",),
            "labels": ("syllables",), "perceptual": ("thesis",), "blendshapes": ("default",),
-           "registration": ("", "auto")}
+           "registration": ("", "auto"), "teethpath": ("default",), "eyespath": ("default",)}
 
 
 @dataclass(frozen=True)
@@ -145,9 +147,9 @@ def _convert(key: str, raw: str, base: Path):
         if not np.isfinite(value):
             raise ValueError
         return value, "a number"
-    if key == "reach":
+    if key in ("reach", "scale"):
         value = float(raw)
-        if not np.isfinite(value) or value <= 0:
+        if not (np.isfinite(value) and value > 0):
             raise ValueError
         return value, "a positive number"
     if key == "radius":
@@ -164,6 +166,7 @@ EXPECTED = {
     "meshindex": "an integer", "rings": "an integer of at least 1",
     "reach": "a positive number",
     "default": "0 or 1", "lipvertices": "control vertex indices separated by spaces or commas", "radius": "a non-negative number, optionally with a % suffix",
+    "scale": "a positive number (millimetres per head unit)",
 }
 
 
