@@ -301,7 +301,10 @@ def test_a_head_with_fewer_vertices_than_the_control_mesh_is_an_input_error(tmp_
     np.savez(tmp_path / "a.npz", displacements=np.zeros((3, 111, 3)), fps=25.0)
     (tmp_path / "reg.txt").write_text("scale=1\nrotation=1 0 0 0 1 0 0 0 1\ntranslation=0 0 0\n")
     setup = tmp_path / "s.txt"
-    setup.write_text("name=t\nmeshpath=one.obj\nregistration=reg.txt\nanimation=a.npz\n")
+    from faceinspect import paths
+
+    # The embedded mask by its path: a head of one's own without controlpath= gets a mask made on it.
+    setup.write_text(f"name=t\nmeshpath=one.obj\ncontrolpath={paths.DEFAULT_MASK}\nregistration=reg.txt\nanimation=a.npz\n")
     with pytest.raises(InputError, match="movable vertices"):
         load_scene(setup)
 

@@ -3,6 +3,7 @@ a head file's own ARKit-named morph targets (glTF), or an OBJ shape set (``io.sh
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -94,7 +95,7 @@ def load_blendshapes(path: str | Path, n_vertices: int | None = None) -> Blendsh
     """A blendshape ``.npz`` (or a folder holding an OBJ shape set, ``io.shapeset``): ``names`` (shapes,) strings, ``unit`` and ``vertex`` (k,) integer
     indices, ``delta`` (k, 3) displacements, ``n_vertices`` the head's vertex count."""
     path = Path(path)
-    if path.is_dir():
+    if os.path.isdir(path):  # False, not OSError, for a name too long: read_npz then says so
         from faceinspect.io.shapeset import read_shape_set
 
         return read_shape_set(path, n_vertices)
