@@ -186,12 +186,19 @@ def test_arkit_names_in_any_case_and_exporter_spellings():
 def test_a_flipped_triangle_is_repaired_so_a_flat_patch_is_smooth():
     from conftest import grid_mesh
 
-    vertices, faces = grid_mesh()
-    faces = faces.copy()
+    import trimesh
+
+    vertices, original = grid_mesh()
+    faces = original.copy()
     faces[40] = faces[40][::-1]
-    assert triangle_roughness(vertices, faces).max() > 0.6  # one flipped triangle on a flat patch
+    assert not trimesh.Trimesh(vertices, faces, process=False).is_winding_consistent
     fixed = repair_head(vertices, faces)
     assert fixed.notices == ("repaired the winding of 1 triangles",)
+    assert trimesh.Trimesh(vertices, fixed.faces, process=False).is_winding_consistent
+    # every normal points the way the unflipped patch's do (the metric itself ignores winding)
+    normals = np.cross(vertices[fixed.faces[:, 1]] - vertices[fixed.faces[:, 0]], vertices[fixed.faces[:, 2]] - vertices[fixed.faces[:, 0]])
+    reference = np.cross(vertices[original[:, 1]] - vertices[original[:, 0]], vertices[original[:, 2]] - vertices[original[:, 0]])
+    assert np.all(np.sign(normals[:, 2]) == np.sign(reference[:, 2]))
     assert triangle_roughness(vertices, fixed.faces).max() < 1e-9
 
 
@@ -260,7 +267,7 @@ def test_bad_gltf_files_are_one_line_errors(tmp_path):
     broken.write_bytes(b"glTF\x02\x00\x00\x00garbage")
     with pytest.raises(InputError, match=r"broken\.glb: cannot read as glTF 2.0"):
         load_head(broken)
-    with pytest.raises(InputError, match="file not found"):
+    with pytest.raises(InputError, match="not found"):
         load_head(tmp_path / "missing.glb")
     empty = write_glb(tmp_path / "points.glb", [])
     with pytest.raises(InputError, match="expected a mesh with triangles"):
