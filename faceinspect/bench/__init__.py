@@ -198,7 +198,7 @@ def run_bench(quick: bool = False, progress=print) -> dict:
                                 "platform": platform.platform(), "processor": platform.processor() or platform.machine()}}
     # 1. the study, cold: its workers load the scene themselves
     progress("study (18 variants, cold)…")
-    rows, wall = run_study(workers=None, start_method="fork" if os.name == "posix" else None)
+    rows, wall = run_study(workers=None)
     report["study_seconds"] = wall
     report["study_variants"] = len(rows)
 

@@ -293,7 +293,7 @@ def cmd_study(args) -> int:
         task = bar.add_task("study", total=len(variants))
         rows, wall = run_study(args.setup or paths.DEFAULT_SETUP, args.profile, args.control, variants, args.workers,
                                progress=lambda i, n, row: bar.update(task, completed=i, description=f"{row.letter} done"),
-                               threshold=args.threshold, start_method="fork" if os.name == "posix" else None)
+                               threshold=args.threshold)
     records = study_records(rows)
     table = Table(title=f"thesis study: {len(rows)} variants in {wall:.1f} s", header_style="bold")
     spec = [("#", "letter", "{}"), ("variant", "short", "{}"), ("mean", "mean_roughness", "{:.4f}"),
@@ -434,8 +434,7 @@ def cmd_chart(args) -> int:
     else:
         from faceinspect.engine.study import run_study
 
-        rows, _ = run_study(args.setup or paths.DEFAULT_SETUP, args.profile, args.control, workers=args.workers,
-                            start_method="fork" if os.name == "posix" else None)
+        rows, _ = run_study(args.setup or paths.DEFAULT_SETUP, args.profile, args.control, workers=args.workers)
         variant_chart(rows, "roughness per variant of the thesis' study", args.out)
     print(f"wrote {args.out}")
     return 0

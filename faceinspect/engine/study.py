@@ -7,7 +7,6 @@ import csv
 import functools
 import multiprocessing
 import os
-import threading
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -17,6 +16,7 @@ from typing import Callable
 import numpy as np
 
 from faceinspect import paths
+from faceinspect.engine.processes import process_context
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.scene import Scene, load_scene
@@ -106,8 +106,8 @@ def run_study(
 ) -> tuple[list[StudyRow], float]:
     """Rows in study order and the wall time. ``workers=1`` runs in this process; otherwise a
     process pool (or the given ``executor``, e.g. a Dask client's) whose workers each load the
-    scene once. ``start_method`` of the pool: default fork when this process has one thread,
-    else spawn (forking a threaded program can deadlock a child)."""
+    scene once. ``start_method`` overrides the pool's start method, which
+    :func:`faceinspect.engine.processes.process_context` otherwise decides."""
     variants = read_study() if variants is None else variants
     workers = workers or min(len(variants), os.cpu_count() or 1)
     start = time.perf_counter()
@@ -120,9 +120,8 @@ def run_study(
             if progress:
                 progress(i + 1, len(variants), rows[study.letter])
     else:
-        # fork is fastest but unsafe from a threaded program (the TUI runs this in a worker thread)
-        method = start_method or ("fork" if threading.active_count() == 1 and os.name == "posix" else "spawn")
-        pool = executor or ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method),
+        context = multiprocessing.get_context(start_method) if start_method else process_context()
+        pool = executor or ProcessPoolExecutor(workers, mp_context=context,
                                                initializer=_init_worker,
                                                initargs=(setup or paths.DEFAULT_SETUP, profile, control))
         try:

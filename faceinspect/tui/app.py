@@ -397,5 +397,8 @@ class FaceInspectApp(App):
 
 
 def run_tui(setup: Path | None = None, profile: str | None = None, control: Path | None = None) -> int:
+    from faceinspect.engine.processes import prepare_processes
+
+    prepare_processes()  # the study's fork server needs the real stderr, which Textual replaces
     FaceInspectApp(setup, profile, control).run()
     return 0

@@ -1,0 +1,72 @@
+"""Where worker processes come from: the one place that decides the start method.
+
+- A single-threaded program (the CLI's ``study``, ``bench``) forks: cheapest, and safe
+  because no other thread can hold a lock at the moment of the fork.
+- A threaded program (the inspector runs the study from a worker thread) must not fork
+  itself. It uses a *fork server*: a clean process started early, which forks the workers.
+- Starting the fork server (and multiprocessing's resource tracker, which every non-fork start
+  method needs) hands the child the descriptor of ``sys.stderr``. A terminal UI replaces
+  ``sys.stderr`` with an object whose ``fileno()`` is invalid, and the start then fails with
+  "bad value(s) in fds_to_keep". So :func:`prepare_processes` must run *before* the UI takes
+  over the terminal; afterwards the server and tracker are already running and nothing needs
+  a stderr descriptor again.
+- Elsewhere (Windows) spawn is the only method.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import sys
+import threading
+from multiprocessing.context import BaseContext
+
+PRELOAD = ["faceinspect.engine.study"]  # numpy, scipy, trimesh and the engine, imported once in the server
+_prepared = False
+
+
+def has_fork_server() -> bool:
+    return os.name == "posix" and "forkserver" in multiprocessing.get_all_start_methods()
+
+
+def prepare_processes() -> None:
+    """Start the fork server and the resource tracker now, while ``sys.stderr`` is still the
+    process' own. Call once before a UI replaces stderr or starts threads; idempotent."""
+    global _prepared
+    if _prepared or not has_fork_server():
+        return
+    from multiprocessing import forkserver, resource_tracker
+
+    try:
+        sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):
+        return  # no usable stderr even now: leave the decision to process_context
+    forkserver.set_forkserver_preload(PRELOAD)
+    resource_tracker.ensure_running()
+    forkserver.ensure_running()
+    _prepared = True
+
+
+def stderr_is_real() -> bool:
+    try:
+        return sys.stderr.fileno() >= 0
+    except (AttributeError, OSError, ValueError):
+        return False
+
+
+def process_context(threaded: bool | None = None) -> BaseContext:
+    """The multiprocessing context for a pool started now. ``threaded`` defaults to whether
+    this process runs more than one thread at this moment."""
+    if os.name != "posix":
+        return multiprocessing.get_context("spawn")
+    threaded = threading.active_count() > 1 if threaded is None else threaded
+    if not threaded:
+        return multiprocessing.get_context("fork")
+    if not has_fork_server():
+        return multiprocessing.get_context("spawn")
+    if not (_prepared or stderr_is_real()):
+        # forkserver and spawn would both fail on the missing descriptor, and forking a
+        # threaded program can deadlock the child: a bug of the caller, said plainly
+        raise RuntimeError("worker processes were not prepared before stderr was replaced "
+                           "(call faceinspect.engine.processes.prepare_processes() first)")
+    return multiprocessing.get_context("forkserver")
