@@ -289,10 +289,12 @@ def cmd_study(args) -> int:
     console = Console()
     if not console.is_terminal:
         console = Console(width=140)  # a pipe or file gets the whole table
-    with Progress(console=console, transient=True) as bar:
+    with Progress(console=console, transient=True, auto_refresh=False) as bar:  # no refresh thread: the pool may fork
         task = bar.add_task("study", total=len(variants))
+        bar.refresh()
         rows, wall = run_study(args.setup or paths.DEFAULT_SETUP, args.profile, args.control, variants, args.workers,
-                               progress=lambda i, n, row: bar.update(task, completed=i, description=f"{row.letter} done"),
+                               progress=lambda i, n, row: bar.update(task, completed=i, description=f"{row.letter} done",
+                                                                     refresh=True),
                                threshold=args.threshold)
     records = study_records(rows)
     table = Table(title=f"thesis study: {len(rows)} variants in {wall:.1f} s", header_style="bold")
