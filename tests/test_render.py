@@ -38,8 +38,8 @@ def test_snapshot_shows_the_head_and_exports_the_mesh(tmp_path, default_engine):
     out, mesh = tmp_path / "f.png", tmp_path / "f.obj"
     assert main(["snapshot", "--frame", "16", "--size", "320x240", "--out", str(out), "--mesh", str(mesh)]) == 0
     image = load(out)
-    assert image.shape[1] == 320 and image.shape[0] > 240  # caption band below
-    head = image[:240]
+    assert image.shape[:2] == (240, 320)  # --size is the PNG's size, caption band included
+    head = image[:180]
     assert 0.15 < shaded_fraction(head) < 0.95
     skin = head[np.abs(head - 255).sum(axis=2) > 30]
     assert skin[:, 0].mean() > skin[:, 2].mean()  # skin tone, reddish
@@ -76,7 +76,28 @@ def test_ground_truth_and_strip(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "ground truth" in out and "H: pointdistance_all" in out and "LVE" in out
     image = load(strip)
-    assert image.shape[1] == 4 * 150 + 3 * 8  # ground truth + three variants
+    assert image.shape[1] == 4 * 150 + 3 * 8 and image.shape[0] == 150  # ground truth + three variants
+
+
+def test_control_overlay_draws_the_mask_and_red_lip_landmarks(tmp_path):
+    plain, drawn = tmp_path / "plain.png", tmp_path / "overlay.png"
+    common = ["snapshot", "--frame", "16", "--size", "300x300", "--view", "lips"]
+    assert main(common + ["--out", str(plain)]) == 0
+    assert main(common + ["--control-overlay", "--out", str(drawn)]) == 0
+    a, b = load(plain), load(drawn)
+    assert a.shape == b.shape == (300, 300, 3)
+    changed = np.abs(a - b).sum(axis=2) > 60
+    assert 0.01 < changed.mean() < 0.5
+    red = (b[..., 0] > 200) & (b[..., 1] < 60) & (b[..., 2] < 60)
+    blue = (b[..., 2] > 200) & (b[..., 0] < 60)
+    assert red.sum() > 100 and blue.sum() > 100  # lip landmarks and wireframe edges
+    strip = tmp_path / "strip.png"
+    assert main(["strip", "--variants", "B", "--size", "160x200", "--control-overlay", "--out", str(strip)]) == 0
+    assert load(strip).shape[:2] == (200, 2 * 160 + 8)
+
+
+def test_a_size_too_small_for_its_caption_is_an_input_error(tmp_path):
+    assert main(["snapshot", "--size", "400x40", "--out", str(tmp_path / "x.png")]) == 2
 
 
 def test_strip_rejects_unknown_variants(tmp_path):

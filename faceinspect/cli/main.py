@@ -30,8 +30,9 @@ def _add_profile_options(p: argparse.ArgumentParser, variant: bool = True) -> No
 
 def _add_render_options(p: argparse.ArgumentParser, default_size: str = "800x800", default_view: str = "front") -> None:
     p.add_argument("--frame", type=int, default=0, help="frame number (default 0)")
-    p.add_argument("--size", default=default_size, help=f"WxH pixels (default {default_size})")
+    p.add_argument("--size", default=default_size, help=f"WxH pixels of the PNG (of each panel of a strip), caption included (default {default_size})")
     p.add_argument("--view", default=default_view, choices=("front", "three-quarter", "lips"))
+    p.add_argument("--control-overlay", action="store_true", help="draw the control mesh and its lip landmarks over the face")
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -363,7 +364,8 @@ def cmd_snapshot(args) -> int:
     engine, variant = _engine_and_variant(args)
     chosen = None if args.ground_truth else variant
     start = time.perf_counter()
-    info = render_frame(engine, chosen, args.frame, args.out, _size(args.size), args.view, args.heatmap)
+    info = render_frame(engine, chosen, args.frame, args.out, _size(args.size), args.view, args.heatmap,
+                        args.control_overlay)
     seconds = time.perf_counter() - start
     what = "ground truth" if chosen is None else variant.label
     extra = "".join(f", {k} {v:.4g}" for k, v in info.items())
@@ -408,7 +410,8 @@ def cmd_strip(args) -> int:
     panels = resolve_variants(args.variants, scene)
     if scene.has_ground_truth:
         panels = [(GROUND_TRUTH, None)] + panels
-    measured = render_strip(engine, panels, args.frame, args.out, _size(args.size), args.view, args.heatmap)
+    measured = render_strip(engine, panels, args.frame, args.out, _size(args.size), args.view, args.heatmap,
+                            args.control_overlay)
     for m in measured:
         lve = f", LVE {m['lve_mm']:.2f} mm" if "lve_mm" in m else ""
         print(f"  {m['panel']}: lip roughness {m['roughness']:.4f}{lve}")

@@ -47,12 +47,32 @@ def add_legend(image: np.ndarray, vmin: float, vmax: float, title: str = "roughn
     return np.asarray(img)
 
 
+def caption_font_size(width: int) -> int:
+    return max(12, width // 28)
+
+
+def caption_height(width: int, n_lines: int) -> int:
+    """Height of the white band :func:`caption` adds under an image ``width`` pixels wide."""
+    size = caption_font_size(width)
+    return int(size * 1.35 * n_lines + size * 0.6)
+
+
+def image_size_for(size: tuple[int, int], n_lines: int) -> tuple[int, int]:
+    """The rendered image's size so that it plus its caption is ``size`` (what ``--size``
+    promises: the size of the PNG)."""
+    width, height = size
+    band = caption_height(width, n_lines)
+    if height - band < 16:
+        raise ValueError(f"--size: {width}x{height} leaves no room for the image under a {band}-pixel caption")
+    return width, height - band
+
+
 def caption(image: np.ndarray, lines: list[str]) -> np.ndarray:
-    """Text lines under the image on a white band."""
+    """Text lines under the image on a white band of :func:`caption_height`."""
     img = Image.fromarray(image)
     w, h = img.size
-    size = max(12, w // 28)
-    band = int(size * 1.35 * len(lines) + size * 0.6)
+    size = caption_font_size(w)
+    band = caption_height(w, len(lines))
     out = Image.new("RGB", (w, h + band), (255, 255, 255))
     out.paste(img, (0, 0))
     draw = ImageDraw.Draw(out)

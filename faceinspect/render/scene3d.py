@@ -7,7 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from faceinspect.render.backend import RenderUnavailable, require_platform
+from faceinspect.render.backend import require_platform
+from faceinspect.render.renderer import thread_renderer
 
 VIEWS = ("front", "three-quarter", "lips")
 FOV = np.radians(30.0)
@@ -55,6 +56,23 @@ def camera_pose(framing: Framing, aspect: float) -> np.ndarray:
     return look_at(framing.target + direction * (fit + framing.radius), framing.target)
 
 
+def project_points(points: np.ndarray, framing: Framing, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Pixel coordinates ``(n, 2)`` (x right, y down) and camera distance ``(n,)`` of world
+    points in the image :func:`render_mesh` makes with the same framing and size (a pinhole
+    camera looking along its -z axis, vertical field of view :data:`FOV`)."""
+    width, height = size
+    pose = camera_pose(framing, width / height)
+    rotation, eye = pose[:3, :3], pose[:3, 3]
+    local = (np.asarray(points, float) - eye) @ rotation  # camera coordinates
+    distance = -local[:, 2]
+    focal = 1.0 / np.tan(FOV / 2)
+    safe = np.where(np.abs(distance) < 1e-9, 1e-9, distance)
+    x_ndc = focal * local[:, 0] / safe / (width / height)
+    y_ndc = focal * local[:, 1] / safe
+    pixels = np.stack([(x_ndc + 1.0) * 0.5 * width, (1.0 - y_ndc) * 0.5 * height], axis=1)
+    return pixels, distance
+
+
 def render_mesh(
     vertices: np.ndarray,
     faces: np.ndarray,
@@ -62,8 +80,10 @@ def render_mesh(
     size: tuple[int, int] = (800, 800),
     face_colors: np.ndarray | None = None,
     base_color=(0.80, 0.60, 0.52),
-) -> np.ndarray:
-    """RGB image ``(h, w, 3)`` uint8. Creates and frees its renderer in the calling thread."""
+    with_depth: bool = False,
+):
+    """RGB image ``(h, w, 3)`` uint8, rendered by the calling thread's own renderer; with
+    ``with_depth`` also the camera distance of each pixel ``(h, w)`` (0 where nothing is)."""
     require_platform()
     import pyrender
     import trimesh
@@ -86,13 +106,6 @@ def render_mesh(
     # key light above right, fill from the left, a weak one from below: reads the lips' shape
     for offset, intensity in ((np.array([0.5, 0.6, 1.0]), 2.2), (np.array([-0.9, 0.1, 0.5]), 0.8), (np.array([0.1, -0.7, 0.7]), 0.35)):
         scene.add(pyrender.DirectionalLight(intensity=intensity), pose=look_at(target + offset * 100.0, target))
-    try:
-        renderer = pyrender.OffscreenRenderer(width, height)
-    except Exception as exc:  # the platform's libraries are missing or broken
-        raise RenderUnavailable(f"cannot create an offscreen renderer ({type(exc).__name__}: {exc}); "
-                                "run 'faceinspect doctor'") from None
-    try:
-        color, _ = renderer.render(scene)
-    finally:
-        renderer.delete()
-    return np.asarray(color[..., :3], np.uint8)
+    color, depth = thread_renderer(width, height).render(scene)
+    image = np.asarray(color[..., :3], np.uint8)
+    return (image, np.asarray(depth)) if with_depth else image

@@ -3,17 +3,39 @@ and strips of several variants side by side like the thesis' figures 4.5-4.14.""
 
 from __future__ import annotations
 
+import threading
+import weakref
 from pathlib import Path
 
 import numpy as np
 
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.variant import Variant
-from faceinspect.metrics.roughness import triangle_roughness
-from faceinspect.render.annotate import add_legend, caption, heat_colors, save_png, side_by_side
-from faceinspect.render.scene3d import framing_for, render_mesh
+from faceinspect.metrics.roughness import RoughnessOperator
+from faceinspect.render.annotate import add_legend, caption, heat_colors, image_size_for, save_png, side_by_side
+from faceinspect.render.overlay import draw_control_overlay, mesh_edges, visible
+from faceinspect.render.scene3d import framing_for, project_points, render_mesh
 
 GROUND_TRUTH = "ground truth"
+OVERLAY_DEPTH_TOLERANCE = 0.03  # of the framing radius: control points sit on the skin
+
+_operators: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_operators_lock = threading.Lock()
+
+
+def head_roughness(engine: Engine, vertices: np.ndarray) -> np.ndarray:
+    """Roughness of every head triangle in one frame; the topology is built once per engine."""
+    with _operators_lock:
+        operator = _operators.get(engine)
+        if operator is None:
+            operator = _operators[engine] = RoughnessOperator(engine.scene.head.n_vertices, engine.scene.head.faces)
+    return operator(np.asarray(vertices, float))
+
+
+def control_positions(engine: Engine, frame: int) -> np.ndarray:
+    """Where the control mesh's vertices are in a frame (the engine's input motion)."""
+    s = engine.scene
+    return s.control_points + s.control_displacements(slice(frame, frame + 1))[0]
 
 
 def frame_vertices(engine: Engine, variant: Variant | None, frame: int) -> np.ndarray:
@@ -34,52 +56,78 @@ def lip_points(engine: Engine, vertices: np.ndarray) -> np.ndarray:
     return vertices[engine.regions.seeds]
 
 
-def render_panel(engine: Engine, variant: Variant | None, frame: int, size, view: str, heat_range=None) -> np.ndarray:
+def render_panel(engine: Engine, variant: Variant | None, frame: int, size, view: str, heat_range=None,
+                 overlay: bool = False) -> np.ndarray:
+    """The head of one frame, ``size`` = (width, height) pixels; ``heat_range`` colours its
+    triangles by roughness, ``overlay`` draws the control mesh and its lip landmarks on it."""
     vertices = frame_vertices(engine, variant, frame)
     faces = engine.scene.head.faces
     framing = framing_for(view, vertices, lip_points(engine, vertices))
     colors = None
     if heat_range is not None:
-        colors = heat_colors(triangle_roughness(vertices, faces), *heat_range)
-    return render_mesh(vertices, faces, framing, size, colors)
+        colors = heat_colors(head_roughness(engine, vertices), *heat_range)
+    if not overlay:
+        return render_mesh(vertices, faces, framing, size, colors)
+    image, depth = render_mesh(vertices, faces, framing, size, colors, with_depth=True)
+    s = engine.scene
+    points = control_positions(engine, frame)
+    pixels, distance = project_points(points, framing, size)
+    shown = visible(pixels, distance, depth, OVERLAY_DEPTH_TOLERANCE * framing.radius)
+    used = np.zeros(len(points), bool)
+    used[s.element_vertices] = True
+    return draw_control_overlay(image, pixels, shown & used, mesh_edges(s.control.faces), s.lip_control)
 
 
 def heat_range_of(engine: Engine, variants: list[Variant | None], frame: int) -> tuple[float, float]:
     """A colour scale shared by panels: 0 to the 99th percentile of their triangle roughness."""
-    faces = engine.scene.head.faces
-    top = max(float(np.percentile(triangle_roughness(frame_vertices(engine, v, frame), faces), 99)) for v in variants)
+    top = max(float(np.percentile(head_roughness(engine, frame_vertices(engine, v, frame)), 99)) for v in variants)
     return 0.0, max(top, 1e-6)
 
 
-def render_frame(engine: Engine, variant: Variant | None, frame: int, path: Path, size=(800, 800), view="front",
-                 heatmap=False) -> dict:
-    """Render one frame to ``path`` (PNG). Returns what was measured at that frame."""
-    heat = heat_range_of(engine, [variant], frame) if heatmap else None
-    image = render_panel(engine, variant, frame, size, view, heat)
-    if heat is not None:
-        image = add_legend(image, *heat, title="triangle roughness")
+def frame_caption(engine: Engine, variant: Variant | None, frame: int) -> tuple[list[str], dict]:
+    """The two caption lines of a snapshot and what was measured at that frame."""
     summary, errors = engine.frame_metrics(variant, frame)
     label = GROUND_TRUTH if variant is None else variant.label
     lines = [f"{engine.scene.name}: {label}", f"frame {frame}  lip roughness {summary[2]:.4f}" +
              (f"  LVE {errors['lve_mm']:.2f} mm" if errors and variant is not None else "")]
-    save_png(caption(image, lines), path)
-    return {"roughness": float(summary[2]), **errors}
+    return lines, {"roughness": float(summary[2]), **errors}
+
+
+def render_frame(engine: Engine, variant: Variant | None, frame: int, path: Path, size=(800, 800), view="front",
+                 heatmap=False, overlay=False) -> dict:
+    """Render one frame to ``path``, a PNG of exactly ``size`` pixels, caption included.
+    Returns what was measured at that frame."""
+    lines, measured = frame_caption(engine, variant, frame)
+    save_png(snapshot_image(engine, variant, frame, size, view, heatmap, overlay, lines), path)
+    return measured
+
+
+def snapshot_image(engine: Engine, variant: Variant | None, frame: int, size=(800, 800), view="front",
+                   heatmap=False, overlay=False, lines: list[str] | None = None) -> np.ndarray:
+    """The captioned snapshot as an array of ``size`` (what ``render_frame`` saves)."""
+    if lines is None:
+        lines, _ = frame_caption(engine, variant, frame)
+    heat = heat_range_of(engine, [variant], frame) if heatmap else None
+    image = render_panel(engine, variant, frame, image_size_for(size, len(lines)), view, heat, overlay)
+    if heat is not None:
+        image = add_legend(image, *heat, title="triangle roughness")
+    return caption(image, lines)
 
 
 def render_strip(engine: Engine, panels: list[tuple[str, Variant | None]], frame: int, path: Path,
-                 size=(400, 400), view="lips", heatmap=False) -> list[dict]:
+                 size=(400, 400), view="lips", heatmap=False, overlay=False) -> list[dict]:
     """Panels side by side at the same frame, each captioned with its name, lip roughness and
-    LVE (thesis figures 4.5-4.14)."""
+    LVE (thesis figures 4.5-4.14); each panel is ``size`` pixels, caption included."""
     heat = heat_range_of(engine, [v for _, v in panels], frame) if heatmap else None
     images, measured = [], []
     for name, variant in panels:
-        image = render_panel(engine, variant, frame, size, view, heat)
         summary, errors = engine.frame_metrics(variant, frame)
         lines = [name, f"rough {summary[2]:.4f}"]
         if errors and variant is not None:
             lines.append(f"LVE {errors['lve_mm']:.2f} mm")
         elif variant is None:
             lines.append("(true motion)")
+        image = render_panel(engine, variant, frame, image_size_for(size, len(lines)), view, heat, overlay)
         images.append(caption(image, lines))
         measured.append({"panel": name, "roughness": float(summary[2]), **({} if variant is None else errors)})
     strip = side_by_side(images)

@@ -33,7 +33,8 @@ class ExportScreen(ModalScreen[str | None]):
 
     def compose(self) -> ComposeResult:
         with Vertical(id="export-box"):
-            yield Label("export dataMetrics.txt, resultados.txt, syllables.csv to folder:")
+            yield Static("export dataMetrics.txt, resultados.txt and syllables.csv of the current variant "
+                         "to this folder:", id="export-text")
             yield Input(self.default, id="export-path")
             yield Button("export", variant="primary", id="export-go")
 
