@@ -137,12 +137,14 @@ def render_strip(engine: Engine, panels: list[tuple[str, Variant | None]], frame
     return measured
 
 
-def snapshot_path(result: RunResult, frame: int, folder: Path = Path("faceinspect-snapshots")) -> Path:
-    """A fresh file name for the TUI's snapshot key (never overwrites)."""
+def snapshot_path(result: RunResult, frame: int, folder: Path = Path("faceinspect-snapshots"),
+                  reserved: set | frozenset = frozenset()) -> Path:
+    """A fresh file name for the TUI's snapshot key: never an existing file (never overwrites)
+    nor one of ``reserved`` (names given to snapshots still being rendered)."""
     stem = f"{result.scene_name}-{result.variant.algorithm}-{result.variant.weights}-f{frame:04d}"
     path = folder / f"{stem}.png"
     n = 2
-    while path.exists():
+    while path.exists() or path in reserved:
         path = folder / f"{stem}-{n}.png"
         n += 1
     return path

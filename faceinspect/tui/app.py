@@ -16,13 +16,17 @@ from faceinspect import paths
 from faceinspect.engine.run import Cancelled, RunResult
 from faceinspect.engine.session import Session
 from faceinspect.errors import FaceinspectError
-from faceinspect.tui.messages import RunFinished, RunProgress, SceneLoaded, StudyFinished, StudyProgress, WorkFailed
+from faceinspect.tui.messages import (FileWritten, RunFinished, RunProgress, SceneLoaded, StudyFinished, StudyProgress,
+                                     WorkFailed)
 from faceinspect.tui.widgets.compare import CompareView
 from faceinspect.tui.widgets.dialogs import ExportScreen, HelpScreen
+from faceinspect.tui.widgets.face import FacePanel, FaceView
 from faceinspect.tui.widgets.frames import FramesView
+from faceinspect.tui.widgets.pairdiff import PairDiff
 from faceinspect.tui.widgets.pickers import Pickers
 from faceinspect.tui.widgets.syllables import SyllablesView
 
+EXPORTED_FILES = ("dataMetrics.txt", "resultados.txt", "syllables.csv")
 PLAY_INTERVAL = 0.08  # seconds between playback updates
 
 
@@ -49,18 +53,26 @@ class FaceInspectApp(App):
         Binding("1", "tab('frames')", "frames", show=False),
         Binding("2", "tab('syllables')", "syllables", show=False),
         Binding("3", "tab('compare')", "compare", show=False),
+        Binding("4", "tab('face')", "face", show=False),
+        Binding("h", "face('heatmap')", "heat map", show=False),
+        Binding("c", "face('overlay')", "control mesh", show=False),
+        Binding("v", "face('view')", "face view", show=False),
     ]
     HELP = [
         ("←/→", "previous / next frame"), ("Home/End", "first / last frame"), ("g", "go to a frame"),
-        ("space", "play / pause"), ("1 2 3", "frames / syllables / compare view"),
+        ("space", "play / pause"), ("1 2 3 4", "frames / syllables / compare / face view"),
+        ("h c v", "face view: heat map / control mesh overlay / front, lips, three-quarter"),
         ("e", "export the current variant (dataMetrics.txt, resultados.txt, syllables.csv)"),
         ("n", "snapshot of the current frame (PNG)"), ("p", "pin / unpin the variant for comparison"),
         ("S", "run the thesis' 18-variant study in the background"), ("?", "this help"), ("ctrl+q", "quit"),
     ]
 
-    def __init__(self, setup: Path | None = None, profile: str | None = None, control: Path | None = None):
+    def __init__(self, setup: Path | None = None, profile: str | None = None, control: Path | None = None,
+                 session: Session | None = None):
+        """``session``: one already loaded (its scene is used as is; tests share one)."""
         super().__init__()
-        self.session = Session(Path(setup) if setup else paths.DEFAULT_SETUP)
+        self.session = session or Session(Path(setup) if setup else paths.DEFAULT_SETUP)
+        self._preloaded = session is not None and session.scene is not None
         self.start_profile = profile
         self.control = control
         self.result: RunResult | None = None
@@ -90,6 +102,9 @@ class FaceInspectApp(App):
                         yield SyllablesView(id="syllables-view")
                     with TabPane("Compare", id="compare"):
                         yield CompareView(id="compare-view")
+                        yield PairDiff(id="pair-diff")
+                    with TabPane("Face", id="face"):
+                        yield FaceView(id="face-view")
         yield Footer()
 
     def on_mount(self) -> None:
@@ -106,7 +121,10 @@ class FaceInspectApp(App):
     def load_profile(self, profile: str | None) -> None:
         self.post_message(RunProgress(0.0, f"loading profile {profile or '(default)'}…"))
         try:
-            scene = self.session.load(profile, self.control)
+            if self._preloaded:
+                self._preloaded, scene = False, self.session.scene
+            else:
+                scene = self.session.load(profile, self.control)
             variant = self.session.profile_variant()
         except Exception as exc:  # noqa: BLE001 - shown to the user, app stays usable
             self.post_message(WorkFailed("profile", message_of(exc)))
@@ -161,23 +179,43 @@ class FaceInspectApp(App):
         except Exception as exc:  # noqa: BLE001
             self.post_message(WorkFailed("export", message_of(exc)))
             return
-        self.call_from_thread(self.notify, f"wrote {written}/dataMetrics.txt, resultados.txt, syllables.csv", title="export")
+        self.post_message(FileWritten("export", [written / name for name in EXPORTED_FILES]))
 
-    @work(thread=True, group="snapshot")
     def snapshot(self, frame: int) -> None:
+        """Render the current frame to a PNG on the render thread (after any queued face image,
+        never two at once), in the Face view's modes; in a browser the PNG is also downloaded."""
         try:
-            from faceinspect.render.snapshot import snapshot_path, render_frame  # renderer made in this thread
+            from faceinspect.render.snapshot import render_frame, snapshot_path
         except ImportError:
-            self.call_from_thread(self.notify, "snapshots need the render package (faceinspect[render]); "
-                                  "see 'faceinspect doctor'", title="snapshot", severity="warning")
+            self.notify("snapshots need the render package (faceinspect[render]); "
+                        "see 'faceinspect doctor'", title="snapshot", severity="warning")
             return
-        try:
-            path = snapshot_path(self.result, frame)
-            render_frame(self.session.engine, self.result.variant, frame, path)
-        except Exception as exc:  # noqa: BLE001
-            self.post_message(WorkFailed("snapshot", message_of(exc)))
-            return
-        self.call_from_thread(self.notify, f"wrote {path}", title="snapshot")
+        result, engine, mode = self.result, self.session.engine, self.query_one(FaceView).mode
+        self._snapshot_paths = getattr(self, "_snapshot_paths", set())
+        path = snapshot_path(result, frame, reserved=self._snapshot_paths)  # queued ones are not on disk yet
+        self._snapshot_paths.add(path)
+
+        def job() -> None:
+            try:
+                render_frame(engine, result.variant, frame, path, view=mode.view, heatmap=mode.heatmap,
+                             overlay=mode.overlay)
+            except Exception as exc:  # noqa: BLE001
+                self.post_message(WorkFailed("snapshot", message_of(exc)))
+                return
+            self.post_message(FileWritten("snapshot", [path]))
+
+        self.query_one(FaceView).images.submit(job)
+
+    def on_file_written(self, message: FileWritten) -> None:
+        """Tell the user; in a browser also hand the files over as downloads (they stay on
+        the server too)."""
+        self.notify(f"wrote {', '.join(str(p) for p in message.paths)}", title=message.what)
+        if self.is_web:
+            for path in message.paths:
+                if path.suffix == ".png":
+                    self.deliver_binary(path, save_filename=path.name, mime_type="image/png")
+                else:
+                    self.deliver_text(path, save_filename=path.name, mime_type="text/plain")
 
     # -- messages from workers ------------------------------------------------------------------
     def on_run_progress(self, message: RunProgress) -> None:
@@ -242,6 +280,34 @@ class FaceInspectApp(App):
     def refresh_frame(self) -> None:
         if self.result is not None:
             self.query_one(FramesView).show(self.result, self.frame, self.syllable_at(self.frame))
+            self.refresh_face()
+
+    def face_panels(self) -> list[FacePanel]:
+        """Two pinned variants side by side; else the current variant beside the ground truth."""
+        pinned = self.pinned_results()
+        if len(pinned) == 2:
+            return [FacePanel(f"A: {r.variant.label}", r.variant, r) for r in pinned[:1]] + \
+                   [FacePanel(f"B: {r.variant.label}", r.variant, r) for r in pinned[1:]]
+        panels = [FacePanel(self.result.variant.label, self.result.variant, self.result)]
+        if self.session.scene.has_ground_truth:
+            panels.append(FacePanel("ground truth", None, None))
+        return panels
+
+    def pinned_results(self) -> list[RunResult]:
+        """Pinned runs in the order they were run (A first)."""
+        return [r for k, r in self.session.results.items() if k in self.session.pinned]
+
+    def refresh_face(self) -> None:
+        if self.result is None or self.query_one(TabbedContent).active != "face":
+            return  # rendered only while visible
+        ahead = 0
+        if self.playing is not None:
+            ahead = self.play_step
+        self.query_one(FaceView).show(self.session.engine, self.face_panels(), self.frame, ahead)
+
+    @on(TabbedContent.TabActivated)
+    def tab_activated(self, event: TabbedContent.TabActivated) -> None:
+        self.refresh_face()
 
     def study_letters(self) -> dict:
         """Variant key -> letter of the thesis' study; read once."""
@@ -268,6 +334,7 @@ class FaceInspectApp(App):
         } for key, row in rows.items()]
         entries.sort(key=lambda e: e["pin"] != "★")  # pinned first
         self.query_one(CompareView).show(entries)
+        self.query_one(PairDiff).show(self.pinned_results())
 
     # -- picker events --------------------------------------------------------------------------
     @on(Select.Changed, "#profile")
@@ -353,11 +420,16 @@ class FaceInspectApp(App):
             self.playing = None
             return
         fps = self.session.scene.animation.fps or 25.0
-        step = max(1, round(fps * PLAY_INTERVAL))
+        step = self.play_step = max(1, round(fps * PLAY_INTERVAL))
         self.playing = self.set_interval(PLAY_INTERVAL, lambda: self.action_step(step))
 
     def action_tab(self, name: str) -> None:
         self.query_one(TabbedContent).active = name
+
+    def action_face(self, what: str) -> None:
+        self.query_one(FaceView).toggle(what)
+        self.action_tab("face")
+        self.refresh_face()
 
     def action_help(self) -> None:
         self.push_screen(HelpScreen(self.HELP))

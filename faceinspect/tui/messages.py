@@ -42,3 +42,9 @@ class StudyFinished(Message):
     def __init__(self, rows: list, seconds: float) -> None:
         self.rows, self.seconds = rows, seconds
         super().__init__()
+
+
+class FileWritten(Message):
+    def __init__(self, what: str, paths: list) -> None:
+        self.what, self.paths = what, paths
+        super().__init__()

@@ -1,0 +1,192 @@
+"""Face view: the current frame rendered into the terminal (Kitty or Sixel graphics where the
+terminal has them, Unicode half-blocks otherwise, so it works over plain SSH and in tmux),
+beside the ground truth or the other pinned variant. Numbers first, the image follows."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from PIL import Image as PILImage
+from textual.app import ComposeResult
+from textual.containers import Horizontal, Vertical
+from textual.message import Message
+from textual.widgets import Label, Static
+
+# textual-image asks the terminal what it can draw when imported: this must happen before the
+# app takes over the terminal, so it is imported with this module (which app.py imports).
+from textual_image.renderable import Image as DetectedRenderable
+from textual_image._terminal import get_cell_size
+from textual_image.widget import HalfcellImage
+from textual_image.widget import Image as DetectedImage
+
+from faceinspect.engine.run import Engine, RunResult
+from faceinspect.engine.variant import Variant
+from faceinspect.render.faces import FaceImages, FaceKey, FaceMode, FacePicture, face_key
+
+VIEWS = ("front", "lips", "three-quarter")
+AHEAD = 4  # frames rendered ahead during playback
+
+
+def image_widget_class():
+    """Terminal graphics when the terminal answered for them, else half-blocks (better than
+    the plain-Unicode fallback textual-image picks when there is no terminal to ask, as under
+    textual-serve, whose browser terminal draws half-blocks well)."""
+    if DetectedRenderable.__module__.rsplit(".", 1)[-1] in ("sixel", "tgp"):
+        return DetectedImage
+    return HalfcellImage
+
+
+@dataclass(frozen=True)
+class FacePanel:
+    title: str
+    variant: Variant | None  # None: the ground truth
+    result: RunResult | None  # its run, for the numbers (None for the ground truth)
+
+
+class FaceRendered(Message):
+    def __init__(self, key: FaceKey, picture: FacePicture | None, error: str | None = None) -> None:
+        self.key, self.picture, self.error = key, picture, error
+        super().__init__()
+
+
+class FaceView(Vertical):
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.images = FaceImages()
+        self.mode = FaceMode()
+        self.engine: Engine | None = None
+        self.panels: list[FacePanel] = []
+        self.frame = 0
+        self._shown: list[FaceKey | None] = [None, None]  # key each image widget shows
+        self._current: list[FaceKey | None] = [None, None]  # key each image widget should show
+
+    def compose(self) -> ComposeResult:
+        image_class = image_widget_class()
+        yield Static("", id="face-info")
+        with Horizontal(id="face-panels"):
+            for i in range(2):
+                with Vertical(classes="face-panel", id=f"face-panel-{i}"):
+                    yield image_class(None, id=f"face-image-{i}", classes="face-image")
+                    yield Label("", id=f"face-caption-{i}", classes="face-caption")
+
+    def on_resize(self) -> None:
+        self.fit_images()
+
+    def fit_images(self) -> None:
+        """Size the image widgets in cells: as large as the panel allows, square in pixels
+        (textual-image would otherwise ask for the image's own pixel size)."""
+        panels = self.query_one("#face-panels")
+        n = max(1, len(self.panels))
+        width = max(4, panels.size.width // n - 1)
+        height = max(2, panels.size.height - 1)  # one row for the caption
+        cell = get_cell_size()
+        ratio = cell.height / cell.width  # a cell is this many times taller than wide
+        cells_w = min(width, round(height * ratio))
+        cells_h = max(1, round(cells_w / ratio))
+        for image in self.query(".face-image"):
+            if (image.styles.width, image.styles.height) != (cells_w, cells_h):
+                image.styles.width, image.styles.height = cells_w, cells_h
+
+    def on_unmount(self) -> None:
+        self.images.close()
+
+    # -- modes ----------------------------------------------------------------------------------
+    def toggle(self, what: str) -> None:
+        m = self.mode
+        if what == "heatmap":
+            self.mode = FaceMode(m.view, not m.heatmap, m.overlay, m.size)
+        elif what == "overlay":
+            self.mode = FaceMode(m.view, m.heatmap, not m.overlay, m.size)
+        elif what == "view":
+            self.mode = FaceMode(VIEWS[(VIEWS.index(m.view) + 1) % len(VIEWS)], m.heatmap, m.overlay, m.size)
+
+    def mode_text(self) -> str:
+        m = self.mode
+        return (f"view {m.view} (v)  heat map {'on' if m.heatmap else 'off'} (h)  "
+                f"control mesh {'on' if m.overlay else 'off'} (c)  n: PNG")
+
+    # -- showing --------------------------------------------------------------------------------
+    def show(self, engine: Engine, panels: list[FacePanel], frame: int, ahead: int = 0) -> None:
+        """Numbers now; each image from the cache now or when its render arrives. ``ahead``:
+        the playback step, to render the next frames ahead."""
+        if engine is not self.engine:
+            self.images.clear()
+            self.engine = engine
+        self.panels, self.frame = panels[:2], frame
+        n_frames = engine.scene.n_frames
+        wanted = []
+        for i in range(2):
+            box = self.query_one(f"#face-panel-{i}")
+            if i >= len(self.panels):
+                box.display = False
+                self._current[i] = None
+                continue
+            box.display = True
+            panel = self.panels[i]
+            key = face_key(engine, panel.variant, frame, self.mode)
+            self._current[i] = key
+            wanted.append(key)
+            if ahead:
+                wanted += [face_key(engine, panel.variant, (frame + k * ahead) % n_frames, self.mode)
+                           for k in range(1, AHEAD + 1)]
+        self.images.want(wanted)
+        for i, panel in enumerate(self.panels):
+            picture = self.images.request(engine, panel.variant, frame, self.mode, self._done)
+            self._caption(i, picture)
+            if picture is not None:
+                self._put(i, self._current[i], picture)
+        if ahead:
+            for panel in self.panels:
+                for k in range(1, AHEAD + 1):
+                    self.images.request(engine, panel.variant, (frame + k * ahead) % n_frames, self.mode)
+        self.query_one("#face-info", Static).update(self.numbers_text() + "\n" + self.mode_text())
+        self.call_after_refresh(self.fit_images)
+
+    def numbers_text(self) -> str:
+        parts = []
+        for panel in self.panels:
+            if panel.result is None:
+                parts.append(f"{panel.title}: true motion")
+                continue
+            r = panel.result
+            text = f"{panel.title}: lip roughness {r.summary[self.frame, 2]:.4f}"
+            if "lve_mm" in r.errors:
+                text += f"  LVE {r.errors['lve_mm'][self.frame]:.2f} mm"
+            if "aperture_ratio" in r.errors:
+                text += f"  aperture {r.errors['aperture_ratio'][self.frame]:.2f}"
+            parts.append(text)
+        return f"frame {self.frame}  " + "  |  ".join(parts)
+
+    def _caption(self, i: int, picture: FacePicture | None) -> None:
+        panel = self.panels[i]
+        heat = ""
+        if picture is not None and picture.heat_range is not None:
+            heat = f"  heat 0–{picture.heat_range[1]:.3g}"
+        waiting = "" if picture is not None else "  (rendering…)"
+        self.query_one(f"#face-caption-{i}", Label).update(f"{panel.title}{heat}{waiting}")
+
+    def _put(self, i: int, key: FaceKey | None, picture: FacePicture) -> None:
+        if self._shown[i] == key:
+            return
+        self.query_one(f"#face-image-{i}").image = PILImage.fromarray(picture.image)
+        self._shown[i] = key
+
+    def _done(self, key: FaceKey, outcome) -> None:  # on the render thread
+        if isinstance(outcome, BaseException):
+            self.post_message(FaceRendered(key, None, f"{type(outcome).__name__}: {outcome}"))
+        else:
+            self.post_message(FaceRendered(key, outcome))
+
+    def on_face_rendered(self, message: FaceRendered) -> None:
+        message.stop()
+        if message.error is not None:
+            self.app.notify(message.error, title="face", severity="error", timeout=10)
+            return
+        for i, key in enumerate(self._current):
+            if key == message.key and i < len(self.panels):
+                self._put(i, key, message.picture)
+                self._caption(i, message.picture)
+
+    def showing(self) -> list[FaceKey | None]:
+        """Keys of the images on screen (what tests and the snapshot key read)."""
+        return list(self._shown[: len(self.panels)])

@@ -1,0 +1,46 @@
+"""Two pinned variants compared: per label A − B of roughness, LVE and aperture, and a
+sparkline of the per-frame difference of lip roughness. Hidden unless exactly two are pinned."""
+
+from __future__ import annotations
+
+import numpy as np
+from textual.app import ComposeResult
+from textual.containers import Vertical
+from textual.widgets import DataTable, Label, Sparkline
+
+from faceinspect.engine.run import RunResult
+
+COLUMNS = ("syl", "Δ rough", "Δ LVE mm²", "Δ aper")
+
+
+def _difference(a: RunResult, b: RunResult, column: str) -> np.ndarray | None:
+    ea, eb = a.syllables.extra.get(column), b.syllables.extra.get(column)
+    return None if ea is None or eb is None else np.asarray(ea) - np.asarray(eb)
+
+
+class PairDiff(Vertical):
+    def compose(self) -> ComposeResult:
+        yield Label("", id="diff-title")
+        yield DataTable(id="diff-table", cursor_type="row", zebra_stripes=True)
+        yield Label("per-frame lip roughness, A − B", classes="spark-title")
+        yield Sparkline([], id="spark-diff", summary_function=max)
+
+    def on_mount(self) -> None:
+        self.query_one("#diff-table", DataTable).add_columns(*COLUMNS)
+        self.display = False
+
+    def show(self, pair: list[RunResult]) -> None:
+        if len(pair) != 2 or pair[0].n_frames != pair[1].n_frames:
+            self.display = False
+            return
+        a, b = pair
+        self.display = True
+        self.query_one("#diff-title", Label).update(f"A − B: A = {a.variant.label}, B = {b.variant.label}")
+        table = self.query_one("#diff-table", DataTable)
+        table.clear()
+        rough = a.syllables.mean_roughness - b.syllables.mean_roughness
+        lve, aperture = _difference(a, b, "lve_mm2"), _difference(a, b, "aperture_ratio")
+        for i, name in enumerate(a.syllables.syllables):
+            table.add_row(name, f"{rough[i]:+.4f}", "–" if lve is None else f"{lve[i]:+.2f}",
+                          "–" if aperture is None else f"{aperture[i]:+.3f}")
+        self.query_one("#spark-diff", Sparkline).data = list(a.summary[:, 2] - b.summary[:, 2])

@@ -1,0 +1,127 @@
+"""The Face view (key 4) through Textual's pilot: the face of the current frame beside the
+ground truth, heat map and control-mesh overlay, cached images, two pinned variants side by
+side with their differences, snapshots from the render thread. Renders for real (skips
+without offscreen OpenGL locally, fails in CI)."""
+
+import os
+
+import numpy as np
+import pytest
+from PIL import Image
+from textual.widgets import DataTable, Sparkline
+
+from faceinspect.engine.session import Session
+from faceinspect.render.backend import available_platforms
+from faceinspect.tui.app import FaceInspectApp
+from test_tui import until
+
+
+@pytest.fixture(scope="module", autouse=True)
+def opengl():
+    if not available_platforms() and not os.environ.get("PYOPENGL_PLATFORM"):
+        if os.environ.get("CI"):
+            pytest.fail("no offscreen OpenGL in CI")
+        pytest.skip("no offscreen OpenGL")
+
+
+@pytest.fixture(scope="module")
+def session():
+    """One loaded scene for every app of this module (loading is the slow part)."""
+    s = Session()
+    s.load()
+    return s
+
+
+def face(app):
+    return app.query_one("#face-view")
+
+
+def image_of(app, i):
+    return np.asarray(app.query_one(f"#face-image-{i}").image)
+
+
+async def shown(pilot, frame, **mode):
+    app = pilot.app
+
+    def ready():
+        keys = face(app).showing()
+        return len(keys) == len(face(app).panels) and all(
+            k is not None and k[2] == frame and all(getattr(k[3], m) == v for m, v in mode.items()) for k in keys)
+
+    await until(pilot, ready, timeout=60)
+
+
+@pytest.mark.asyncio
+async def test_face_view_steps_toggles_and_caches(session):
+    app = FaceInspectApp(session=session)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        await pilot.press("4")
+        assert app.query_one("#tabs").active == "face"
+        await shown(pilot, 0)
+        titles = [p.title for p in face(app).panels]
+        assert titles == [app.result.variant.label, "ground truth"]
+        first = image_of(app, 0)
+        assert first.shape == (320, 320, 3) and (np.abs(first.astype(int) - 255).sum(axis=2) > 30).mean() > 0.1
+        await pilot.press("right")
+        assert "frame 1 " in str(app.query_one("#face-info").render())  # the numbers at once
+        await shown(pilot, 1)
+        await pilot.press("h")
+        await shown(pilot, 1, heatmap=True)
+        heat = image_of(app, 0)
+        shaded = heat[np.abs(heat.astype(int) - 255).sum(axis=2) > 30].astype(int)
+        assert (shaded[:, 2] > shaded[:, 0]).mean() > 0.5  # inferno, not skin
+        assert "heat 0–" in str(app.query_one("#face-caption-0").render())
+        await pilot.press("h", "c")
+        await shown(pilot, 1, heatmap=False, overlay=True)
+        drawn = image_of(app, 0)
+        red = (drawn[..., 0] > 200) & (drawn[..., 1] < 60) & (drawn[..., 2] < 60)
+        assert red.sum() > 20  # the lip landmarks
+        await pilot.press("c", "left")
+        # frame 0 in the plain mode is cached: on screen by the next refresh, no render queued
+        await pilot.pause(0.05)
+        keys = face(app).showing()
+        assert all(k[2] == 0 and not k[3].overlay for k in keys)
+        assert np.array_equal(image_of(app, 0), first)
+
+
+@pytest.mark.asyncio
+async def test_two_pinned_variants_side_by_side_with_their_differences(session):
+    app = FaceInspectApp(session=session)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        first = app.result
+        await pilot.press("p")
+        app.query_one("#algorithm").value = "pointdistance_all"
+        await until(pilot, lambda: app.result is not first and app.result is not None)
+        await pilot.press("p")
+        await pilot.press("3")
+        diff = app.query_one("#diff-table", DataTable)
+        await until(pilot, lambda: diff.row_count == 27)
+        a, b = first, app.result
+        row = [str(c) for c in diff.get_row_at(0)]
+        assert row[0] == "pa"
+        expected = a.syllables.mean_roughness[0] - b.syllables.mean_roughness[0]
+        assert float(row[1]) == pytest.approx(expected, abs=5e-5)
+        spark = app.query_one("#spark-diff", Sparkline)
+        assert len(spark.data) == a.n_frames
+        assert spark.data[16] == pytest.approx(a.summary[16, 2] - b.summary[16, 2])
+        await pilot.press("4")
+        await shown(pilot, 0)
+        assert [p.variant for p in face(app).panels] == [a.variant, b.variant]
+        assert not np.array_equal(image_of(app, 0), image_of(app, 1)) or a.summary[0, 2] == b.summary[0, 2]
+
+
+@pytest.mark.asyncio
+async def test_snapshot_key_twice_writes_two_pngs_in_the_face_modes(session, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    app = FaceInspectApp(session=session)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        await pilot.press("4", "c", "n", "n")
+        folder = tmp_path / "faceinspect-snapshots"
+        await until(pilot, lambda: len(list(folder.glob("*.png"))) == 2, timeout=60)
+        for path in folder.glob("*.png"):
+            image = np.asarray(Image.open(path).convert("RGB"))
+            assert image.shape == (800, 800, 3)
+            assert ((image[..., 0] > 200) & (image[..., 1] < 60) & (image[..., 2] < 60)).sum() > 50  # overlay on
