@@ -120,6 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     tui = sub.add_parser("tui", help="open the terminal inspector (also: faceinspect with no command)")
     _add_profile_options(tui, variant=False)
+
+    from faceinspect.cli.serve import add_serve_parser
+
+    add_serve_parser(sub)
     return parser
 
 
@@ -522,6 +526,15 @@ COMMANDS = {
     "register": cmd_register, "mask": cmd_mask, "algorithms": cmd_algorithms, "study": cmd_study, "tui": cmd_tui,
     "snapshot": cmd_snapshot, "bench": cmd_bench, "strip": cmd_strip, "chart": cmd_chart, "doctor": cmd_doctor,
 }
+
+
+def cmd_serve(args) -> int:
+    from faceinspect.cli.serve import cmd_serve as serve
+
+    return serve(args)
+
+
+COMMANDS["serve"] = cmd_serve
 
 
 def main(argv: list[str] | None = None) -> int:
