@@ -23,7 +23,7 @@ class Tmux:
                 pytest.fail("tmux is missing: .ci/run installs it")
             pytest.skip("tmux is not installed")
         self.socket = f"fi-{uuid.uuid4().hex[:8]}"
-        env = {"PYTHONPATH": str(REPO), "TERM": "xterm-256color"}
+        env = {"PYTHONPATH": str(REPO), "TERM": "xterm-256color", "COLORTERM": "truecolor"}
         exports = " ".join(f"{k}={v}" for k, v in env.items())
         command = f"cd {cwd} && env -u COLUMNS -u LINES {exports} {sys.executable} -m faceinspect {' '.join(args)}; echo EXITED $?; sleep 600"
         subprocess.run(["tmux", "-L", self.socket, "-f", "/dev/null", "new-session", "-d", "-s", "t",
@@ -31,6 +31,11 @@ class Tmux:
 
     def screen(self) -> str:
         return subprocess.run(["tmux", "-L", self.socket, "capture-pane", "-p", "-t", "t"], check=True,
+                              capture_output=True, text=True).stdout
+
+    def screen_ansi(self) -> str:
+        """The pane with its colours (escape sequences), as ``capture-pane -e`` gives it."""
+        return subprocess.run(["tmux", "-L", self.socket, "capture-pane", "-p", "-e", "-t", "t"], check=True,
                               capture_output=True, text=True).stdout
 
     def press(self, *keys: str) -> None:

@@ -8,12 +8,12 @@ import os
 import numpy as np
 import pytest
 from PIL import Image
+from test_tui import until
 from textual.widgets import DataTable, Sparkline
 
 from faceinspect.engine.session import Session
 from faceinspect.render.backend import available_platforms
 from faceinspect.tui.app import FaceInspectApp
-from test_tui import until
 
 
 @pytest.fixture(scope="module", autouse=True)

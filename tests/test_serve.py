@@ -4,7 +4,6 @@ screenshots and a snapshot arriving as a real download."""
 
 import io
 import os
-import shutil
 import socket
 import subprocess
 import sys
@@ -94,14 +93,20 @@ def test_the_inspector_in_a_browser(server):
             page.goto(url)
             start = shot(page)  # textual-serve's start page: a logo on a dotted background
             # the app's screen: a large part of the page redrawn, with many colours (text, borders, tabs)
-            first = wait_until(lambda: (lambda s: s if changed_fraction(s, start) > 0.2 and distinct_colours(s) > 40
-                                        else None)(shot(page)), 60, "the app's screen did not appear")
+            def app_screen():
+                s = shot(page)
+                return s if changed_fraction(s, start) > 0.2 and distinct_colours(s) > 40 else None
+
+            first = wait_until(app_screen, 60, "the app's screen did not appear")
             page.mouse.click(550, 350)
             page.wait_for_timeout(3000)
             before = shot(page)
             page.keyboard.press("3")  # Compare view
-            changed = wait_until(lambda: (lambda s: s if changed_fraction(s, before) > 0.02 else None)(shot(page)),
-                                 20, "pressing 3 did not change the view")
+            def another_view():
+                s = shot(page)
+                return s if changed_fraction(s, before) > 0.02 else None
+
+            changed = wait_until(another_view, 20, "pressing 3 did not change the view")
             assert changed.shape == first.shape
             download = None
             for _ in range(12):  # n before the default variant has run only warns; try again

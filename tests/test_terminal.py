@@ -2,9 +2,9 @@
 stderr and draws on a real tty), read back with capture-pane."""
 
 import re
+import time
 
 import pytest
-
 from terminal import Tmux
 
 
@@ -27,3 +27,37 @@ def test_the_study_runs_from_a_real_terminal(tmux):
     screen = tmux.wait_for(lambda s: "study: 18 variants" in s or "failed" in s, timeout=180)
     assert "failed" not in screen, screen
     assert compare_letters(screen) == set("ABCDEFGHIJKLMNOPQR"), screen
+
+
+def image_rows(ansi: str) -> list[str]:
+    """Lines of the pane that hold the Face view's half-block picture."""
+    return [line for line in ansi.splitlines() if line.count("▀") > 10]
+
+
+@pytest.mark.parametrize("tmux", [(80, 24)], indirect=True)
+def test_face_view_in_tmux_at_80x24(tmux):
+    tmux.wait_for(lambda s: "mean 0." in s)
+    tmux.press("4")
+    screen = tmux.wait_for(lambda s: "ground truth" in s and s.count("▀") > 200 and "rendering" not in s)
+    assert "frame 0 " in screen
+    frame0 = image_rows(tmux.screen_ansi())
+    assert len(frame0) >= 8
+    for key in ("right",) * 16:
+        tmux.press(key)
+    tmux.wait_for(lambda s: "frame 16 " in s and "rendering" not in s)
+    time.sleep(0.5)
+    frame16 = image_rows(tmux.screen_ansi())
+    assert frame16 != frame0  # the mouth has opened for "pa"
+    tmux.press("h")
+    tmux.wait_for(lambda s: "heat map on" in s and "heat 0–" in s and "rendering" not in s)
+    time.sleep(0.5)
+    heat = image_rows(tmux.screen_ansi())
+    assert heat != frame16
+    tmux.press("h", "c")
+    tmux.wait_for(lambda s: "control mesh on" in s and "heat map off" in s and "rendering" not in s)
+    time.sleep(0.5)
+    overlay = image_rows(tmux.screen_ansi())
+    assert overlay != frame16 and overlay != heat
+    tmux.press("e")
+    dialog = tmux.wait_for(lambda s: "this folder:" in s)
+    assert "syllables.csv of the" in dialog  # the dialog text is whole at 80 columns

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import atexit
 import threading
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
-from typing import Any, Callable
+from typing import Any
 
 from faceinspect.render.backend import RenderUnavailable, require_platform
 

@@ -11,17 +11,23 @@ from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
 from textual.message import Message
 from textual.widgets import Label, Static
+from textual_image._terminal import get_cell_size
 
 # textual-image asks the terminal what it can draw when imported: this must happen before the
 # app takes over the terminal, so it is imported with this module (which app.py imports).
 from textual_image.renderable import Image as DetectedRenderable
-from textual_image._terminal import get_cell_size
 from textual_image.widget import HalfcellImage
 from textual_image.widget import Image as DetectedImage
 
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.variant import Variant
-from faceinspect.render.faces import FaceImages, FaceKey, FaceMode, FacePicture, face_key
+from faceinspect.render.faces import (
+    FaceImages,
+    FaceKey,
+    FaceMode,
+    FacePicture,
+    face_key,
+)
 
 VIEWS = ("front", "lips", "three-quarter")
 AHEAD = 4  # frames rendered ahead during playback
