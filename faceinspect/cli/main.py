@@ -513,6 +513,12 @@ def cmd_bench(args) -> int:
         table.add_row(f"head x{4 ** row['subdivisions']} ({row['vertices']} vertices)",
                       f"{row['per_frame_ms_median']:.3f} ms/frame",
                       f"bind {row['bind_s_median']:.2f} s, run {row['run_s_median']:.2f} s, peak {row['peak_memory_mb']:.0f} MB")
+    face = report.get("face_render", {})
+    if "plain_ms" in face:
+        table.add_row(f"Face view render per frame ({face['size']})", f"{face['plain_ms']:.1f} ms",
+                      f"heat map {face['heatmap_ms']:.1f} ms, overlay {face['overlay_ms']:.1f} ms; target <= {face['target_ms']:.0f} ms")
+    elif face:
+        table.add_row("Face view render per frame", "unavailable", face["unavailable"])
     table.add_row("peak memory (this process)", f"{report['peak_memory_mb']:.0f} MB", "")
     console.print(table)
     if args.json:
