@@ -28,7 +28,7 @@ def tmux(socket_name: str, *args: str) -> str:
 
 def terminal_ansi(keys: list[str], size=(80, 24)) -> str:
     name = f"shots-{os.getpid()}"
-    env = f"env -u COLUMNS -u LINES PYTHONPATH={REPO} TERM=xterm-256color"
+    env = f"env -u COLUMNS -u LINES PYTHONPATH={REPO} TERM=xterm-256color COLORTERM=truecolor"
     with tempfile.TemporaryDirectory() as cwd:
         tmux(name, "-f", "/dev/null", "new-session", "-d", "-s", "t", "-x", str(size[0]), "-y", str(size[1]),
              f"cd {cwd} && {env} {sys.executable} -m faceinspect; sleep 600")
@@ -78,16 +78,16 @@ def main() -> int:
     docs = REPO / "docs"
     docs.mkdir(exist_ok=True)
     ansi = terminal_ansi(["4", "right", "right", "right", "right", "right", "right", "right", "right",
-                          "right", "right", "right", "right", "right", "right", "right", "right", "c"])
+                          "right", "right", "right", "right", "right", "right", "right", "right", "v", "c"])
     port = free_port()
     server = subprocess.Popen([sys.executable, "-m", "faceinspect", "serve", "--port", str(port)],
                               env={**os.environ, "PYTHONPATH": str(REPO)}, cwd=tempfile.mkdtemp())
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
-            page = browser.new_page(viewport={"width": 800, "height": 480})
+            page = browser.new_page(viewport={"width": 676, "height": 338})
             page.set_content(ansi_html(ansi))
-            page.screenshot(path=str(docs / "face-tmux.png"), full_page=True)
+            page.screenshot(path=str(docs / "face-tmux.png"))
             page = browser.new_page(viewport={"width": 1200, "height": 760})
             wait_for(lambda: _listening(port), timeout=30)
             page.goto(f"http://127.0.0.1:{port}/")

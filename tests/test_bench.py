@@ -53,7 +53,9 @@ def test_face_render_timing_covers_every_mode(default_engine):
     from faceinspect.render.backend import available_platforms
 
     if not available_platforms() and not os.environ.get("PYOPENGL_PLATFORM"):
-        return  # the bench reports the render as unavailable; test_render fails in CI for it
+        import pytest
+
+        pytest.skip("no offscreen OpenGL (the bench reports the render as unavailable)")
     row = face_render_ms(default_engine, Variant.create(), [0, 16])
     assert row["size"] == "320x320" and row["frames"] == 2
     assert all(row[f"{m}_ms"] > 0 for m in ("plain", "heatmap", "overlay"))
