@@ -519,6 +519,11 @@ def cmd_bench(args) -> int:
                       f"heat map {face['heatmap_ms']:.1f} ms, overlay {face['overlay_ms']:.1f} ms; target <= {face['target_ms']:.0f} ms")
     elif face:
         table.add_row("Face view render per frame", "unavailable", face["unavailable"])
+    keys = report.get("keystrokes", {})
+    if "frames_step_ms" in keys:
+        table.add_row("cached keystroke (frame step)", f"{keys['frames_step_ms']:.0f} ms",
+                      f"Frames view; Face view {keys['face_step_ms']:.0f} ms (worst {keys['face_step_max_ms']:.0f} ms); "
+                      f"target < {keys['target_ms']:.0f} ms")
     table.add_row("peak memory (this process)", f"{report['peak_memory_mb']:.0f} MB", "")
     console.print(table)
     if args.json:

@@ -276,11 +276,14 @@ class FaceInspectApp(App):
         report = self.session.agreement(self.result)
         self.query_one(SyllablesView).show(self.result, self.session.scene.perceptual, report)
         self.refresh_compare()
+        self.refresh_face()
 
     def refresh_frame(self) -> None:
-        if self.result is not None:
+        if self.result is None:
+            return
+        if self.query_one(TabbedContent).active in ("frames", ""):  # the others do not show the frame's table
             self.query_one(FramesView).show(self.result, self.frame, self.syllable_at(self.frame))
-            self.refresh_face()
+        self.refresh_face()
 
     def face_panels(self) -> list[FacePanel]:
         """Two pinned variants side by side; else the current variant beside the ground truth."""
@@ -307,7 +310,10 @@ class FaceInspectApp(App):
 
     @on(TabbedContent.TabActivated)
     def tab_activated(self, event: TabbedContent.TabActivated) -> None:
-        self.refresh_face()
+        if self.query_one(TabbedContent).active == "frames":
+            self.refresh_frame()
+        else:
+            self.refresh_face()
 
     def study_letters(self) -> dict:
         """Variant key -> letter of the thesis' study; read once."""
