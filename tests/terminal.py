@@ -51,5 +51,34 @@ class Tmux:
                 raise AssertionError("timed out; the screen was:\n" + text)
             time.sleep(0.25)
 
+    def app_pid(self) -> int:
+        """The inspector's process: the child of the pane's shell."""
+        shell = int(subprocess.run(["tmux", "-L", self.socket, "display", "-p", "-t", "t", "#{pane_pid}"],
+                                   check=True, capture_output=True, text=True).stdout)
+        return children(shell)[0]
+
     def close(self) -> None:
         subprocess.run(["tmux", "-L", self.socket, "kill-server"], capture_output=True)
+
+
+def children(pid: int) -> list[int]:
+    try:
+        text = Path(f"/proc/{pid}/task/{pid}/children").read_text()
+    except OSError:
+        return []
+    return [int(p) for p in text.split()]
+
+
+def descendants(pid: int) -> list[int]:
+    out = []
+    for child in children(pid):
+        out += [child, *descendants(child)]
+    return out
+
+
+def alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"

@@ -5,7 +5,7 @@ import re
 import time
 
 import pytest
-from terminal import Tmux
+from terminal import Tmux, alive, descendants
 
 
 @pytest.fixture
@@ -61,3 +61,22 @@ def test_face_view_in_tmux_at_80x24(tmux):
     tmux.press("e")
     dialog = tmux.wait_for(lambda s: "this folder:" in s)
     assert "syllables.csv of the" in dialog  # the dialog text is whole at 80 columns
+
+
+def test_sigterm_during_the_study_ends_the_app_and_every_process_it_started(tmux):
+    import os
+    import signal
+
+    tmux.wait_for(lambda s: "mean 0." in s)
+    tmux.press("S")
+    time.sleep(1.5)  # the pool is up and working
+    app = tmux.app_pid()
+    family = [app, *descendants(app)]
+    assert len(family) >= 3  # the fork server / resource tracker / workers
+    os.kill(app, signal.SIGTERM)
+    screen = tmux.wait_for(lambda s: "EXITED" in s, timeout=30)
+    assert "EXITED 0" in screen  # a clean exit, the terminal given back
+    deadline = time.monotonic() + 20
+    while any(alive(p) for p in family) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not [p for p in family if alive(p)]

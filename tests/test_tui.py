@@ -181,3 +181,36 @@ async def test_play_pause_and_goto():
         goto.focus()
         await pilot.press("enter")
         assert app.frame == 200 and any("frame" in n.message for n in app._notifications)
+
+
+def test_the_inspector_takes_its_options_without_the_tui_word(monkeypatch, tmp_path):
+    from faceinspect.cli import main as cli
+
+    seen = {}
+    monkeypatch.setattr("faceinspect.tui.app.run_tui", lambda setup, profile, control: seen.update(
+        setup=setup, profile=profile, control=control) or 0)
+    setup = tmp_path / "s.txt"
+    assert cli.main(["--setup", str(setup), "--profile", "x"]) == 0
+    assert seen == {"setup": setup, "profile": "x", "control": None}
+    assert cli.main([f"--setup={setup}"]) == 0 and seen["setup"] == setup
+
+
+@pytest.mark.asyncio
+async def test_a_profile_that_fails_clears_the_old_result_and_another_can_be_picked(tmp_path, monkeypatch):
+    # the shipped 'candide' profile points at a candide3.wfm the repository does not ship
+    monkeypatch.chdir(tmp_path)
+    app = FaceInspectApp(profile="candide")
+    async with app.run_test(size=(100, 32)) as pilot:
+        await until(pilot, lambda: any("candide3.wfm" in n.message for n in app._notifications))
+        assert app.result is None and app.session.scene is None
+        app.query_one("#profile", Select).value = "default"  # the first profile failed: another still loads
+        await until(pilot, lambda: app.result is not None)
+        assert app.session.scene.name == "default"
+        app.query_one("#profile", Select).value = "candide"  # now a failure after a good run
+        await until(pilot, lambda: app.result is None)
+        assert app.query_one("#lips", DataTable).row_count == 0
+        await pilot.press("e")  # nothing stale to export under the failed profile's name
+        assert app.screen.__class__.__name__ != "ExportScreen"
+        assert any("nothing to export" in n.message for n in app._notifications)
+        app.query_one("#profile", Select).value = "default"  # and back
+        await until(pilot, lambda: app.result is not None)

@@ -548,8 +548,14 @@ def cmd_serve(args) -> int:
 COMMANDS["serve"] = cmd_serve
 
 
+TUI_OPTIONS = ("--setup", "--profile", "--control")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0].split("=", 1)[0] in TUI_OPTIONS:  # 'faceinspect --setup FILE' opens the inspector
+        argv = ["tui", *argv]
     args = parser.parse_args(argv)
     if args.version:
         from faceinspect import __version__

@@ -44,6 +44,13 @@ class Session:
             self.scene, self.engine = scene, Engine(scene)
         return scene
 
+    def forget_scene(self) -> None:
+        """After a profile failed to load: no scene, no results (they belong to another one)."""
+        with self._lock:
+            self.scene, self.engine = None, None
+            self.results.clear()
+            self.pinned.clear()
+
     def profile_variant(self, **overrides) -> Variant:
         return variant_from_profile(self.scene.profile if self.scene else None, **overrides)
 

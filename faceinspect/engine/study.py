@@ -18,7 +18,7 @@ import numpy as np
 from faceinspect import paths
 from faceinspect.engine.processes import process_context
 from faceinspect.engine.profiles import variant_from_profile
-from faceinspect.engine.run import Engine, RunResult
+from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene, load_scene
 from faceinspect.engine.variant import Variant
 from faceinspect.io.setup import read_setup
@@ -103,11 +103,14 @@ def run_study(
     threshold: str = "mean",
     executor: Executor | None = None,
     start_method: str | None = None,
+    cancelled: Callable[[], bool] | None = None,
 ) -> tuple[list[StudyRow], float]:
     """Rows in study order and the wall time. ``workers=1`` runs in this process; otherwise a
     process pool (or the given ``executor``, e.g. a Dask client's) whose workers each load the
     scene once. ``start_method`` overrides the pool's start method, which
-    :func:`faceinspect.engine.processes.process_context` otherwise decides."""
+    :func:`faceinspect.engine.processes.process_context` otherwise decides. ``cancelled`` is
+    asked after each variant; when it says so the variants not started are dropped, the pool
+    is shut down and :class:`faceinspect.engine.run.Cancelled` is raised."""
     variants = read_study() if variants is None else variants
     workers = workers or min(len(variants), os.cpu_count() or 1)
     start = time.perf_counter()
@@ -119,6 +122,8 @@ def run_study(
             rows[study.letter] = row_from_result(study, engine.run(study.variant), scene, threshold)
             if progress:
                 progress(i + 1, len(variants), rows[study.letter])
+            if cancelled is not None and cancelled():
+                raise Cancelled()
     else:
         context = multiprocessing.get_context(start_method) if start_method else process_context()
         pool = executor or ProcessPoolExecutor(workers, mp_context=context,
@@ -131,9 +136,11 @@ def run_study(
                 rows[row.letter] = row
                 if progress:
                     progress(i + 1, len(variants), row)
+                if cancelled is not None and cancelled():
+                    raise Cancelled()
         finally:
             if executor is None:
-                pool.shutdown()
+                pool.shutdown(cancel_futures=True)  # after a cancel or an error: the rest never start
     return [rows[s.letter] for s in variants], time.perf_counter() - start
 
 

@@ -16,7 +16,7 @@ from faceinspect import paths
 from faceinspect.engine.run import Cancelled, RunResult
 from faceinspect.engine.session import Session
 from faceinspect.errors import FaceinspectError
-from faceinspect.tui.messages import (FileWritten, RunFinished, RunProgress, SceneLoaded, StudyFinished, StudyProgress,
+from faceinspect.tui.messages import (FileWritten, ProfileFailed, RunFinished, RunProgress, SceneLoaded, StudyFinished, StudyProgress,
                                      WorkFailed)
 from faceinspect.tui.widgets.compare import CompareView
 from faceinspect.tui.widgets.dialogs import ExportScreen, HelpScreen
@@ -108,13 +108,25 @@ class FaceInspectApp(App):
         yield Footer()
 
     def on_mount(self) -> None:
+        import asyncio
+        import signal
+
+        try:  # SIGTERM (kill, systemd, textual-serve closing a session) quits cleanly, like ctrl+q
+            asyncio.get_running_loop().add_signal_handler(signal.SIGTERM, self.exit)
+        except (NotImplementedError, RuntimeError, ValueError):  # not the main thread, or not POSIX
+            pass
         if self.setup_error:
             self.notify(self.setup_error, title="setup", severity="error", timeout=15)
             self.query_one("#status", Label).update("no setup loaded")
             return
         if self.start_profile and self.start_profile in self.profiles:
             self.query_one("#profile", Select).value = self.start_profile
-        self.load_profile(self.start_profile)
+        self.request_profile(self.start_profile)
+
+    def request_profile(self, profile: str | None) -> None:
+        """Load a profile; the picker's own change event for it is then not a second request."""
+        self._wanted_profile = profile
+        self.load_profile(profile)
 
     # -- workers --------------------------------------------------------------------------------
     @work(thread=True, exclusive=True, group="run")
@@ -127,7 +139,7 @@ class FaceInspectApp(App):
                 scene = self.session.load(profile, self.control)
             variant = self.session.profile_variant()
         except Exception as exc:  # noqa: BLE001 - shown to the user, app stays usable
-            self.post_message(WorkFailed("profile", message_of(exc)))
+            self.post_message(ProfileFailed(profile, message_of(exc)))
             return
         self.post_message(SceneLoaded(scene))
         self._run(variant)
@@ -159,10 +171,14 @@ class FaceInspectApp(App):
     def run_study(self) -> None:
         from faceinspect.engine.study import read_study, run_study
 
+        worker = get_current_worker()
         try:
             variants = read_study()
             rows, seconds = run_study(self.session.setup_path, self.session.scene.name, self.control, variants,
-                                      progress=lambda i, n, row: self.post_message(StudyProgress(i, n, row.letter)))
+                                      progress=lambda i, n, row: self.post_message(StudyProgress(i, n, row.letter)),
+                                      cancelled=lambda: worker.is_cancelled)  # quitting ends the pool
+        except Cancelled:
+            return
         except Exception as exc:  # noqa: BLE001
             self.post_message(WorkFailed("study", message_of(exc)))
             return
@@ -222,8 +238,28 @@ class FaceInspectApp(App):
         self.query_one("#status", Label).update(message.text)
         self.query_one("#progress", ProgressBar).update(progress=message.fraction)
 
+    def on_profile_failed(self, message: ProfileFailed) -> None:
+        """The previous profile's numbers must not stay on screen (nor be exported under the
+        new profile's name): the session forgets its scene and the views are emptied."""
+        self.session.forget_scene()
+        self.result = None
+        self.study_rows = {}
+        if self.playing is not None:
+            self.playing.stop()
+            self.playing = None
+        self.query_one(FramesView).clear()
+        self.query_one(SyllablesView).clear()
+        self.query_one(FaceView).clear()
+        self.refresh_compare()
+        self.sub_title = f"{message.profile or 'default profile'}: not loaded"
+        self.query_one("#status", Label).update(f"profile {message.profile or '(default)'} failed: pick another")
+        self.notify(message.error, title="profile", severity="error", timeout=15)
+
     async def on_scene_loaded(self, message: SceneLoaded) -> None:
         scene = message.scene
+        self._wanted_profile = scene.name
+        if scene.name in self.profiles and self.query_one("#profile", Select).value != scene.name:
+            self.query_one("#profile", Select).value = scene.name
         self.sub_title = f"{scene.name}: {scene.head.n_vertices} head vertices, {len(scene.control.vertices)} control, {scene.n_frames} frames"
         variant = self.session.profile_variant()
         self._suspend_pickers = True
@@ -345,8 +381,10 @@ class FaceInspectApp(App):
     # -- picker events --------------------------------------------------------------------------
     @on(Select.Changed, "#profile")
     def profile_changed(self, event: Select.Changed) -> None:
-        if self.session.scene is not None and event.value != self.session.scene.name:
-            self.load_profile(str(event.value))
+        if event.value != event.select.value:
+            return  # a change event that arrives after a newer change (set at mount, then picked)
+        if event.value != Select.BLANK and event.value != getattr(self, "_wanted_profile", None):
+            self.request_profile(str(event.value))
 
     @on(Select.Changed, "#algorithm")
     async def algorithm_changed(self, event: Select.Changed) -> None:

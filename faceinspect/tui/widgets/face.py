@@ -148,6 +148,16 @@ class FaceView(Vertical):
         self.query_one("#face-info", Static).update(self.numbers_text() + "\n" + self.mode_text())
         self.call_after_refresh(self.fit_images)
 
+    def clear(self) -> None:
+        """Nothing to show (the profile failed to load)."""
+        self.images.clear()
+        self.engine, self.panels = None, []
+        self._shown, self._current = [None, None], [None, None]
+        for i in range(2):
+            self.query_one(f"#face-image-{i}").image = None
+            self.query_one(f"#face-panel-{i}").display = False
+        self.query_one("#face-info", Static).update("")
+
     def numbers_text(self) -> str:
         parts = []
         for panel in self.panels:

@@ -85,3 +85,11 @@ class FramesView(Vertical):
             self.query_one("#spark-vertex", Sparkline).data = list(series)
             self._series_of = (result, row)
         self.query_one("#mark-vertex", Marker).mark(frame / max(1, result.n_frames - 1))
+
+    def clear(self) -> None:
+        """No result to show (its profile failed to load)."""
+        self.query_one(LipTable).clear()
+        self.query_one("#frame-label", Label).update("frame –")
+        for spark in self.query(Sparkline):
+            spark.data = []
+        self._series_of = None

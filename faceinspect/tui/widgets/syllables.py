@@ -50,3 +50,9 @@ class SyllablesView(Vertical):
         else:
             text = "no perceptual scores for these syllables"
         self.query_one("#agreement", Static).update(text)
+
+    def clear(self) -> None:
+        """No result to show (its profile failed to load)."""
+        self.query_one("#syllable-table", DataTable).clear()
+        self.query_one("#spark-syllables", Sparkline).data = []
+        self.query_one("#agreement", Static).update("")
