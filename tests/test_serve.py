@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
+from terminal import alive, descendants
 
 REPO = Path(__file__).resolve().parent.parent
 CHROMIUM = "/usr/bin/chromium"
@@ -45,19 +46,22 @@ def server(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     env.pop("COLUMNS", None)
     env.pop("LINES", None)
+    log = (tmp_path / "serve.log").open("wb")  # a file, not a pipe nobody reads (a full pipe would block it)
     process = subprocess.Popen([sys.executable, "-m", "faceinspect", "serve", "--port", str(port)], cwd=tmp_path,
-                               env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+                               env=env, stdout=log, stderr=subprocess.STDOUT)
     deadline = time.monotonic() + 30
     while not listening(port):
-        assert process.poll() is None, process.stdout.read().decode(errors="replace")
+        assert process.poll() is None, (tmp_path / "serve.log").read_text(errors="replace")
         assert time.monotonic() < deadline, "faceinspect serve did not start listening"
         time.sleep(0.2)
-    yield f"http://127.0.0.1:{port}/", tmp_path
-    process.terminate()
+    yield f"http://127.0.0.1:{port}/", tmp_path, process
+    if process.poll() is None:
+        process.terminate()
     try:
         process.wait(timeout=15)
     except subprocess.TimeoutExpired:
         process.kill()
+    log.close()
 
 
 def shot(page) -> np.ndarray:
@@ -84,7 +88,7 @@ def wait_until(condition, timeout: float, what: str):
 
 def test_the_inspector_in_a_browser(server):
     playwright = pytest.importorskip("playwright.sync_api")
-    url, folder = server
+    url, folder, process = server
     with playwright.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
         try:
@@ -127,5 +131,16 @@ def test_the_inspector_in_a_browser(server):
             assert image.format == "PNG" and image.size == (800, 800)
             on_server = list((folder / "faceinspect-snapshots").glob("*.png"))
             assert len(on_server) == 1 and on_server[0].read_bytes() == target.read_bytes()
+            # SIGTERM ends the server and everything it started: the session's inspector, its
+            # fork server and resource tracker
+            family = [process.pid, *descendants(process.pid)]
+            assert len(family) >= 3
+            context.close()  # the browser's keep-alive connections would hold aiohttp's shutdown
+            process.terminate()
+            assert process.wait(timeout=20) == 0
+            deadline = time.monotonic() + 20
+            while any(alive(p) for p in family) and time.monotonic() < deadline:
+                time.sleep(0.2)
+            assert not [p for p in family if alive(p)]
         finally:
             browser.close()
