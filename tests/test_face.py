@@ -83,6 +83,12 @@ async def test_face_view_steps_toggles_and_caches(session):
         keys = face(app).showing()
         assert all(k[2] == 0 and not k[3].overlay for k in keys)
         assert np.array_equal(image_of(app, 0), first)
+        await pilot.press("space")  # playback renders the next frames ahead
+        await pilot.pause(0.5)
+        await pilot.press("space")
+        stopped, images = app.frame, face(app).images
+        await until(pilot, lambda: any(stopped < key[2] <= stopped + 4 * app.play_step
+                                       for key in list(images._cache)), timeout=60)
 
 
 @pytest.mark.asyncio
