@@ -49,7 +49,7 @@ def test_subdivided_head_keeps_the_mask_and_the_ground_truth(default_scene):
 def test_face_render_timing_covers_every_mode(default_engine):
     import os
 
-    from faceinspect.bench.render import face_render_ms
+    from faceinspect.render.timing import face_render_ms
     from faceinspect.render.backend import available_platforms
 
     if not available_platforms() and not os.environ.get("PYOPENGL_PLATFORM"):

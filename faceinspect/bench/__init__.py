@@ -242,31 +242,7 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     report["speedup_vs_reference"] = statistics.median(s["speedup"] for s in speedups)
 
     gc.collect()
-    progress("Face view render per frame (320x320)…")
-    report["face_render"] = _face_render(engine, quick)
-    progress("inspector keystrokes with cached answers (headless)…")
-    report["keystrokes"] = _keystrokes(quick)
     report["peak_memory_mb"] = peak_memory_mb()
     progress("scaling: the head subdivided once and twice (separate processes)…")
     report["scaling"] = [run_scaling_subprocess(t, 32 if t == 2 else 128, quick) for t in (0, 1, 2)]
     return report
-
-
-def _face_render(engine: Engine, quick: bool) -> dict:
-    from faceinspect.bench.render import face_render_ms
-    from faceinspect.render.backend import RenderUnavailable
-
-    try:
-        return face_render_ms(engine, Variant.create(), list(range(0, 480, 40 if quick else 16)))
-    except RenderUnavailable as exc:
-        return {"unavailable": str(exc)}
-
-
-def _keystrokes(quick: bool) -> dict:
-    from faceinspect.bench.keys import keystroke_ms
-    from faceinspect.render.backend import RenderUnavailable
-
-    try:
-        return keystroke_ms(8 if quick else 20)
-    except RenderUnavailable as exc:
-        return {"unavailable": str(exc)}

@@ -483,6 +483,30 @@ def cmd_doctor(args) -> int:
     return 0 if shaded > 1000 else 1
 
 
+def _interactive_bench(quick: bool, progress) -> dict:
+    """The inspector's figures (render and tui sit above bench, so they are measured here)."""
+    from faceinspect.engine.run import Engine
+    from faceinspect.engine.scene import load_scene
+    from faceinspect.engine.variant import Variant
+    from faceinspect.render.backend import RenderUnavailable
+    from faceinspect.render.timing import face_render_ms
+    from faceinspect.tui.timing import keystroke_ms
+
+    out: dict = {}
+    progress("Face view render per frame (320x320)…")
+    try:
+        out["face_render"] = face_render_ms(Engine(load_scene()), Variant.create(),
+                                            list(range(0, 480, 40 if quick else 16)))
+    except RenderUnavailable as exc:
+        out["face_render"] = {"unavailable": str(exc)}
+    progress("inspector keystrokes with cached answers (headless)…")
+    try:
+        out["keystrokes"] = keystroke_ms(8 if quick else 20)
+    except RenderUnavailable as exc:
+        out["keystrokes"] = {"unavailable": str(exc)}
+    return out
+
+
 def cmd_bench(args) -> int:
     from rich.console import Console
     from rich.table import Table
@@ -492,6 +516,7 @@ def cmd_bench(args) -> int:
 
     console = Console()
     report = run_bench(quick=args.quick, progress=lambda m: console.print(f"[dim]{m}[/dim]"))
+    report.update(_interactive_bench(args.quick, lambda m: console.print(f"[dim]{m}[/dim]")))
     table = Table(title="faceinspect bench", show_header=True)
     for c in ("figure", "value", "baseline / note"):
         table.add_column(c)

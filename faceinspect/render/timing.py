@@ -1,4 +1,4 @@
-"""Per-frame render time of the Face view's images (320x320): plain, heat map and control-mesh
+"""For ``faceinspect bench``: per-frame render time of the Face view's images (320x320): plain, heat map and control-mesh
 overlay, each on the render thread the inspector uses (one renderer, created once and
 excluded from the timing, as the inspector pays it once per session)."""
 

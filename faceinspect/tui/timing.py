@@ -1,4 +1,4 @@
-"""How fast the inspector answers a keystroke whose answer is cached: a frame step in the
+"""For ``faceinspect bench``: how fast the inspector answers a keystroke whose answer is cached: a frame step in the
 Frames view and in the Face view (images already rendered), measured headless through
 Textual's pilot from the key press until the app is idle again (its screen refreshed)."""
 
