@@ -29,7 +29,9 @@ class Session:
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def read(self) -> SetupFile:
-        self.setup = read_setup(self.setup_path)
+        """Read leniently: a profile with an error is set aside (``setup.broken``), the others
+        stay usable."""
+        self.setup = read_setup(self.setup_path, lenient=True)
         return self.setup
 
     def load(self, profile: str | None = None, control: Path | None = None) -> Scene:

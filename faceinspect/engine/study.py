@@ -21,7 +21,7 @@ from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene, load_scene
 from faceinspect.engine.variant import Variant
-from faceinspect.io.setup import read_setup
+from faceinspect.io.setup import SetupFile, read_setup
 from faceinspect.metrics.agreement import agreement_for
 
 
@@ -83,8 +83,13 @@ def row_from_result(study: StudyVariant, result: RunResult, scene: Scene, thresh
 _WORKER: dict = {}
 
 
+def _lenient(setup):
+    """The study loads one profile: an error in another profile of the same file is not its concern."""
+    return setup if isinstance(setup, SetupFile) else read_setup(setup, lenient=True)
+
+
 def _init_worker(setup, profile, control):
-    scene = load_scene(setup, profile, control)
+    scene = load_scene(_lenient(setup), profile, control)
     _WORKER["engine"] = Engine(scene)
 
 
@@ -116,7 +121,7 @@ def run_study(
     start = time.perf_counter()
     rows: dict[str, StudyRow] = {}
     if workers <= 1 and executor is None:
-        scene = load_scene(setup or paths.DEFAULT_SETUP, profile, control)
+        scene = load_scene(_lenient(setup or paths.DEFAULT_SETUP), profile, control)
         engine = Engine(scene)
         for i, study in enumerate(variants):
             rows[study.letter] = row_from_result(study, engine.run(study.variant), scene, threshold)

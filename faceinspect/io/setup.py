@@ -89,6 +89,7 @@ class Profile:
 class SetupFile:
     path: Path
     profiles: list[Profile] = field(default_factory=list)
+    broken: dict[str, InputError] = field(default_factory=dict)  # lenient reading: profile name -> its error
 
     def names(self) -> list[str]:
         return [p.name for p in self.profiles]
@@ -102,6 +103,8 @@ class SetupFile:
         for p in self.profiles:
             if p.name == name:
                 return p
+        if name in self.broken:
+            raise self.broken[name]
         raise InputError(self.path, None, f"no profile named {name!r} (profiles: {', '.join(self.names())})")
 
 
@@ -150,7 +153,17 @@ EXPECTED = {
 }
 
 
-def parse_setup(text: str, path: str | Path = "<setup>", check_files: bool = False) -> SetupFile:
+def _block_name(block: list[tuple[int, str]], fallback: str) -> str:
+    for _, line in block:
+        key, sep, raw = line.partition("=")
+        if sep and key.strip().lower() == "name" and raw.strip():
+            return raw.strip()
+    return fallback
+
+
+def parse_setup(text: str, path: str | Path = "<setup>", check_files: bool = False, lenient: bool = False) -> SetupFile:
+    """``lenient``: an error inside one profile sets that profile aside in ``broken`` (by name)
+    instead of failing the whole file, so an interactive user keeps the other profiles."""
     path = Path(path)
     base = path.parent
     setup = SetupFile(path)
@@ -159,6 +172,16 @@ def parse_setup(text: str, path: str | Path = "<setup>", check_files: bool = Fal
     def close_block():
         if not block:
             return
+        try:
+            parse_block()
+        except InputError as exc:
+            if not lenient:
+                raise
+            setup.broken[_block_name(block, f"profile {len(setup.profiles) + len(setup.broken) + 1}")] = exc
+        finally:
+            block.clear()
+
+    def parse_block():
         values: dict[str, object] = {}
         lines: dict[str, int] = {}
         for number, line in block:
@@ -182,7 +205,6 @@ def parse_setup(text: str, path: str | Path = "<setup>", check_files: bool = Fal
         if name in setup.names():
             raise InputError(path, lines.get("name", block[0][0]), f"name: profile {name!r} defined twice")
         setup.profiles.append(Profile(name, values, lines, path, bool(values.get("default", False))))
-        block.clear()
 
     for number, line in enumerate(text.splitlines(), start=1):
         stripped = line.split("#", 1)[0].strip() if not line.lstrip().startswith("#") else ""
@@ -191,6 +213,8 @@ def parse_setup(text: str, path: str | Path = "<setup>", check_files: bool = Fal
         elif stripped:
             block.append((number, stripped))
     close_block()
+    if not setup.profiles and setup.broken:
+        raise next(iter(setup.broken.values()))
     if not setup.profiles:
         raise InputError(path, None, "expected at least one profile (blocks of key=value lines)")
     defaults = [p for p in setup.profiles if p.default]
@@ -199,5 +223,5 @@ def parse_setup(text: str, path: str | Path = "<setup>", check_files: bool = Fal
     return setup
 
 
-def read_setup(path: str | Path, check_files: bool = False) -> SetupFile:
-    return parse_setup(read_text(path, "setup file"), path, check_files)
+def read_setup(path: str | Path, check_files: bool = False, lenient: bool = False) -> SetupFile:
+    return parse_setup(read_text(path, "setup file"), path, check_files, lenient)

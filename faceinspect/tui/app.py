@@ -82,7 +82,8 @@ class FaceInspectApp(App):
         self.profiles: list[str] = []
         self.setup_error: str | None = None
         try:
-            self.profiles = self.session.read().names()
+            setup = self.session.read()
+            self.profiles = setup.names() + list(setup.broken)  # a broken one shows its error when picked
         except FaceinspectError as exc:
             self.setup_error = str(exc)
 
@@ -115,6 +116,8 @@ class FaceInspectApp(App):
             asyncio.get_running_loop().add_signal_handler(signal.SIGTERM, self.exit)
         except (NotImplementedError, RuntimeError, ValueError):  # not the main thread, or not POSIX
             pass
+        for error in self.session.setup.broken.values() if self.session.setup else ():
+            self.notify(f"{error} (the other profiles are usable)", title="setup", severity="error", timeout=15)
         if self.setup_error:
             self.notify(self.setup_error, title="setup", severity="error", timeout=15)
             self.query_one("#status", Label).update("no setup loaded")
