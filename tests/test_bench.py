@@ -53,3 +53,16 @@ def test_switch_seconds_cover_every_study_variant(default_scene):
     rows = switch_seconds(default_scene)
     assert [r["letter"] for r in rows] == [s.letter for s in read_study()]
     assert all(r["seconds"] > 0 for r in rows)
+def test_face_render_timing_covers_every_mode(default_engine):
+    import os
+
+    from faceinspect.render.timing import face_render_ms
+    from faceinspect.render.backend import available_platforms
+
+    if not available_platforms() and not os.environ.get("PYOPENGL_PLATFORM"):
+        import pytest
+
+        pytest.skip("no offscreen OpenGL (the bench reports the render as unavailable)")
+    row = face_render_ms(default_engine, Variant.create(), [0, 16])
+    assert row["size"] == "320x320" and row["frames"] == 2
+    assert all(row[f"{m}_ms"] > 0 for m in ("plain", "heatmap", "overlay"))

@@ -30,8 +30,9 @@ def _add_profile_options(p: argparse.ArgumentParser, variant: bool = True) -> No
 
 def _add_render_options(p: argparse.ArgumentParser, default_size: str = "800x800", default_view: str = "front") -> None:
     p.add_argument("--frame", type=int, default=0, help="frame number (default 0)")
-    p.add_argument("--size", default=default_size, help=f"WxH pixels (default {default_size})")
+    p.add_argument("--size", default=default_size, help=f"WxH pixels of the PNG (of each panel of a strip), caption included (default {default_size})")
     p.add_argument("--view", default=default_view, choices=("front", "three-quarter", "lips"))
+    p.add_argument("--control-overlay", action="store_true", help="draw the control mesh and its lip landmarks over the face")
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -127,6 +128,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     tui = sub.add_parser("tui", help="open the terminal inspector (also: faceinspect with no command)")
     _add_profile_options(tui, variant=False)
+
+    from faceinspect.cli.serve import add_serve_parser
+
+    add_serve_parser(sub)
     return parser
 
 
@@ -335,11 +340,13 @@ def cmd_study(args) -> int:
     console = Console()
     if not console.is_terminal:
         console = Console(width=140)  # a pipe or file gets the whole table
-    with Progress(console=console, transient=True) as bar:
+    with Progress(console=console, transient=True, auto_refresh=False) as bar:  # no refresh thread: the pool may fork
         task = bar.add_task("study", total=len(variants))
+        bar.refresh()
         rows, wall = run_study(args.setup or paths.DEFAULT_SETUP, args.profile, args.control, variants, args.workers,
-                               progress=lambda i, n, row: bar.update(task, completed=i, description=f"{row.letter} done"),
-                               threshold=args.threshold, start_method="fork" if os.name == "posix" else None)
+                               progress=lambda i, n, row: bar.update(task, completed=i, description=f"{row.letter} done",
+                                                                     refresh=True),
+                               threshold=args.threshold)
     records = study_records(rows)
     table = Table(title=f"thesis study: {len(rows)} variants in {wall:.1f} s", header_style="bold")
     spec = [("#", "letter", "{}"), ("variant", "short", "{}"), ("mean", "mean_roughness", "{:.4f}"),
@@ -407,7 +414,8 @@ def cmd_snapshot(args) -> int:
     engine, variant = _engine_and_variant(args)
     chosen = None if args.ground_truth else variant
     start = time.perf_counter()
-    info = render_frame(engine, chosen, args.frame, args.out, _size(args.size), args.view, args.heatmap)
+    info = render_frame(engine, chosen, args.frame, args.out, _size(args.size), args.view, args.heatmap,
+                        args.control_overlay)
     seconds = time.perf_counter() - start
     what = "ground truth" if chosen is None else variant.label
     extra = "".join(f", {k} {v:.4g}" for k, v in info.items())
@@ -452,7 +460,8 @@ def cmd_strip(args) -> int:
     panels = resolve_variants(args.variants, scene)
     if scene.has_ground_truth:
         panels = [(GROUND_TRUTH, None)] + panels
-    measured = render_strip(engine, panels, args.frame, args.out, _size(args.size), args.view, args.heatmap)
+    measured = render_strip(engine, panels, args.frame, args.out, _size(args.size), args.view, args.heatmap,
+                            args.control_overlay)
     for m in measured:
         lve = f", LVE {m['lve_mm']:.2f} mm" if "lve_mm" in m else ""
         print(f"  {m['panel']}: lip roughness {m['roughness']:.4f}{lve}")
@@ -480,8 +489,7 @@ def cmd_chart(args) -> int:
     else:
         from faceinspect.engine.study import run_study
 
-        rows, _ = run_study(args.setup or paths.DEFAULT_SETUP, args.profile, args.control, workers=args.workers,
-                            start_method="fork" if os.name == "posix" else None)
+        rows, _ = run_study(args.setup or paths.DEFAULT_SETUP, args.profile, args.control, workers=args.workers)
         variant_chart(rows, "roughness per variant of the thesis' study", args.out)
     print(f"wrote {args.out}")
     return 0
@@ -521,6 +529,30 @@ def cmd_doctor(args) -> int:
     return 0 if shaded > 1000 else 1
 
 
+def _interactive_bench(quick: bool, progress) -> dict:
+    """The inspector's figures (render and tui sit above bench, so they are measured here)."""
+    from faceinspect.engine.run import Engine
+    from faceinspect.engine.scene import load_scene
+    from faceinspect.engine.variant import Variant
+    from faceinspect.render.backend import RenderUnavailable
+    from faceinspect.render.timing import face_render_ms
+    from faceinspect.tui.timing import keystroke_ms
+
+    out: dict = {}
+    progress("Face view render per frame (320x320)…")
+    try:
+        out["face_render"] = face_render_ms(Engine(load_scene()), Variant.create(),
+                                            list(range(0, 480, 40 if quick else 16)))
+    except RenderUnavailable as exc:
+        out["face_render"] = {"unavailable": str(exc)}
+    progress("inspector keystrokes with cached answers (headless)…")
+    try:
+        out["keystrokes"] = keystroke_ms(8 if quick else 20)
+    except RenderUnavailable as exc:
+        out["keystrokes"] = {"unavailable": str(exc)}
+    return out
+
+
 def cmd_bench(args) -> int:
     from rich.console import Console
     from rich.table import Table
@@ -530,6 +562,7 @@ def cmd_bench(args) -> int:
 
     console = Console()
     report = run_bench(quick=args.quick, progress=lambda m: console.print(f"[dim]{m}[/dim]"))
+    report.update(_interactive_bench(args.quick, lambda m: console.print(f"[dim]{m}[/dim]")))
     table = Table(title="faceinspect bench", show_header=True)
     for c in ("figure", "value", "baseline / note"):
         table.add_column(c)
@@ -553,6 +586,17 @@ def cmd_bench(args) -> int:
         table.add_row(f"head x{4 ** row['subdivisions']} ({row['vertices']} vertices)",
                       f"{row['per_frame_ms_median']:.3f} ms/frame",
                       f"bind {row['bind_s_median']:.2f} s, run {row['run_s_median']:.2f} s, peak {row['peak_memory_mb']:.0f} MB")
+    face = report.get("face_render", {})
+    if "plain_ms" in face:
+        table.add_row(f"Face view render per frame ({face['size']})", f"{face['plain_ms']:.1f} ms",
+                      f"heat map {face['heatmap_ms']:.1f} ms, overlay {face['overlay_ms']:.1f} ms; target <= {face['target_ms']:.0f} ms")
+    elif face:
+        table.add_row("Face view render per frame", "unavailable", face["unavailable"])
+    keys = report.get("keystrokes", {})
+    if "frames_step_ms" in keys:
+        table.add_row("cached keystroke (frame step)", f"{keys['frames_step_ms']:.0f} ms",
+                      f"Frames view; Face view {keys['face_step_ms']:.0f} ms (worst {keys['face_step_max_ms']:.0f} ms); "
+                      f"target < {keys['target_ms']:.0f} ms")
     table.add_row("peak memory (this process)", f"{report['peak_memory_mb']:.0f} MB", "")
     console.print(table)
     if args.json:
@@ -561,8 +605,14 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_serve(args) -> int:
+    from faceinspect.cli.serve import cmd_serve as serve
+
+    return serve(args)
+
+
 COMMANDS = {
-    "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
+    "serve": cmd_serve, "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
     "register": cmd_register, "mask": cmd_mask, "landmarks": cmd_landmarks, "algorithms": cmd_algorithms, "study": cmd_study, "tui": cmd_tui,
     "snapshot": cmd_snapshot, "bench": cmd_bench, "strip": cmd_strip, "chart": cmd_chart, "doctor": cmd_doctor,
 }
@@ -591,8 +641,14 @@ def _quietly(command, args) -> int:
                     print(f"faceinspect: debug: {text}", file=sys.stderr)
 
 
+TUI_OPTIONS = ("--setup", "--profile", "--control")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0].split("=", 1)[0] in TUI_OPTIONS:  # 'faceinspect --setup FILE' opens the inspector
+        argv = ["tui", *argv]
     args = parser.parse_args(argv)
     if args.version:
         from faceinspect import __version__

@@ -30,7 +30,9 @@ class Session:
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def read(self) -> SetupFile:
-        self.setup = read_setup(self.setup_path)
+        """Read leniently: a profile with an error is set aside (``setup.broken``), the others
+        stay usable."""
+        self.setup = read_setup(self.setup_path, lenient=True)
         return self.setup
 
     def load(self, profile: str | None = None, control: Path | None = None) -> Scene:
@@ -44,6 +46,13 @@ class Session:
                 self.pinned.clear()
             self.scene, self.engine = scene, Engine(scene)
         return scene
+
+    def forget_scene(self) -> None:
+        """After a profile failed to load: no scene, no results (they belong to another one)."""
+        with self._lock:
+            self.scene, self.engine = None, None
+            self.results.clear()
+            self.pinned.clear()
 
     def profile_variant(self, **overrides) -> Variant:
         return variant_from_profile(self.scene.profile if self.scene else None, **overrides)

@@ -7,7 +7,6 @@ import csv
 import functools
 import multiprocessing
 import os
-import threading
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -18,11 +17,12 @@ import numpy as np
 
 from faceinspect import paths
 from faceinspect.engine.loading import load_scene
+from faceinspect.engine.processes import process_context
 from faceinspect.engine.profiles import variant_from_profile
-from faceinspect.engine.run import Engine, RunResult
+from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.variant import Variant
-from faceinspect.io.setup import read_setup
+from faceinspect.io.setup import SetupFile, read_setup
 from faceinspect.metrics.agreement import agreement_for
 
 
@@ -84,8 +84,13 @@ def row_from_result(study: StudyVariant, result: RunResult, scene: Scene, thresh
 _WORKER: dict = {}
 
 
+def _lenient(setup):
+    """The study loads one profile: an error in another profile of the same file is not its concern."""
+    return setup if isinstance(setup, SetupFile) else read_setup(setup, lenient=True)
+
+
 def _init_worker(setup, profile, control):
-    scene = load_scene(setup, profile, control)
+    scene = load_scene(_lenient(setup), profile, control)
     _WORKER["engine"] = Engine(scene)
 
 
@@ -104,26 +109,30 @@ def run_study(
     threshold: str = "mean",
     executor: Executor | None = None,
     start_method: str | None = None,
+    cancelled: Callable[[], bool] | None = None,
 ) -> tuple[list[StudyRow], float]:
     """Rows in study order and the wall time. ``workers=1`` runs in this process; otherwise a
     process pool (or the given ``executor``, e.g. a Dask client's) whose workers each load the
-    scene once. ``start_method`` of the pool: default fork when this process has one thread,
-    else spawn (forking a threaded program can deadlock a child)."""
+    scene once. ``start_method`` overrides the pool's start method, which
+    :func:`faceinspect.engine.processes.process_context` otherwise decides. ``cancelled`` is
+    asked after each variant; when it says so the variants not started are dropped, the pool
+    is shut down and :class:`faceinspect.engine.run.Cancelled` is raised."""
     variants = read_study() if variants is None else variants
     workers = workers or min(len(variants), os.cpu_count() or 1)
     start = time.perf_counter()
     rows: dict[str, StudyRow] = {}
     if workers <= 1 and executor is None:
-        scene = load_scene(setup or paths.DEFAULT_SETUP, profile, control)
+        scene = load_scene(_lenient(setup or paths.DEFAULT_SETUP), profile, control)
         engine = Engine(scene)
         for i, study in enumerate(variants):
             rows[study.letter] = row_from_result(study, engine.run(study.variant), scene, threshold)
             if progress:
                 progress(i + 1, len(variants), rows[study.letter])
+            if cancelled is not None and cancelled():
+                raise Cancelled()
     else:
-        # fork is fastest but unsafe from a threaded program (the TUI runs this in a worker thread)
-        method = start_method or ("fork" if threading.active_count() == 1 and os.name == "posix" else "spawn")
-        pool = executor or ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method),
+        context = multiprocessing.get_context(start_method) if start_method else process_context()
+        pool = executor or ProcessPoolExecutor(workers, mp_context=context,
                                                initializer=_init_worker,
                                                initargs=(setup or paths.DEFAULT_SETUP, profile, control))
         try:
@@ -133,9 +142,11 @@ def run_study(
                 rows[row.letter] = row
                 if progress:
                     progress(i + 1, len(variants), row)
+                if cancelled is not None and cancelled():
+                    raise Cancelled()
         finally:
             if executor is None:
-                pool.shutdown()
+                pool.shutdown(cancel_futures=True)  # after a cancel or an error: the rest never start
     return [rows[s.letter] for s in variants], time.perf_counter() - start
 
 

@@ -12,7 +12,7 @@ from PIL import Image, ImageDraw
 from faceinspect.geometry.landmarks import LIP_NAMES, FaceLandmarks
 from faceinspect.io.mesh import HeadMesh
 from faceinspect.render.annotate import font, save_png
-from faceinspect.render.scene3d import PART_COLORS, Framing, Part, project, render_mesh
+from faceinspect.render.scene3d import PART_COLORS, Framing, Part, project_points, render_mesh
 
 MARK = (200, 30, 30)
 HIDDEN_MM = 2.0  # a landmark this far behind the rendered surface is hidden in that view
@@ -33,10 +33,9 @@ def _marked_view(head: HeadMesh, named: dict[str, int], yaw: float, size, only: 
     points = vertices[list(named.values())]
     framing = face_framing(points, yaw) if only is None else face_framing(points[:only], yaw, margin=0.75)
     parts = tuple(Part(a.vertices, a.faces, PART_COLORS.get(a.kind, (0.9, 0.9, 0.9))) for a in head.accessories)
-    depth_image: list = []
-    image = Image.fromarray(render_mesh(vertices, head.faces, framing, size, parts=parts, depth_out=depth_image))
-    pixels, depth = project(points, framing, size)
-    rendered = depth_image[0]
+    color, rendered = render_mesh(vertices, head.faces, framing, size, parts=parts, with_depth=True)
+    image = Image.fromarray(color)
+    pixels, depth = project_points(points, framing, size)
     draw = ImageDraw.Draw(image)
     text = font(max(11, size[1] // 60))
     r = max(3, size[0] // 180)

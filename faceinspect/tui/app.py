@@ -16,10 +16,13 @@ from faceinspect import paths
 from faceinspect.engine.run import Cancelled, RunResult
 from faceinspect.engine.session import Session
 from faceinspect.errors import FaceinspectError
-from faceinspect.tui.messages import RunFinished, RunProgress, SceneLoaded, StudyFinished, StudyProgress, WorkFailed
+from faceinspect.tui.messages import (FileWritten, ProfileFailed, RunFinished, RunProgress, SceneLoaded, StudyFinished, StudyProgress,
+                                     WorkFailed)
 from faceinspect.tui.widgets.compare import CompareView
 from faceinspect.tui.widgets.dialogs import ExportScreen, HelpScreen
+from faceinspect.tui.widgets.face import FacePanel, FaceView
 from faceinspect.tui.widgets.frames import FramesView
+from faceinspect.tui.widgets.pairdiff import PairDiff
 from faceinspect.tui.widgets.pickers import Pickers
 from faceinspect.tui.widgets.syllables import SyllablesView
 
@@ -49,18 +52,26 @@ class FaceInspectApp(App):
         Binding("1", "tab('frames')", "frames", show=False),
         Binding("2", "tab('syllables')", "syllables", show=False),
         Binding("3", "tab('compare')", "compare", show=False),
+        Binding("4", "tab('face')", "face", show=False),
+        Binding("h", "face('heatmap')", "heat map", show=False),
+        Binding("c", "face('overlay')", "control mesh", show=False),
+        Binding("v", "face('view')", "face view", show=False),
     ]
     HELP = [
         ("←/→", "previous / next frame"), ("Home/End", "first / last frame"), ("g", "go to a frame"),
-        ("space", "play / pause"), ("1 2 3", "frames / syllables / compare view"),
+        ("space", "play / pause"), ("1 2 3 4", "frames / syllables / compare / face view"),
+        ("h c v", "face view: heat map / control mesh overlay / front, lips, three-quarter"),
         ("e", "export the current variant (dataMetrics.txt, resultados.txt, syllables.csv, segments.csv)"),
         ("n", "snapshot of the current frame (PNG)"), ("p", "pin / unpin the variant for comparison"),
         ("S", "run the thesis' 18-variant study in the background"), ("?", "this help"), ("ctrl+q", "quit"),
     ]
 
-    def __init__(self, setup: Path | None = None, profile: str | None = None, control: Path | None = None):
+    def __init__(self, setup: Path | None = None, profile: str | None = None, control: Path | None = None,
+                 session: Session | None = None):
+        """``session``: one already loaded (its scene is used as is; tests share one)."""
         super().__init__()
-        self.session = Session(Path(setup) if setup else paths.DEFAULT_SETUP)
+        self.session = session or Session(Path(setup) if setup else paths.DEFAULT_SETUP)
+        self._preloaded = session is not None and session.scene is not None
         self.start_profile = profile
         self.control = control
         self.result: RunResult | None = None
@@ -70,7 +81,8 @@ class FaceInspectApp(App):
         self.profiles: list[str] = []
         self.setup_error: str | None = None
         try:
-            self.profiles = self.session.read().names()
+            setup = self.session.read()
+            self.profiles = setup.names() + list(setup.broken)  # a broken one shows its error when picked
         except FaceinspectError as exc:
             self.setup_error = str(exc)
 
@@ -90,26 +102,46 @@ class FaceInspectApp(App):
                         yield SyllablesView(id="syllables-view")
                     with TabPane("Compare", id="compare"):
                         yield CompareView(id="compare-view")
+                        yield PairDiff(id="pair-diff")
+                    with TabPane("Face", id="face"):
+                        yield FaceView(id="face-view")
         yield Footer()
 
     def on_mount(self) -> None:
+        import asyncio
+        import signal
+
+        try:  # SIGTERM (kill, systemd, textual-serve closing a session) quits cleanly, like ctrl+q
+            asyncio.get_running_loop().add_signal_handler(signal.SIGTERM, self.exit)
+        except (NotImplementedError, RuntimeError, ValueError):  # not the main thread, or not POSIX
+            pass
+        for error in self.session.setup.broken.values() if self.session.setup else ():
+            self.notify(f"{error} (the other profiles are usable)", title="setup", severity="error", timeout=15)
         if self.setup_error:
             self.notify(self.setup_error, title="setup", severity="error", timeout=15)
             self.query_one("#status", Label).update("no setup loaded")
             return
         if self.start_profile and self.start_profile in self.profiles:
             self.query_one("#profile", Select).value = self.start_profile
-        self.load_profile(self.start_profile)
+        self.request_profile(self.start_profile)
+
+    def request_profile(self, profile: str | None) -> None:
+        """Load a profile; the picker's own change event for it is then not a second request."""
+        self._wanted_profile = profile
+        self.load_profile(profile)
 
     # -- workers --------------------------------------------------------------------------------
     @work(thread=True, exclusive=True, group="run")
     def load_profile(self, profile: str | None) -> None:
         self.post_message(RunProgress(0.0, f"loading profile {profile or '(default)'}…"))
         try:
-            scene = self.session.load(profile, self.control)
+            if self._preloaded:
+                self._preloaded, scene = False, self.session.scene
+            else:
+                scene = self.session.load(profile, self.control)
             variant = self.session.profile_variant()
         except Exception as exc:  # noqa: BLE001 - shown to the user, app stays usable
-            self.post_message(WorkFailed("profile", message_of(exc)))
+            self.post_message(ProfileFailed(profile, message_of(exc)))
             return
         self.post_message(SceneLoaded(scene))
         self._run(variant)
@@ -141,10 +173,14 @@ class FaceInspectApp(App):
     def run_study(self) -> None:
         from faceinspect.engine.study import read_study, run_study
 
+        worker = get_current_worker()
         try:
             variants = read_study()
             rows, seconds = run_study(self.session.setup_path, self.session.scene.name, self.control, variants,
-                                      progress=lambda i, n, row: self.post_message(StudyProgress(i, n, row.letter)))
+                                      progress=lambda i, n, row: self.post_message(StudyProgress(i, n, row.letter)),
+                                      cancelled=lambda: worker.is_cancelled)  # quitting ends the pool
+        except Cancelled:
+            return
         except Exception as exc:  # noqa: BLE001
             self.post_message(WorkFailed("study", message_of(exc)))
             return
@@ -152,7 +188,7 @@ class FaceInspectApp(App):
 
     @work(thread=True, group="export")
     def export(self, folder: str) -> None:
-        from faceinspect.reports.exports import export_run
+        from faceinspect.reports.exports import EXPORT_FILES, export_run
 
         result = self.result
         try:
@@ -161,31 +197,71 @@ class FaceInspectApp(App):
         except Exception as exc:  # noqa: BLE001
             self.post_message(WorkFailed("export", message_of(exc)))
             return
-        self.call_from_thread(self.notify, f"wrote {written}/dataMetrics.txt, resultados.txt, syllables.csv, segments.csv", title="export")
+        self.post_message(FileWritten("export", [written / name for name in EXPORT_FILES]))
 
-    @work(thread=True, group="snapshot")
     def snapshot(self, frame: int) -> None:
+        """Render the current frame to a PNG on the render thread (after any queued face image,
+        never two at once), in the Face view's modes; in a browser the PNG is also downloaded."""
         try:
-            from faceinspect.render.snapshot import snapshot_path, render_frame  # renderer made in this thread
+            from faceinspect.render.snapshot import render_frame, snapshot_path
         except ImportError:
-            self.call_from_thread(self.notify, "snapshots need the render package (faceinspect[render]); "
-                                  "see 'faceinspect doctor'", title="snapshot", severity="warning")
+            self.notify("snapshots need the render package (faceinspect[render]); "
+                        "see 'faceinspect doctor'", title="snapshot", severity="warning")
             return
-        try:
-            path = snapshot_path(self.result, frame)
-            render_frame(self.session.engine, self.result.variant, frame, path)
-        except Exception as exc:  # noqa: BLE001
-            self.post_message(WorkFailed("snapshot", message_of(exc)))
-            return
-        self.call_from_thread(self.notify, f"wrote {path}", title="snapshot")
+        result, engine, mode = self.result, self.session.engine, self.query_one(FaceView).mode
+        self._snapshot_paths = getattr(self, "_snapshot_paths", set())
+        path = snapshot_path(result, frame, reserved=self._snapshot_paths)  # queued ones are not on disk yet
+        self._snapshot_paths.add(path)
+
+        def job() -> None:
+            try:
+                render_frame(engine, result.variant, frame, path, view=mode.view, heatmap=mode.heatmap,
+                             overlay=mode.overlay)
+            except Exception as exc:  # noqa: BLE001
+                self.post_message(WorkFailed("snapshot", message_of(exc)))
+                return
+            self.post_message(FileWritten("snapshot", [path]))
+
+        self.query_one(FaceView).images.submit(job)
+
+    def on_file_written(self, message: FileWritten) -> None:
+        """Tell the user; in a browser also hand the files over as downloads (they stay on
+        the server too)."""
+        self.notify(f"wrote {', '.join(str(p) for p in message.paths)}", title=message.what)
+        if self.is_web:
+            for path in message.paths:
+                if path.suffix == ".png":
+                    self.deliver_binary(path, save_filename=path.name, mime_type="image/png")
+                else:
+                    self.deliver_text(path, save_filename=path.name, mime_type="text/plain")
 
     # -- messages from workers ------------------------------------------------------------------
     def on_run_progress(self, message: RunProgress) -> None:
         self.query_one("#status", Label).update(message.text)
         self.query_one("#progress", ProgressBar).update(progress=message.fraction)
 
+    def on_profile_failed(self, message: ProfileFailed) -> None:
+        """The previous profile's numbers must not stay on screen (nor be exported under the
+        new profile's name): the session forgets its scene and the views are emptied."""
+        self.session.forget_scene()
+        self.result = None
+        self.study_rows = {}
+        if self.playing is not None:
+            self.playing.stop()
+            self.playing = None
+        self.query_one(FramesView).clear()
+        self.query_one(SyllablesView).clear()
+        self.query_one(FaceView).clear()
+        self.refresh_compare()
+        self.sub_title = f"{message.profile or 'default profile'}: not loaded"
+        self.query_one("#status", Label).update(f"profile {message.profile or '(default)'} failed: pick another")
+        self.notify(message.error, title="profile", severity="error", timeout=15)
+
     async def on_scene_loaded(self, message: SceneLoaded) -> None:
         scene = message.scene
+        self._wanted_profile = scene.name
+        if scene.name in self.profiles and self.query_one("#profile", Select).value != scene.name:
+            self.query_one("#profile", Select).value = scene.name
         self.sub_title = f"{scene.name}: {scene.head.n_vertices} head vertices, {len(scene.control.vertices)} control, {scene.n_frames} frames"
         variant = self.session.profile_variant()
         self._suspend_pickers = True
@@ -255,10 +331,44 @@ class FaceInspectApp(App):
         scene = self.session.scene
         self.query_one(SyllablesView).show(self.result, scene.perceptual, report, scene.label_tiers, scene.label_tier)
         self.refresh_compare()
+        self.refresh_face()
 
     def refresh_frame(self) -> None:
-        if self.result is not None:
+        if self.result is None:
+            return
+        if self.query_one(TabbedContent).active in ("frames", ""):  # the others do not show the frame's table
             self.query_one(FramesView).show(self.result, self.frame, self.syllable_at(self.frame))
+        self.refresh_face()
+
+    def face_panels(self) -> list[FacePanel]:
+        """Two pinned variants side by side; else the current variant beside the ground truth."""
+        pinned = self.pinned_results()
+        if len(pinned) == 2:
+            return [FacePanel(f"A: {r.variant.label}", r.variant, r) for r in pinned[:1]] + \
+                   [FacePanel(f"B: {r.variant.label}", r.variant, r) for r in pinned[1:]]
+        panels = [FacePanel(self.result.variant.label, self.result.variant, self.result)]
+        if self.session.scene.has_ground_truth:
+            panels.append(FacePanel("ground truth", None, None))
+        return panels
+
+    def pinned_results(self) -> list[RunResult]:
+        """Pinned runs in the order they were run (A first)."""
+        return [r for k, r in self.session.results.items() if k in self.session.pinned]
+
+    def refresh_face(self) -> None:
+        if self.result is None or self.query_one(TabbedContent).active != "face":
+            return  # rendered only while visible
+        ahead = 0
+        if self.playing is not None:
+            ahead = self.play_step
+        self.query_one(FaceView).show(self.session.engine, self.face_panels(), self.frame, ahead)
+
+    @on(TabbedContent.TabActivated)
+    def tab_activated(self, event: TabbedContent.TabActivated) -> None:
+        if self.query_one(TabbedContent).active == "frames":
+            self.refresh_frame()
+        else:
+            self.refresh_face()
 
     def study_letters(self) -> dict:
         """Variant key -> letter of the thesis' study; read once."""
@@ -285,12 +395,15 @@ class FaceInspectApp(App):
         } for key, row in rows.items()]
         entries.sort(key=lambda e: e["pin"] != "★")  # pinned first
         self.query_one(CompareView).show(entries)
+        self.query_one(PairDiff).show(self.pinned_results())
 
     # -- picker events --------------------------------------------------------------------------
     @on(Select.Changed, "#profile")
     def profile_changed(self, event: Select.Changed) -> None:
-        if self.session.scene is not None and event.value != self.session.scene.name:
-            self.load_profile(str(event.value))
+        if event.value != event.select.value:
+            return  # a change event that arrives after a newer change (set at mount, then picked)
+        if event.value != Select.BLANK and event.value != getattr(self, "_wanted_profile", None):
+            self.request_profile(str(event.value))
 
     @on(Select.Changed, "#algorithm")
     async def algorithm_changed(self, event: Select.Changed) -> None:
@@ -370,11 +483,16 @@ class FaceInspectApp(App):
             self.playing = None
             return
         fps = self.session.scene.animation.fps or 25.0
-        step = max(1, round(fps * PLAY_INTERVAL))
+        step = self.play_step = max(1, round(fps * PLAY_INTERVAL))
         self.playing = self.set_interval(PLAY_INTERVAL, lambda: self.action_step(step))
 
     def action_tab(self, name: str) -> None:
         self.query_one(TabbedContent).active = name
+
+    def action_face(self, what: str) -> None:
+        self.query_one(FaceView).toggle(what)
+        self.action_tab("face")
+        self.refresh_face()
 
     def action_help(self) -> None:
         self.push_screen(HelpScreen(self.HELP))
@@ -414,5 +532,8 @@ class FaceInspectApp(App):
 
 
 def run_tui(setup: Path | None = None, profile: str | None = None, control: Path | None = None) -> int:
+    from faceinspect.engine.processes import prepare_processes
+
+    prepare_processes()  # the study's fork server needs the real stderr, which Textual replaces
     FaceInspectApp(setup, profile, control).run()
     return 0

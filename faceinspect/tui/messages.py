@@ -42,3 +42,15 @@ class StudyFinished(Message):
     def __init__(self, rows: list, seconds: float) -> None:
         self.rows, self.seconds = rows, seconds
         super().__init__()
+
+
+class FileWritten(Message):
+    def __init__(self, what: str, paths: list) -> None:
+        self.what, self.paths = what, paths
+        super().__init__()
+
+
+class ProfileFailed(Message):
+    def __init__(self, profile: str | None, error: str) -> None:
+        self.profile, self.error = profile, error
+        super().__init__()

@@ -1,0 +1,82 @@
+"""The inspector as a user runs it: in tmux (a real pseudo-terminal, where Textual replaces
+stderr and draws on a real tty), read back with capture-pane."""
+
+import re
+import time
+
+import pytest
+from terminal import Tmux, alive, descendants
+
+
+@pytest.fixture
+def tmux(tmp_path, request):
+    size = getattr(request, "param", (120, 45))
+    term = Tmux(tmp_path, size)
+    yield term
+    term.close()
+
+
+def compare_letters(screen: str) -> set[str]:
+    """Letters in the '#' column of the Compare table (rows look like '│  ★  B  barycentrics2 …')."""
+    return set(re.findall(r"│\s+★?\s+([A-R])\s{2}\S", screen))
+
+
+def test_the_study_runs_from_a_real_terminal(tmux):
+    tmux.wait_for(lambda s: "mean 0." in s)  # the default variant has run
+    tmux.press("S")
+    screen = tmux.wait_for(lambda s: "study: 18 variants" in s or "failed" in s, timeout=180)
+    assert "failed" not in screen, screen
+    assert compare_letters(screen) == set("ABCDEFGHIJKLMNOPQR"), screen
+
+
+def image_rows(ansi: str) -> list[str]:
+    """Lines of the pane that hold the Face view's half-block picture."""
+    return [line for line in ansi.splitlines() if line.count("▀") > 10]
+
+
+@pytest.mark.parametrize("tmux", [(80, 24)], indirect=True)
+def test_face_view_in_tmux_at_80x24(tmux):
+    tmux.wait_for(lambda s: "mean 0." in s)
+    tmux.press("4")
+    screen = tmux.wait_for(lambda s: "ground truth" in s and s.count("▀") > 200 and "rendering" not in s)
+    assert "frame 0 " in screen
+    frame0 = image_rows(tmux.screen_ansi())
+    assert len(frame0) >= 8
+    for key in ("right",) * 16:
+        tmux.press(key)
+    tmux.wait_for(lambda s: "frame 16 " in s and "rendering" not in s)
+    time.sleep(0.5)
+    frame16 = image_rows(tmux.screen_ansi())
+    assert frame16 != frame0  # the mouth has opened for "pa"
+    tmux.press("h")
+    tmux.wait_for(lambda s: "heat map on" in s and "heat 0–" in s and "rendering" not in s)
+    time.sleep(0.5)
+    heat = image_rows(tmux.screen_ansi())
+    assert heat != frame16
+    tmux.press("h", "c")
+    tmux.wait_for(lambda s: "control mesh on" in s and "heat map off" in s and "rendering" not in s)
+    time.sleep(0.5)
+    overlay = image_rows(tmux.screen_ansi())
+    assert overlay != frame16 and overlay != heat
+    tmux.press("e")
+    dialog = tmux.wait_for(lambda s: "this folder:" in s)
+    assert "syllables.csv of the" in dialog  # the dialog text is whole at 80 columns
+
+
+def test_sigterm_during_the_study_ends_the_app_and_every_process_it_started(tmux):
+    import os
+    import signal
+
+    tmux.wait_for(lambda s: "mean 0." in s)
+    tmux.press("S")
+    time.sleep(1.5)  # the pool is up and working
+    app = tmux.app_pid()
+    family = [app, *descendants(app)]
+    assert len(family) >= 3  # the fork server / resource tracker / workers
+    os.kill(app, signal.SIGTERM)
+    screen = tmux.wait_for(lambda s: "EXITED" in s, timeout=30)
+    assert "EXITED 0" in screen  # a clean exit, the terminal given back
+    deadline = time.monotonic() + 20
+    while any(alive(p) for p in family) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not [p for p in family if alive(p)]
