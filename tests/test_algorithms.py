@@ -1,4 +1,4 @@
-"""Binding oracles (SPEC-algorithms §5.12) on a small curved mesh."""
+"""Binding oracles (docs/algorithms.md#loop-reference) on a small curved mesh."""
 
 from dataclasses import replace
 

@@ -1,5 +1,5 @@
 """The benchmark's baselines compute the same things as the engine (so its ratios compare
-like with like); no timing is asserted here (SPEC §11: targets are the benchmark's)."""
+like with like); no timing is asserted here (targets are the benchmark's, README "Performance")."""
 
 import numpy as np
 

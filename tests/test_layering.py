@@ -1,4 +1,4 @@
-"""Data flows one way (SPEC §14): only faceinspect/tui imports textual, only
+"""Data flows one way (docs/architecture.md#import-direction): only faceinspect/tui imports textual, only
 faceinspect/render imports pyrender, and the io layer imports nothing above it."""
 
 import ast

@@ -1,4 +1,4 @@
-"""The embedded default: head, face units and the generated control mask (SPEC §3.3)."""
+"""The embedded default: head, face units and the generated control mask (README, "The embedded default")."""
 
 import json
 

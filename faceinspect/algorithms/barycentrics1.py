@@ -1,4 +1,4 @@
-"""``barycentrics1``: barycentric inside, three nearest points outside (SPEC-algorithms §5.2).
+"""``barycentrics1``: barycentric inside, three nearest points outside (docs/algorithms.md#barycentrics-1).
 
 Inside its closest element a vertex moves by eq. 1.1 (as ``barycentrics2``). Outside every
 triangle it takes thesis eq. 1.2 over the three nearest control points by Euclidean distance,

@@ -1,9 +1,9 @@
-"""``barycentrics2``: barycentric coordinates for every vertex (SPEC-algorithms §5.1).
+"""``barycentrics2``: barycentric coordinates for every vertex (docs/algorithms.md#barycentrics-2).
 
 ``lambda`` are the barycentric coordinates of the projection of P on the plane of the element
 (thesis eq. 2.22-2.23, the same as eq. 1.1): they sum to 1 and are negative outside, so the
 plane's affine motion is extrapolated. ``D^k(P) = sum_j lambda_j D_j``; weighted variants blend
-the elements within the radius (§5.0 template)."""
+the elements within the radius (docs/algorithms.md#the-element-template)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The algorithm template (SPEC-algorithms §5.0): an algorithm declares its parameters and
+"""The algorithm template (docs/algorithms.md#the-element-template): an algorithm declares its parameters and
 binds a variant to the rest pose; the binding deforms whole frames at once."""
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """What every binding needs from the rest pose, computed once per scene and shared by variants:
-control elements, geodesic distances, reachability, closest elements (SPEC-algorithms §5.0)."""
+control elements, geodesic distances, reachability, closest elements (docs/algorithms.md#common-ground)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """``geometric``: feature-point deformation (Kshirsagar et al. 2000, as adapted in thesis
-§2.4.1 and §3.3; SPEC-algorithms §5.8).
+§2.4.1 and §3.3; docs/algorithms.md#geometric).
 
 Per element k: ``FP1_k`` is the element's vertex nearest P; ``FP2, FP3`` are the control-mesh
 neighbours of ``FP1_k`` with the smallest angles theta between ``FP1->P`` and ``FP1->FPj``, each

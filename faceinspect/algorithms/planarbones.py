@@ -1,5 +1,5 @@
 """``planarbones``: Planar Bones (Sánchez Lorenzo & Maddock 2003; thesis §2.4.3;
-SPEC-algorithms §5.7).
+docs/algorithms.md#planar-bones).
 
 The projection S of P on the element's plane is classified by its closest feature of the
 triangle [decision: this Voronoi partition is the thesis' regions of figure 2.5 and its c_i

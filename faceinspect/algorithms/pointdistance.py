@@ -1,5 +1,5 @@
 """``pointdistance3`` and ``pointdistance_all``: Point Distance, the thesis' own proposal (§3.3;
-SPEC-algorithms §5.10).
+docs/algorithms.md#point-distance).
 
 Control points instead of triangles: ``D_P = sum_k w_k D_k / sum_k w_k`` with
 ``w_k = 1 / (1 + d_k^local)``, over the three nearest reachable control points

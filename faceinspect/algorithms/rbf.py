@@ -1,5 +1,5 @@
 """``rbf``: radial basis function interpolation of the control displacements (thesis §2.4.4,
-studied there but not implemented; SPEC-algorithms §5.11).
+studied there but not implemented; docs/algorithms.md#radial-basis-functions).
 
 ``s(X) = sum_i alpha_i phi(|X - X_i|) + p(X)`` with ``p`` linear, solved over the control points
 with ``[[M P], [P^T 0]] [alpha; beta] = [g; 0]`` (eq. 2.17-2.21). The system depends only on the

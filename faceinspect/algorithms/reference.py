@@ -1,4 +1,4 @@
-"""SLOW ORACLE: loop-per-vertex reference implementations, straight from SPEC-algorithms.
+"""SLOW ORACLE: loop-per-vertex reference implementations, straight from the equations in docs/algorithms.md.
 
 Not used by the engine. The tests check that the vectorised bindings match these to 1e-9 on a
 small mesh, and ``faceinspect bench`` times them as the naive baseline. Everything here is

@@ -1,4 +1,4 @@
-"""``renato1``: Cerda et al. with absolute barycentric weights outside (SPEC-algorithms §5.3).
+"""``renato1``: Cerda et al. with absolute barycentric weights outside (docs/algorithms.md#renato-1).
 
 Inside: eq. 1.1. Outside: eq. 1.1 on the closest reachable element with
 ``mu = (|mu0|, |mu1|, |mu2|)``, not renormalised. The thesis reports spikes at the chin and lips

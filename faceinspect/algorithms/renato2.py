@@ -1,9 +1,9 @@
-"""``renato2``: Cerda et al., the legacy algorithm (SPEC-algorithms §5.4).
+"""``renato2``: Cerda et al., the legacy algorithm (docs/algorithms.md#renato-2).
 
 Inside: eq. 1.1. Outside: eq. 1.2 with the three nearest *reachable* control points,
 ``D_P = sum_j D_j exp(-|P - C_j| / alpha^2)``. ``alpha`` is the setup's: the thesis used
 0 < alpha <= 1 in its own mesh units; on the default head (millimetres) the default is 2, so
-the falloff length alpha^2 is 4 mm, about one lip height [decision]."""
+the falloff length alpha^2 is 4 mm, about one lip height (our choice; docs/algorithms.md#renato-2)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``renato3``: eq. 1.2 on the closest element's vertices (SPEC-algorithms §5.5).
+"""``renato3``: eq. 1.2 on the closest element's vertices (docs/algorithms.md#renato-3).
 
 Inside: eq. 1.1. Outside: eq. 1.2 over the three vertices of the element,
 ``D^k(P) = sum_{j in k} D_j exp(-|P - C_j| / alpha^2)``. Being element-based it takes weights,

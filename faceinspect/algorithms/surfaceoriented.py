@@ -1,12 +1,12 @@
-"""``surfaceoriented``: Surface-Oriented FFD (Singh & Kokkevis; thesis §2.4.2; SPEC-algorithms
-§5.6), and ``soffd-thesis``: what the thesis actually ran under that name, ``barycentrics2``
+"""``surfaceoriented``: Surface-Oriented FFD (Singh & Kokkevis; thesis §2.4.2;
+docs/algorithms.md#surface-oriented-ffd), and ``soffd-thesis``: what the thesis actually ran under that name, ``barycentrics2``
 with Distance weights, kept so both can be compared.
 
 Rest frame of element k (rows): ``e1 = B - A``, ``e2 = C - A``, ``e3 = (e1 x e2)/|e1 x e2|``,
 ``Q = [e1; e2; e3]``; local coordinates ``P^R = (P - A) Q^-1``. The deformed frame ``Q'`` comes
 from ``a, b, c`` alike; ``P_k^def = a + P^R Q'`` and ``P_def = sum_k u_k P_k^def`` with ``u_k`` the
 normalised weights of the variant (thesis eq. 2.5-2.7 with the Distance system; ``local``
-defaults to 2 [decision]). Unweighted, the closest element alone (the §5.0 template)."""
+defaults to 2 (our choice; docs/algorithms.md#surface-oriented-ffd)). Unweighted, the closest element alone (docs/algorithms.md#the-element-template)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""Weight systems (SPEC-algorithms §5.9) and the association of head vertices with the control
-elements that drive them (§5.0 template)."""
+"""Weight systems (docs/algorithms.md#weight-systems) and the association of head vertices with the control
+elements that drive them (docs/algorithms.md#the-element-template)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """``faceinspect bench``: every stage of the engine timed against its baseline, on the default
-profile and on the default head subdivided once and twice (SPEC §11). Timings come from this
+profile and on the default head subdivided once and twice (README, "Performance"). Timings come from this
 machine and this run; nothing here is a target check (the README's Performance section
 states the targets and the figures measured)."""
 

@@ -1,1 +1,1 @@
-"""Command line (SPEC §10)."""
+"""Command line (README, "What it does")."""

@@ -1,1 +1,1 @@
-"""The pipeline: load → register → project → bind → deform → measure (SPEC §4)."""
+"""The pipeline: load → register → project → bind → deform → measure (docs/architecture.md#pipeline)."""

@@ -1,4 +1,4 @@
-"""Bind → deform → measure a variant over every frame of a scene (SPEC §4).
+"""Bind → deform → measure a variant over every frame of a scene (docs/architecture.md#pipeline).
 
 Bindings are cached per variant. Frames are processed in chunks (bounded memory on long
 animations and big heads); the roughness metric is computed only on the lip regions and their

@@ -57,7 +57,7 @@ class Scene:
     perceptual: PerceptualTable | None
     profile: Profile | None = None
     rings: int = 2
-    reach: float = 3.0  # geodesic reachability factor (SPEC-algorithms §5.0)
+    reach: float = 3.0  # geodesic reachability factor (docs/algorithms.md#discontinuities)
     warnings: list[str] = field(default_factory=list)  # one line each: stderr in the CLI, notices in the TUI
     label_tiers: tuple[str, ...] = ()  # interval tiers of a TextGrid label file
     label_tier: str | None = None  # the tier the labels come from
@@ -79,7 +79,7 @@ class Scene:
     # -- geometry ------------------------------------------------------------------------------
     @property
     def control_points(self) -> np.ndarray:
-        """Control vertices at rest: their projected head vertices (SPEC-algorithms §5.0)."""
+        """Control vertices at rest: their projected head vertices (docs/algorithms.md#control-points-and-projection)."""
         return self.head.vertices[self.projection]
 
     @cached_property

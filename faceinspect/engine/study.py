@@ -1,4 +1,4 @@
-"""The thesis' study (SPEC §7): every variant of ``setups/study.txt`` on one scene, in
+"""The thesis' study (thesis §4.2 and table E.1; docs/thesis.md): every variant of ``setups/study.txt`` on one scene, in
 parallel processes through a standard ``concurrent.futures`` executor."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""A variant: algorithm + weight system + radius + parameters (SPEC §2)."""
+"""A variant: algorithm + weight system + radius + parameters (docs/algorithms.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Projection: every control vertex to exactly one head vertex, its nearest (SPEC §5.0)."""
+"""Projection: every control vertex to exactly one head vertex, its nearest (docs/algorithms.md#control-points-and-projection)."""
 
 from __future__ import annotations
 

@@ -1,1 +1,1 @@
-"""Readers and writers of every input and output format (SPEC §3)."""
+"""Readers and writers of every input and output format (docs/formats.md)."""

@@ -1,4 +1,4 @@
-"""Setup profiles (``setups/*.txt``, SPEC §3.1): blocks of ``key=value`` lines separated by blank
+"""Setup profiles (``setups/*.txt``, docs/formats.md#setup-profiles---setup-file): blocks of ``key=value`` lines separated by blank
 lines, ``#`` comments. Legacy keys of the thesis' application are kept; new keys are optional.
 
 Paths are relative to the setup file. The parser checks syntax, numbers and files; the names of

@@ -1,4 +1,4 @@
-"""CANDIDE-3 wireframe (``.wfm``) files, read and written (SPEC §3.2).
+"""CANDIDE-3 wireframe (``.wfm``) files, read and written (docs/formats.md).
 
 Sections are introduced by comment lines (``# VERTEX LIST:`` ...). Each animation or shape unit
 is a ``# name`` comment, a count, then ``vertex dx dy dz`` lines. The optional

@@ -1,1 +1,1 @@
-"""Metrics: roughness, lip regions, aggregation, ground-truth errors, agreement (SPEC §6)."""
+"""Metrics: roughness, lip regions, aggregation, ground-truth errors, agreement (docs/metrics.md)."""

@@ -1,4 +1,4 @@
-"""Agreement of per-syllable roughness with perceptual evaluation (thesis §4.2, SPEC §6).
+"""Agreement of per-syllable roughness with perceptual evaluation (thesis §4.2; docs/metrics.md#agreement-with-perceptual-scores).
 
 A syllable is *difficult* when its recognition is below 70%; the metric *predicts* difficult
 when its roughness is above a threshold over syllables (mean by default, or median, or a

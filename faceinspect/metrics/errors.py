@@ -1,4 +1,4 @@
-"""Ground-truth errors for blendshape-driven animations (SPEC §6).
+"""Ground-truth errors for blendshape-driven animations (docs/metrics.md#ground-truth-errors).
 
 Per frame:
 - ``lve_mm2``: lip vertex error as the speech-driven animation field computes it (e.g.

@@ -1,4 +1,4 @@
-"""Lip regions and per-frame lip statistics (SPEC §6, thesis §3.2.2)."""
+"""Lip regions and per-frame lip statistics (thesis §3.2.2; docs/metrics.md#lip-regions)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Surface roughness of Wu et al. (2001), thesis §3.2 and SPEC §6.
+"""Surface roughness of Wu et al. (2001), thesis §3.2 (docs/metrics.md#roughness).
 
 For an interior edge with adjacent unit normals nA, nB: ``rho_d = 1 - nA . nB``. For a vertex v,
 ``G(v)`` and ``V(v)`` are the mean and (population) variance of rho_d over the interior edges

@@ -1,1 +1,1 @@
-"""Offscreen rendering (SPEC §9). Only this package imports pyrender / OpenGL."""
+"""Offscreen rendering (README, "Snapshots and charts"). Only this package imports pyrender / OpenGL."""

@@ -1,1 +1,1 @@
-"""The Textual inspector (SPEC §8). Only this package imports textual."""
+"""The Textual inspector (README, "What it does"). Only this package imports textual."""
