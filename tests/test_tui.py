@@ -219,12 +219,12 @@ async def test_a_profile_that_fails_clears_the_old_result_and_another_can_be_pic
 @pytest.mark.asyncio
 async def test_an_error_in_one_profile_leaves_the_others_usable(tmp_path):
     setup = tmp_path / "s.txt"
-    setup.write_text("name=good\ndefault=1\n\nname=bad\nalpha=many\n")
+    setup.write_text("name=good\ndefault=1\n\nname=bad\nrings=many\n")
     app = FaceInspectApp(setup)
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)  # the good profile loads and runs
         assert app.session.scene.name == "good"
-        assert any("alpha" in n.message and "s.txt:5" in n.message for n in app._notifications)
+        assert any("rings" in n.message and "s.txt:5" in n.message for n in app._notifications)
         app.query_one("#profile", Select).value = "bad"  # listed; picking it shows its error
         await until(pilot, lambda: app.result is None)
         assert app.query_one("#status").render().plain.startswith("profile bad failed")

@@ -88,7 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
     marks.add_argument("--size", default="900x900", help="WxH pixels of each view (default 900x900)")
 
     # the study forks its workers from the CLI: rich's progress thread holds no state they use
-    study = sub.add_parser("study", help="run the thesis' 18 variants (setups/study.txt) on a profile and compare")
+    study = sub.add_parser("study", help="run the study's variants (setups/study.txt: the thesis' 18, then harmonic and biharmonic) on a profile and compare")
     _add_profile_options(study, variant=False)
     study.add_argument("--variants", type=Path, help="study file of variants (default: setups/study.txt)")
     study.add_argument("--csv", type=Path, help="write the table as CSV")

@@ -63,7 +63,7 @@ class FaceInspectApp(App):
         ("h c v", "face view: heat map / control mesh overlay / front, lips, three-quarter"),
         ("e", "export the current variant (dataMetrics.txt, resultados.txt, syllables.csv, segments.csv)"),
         ("n", "snapshot of the current frame (PNG)"), ("p", "pin / unpin the variant for comparison"),
-        ("S", "run the thesis' 18-variant study in the background"), ("?", "this help"), ("ctrl+q", "quit"),
+        ("S", "run the study (setups/study.txt) in the background"), ("?", "this help"), ("ctrl+q", "quit"),
     ]
 
     def __init__(self, setup: Path | None = None, profile: str | None = None, control: Path | None = None,
@@ -526,7 +526,7 @@ class FaceInspectApp(App):
         if self.session.scene is None:
             self.notify("load a profile first", severity="warning")
             return
-        self.notify("running the 18 variants of the thesis' study in the background…", title="study")
+        self.notify("running the study's variants (setups/study.txt) in the background…", title="study")
         self.action_tab("compare")
         self.run_study()
 

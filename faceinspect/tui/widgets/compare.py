@@ -11,7 +11,7 @@ COLUMNS = ("pin", "#", "variant", "mean", "var", "LVE mm²", "MVE", "aper", "s",
 
 class CompareView(Vertical):
     def compose(self) -> ComposeResult:
-        yield Label("variants run in this session (click a header to sort; S runs the 18-variant study)", id="compare-help")
+        yield Label("variants run in this session (click a header to sort; S runs the study)", id="compare-help")
         yield ProgressBar(total=18, show_eta=False, id="study-progress")
         yield DataTable(id="compare-table", cursor_type="row", zebra_stripes=True)
 
