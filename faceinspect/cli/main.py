@@ -52,6 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Inspect facial animation by control-point interpolation: lip roughness per frame, lip vertex and syllable.",
     )
     parser.add_argument("--version", action="store_true", help="print the version and exit")
+    parser.add_argument("--sweep", type=Path, metavar="DIR", help="open a sweep's results (faceinspect sweep --out DIR) in Compare")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     run = sub.add_parser("run", help="run a profile's variant over the whole animation and export its metrics")
@@ -119,6 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     tui = sub.add_parser("tui", help="open the terminal inspector (also: faceinspect with no command)")
     _add_profile_options(tui, variant=False)
+
+    from faceinspect.cli.sweep import add_sweep_parser
+
+    add_sweep_parser(sub)
     return parser
 
 
@@ -322,6 +327,12 @@ def cmd_study(args) -> int:
 def cmd_tui(args) -> int:
     from faceinspect.tui.app import run_tui
 
+    sweep = getattr(args, "sweep", None)
+    if sweep is not None:
+        from faceinspect.reports.sweep_tables import read_sweep_table
+
+        read_sweep_table(sweep)  # a missing or unreadable table is a one-line error, before the screen opens
+        return run_tui(args.setup, args.profile, args.control, sweep=sweep)
     return run_tui(args.setup, args.profile, args.control)
 
 
@@ -520,6 +531,15 @@ COMMANDS = {
 }
 
 
+def cmd_sweep(args) -> int:
+    from faceinspect.cli.sweep import cmd_sweep as run
+
+    return run(args)
+
+
+COMMANDS["sweep"] = cmd_sweep
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -529,7 +549,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"faceinspect {__version__}")
         return 0
     if args.command is None:
+        sweep = args.sweep
         args = parser.parse_args(["tui"])
+        args.sweep = sweep
     from faceinspect.errors import FaceinspectError
 
     try:

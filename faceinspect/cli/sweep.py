@@ -1,0 +1,148 @@
+"""``faceinspect sweep``: every cell of a grid of variants x parameters x profiles, on a local
+process pool or a Dask cluster, resumable, into Parquet and CSV (see README, "Sweeps")."""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+from typing import Any
+
+EXIT_INTERRUPTED = 130
+EXIT_CELLS_FAILED = 1
+
+
+def add_sweep_parser(sub: Any) -> None:
+    p = sub.add_parser("sweep", help="run a grid of variants x parameters x profiles (locally or on a Dask cluster) into Parquet")
+    p.add_argument("--setup", type=Path, help="setup file (default: the embedded setups/setup.txt)")
+    p.add_argument("--profiles", help="comma list of profiles (default: the setup's default profile)")
+    p.add_argument("--control", type=Path, help="control mesh .wfm overriding every profile's controlpath")
+    p.add_argument("--algorithms", help="comma list of algorithms (default: each profile's interpolation)")
+    p.add_argument("--weights", help="comma list of weight systems: none, distance, planarbones")
+    p.add_argument("--radii", help="comma list of radii: head units or N%% of the element's longest edge")
+    p.add_argument("--discontinuity", help="comma list of: geodesic, mask, none")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=V1,V2",
+                   help="an algorithm parameter and its values, repeatable (e.g. --param local=1,2,4)")
+    p.add_argument("--file", type=Path, metavar="SWEEP.txt",
+                   help="sweep file: key=value blocks whose values may be comma lists; the options fill what a block leaves out")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR",
+                   help="folder for sweep.parquet, sweep.csv, labels.parquet, validity.json (re-running resumes)")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: one per core; 1 runs in this process)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on the Dask cluster of this scheduler instead")
+
+
+def options_block(args: argparse.Namespace):
+    from faceinspect.errors import InputError
+    from faceinspect.io.sweep import SweepBlock, split_list
+
+    block = SweepBlock()
+    for axis, value in (("profiles", args.profiles), ("algorithms", args.algorithms), ("weights", args.weights),
+                        ("radii", args.radii), ("discontinuity", args.discontinuity)):
+        if value is not None:
+            values = split_list(value)
+            if not values:
+                raise InputError(None, None, f"--{axis}: expected a comma list, got {value!r}")
+            block.values[axis] = values
+    for pair in args.param:
+        name, sep, value = pair.partition("=")
+        name = name.strip()
+        if not sep or not name or not split_list(value):
+            raise InputError(None, None, f"--param: expected NAME=V1,V2,..., got {pair!r}")
+        if name in block.values:
+            raise InputError(None, None, f"--param: {name} given twice")
+        block.values[name] = split_list(value)
+    return block
+
+
+def sweep_blocks(args: argparse.Namespace) -> list:
+    """The file's blocks with the options filling what each leaves out, or the options alone."""
+    from faceinspect.io.sweep import read_sweep
+
+    options = options_block(args)
+    if args.file is None:
+        return [options]
+    blocks = read_sweep(args.file)
+    for block in blocks:
+        for key, values in options.values.items():
+            block.values.setdefault(key, values)
+    return blocks
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.text import Text
+
+    from faceinspect import paths
+    from faceinspect.engine.sweep import CellFailed, expand_grid, run_cells
+    from faceinspect.errors import InputError
+    from faceinspect.io.setup import read_setup
+    from faceinspect.reports.sweep_tables import SweepStore, validity_lines
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(None, None, f"--workers: expected at least 1, got {args.workers}")
+    if args.workers is not None and args.scheduler:
+        raise InputError(None, None, "--workers and --scheduler: give one (a cluster has its own workers)")
+    setup = read_setup(args.setup or paths.DEFAULT_SETUP)
+    grid = expand_grid(sweep_blocks(args), setup, args.control)
+    console = Console()
+    store = SweepStore(args.out)
+    store.claim(grid.cells[0].setup, grid.cells[0].control)
+    finished = store.load()
+    todo = [c for c in grid.cells if c.key not in finished]
+    skipped = len(grid.cells) - len(todo)
+    shared = grid.points - grid.not_applicable - len(grid.cells)
+    notes = [f"{grid.points} grid points", f"{len(grid.cells)} distinct cells"]
+    if shared:
+        notes.append(f"{shared} shared a run with an identical cell")
+    if grid.not_applicable:
+        notes.append(f"{grid.not_applicable} skipped (weights on an algorithm that takes none)")
+    console.print("sweep: " + ", ".join(notes))
+    if skipped:
+        console.print(f"skipping {skipped} cells finished earlier in {args.out}")
+
+    workers = args.workers or min(max(len(todo), 1), os.cpu_count() or 1)
+    where = f"Dask cluster {args.scheduler}" if args.scheduler else (
+        "this process" if workers <= 1 else f"{workers} local processes")
+
+    class Rate(ProgressColumn):
+        def render(self, task) -> Text:
+            speed = task.finished_speed or task.speed
+            return Text("" if speed is None else f"{speed:.2f} cells/s", style="cyan")
+
+    failures: list[CellFailed] = []
+    interrupted = False
+    outcomes = run_cells(todo, workers, args.scheduler, start_method="fork" if os.name == "posix" else None)
+    try:
+        with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), Rate(),
+                      TextColumn("ETA"), TimeRemainingColumn(), TimeElapsedColumn(), console=console) as bar:
+            task = bar.add_task(f"cells on {where}", total=len(todo))
+            for outcome in outcomes:
+                if isinstance(outcome, CellFailed):
+                    failures.append(outcome)
+                else:
+                    store.add(outcome)
+                bar.advance(task)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        outcomes.close()
+        store.flush()
+    rows, report = store.write_tables(grid.cells)
+    out = args.out
+    console.print(f"{len(rows)} of {len(grid.cells)} cells in {out / 'sweep.parquet'}, {out / 'sweep.csv'}, "
+                  f"{out / 'labels.parquet'}; {out / 'validity.json'}")
+    console.print("does roughness rank the cells by the true error? (Spearman across cells)")
+    for line in validity_lines(report):
+        console.print("  " + line)
+    for failure in failures[:5]:
+        console.print(f"[red]failed[/red] {failure}")
+    if len(failures) > 5:
+        console.print(f"[red]… and {len(failures) - 5} more failed cells[/red]")
+    if interrupted:
+        console.print(f"interrupted: {len(rows)} of {len(grid.cells)} cells are kept; run the same command again to finish")
+        return EXIT_INTERRUPTED
+    if failures:
+        console.print(f"{len(failures)} cells failed; running the same command again retries them")
+        return EXIT_CELLS_FAILED
+    return 0

@@ -1,0 +1,295 @@
+"""Sweeps: a grid of profiles x algorithms x weight systems x radii x parameters, expanded to
+cells (one run each), and run on a local process pool or a Dask cluster.
+
+A task carries a ``Cell`` (the setup's path, a profile name and a variant spec), never a mesh:
+each worker process loads a profile's scene the first time a cell needs it and keeps it
+(``engine_for``), as the study's workers do. Identical cells (a radius without weights, a
+parameter equal to its default) share one run through ``Variant.key``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import multiprocessing
+import os
+import signal
+import socket
+import threading
+import time
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+
+from faceinspect.algorithms import REGISTRY
+from faceinspect.engine.profiles import variant_from_profile
+from faceinspect.engine.run import Engine, RunResult
+from faceinspect.engine.scene import load_scene
+from faceinspect.engine.variant import Variant
+from faceinspect.errors import InputError
+from faceinspect.io.setup import PATH_KEYS, SetupFile
+from faceinspect.io.sweep import SweepBlock
+from faceinspect.metrics.validity import rank_correlation
+
+ERROR_NAMES = ("lve_mm2", "lve_mm", "mve_mm", "aperture_ratio")
+RETRIES = 2  # Dask retries of a cell whose task raised (a lost worker is rescheduled by Dask anyway)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One run of a sweep: what a worker needs to load the scene, and the variant."""
+
+    setup: str
+    profile: str
+    control: str | None
+    variant: Variant
+
+    @property
+    def key(self) -> str:
+        """Stable text key (resuming compares it across runs): profile + the variant's cache key."""
+        v = self.variant
+        return json.dumps([self.profile, v.algorithm, v.weights, "" if v.radius is None else str(v.radius),
+                           [list(p) for p in v.params], v.discontinuity], separators=(",", ":"))
+
+
+@dataclass
+class Grid:
+    cells: list[Cell]  # distinct cells, in grid order
+    points: int  # combinations of the cross product, before sharing identical cells
+    not_applicable: int  # weights on an algorithm that takes none: skipped
+
+
+# -- grid expansion --------------------------------------------------------------------------
+def _axis(block: SweepBlock, name: str) -> list[str | None]:
+    return list(block.values.get(name, [])) or [None]
+
+
+def _check_profile_files(setup: SetupFile, name: str, control: str | None) -> None:
+    """Missing files are reported here, before anything runs (workers would fail every cell)."""
+    profile = setup.profile(name)
+    for key in PATH_KEYS:
+        if key == "controlpath" and control is not None:
+            continue
+        profile.path_value(key, key)
+    if control is not None and not Path(control).is_file():
+        raise InputError(control, None, "control mesh not found")
+
+
+def expand_grid(blocks: list[SweepBlock], setup: SetupFile, control: str | Path | None = None) -> Grid:
+    """Every combination of every block, as distinct cells. Names and values are checked
+    against the setup and the algorithm registry (``parameters_of``, through ``Variant``)
+    before anything runs; a parameter the chosen algorithm does not declare is an error."""
+    control_text = None if control is None else str(Path(control).resolve())
+    setup_text = str(Path(setup.path).resolve())
+    cells: dict[str, Cell] = {}
+    points = skipped = 0
+    checked: set[str] = set()
+    for block in blocks:
+        params = {k: v for k, v in block.values.items() if k not in ("profiles", "algorithms", "weights", "radii", "discontinuity")}
+        names = list(params)
+        for profile_name in _axis(block, "profiles"):
+            try:
+                profile = setup.profile(profile_name)
+            except InputError as exc:
+                raise block.error("profiles", exc.expected) from None
+            if profile.name not in checked:
+                _check_profile_files(setup, profile.name, control_text)
+                checked.add(profile.name)
+            for algorithm, weights, radius, discontinuity, *values in itertools.product(
+                    _axis(block, "algorithms"), _axis(block, "weights"), _axis(block, "radii"),
+                    _axis(block, "discontinuity"), *(params[n] for n in names)):
+                points += 1
+                chosen = algorithm or profile.get("interpolation") or "barycentrics2"
+                if chosen in REGISTRY and not REGISTRY[chosen].weightable and weights not in (None, "none"):
+                    skipped += 1  # e.g. barycentrics1 crossed with distance weights
+                    continue
+                if chosen in REGISTRY and not REGISTRY[chosen].weightable:
+                    weights, radius = "none", None
+                try:
+                    variant = variant_from_profile(profile, algorithm, weights, radius, dict(zip(names, values)),
+                                                   discontinuity)
+                except InputError as exc:
+                    if exc.path is not None:  # the profile's own line is the better pointer
+                        raise
+                    raise block.error(_key_named(exc.expected, names), exc.expected) from None
+                cell = Cell(setup_text, profile.name, control_text, variant)
+                cells.setdefault(cell.key, cell)
+    return Grid(list(cells.values()), points, skipped)
+
+
+def _key_named(message: str, params: list[str]) -> str | None:
+    for name in params:
+        if f"'{name}'" in message or message.startswith(f"{name}:"):
+            return name
+    for axis, word in (("radii", "radius"), ("weights", "weight"), ("discontinuity", "discontinuity"),
+                       ("algorithms", "algorithm")):
+        if word in message:
+            return axis
+    return None
+
+
+# -- worker side -------------------------------------------------------------------------------
+_ENGINES: dict[tuple[str, str, str | None], Engine] = {}
+_ENGINES_LOCK = threading.Lock()
+
+
+def engine_for(cell: Cell) -> Engine:
+    """This process' engine for the cell's scene, loaded once per profile."""
+    key = (cell.setup, cell.profile, cell.control)
+    with _ENGINES_LOCK:
+        if key not in _ENGINES:
+            _ENGINES[key] = Engine(load_scene(cell.setup, cell.profile, cell.control))
+        return _ENGINES[key]
+
+
+def worker_name() -> str:
+    """The Dask worker's address inside a Dask worker, else host:pid."""
+    try:
+        from distributed import get_worker
+
+        return str(get_worker().address)
+    except (ImportError, ValueError):
+        return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if np.isfinite(value) else None
+
+
+def outcome_of(cell: Cell, result: RunResult, seconds: float) -> dict[str, Any]:
+    """A cell's table row and its per-label rows, as plain values (cheap to send back)."""
+    v = cell.variant
+    mean, var = result.mean_variance
+    row: dict[str, Any] = {
+        "cell": cell.key, "profile": cell.profile, "algorithm": v.algorithm, "weights": v.weights,
+        "radius": "" if v.radius is None else str(v.radius),
+        "params": json.dumps(v.param_values(), sort_keys=True), "discontinuity": v.discontinuity,
+        "mean_roughness": _finite(mean), "variance": _finite(var),
+    }
+    for name in ERROR_NAMES:
+        values = result.errors.get(name)
+        row[name] = None if values is None or not len(values) else _finite(values.mean())
+    row["control_residual"] = _finite(result.control_residual.max())
+    lve = result.errors.get("lve_mm2")
+    rank = None if lve is None else rank_correlation(result.summary[:, 2], lve)
+    row["frame_rank_lve"] = None if rank is None else rank[0]  # per-frame Spearman, roughness vs LVE
+    row["seconds"] = seconds
+    row["worker"] = worker_name()
+    table = result.syllables
+    labels = []
+    for i, label in enumerate(table.syllables):
+        entry: dict[str, Any] = {"cell": cell.key, "label_index": i, "label": label,
+                                 "n_frames": int(table.n_frames[i]), "mean_roughness": float(table.mean_roughness[i])}
+        for name, values in table.extra.items():
+            entry[name] = _finite(values[i])
+        labels.append(entry)
+    return {"cell": cell.key, "row": row, "labels": labels}
+
+
+def run_cell(cell: Cell) -> dict[str, Any]:
+    """Run one cell in this process (the task a worker executes)."""
+    start = time.perf_counter()
+    engine = engine_for(cell)
+    result = engine.run(cell.variant)
+    # A sweep visits each variant once: keep the scene, drop the variant's bindings (memory
+    # would otherwise grow with the number of cells).
+    engine._bindings.pop(cell.variant.key, None)
+    engine._restricted.pop(cell.variant.key, None)
+    return outcome_of(cell, result, time.perf_counter() - start)
+
+
+def _ignore_sigint() -> None:
+    """Pool workers leave Ctrl+C to the parent, which stops the sweep cleanly."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+# -- executors -----------------------------------------------------------------------------------
+class CellFailed(Exception):
+    """A cell raised on its worker; the sweep goes on and reports it at the end."""
+
+    def __init__(self, cell: Cell, error: BaseException):
+        self.cell, self.error = cell, error
+        super().__init__(f"{cell.profile}: {cell.variant.label}: {type(error).__name__}: {error}")
+
+
+def run_cells(cells: list[Cell], workers: int = 1, scheduler: str | None = None,
+              start_method: str | None = None) -> Iterator[dict[str, Any] | CellFailed]:
+    """Outcomes as cells finish (any order): in this process (``workers=1``), a process pool,
+    or the Dask cluster at ``scheduler``. Closing the iterator (or Ctrl+C while it waits)
+    cancels what has not started."""
+    if not cells:
+        return
+    if scheduler is not None:
+        yield from _run_on_dask(cells, scheduler)
+    elif workers <= 1:
+        for cell in cells:
+            try:
+                yield run_cell(cell)
+            except Exception as exc:  # noqa: BLE001 - as on a pool: reported with the cell, the sweep goes on
+                yield CellFailed(cell, exc)
+    else:
+        yield from _run_on_pool(cells, workers, start_method)
+
+
+def _run_on_pool(cells: list[Cell], workers: int, start_method: str | None) -> Iterator[dict[str, Any] | CellFailed]:
+    method = start_method or ("fork" if os.name == "posix" and threading.active_count() == 1 else "spawn")
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=_ignore_sigint)
+    pending: dict[Future, Cell] = {}
+    try:
+        pending = {pool.submit(run_cell, cell): cell for cell in cells}
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                cell = pending.pop(future)
+                error = future.exception()
+                yield CellFailed(cell, error) if error is not None else future.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def dask_client(scheduler: str, timeout: float = 10.0):
+    """A client of the scheduler at ``scheduler`` (``tcp://host:port``), or a clear error."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise InputError(None, None, "--scheduler needs Dask: pip install 'faceinspect[dask]'") from None
+    try:
+        return Client(scheduler, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(None, None, f"--scheduler: cannot reach a Dask scheduler at {scheduler} ({exc})") from None
+
+
+def _task_key(cell: Cell) -> str:
+    import hashlib
+
+    return "faceinspect-cell-" + hashlib.sha1(cell.key.encode()).hexdigest()[:16]
+
+
+def _run_on_dask(cells: list[Cell], scheduler: str | Any) -> Iterator[dict[str, Any] | CellFailed]:
+    from distributed import as_completed
+
+    own = isinstance(scheduler, str)
+    client = dask_client(scheduler) if own else scheduler
+    futures = []
+    try:
+        by_key = {}
+        for cell in cells:
+            key = _task_key(cell)
+            by_key[key] = cell
+            futures.append(client.submit(run_cell, cell, key=key, pure=False, retries=RETRIES))
+        for future in as_completed(futures):
+            cell = by_key[future.key]
+            if future.status == "error":
+                yield CellFailed(cell, future.exception())
+            else:
+                yield future.result()
+            future.release()
+    finally:
+        unfinished = [f for f in futures if f.status == "pending"]
+        if unfinished:
+            client.cancel(unfinished)
+        if own:
+            client.close()

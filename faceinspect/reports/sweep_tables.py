@@ -1,0 +1,214 @@
+"""A sweep's output folder: resumable parts, the tables, and ``validity.json``.
+
+``DIR/parts/`` holds what has finished, in pairs of Parquet files (``labels-X`` written before
+``cells-X``, each atomically): a cell counts as finished once its ``cells`` part exists, so an
+interrupted sweep loses at most the cells it had not written yet. At the end the parts become
+``DIR/sweep.parquet`` and ``DIR/sweep.csv`` (one row per cell, in grid order),
+``DIR/labels.parquet`` (one row per cell and label) and ``DIR/validity.json``, and are
+compacted into one pair. ``DIR/manifest.json`` records the setup and control mesh the cells
+were run with, so cells of another scene are never mixed in.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import time
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from faceinspect.engine.sweep import ERROR_NAMES, Cell
+from faceinspect.errors import InputError
+from faceinspect.io.atomic import atomic_output, write_text_atomic
+from faceinspect.metrics.validity import rank_correlation
+from faceinspect.reports.exports import format_csv
+
+TEXT = pa.string()
+NUMBER = pa.float64()
+SWEEP_SCHEMA = pa.schema(
+    [("profile", TEXT), ("algorithm", TEXT), ("weights", TEXT), ("radius", TEXT), ("params", TEXT),
+     ("discontinuity", TEXT), ("mean_roughness", NUMBER), ("variance", NUMBER)]
+    + [(name, NUMBER) for name in ERROR_NAMES]
+    + [("control_residual", NUMBER), ("frame_rank_lve", NUMBER), ("seconds", NUMBER), ("worker", TEXT), ("cell", TEXT)]
+)
+LABEL_SCHEMA = pa.schema(
+    [("cell", TEXT), ("label_index", pa.int32()), ("label", TEXT), ("n_frames", pa.int32()), ("mean_roughness", NUMBER)]
+    + [(name, NUMBER) for name in ERROR_NAMES] + [("control_residual", NUMBER)]
+)
+SWEEP_COLUMNS = tuple(SWEEP_SCHEMA.names)
+TABLE_FILES = ("sweep.parquet", "sweep.csv", "labels.parquet", "validity.json")
+
+
+def _table(rows: list[dict[str, Any]], schema: pa.Schema) -> pa.Table:
+    return pa.Table.from_pylist([{name: row.get(name) for name in schema.names} for row in rows], schema=schema)
+
+
+def write_parquet_atomic(path: Path, table: pa.Table) -> None:
+    with atomic_output(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+class SweepStore:
+    """The parts of one sweep folder: what has finished, and new outcomes as they arrive."""
+
+    def __init__(self, folder: Path | str, flush_seconds: float = 1.0, flush_cells: int = 64):
+        self.folder = Path(folder)
+        self.parts = self.folder / "parts"
+        self.flush_seconds, self.flush_cells = flush_seconds, flush_cells
+        self.pending: list[dict[str, Any]] = []
+        self.last_flush = time.monotonic()
+        self.rows: dict[str, dict[str, Any]] = {}
+        self.labels: dict[str, list[dict[str, Any]]] = {}
+
+    # -- the scene the cells belong to ------------------------------------------------------
+    def claim(self, setup: str, control: str | None) -> None:
+        """Record (or check) which setup and control mesh this folder's cells were run with."""
+        manifest = self.folder / "manifest.json"
+        mine = {"setup": setup, "control": control}
+        if manifest.is_file():
+            try:
+                theirs = json.loads(manifest.read_text())
+            except ValueError as exc:
+                raise InputError(manifest, None, f"expected the sweep's manifest (JSON): {exc}") from None
+            if {k: theirs.get(k) for k in mine} != mine:
+                raise InputError(manifest, None, f"this folder holds a sweep of setup {theirs.get('setup')} with control "
+                                 f"{theirs.get('control') or 'from the profiles'}; use another --out for {setup}")
+            return
+        write_text_atomic(manifest, json.dumps(mine, indent=2) + "\n")
+
+    # -- reading ------------------------------------------------------------------------------
+    def load(self) -> dict[str, dict[str, Any]]:
+        """Finished cells (key -> row) from every complete part; later parts win."""
+        self.rows.clear()
+        self.labels.clear()
+        if not self.parts.is_dir():
+            return self.rows
+        for cells_part in sorted(self.parts.glob("cells-*.parquet")):
+            labels_part = cells_part.with_name("labels-" + cells_part.name[len("cells-"):])
+            try:
+                rows = pq.read_table(cells_part).to_pylist()
+                labels = pq.read_table(labels_part).to_pylist() if labels_part.is_file() else []
+            except (OSError, pa.ArrowInvalid) as exc:
+                raise InputError(cells_part, None, f"expected a sweep part written by faceinspect ({exc})") from None
+            by_cell: dict[str, list[dict[str, Any]]] = {}
+            for entry in labels:
+                by_cell.setdefault(entry["cell"], []).append(entry)
+            for row in rows:
+                self.rows[row["cell"]] = row
+                self.labels[row["cell"]] = by_cell.get(row["cell"], [])
+        return self.rows
+
+    # -- writing ------------------------------------------------------------------------------
+    def add(self, outcome: dict[str, Any]) -> None:
+        self.pending.append(outcome)
+        if len(self.pending) >= self.flush_cells or time.monotonic() - self.last_flush >= self.flush_seconds:
+            self.flush()
+
+    def flush(self) -> None:
+        """Write the pending outcomes as one part pair; they stay pending until both are written."""
+        if not self.pending:
+            return
+        self._write_part(self.pending)
+        for outcome in self.pending:
+            self.rows[outcome["cell"]] = outcome["row"]
+            self.labels[outcome["cell"]] = outcome["labels"]
+        self.pending = []
+        self.last_flush = time.monotonic()
+
+    def _write_part(self, outcomes: list[dict[str, Any]]) -> list[Path]:
+        stem = f"{time.time_ns():020d}-{os.getpid()}"
+        labels = [entry for o in outcomes for entry in o["labels"]]
+        labels_path = self.parts / f"labels-{stem}.parquet"
+        cells_path = self.parts / f"cells-{stem}.parquet"
+        write_parquet_atomic(labels_path, _table(labels, LABEL_SCHEMA))
+        write_parquet_atomic(cells_path, _table([o["row"] for o in outcomes], SWEEP_SCHEMA))
+        return [labels_path, cells_path]
+
+    def compact(self) -> None:
+        """Replace every part by one pair holding all finished cells."""
+        old = sorted(self.parts.glob("*.parquet"))
+        if len(old) <= 2:
+            return
+        outcomes = [{"cell": k, "row": row, "labels": self.labels.get(k, [])} for k, row in self.rows.items()]
+        kept = self._write_part(outcomes)
+        for path in old:
+            if path not in kept:
+                path.unlink(missing_ok=True)
+
+    def write_tables(self, cells: list[Cell]) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+        """``sweep.parquet``, ``sweep.csv``, ``labels.parquet`` and ``validity.json`` for the
+        finished cells of ``cells``, in their order. Returns the rows and the validity report."""
+        self.flush()
+        rows = [self.rows[c.key] for c in cells if c.key in self.rows]
+        labels = [entry for c in cells if c.key in self.rows for entry in self.labels.get(c.key, [])]
+        write_parquet_atomic(self.folder / "sweep.parquet", _table(rows, SWEEP_SCHEMA))
+        write_text_atomic(self.folder / "sweep.csv", format_csv([{k: row.get(k) for k in SWEEP_COLUMNS} for row in rows])
+                          or ",".join(SWEEP_COLUMNS) + "\n")
+        write_parquet_atomic(self.folder / "labels.parquet", _table(labels, LABEL_SCHEMA))
+        report = validity(rows)
+        write_text_atomic(self.folder / "validity.json", json.dumps(report, indent=2) + "\n")
+        self.compact()
+        return rows, report
+
+
+def read_sweep_table(folder: Path | str) -> list[dict[str, Any]]:
+    """The rows of ``DIR/sweep.parquet`` (a folder or the file itself)."""
+    path = Path(folder)
+    if path.is_dir():
+        path = path / "sweep.parquet"
+    if not path.is_file():
+        raise InputError(path, None, "sweep table not found (run 'faceinspect sweep --out DIR' first)")
+    try:
+        return pq.read_table(path).to_pylist()
+    except (OSError, pa.ArrowInvalid) as exc:
+        raise InputError(path, None, f"expected a sweep table written by faceinspect ({exc})") from None
+
+
+# -- does roughness predict the truth? ----------------------------------------------------------
+def _group_validity(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    roughness = [r["mean_roughness"] if r["mean_roughness"] is not None else float("nan") for r in rows]
+    out: dict[str, Any] = {"cells": len(rows), "spearman": {}}
+    for name in ERROR_NAMES:
+        errors = [r[name] if r.get(name) is not None else float("nan") for r in rows]
+        rc = rank_correlation(roughness, errors)
+        out["spearman"][name] = None if rc is None else {"rho": rc[0], "p_value": rc[1], "cells": sum(
+            1 for a, b in zip(roughness, errors) if a == a and b == b)}
+    per_frame = [r["frame_rank_lve"] for r in rows if r.get("frame_rank_lve") is not None]
+    out["frame_rank_lve"] = {"median": statistics.median(per_frame) if per_frame else None, "cells": len(per_frame)}
+    return out
+
+
+def validity(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Across the cells: Spearman (rho, p) of mean roughness against each ground-truth error;
+    and the median over cells of each cell's per-frame Spearman of summary roughness against
+    LVE. Over all cells and per profile (heads and control meshes differ in scale)."""
+    report: dict[str, Any] = {
+        "about": "Spearman rank correlation across cells of mean_roughness with each ground-truth error "
+                 "(rho, two-sided p-value, cells with both values); frame_rank_lve: median over cells of the "
+                 "per-frame Spearman of summary roughness with lve_mm2. null: fewer than 3 cells or a constant column.",
+        "all": _group_validity(rows),
+        "profiles": {},
+    }
+    for profile in dict.fromkeys(r["profile"] for r in rows):
+        report["profiles"][profile] = _group_validity([r for r in rows if r["profile"] == profile])
+    return report
+
+
+def validity_lines(report: dict[str, Any]) -> list[str]:
+    """The report as a few lines for the terminal."""
+    groups = [("all cells", report["all"])]
+    if len(report["profiles"]) > 1:
+        groups += [(f"profile {name}", g) for name, g in report["profiles"].items()]
+    lines = []
+    for title, group in groups:
+        parts = []
+        for name, value in group["spearman"].items():
+            parts.append(f"{name} " + ("n/a" if value is None else f"{value['rho']:+.2f} (p={value['p_value']:.2g})"))
+        frame = group["frame_rank_lve"]["median"]
+        parts.append("per-frame vs LVE, median " + ("n/a" if frame is None else f"{frame:+.2f}"))
+        lines.append(f"{title} ({group['cells']}): " + "; ".join(parts))
+    return lines
