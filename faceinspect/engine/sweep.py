@@ -280,7 +280,9 @@ def _run_on_dask(cells: list[Cell], scheduler: str | Any) -> Iterator[dict[str, 
             key = _task_key(cell)
             by_key[key] = cell
             futures.append(client.submit(run_cell, cell, key=key, pure=False, retries=RETRIES))
-        for future in as_completed(futures):
+        with client.as_current():
+            finished = as_completed(futures)
+        for future in finished:
             cell = by_key[future.key]
             if future.status == "error":
                 yield CellFailed(cell, future.exception())

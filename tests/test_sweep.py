@@ -1,0 +1,244 @@
+"""``faceinspect sweep``: grid expansion, the tables, resuming after Ctrl+C, and a real Dask
+cluster (``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1)."""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from faceinspect import paths
+from faceinspect.cli.main import main
+from faceinspect.engine.sweep import Cell, expand_grid, run_cells
+from faceinspect.errors import InputError
+from faceinspect.io.setup import read_setup
+from faceinspect.io.sweep import SweepBlock, parse_sweep
+from faceinspect.reports.sweep_tables import SWEEP_COLUMNS, SweepStore
+
+REPO = Path(__file__).resolve().parent.parent
+# 2 algorithms x 3 radii x 2 exponents: 12 distinct cells
+GRID = ["--algorithms", "barycentrics2,surfaceoriented", "--weights", "distance", "--radii", "10,20,30",
+        "--param", "local=1,2"]
+NUMBERS = ("mean_roughness", "variance", "lve_mm2", "lve_mm", "mve_mm", "aperture_ratio", "control_residual",
+           "frame_rank_lve")
+
+
+def env() -> dict:
+    out = dict(os.environ)
+    out["PYTHONPATH"] = str(REPO) + os.pathsep + out.get("PYTHONPATH", "")
+    return out
+
+
+def block(**values) -> SweepBlock:
+    return SweepBlock({k: v.split(",") for k, v in values.items()})
+
+
+def by_cell(rows):
+    return {r["cell"]: r for r in rows}
+
+
+def assert_same_numbers(rows, reference):
+    assert set(by_cell(rows)) == set(by_cell(reference))
+    ref = by_cell(reference)
+    for row in rows:
+        for name in ("profile", "algorithm", "weights", "radius", "params", "discontinuity") + NUMBERS:
+            expected = ref[row["cell"]][name]
+            assert row[name] == (pytest.approx(expected, rel=1e-12, abs=1e-15) if isinstance(expected, float) else expected), name
+
+
+# -- grid ----------------------------------------------------------------------------------------
+def test_identical_cells_share_a_run_and_weights_skip_algorithms_without_them():
+    setup = read_setup(paths.DEFAULT_SETUP)
+    grid = expand_grid([block(algorithms="barycentrics2,barycentrics1", weights="none,distance", radii="10,30")], setup)
+    # barycentrics2: none (the radii collapse) + distance x 2 radii; barycentrics1: none only
+    assert grid.points == 8 and grid.not_applicable == 2 and len(grid.cells) == 4
+    assert [(c.variant.algorithm, c.variant.weights, str(c.variant.radius)) for c in grid.cells] == [
+        ("barycentrics2", "none", "None"), ("barycentrics2", "distance", "10"), ("barycentrics2", "distance", "30"),
+        ("barycentrics1", "none", "None")]
+    assert all(isinstance(c, Cell) and c.profile == "default" for c in grid.cells)
+    defaults = expand_grid([block(algorithms="barycentrics2", weights="distance", radii="10", local="2,1"),
+                            block(algorithms="barycentrics2", weights="distance", radii="10")], setup)
+    assert defaults.points == 3 and len(defaults.cells) == 2  # local=2 is the default: one run
+
+
+def test_a_parameter_the_algorithm_does_not_declare_is_an_error_before_anything_runs(tmp_path):
+    setup = read_setup(paths.DEFAULT_SETUP)
+    with pytest.raises(InputError, match="barycentrics2 has no parameter 'alpha'"):
+        expand_grid([block(algorithms="renato2,barycentrics2", alpha="1,2")], setup)
+    sweep = tmp_path / "grid.txt"
+    sweep.write_text("# a grid\nalgorithms=rbf\nradii=10\n\nalgorithm=barycentrics2\nkernel=gaussian\n")
+    with pytest.raises(InputError) as info:
+        expand_grid(parse_sweep(sweep.read_text(), sweep), setup)
+    assert str(info.value).startswith(f"{sweep}:6: ") and "kernel" in str(info.value)
+    assert main(["sweep", "--param", "nosuch=1", "--out", str(tmp_path / "out")]) == 2
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_values_and_names_are_one_line_errors(tmp_path, capsys):
+    for args, expected in ((["--profiles", "nosuch"], "no profile named 'nosuch'"),
+                           (["--radii", "ten", "--weights", "distance"], "--radius: expected a number"),
+                           (["--weights", "distance"], "needs a radius"),
+                           (["--algorithms", "nosuch"], "unknown algorithm 'nosuch'"),
+                           (["--param", "local"], "--param: expected NAME=V1,V2")):
+        assert main(["sweep", *args, "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert expected in err and len(err.strip().splitlines()) == 1
+    bad = tmp_path / "bad.txt"
+    bad.write_text("algorithms=barycentrics2\nradii 10\n")
+    assert main(["sweep", "--file", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert f"{bad}:2: expected 'key=value'" in capsys.readouterr().err
+
+
+def test_the_study_file_is_a_sweep_file():
+    grid = expand_grid(parse_sweep(paths.STUDY_SETUP.read_text(), paths.STUDY_SETUP), read_setup(paths.DEFAULT_SETUP))
+    assert len(grid.cells) == 18 and grid.points == 18
+
+
+# -- runs -----------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory):
+    """The 12-cell grid in this process: the reference every executor must reproduce."""
+    out = tmp_path_factory.mktemp("local")
+    assert main(["sweep", *GRID, "--workers", "1", "--out", str(out)]) == 0
+    return out, pq.read_table(out / "sweep.parquet").to_pylist()
+
+
+def test_local_sweep_writes_every_table(local_sweep):
+    out, rows = local_sweep
+    assert len(rows) == 12 and tuple(rows[0]) == SWEEP_COLUMNS
+    assert [r["radius"] for r in rows[:6]] == ["10", "10", "20", "20", "30", "30"]  # grid order
+    for row in rows:
+        assert all(row[n] is not None for n in NUMBERS) and row["seconds"] > 0
+        assert row["worker"] == f"{socket.gethostname()}:{os.getpid()}"
+        assert json.loads(row["params"])["local"] in (1.0, 2.0)
+    labels = pq.read_table(out / "labels.parquet").to_pylist()
+    assert len(labels) == 12 * 27 and {l["label"] for l in labels} >= {"pa", "ki", "du"}
+    csv_lines = (out / "sweep.csv").read_text().splitlines()
+    assert csv_lines[0] == ",".join(SWEEP_COLUMNS) and len(csv_lines) == 13
+    validity = json.loads((out / "validity.json").read_text())
+    rho = validity["all"]["spearman"]["lve_mm2"]
+    assert rho["cells"] == 12 and -1 <= rho["rho"] <= 1 and 0 <= rho["p_value"] <= 1
+    assert -1 <= validity["all"]["frame_rank_lve"]["median"] <= 1 and "default" in validity["profiles"]
+    assert len(list((out / "parts").glob("cells-*.parquet"))) == 1  # compacted
+
+
+def test_rerun_skips_everything_and_keeps_the_table(local_sweep, tmp_path, capsys):
+    out, rows = local_sweep
+    assert main(["sweep", *GRID, "--workers", "1", "--out", str(out)]) == 0
+    assert "skipping 12 cells finished earlier" in capsys.readouterr().out
+    assert pq.read_table(out / "sweep.parquet").to_pylist() == rows
+    other = tmp_path / "setup.txt"
+    other.write_text(paths.DEFAULT_SETUP.read_text())
+    assert main(["sweep", *GRID, "--out", str(out), "--setup", str(other)]) == 2  # another scene's folder
+    assert "this folder holds a sweep of setup" in capsys.readouterr().err
+
+
+def test_ctrl_c_keeps_finished_cells_and_the_rerun_skips_them(local_sweep, tmp_path):
+    _, reference = local_sweep
+    out = tmp_path / "interrupted"
+    command = [sys.executable, "-m", "faceinspect", "sweep", *GRID, "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen(command, env=env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not list((out / "parts").glob("cells-*.parquet")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)  # as Ctrl+C in a terminal: the whole process group
+    printed, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, printed
+    assert "interrupted:" in printed and "Traceback" not in printed
+    kept = SweepStore(out).load()
+    assert 0 < len(kept) < 12, printed
+    again = subprocess.run(command, env=env(), capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert f"skipping {len(kept)} cells finished earlier" in again.stdout
+    rows = pq.read_table(out / "sweep.parquet").to_pylist()
+    assert [r["cell"] for r in rows] == [r["cell"] for r in reference]
+    assert_same_numbers(rows, reference)
+    for row in rows:  # the kept cells were not run again
+        if row["cell"] in kept:
+            assert (row["worker"], row["seconds"]) == (kept[row["cell"]]["worker"], kept[row["cell"]]["seconds"])
+
+
+# -- a real Dask cluster ----------------------------------------------------------------------------
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Cluster:
+    """``dask scheduler`` and ``dask worker`` subprocesses on 127.0.0.1."""
+
+    def __init__(self, workers: int = 2):
+        self.address = f"tcp://127.0.0.1:{free_port()}"
+        dask = [sys.executable, "-m", "dask"]
+        quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env()}
+        self.scheduler = subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", self.address.rsplit(":", 1)[1],
+                                           "--no-dashboard"], **quiet)
+        self.workers = [subprocess.Popen([*dask, "worker", self.address, "--nthreads", "1", "--no-dashboard",
+                                          "--no-nanny", "--host", "127.0.0.1", "--name", f"w{i}"], **quiet)
+                        for i in range(workers)]
+        from distributed import Client
+
+        with Client(self.address, timeout=60) as client:
+            client.wait_for_workers(workers, timeout=120)
+            info = client.scheduler_info()["workers"]
+            self.worker_addresses = {info[a]["name"]: a for a in info}
+
+    def kill_worker(self, name: str) -> None:
+        process = self.workers[int(name[1:])]
+        process.kill()
+        process.wait(timeout=30)
+
+    def close(self) -> None:
+        for process in [*self.workers, self.scheduler]:
+            if process.poll() is None:
+                process.terminate()
+        for process in [*self.workers, self.scheduler]:
+            try:
+                process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+
+
+@pytest.fixture
+def cluster():
+    c = Cluster(2)
+    try:
+        yield c
+    finally:
+        c.close()
+
+
+def test_dask_cluster_gives_the_local_numbers_and_names_its_workers(cluster, local_sweep, tmp_path, capsys):
+    _, reference = local_sweep
+    out = tmp_path / "dask"
+    assert main(["sweep", *GRID, "--scheduler", cluster.address, "--out", str(out)]) == 0
+    assert f"cells on Dask cluster {cluster.address}" in capsys.readouterr().out
+    rows = pq.read_table(out / "sweep.parquet").to_pylist()
+    assert [r["cell"] for r in rows] == [r["cell"] for r in reference]
+    assert_same_numbers(rows, reference)
+    assert {r["worker"] for r in rows} == set(cluster.worker_addresses.values())  # both Dask workers ran cells
+
+
+def test_a_worker_lost_mid_sweep_has_its_cells_run_elsewhere(cluster):
+    grid = expand_grid([block(algorithms="barycentrics2,geometric", weights="distance", radii="8,12,16,24,32,40")],
+                       read_setup(paths.DEFAULT_SETUP))
+    assert len(grid.cells) == 12
+    arrived, killed = [], None
+    for outcome in run_cells(grid.cells, scheduler=cluster.address):
+        assert isinstance(outcome, dict), outcome
+        arrived.append(outcome)
+        if killed is None:
+            killed = "w0" if outcome["row"]["worker"] != cluster.worker_addresses["w0"] else "w1"
+            cluster.kill_worker(killed)  # the other one is busy with a cell of its own
+    assert sorted(o["cell"] for o in arrived) == sorted(c.key for c in grid.cells)
+    survivor = cluster.worker_addresses["w1" if killed == "w0" else "w0"]
+    assert arrived[-1]["row"]["worker"] == survivor
