@@ -197,9 +197,9 @@ class Cluster:
         process.wait(timeout=30)
 
     def close(self) -> None:
-        for process in [*self.workers, self.scheduler]:
-            if process.poll() is None:
-                process.terminate()
+        for process in self.workers:  # nothing of theirs needs saving: no graceful retirement
+            process.kill()
+        self.scheduler.terminate()
         for process in [*self.workers, self.scheduler]:
             try:
                 process.wait(timeout=15)
@@ -221,7 +221,7 @@ def test_dask_cluster_gives_the_local_numbers_and_names_its_workers(cluster, loc
     _, reference = local_sweep
     out = tmp_path / "dask"
     assert main(["sweep", *GRID, "--scheduler", cluster.address, "--out", str(out)]) == 0
-    assert f"cells on Dask cluster {cluster.address}" in capsys.readouterr().out
+    assert f"running 12 cells on Dask cluster {cluster.address}" in capsys.readouterr().out
     rows = pq.read_table(out / "sweep.parquet").to_pylist()
     assert [r["cell"] for r in rows] == [r["cell"] for r in reference]
     assert_same_numbers(rows, reference)
@@ -242,3 +242,74 @@ def test_a_worker_lost_mid_sweep_has_its_cells_run_elsewhere(cluster):
     assert sorted(o["cell"] for o in arrived) == sorted(c.key for c in grid.cells)
     survivor = cluster.worker_addresses["w1" if killed == "w0" else "w0"]
     assert arrived[-1]["row"]["worker"] == survivor
+
+
+# -- the inspector on a sweep ---------------------------------------------------------------------
+TMUX = ["tmux", "-L", f"faceinspect-test-{os.getpid()}", "-f", "/dev/null"]  # a server of our own
+
+
+def screen_of(session: str) -> str:
+    return subprocess.run([*TMUX, "capture-pane", "-p", "-t", session], capture_output=True, text=True).stdout
+
+
+def wait_screen(session: str, text: str, timeout: float = 60.0) -> str:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        screen = screen_of(session)
+        if text in screen:
+            return screen
+        time.sleep(0.2)
+    raise AssertionError(f"{text!r} never appeared; screen:\n{screen_of(session)}")
+
+
+def test_the_inspector_opens_a_sweep_in_compare_in_a_real_terminal(local_sweep):
+    out, rows = local_sweep
+    session = f"faceinspect-sweep-{os.getpid()}"
+    # the terminal gives the size: COLUMNS/LINES inherited from a test runner would override it
+    command = f"cd {REPO} && env -u COLUMNS -u LINES PYTHONPATH={REPO} {sys.executable} -m faceinspect --sweep {out}"
+    subprocess.run([*TMUX, "new-session", "-d", "-s", session, "-x", "120", "-y", "36", command], check=True)
+    try:
+        wait_screen(session, "surfaceoriented")
+        screen = wait_screen(session, "local=1 n=1")
+        assert "12 of 12 cells" in screen
+        subprocess.run([*TMUX, "send-keys", "-t", session, "p", "Down", "p"], check=True)
+        screen = wait_screen(session, "A − B: A =")
+        a, b = rows[0], rows[1]
+        expected = f"{a['mean_roughness'] - b['mean_roughness']:+.4g}"
+        assert any("mean_roughness" in line and line.rstrip().endswith(expected) for line in screen.splitlines()), screen
+        subprocess.run([*TMUX, "send-keys", "-t", session, "/"], check=True)
+        time.sleep(1.0)  # the filter input takes the focus before the text arrives
+        subprocess.run([*TMUX, "send-keys", "-t", session, "radius=20", "Enter"], check=True)
+        screen = wait_screen(session, "4 of 12 cells where radius=20")
+        table_lines = [line for line in screen.splitlines() if " distance " in line and " geodesic " in line]
+        assert table_lines and all(" 20 " in line for line in table_lines)
+    finally:
+        subprocess.run([*TMUX, "kill-server"], capture_output=True)
+
+
+@pytest.mark.asyncio
+async def test_sweep_compare_sorts_by_a_header_click_and_filters_by_the_value_under_the_cursor(local_sweep):
+    from textual.widgets import DataTable
+
+    from faceinspect.tui.app import FaceInspectApp
+
+    out, _ = local_sweep
+    app = FaceInspectApp(sweep=out)
+    async with app.run_test(size=(160, 40)) as pilot:
+        table = app.query_one("#sweep-table", DataTable)
+        await pilot.pause(0.2)
+        columns = list(table.columns.values())
+        index = [str(c.key.value) for c in columns].index("mean_roughness")
+        x = sum(c.get_render_width(table) for c in columns[:index]) + 2
+        await pilot.click("#sweep-table", offset=(x, 0))
+        await pilot.pause(0.1)
+        shown = [float(table.get_row_at(i)[index]) for i in range(table.row_count)]
+        assert len(shown) == 12 and shown == sorted(shown)
+        table.cursor_coordinate = (0, [str(c.key.value) for c in columns].index("algorithm"))
+        first = table.get_row_at(0)[2]
+        await pilot.press("f")
+        await pilot.pause(0.1)
+        assert table.row_count == 6 and all(table.get_row_at(i)[2] == first for i in range(6))
+        await pilot.press("escape")
+        await pilot.pause(0.1)
+        assert table.row_count == 12

@@ -70,7 +70,15 @@ def sweep_blocks(args: argparse.Namespace) -> list:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        ProgressColumn,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
     from rich.text import Text
 
     from faceinspect import paths
@@ -105,6 +113,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     where = f"Dask cluster {args.scheduler}" if args.scheduler else (
         "this process" if workers <= 1 else f"{workers} local processes")
 
+    console.print(f"running {len(todo)} cells on {where}")
+
     class Rate(ProgressColumn):
         def render(self, task) -> Text:
             speed = task.finished_speed or task.speed
@@ -116,7 +126,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     try:
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), Rate(),
                       TextColumn("ETA"), TimeRemainingColumn(), TimeElapsedColumn(), console=console) as bar:
-            task = bar.add_task(f"cells on {where}", total=len(todo))
+            task = bar.add_task("cells", total=len(todo))
             for outcome in outcomes:
                 if isinstance(outcome, CellFailed):
                     failures.append(outcome)

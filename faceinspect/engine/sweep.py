@@ -17,10 +17,11 @@ import signal
 import socket
 import threading
 import time
+from collections.abc import Generator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -215,10 +216,10 @@ class CellFailed(Exception):
         super().__init__(f"{cell.profile}: {cell.variant.label}: {type(error).__name__}: {error}")
 
 
-def run_cells(cells: list[Cell], workers: int = 1, scheduler: str | None = None,
-              start_method: str | None = None) -> Iterator[dict[str, Any] | CellFailed]:
+def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None,
+              start_method: str | None = None) -> Generator[dict[str, Any] | CellFailed, None, None]:
     """Outcomes as cells finish (any order): in this process (``workers=1``), a process pool,
-    or the Dask cluster at ``scheduler``. Closing the iterator (or Ctrl+C while it waits)
+    or the Dask cluster at ``scheduler`` (its address, or a ``distributed.Client``). Closing the iterator (or Ctrl+C while it waits)
     cancels what has not started."""
     if not cells:
         return
@@ -234,7 +235,7 @@ def run_cells(cells: list[Cell], workers: int = 1, scheduler: str | None = None,
         yield from _run_on_pool(cells, workers, start_method)
 
 
-def _run_on_pool(cells: list[Cell], workers: int, start_method: str | None) -> Iterator[dict[str, Any] | CellFailed]:
+def _run_on_pool(cells: list[Cell], workers: int, start_method: str | None) -> Generator[dict[str, Any] | CellFailed, None, None]:
     method = start_method or ("fork" if os.name == "posix" and threading.active_count() == 1 else "spawn")
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=_ignore_sigint)
     pending: dict[Future, Cell] = {}
@@ -268,11 +269,11 @@ def _task_key(cell: Cell) -> str:
     return "faceinspect-cell-" + hashlib.sha1(cell.key.encode()).hexdigest()[:16]
 
 
-def _run_on_dask(cells: list[Cell], scheduler: str | Any) -> Iterator[dict[str, Any] | CellFailed]:
+def _run_on_dask(cells: list[Cell], scheduler: str | Any) -> Generator[dict[str, Any] | CellFailed, None, None]:
     from distributed import as_completed
 
     own = isinstance(scheduler, str)
-    client = dask_client(scheduler) if own else scheduler
+    client: Any = dask_client(scheduler) if isinstance(scheduler, str) else scheduler
     futures = []
     try:
         by_key = {}

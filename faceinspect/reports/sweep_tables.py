@@ -12,6 +12,7 @@ were run with, so cells of another scene are never mixed in.
 from __future__ import annotations
 
 import json
+import math
 import os
 import statistics
 import time
@@ -168,6 +169,17 @@ def read_sweep_table(folder: Path | str) -> list[dict[str, Any]]:
         raise InputError(path, None, f"expected a sweep table written by faceinspect ({exc})") from None
 
 
+def read_sweep_labels(folder: Path | str) -> list[dict[str, Any]]:
+    """The rows of ``DIR/labels.parquet``: one per cell and label."""
+    path = Path(folder) / "labels.parquet"
+    if not path.is_file():
+        raise InputError(path, None, "sweep labels not found (run 'faceinspect sweep --out DIR' first)")
+    try:
+        return pq.read_table(path).to_pylist()
+    except (OSError, pa.ArrowInvalid) as exc:
+        raise InputError(path, None, f"expected a sweep's labels written by faceinspect ({exc})") from None
+
+
 # -- does roughness predict the truth? ----------------------------------------------------------
 def _group_validity(rows: list[dict[str, Any]]) -> dict[str, Any]:
     roughness = [r["mean_roughness"] if r["mean_roughness"] is not None else float("nan") for r in rows]
@@ -175,8 +187,8 @@ def _group_validity(rows: list[dict[str, Any]]) -> dict[str, Any]:
     for name in ERROR_NAMES:
         errors = [r[name] if r.get(name) is not None else float("nan") for r in rows]
         rc = rank_correlation(roughness, errors)
-        out["spearman"][name] = None if rc is None else {"rho": rc[0], "p_value": rc[1], "cells": sum(
-            1 for a, b in zip(roughness, errors) if a == a and b == b)}
+        both = sum(1 for a, b in zip(roughness, errors) if math.isfinite(a) and math.isfinite(b))
+        out["spearman"][name] = None if rc is None else {"rho": rc[0], "p_value": rc[1], "cells": both}
     per_frame = [r["frame_rank_lve"] for r in rows if r.get("frame_rank_lve") is not None]
     out["frame_rank_lve"] = {"median": statistics.median(per_frame) if per_frame else None, "cells": len(per_frame)}
     return out

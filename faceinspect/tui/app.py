@@ -58,8 +58,10 @@ class FaceInspectApp(App):
         ("S", "run the thesis' 18-variant study in the background"), ("?", "this help"), ("ctrl+q", "quit"),
     ]
 
-    def __init__(self, setup: Path | None = None, profile: str | None = None, control: Path | None = None):
+    def __init__(self, setup: Path | None = None, profile: str | None = None, control: Path | None = None,
+                 sweep: Path | None = None):
         super().__init__()
+        self.sweep = sweep  # a sweep's folder: Compare shows its cells
         self.session = Session(Path(setup) if setup else paths.DEFAULT_SETUP)
         self.start_profile = profile
         self.control = control
@@ -89,10 +91,17 @@ class FaceInspectApp(App):
                     with TabPane("Syllables", id="syllables"):
                         yield SyllablesView(id="syllables-view")
                     with TabPane("Compare", id="compare"):
+                        if self.sweep is not None:
+                            from faceinspect.tui.widgets.sweep_compare import SweepCompareView
+
+                            yield SweepCompareView(self.sweep, id="sweep-view")
                         yield CompareView(id="compare-view")
         yield Footer()
 
     def on_mount(self) -> None:
+        if self.sweep is not None:
+            self.query_one(CompareView).display = False  # the sweep's cells take the view
+            self.action_tab("compare")
         if self.setup_error:
             self.notify(self.setup_error, title="setup", severity="error", timeout=15)
             self.query_one("#status", Label).update("no setup loaded")
@@ -396,6 +405,7 @@ class FaceInspectApp(App):
         self.run_study()
 
 
-def run_tui(setup: Path | None = None, profile: str | None = None, control: Path | None = None) -> int:
-    FaceInspectApp(setup, profile, control).run()
+def run_tui(setup: Path | None = None, profile: str | None = None, control: Path | None = None,
+            sweep: Path | None = None) -> int:
+    FaceInspectApp(setup, profile, control, sweep=sweep).run()
     return 0
