@@ -313,3 +313,10 @@ async def test_sweep_compare_sorts_by_a_header_click_and_filters_by_the_value_un
         await pilot.press("escape")
         await pilot.pause(0.1)
         assert table.row_count == 12
+
+
+def test_the_bench_sweeps_200_distinct_cells():
+    from faceinspect.bench.sweep import SWEEP_CELLS, bench_cells
+
+    cells = bench_cells(SWEEP_CELLS)
+    assert len(cells) == 200 and len({c.key for c in cells}) == 200

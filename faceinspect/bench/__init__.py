@@ -245,4 +245,8 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     report["peak_memory_mb"] = peak_memory_mb()
     progress("scaling: the head subdivided once and twice (separate processes)…")
     report["scaling"] = [run_scaling_subprocess(t, 32 if t == 2 else 128, quick) for t in (0, 1, 2)]
+
+    from faceinspect.bench.sweep import sweep_figure
+
+    report["sweep"] = sweep_figure(quick, progress)
     return report

@@ -517,6 +517,14 @@ def cmd_bench(args) -> int:
                       f"{row['per_frame_ms_median']:.3f} ms/frame",
                       f"bind {row['bind_s_median']:.2f} s, run {row['run_s_median']:.2f} s, peak {row['peak_memory_mb']:.0f} MB")
     table.add_row("peak memory (this process)", f"{report['peak_memory_mb']:.0f} MB", "")
+    sweep = report["sweep"]
+    one = sweep["in_process"]
+    table.add_row(f"sweep of {sweep['cells']} cells, one process", f"{one['cells_per_s']:.2f} cells/s",
+                  f"{one['per_cell_s']:.3f} s per cell (scene loaded once, {one['scene_load_s']:.1f} s)")
+    for key, title in (("pool_1", "local pool of 1"), ("pool_2", "local pool of 2"), ("dask_2", "local Dask cluster of 2")):
+        row = sweep[key]
+        table.add_row(f"  {title}", f"{row['cells_per_s']:.2f} cells/s",
+                      f"overhead {row['per_cell_overhead_s']:.3f} worker-s per cell; wall {row['wall_s']:.1f} s")
     console.print(table)
     if args.json:
         write_text_atomic(args.json, json.dumps(report, indent=2) + "\n")

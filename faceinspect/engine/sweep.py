@@ -146,6 +146,12 @@ def engine_for(cell: Cell) -> Engine:
         return _ENGINES[key]
 
 
+def forget_engines() -> None:
+    """Drop this process' scenes (a forked pool then starts as cold as any other worker)."""
+    with _ENGINES_LOCK:
+        _ENGINES.clear()
+
+
 def worker_name() -> str:
     """The Dask worker's address inside a Dask worker, else host:pid."""
     try:
@@ -232,10 +238,11 @@ def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None,
             except Exception as exc:  # noqa: BLE001 - as on a pool: reported with the cell, the sweep goes on
                 yield CellFailed(cell, exc)
     else:
-        yield from _run_on_pool(cells, workers, start_method)
+        yield from run_on_pool(cells, workers, start_method)
 
 
-def _run_on_pool(cells: list[Cell], workers: int, start_method: str | None) -> Generator[dict[str, Any] | CellFailed, None, None]:
+def run_on_pool(cells: list[Cell], workers: int, start_method: str | None = None) -> Generator[dict[str, Any] | CellFailed, None, None]:
+    """Outcomes from a pool of ``workers`` processes (even one), each loading its scenes itself."""
     method = start_method or ("fork" if os.name == "posix" and threading.active_count() == 1 else "spawn")
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=_ignore_sigint)
     pending: dict[Future, Cell] = {}
