@@ -95,6 +95,40 @@ def test_bad_values_and_names_are_one_line_errors(tmp_path, capsys):
     assert f"{bad}:2: expected 'key=value'" in capsys.readouterr().err
 
 
+def test_options_fill_what_the_blocks_of_a_sweep_file_leave_out(tmp_path):
+    from faceinspect.cli.main import build_parser
+    from faceinspect.cli.sweep import sweep_blocks
+
+    sweep = tmp_path / "two.txt"
+    sweep.write_text("algorithms=renato2,renato3\nalpha=1, 4\n\n# Distance weights: the radii come from --radii\n"
+                     "interpolation=barycentrics2\nweights=distance\n")
+    args = build_parser().parse_args(["sweep", "--file", str(sweep), "--radii", "10,30,50%", "--out", str(tmp_path / "o")])
+    grid = expand_grid(sweep_blocks(args), read_setup(paths.DEFAULT_SETUP))
+    # block 1: 2 algorithms x 2 alphas x 3 radii collapse to 4 (no weights); block 2: 3 radii
+    assert grid.points == 12 + 3 and len(grid.cells) == 4 + 3
+    assert {str(c.variant.radius) for c in grid.cells[4:]} == {"10", "30", "50%"}
+    assert [dict(c.variant.params).get("alpha") for c in grid.cells[:2]] == [1.0, 4.0]
+
+
+def test_profiles_are_an_axis_and_validity_is_per_profile(candide_path, tmp_path):
+    setup = tmp_path / "setup.txt"
+    text = paths.DEFAULT_SETUP.read_text().replace("controlpath=candide3.wfm", f"controlpath={candide_path}")
+    setup.write_text(text)
+    out = tmp_path / "takes"
+    assert main(["sweep", "--setup", str(setup), "--profiles", "default,candide", "--algorithms",
+                 "barycentrics2,pointdistance3,geometric", "--out", str(out), "--workers", "1"]) == 0
+    rows = pq.read_table(out / "sweep.parquet").to_pylist()
+    assert [r["profile"] for r in rows] == ["default"] * 3 + ["candide"] * 3
+    validity = json.loads((out / "validity.json").read_text())
+    assert set(validity["profiles"]) == {"default", "candide"} and validity["all"]["cells"] == 6
+    assert validity["profiles"]["candide"]["spearman"]["lve_mm2"]["cells"] == 3
+
+
+def test_opening_a_folder_without_a_sweep_is_a_one_line_error(tmp_path, capsys):
+    assert main(["--sweep", str(tmp_path)]) == 2
+    assert "sweep table not found" in capsys.readouterr().err
+
+
 def test_the_study_file_is_a_sweep_file():
     grid = expand_grid(parse_sweep(paths.STUDY_SETUP.read_text(), paths.STUDY_SETUP), read_setup(paths.DEFAULT_SETUP))
     assert len(grid.cells) == 18 and grid.points == 18

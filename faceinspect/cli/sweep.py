@@ -93,6 +93,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise InputError(None, None, "--workers and --scheduler: give one (a cluster has its own workers)")
     setup = read_setup(args.setup or paths.DEFAULT_SETUP)
     grid = expand_grid(sweep_blocks(args), setup, args.control)
+    if not grid.cells:
+        raise InputError(args.file, None, f"the grid has no cell to run ({grid.points} combinations, "
+                         f"{grid.not_applicable} not applicable)")
     console = Console()
     store = SweepStore(args.out)
     store.claim(grid.cells[0].setup, grid.cells[0].control)

@@ -36,6 +36,9 @@ from faceinspect.io.sweep import SweepBlock
 from faceinspect.metrics.validity import rank_correlation
 
 ERROR_NAMES = ("lve_mm2", "lve_mm", "mve_mm", "aperture_ratio")
+FILE_KINDS = {"meshpath": "head mesh", "teethpath": "teeth mesh", "registration": "registration file",
+              "animation": "animation file", "controlpath": "control mesh", "labels": "label file",
+              "perceptual": "perceptual table", "blendshapes": "blendshape file"}
 RETRIES = 2  # Dask retries of a cell whose task raised (a lost worker is rescheduled by Dask anyway)
 
 
@@ -74,7 +77,7 @@ def _check_profile_files(setup: SetupFile, name: str, control: str | None) -> No
     for key in PATH_KEYS:
         if key == "controlpath" and control is not None:
             continue
-        profile.path_value(key, key)
+        profile.path_value(key, FILE_KINDS.get(key, "file"))
     if control is not None and not Path(control).is_file():
         raise InputError(control, None, "control mesh not found")
 
