@@ -53,6 +53,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Inspect facial animation by control-point interpolation: lip roughness per frame, lip vertex and syllable.",
     )
     parser.add_argument("--version", action="store_true", help="print the version and exit")
+    parser.add_argument("--sweep", type=Path, metavar="DIR", help="open a sweep's results (faceinspect sweep --out DIR) in Compare")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     run = sub.add_parser("run", help="run a profile's variant over the whole animation and export its metrics")
@@ -132,6 +133,9 @@ def build_parser() -> argparse.ArgumentParser:
     from faceinspect.cli.serve import add_serve_parser
 
     add_serve_parser(sub)
+    from faceinspect.cli.sweep import add_sweep_parser
+
+    add_sweep_parser(sub)
     return parser
 
 
@@ -375,6 +379,12 @@ def cmd_study(args) -> int:
 def cmd_tui(args) -> int:
     from faceinspect.tui.app import run_tui
 
+    sweep = getattr(args, "sweep", None)
+    if sweep is not None:
+        from faceinspect.reports.sweep_tables import read_sweep_table
+
+        read_sweep_table(sweep)  # a missing or unreadable table is a one-line error, before the screen opens
+        return run_tui(args.setup, args.profile, args.control, sweep=sweep)
     return run_tui(args.setup, args.profile, args.control)
 
 
@@ -598,6 +608,14 @@ def cmd_bench(args) -> int:
                       f"Frames view; Face view {keys['face_step_ms']:.0f} ms (worst {keys['face_step_max_ms']:.0f} ms); "
                       f"target < {keys['target_ms']:.0f} ms")
     table.add_row("peak memory (this process)", f"{report['peak_memory_mb']:.0f} MB", "")
+    sweep = report["sweep"]
+    one = sweep["in_process"]
+    table.add_row(f"sweep of {sweep['cells']} cells, one process", f"{one['cells_per_s']:.2f} cells/s",
+                  f"{one['per_cell_s']:.3f} s per cell (scene loaded once, {one['scene_load_s']:.1f} s)")
+    for key, title in (("pool_1", "local pool of 1"), ("pool_2", "local pool of 2"), ("dask_2", "local Dask cluster of 2")):
+        row = sweep[key]
+        table.add_row(f"  {title}", f"{row['cells_per_s']:.2f} cells/s",
+                      f"overhead {row['per_cell_overhead_s']:.3f} worker-s per cell; wall {row['wall_s']:.1f} s")
     console.print(table)
     if args.json:
         write_text_atomic(args.json, json.dumps(report, indent=2) + "\n")
@@ -611,8 +629,14 @@ def cmd_serve(args) -> int:
     return serve(args)
 
 
+def cmd_sweep(args) -> int:
+    from faceinspect.cli.sweep import cmd_sweep as run
+
+    return run(args)
+
+
 COMMANDS = {
-    "serve": cmd_serve, "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
+    "serve": cmd_serve, "sweep": cmd_sweep, "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
     "register": cmd_register, "mask": cmd_mask, "landmarks": cmd_landmarks, "algorithms": cmd_algorithms, "study": cmd_study, "tui": cmd_tui,
     "snapshot": cmd_snapshot, "bench": cmd_bench, "strip": cmd_strip, "chart": cmd_chart, "doctor": cmd_doctor,
 }
@@ -656,7 +680,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"faceinspect {__version__}")
         return 0
     if args.command is None:
+        sweep = args.sweep
         args = parser.parse_args(["tui"])
+        args.sweep = sweep
     from faceinspect.errors import FaceinspectError
 
     try:

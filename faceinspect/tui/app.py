@@ -67,9 +67,11 @@ class FaceInspectApp(App):
     ]
 
     def __init__(self, setup: Path | None = None, profile: str | None = None, control: Path | None = None,
-                 session: Session | None = None):
-        """``session``: one already loaded (its scene is used as is; tests share one)."""
+                 session: Session | None = None, sweep: Path | None = None):
+        """``session``: one already loaded (its scene is used as is; tests share one); ``sweep``:
+        a sweep's folder, whose cells Compare shows."""
         super().__init__()
+        self.sweep = sweep
         self.session = session or Session(Path(setup) if setup else paths.DEFAULT_SETUP)
         self._preloaded = session is not None and session.scene is not None
         self.start_profile = profile
@@ -101,6 +103,10 @@ class FaceInspectApp(App):
                     with TabPane("Syllables", id="syllables"):
                         yield SyllablesView(id="syllables-view")
                     with TabPane("Compare", id="compare"):
+                        if self.sweep is not None:
+                            from faceinspect.tui.widgets.sweep_compare import SweepCompareView
+
+                            yield SweepCompareView(self.sweep, id="sweep-view")
                         yield CompareView(id="compare-view")
                         yield PairDiff(id="pair-diff")
                     with TabPane("Face", id="face"):
@@ -117,6 +123,9 @@ class FaceInspectApp(App):
             pass
         for error in self.session.setup.broken.values() if self.session.setup else ():
             self.notify(f"{error} (the other profiles are usable)", title="setup", severity="error", timeout=15)
+        if self.sweep is not None:
+            self.query_one(CompareView).display = False  # the sweep's cells take the view
+            self.action_tab("compare")
         if self.setup_error:
             self.notify(self.setup_error, title="setup", severity="error", timeout=15)
             self.query_one("#status", Label).update("no setup loaded")
@@ -531,9 +540,10 @@ class FaceInspectApp(App):
         self.run_study()
 
 
-def run_tui(setup: Path | None = None, profile: str | None = None, control: Path | None = None) -> int:
+def run_tui(setup: Path | None = None, profile: str | None = None, control: Path | None = None,
+            sweep: Path | None = None) -> int:
     from faceinspect.engine.processes import prepare_processes
 
     prepare_processes()  # the study's fork server needs the real stderr, which Textual replaces
-    FaceInspectApp(setup, profile, control).run()
+    FaceInspectApp(setup, profile, control, sweep=sweep).run()
     return 0

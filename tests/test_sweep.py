@@ -1,0 +1,356 @@
+"""``faceinspect sweep``: grid expansion, the tables, resuming after Ctrl+C, and a real Dask
+cluster (``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1)."""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from faceinspect import paths
+from faceinspect.cli.main import main
+from faceinspect.engine.sweep import Cell, expand_grid, run_cells
+from faceinspect.errors import InputError
+from faceinspect.io.setup import read_setup
+from faceinspect.io.sweep import SweepBlock, parse_sweep
+from faceinspect.reports.sweep_tables import SWEEP_COLUMNS, SweepStore
+
+REPO = Path(__file__).resolve().parent.parent
+# 2 algorithms x 3 radii x 2 exponents: 12 distinct cells
+GRID = ["--algorithms", "barycentrics2,surfaceoriented", "--weights", "distance", "--radii", "10,20,30",
+        "--param", "local=1,2"]
+NUMBERS = ("mean_roughness", "variance", "lve_mm2", "lve_mm", "mve_mm", "aperture_ratio", "control_residual",
+           "frame_rank_lve")
+
+
+def env() -> dict:
+    out = dict(os.environ)
+    out["PYTHONPATH"] = str(REPO) + os.pathsep + out.get("PYTHONPATH", "")
+    return out
+
+
+def block(**values) -> SweepBlock:
+    return SweepBlock({k: v.split(",") for k, v in values.items()})
+
+
+def by_cell(rows):
+    return {r["cell"]: r for r in rows}
+
+
+def assert_same_numbers(rows, reference):
+    assert set(by_cell(rows)) == set(by_cell(reference))
+    ref = by_cell(reference)
+    for row in rows:
+        for name in ("profile", "algorithm", "weights", "radius", "params", "discontinuity") + NUMBERS:
+            expected = ref[row["cell"]][name]
+            assert row[name] == (pytest.approx(expected, rel=1e-12, abs=1e-15) if isinstance(expected, float) else expected), name
+
+
+# -- grid ----------------------------------------------------------------------------------------
+def test_identical_cells_share_a_run_and_weights_skip_algorithms_without_them():
+    setup = read_setup(paths.DEFAULT_SETUP)
+    grid = expand_grid([block(algorithms="barycentrics2,barycentrics1", weights="none,distance", radii="10,30")], setup)
+    # barycentrics2: none (the radii collapse) + distance x 2 radii; barycentrics1: none only
+    assert grid.points == 8 and grid.not_applicable == 2 and len(grid.cells) == 4
+    assert [(c.variant.algorithm, c.variant.weights, str(c.variant.radius)) for c in grid.cells] == [
+        ("barycentrics2", "none", "None"), ("barycentrics2", "distance", "10"), ("barycentrics2", "distance", "30"),
+        ("barycentrics1", "none", "None")]
+    assert all(isinstance(c, Cell) and c.profile == "default" for c in grid.cells)
+    defaults = expand_grid([block(algorithms="barycentrics2", weights="distance", radii="10", local="2,1"),
+                            block(algorithms="barycentrics2", weights="distance", radii="10")], setup)
+    assert defaults.points == 3 and len(defaults.cells) == 2  # local=2 is the default: one run
+
+
+def test_a_parameter_the_algorithm_does_not_declare_is_an_error_before_anything_runs(tmp_path):
+    setup = read_setup(paths.DEFAULT_SETUP)
+    with pytest.raises(InputError, match="barycentrics2 has no parameter 'alpha'"):
+        expand_grid([block(algorithms="renato2,barycentrics2", alpha="1,2")], setup)
+    sweep = tmp_path / "grid.txt"
+    sweep.write_text("# a grid\nalgorithms=rbf\nradii=10\n\nalgorithm=barycentrics2\nkernel=gaussian\n")
+    with pytest.raises(InputError) as info:
+        expand_grid(parse_sweep(sweep.read_text(), sweep), setup)
+    assert str(info.value).startswith(f"{sweep}:6: ") and "kernel" in str(info.value)
+    assert main(["sweep", "--param", "nosuch=1", "--out", str(tmp_path / "out")]) == 2
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_values_and_names_are_one_line_errors(tmp_path, capsys):
+    for args, expected in ((["--profiles", "nosuch"], "no profile named 'nosuch'"),
+                           (["--radii", "ten", "--weights", "distance"], "--radius: expected a number"),
+                           (["--weights", "distance"], "needs a radius"),
+                           (["--algorithms", "nosuch"], "unknown algorithm 'nosuch'"),
+                           (["--param", "local"], "--param: expected NAME=V1,V2")):
+        assert main(["sweep", *args, "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert expected in err and len(err.strip().splitlines()) == 1
+    bad = tmp_path / "bad.txt"
+    bad.write_text("algorithms=barycentrics2\nradii 10\n")
+    assert main(["sweep", "--file", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert f"{bad}:2: expected 'key=value'" in capsys.readouterr().err
+
+
+def test_options_fill_what_the_blocks_of_a_sweep_file_leave_out(tmp_path):
+    from faceinspect.cli.main import build_parser
+    from faceinspect.cli.sweep import sweep_blocks
+
+    sweep = tmp_path / "two.txt"
+    sweep.write_text("algorithms=renato2,renato3\nalpha=1, 4\n\n# Distance weights: the radii come from --radii\n"
+                     "interpolation=barycentrics2\nweights=distance\n")
+    args = build_parser().parse_args(["sweep", "--file", str(sweep), "--radii", "10,30,50%", "--out", str(tmp_path / "o")])
+    grid = expand_grid(sweep_blocks(args), read_setup(paths.DEFAULT_SETUP))
+    # block 1: 2 algorithms x 2 alphas x 3 radii collapse to 4 (no weights); block 2: 3 radii
+    assert grid.points == 12 + 3 and len(grid.cells) == 4 + 3
+    assert {str(c.variant.radius) for c in grid.cells[4:]} == {"10", "30", "50%"}
+    assert [dict(c.variant.params).get("alpha") for c in grid.cells[:2]] == [1.0, 4.0]
+
+
+def test_profiles_are_an_axis_and_validity_is_per_profile(candide_path, tmp_path):
+    setup = tmp_path / "setup.txt"
+    text = paths.DEFAULT_SETUP.read_text().replace("controlpath=candide3.wfm", f"controlpath={candide_path}")
+    setup.write_text(text)
+    out = tmp_path / "takes"
+    assert main(["sweep", "--setup", str(setup), "--profiles", "default,candide", "--algorithms",
+                 "barycentrics2,pointdistance3,geometric", "--out", str(out), "--workers", "1"]) == 0
+    rows = pq.read_table(out / "sweep.parquet").to_pylist()
+    assert [r["profile"] for r in rows] == ["default"] * 3 + ["candide"] * 3
+    validity = json.loads((out / "validity.json").read_text())
+    assert set(validity["profiles"]) == {"default", "candide"} and validity["all"]["cells"] == 6
+    assert validity["profiles"]["candide"]["spearman"]["lve_mm2"]["cells"] == 3
+
+
+def test_opening_a_folder_without_a_sweep_is_a_one_line_error(tmp_path, capsys):
+    assert main(["--sweep", str(tmp_path)]) == 2
+    assert "sweep table not found" in capsys.readouterr().err
+
+
+def test_the_study_file_is_a_sweep_file():
+    grid = expand_grid(parse_sweep(paths.STUDY_SETUP.read_text(), paths.STUDY_SETUP), read_setup(paths.DEFAULT_SETUP))
+    assert len(grid.cells) == 18 and grid.points == 18
+
+
+# -- runs -----------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory):
+    """The 12-cell grid in this process: the reference every executor must reproduce."""
+    out = tmp_path_factory.mktemp("local")
+    assert main(["sweep", *GRID, "--workers", "1", "--out", str(out)]) == 0
+    return out, pq.read_table(out / "sweep.parquet").to_pylist()
+
+
+def test_local_sweep_writes_every_table(local_sweep):
+    out, rows = local_sweep
+    assert len(rows) == 12 and tuple(rows[0]) == SWEEP_COLUMNS
+    assert [r["radius"] for r in rows[:6]] == ["10", "10", "20", "20", "30", "30"]  # grid order
+    for row in rows:
+        assert all(row[n] is not None for n in NUMBERS) and row["seconds"] > 0
+        assert row["worker"] == f"{socket.gethostname()}:{os.getpid()}"
+        assert json.loads(row["params"])["local"] in (1.0, 2.0)
+    labels = pq.read_table(out / "labels.parquet").to_pylist()
+    assert len(labels) == 12 * 27 and {l["label"] for l in labels} >= {"pa", "ki", "du"}
+    csv_lines = (out / "sweep.csv").read_text().splitlines()
+    assert csv_lines[0] == ",".join(SWEEP_COLUMNS) and len(csv_lines) == 13
+    validity = json.loads((out / "validity.json").read_text())
+    rho = validity["all"]["spearman"]["lve_mm2"]
+    assert rho["cells"] == 12 and -1 <= rho["rho"] <= 1 and 0 <= rho["p_value"] <= 1
+    assert -1 <= validity["all"]["frame_rank_lve"]["median"] <= 1 and "default" in validity["profiles"]
+    assert len(list((out / "parts").glob("cells-*.parquet"))) == 1  # compacted
+
+
+def test_rerun_skips_everything_and_keeps_the_table(local_sweep, tmp_path, capsys):
+    out, rows = local_sweep
+    assert main(["sweep", *GRID, "--workers", "1", "--out", str(out)]) == 0
+    assert "skipping 12 cells finished earlier" in capsys.readouterr().out
+    assert pq.read_table(out / "sweep.parquet").to_pylist() == rows
+    other = tmp_path / "setup.txt"
+    other.write_text(paths.DEFAULT_SETUP.read_text())
+    assert main(["sweep", *GRID, "--out", str(out), "--setup", str(other)]) == 2  # another scene's folder
+    assert "this folder holds a sweep of setup" in capsys.readouterr().err
+
+
+def test_ctrl_c_keeps_finished_cells_and_the_rerun_skips_them(local_sweep, tmp_path):
+    _, reference = local_sweep
+    out = tmp_path / "interrupted"
+    command = [sys.executable, "-m", "faceinspect", "sweep", *GRID, "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen(command, env=env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not list((out / "parts").glob("cells-*.parquet")) and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)  # as Ctrl+C in a terminal: the whole process group
+    printed, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, printed
+    assert "interrupted:" in printed and "Traceback" not in printed
+    kept = SweepStore(out).load()
+    assert 0 < len(kept) < 12, printed
+    again = subprocess.run(command, env=env(), capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert f"skipping {len(kept)} cells finished earlier" in again.stdout
+    rows = pq.read_table(out / "sweep.parquet").to_pylist()
+    assert [r["cell"] for r in rows] == [r["cell"] for r in reference]
+    assert_same_numbers(rows, reference)
+    for row in rows:  # the kept cells were not run again
+        if row["cell"] in kept:
+            assert (row["worker"], row["seconds"]) == (kept[row["cell"]]["worker"], kept[row["cell"]]["seconds"])
+
+
+# -- a real Dask cluster ----------------------------------------------------------------------------
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Cluster:
+    """``dask scheduler`` and ``dask worker`` subprocesses on 127.0.0.1."""
+
+    def __init__(self, workers: int = 2):
+        self.address = f"tcp://127.0.0.1:{free_port()}"
+        dask = [sys.executable, "-m", "dask"]
+        quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env()}
+        self.scheduler = subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", self.address.rsplit(":", 1)[1],
+                                           "--no-dashboard"], **quiet)
+        self.workers = [subprocess.Popen([*dask, "worker", self.address, "--nthreads", "1", "--no-dashboard",
+                                          "--no-nanny", "--host", "127.0.0.1", "--name", f"w{i}"], **quiet)
+                        for i in range(workers)]
+        from distributed import Client
+
+        with Client(self.address, timeout=60) as client:
+            client.wait_for_workers(workers, timeout=120)
+            info = client.scheduler_info()["workers"]
+            self.worker_addresses = {info[a]["name"]: a for a in info}
+
+    def kill_worker(self, name: str) -> None:
+        process = self.workers[int(name[1:])]
+        process.kill()
+        process.wait(timeout=30)
+
+    def close(self) -> None:
+        for process in self.workers:  # nothing of theirs needs saving: no graceful retirement
+            process.kill()
+        self.scheduler.terminate()
+        for process in [*self.workers, self.scheduler]:
+            try:
+                process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                process.kill()
+                process.wait()
+
+
+@pytest.fixture
+def cluster():
+    c = Cluster(2)
+    try:
+        yield c
+    finally:
+        c.close()
+
+
+def test_dask_cluster_gives_the_local_numbers_and_names_its_workers(cluster, local_sweep, tmp_path, capsys):
+    _, reference = local_sweep
+    out = tmp_path / "dask"
+    assert main(["sweep", *GRID, "--scheduler", cluster.address, "--out", str(out)]) == 0
+    assert f"running 12 cells on Dask cluster {cluster.address}" in capsys.readouterr().out
+    rows = pq.read_table(out / "sweep.parquet").to_pylist()
+    assert [r["cell"] for r in rows] == [r["cell"] for r in reference]
+    assert_same_numbers(rows, reference)
+    assert {r["worker"] for r in rows} == set(cluster.worker_addresses.values())  # both Dask workers ran cells
+
+
+def test_a_worker_lost_mid_sweep_has_its_cells_run_elsewhere(cluster):
+    grid = expand_grid([block(algorithms="barycentrics2,geometric", weights="distance", radii="8,12,16,24,32,40")],
+                       read_setup(paths.DEFAULT_SETUP))
+    assert len(grid.cells) == 12
+    arrived, killed = [], None
+    for outcome in run_cells(grid.cells, scheduler=cluster.address):
+        assert isinstance(outcome, dict), outcome
+        arrived.append(outcome)
+        if killed is None:
+            killed = "w0" if outcome["row"]["worker"] != cluster.worker_addresses["w0"] else "w1"
+            cluster.kill_worker(killed)  # the other one is busy with a cell of its own
+    assert sorted(o["cell"] for o in arrived) == sorted(c.key for c in grid.cells)
+    survivor = cluster.worker_addresses["w1" if killed == "w0" else "w0"]
+    assert arrived[-1]["row"]["worker"] == survivor
+
+
+# -- the inspector on a sweep ---------------------------------------------------------------------
+TMUX = ["tmux", "-L", f"faceinspect-test-{os.getpid()}", "-f", "/dev/null"]  # a server of our own
+
+
+def screen_of(session: str) -> str:
+    return subprocess.run([*TMUX, "capture-pane", "-p", "-t", session], capture_output=True, text=True).stdout
+
+
+def wait_screen(session: str, text: str, timeout: float = 60.0) -> str:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        screen = screen_of(session)
+        if text in screen:
+            return screen
+        time.sleep(0.2)
+    raise AssertionError(f"{text!r} never appeared; screen:\n{screen_of(session)}")
+
+
+def test_the_inspector_opens_a_sweep_in_compare_in_a_real_terminal(local_sweep):
+    out, rows = local_sweep
+    session = f"faceinspect-sweep-{os.getpid()}"
+    # the terminal gives the size: COLUMNS/LINES inherited from a test runner would override it
+    command = f"cd {REPO} && env -u COLUMNS -u LINES PYTHONPATH={REPO} {sys.executable} -m faceinspect --sweep {out}"
+    subprocess.run([*TMUX, "new-session", "-d", "-s", session, "-x", "120", "-y", "36", command], check=True)
+    try:
+        wait_screen(session, "surfaceoriented")
+        screen = wait_screen(session, "local=1 n=1")
+        assert "12 of 12 cells" in screen
+        subprocess.run([*TMUX, "send-keys", "-t", session, "p", "Down", "p"], check=True)
+        screen = wait_screen(session, "A − B: A =")
+        a, b = rows[0], rows[1]
+        expected = f"{a['mean_roughness'] - b['mean_roughness']:+.4g}"
+        assert any("mean_roughness" in line and line.rstrip().endswith(expected) for line in screen.splitlines()), screen
+        subprocess.run([*TMUX, "send-keys", "-t", session, "/"], check=True)
+        time.sleep(1.0)  # the filter input takes the focus before the text arrives
+        subprocess.run([*TMUX, "send-keys", "-t", session, "radius=20", "Enter"], check=True)
+        screen = wait_screen(session, "4 of 12 cells where radius=20")
+        table_lines = [line for line in screen.splitlines() if " distance " in line and " geodesic " in line]
+        assert table_lines and all(" 20 " in line for line in table_lines)
+    finally:
+        subprocess.run([*TMUX, "kill-server"], capture_output=True)
+
+
+@pytest.mark.asyncio
+async def test_sweep_compare_sorts_by_a_header_click_and_filters_by_the_value_under_the_cursor(local_sweep):
+    from textual.widgets import DataTable
+
+    from faceinspect.tui.app import FaceInspectApp
+
+    out, _ = local_sweep
+    app = FaceInspectApp(sweep=out)
+    async with app.run_test(size=(160, 40)) as pilot:
+        table = app.query_one("#sweep-table", DataTable)
+        await pilot.pause(0.2)
+        columns = list(table.columns.values())
+        index = [str(c.key.value) for c in columns].index("mean_roughness")
+        x = sum(c.get_render_width(table) for c in columns[:index]) + 2
+        await pilot.click("#sweep-table", offset=(x, 0))
+        await pilot.pause(0.1)
+        shown = [float(table.get_row_at(i)[index]) for i in range(table.row_count)]
+        assert len(shown) == 12 and shown == sorted(shown)
+        table.cursor_coordinate = (0, [str(c.key.value) for c in columns].index("algorithm"))
+        first = table.get_row_at(0)[2]
+        await pilot.press("f")
+        await pilot.pause(0.1)
+        assert table.row_count == 6 and all(table.get_row_at(i)[2] == first for i in range(6))
+        await pilot.press("escape")
+        await pilot.pause(0.1)
+        assert table.row_count == 12
+
+
+def test_the_bench_sweeps_200_distinct_cells():
+    from faceinspect.bench.sweep import SWEEP_CELLS, bench_cells
+
+    cells = bench_cells(SWEEP_CELLS)
+    assert len(cells) == 200 and len({c.key for c in cells}) == 200
