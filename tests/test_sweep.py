@@ -130,8 +130,12 @@ def test_opening_a_folder_without_a_sweep_is_a_one_line_error(tmp_path, capsys):
 
 
 def test_the_study_file_is_a_sweep_file():
+    from faceinspect.engine.study import read_study
+
     grid = expand_grid(parse_sweep(paths.STUDY_SETUP.read_text(), paths.STUDY_SETUP), read_setup(paths.DEFAULT_SETUP))
-    assert len(grid.cells) == 18 and grid.points == 18
+    study = read_study()
+    assert len(grid.cells) == len(study) and grid.points == len(study)  # the 18 of the thesis, S and T
+    assert [c.variant.algorithm for c in grid.cells] == [s.variant.algorithm for s in study]
 
 
 # -- runs -----------------------------------------------------------------------------------------
