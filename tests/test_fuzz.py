@@ -99,10 +99,16 @@ SETUP_SEED = b"name=t\ndefault=1\nmeshpath=default\nposition=0 1 2\nrotation=0 9
 def test_fuzz_setup(data):
     setup = _rejects_cleanly(read_setup, _file("s.txt", data), name="s.txt")
     if setup is not None:
+        from faceinspect.engine.profiles import check_parameters
+
         for profile in setup.profiles:
-            for key in ("alpha", "fps", "position", "rotation", "reach"):
+            for key in ("fps", "position", "rotation", "reach"):
                 if profile.get(key) is not None:
                     assert _finite(profile.get(key))
+            # algorithm parameters (alpha, epsilon, ...) are the registry's to check, with the line
+            parameters = _rejects_cleanly(check_parameters, profile, name="s.txt")
+            if parameters is not None:
+                assert all(_finite(v) for v in parameters.values() if isinstance(v, float))
 
 
 @pytest.fixture(scope="module")
