@@ -6,17 +6,23 @@ that has a writer follow."""
 
 from __future__ import annotations
 
+import codecs
+import csv
 import io
+import itertools
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from test_captures import ROTATIONS as LLF_ROTATIONS
+from test_captures import textgrid_text
 
 from faceinspect.errors import InputError
 from faceinspect.io.animation import (
@@ -25,8 +31,11 @@ from faceinspect.io.animation import (
     read_animation,
     read_npz_animation,
 )
+from faceinspect.io.arkit import ARKIT_NAMES
+from faceinspect.io.arkit_csv import parse_arkit_csv
+from faceinspect.io.atomic import read_text
 from faceinspect.io.blendshapes import load_blendshapes
-from faceinspect.io.checks import MAX_COORDINATE
+from faceinspect.io.checks import MAX_COORDINATE, MAX_TIME_S, MAX_WEIGHT
 from faceinspect.io.labels import Label, format_labels, parse_labels, read_labels
 from faceinspect.io.mesh import load_head, load_mesh_arrays
 from faceinspect.io.perceptual import read_perceptual, read_syllable_roughness
@@ -37,6 +46,7 @@ from faceinspect.io.registration import (
     read_registration,
 )
 from faceinspect.io.setup import read_setup
+from faceinspect.io.textgrid import read_textgrid, tier_labels
 from faceinspect.io.validate import (
     read_json_object,
     validate_control_sidecar,
@@ -83,6 +93,34 @@ def _mutated(seed: bytes):
 def _text_from(alphabet: str, tokens: tuple[str, ...] = (), max_size: int = 300):
     pieces = st.sampled_from(list(alphabet) + list(tokens) + ["\ufeff", "\r\n", "\t", "nan", "inf", "1e308", "-0", "9" * 400, "é"])
     return st.lists(pieces, max_size=max_size // 3).map("".join)
+
+
+# Numbers as a file may spell them: every float, exponents, signs, digit strings too long for
+# int(), spellings Python's float() takes (underscores, other scripts' digits) and non-numbers.
+NUMBER_TEXT = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers(-10**20, 10**20).map(str),
+    st.sampled_from(["-0", "1e-05", "1E5", "99", "999999999", "nan", "-inf", "9" * 5000, "1" + "0" * 400, "0x10", "1_0", "١٢", "", " 1 "]),
+)
+_NUMBER = re.compile(r"-?[\d.]+(?:[eE][-+]?\d+)?")
+
+
+def _renumbered(seed: str):
+    """``seed`` with one to three of its numbers replaced by NUMBER_TEXT: structure kept, so the
+    number checks behind the structure checks get exercised."""
+    spans = [m.span() for m in _NUMBER.finditer(seed)]
+
+    def replaced(picks: list[tuple[int, str]]) -> str:
+        text = seed
+        for index, number in sorted(dict(picks).items(), reverse=True):
+            start, end = spans[index]
+            text = text[:start] + number + text[end:]
+        return text
+
+    return st.lists(st.tuples(st.integers(0, len(spans) - 1), NUMBER_TEXT), min_size=1, max_size=3).map(replaced)
+
+
+def _outcome(result) -> None:
+    event("read" if result is not None else "rejected with an InputError")
 
 
 def _finite(*arrays) -> bool:
@@ -200,22 +238,108 @@ def test_fuzz_fau(data, named):
         assert anim.weights.shape[0] == anim.n_frames
 
 
-LLF_SEED = ("Timecode,BlendshapeCount," + ",".join(NAMES) + ",HeadYaw\n"
-            "10:20:30:01.250,52,0.1,0.2,0.3,0.0\n10:20:30:02.500,52,0.2,0.1,0.0,0.1\n").encode()
+LLF_HEADER = ["Timecode", "BlendShapeCount", *(n[0].upper() + n[1:] for n in ARKIT_NAMES), *LLF_ROTATIONS]
+LLF_SEED = (",".join(LLF_HEADER) + "\r\n"  # as the iPhone app writes a take: 63 fields, count 61, CRLF
+            + "".join(f"14:03:59:{f:02d}.207,61," + ",".join(f"{0.01 * ((f + k) % 90):.4f}" for k in range(61)) + "\r\n"
+                      for f in (57, 58, 59))).encode()
+LLF_SMALL_SEED = b"Timecode,BlendShapeCount,JawOpen,MouthClose,HeadYaw\n00:00:00:00.000,3,0.10,0.00,0.02\n00:00:00:01.000,3,0.25,0.05,0.02\n"
+
+
+def _check_animation(anim, names: tuple[str, ...]) -> None:
+    """The documented ranges of a blendshape animation (docs/formats.md, io/checks.py)."""
+    n = anim.n_frames
+    assert n > 0 and anim.times.shape == (n,) and anim.weights.shape == (n, len(names) or len(ARKIT_NAMES))
+    assert _finite(anim.times, anim.weights) and np.all(np.diff(anim.times) >= 0)
+    assert abs(anim.times[0]) <= MAX_TIME_S and anim.times[-1] - anim.times[0] <= MAX_TIME_S
+    assert np.abs(anim.weights).max(initial=0) <= MAX_WEIGHT
+
+
+def _read_text_then(parse, name: str, data: bytes, *args):
+    """``parse(text, path, *args)`` on the file's text as the animation reader decodes it."""
+    path = _file(name, data)
+    text = _rejects_cleanly(read_text, path, "animation file", name=name)
+    return None if text is None else _rejects_cleanly(parse, text, path, *args, name=name)
 
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(_mutated(LLF_SEED), _text_from("0123456789:.,-\n", ("Timecode,BlendshapeCount,", "jawOpen", ",52,")).map(str.encode)))
-def test_fuzz_live_link_face(data):
-    path = _file("take.csv", data)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError:
-        return
-    anim = _rejects_cleanly(parse_live_link_csv, text, path, NAMES, 60.0, name="take.csv")
+@given(st.one_of(_mutated(LLF_SEED), _mutated(LLF_SMALL_SEED), *(_renumbered(seed.decode()).map(str.encode) for seed in (LLF_SEED, LLF_SMALL_SEED)),
+                 _text_from("0123456789:.,-\n", ("Timecode,BlendShapeCount,", "JawOpen", "jawopen", "HeadYaw", ",61,", "23:59:59:59.")).map(str.encode)),
+       st.sampled_from([NAMES, ()]), st.sampled_from([60.0, 30.0, 23.976]))
+def test_fuzz_live_link_face(data, names, fps):
+    anim = _read_text_then(parse_live_link_csv, "take.csv", data, names, fps)
+    _outcome(anim)
     if anim is not None:
-        assert _finite(anim.times, anim.weights) and np.all(np.diff(anim.times) >= 0)
+        _check_animation(anim, names)
+        assert anim.times[0] == 0  # measured from the first row's timecode
+
+
+ARKIT_CSV_SEED = ("time," + ",".join(ARKIT_NAMES) + "\n" + "".join(
+    f"{t!r}," + ",".join(f"{0.02 * ((k + i) % 50):.3f}" for i in range(52)) + "\n" for k, t in enumerate((0.0, 1 / 30, 2 / 30)))).encode()
+MEDIAPIPE_SEED = b"frame,_neutral,jawOpen,mouthSmileLeft,MouthClose\n0,0.91,0.10,0.00,0\n1,0.84,0.21,0.05,0.1\n2,0.8,0.3,0.1,0.2\n"
+
+
+@pytest.mark.slow
+@FUZZ
+@given(st.one_of(_mutated(ARKIT_CSV_SEED), _mutated(MEDIAPIPE_SEED), *(_renumbered(seed.decode()).map(str.encode) for seed in (ARKIT_CSV_SEED, MEDIAPIPE_SEED)),
+                 _text_from("0123456789.,-\n\"e", ("time,", "frame,", "jawOpen", "JAWOPEN", "_neutral", "mouthClose")).map(str.encode)),
+       st.sampled_from([NAMES, ()]), st.sampled_from([None, 30.0]))
+def test_fuzz_arkit_csv(data, names, fps):
+    anim = _read_text_then(parse_arkit_csv, "mp.csv", data, names, fps)
+    _outcome(anim)
+    if anim is not None:
+        _check_animation(anim, names)
+
+
+TEXTGRID_TIERS = (1.6, [("IntervalTier", "sílabas", [Label(0, 0.1, ""), Label(0.1, 0.5, "pa"), Label(0.5, 1.6, 'mí "x"')]),
+                        ("TextTier", "bell", [Label(0.5, 0.5, "ding")]),
+                        ("IntervalTier", "words", [Label(0, 1.6, "pa mí")])])
+TEXTGRID_LONG = textgrid_text(TEXTGRID_TIERS[1], TEXTGRID_TIERS[0])
+TEXTGRID_SHORT = textgrid_text(TEXTGRID_TIERS[1], TEXTGRID_TIERS[0], short=True)
+TEXTGRID_ENCODINGS = {"utf-8": b"", "utf-8-sig": b"", "utf-16-be": codecs.BOM_UTF16_BE, "utf-16-le": codecs.BOM_UTF16_LE}
+
+
+def _praat_bytes(text: str, encoding: str) -> bytes:
+    return TEXTGRID_ENCODINGS[encoding] + text.encode(encoding)
+
+
+def _check_tiers(tiers, path: Path) -> None:
+    assert tiers and all(t.kind in ("IntervalTier", "TextTier") and isinstance(t.name, str) for t in tiers)
+    for tier in tiers:
+        assert tier.kind == "IntervalTier" or not tier.labels
+        assert all(np.isfinite([l.start, l.end]).all() and l.start <= l.end and l.text == l.text.strip() != "" for l in tier.labels)
+    labels = _rejects_cleanly(tier_labels, tiers, path, name=path.name)
+    assert labels is None or labels
+
+
+@pytest.mark.slow
+@FUZZ
+@given(st.one_of(*(_mutated(_praat_bytes(text, encoding)) for text in (TEXTGRID_LONG, TEXTGRID_SHORT) for encoding in ("utf-8", "utf-16-be")),
+                 _mutated(_praat_bytes(TEXTGRID_SHORT, "utf-16-le")),
+                 *(st.tuples(_renumbered(text), st.sampled_from(sorted(TEXTGRID_ENCODINGS))).map(lambda t: _praat_bytes(*t))
+                   for text in (TEXTGRID_LONG, TEXTGRID_SHORT)),
+                 _text_from('0123456789. \n"=[]:-', ('File type = "ooTextFile"\nObject class = "TextGrid"\n', '"IntervalTier"', '"TextTier"',
+                                                    "xmin = ", "xmax = ", "size = ", "intervals: size = ", "text = ", "item [1]:", "<exists>", "inf")).map(str.encode)))
+def test_fuzz_textgrid(data):
+    path = _file("t.TextGrid", data)
+    tiers = _rejects_cleanly(read_textgrid, path, name="t.TextGrid")
+    _outcome(tiers)
+    if tiers is not None:
+        _check_tiers(tiers, path)
+
+
+LABEL_CSV_SEED = 'start,end,label\n0.24,0.72,pa\n0.96,1.44,mí\n1.5,1.5,"a, ""b"""\n'.encode()
+
+
+@pytest.mark.slow
+@FUZZ
+@given(st.one_of(_mutated(LABEL_CSV_SEED), _mutated(LABEL_CSV_SEED[16:]), _renumbered(LABEL_CSV_SEED.decode()).map(str.encode),
+                 _text_from('0123456789.,\n -"pa\\e', ("start,end,label\n",)).map(str.encode)))
+def test_fuzz_label_csv(data):
+    labels = _rejects_cleanly(read_labels, _file("l.csv", data), name="l.csv")
+    _outcome(labels)
+    if labels is not None:
+        assert labels and all(np.isfinite([l.start, l.end]).all() and 0 <= l.start <= l.end and l.text == l.text.strip() != "" for l in labels)
 
 
 # -- binary readers ---------------------------------------------------------------------------------
@@ -327,6 +451,56 @@ def test_labels_round_trip(items):
     back = parse_labels(format_labels(labels), "l.txt")
     assert len(back) == len(labels)
     assert all(abs(a.start - b.start) < 1e-6 and abs(a.end - b.end) < 1e-6 and a.text == b.text for a, b in zip(back, labels))
+
+
+LABEL_TEXT = st.text(st.characters(blacklist_categories=("Cc", "Cs", "Zl", "Zp")), min_size=1, max_size=8).filter(lambda t: t == t.strip() != "")
+
+
+@ROUND_TRIP
+@given(st.lists(st.tuples(st.floats(0, 1e4), st.floats(0, 100), LABEL_TEXT), min_size=1, max_size=10), st.booleans())
+def test_label_csv_round_trip(items, header):
+    """Labels written by Python's csv module (quoting as spreadsheets do) read back exactly."""
+    labels = [Label(s, s + d, t) for s, d, t in items]
+    buffer = io.StringIO()
+    writer = csv.writer(buffer)
+    if header:
+        writer.writerow(["start", "end", "label"])
+    writer.writerows([l.start, l.end, l.text] for l in labels)
+    assert read_labels(_file("round.csv", buffer.getvalue().encode())) == labels
+
+
+@st.composite
+def textgrids(draw):
+    """(xmax, tiers) as ``textgrid_text`` writes them: interval tiers covering 0..xmax, point tiers inside it."""
+    steps = draw(st.lists(st.tuples(st.floats(1e-3, 100), st.one_of(LABEL_TEXT, st.sampled_from(["", " ", '"', 'a "b" c']))), min_size=1, max_size=6))
+    intervals, t = [], 0.0
+    for duration, text in steps:
+        intervals.append(Label(t, t + duration, text))
+        t += duration
+    xmax = t
+    tiers = [("IntervalTier", draw(LABEL_TEXT), intervals)]
+    for _ in range(draw(st.integers(0, 2))):
+        if draw(st.booleans()):
+            cuts = sorted(set(draw(st.lists(st.floats(1e-3, xmax - 1e-3), max_size=4)) if xmax > 2e-3 else []))
+            bounds = [0.0, *cuts, xmax]
+            tiers.append(("IntervalTier", draw(LABEL_TEXT), [Label(a, b, draw(LABEL_TEXT)) for a, b in itertools.pairwise(bounds) if a < b]))
+        else:
+            points = sorted(draw(st.lists(st.floats(0, xmax), max_size=3)))
+            tiers.append(("TextTier", draw(LABEL_TEXT), [Label(p, p, draw(LABEL_TEXT)) for p in points]))
+    return xmax, tiers
+
+
+@ROUND_TRIP
+@given(textgrids(), st.booleans(), st.sampled_from(sorted(TEXTGRID_ENCODINGS)))
+def test_textgrid_round_trip(grid, short, encoding):
+    """A TextGrid in Praat's long or short text format, in each encoding Praat writes, reads back
+    as its tiers: every non-blank interval a label, with its exact times."""
+    xmax, tiers = grid
+    back = read_textgrid(_file("round.TextGrid", _praat_bytes(textgrid_text(tiers, xmax, short), encoding)))
+    assert [(t.kind, t.name) for t in back] == [(kind, name) for kind, name, _ in tiers]
+    for tier, (kind, _, items) in zip(back, tiers):
+        expected = [Label(l.start, l.end, l.text.strip()) for l in items if l.text.strip()] if kind == "IntervalTier" else []
+        assert list(tier.labels) == expected
 
 
 @ROUND_TRIP

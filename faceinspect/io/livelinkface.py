@@ -18,7 +18,7 @@ import numpy as np
 from faceinspect.errors import InputError
 from faceinspect.io.animation import Animation
 from faceinspect.io.arkit import ARKIT_NAMES, match_blendshape_columns
-from faceinspect.io.checks import MAX_WEIGHT
+from faceinspect.io.checks import MAX_TIME_S, MAX_WEIGHT
 
 ROTATIONS = frozenset(n.lower() for n in (
     "HeadYaw", "HeadPitch", "HeadRoll", "LeftEyeYaw", "LeftEyePitch", "LeftEyeRoll",
@@ -59,6 +59,7 @@ def parse_live_link_csv(text: str, path: str | Path, head_names: tuple[str, ...]
     columns = match_blendshape_columns(header, path, names, {0, 1}, ROTATIONS)
     frames: list[float] = []
     weights: list[np.ndarray] = []
+    line_of: list[int] = []
     for number, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
@@ -76,10 +77,15 @@ def parse_live_link_csv(text: str, path: str | Path, head_names: tuple[str, ...]
         if not np.all(np.isfinite(values)) or np.abs(values).max(initial=0.0) > MAX_WEIGHT:
             raise InputError(path, number, f"expected finite numbers of magnitude up to {MAX_WEIGHT:g}")
         frames.append(frame)
+        line_of.append(number)
         weights.append(columns.weights([0.0, *values], len(names)))
     if not frames:
         raise InputError(path, None, "expected at least one frame after the header")
     times = (np.asarray(frames) - frames[0]) / fps
+    far = np.flatnonzero(times > MAX_TIME_S)  # hours run to 9 digits: a take spanning years is a corrupt timecode
+    if far.size:
+        raise InputError(path, line_of[far[0]], f"timecode {times[far[0]]:.0f} s after the first row's: "
+                                                f"expected a take within {MAX_TIME_S:g} s")
     return Animation("blendshapes", times, names, np.asarray(weights), path=path, fps=fps,
                      warnings=list(columns.warnings))
 

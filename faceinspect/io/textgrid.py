@@ -10,17 +10,22 @@ give segments; empty (or blank) intervals are not segments.
 from __future__ import annotations
 
 import codecs
+import math
 import re
 from dataclasses import dataclass
+from decimal import Decimal
 from pathlib import Path
 
 from praatio.utilities import textgrid_io
 
 from faceinspect.errors import InputError
+from faceinspect.io.checks import MAX_NUMBER_CHARS
 from faceinspect.io.labels import Label
 
 INTERVAL_TIER = "IntervalTier"
 _CLASS_LINE = re.compile(r'^\s*(?:class\s*=\s*)?"(IntervalTier|TextTier)"\s*$')
+_LONG_TIME_LINE = re.compile(r"^(\s*(?:xmin|xmax|number)\s*=\s*)(\S+)(\s*)$")
+_PLAIN_NUMBER = re.compile(r"^[\d.]+$")
 
 
 @dataclass(frozen=True)
@@ -45,11 +50,36 @@ def decode_textgrid(data: bytes, path: Path) -> str:
         return data.decode("latin-1")  # Praat's "ISO Latin-1" text-writing preference
 
 
+def _plain_long_times(text: str, path: Path) -> str:
+    """The long format's times as praatio's parser reads them: it takes only plain digits
+    (``[\\d.]+``), so the exponent notation Praat writes for small and large numbers (``1e-05``)
+    is rewritten to the same number in positional notation, and it drops a minus sign, so a
+    negative time is an error here rather than a time read with the wrong sign."""
+    if "ooTextFile short" in text or "item [" not in text:  # praatio's test for the short format
+        return text
+    lines = text.splitlines(keepends=True)
+    for number, line in enumerate(lines, start=1):
+        match = _LONG_TIME_LINE.match(line)
+        if not match or _PLAIN_NUMBER.match(match.group(2)):
+            continue
+        try:
+            value = float(match.group(2))
+        except ValueError:
+            continue  # not a number: praatio's parser rejects the file
+        if not math.isfinite(value):
+            raise InputError(path, number, f"expected a finite time, got {match.group(2)!r}")
+        if value < 0:
+            raise InputError(path, number, f"expected a time of 0 or more, got {match.group(2)}")
+        # the shortest repr of the float read: at most ~330 digits, whatever the exponent written
+        lines[number - 1] = match.group(1) + format(Decimal(repr(abs(value))), "f") + match.group(3)
+    return "".join(lines)
+
+
 def _class_lines(text: str) -> list[int]:
     return [n for n, line in enumerate(text.splitlines(), start=1) if _CLASS_LINE.match(line)]
 
 
-def _declared_count(lines: list[str], after: int, nth: int) -> tuple[int, int | None]:
+def _declared_count(lines: list[str], after: int, nth: int, path: Path) -> tuple[int, int | None]:
     """The count Praat writes on the ``nth`` non-blank line after line ``after`` (1-based): the
     number of tiers after the ``Object class`` line, or of a tier's intervals/points after its
     class line (``size = 3`` / ``intervals: size = 3`` in the long format, ``3`` in the short
@@ -60,6 +90,8 @@ def _declared_count(lines: list[str], after: int, nth: int) -> tuple[int, int | 
             seen += 1
             if seen == nth:
                 match = re.search(r"(\d+)\s*$", lines[number - 1])
+                if match and len(match.group(1)) > MAX_NUMBER_CHARS:  # int() refuses 4300 digits and more
+                    raise InputError(path, number, f"expected a count, got a number of {len(match.group(1))} digits")
                 return number, int(match.group(1)) if match else None
     return len(lines), None
 
@@ -71,7 +103,7 @@ def _check_complete(text: str, path: Path, raw_tiers: list, class_lines: list[in
     header = next((n for n, line in enumerate(lines, start=1) if "Object class" in line), None)
     if header is None:
         return
-    number, tiers = _declared_count(lines, header, 4)
+    number, tiers = _declared_count(lines, header, 4, path)
     if tiers is None and number >= len(lines):
         raise InputError(path, number, "expected the number of tiers (truncated file?)")
     if tiers is not None and tiers != len(raw_tiers):
@@ -79,7 +111,7 @@ def _check_complete(text: str, path: Path, raw_tiers: list, class_lines: list[in
     if len(class_lines) != len(raw_tiers):
         return
     for (kind, name, entries), line in zip(raw_tiers, class_lines):
-        number, size = _declared_count(lines, line, 4)
+        number, size = _declared_count(lines, line, 4, path)
         if size is None and number >= len(lines):
             raise InputError(path, number, f"tier {name!r}: expected its number of entries (truncated file?)")
         if size is not None and size != len(entries):
@@ -91,8 +123,9 @@ def parse_textgrid(text: str, path: str | Path = "<TextGrid>") -> list[Tier]:
     path = Path(path)
     if '"ooTextFile' not in text.split("\n", 1)[0] or '"TextGrid"' not in text[:200]:
         raise InputError(path, 1, "expected a Praat TextGrid text file ('File type = \"ooTextFile\"', 'Object class = \"TextGrid\"')")
+    plain = _plain_long_times(text, path)
     try:
-        grid = textgrid_io.parseTextgridStr(text, includeEmptyIntervals=True)
+        grid = textgrid_io.parseTextgridStr(plain, includeEmptyIntervals=True)
         raw_tiers = [(str(t["class"]), str(t["name"]), list(t["entries"])) for t in grid["tiers"]]
     except Exception as exc:  # noqa: BLE001 - praatio raises IndexError, ValueError... on bad files
         raise InputError(path, None, f"cannot read as a Praat TextGrid, long or short text format "
@@ -109,8 +142,8 @@ def parse_textgrid(text: str, path: str | Path = "<TextGrid>") -> list[Tier]:
                     start, end, text_value = float(entry[0]), float(entry[1]), str(entry[2])
                 except (TypeError, ValueError, IndexError):
                     raise InputError(path, line, f"tier {name!r}: expected intervals 'xmin xmax text', got {entry!r}") from None
-                if not (start == start and end == end) or end < start:  # NaN or reversed
-                    raise InputError(path, line, f"tier {name!r}: expected xmin <= xmax, got {start:g} and {end:g}")
+                if not (math.isfinite(start) and math.isfinite(end)) or not 0 <= start <= end:  # as every label format
+                    raise InputError(path, line, f"tier {name!r}: expected finite times 0 <= xmin <= xmax, got {start:g} and {end:g}")
                 if text_value.strip():
                     labels.append(Label(start, end, text_value.strip()))
         tiers.append(Tier(name, kind, line, tuple(labels)))
