@@ -133,7 +133,7 @@ class PlanarBones(Algorithm):
         corner = np.flatnonzero(is_corner)
         extra = None
         if len(corner):
-            extra = self._corner_part(ctx, pairs, corner, slot, origin_index, local, in_plane, corner_distance, per)
+            extra = self._corner_part(ctx, pairs, corner, slot, in_plane, corner_distance, per)
             # their linear part, a'_i + L_2 n', joins the matrix
             linear_part = sp.csr_matrix(
                 (np.column_stack([np.ones(len(corner)), local[corner, 2]]).ravel() * pairs.weight[corner].repeat(2),
@@ -143,61 +143,47 @@ class PlanarBones(Algorithm):
         return FrameBinding(ctx, features, matrix, extra)
 
     @staticmethod
-    def _corner_part(ctx, pairs, corner, slot, origin_index, local, in_plane, corner_distance, per):
-        """RC pairs: ``P' = a' + s (L_0 r_0 + L_1 r_1) + L_2 n'`` with ``s = D / |Ls_0 r_0 + Ls_1 r_1|``.
-        There are only 3 corner frames per element, so per frame the Gram entries of their rows
-        give every pair's ``s``, and the in-plane part is a sparse product whose values change
-        with the frame but whose pattern does not."""
+    def _corner_part(ctx, pairs, corner, slot, in_plane, corner_distance, per):
+        """RC pairs, eq. 2.12-2.14: ``P' = a' + (D / d) (L_0 r_0 + L_1 r_1) + L_2 n'`` with
+        ``d = |L_0 r_0 + L_1 r_1|``; the linear ``a' + L_2 n'`` is in the binding's matrix.
+
+        ``P - S`` lies along ``n``, the corner frame's third row, so the first two local
+        coordinates of P and of its projection S are the same: the in-plane term is the vector
+        ``u = L_0 r_0 + L_1 r_1`` scaled to length D (the rest distance of S to the corner).
+        Per frame that is three steps over all pairs at once: ``u`` by a fixed sparse product
+        with the corner frames' rows, its length rescaled pair by pair, and the blended sum per
+        head row by a second fixed sparse product."""
         e = pairs.element[corner]
-        i = slot[corner] - 4  # corner index 0..2
-        frame_id = 3 * e + i  # (element, corner)
-        ls0, ls1 = in_plane[corner, 0], in_plane[corner, 1]
-        goal = corner_distance[corner]
-        w = pairs.weight[corner]
-        weight = np.bincount(pairs.vertex[corner], np.abs(w), minlength=ctx.n_head)
+        frame_id = 3 * e + (slot[corner] - 4)  # (element, corner i)
         n_frames_id = 3 * ctx.n_elements
+        weighted_distance = pairs.weight[corner] * corner_distance[corner]  # w D
+        weight = np.bincount(pairs.vertex[corner], np.abs(pairs.weight[corner]), minlength=ctx.n_head)
+        q = len(corner)
+        # u_p = L_0 r_0[c_p] + L_1 r_1[c_p], the r_0 rows first then the r_1 rows
+        in_plane_direction = sp.csr_matrix(
+            (in_plane[corner, :2].ravel(), (np.arange(q).repeat(2), (frame_id[:, None] + n_frames_id * np.arange(2)).ravel())),
+            shape=(q, 2 * n_frames_id))
 
         def make(rows):
             position = -np.ones(ctx.n_head, int)
             position[rows] = np.arange(len(rows))
-            keep = position[pairs.vertex[corner]] >= 0
-            target = position[pairs.vertex[corner][keep]]
-            fid = frame_id[keep]
-            q = len(fid)
-            # Two matrices with one fixed pattern (head rows x corner frames); per frame only
-            # their values change. A (vertex, element) pair has one corner, so no entry repeats
-            # and the pattern's CSR order is a permutation of the pairs: everything per pair is
-            # kept in that order.
-            pattern = sp.csr_matrix((np.arange(1, q + 1, dtype=float), (target, fid)), shape=(len(rows), n_frames_id))
-            order = pattern.data.astype(int) - 1
-            s0, s1, g, fid_sorted = ls0[keep][order], ls1[keep][order], goal[keep][order], fid[order]
-            a0, a1 = (w * local[corner, 0])[keep][order], (w * local[corner, 1])[keep][order]
-            # |Ls_0 r_0 + Ls_1 r_1|^2 = [s0^2, 2 s0 s1, s1^2] . [r0.r0, r0.r1, r1.r1] of the pair's
-            # corner frame: one sparse product with the frames' Gram entries
-            quadratic = sp.csr_matrix(
-                (np.column_stack([s0 * s0, 2 * s0 * s1, s1 * s1]).ravel(),
-                 (np.repeat(np.arange(q), 3), (fid_sorted[:, None] + n_frames_id * np.arange(3)).ravel())),
-                shape=(q, 3 * n_frames_id))
-            m0, m1 = pattern.copy(), pattern.copy()
+            keep = np.flatnonzero(position[pairs.vertex[corner]] >= 0)
+            direction = in_plane_direction[keep]
+            length = weighted_distance[keep]
+            blend = sp.csr_matrix((np.ones(len(keep)), (position[pairs.vertex[corner][keep]], np.arange(len(keep)))),
+                                  shape=(len(rows), len(keep)))
 
             def evaluate(feats):
                 f = len(feats)
                 table = feats.reshape(f, ctx.n_elements, per, 3)
                 corner_rows = table[:, :, 3 + 3 * 4 :].reshape(f, ctx.n_elements, 3, 3, 3)  # (F, k, corner, row, 3)
-                r0 = corner_rows[:, :, :, 0].reshape(f, n_frames_id, 3)
-                r1 = corner_rows[:, :, :, 1].reshape(f, n_frames_id, 3)
-                gram = np.concatenate([np.einsum("fck,fck->cf", r0, r0), np.einsum("fck,fck->cf", r0, r1),
-                                       np.einsum("fck,fck->cf", r1, r1)])  # (3 corner frames, F)
-                d = np.sqrt(np.maximum(quadratic @ gram, 0.0))  # (q, F)
-                scale = np.divide(g[:, None], d, out=np.ones_like(d), where=d > 0).T  # (F, q)
-                values0, values1 = scale * a0, scale * a1
-                out = np.empty((f, len(rows), 3))
-                for k in range(f):  # per frame only the values of the fixed-pattern matrices change
-                    m0.data, m1.data = values0[k], values1[k]
-                    out[k] = m0 @ r0[k] + m1 @ r1[k]
-                return out
+                r01 = corner_rows[:, :, :, :2].transpose(3, 1, 2, 0, 4).reshape(2 * n_frames_id, f * 3)
+                u = (direction @ r01).reshape(-1, f, 3)  # (q, F, 3)
+                d = np.sqrt(np.einsum("qfk,qfk->qf", u, u))
+                scale = np.divide(length[:, None], d, out=np.zeros_like(d), where=d > 0)  # d = 0: u = 0
+                u *= scale[..., None]
+                return (blend @ u.reshape(len(length), f * 3)).reshape(len(rows), f, 3).transpose(1, 0, 2)
 
             return evaluate
 
         return make, weight
-

@@ -102,7 +102,7 @@ def switch_seconds(scene: Scene) -> list[dict]:
     share (bind context, lip regions, ground truth) already computed: what switching variant in
     the inspector waits for."""
     engine = Engine(scene)
-    shared = (scene.bind_context().closest, engine.measured_vertices, engine.probe, engine.true_positions(slice(0, 1)))
+    shared = (scene.bind_context().closest, engine.measured_vertices, engine.probe, engine.true_measured(slice(0, 1)), engine.all_control_displacements)
     out = []
     for study in read_study():
         start = time.perf_counter()

@@ -97,6 +97,29 @@ class Engine:
             return None
         return s.head.vertices[None] + s.true_displacements(slice(None))
 
+    @cached_property
+    def _true_measured_all(self) -> np.ndarray | None:
+        """(F, len(measured_vertices), 3) true positions of the vertices a run compares, every
+        frame: gathered once for every variant (the gather cost a run about as much as the
+        errors themselves); None when too big (then per chunk)."""
+        s = self.scene
+        if not s.has_ground_truth or s.n_frames * len(self.measured_vertices) * 24 > TRUTH_CACHE_BYTES:
+            return None
+        measured = self.measured_vertices
+        return s.head.vertices[measured][None] + s.true_displacements(slice(None))[:, measured]
+
+    def true_measured(self, frames: slice) -> np.ndarray:
+        """True positions of ``measured_vertices`` over ``frames``."""
+        cached = self._true_measured_all
+        if cached is not None:
+            return cached[frames]
+        return self.true_positions(frames)[:, self.measured_vertices]
+
+    @cached_property
+    def all_control_displacements(self) -> np.ndarray:
+        """(F, c, 3) control displacements of every frame, the same for every variant."""
+        return self.scene.control_displacements(slice(None))
+
     def true_positions(self, frames: slice) -> np.ndarray:
         cached = self._true_positions_all
         if cached is not None:
@@ -183,7 +206,7 @@ class Engine:
                 raise Cancelled(variant.label)
             frames = slice(start, min(n, start + self.chunk))
             t1 = time.perf_counter()
-            control = s.control_displacements(frames)
+            control = self.all_control_displacements[frames]
             disp = binding.deform(control)
             disp[:, still] = 0.0
             positions = rest[None] + disp
@@ -192,7 +215,7 @@ class Engine:
             per_lip[frames], summary[frames] = self.regions.statistics(rough)
             residual[frames] = np.linalg.norm(disp[:, local["control"]] - control[:, s.element_vertices], axis=2).max(axis=1)
             if probe is not None:
-                frame_errors, lip_error = probe.measure(positions, measured, self.true_positions(frames))
+                frame_errors, lip_error = probe.measure_rows(positions, measured, self.true_measured(frames))
                 for name, values in frame_errors.items():
                     errors[name][frames] = values
                 per_lip_error[frames] = lip_error

@@ -10,9 +10,22 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Unit normals of triangles; works batched over leading frame axes of ``vertices``
     (``(..., n, 3)``). Degenerate triangles get a zero normal, never NaN."""
     a = vertices[..., faces[:, 0], :]
-    n = np.cross(vertices[..., faces[:, 1], :] - a, vertices[..., faces[:, 2], :] - a)
-    length = np.linalg.norm(n, axis=-1, keepdims=True)
+    n = cross3(vertices[..., faces[:, 1], :] - a, vertices[..., faces[:, 2], :] - a)
+    length = np.sqrt(np.einsum("...k,...k->...", n, n))[..., None]
     return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+
+
+def cross3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``u x v`` over the last axis (length 3), the same arithmetic as ``numpy.cross`` without
+    its axis juggling, which dominated small per-frame batches."""
+    out = np.empty(np.broadcast_shapes(u.shape, v.shape))
+    np.multiply(u[..., 1], v[..., 2], out=out[..., 0])
+    out[..., 0] -= u[..., 2] * v[..., 1]
+    np.multiply(u[..., 2], v[..., 0], out=out[..., 1])
+    out[..., 1] -= u[..., 0] * v[..., 2]
+    np.multiply(u[..., 0], v[..., 1], out=out[..., 2])
+    out[..., 2] -= u[..., 1] * v[..., 0]
+    return out
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -59,10 +59,15 @@ class GroundTruthProbe:
     def measure(self, positions: np.ndarray, measured: np.ndarray, truth: np.ndarray) -> tuple[dict, np.ndarray]:
         """``positions`` ``(F, len(measured), 3)`` rows for head vertices ``measured``;
         ``truth`` ``(F, n, 3)`` true positions of every head vertex."""
+        return self.measure_rows(positions, measured, truth[:, measured])
+
+    def measure_rows(self, positions: np.ndarray, measured: np.ndarray, truth: np.ndarray) -> tuple[dict, np.ndarray]:
+        """As ``measure``, with ``truth`` already ``(F, len(measured), 3)``: the rows of
+        ``measured`` (an engine gathers them once for every variant)."""
         def rows(idx):
             return np.searchsorted(measured, idx)
 
-        difference = positions - truth[:, measured]
+        difference = positions - truth
         error = np.sqrt(np.einsum("fvk,fvk->fv", difference, difference))  # (F, len(measured)); no squares temporary
         lip_error = error[:, rows(self.lip_vertices)]
         out = {
@@ -71,8 +76,9 @@ class GroundTruthProbe:
             "mve_mm": error[:, rows(self.animated)].mean(axis=1),
         }
         if self.slit_upper is not None:
-            recon = np.linalg.norm(positions[:, rows(self.slit_lower)] - positions[:, rows(self.slit_upper)], axis=2).mean(axis=1)
-            true = np.linalg.norm(truth[:, self.slit_lower] - truth[:, self.slit_upper], axis=2).mean(axis=1)
+            lower, upper = rows(self.slit_lower), rows(self.slit_upper)
+            recon = np.linalg.norm(positions[:, lower] - positions[:, upper], axis=2).mean(axis=1)
+            true = np.linalg.norm(truth[:, lower] - truth[:, upper], axis=2).mean(axis=1)
             out["aperture_ratio"] = recon / np.maximum(true, 1e-9)
         per_lip = np.stack([error[:, rows(m)].max(axis=1) for m in self.region_vertex_members], axis=1)
         return out, per_lip
