@@ -35,6 +35,7 @@ from faceinspect.algorithms.base import (
 from faceinspect.algorithms.context import INSIDE_EPS
 from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
 from faceinspect.algorithms.weights import Pairs
+from faceinspect.geometry.topology import cross3
 from faceinspect.geometry.triangles import plane_barycentrics
 
 RA, RB, RC = 0, 1, 2
@@ -43,7 +44,7 @@ NORMALIZE = Parameter("normalize", int, 1, "1: eq. 2.15 with weights normalised 
 
 
 def _unit(v):
-    length = np.linalg.norm(v, axis=-1, keepdims=True)
+    length = np.sqrt(np.einsum("...k,...k->...", v, v))[..., None]
     return np.divide(v, length, out=np.zeros_like(v), where=length > 0), length[..., 0]
 
 
@@ -52,7 +53,7 @@ def all_frames(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     ra = element_frames(corners)
     n = ra[..., 2, :]
     edges = np.stack([corners[..., (i + 1) % 3, :] - corners[..., i, :] for i in range(3)], axis=-2)  # e_i
-    side, side_len = _unit(np.cross(edges, n[..., None, :]))  # (e_i x n)/|.|
+    side, side_len = _unit(cross3(edges, n[..., None, :]))  # (e_i x n)/|.|
     rb = np.stack([edges, side, np.broadcast_to(n[..., None, :], edges.shape)], axis=-2)  # (..., 3, 3, 3)
     prev = np.roll(side, 1, axis=-2)  # (e_{i-1} x n)/|.|
     rc = np.stack([side, prev, np.broadcast_to(n[..., None, :], side.shape)], axis=-2)
@@ -60,7 +61,7 @@ def all_frames(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     area_ok = np.einsum("...k,...k->...", n, n) > 0
     # det of rows (r0, r1, r2) as the triple product; the Frobenius norm without linalg's
     # per-matrix loop (this runs on every element of every frame)
-    det = np.abs(np.einsum("...k,...k->...", np.cross(frames[..., 0, :], frames[..., 1, :]), frames[..., 2, :]))
+    det = np.abs(np.einsum("...k,...k->...", cross3(frames[..., 0, :], frames[..., 1, :]), frames[..., 2, :]))
     size = np.sqrt(np.einsum("...ij,...ij->...", frames, frames))
     usable = (det > 1e-9 * np.maximum(size**3, 1e-300)) & area_ok[..., None]
     return frames, usable
@@ -126,7 +127,8 @@ class PlanarBones(Algorithm):
         def features(deformed):
             moved = deformed[:, ctx.control_faces]  # (F, k, 3, 3)
             frames, usable = all_frames(moved)  # (F, k, 7, 3, 3), (F, k, 7)
-            frames = np.where(usable[..., None, None], frames, frames[:, :, :1])
+            if not usable.all():  # a degenerate frame this frame: the RA frame instead
+                frames = np.where(usable[..., None, None], frames, frames[:, :, :1])
             stacked = np.concatenate([moved, frames.reshape(len(deformed), ctx.n_elements, 21, 3)], axis=2)
             return stacked.reshape(len(deformed), -1, 3)
 

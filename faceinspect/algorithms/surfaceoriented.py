@@ -15,14 +15,15 @@ import scipy.sparse as sp
 
 from faceinspect.algorithms.barycentrics2 import Barycentrics2
 from faceinspect.algorithms.base import Algorithm, FrameBinding
+from faceinspect.geometry.topology import cross3
 
 
 def element_frames(corners: np.ndarray) -> np.ndarray:
     """``[e1; e2; unit normal]`` rows for triangles ``(..., 3, 3)``."""
     e1 = corners[..., 1, :] - corners[..., 0, :]
     e2 = corners[..., 2, :] - corners[..., 0, :]
-    n = np.cross(e1, e2)
-    length = np.linalg.norm(n, axis=-1, keepdims=True)
+    n = cross3(e1, e2)
+    length = np.sqrt(np.einsum("...k,...k->...", n, n))[..., None]
     n = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
     return np.stack([e1, e2, n], axis=-2)
 
