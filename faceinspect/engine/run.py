@@ -106,7 +106,7 @@ class Engine:
         if not s.has_ground_truth or s.n_frames * len(self.measured_vertices) * 24 > TRUTH_CACHE_BYTES:
             return None
         measured = self.measured_vertices
-        return s.head.vertices[measured][None] + s.true_displacements(slice(None))[:, measured]
+        return s.head.vertices[measured][None] + s.true_displacements_at(measured)
 
     def true_measured(self, frames: slice) -> np.ndarray:
         """True positions of ``measured_vertices`` over ``frames``."""

@@ -178,6 +178,15 @@ class Scene:
     def _au_basis(self) -> np.ndarray:
         return self.registration.similarity.apply_vectors(self.control.au_basis())
 
+    def true_displacements_at(self, vertices: np.ndarray, frames: slice | np.ndarray = slice(None)) -> np.ndarray | None:
+        """(F, len(vertices), 3) ground-truth motion of some head vertices: one dense product
+        with those vertices' columns of the blendshapes, densified (52 shapes: a few MB), which
+        costs a fraction of the whole head's sparse product."""
+        if not self.has_ground_truth:
+            return None
+        cols = (3 * np.asarray(vertices)[:, None] + np.arange(3)).ravel()
+        return (self._weights(frames) @ self.blendshapes.matrix.toarray()[:, cols]).reshape(-1, len(vertices), 3)
+
     def true_displacements(self, frames: slice | np.ndarray = slice(None)) -> np.ndarray | None:
         """(F, n, 3) ground-truth head motion, when the animation drives the head's blendshapes."""
         if not self.has_ground_truth:
