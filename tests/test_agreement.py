@@ -82,3 +82,20 @@ def test_agreement_reads_a_runs_own_syllables_csv(tmp_path, default_result, defa
     report = json.loads(out.read_text())
     assert report["animation"]["hits"] == expected["animation"]["hits"]
     assert report["predicted_difficult"] == expected["predicted_difficult"]
+
+
+def test_rank_correlation_and_tail_equal_scipy_stats():
+    """The agreement's own Spearman rho (ties included) and hypergeometric tail against scipy."""
+    from scipy.stats import hypergeom, spearmanr
+
+    from faceinspect.metrics.agreement import hypergeometric_tail, spearman_rho
+
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        n = int(rng.integers(3, 40))
+        x, y = rng.integers(0, 6, n).astype(float), rng.normal(size=n)  # x has ties
+        if np.ptp(x) > 0:  # the agreement never correlates a constant series
+            assert spearman_rho(x, y) == pytest.approx(spearmanr(x, y).statistic, abs=1e-12)
+        k, m = int(rng.integers(0, n + 1)), int(rng.integers(0, n + 1))
+        for hits in range(min(k, m) + 2):
+            assert hypergeometric_tail(hits, n, k, m) == pytest.approx(float(hypergeom.sf(hits - 1, n, k, m)), rel=1e-9, abs=1e-15)

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.interpolate import RBFInterpolator
 
 from faceinspect.algorithms.base import Algorithm, LinearBinding, Parameter
 
@@ -63,6 +62,9 @@ class RBF(Algorithm):
             if params["kernel"] == "wendland_c2":
                 w = wendland_matrix(x, t, params["support"], params["smoothing"])
             else:
+                # imported here, not at the top: scipy.interpolate costs every CLI start 0.1-0.2 s
+                from scipy.interpolate import RBFInterpolator
+
                 interpolator = RBFInterpolator(x, np.eye(len(centres)), kernel=params["kernel"],
                                                epsilon=params["epsilon"], smoothing=params["smoothing"], degree=1)
                 w = np.vstack([interpolator(t[i : i + 4096]) for i in range(0, len(t), 4096)])

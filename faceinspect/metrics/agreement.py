@@ -7,14 +7,39 @@ syllables, the hits (difficult and predicted), the Spearman rank correlation of 
 recognition (negative when rougher syllables are recognised worse), the hits expected by chance
 for as many predictions drawn at random, and the exact p-value of at least that many hits (the
 hypergeometric tail, i.e. a permutation test over all ways to choose the predicted set).
+
+Both are computed here from their definitions (ranks with numpy, the tail with exact integer
+binomials) rather than with ``scipy.stats``, whose import alone cost every study worker about
+0.3 s of CPU; tests check them against ``scipy.stats``.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
-from scipy.stats import hypergeom, spearmanr
 
 DIFFICULT_BELOW_PCT = 70.0
+
+
+def average_ranks(values: np.ndarray) -> np.ndarray:
+    """1-based ranks, tied values sharing the mean of their ranks (as ``scipy.stats.rankdata``)."""
+    _, inverse, counts = np.unique(np.asarray(values, float), return_inverse=True, return_counts=True)
+    last = np.cumsum(counts)
+    return (last - (counts - 1) / 2.0)[inverse.ravel()]
+
+
+def spearman_rho(x: np.ndarray, y: np.ndarray) -> float:
+    """Spearman's rank correlation: the Pearson correlation of the average ranks."""
+    return float(np.corrcoef(average_ranks(x), average_ranks(y))[0, 1])
+
+
+def hypergeometric_tail(hits: int, total: int, marked: int, drawn: int) -> float:
+    """P(at least ``hits`` marked items among ``drawn`` drawn without replacement from ``total``
+    of which ``marked`` are marked): ``sum_x C(marked, x) C(total - marked, drawn - x) / C(total, drawn)``."""
+    favourable = sum(math.comb(marked, x) * math.comb(total - marked, drawn - x)
+                     for x in range(max(hits, 0), min(marked, drawn) + 1))
+    return favourable / math.comb(total, drawn)
 
 
 def threshold_value(roughness: np.ndarray, rule: str = "mean") -> float:
@@ -37,13 +62,13 @@ def _score(roughness: np.ndarray, predicted: np.ndarray, recognition: np.ndarray
     difficult = recognition < DIFFICULT_BELOW_PCT
     hits = int((difficult & predicted).sum())
     n, k, m = len(recognition), int(difficult.sum()), int(predicted.sum())
-    rho = spearmanr(roughness, recognition).statistic if n > 2 and np.ptp(roughness) > 0 and np.ptp(recognition) > 0 else 0.0
+    rho = spearman_rho(roughness, recognition) if n > 2 and np.ptp(roughness) > 0 and np.ptp(recognition) > 0 else 0.0
     return {
         "difficult": k,
         "hits": hits,
         "spearman": float(rho),
         "chance_hits": k * m / n if n else 0.0,
-        "p_value": float(hypergeom.sf(hits - 1, n, k, m)) if n else 1.0,
+        "p_value": hypergeometric_tail(hits, n, k, m) if n else 1.0,
         "difficult_syllables": [],
     }
 
