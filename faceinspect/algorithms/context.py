@@ -17,6 +17,7 @@ DISCONTINUITIES = ("geodesic", "mask", "none")
 INSIDE_EPS = 1e-9
 TIE = 1e-12  # relative: distances this close count as equal
 CLOSEST_CANDIDATES = 24  # elements tried first per vertex, by a lower bound of their distance
+ELEMENT_TABLE_BYTES = 64 << 20  # vertex-element distances and reachability kept for every variant up to this size
 
 
 @dataclass
@@ -113,10 +114,24 @@ class BindContext:
         euclid = self.point_distances(vertices, euclidean=True)
         return self.geodesic[:, vertices].T <= self.reach_factor * euclid + self.mean_edge
 
+    @cached_property
+    def _element_tables(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``element_distances`` and ``element_reachable`` of every head vertex, computed once
+        for all the variants that share this context (each weighted bind needs them) when small
+        enough (the default head: 7 MB); None on bigger heads, which compute them per block."""
+        if self.n_head * self.n_elements * 9 > ELEMENT_TABLE_BYTES:
+            return None
+        every = np.arange(self.n_head)
+        return self._element_distances(every), self._element_reachable(every)
+
     def element_reachable(self, vertices: np.ndarray) -> np.ndarray:
         """(len(vertices), k) bool. Geodesic: the element's nearest point along the surface is
         within ``reach_factor`` times its nearest Euclidean vertex distance plus one mean edge
         (paths through the mouth cavity are refused). Mask: same region."""
+        tables = self._element_tables
+        return self._element_reachable(vertices) if tables is None else tables[1][vertices]
+
+    def _element_reachable(self, vertices: np.ndarray) -> np.ndarray:
         if self.discontinuity == "none":
             return np.ones((len(vertices), self.n_elements), bool)
         if self.discontinuity == "mask":
@@ -128,6 +143,10 @@ class BindContext:
     def element_distances(self, vertices: np.ndarray) -> np.ndarray:
         """(len(vertices), k) distance to each element's nearest vertex (thesis §3.3: the
         distance weights use), geodesic when ``discontinuity=geodesic``."""
+        tables = self._element_tables
+        return self._element_distances(vertices) if tables is None else tables[0][vertices]
+
+    def _element_distances(self, vertices: np.ndarray) -> np.ndarray:
         return self.point_distances(vertices)[:, self.control_faces].min(axis=2)
 
     # -- closest element ----------------------------------------------------------------------
