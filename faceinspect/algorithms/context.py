@@ -115,21 +115,31 @@ class BindContext:
         return self.geodesic[:, vertices].T <= self.reach_factor * euclid + self.mean_edge
 
     @cached_property
-    def _element_tables(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """``element_distances`` and ``element_reachable`` of every head vertex, computed once
-        for all the variants that share this context (each weighted bind needs them) when small
-        enough (the default head: 7 MB); None on bigger heads, which compute them per block."""
-        if self.n_head * self.n_elements * 9 > ELEMENT_TABLE_BYTES:
+    def _element_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``element_distances`` and ``element_reachable`` of every vertex to bind, computed
+        once for all the variants that share this context (each weighted bind needs them), and
+        each head vertex's row in them (-1: not a vertex to bind); None when too big (the
+        default head: 7 MB), then they are computed per block."""
+        verts = self.vertices_to_bind
+        if len(verts) * self.n_elements * 9 > ELEMENT_TABLE_BYTES:
             return None
-        every = np.arange(self.n_head)
-        return self._element_distances(every), self._element_reachable(every)
+        row = np.full(self.n_head, -1)
+        row[verts] = np.arange(len(verts))
+        return self._element_distances(verts), self._element_reachable(verts), row
+
+    def _table_rows(self, vertices: np.ndarray) -> np.ndarray | None:
+        tables = self._element_tables
+        if tables is None:
+            return None
+        rows = tables[2][vertices]
+        return rows if (rows >= 0).all() else None
 
     def element_reachable(self, vertices: np.ndarray) -> np.ndarray:
         """(len(vertices), k) bool. Geodesic: the element's nearest point along the surface is
         within ``reach_factor`` times its nearest Euclidean vertex distance plus one mean edge
         (paths through the mouth cavity are refused). Mask: same region."""
-        tables = self._element_tables
-        return self._element_reachable(vertices) if tables is None else tables[1][vertices]
+        rows = self._table_rows(vertices)
+        return self._element_reachable(vertices) if rows is None else self._element_tables[1][rows]
 
     def _element_reachable(self, vertices: np.ndarray) -> np.ndarray:
         if self.discontinuity == "none":
@@ -143,8 +153,8 @@ class BindContext:
     def element_distances(self, vertices: np.ndarray) -> np.ndarray:
         """(len(vertices), k) distance to each element's nearest vertex (thesis §3.3: the
         distance weights use), geodesic when ``discontinuity=geodesic``."""
-        tables = self._element_tables
-        return self._element_distances(vertices) if tables is None else tables[0][vertices]
+        rows = self._table_rows(vertices)
+        return self._element_distances(vertices) if rows is None else self._element_tables[0][rows]
 
     def _element_distances(self, vertices: np.ndarray) -> np.ndarray:
         return self.point_distances(vertices)[:, self.control_faces].min(axis=2)
