@@ -75,9 +75,9 @@ def handle_solve(ctx: BindContext, energy: sp.spmatrix, cut: np.ndarray | None) 
     cols = [points]
     vals = [np.ones(len(points))]
     if len(free) and len(points):
-        # E_ff is symmetric positive definite (every part is anchored), so diagonal pivots are safe
-        # and a minimum-degree ordering of E + E^T fills the
-        # factors about a quarter less than the default column ordering, halving the solve
+        # E_ff is symmetric positive definite (every part is anchored), so diagonal pivots are
+        # safe, and a minimum-degree ordering of E + E^T fills the factors about a quarter less
+        # than the default column ordering: the solve takes about half as long
         factor = splu(sp.csc_matrix(energy[free][:, free]), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                       options={"SymmetricMode": True})
         solution = factor.solve(rhs)
