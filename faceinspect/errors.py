@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 
 
@@ -20,3 +21,17 @@ class InputError(FaceinspectError):
         if line is not None:
             where += f":{line}"
         super().__init__(f"{where}: {expected}" if where else expected)
+
+
+def unknown_name(kind: str, name: object, known: Iterable[object]) -> str:
+    """The one wording for a name outside a known list (algorithms, weight systems,
+    discontinuities, parameter choices, views, setup keys...): ``unknown KIND 'NAME' (known: a, b)``."""
+    return f"unknown {kind} {name!r} (known: {', '.join(map(str, known))})"
+
+
+def check_name(kind: str, name: str, known: Iterable[str]) -> str:
+    """``name`` when it is one of ``known``; ValueError in :func:`unknown_name`'s wording otherwise."""
+    known = tuple(known)
+    if name not in known:
+        raise ValueError(unknown_name(kind, name, known))
+    return name

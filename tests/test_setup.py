@@ -74,7 +74,7 @@ def test_bad_setups_name_file_line_and_key(text, line, words):
         ("name=a\nalpha=nan\n", 2, "alpha: expected a finite number"),
         ("name=a\ninterpolation=rbf\nsupport=inf\n", 3, "support: expected a finite number"),
         ("name=a\nlocal=-1\n", 2, "local: expected at least 0"),
-        ("name=a\nkshirsagar=sideways\n", 2, "kshirsagar: expected one of thesis, attenuated"),
+        ("name=a\nkshirsagar=sideways\n", 2, "kshirsagar: unknown kshirsagar 'sideways' (known: thesis, attenuated)"),
     ],
 )
 def test_algorithm_parameters_are_checked_against_the_registry(text, line, words):

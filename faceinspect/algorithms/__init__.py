@@ -16,6 +16,7 @@ from faceinspect.algorithms.renato2 import Renato2
 from faceinspect.algorithms.renato3 import Renato3
 from faceinspect.algorithms.surfaceoriented import SoffdThesis, SurfaceOriented
 from faceinspect.algorithms.weights import WEIGHT_SYSTEMS
+from faceinspect.errors import unknown_name
 
 REGISTRY: dict[str, type[Algorithm]] = {
     cls.name: cls
@@ -32,7 +33,7 @@ def get_algorithm(name: str) -> Algorithm:
     try:
         return REGISTRY[name]()
     except KeyError:
-        raise KeyError(f"unknown algorithm {name!r} (known: {', '.join(REGISTRY)})") from None
+        raise KeyError(unknown_name("algorithm", name, REGISTRY)) from None
 
 
 def parameters_of(name: str) -> tuple[Parameter, ...]:

@@ -12,6 +12,7 @@ import scipy.sparse as sp
 
 from faceinspect.algorithms.context import BindContext
 from faceinspect.algorithms.weights import Pairs
+from faceinspect.errors import unknown_name
 from faceinspect.geometry.triangles import plane_barycentrics
 
 
@@ -47,7 +48,7 @@ class Parameter:
         if self.kind in (float, int) and not math.isfinite(value):
             raise ValueError(f"{self.name}: expected a finite number, got {value!r}")
         if self.choices and value not in self.choices:
-            raise ValueError(f"{self.name}: expected {expected}, got {value!r}")
+            raise ValueError(f"{self.name}: {unknown_name(self.name, value, self.choices)}")
         if self.minimum is not None and value < self.minimum:
             raise ValueError(f"{self.name}: expected at least {self.minimum:g}, got {value!r}")
         if self.maximum is not None and value > self.maximum:

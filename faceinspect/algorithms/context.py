@@ -4,11 +4,12 @@ control elements, geodesic distances, reachability, closest elements (docs/algor
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
 from functools import cached_property
+from typing import Callable
 
 import numpy as np
 
+from faceinspect.errors import check_name
 from faceinspect.geometry.geodesic import edge_geodesics
 from faceinspect.geometry.topology import mean_edge_length
 from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_distance
@@ -38,8 +39,7 @@ class BindContext:
     geodesic_source: Callable[[], np.ndarray] | None = field(default=None, repr=False)  # shared (c, n) matrix
 
     def __post_init__(self):
-        if self.discontinuity not in DISCONTINUITIES:
-            raise ValueError(f"discontinuity must be one of {', '.join(DISCONTINUITIES)}, got {self.discontinuity!r}")
+        check_name("discontinuity", self.discontinuity, DISCONTINUITIES)
         if self.discontinuity == "mask" and (self.head_region is None or self.control_region is None):
             raise ValueError("discontinuity=mask needs region labels (a jaw-opening unit on the head or control mesh)")
 

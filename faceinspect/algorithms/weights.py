@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from faceinspect.algorithms.context import BindContext
+from faceinspect.errors import check_name
 from faceinspect.io.setup import Radius
 
 WEIGHT_SYSTEMS = ("none", "distance", "planarbones")
@@ -44,8 +45,7 @@ def associate(ctx: BindContext, system: str, radius: Radius | None, local: float
     Weighted: every reachable element whose nearest vertex is within the radius (absolute, or
     a percentage of that element's longest edge), weighted by the system and normalised; a
     vertex with no element within the radius keeps its closest element alone."""
-    if system not in WEIGHT_SYSTEMS:
-        raise ValueError(f"weights must be one of {', '.join(WEIGHT_SYSTEMS)}, got {system!r}")
+    check_name("weight system", system, WEIGHT_SYSTEMS)
     closest = ctx.closest
     if system == "none" or radius is None or radius.value == 0:
         return Pairs(closest.vertex, closest.element, np.ones(len(closest.vertex)))

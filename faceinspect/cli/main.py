@@ -171,7 +171,6 @@ def cmd_run(args) -> int:
 
     from faceinspect.engine.profiles import variant_from_profile
     from faceinspect.engine.run import Engine
-    from faceinspect.metrics.agreement import agreement_for
     from faceinspect.reports.exports import EXPORT_FILES, export_run
 
     console = Console(stderr=False)
@@ -180,7 +179,7 @@ def cmd_run(args) -> int:
     engine = Engine(scene)
     with console.status(f"running {variant.label} on {scene.name}") as status:
         result = engine.run(variant, progress=lambda f, m: status.update(m))
-    report = agreement_for(result.syllables.syllables, result.syllables.mean_roughness, scene.perceptual, args.threshold)
+    report = result.agreement(scene.perceptual, args.threshold)
     folder = export_run(result, args.export, scene.perceptual, report, args.overwrite)
 
     mean, var = result.mean_variance
@@ -480,9 +479,7 @@ def cmd_chart(args) -> int:
         _, scene = _load(args)
         variant = variant_from_profile(scene.profile, args.algorithm, args.weights, args.radius, _params(args.param), args.discontinuity)
         result = Engine(scene).run(variant)
-        from faceinspect.metrics.agreement import agreement_for
-
-        report = agreement_for(result.syllables.syllables, result.syllables.mean_roughness, scene.perceptual)
+        report = result.agreement(scene.perceptual)
         predicted = set(report["predicted_difficult"]) if report else set()
         syllable_chart(result.syllables.syllables, result.syllables.mean_roughness, scene.perceptual, predicted,
                        f"{scene.name}: {variant.label}", args.out)

@@ -7,7 +7,7 @@ import argparse
 
 import numpy as np
 
-from faceinspect.errors import InputError
+from faceinspect.errors import InputError, unknown_name
 
 
 def check_threshold(rule: str, option: str = "--threshold") -> str:
@@ -30,10 +30,10 @@ def check_variant_options(args: argparse.Namespace) -> None:
 
     algorithm = getattr(args, "algorithm", None)
     if algorithm is not None and algorithm not in REGISTRY:
-        raise InputError(None, None, f"--algorithm: unknown algorithm {algorithm!r} (known: {', '.join(REGISTRY)})")
+        raise InputError(None, None, f"--algorithm: {unknown_name('algorithm', algorithm, REGISTRY)}")
     weights = getattr(args, "weights", None)
     if weights is not None and weights not in WEIGHT_SYSTEMS:
-        raise InputError(None, None, f"--weights: unknown weight system {weights!r} (known: {', '.join(WEIGHT_SYSTEMS)})")
+        raise InputError(None, None, f"--weights: {unknown_name('weight system', weights, WEIGHT_SYSTEMS)}")
     radius = getattr(args, "radius", None)
     if radius is not None:
         try:
@@ -42,7 +42,7 @@ def check_variant_options(args: argparse.Namespace) -> None:
             raise InputError(None, None, f"--radius: expected a non-negative number, optionally with %, got {radius!r}") from None
     discontinuity = getattr(args, "discontinuity", None)
     if discontinuity is not None and discontinuity not in DISCONTINUITIES:
-        raise InputError(None, None, f"--discontinuity: expected one of {', '.join(DISCONTINUITIES)}, got {discontinuity!r}")
+        raise InputError(None, None, f"--discontinuity: {unknown_name('discontinuity', discontinuity, DISCONTINUITIES)}")
     pairs = getattr(args, "param", None) or []
     declared = {p.name: p for p in parameters_of(algorithm)} if algorithm is not None else {}
     for pair in pairs:

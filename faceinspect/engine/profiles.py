@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from faceinspect.algorithms import REGISTRY, parameters_of
 from faceinspect.engine.variant import Variant
-from faceinspect.errors import InputError
-from faceinspect.io.setup import LEGACY_KEYS, NEW_KEYS, Profile, Radius
+from faceinspect.errors import InputError, unknown_name
+from faceinspect.io.setup import SETUP_KEYS, Profile, Radius
 
 
 def registry_parameters() -> dict:
@@ -28,8 +28,7 @@ def check_parameters(profile: Profile | None) -> dict[str, object]:
     out = {}
     for key, value in profile.parameters().items():
         if key not in declared:
-            known = ", ".join(LEGACY_KEYS + NEW_KEYS + tuple(sorted(declared)))
-            raise profile.error(key, f"unknown key {key!r} (known: {known})")
+            raise profile.error(key, unknown_name("key", key, SETUP_KEYS + tuple(sorted(declared))))
         try:
             out[key] = declared[key].validate(value)
         except ValueError as exc:
@@ -51,7 +50,7 @@ def variant_from_profile(
     chosen = algorithm or get("interpolation") or "barycentrics2"
     if chosen not in REGISTRY:
         return _fail(profile, "interpolation" if algorithm is None else None,
-                     f"unknown algorithm {chosen!r} (known: {', '.join(REGISTRY)})")
+                     unknown_name("algorithm", chosen, REGISTRY))
     declared = {p.name for p in parameters_of(chosen)}
     merged = {k: v for k, v in check_parameters(profile).items() if k in declared}
     merged.update(params or {})

@@ -20,7 +20,9 @@ from faceinspect.algorithms.base import Binding
 from faceinspect.algorithms.weights import associate
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.variant import Variant
+from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.aggregate import SyllableTable, per_syllable, variant_summary
+from faceinspect.metrics.agreement import agreement_for
 from faceinspect.metrics.errors import GroundTruthProbe
 from faceinspect.metrics.lips import LipRegions
 
@@ -57,6 +59,11 @@ class RunResult:
     def per_frame_series(self) -> dict[str, np.ndarray]:
         """The per-frame series the label tables average: summary roughness, errors, residual."""
         return {"roughness": self.summary[:, 2], **self.errors, "control_residual": self.control_residual}
+
+    def agreement(self, perceptual: PerceptualTable | None, threshold: str = "mean") -> dict | None:
+        """Agreement of the per-label roughness with ``perceptual`` (docs/metrics.md#agreement-with-perceptual-scores);
+        None without a table or with fewer than two labels it scores."""
+        return agreement_for(self.syllables.syllables, self.syllables.mean_roughness, perceptual, threshold)
 
     def relabelled(self, labels: list) -> "RunResult":
         """The same run with its label tables computed over other labels (no re-run needed)."""

@@ -15,7 +15,6 @@ from faceinspect.engine.run import Engine, Progress, RunResult
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.variant import Variant
 from faceinspect.io.setup import SetupFile, read_setup
-from faceinspect.metrics.agreement import agreement_for
 
 
 @dataclass
@@ -88,4 +87,4 @@ class Session:
             return True
 
     def agreement(self, result: RunResult) -> dict | None:
-        return agreement_for(result.syllables.syllables, result.syllables.mean_roughness, self.scene.perceptual, self.threshold)
+        return result.agreement(self.scene.perceptual, self.threshold)

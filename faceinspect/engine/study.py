@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import csv
 import functools
-import multiprocessing
 import os
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
@@ -23,7 +22,6 @@ from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.variant import Variant
 from faceinspect.io.setup import SetupFile, read_setup
-from faceinspect.metrics.agreement import agreement_for
 
 
 @dataclass(frozen=True)
@@ -75,7 +73,7 @@ def row_from_result(study: StudyVariant, result: RunResult, scene: Scene, thresh
         errors={k: float(v.mean()) for k, v in result.errors.items()},
         control_residual=float(result.control_residual.max()), seconds=result.seconds["total"],
         syllable_roughness=result.syllables.mean_roughness, summary=result.summary[:, 2],
-        agreement=agreement_for(result.syllables.syllables, result.syllables.mean_roughness, scene.perceptual, threshold),
+        agreement=result.agreement(scene.perceptual, threshold),
         thesis_mean=thesis[0] if thesis else None, thesis_variance=thesis[1] if thesis else None,
     )
 
@@ -108,13 +106,12 @@ def run_study(
     progress: Callable[[int, int, StudyRow], None] | None = None,
     threshold: str = "mean",
     executor: Executor | None = None,
-    start_method: str | None = None,
     cancelled: Callable[[], bool] | None = None,
 ) -> tuple[list[StudyRow], float]:
     """Rows in study order and the wall time. ``workers=1`` runs in this process; otherwise a
     process pool (or the given ``executor``, e.g. a Dask client's) whose workers each load the
-    scene once. ``start_method`` overrides the pool's start method, which
-    :func:`faceinspect.engine.processes.process_context` otherwise decides. ``cancelled`` is
+    scene once; :func:`faceinspect.engine.processes.process_context` decides the pool's start
+    method. ``cancelled`` is
     asked after each variant; when it says so the variants not started are dropped, the pool
     is shut down and :class:`faceinspect.engine.run.Cancelled` is raised."""
     variants = read_study() if variants is None else variants
@@ -131,8 +128,7 @@ def run_study(
             if cancelled is not None and cancelled():
                 raise Cancelled()
     else:
-        context = multiprocessing.get_context(start_method) if start_method else process_context()
-        pool = executor or ProcessPoolExecutor(workers, mp_context=context,
+        pool = executor or ProcessPoolExecutor(workers, mp_context=process_context(),
                                                initializer=_init_worker,
                                                initargs=(setup or paths.DEFAULT_SETUP, profile, control))
         try:

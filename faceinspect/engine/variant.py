@@ -6,6 +6,7 @@ from dataclasses import dataclass, field
 
 from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
 from faceinspect.algorithms.context import DISCONTINUITIES
+from faceinspect.errors import check_name
 from faceinspect.io.setup import Radius
 
 
@@ -22,12 +23,9 @@ class Variant:
     def create(cls, algorithm="barycentrics2", weights="none", radius=None, params=None,
                discontinuity="geodesic", letter=None) -> "Variant":
         """Validated construction: unknown names and bad parameter values raise ValueError."""
-        if algorithm not in REGISTRY:
-            raise ValueError(f"unknown algorithm {algorithm!r} (known: {', '.join(REGISTRY)})")
-        if weights not in WEIGHT_SYSTEMS:
-            raise ValueError(f"unknown weight system {weights!r} (known: {', '.join(WEIGHT_SYSTEMS)})")
-        if discontinuity not in DISCONTINUITIES:
-            raise ValueError(f"unknown discontinuity {discontinuity!r} (known: {', '.join(DISCONTINUITIES)})")
+        check_name("algorithm", algorithm, REGISTRY)
+        check_name("weight system", weights, WEIGHT_SYSTEMS)
+        check_name("discontinuity", discontinuity, DISCONTINUITIES)
         if isinstance(radius, str):
             radius = Radius.parse(radius)
         elif isinstance(radius, (int, float)):

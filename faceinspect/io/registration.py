@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from faceinspect.errors import InputError
+from faceinspect.errors import InputError, unknown_name
 from faceinspect.io.atomic import read_text, write_text_atomic
 from faceinspect.io.checks import MAX_COORDINATE, MAX_WEIGHT
 
@@ -61,8 +61,10 @@ def parse_registration(text: str, path: str | Path = "<registration>", n_shape_u
             continue
         key, sep, raw = content.partition("=")
         key = key.strip().lower()
-        if not sep or key not in KEYS:
-            raise InputError(path, number, f"expected one of {', '.join(k + '=' for k in KEYS)}, got {content!r}")
+        if not sep:
+            raise InputError(path, number, f"expected 'key=value', got {content!r}")
+        if key not in KEYS:
+            raise InputError(path, number, unknown_name("key", key, KEYS))
         try:
             numbers = np.array([float(x) for x in raw.split()])
         except ValueError:

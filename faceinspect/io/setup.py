@@ -29,6 +29,7 @@ NEW_KEYS = (
     "discontinuity", "reach", "rings", "variant", "lipvertices", "labeltier",
     "meshname", "scale", "landmarks", "eyespath",
 )
+SETUP_KEYS = LEGACY_KEYS + NEW_KEYS
 PATH_KEYS = ("meshpath", "teethpath", "registration", "animation", "controlpath", "labels", "perceptual", "blendshapes",
              "landmarks", "eyespath")
 # Values that name something built in rather than a file.
@@ -90,7 +91,7 @@ class Profile:
     def parameters(self) -> dict[str, object]:
         """Keys that are not setup keys, as written: algorithm parameters (alpha, local, n, ...),
         which the engine checks against the algorithm registry."""
-        return {k: v for k, v in self.values.items() if k not in LEGACY_KEYS and k not in NEW_KEYS}
+        return {k: v for k, v in self.values.items() if k not in SETUP_KEYS}
 
 
 @dataclass
@@ -126,51 +127,53 @@ def _numbers(text: str, count: int) -> np.ndarray:
     return values
 
 
+# What each typed key's value must be: the one description, used in every error about it.
+EXPECTED = {
+    "position": "three numbers 'x y z'", "rotation": "three numbers (degrees about x y z)",
+    "meshindex": "an integer", "rings": "an integer of at least 1",
+    "reach": "a positive number", "fps": "a finite number",
+    "default": "0 or 1", "lipvertices": "control vertex indices separated by spaces or commas", "radius": "a non-negative number, optionally with a % suffix",
+    "scale": "a positive number (millimetres per head unit)",
+}
+
+
 def _convert(key: str, raw: str, base: Path):
+    """The typed value of ``key``; ValueError when ``raw`` is not what ``EXPECTED[key]`` says."""
     if key in ("position", "rotation"):
-        return _numbers(raw, 3), "three numbers 'x y z'"
+        return _numbers(raw, 3)
     if key == "lipvertices":
         values = [int(v) for v in raw.replace(",", " ").split()]
         if not values or min(values) < 0:
             raise ValueError
-        return tuple(values), ""
+        return tuple(values)
     if key == "meshindex":
-        return int(raw), "an integer"
+        return int(raw)
     if key == "rings":
         value = int(raw)
         if value < 1:
             raise ValueError
-        return value, ""
+        return value
     if key == "default":
         if raw not in ("0", "1"):
             raise ValueError
-        return raw == "1", "0 or 1"
+        return raw == "1"
     if key == "fps":
         value = float(raw)
         if not np.isfinite(value):
             raise ValueError
-        return value, "a number"
+        return value
     if key in ("reach", "scale"):
         value = float(raw)
         if not (np.isfinite(value) and value > 0):
             raise ValueError
-        return value, "a positive number"
+        return value
     if key == "radius":
-        return Radius.parse(raw), "a number, optionally with a % suffix"
+        return Radius.parse(raw)
     if key in PATH_KEYS:
         if raw in BUILTIN.get(key, ()):
-            return raw, ""
-        return (base / raw).resolve(), ""
-    return raw, ""
-
-
-EXPECTED = {
-    "position": "three numbers 'x y z'", "rotation": "three numbers (degrees about x y z)",
-    "meshindex": "an integer", "rings": "an integer of at least 1",
-    "reach": "a positive number",
-    "default": "0 or 1", "lipvertices": "control vertex indices separated by spaces or commas", "radius": "a non-negative number, optionally with a % suffix",
-    "scale": "a positive number (millimetres per head unit)",
-}
+            return raw
+        return (base / raw).resolve()
+    return raw
 
 
 def _block_name(block: list[tuple[int, str]], fallback: str) -> str:
@@ -212,9 +215,9 @@ def parse_setup(text: str, path: str | Path = "<setup>", check_files: bool = Fal
             if key in values:
                 raise InputError(path, number, f"key {key!r} given twice in this profile (first on line {lines[key]})")
             try:
-                value, _ = _convert(key, raw, base)
+                value = _convert(key, raw, base)
             except ValueError:
-                raise InputError(path, number, f"{key}: expected {EXPECTED.get(key, 'a number')}, got {raw!r}") from None
+                raise InputError(path, number, f"{key}: expected {EXPECTED[key]}, got {raw!r}") from None
             if check_files and key in PATH_KEYS and isinstance(value, Path) and raw and not value.exists():
                 raise InputError(path, number, f"{key}: file not found: {raw}")
             values[key] = value

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from faceinspect.errors import unknown_name
 from faceinspect.render.backend import require_platform
 from faceinspect.render.renderer import thread_renderer
 
@@ -35,7 +36,7 @@ def framing_for(view: str, vertices: np.ndarray, lips: np.ndarray | None = None)
         points = vertices if lips is None or len(lips) == 0 else lips
         plo, phi = points.min(axis=0), points.max(axis=0)
         return Framing(0.5 * (plo + phi), 0.5 * max(phi[0] - plo[0], phi[1] - plo[1]) * 1.15 + 2.0, pitch=4.0)
-    raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {view!r}")
+    raise ValueError(unknown_name("view", view, VIEWS))
 
 
 def look_at(eye: np.ndarray, target: np.ndarray, up=np.array([0.0, 1.0, 0.0])) -> np.ndarray:
