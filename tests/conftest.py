@@ -1,7 +1,6 @@
 import os
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parent.parent
@@ -57,15 +56,3 @@ def candide_scene(candide_path):
     from faceinspect.engine.scene import load_scene
 
     return load_scene(control_override=candide_path)
-
-
-def grid_mesh(n: int = 11, size: float = 2.0):
-    """A flat n x n vertex grid in the z=0 plane, two triangles per cell."""
-    x, y = np.meshgrid(np.linspace(-size / 2, size / 2, n), np.linspace(-size / 2, size / 2, n))
-    vertices = np.stack([x.ravel(), y.ravel(), np.zeros(n * n)], axis=1)
-    faces = []
-    for i in range(n - 1):
-        for j in range(n - 1):
-            a = i * n + j
-            faces += [[a, a + 1, a + n + 1], [a, a + n + 1, a + n]]
-    return vertices, np.array(faces)

@@ -12,7 +12,7 @@ from faceinspect.algorithms.reference import REFERENCE_ALGORITHMS, reference_def
 from faceinspect.algorithms.weights import associate
 from faceinspect.io.setup import Radius
 
-from conftest import grid_mesh
+from helpers import grid_mesh
 
 WEIGHTINGS = [("none", None), ("distance", Radius(0.8)), ("planarbones", Radius(0.8)), ("planarbones", Radius(150, True))]
 

@@ -30,9 +30,25 @@ def test_reference_comparison_checks_equality(default_scene):
     assert row["vertices"] == 30 and row["max_difference"] < 1e-9 and row["speedup"] > 1
 
 
-def test_per_frame_timing_runs_every_frame(default_engine):
+def test_per_frame_timing_runs_every_frame(default_engine, default_result, monkeypatch):
+    """What the timed loop computes is the run's own lip roughness, frame for frame: a per-frame
+    figure over fewer frames, or over different work, would not be the engine's cost."""
+    from faceinspect.metrics.lips import LipRegions
+
+    summaries = []
+    measure = LipRegions.statistics
+
+    def recording(self, roughness):
+        per_lip, summary = measure(self, roughness)
+        summaries.append(summary)
+        return per_lip, summary
+
+    monkeypatch.setattr(LipRegions, "statistics", recording)
     bind_s, ms = deform_and_roughness_ms(default_engine, Variant.create())
-    assert bind_s >= 0 and ms > 0
+    timed = np.concatenate(summaries)
+    assert len(timed) == default_engine.scene.n_frames
+    np.testing.assert_allclose(timed, default_result.summary, rtol=1e-9, atol=1e-12)
+    assert bind_s >= 0 and 0 < ms < 1e4
 
 
 def test_subdivided_head_keeps_the_mask_and_the_ground_truth(default_scene):

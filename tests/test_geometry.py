@@ -7,7 +7,7 @@ from faceinspect.geometry.registration import Similarity, fit_shape, fit_similar
 from faceinspect.geometry.topology import faces_within_rings, interior_edge_faces
 from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_distance
 
-from conftest import grid_mesh
+from helpers import grid_mesh
 
 
 def rotation(ax, angle):

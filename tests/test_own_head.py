@@ -184,7 +184,7 @@ def test_arkit_names_in_any_case_and_exporter_spellings():
 
 
 def test_a_flipped_triangle_is_repaired_so_a_flat_patch_is_smooth():
-    from conftest import grid_mesh
+    from helpers import grid_mesh
 
     import trimesh
 
@@ -203,7 +203,7 @@ def test_a_flipped_triangle_is_repaired_so_a_flat_patch_is_smooth():
 
 
 def test_duplicates_degenerates_and_pieces(tmp_path):
-    from conftest import grid_mesh
+    from helpers import grid_mesh
 
     vertices, faces = grid_mesh()
     n = len(vertices)

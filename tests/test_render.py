@@ -100,8 +100,13 @@ def test_a_size_too_small_for_its_caption_is_an_input_error(tmp_path):
     assert main(["snapshot", "--size", "400x40", "--out", str(tmp_path / "x.png")]) == 2
 
 
-def test_strip_rejects_unknown_variants(tmp_path):
-    assert main(["strip", "--variants", "Z", "--out", str(tmp_path / "x.png")]) == 2
+def test_strip_rejects_unknown_variants(tmp_path, capsys):
+    out = tmp_path / "x.png"
+    assert main(["strip", "--variants", "A,Z", "--out", str(out)]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    assert len(error) == 1 and "unknown algorithm 'Z' (known: barycentrics1, " in error[0]
+    assert "Traceback" not in error[0]
+    assert not out.exists() and list(tmp_path.iterdir()) == []  # nothing rendered, nothing half-written
 
 
 def test_syllable_chart(tmp_path):

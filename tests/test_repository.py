@@ -60,3 +60,9 @@ def test_every_cited_doc_and_anchor_exists():
 def test_the_anchor_rule_is_githubs():
     assert heading_anchors("## Setup profiles (`--setup FILE`)\n### Barycentrics 2") == {
         "setup-profiles---setup-file", "barycentrics-2"}
+
+
+def test_tests_share_helpers_through_helpers_py_not_conftest():
+    importing = [p.name for p in (REPO / "tests").glob("*.py")
+                 if re.search(r"^\s*(from conftest import|import conftest)", p.read_text(encoding="utf-8"), re.M)]
+    assert importing == [], f"import shared helpers from tests/helpers.py instead: {importing}"

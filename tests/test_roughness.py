@@ -4,7 +4,7 @@ import trimesh
 from faceinspect.metrics.lips import LipRegions
 from faceinspect.metrics.roughness import RoughnessOperator, triangle_roughness
 
-from conftest import grid_mesh
+from helpers import grid_mesh
 
 
 def reference_roughness(vertices, faces):

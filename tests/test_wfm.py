@@ -117,17 +117,40 @@ def test_truncated_files_fail_cleanly(cut):
     try:
         w = parse_wfm(SMALL[:cut])
     except InputError:
+        # only a cut inside or before the end marker may fail
+        assert cut < SMALL.index("# END OF FILE") + len("# END OF FILE")
         return
-    assert isinstance(w, Wireframe)
+    # what parses is the whole file: the end marker is required, so nothing was silently lost
+    assert SMALL[:cut].rstrip().endswith("# END OF FILE")
+    full = parse_wfm(SMALL)
+    np.testing.assert_array_equal(w.vertices, full.vertices)
+    np.testing.assert_array_equal(w.faces, full.faces)
+    assert [u.name for u in w.animation_units] == [u.name for u in full.animation_units]
+    assert [u.name for u in w.shape_units] == [u.name for u in full.shape_units]
 
 
 @settings(max_examples=200, deadline=None)
 @given(st.text(alphabet=st.sampled_from(list("#0123456789 .-\nVERTEXLISTFACEND:")), max_size=300))
 def test_random_text_never_crashes(text):
     try:
-        parse_wfm(text)
+        w = parse_wfm(text)
     except InputError:
-        pass
+        return
+    assert_well_formed(w)
+    again = parse_wfm(format_wfm(w))  # what parses, writes and reads back the same
+    np.testing.assert_allclose(again.vertices, w.vertices, rtol=1e-9)
+    np.testing.assert_array_equal(again.faces, w.faces)
+
+
+def assert_well_formed(w: Wireframe) -> None:
+    assert w.vertices.ndim == 2 and w.vertices.shape[1] == 3 and np.isfinite(w.vertices).all()
+    assert w.faces.ndim == 2 and w.faces.shape[1] == 3
+    if len(w.faces):
+        assert w.faces.min() >= 0 and w.faces.max() < len(w.vertices)
+    for unit in w.animation_units + w.shape_units:
+        assert len(unit.vertices) == len(unit.deltas)
+        if len(unit.vertices):
+            assert unit.vertices.min() >= 0 and unit.vertices.max() < len(w.vertices)
 
 
 def test_unit_dense():
