@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from faceinspect.cli.main import main
-from faceinspect.reports.exports import export_run, format_data_metrics, format_resultados, g
+from faceinspect.reports.exports import export_run, format_data_metrics, format_resultados, cpp_stream_number
 
 
 
 def test_numbers_print_like_cpp_streams():
-    assert [g(0), g(0.04), g(0.00207669), g(2.07743e-05), g(0.0313111), g(12.0), g(1234567.0)] == [
+    assert [cpp_stream_number(x) for x in (0, 0.04, 0.00207669, 2.07743e-05, 0.0313111, 12.0, 1234567.0)] == [
         "0", "0.04", "0.00207669", "2.07743e-05", "0.0313111", "12", "1.23457e+06"]
 
 

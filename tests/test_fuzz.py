@@ -367,12 +367,12 @@ def test_wfm_round_trip(wire):
 @ROUND_TRIP
 @given(st.lists(st.tuples(st.text("abcdefghijklmnopqrstuvwxyz", min_size=1, max_size=4), st.floats(0, 1e6)), min_size=1, max_size=10))
 def test_syllables_csv_round_trip(items):
-    from faceinspect.reports.exports import format_csv, g
+    from faceinspect.reports.exports import cpp_stream_number, format_csv
 
     rows = [{"syllable": s, "n_frames": 3, "mean_roughness": v} for s, v in items]
     path = _file("syllables.csv", format_csv(rows).encode())
     names, values = read_syllable_roughness(path)
-    assert names == [s for s, _ in items] and values == [float(g(v)) for _, v in items]
+    assert names == [s for s, _ in items] and values == [float(cpp_stream_number(v)) for _, v in items]
 
 
 @settings(max_examples=60, deadline=None, database=None)

@@ -35,9 +35,10 @@ def test_textual_only_in_tui_and_pyrender_only_in_render():
 
 def test_stages_import_only_stages_below_them():
     for parts, names in modules():
-        if parts[0] not in ORDER:
+        stage = parts[0].removesuffix(".py")  # a stage is a package or, like bench.py, one module
+        if stage not in ORDER:
             continue
-        level = ORDER.index(parts[0])
+        level = ORDER.index(stage)
         for name in names:
             bits = name.split(".")
             if bits[0] == "faceinspect" and len(bits) > 1 and bits[1] in ORDER:

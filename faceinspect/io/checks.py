@@ -30,8 +30,6 @@ FPS_RANGE = (1e-3, 1e4)
 MAX_TIME_S = 86400.0
 # Blendshape and animation-unit weights (ARKit weights are 0..1; CANDIDE AUs about -1..1).
 MAX_WEIGHT = 1e3
-# CSV fields longer than this are not numbers or names; Python's csv module refuses them too.
-MAX_FIELD_CHARS = 131072
 
 
 def parse_number(text: str, path: str | Path | None, line: int | None, what: str,
@@ -45,20 +43,6 @@ def parse_number(text: str, path: str | Path | None, line: int | None, what: str
     except ValueError:
         raise InputError(path, line, f"{what}: expected a number, got {_shown(stripped)}") from None
     check_number(value, path, line, what, low, high)
-    return value
-
-
-def parse_integer(text: str, path: str | Path | None, line: int | None, what: str,
-                  low: int | None = None, high: int | None = None) -> int:
-    stripped = text.strip()
-    if len(stripped) > MAX_NUMBER_CHARS:
-        raise InputError(path, line, f"{what}: expected an integer, got {len(stripped)} characters")
-    try:
-        value = int(stripped)
-    except ValueError:
-        raise InputError(path, line, f"{what}: expected an integer, got {_shown(stripped)}") from None
-    if (low is not None and value < low) or (high is not None and value > high):
-        raise InputError(path, line, f"{what}: expected an integer in {_range(low, high)}, got {value}")
     return value
 
 
@@ -128,7 +112,7 @@ def check_indices(values, path: str | Path | None, what: str, size: int, line: i
 
 def csv_rows(text: str, path: str | Path) -> list[tuple[int, list[str]]]:
     """Rows of a CSV text with their 1-based line numbers; ``csv.Error`` (fields longer than
-    MAX_FIELD_CHARS, NUL bytes, bad quoting) becomes an InputError on that line."""
+    ``csv.field_size_limit()``, NUL bytes, bad quoting) becomes an InputError on that line."""
     lines = text.splitlines()
     reader = csv.reader(lines)
     out = []

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
-from faceinspect.io.atomic import read_text, write_text_atomic
+from faceinspect.io.atomic import read_text
 
 
 @dataclass(frozen=True)
@@ -71,10 +71,6 @@ def read_labels(path: str | Path, tier: str | None = None) -> list[Label]:
 
 def format_labels(labels: list[Label]) -> str:
     return "".join(f"{l.start:.6f}\t{l.end:.6f}\t{l.text}\n" for l in labels)
-
-
-def write_labels(path: Path, labels: list[Label]) -> None:
-    write_text_atomic(Path(path), format_labels(labels))
 
 
 TIME_TOLERANCE = 1e-9  # seconds: a frame time printed and re-read is still in its segment

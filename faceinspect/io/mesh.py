@@ -10,7 +10,6 @@ upper and lower lip vermilion, used to place the control mask's lip landmarks).
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path

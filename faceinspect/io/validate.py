@@ -13,8 +13,6 @@ from faceinspect.errors import InputError
 from faceinspect.io.atomic import read_text
 from faceinspect.io.checks import MAX_COORDINATE, check_finite_array, check_indices
 
-MIN_HEAD_TRIANGLES = 4  # a closed tetrahedron; a head needs a neighbourhood around each lip vertex
-
 
 def validate_mesh_arrays(vertices, faces, path: str | Path | None, what: str = "mesh",
                          min_triangles: int = 1) -> tuple[np.ndarray, np.ndarray]:

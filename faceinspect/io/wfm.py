@@ -9,7 +9,7 @@ accepted too.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -106,10 +106,6 @@ class Wireframe:
         if global_motion and self.global_motion is not None:
             out = self.global_motion.apply(out)
         return out
-
-    def with_vertices(self, vertices: np.ndarray) -> "Wireframe":
-        return replace(self, vertices=np.asarray(vertices, float))
-
 
 class _Lines:
     """Numbered, non-empty lines with the position kept for error messages."""

@@ -27,25 +27,25 @@ from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 EXPORT_FILES = ("dataMetrics.txt", "resultados.txt", "syllables.csv", "segments.csv")
 
 
-def g(x: float) -> str:
-    """C++ ``operator<<`` default formatting of a double."""
+def cpp_stream_number(x: float) -> str:
+    """``x`` as a C++ ``operator<<`` prints a double by default (``%g``: 6 significant digits)."""
     return f"{float(x):g}"
 
 
 def format_data_metrics(result: RunResult) -> str:
     lines = []
     for f in range(result.n_frames):
-        t = g(result.times[f])
+        t = cpp_stream_number(result.times[f])
         for label, (lo, hi, mean) in zip(result.lip_labels, result.per_lip[f]):
-            lines.append(f"{f} {t} {int(label)} {g(lo)} {g(hi)} {g(mean)}")
+            lines.append(f"{f} {t} {int(label)} {cpp_stream_number(lo)} {cpp_stream_number(hi)} {cpp_stream_number(mean)}")
         lo, hi, mean = result.summary[f]
-        lines.append(f"{f} {t} -1 {g(lo)} {g(hi)} {g(mean)}")
+        lines.append(f"{f} {t} -1 {cpp_stream_number(lo)} {cpp_stream_number(hi)} {cpp_stream_number(mean)}")
     return "\n".join(lines) + "\n"
 
 
 def format_resultados(result: RunResult) -> str:
     table = result.syllables
-    return "".join(f"{s} {g(m)} {int(n)}\n" for s, m, n in zip(table.syllables, table.mean_roughness, table.n_frames))
+    return "".join(f"{s} {cpp_stream_number(m)} {int(n)}\n" for s, m, n in zip(table.syllables, table.mean_roughness, table.n_frames))
 
 
 def syllable_rows(result: RunResult, perceptual: PerceptualTable | None, report: dict | None = None) -> list[dict]:
@@ -95,7 +95,7 @@ def format_csv(rows: list[dict]) -> str:
     writer = csv.DictWriter(out, columns, lineterminator="\n")
     writer.writeheader()
     for row in rows:
-        writer.writerow({k: (g(v) if isinstance(v, float) else v) for k, v in row.items()})
+        writer.writerow({k: (cpp_stream_number(v) if isinstance(v, float) else v) for k, v in row.items()})
     return out.getvalue()
 
 
