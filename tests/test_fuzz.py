@@ -99,10 +99,19 @@ SETUP_SEED = b"name=t\ndefault=1\nmeshpath=default\nposition=0 1 2\nrotation=0 9
 def test_fuzz_setup(data):
     setup = _rejects_cleanly(read_setup, _file("s.txt", data), name="s.txt")
     if setup is not None:
+        from faceinspect.engine.profiles import check_parameters
+
         for profile in setup.profiles:
-            for key in ("alpha", "fps", "position", "rotation", "reach"):
+            for key in ("fps", "position", "rotation", "reach"):
                 if profile.get(key) is not None:
                     assert _finite(profile.get(key))
+            # algorithm parameters (alpha...) are kept as written; the registry checks them
+            try:
+                checked = check_parameters(profile)
+            except InputError as exc:
+                assert exc.path == profile.path and exc.line is not None
+            else:
+                assert all(_finite(v) for v in checked.values() if isinstance(v, (int, float)))
 
 
 @pytest.fixture(scope="module")
