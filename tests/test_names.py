@@ -58,10 +58,11 @@ def test_every_check_of_a_name_uses_the_one_wording(tmp_path):
 
 
 def test_setup_key_descriptions_are_one_table(tmp_path):
-    from faceinspect.io.setup import EXPECTED, SETUP_KEYS, parse_setup
+    from faceinspect.io.setup import EXPECTED, PATH_KEYS, SETUP_KEYS, parse_setup
 
     assert set(EXPECTED) <= set(SETUP_KEYS)
     for key, description in EXPECTED.items():
+        bad = "a\x00b" if key in PATH_KEYS else "@"  # no file system takes a NUL in a name
         with pytest.raises(InputError) as info:
-            parse_setup(f"name=a\n{key}=@\n", tmp_path / "s.txt")
-        assert info.value.line == 2 and str(info.value).endswith(f"{key}: expected {description}, got '@'")
+            parse_setup(f"name=a\n{key}={bad}\n", tmp_path / "s.txt")
+        assert info.value.line == 2 and str(info.value).endswith(f"{key}: expected {description}, got {bad!r}")

@@ -134,6 +134,7 @@ EXPECTED = {
     "reach": "a positive number", "fps": "a finite number",
     "default": "0 or 1", "lipvertices": "control vertex indices separated by spaces or commas", "radius": "a non-negative number, optionally with a % suffix",
     "scale": "a positive number (millimetres per head unit)",
+    **{key: "a file path" for key in PATH_KEYS},
 }
 
 
