@@ -143,10 +143,13 @@ def test_fuzz_setup(data):
             for key in ("fps", "position", "rotation", "reach"):
                 if profile.get(key) is not None:
                     assert _finite(profile.get(key))
-            # algorithm parameters (alpha, epsilon, ...) are the registry's to check, with the line
-            parameters = _rejects_cleanly(check_parameters, profile, name="s.txt")
-            if parameters is not None:
-                assert all(_finite(v) for v in parameters.values() if isinstance(v, float))
+            # algorithm parameters (alpha...) are kept as written; the registry checks them
+            try:
+                checked = check_parameters(profile)
+            except InputError as exc:
+                assert exc.path == profile.path and exc.line is not None
+            else:
+                assert all(_finite(v) for v in checked.values() if isinstance(v, (int, float)))
 
 
 @pytest.fixture(scope="module")
@@ -547,12 +550,12 @@ def test_wfm_round_trip(wire):
 @ROUND_TRIP
 @given(st.lists(st.tuples(st.text("abcdefghijklmnopqrstuvwxyz", min_size=1, max_size=4), st.floats(0, 1e6)), min_size=1, max_size=10))
 def test_syllables_csv_round_trip(items):
-    from faceinspect.reports.exports import format_csv, g
+    from faceinspect.reports.exports import cpp_stream_number, format_csv
 
     rows = [{"syllable": s, "n_frames": 3, "mean_roughness": v} for s, v in items]
     path = _file("syllables.csv", format_csv(rows).encode())
     names, values = read_syllable_roughness(path)
-    assert names == [s for s, _ in items] and values == [float(g(v)) for _, v in items]
+    assert names == [s for s, _ in items] and values == [float(cpp_stream_number(v)) for _, v in items]
 
 
 @settings(max_examples=60, deadline=None, database=None)
