@@ -8,6 +8,7 @@ and drawn by headless Chromium from Rich's HTML export) and in the browser throu
 
 from __future__ import annotations
 
+import io
 import os
 import socket
 import subprocess
@@ -56,7 +57,7 @@ def ansi_html(ansi: str) -> str:
     from rich.console import Console
     from rich.text import Text
 
-    console = Console(record=True, width=80, file=open(os.devnull, "w"), color_system="truecolor")
+    console = Console(record=True, width=80, file=io.StringIO(), color_system="truecolor")
     for line in ansi.rstrip("\n").split("\n"):
         console.print(Text.from_ansi(line), no_wrap=True, overflow="crop")
     html = console.export_html(inline_styles=True, code_format=(

@@ -3,13 +3,12 @@
 import csv
 import json
 
+import numpy as np
 import pytest
 
 from faceinspect import paths
 from faceinspect.cli.main import main
 from faceinspect.metrics.agreement import threshold_value
-
-import numpy as np
 
 THESIS_ROUGHNESS = paths.ASSETS / "thesis" / "renato2_roughness_by_syllable.csv"
 
@@ -30,7 +29,7 @@ def _ranks(values):
 
 def _pearson(x, y):
     mx, my = sum(x) / len(x), sum(y) / len(y)
-    sxy = sum((a - mx) * (b - my) for a, b in zip(x, y))
+    sxy = sum((a - mx) * (b - my) for a, b in zip(x, y, strict=True))
     sxx = sum((a - mx) ** 2 for a in x)
     syy = sum((b - my) ** 2 for b in y)
     return sxy / (sxx * syy) ** 0.5

@@ -4,7 +4,11 @@ like with like); no timing is asserted here (targets are the benchmark's, README
 import numpy as np
 
 from faceinspect.bench import (
-    brute_force_projection, deform_and_roughness_ms, reference_speedup, subdivided_scene, trimesh_roughness,
+    brute_force_projection,
+    deform_and_roughness_ms,
+    reference_speedup,
+    subdivided_scene,
+    trimesh_roughness,
 )
 from faceinspect.engine.run import Engine
 from faceinspect.engine.variant import Variant
@@ -56,8 +60,8 @@ def test_switch_seconds_cover_every_study_variant(default_scene):
 def test_face_render_timing_covers_every_mode(default_engine):
     import os
 
-    from faceinspect.render.timing import face_render_ms
     from faceinspect.render.backend import available_platforms
+    from faceinspect.render.timing import face_render_ms
 
     if not available_platforms() and not os.environ.get("PYOPENGL_PLATFORM"):
         import pytest

@@ -3,6 +3,7 @@ tools that make them do: Live Link Face CSVs (the app's header, sub-frame timeco
 camelCase CSVs, Praat TextGrids in both text formats and both encodings, Audacity and CSV labels.
 """
 
+import contextlib
 import csv
 from pathlib import Path
 
@@ -124,7 +125,7 @@ def textgrid_text(tiers, xmax, short=False) -> str:
 
 def take_tiers(anim):
     xmax = anim.n_frames / FPS
-    syllables = [Label(l.start, l.end, text) for l, text in zip(anim.labels, TAKE_LABELS)]
+    syllables = [Label(label.start, label.end, text) for label, text in zip(anim.labels, TAKE_LABELS, strict=True)]
     words = [Label(anim.labels[0].start, anim.labels[1].end, "pa mí"), Label(anim.labels[2].start, anim.labels[4].end, 'pa "fu" pa')]
     return xmax, [("IntervalTier", "sílabas", contiguous(syllables, xmax)),
                   ("TextTier", "bell", [Label(0.5, 0.5, "ding")]),
@@ -242,9 +243,9 @@ def test_textgrid_both_formats_both_encodings(tmp_path, short, utf16):
     tiers = read_textgrid(path)
     assert [(t.name, t.kind) for t in tiers] == [("sílabas", "IntervalTier"), ("bell", "TextTier"), ("words", "IntervalTier")]
     labels = read_labels(path)  # the first interval tier; empty intervals are not segments
-    assert [l.text for l in labels] == list(TAKE_LABELS)
-    assert [(l.start, l.end) for l in labels] == [(l.start, l.end) for l in anim.labels]
-    assert [l.text for l in read_labels(path, "words")] == ["pa mí", 'pa "fu" pa']
+    assert [label.text for label in labels] == list(TAKE_LABELS)
+    assert [(label.start, label.end) for label in labels] == [(label.start, label.end) for label in anim.labels]
+    assert [label.text for label in read_labels(path, "words")] == ["pa mí", 'pa "fu" pa']
     lines = (raw[2:].decode("utf-16-be") if utf16 else raw.decode()).splitlines()
     assert lines[tiers[1].line - 1].strip() in ('class = "TextTier"', '"TextTier"')
 
@@ -285,10 +286,10 @@ def test_run_with_a_textgrid_end_to_end(take_folder, tmp_path, capsys):
     n = take().n_frames
     data = (out / "dataMetrics.txt").read_text(encoding="utf-8").splitlines()
     assert len(data) == 19 * n
-    summary = [l.split() for l in data if l.split()[2] == "-1"]
+    summary = [line.split() for line in data if line.split()[2] == "-1"]
     assert [int(r[0]) for r in summary] == list(range(n))
     assert [r[1] for r in summary] == [f"{k / FPS:g}" for k in range(n)]  # from 0 in steps of 1/fps
-    resultados = [l.split() for l in (out / "resultados.txt").read_text(encoding="utf-8").splitlines()]
+    resultados = [line.split() for line in (out / "resultados.txt").read_text(encoding="utf-8").splitlines()]
     assert [r[0] for r in resultados] == ["pa", "mí", "fu"]
     times = np.array([float(r[1]) for r in summary])
     roughness = np.array([float(r[5]) for r in summary])
@@ -318,7 +319,7 @@ def test_another_tier_and_a_clipped_label_track(take_folder, tmp_path, capsys):
     assert main(["run", "--setup", str(setup), "--export", str(tmp_path / "a")]) == 0
     err = capsys.readouterr().err
     assert err.count("warning") == 1 and "clipped" in err and "1 label(s) after its end dropped" in err
-    assert [l.split()[0] for l in (tmp_path / "a" / "resultados.txt").read_text().splitlines()] == ["pa", "pi"]
+    assert [line.split()[0] for line in (tmp_path / "a" / "resultados.txt").read_text().splitlines()] == ["pa", "pi"]
     setup = write_setup(take_folder, "take.csv", "take.TextGrid", "labeltier=words\n")
     assert main(["run", "--setup", str(setup), "--export", str(tmp_path / "b")]) == 0
     rows = (tmp_path / "b" / "resultados.txt").read_text(encoding="utf-8").splitlines()
@@ -467,10 +468,8 @@ def test_truncated_takes_fail_cleanly():
     anim = take()
     for text, parse in ((live_link_text(anim)[:8000], parse_live_link_csv), (camel_csv_text(anim)[:8000], parse_arkit_csv)):
         for cut in range(0, len(text), 5):
-            try:
+            with contextlib.suppress(InputError):
                 parse(text[:cut], "t.csv", NAMES)
-            except InputError:
-                pass
 
 
 def test_a_truncated_textgrid_through_the_cli(take_folder, tmp_path, capsys):
@@ -484,7 +483,7 @@ def test_a_truncated_textgrid_through_the_cli(take_folder, tmp_path, capsys):
     cut = text[:text.index("intervals [3]")]
     grid.write_text(cut, encoding="utf-8")
     lines = cut.splitlines()
-    line = next(n for n, l in enumerate(lines, start=1) if l.startswith("        intervals: size = "))
+    line = next(n for n, text in enumerate(lines, start=1) if text.startswith("        intervals: size = "))
     size = int(lines[line - 1].split("=")[1])
     assert size > 2
     _run_expecting(tmp_path, capsys, setup, grid.resolve(), line, f"declares {size} intervals but has 2")

@@ -9,7 +9,6 @@ from faceinspect.cli.main import main
 from faceinspect.reports.exports import export_run, format_data_metrics, format_resultados, g
 
 
-
 def test_numbers_print_like_cpp_streams():
     assert [g(0), g(0.04), g(0.00207669), g(2.07743e-05), g(0.0313111), g(12.0), g(1234567.0)] == [
         "0", "0.04", "0.00207669", "2.07743e-05", "0.0313111", "12", "1.23457e+06"]
@@ -20,7 +19,7 @@ def test_data_metrics_has_19_rows_per_frame_in_thesis_format(default_result):
     lines = text.splitlines()
     assert len(lines) == 19 * default_result.n_frames
     first = lines[:19]
-    assert [l.split()[2] for l in first] == [str(i) for i in range(18)] + ["-1"]
+    assert [line.split()[2] for line in first] == [str(i) for i in range(18)] + ["-1"]
     frame, time, idx, lo, hi, mean = lines[19 + 18].split()
     assert (frame, time, idx) == ("1", "0.04", "-1")
     assert float(lo) <= float(mean) <= float(hi)
@@ -28,9 +27,9 @@ def test_data_metrics_has_19_rows_per_frame_in_thesis_format(default_result):
 
 
 def test_resultados_lists_syllables_in_thesis_order(default_result):
-    rows = [l.split() for l in format_resultados(default_result).splitlines()]
+    rows = [line.split() for line in format_resultados(default_result).splitlines()]
     assert [r[0] for r in rows] == default_result.syllables.syllables
-    assert all(int(r[2]) == n for r, n in zip(rows, default_result.syllables.n_frames))
+    assert all(int(r[2]) == n for r, n in zip(rows, default_result.syllables.n_frames, strict=True))
 
 
 def test_export_never_silently_overwrites(tmp_path, default_result):
@@ -51,11 +50,11 @@ def test_cli_run_writes_the_three_files(tmp_path, capsys):
     data = (tmp_path / "e" / "dataMetrics.txt").read_text().splitlines()
     resultados = (tmp_path / "e" / "resultados.txt").read_text().splitlines()
     # resultados is the per-syllable mean of dataMetrics' summary rows
-    summary = np.array([float(l.split()[5]) for l in data if l.split()[2] == "-1"])
-    times = np.array([float(l.split()[1]) for l in data if l.split()[2] == "-1"])
-    from faceinspect.io.syllables import syllable_animation
-    from faceinspect.io.blendshapes import load_blendshapes
+    summary = np.array([float(line.split()[5]) for line in data if line.split()[2] == "-1"])
+    times = np.array([float(line.split()[1]) for line in data if line.split()[2] == "-1"])
     from faceinspect import paths
+    from faceinspect.io.blendshapes import load_blendshapes
+    from faceinspect.io.syllables import syllable_animation
     labels = syllable_animation(load_blendshapes(paths.DEFAULT_BLENDSHAPES).names).labels
     pa = (times >= labels[0].start - 1e-9) & (times < labels[0].end - 1e-9)
     assert float(resultados[0].split()[1]) == pytest.approx(summary[pa].mean(), rel=1e-4)

@@ -55,7 +55,7 @@ def test_arkit_csv_examples(first, fps, times):
 
 
 def test_label_examples():
-    assert [l.text for l in parse_labels(block(DOCS, "0.240000\t"))] == ["pa", "pi", "pa"]
+    assert [label.text for label in parse_labels(block(DOCS, "0.240000\t"))] == ["pa", "pi", "pa"]
     assert parse_label_csv(block(DOCS, "start,end,label")) == [Label(0.24, 0.72, "pa"), Label(0.96, 1.44, "mí")]
     long, short = [b for b in blocks(DOCS) if b.startswith('File type = "ooTextFile"')]
     assert " \n" in long  # Praat ends every value of the long format with a space

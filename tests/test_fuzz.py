@@ -144,7 +144,7 @@ LABELS_SEED = b"0.000000\t0.480000\tpa\n0.48\t0.96\tpi\n\\\t1.0\t2.0\n1.2 1.5 ku
 def test_fuzz_labels(data):
     labels = _rejects_cleanly(read_labels, _file("l.txt", data), name="l.txt")
     if labels is not None:
-        assert labels and all(np.isfinite([l.start, l.end]).all() and 0 <= l.start <= l.end for l in labels)
+        assert labels and all(np.isfinite([label.start, label.end]).all() and 0 <= label.start <= label.end for label in labels)
 
 
 REGISTRATION_SEED = format_registration(SavedRegistration(231.5, np.eye(3), np.array([0, 668.2, 121.0]), np.array([0.0, 0.12]), 2.3)).encode()
@@ -326,7 +326,7 @@ def test_labels_round_trip(items):
     labels = [Label(round(s, 6), round(s + d, 6), t.strip()) for s, d, t in items]
     back = parse_labels(format_labels(labels), "l.txt")
     assert len(back) == len(labels)
-    assert all(abs(a.start - b.start) < 1e-6 and abs(a.end - b.end) < 1e-6 and a.text == b.text for a, b in zip(back, labels))
+    assert all(abs(a.start - b.start) < 1e-6 and abs(a.end - b.end) < 1e-6 and a.text == b.text for a, b in zip(back, labels, strict=True))
 
 
 @ROUND_TRIP
@@ -359,7 +359,7 @@ def test_wfm_round_trip(wire):
     np.testing.assert_allclose(back.vertices, wire.vertices, rtol=1e-9, atol=1e-9)  # the writer keeps 10 significant digits
     np.testing.assert_array_equal(back.faces, wire.faces)
     assert [u.name for u in back.animation_units] == [u.name for u in wire.animation_units]
-    for a, b in zip(back.animation_units, wire.animation_units):
+    for a, b in zip(back.animation_units, wire.animation_units, strict=True):
         np.testing.assert_array_equal(a.vertices, b.vertices)
         np.testing.assert_allclose(a.deltas, b.deltas, rtol=1e-9, atol=1e-9)  # the writer keeps 10 significant digits
 
@@ -401,6 +401,6 @@ def test_fau_and_npz_readers_agree_with_their_inputs(tmp_path):
     np.savez(tmp_path / "a.npz", displacements=np.arange(27.0).reshape(3, 3, 3), times=times)
     anim = read_npz_animation(tmp_path / "a.npz", 3)
     assert anim.displacements and np.array_equal(anim.times, times) and anim.positions[2, 2, 2] == 26
-    text = "".join(f"{t:g} {w:g}\n" for t, w in zip(times, [0.1, 0.2, 0.3]))
+    text = "".join(f"{t:g} {w:g}\n" for t, w in zip(times, [0.1, 0.2, 0.3], strict=True))
     fau = parse_fau(text, "a.fau")
     np.testing.assert_allclose(fau.weights[:, 0], [0.1, 0.2, 0.3])

@@ -1,13 +1,12 @@
 import numpy as np
 import pytest
+from conftest import grid_mesh
 
 from faceinspect.geometry.geodesic import edge_geodesics
 from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
 from faceinspect.geometry.topology import faces_within_rings, interior_edge_faces
 from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_distance
-
-from conftest import grid_mesh
 
 
 def rotation(ax, angle):
@@ -83,7 +82,7 @@ def test_rings_and_interior_edges():
 
 
 def test_projection_is_one_to_one_and_separates_coinciding_lip_points():
-    v, f = grid_mesh(9, 8.0)
+    v, _f = grid_mesh(9, 8.0)
     head_region = (v[:, 1] < 0).astype(int)  # lower half moves with the jaw
     pts = np.array([[0.1, 0.05, 0], [0.1, 0.05, 0], [3.0, 3.0, 0], [3.0, 3.0, 0.01]])
     region = np.array([0, 1, 0, 0])

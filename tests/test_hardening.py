@@ -371,7 +371,7 @@ def test_concurrent_exports_claim_distinct_folders(tmp_path, default_result):
     def export():
         try:
             folders.append(export_run(default_result, tmp_path / "out"))
-        except Exception as exc:  # noqa: BLE001 - the test reports it
+        except Exception as exc:
             errors.append(exc)
 
     threads = [threading.Thread(target=export) for _ in range(6)]
@@ -393,7 +393,7 @@ def test_bad_export_destinations_are_one_line_errors_naming_the_path(tmp_path, d
     busy = tmp_path / "busy"
     busy.mkdir()
     (busy / "notes.txt").write_text("mine")
-    with pytest.raises(InputError, match="notes.txt"):
+    with pytest.raises(InputError, match=r"notes\.txt"):
         export_run(default_result, busy, overwrite=True)
     assert (busy / "notes.txt").read_text() == "mine"
 

@@ -44,8 +44,10 @@ def test_mask_size_and_lip_landmarks():
 def test_lip_roles_are_laid_out_like_candide():
     p = MASK.vertices
     role = {r[0]: i for i, r in enumerate(CANDIDE_LIP_ROLES)}
-    y = lambda c: p[role[c], 1]
-    x = lambda c: p[role[c], 0]
+    def y(c):
+        return p[role[c], 1]
+    def x(c):
+        return p[role[c], 0]
     assert y(7) > y(87) > y(40) > y(8)  # upper outer, upper inner, lower inner, lower outer
     assert x(31) > x(88) > x(81) > 0 > x(82) > x(89) > x(64)  # +x corner ... -x corner
     assert y(33) >= y(79)  # vermilion border falls from the cupid's bow
@@ -90,6 +92,7 @@ def test_density_is_a_parameter():
 
 def _inside(p, tri):
     a, b, c = tri
-    d = lambda u, v, w: (u[0] - w[0]) * (v[1] - w[1]) - (v[0] - w[0]) * (u[1] - w[1])
+    def d(u, v, w):
+        return (u[0] - w[0]) * (v[1] - w[1]) - (v[0] - w[0]) * (u[1] - w[1])
     s1, s2, s3 = d(p, a, b), d(p, b, c), d(p, c, a)
     return (s1 >= 0 and s2 >= 0 and s3 >= 0) or (s1 <= 0 and s2 <= 0 and s3 <= 0)

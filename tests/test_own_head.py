@@ -72,7 +72,7 @@ def test_scale_overrides_the_detected_unit_and_meshname_picks_a_primitive(heads)
     assert teeth.n_vertices < 200
     with pytest.raises(InputError, match="no mesh named 'nose'"):
         resolve_head(profile(folder, f"name=n\nmeshpath={glb.name}\nmeshname=nose\n"))
-    with pytest.raises(InputError, match="meshindex in 0..2"):
+    with pytest.raises(InputError, match=r"meshindex in 0\.\.2"):
         resolve_head(profile(folder, f"name=i\nmeshpath={glb.name}\nmeshindex=7\n"))
 
 
@@ -96,7 +96,7 @@ def test_landmarks_found_on_the_glb_fall_within_2_mm_of_the_default_masks(heads)
     head, shapes = resolve_head(profile(folder, f"name=me\nmeshpath={glb.name}\n"))
     assert head_landmarks(head, shapes, None).source == "the head's ARKit shapes"
     distance = landmark_distances(head, shapes, TRANSLATION_M * 1000)
-    assert distance.max() <= 2.0, dict(zip(LIP_NAMES, distance.round(2)))
+    assert distance.max() <= 2.0, dict(zip(LIP_NAMES, distance.round(2), strict=True))
 
 
 def test_landmarks_found_on_the_subdivided_head_fall_within_2_mm_too(heads):
@@ -104,7 +104,7 @@ def test_landmarks_found_on_the_subdivided_head_fall_within_2_mm_too(heads):
     head, shapes = resolve_head(profile(folder, f"name=s\nmeshpath={mesh.name}\nblendshapes={units.name}\n"))
     assert head.n_vertices > 4 * DEFAULT.n_vertices - 100
     distance = landmark_distances(head, shapes, 0.0)
-    assert distance.max() <= 2.0, dict(zip(LIP_NAMES, distance.round(2)))
+    assert distance.max() <= 2.0, dict(zip(LIP_NAMES, distance.round(2), strict=True))
 
 
 def test_run_on_a_two_line_glb_profile_gives_a_finite_ground_truth(heads, tmp_path):
@@ -140,7 +140,7 @@ def test_landmarks_file_for_a_head_without_shapes_and_the_error_without_one(tmp_
     trimesh.Trimesh(DEFAULT.vertices, DEFAULT.faces, process=False).export(obj)
     with pytest.raises(InputError, match="landmarks this head lacks: ARKit blendshapes"):
         load_scene(parse_setup(f"name=p\nmeshpath={obj.name}\nanimation=none.npz\n", tmp_path / "s.txt"))
-    named = dict(zip(META["names"], META["head_vertex"]))
+    named = dict(zip(META["names"], META["head_vertex"], strict=True))
     marks = tmp_path / "marks.json"
     marks.write_text(json.dumps({n: named[n] for n in LANDMARK_NAMES if n != "chin"}))
     with pytest.raises(InputError, match="needs these landmarks too: chin"):
@@ -184,9 +184,8 @@ def test_arkit_names_in_any_case_and_exporter_spellings():
 
 
 def test_a_flipped_triangle_is_repaired_so_a_flat_patch_is_smooth():
-    from conftest import grid_mesh
-
     import trimesh
+    from conftest import grid_mesh
 
     vertices, original = grid_mesh()
     faces = original.copy()
@@ -367,7 +366,7 @@ def test_a_partial_landmarks_file_corrects_found_landmarks(heads, tmp_path):
 
 
 def test_units_of_a_centimetre_export_and_of_a_whole_avatar_in_metres(tmp_path):
-    head, names, deltas = default_head_and_units()
+    head, _names, _deltas = default_head_and_units()
     cm = write_glb(tmp_path / "cm.glb", [{"name": "Head", "vertices": head.vertices / 10, "faces": head.faces}])
     read = load_head(cm)
     np.testing.assert_allclose(read.vertices, head.vertices, atol=0.01)

@@ -82,8 +82,8 @@ def test_ground_truth_and_strip(tmp_path, capsys):
 def test_control_overlay_draws_the_mask_and_red_lip_landmarks(tmp_path):
     plain, drawn = tmp_path / "plain.png", tmp_path / "overlay.png"
     common = ["snapshot", "--frame", "16", "--size", "300x300", "--view", "lips"]
-    assert main(common + ["--out", str(plain)]) == 0
-    assert main(common + ["--control-overlay", "--out", str(drawn)]) == 0
+    assert main([*common, "--out", str(plain)]) == 0
+    assert main([*common, "--control-overlay", "--out", str(drawn)]) == 0
     a, b = load(plain), load(drawn)
     assert a.shape == b.shape == (300, 300, 3)
     changed = np.abs(a - b).sum(axis=2) > 60
@@ -113,8 +113,9 @@ def test_syllable_chart(tmp_path):
 
 @pytest.mark.asyncio
 async def test_tui_snapshot_key_renders_the_current_frame(tmp_path, monkeypatch):
-    from faceinspect.tui.app import FaceInspectApp
     from test_tui import until
+
+    from faceinspect.tui.app import FaceInspectApp
 
     monkeypatch.chdir(tmp_path)
     app = FaceInspectApp()

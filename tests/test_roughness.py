@@ -1,10 +1,9 @@
 import numpy as np
 import trimesh
+from conftest import grid_mesh
 
 from faceinspect.metrics.lips import LipRegions
 from faceinspect.metrics.roughness import RoughnessOperator, triangle_roughness
-
-from conftest import grid_mesh
 
 
 def reference_roughness(vertices, faces):
@@ -13,7 +12,7 @@ def reference_roughness(vertices, faces):
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     normals = mesh.face_normals
     rho_of_edge = {}
-    for (fa, fb), edge in zip(mesh.face_adjacency, mesh.face_adjacency_edges):
+    for (fa, fb), edge in zip(mesh.face_adjacency, mesh.face_adjacency_edges, strict=True):
         rho_of_edge[tuple(sorted(edge))] = 1.0 - float(normals[fa] @ normals[fb])
     per_vertex = {}
     for (a, b), rho in rho_of_edge.items():
@@ -23,7 +22,7 @@ def reference_roughness(vertices, faces):
     for tri in faces:
         g = [np.mean(per_vertex.get(v, [0.0])) for v in tri]
         var = [np.var(per_vertex.get(v, [0.0])) for v in tri]
-        out.append(sum(x * y for x, y in zip(g, var)) / sum(var) if sum(var) > 0 else 0.0)
+        out.append(sum(x * y for x, y in zip(g, var, strict=True)) / sum(var) if sum(var) > 0 else 0.0)
     return np.array(out)
 
 

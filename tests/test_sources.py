@@ -1,8 +1,11 @@
 """Animation sources, labels, perceptual tables and registration files."""
 
+import contextlib
+
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from faceinspect import paths
 from faceinspect.errors import InputError
@@ -22,7 +25,7 @@ def test_blendshapes_are_the_52_arkit_units():
 
 def test_syllable_generator_follows_the_thesis_order_at_25_fps():
     anim = syllable_animation(NAMES)
-    assert [l.text for l in anim.labels] == list(THESIS_SYLLABLES) and len(THESIS_SYLLABLES) == 27
+    assert [label.text for label in anim.labels] == list(THESIS_SYLLABLES) and len(THESIS_SYLLABLES) == 27
     assert anim.fps == 25 and np.allclose(np.diff(anim.times), 0.04)
     assert anim.weights.shape == (anim.n_frames, 52)
     assert anim.weights.min() >= 0 and anim.weights.max() <= 1
@@ -82,10 +85,8 @@ def test_fau_plain_and_named():
 @settings(max_examples=150, deadline=None)
 @given(st.text(alphabet=st.sampled_from(list("0123456789 .,-\n#tiemJaw")), max_size=200))
 def test_fau_fuzz(text):
-    try:
+    with contextlib.suppress(InputError):
         parse_fau(text, "f.fau", ("Jaw drop",))
-    except InputError:
-        pass
 
 
 def test_npz_animation(tmp_path):
@@ -145,37 +146,29 @@ def test_registration_file_round_trip_and_validation():
 def test_setup_fuzz(text):
     from faceinspect.io.setup import parse_setup
 
-    try:
+    with contextlib.suppress(InputError):
         parse_setup(text, "s.txt")
-    except InputError:
-        pass
 
 
 @settings(max_examples=150, deadline=None)
 @given(st.text(alphabet=st.sampled_from(list("0123456789.\t\n -pa\\")), max_size=200))
 def test_label_fuzz(text):
-    try:
+    with contextlib.suppress(InputError):
         parse_labels(text, "l.txt")
-    except InputError:
-        pass
 
 
 @settings(max_examples=100, deadline=None)
 @given(st.integers(min_value=0, max_value=len(LLF)))
 def test_truncated_live_link_files_fail_cleanly(cut):
-    try:
+    with contextlib.suppress(InputError):
         parse_live_link_csv(LLF[:cut], "take.csv", NAMES)
-    except InputError:
-        pass
 
 
 @settings(max_examples=150, deadline=None)
 @given(st.text(alphabet=st.sampled_from(list("scalerotintp_=0123456789 .-e\n#")), max_size=200))
 def test_registration_fuzz(text):
-    try:
+    with contextlib.suppress(InputError):
         parse_registration(text, "r.txt", 2)
-    except InputError:
-        pass
 
 
 @settings(max_examples=100, deadline=None)
@@ -183,7 +176,5 @@ def test_registration_fuzz(text):
 def test_perceptual_fuzz(tmp_path_factory, text):
     path = tmp_path_factory.mktemp("p") / "p.csv"
     path.write_text("syllable,animation_recognition_pct,real_video_recognition_pct\n" + text)
-    try:
+    with contextlib.suppress(InputError):
         read_perceptual(path)
-    except InputError:
-        pass

@@ -16,7 +16,7 @@ def test_study_file_is_table_e1():
     thesis = list(csv.DictReader(paths.THESIS_TABLE_E1.open()))
     assert [v.letter for v in variants][:18] == [r["letter"] for r in thesis] == list("ABCDEFGHIJKLMNOPQR")
     assert [(v.letter, v.variant.algorithm) for v in variants[18:]] == [("S", "harmonic"), ("T", "biharmonic")]
-    for v, r in zip(variants, thesis):
+    for v, r in zip(variants, thesis, strict=True):
         assert v.variant.algorithm == r["algorithm"] and v.variant.weights == r["weights"]
     radii = {v.letter: str(v.variant.radius) for v in variants}
     assert radii["C"] == "10" and radii["D"] == "30" and radii["J"] == "50%" and radii["K"] == "100%"

@@ -2,10 +2,10 @@
 TextGrid with several interval tiers, one "whole take" row for a take without labels."""
 
 import pytest
+from test_captures import live_link_text, take, write_textgrid
 from textual.widgets import DataTable, Select
 
 from faceinspect.tui.app import FaceInspectApp
-from test_captures import live_link_text, take, write_textgrid
 
 
 async def until(pilot, condition, timeout=60.0):

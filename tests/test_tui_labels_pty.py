@@ -10,7 +10,6 @@ import uuid
 from pathlib import Path
 
 import pytest
-
 from test_captures import live_link_text, take, write_textgrid
 
 REPO = Path(__file__).resolve().parent.parent

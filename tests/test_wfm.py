@@ -1,6 +1,9 @@
+import contextlib
+
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from faceinspect.errors import InputError
 from faceinspect.io.wfm import GlobalMotion, Unit, Wireframe, format_wfm, parse_wfm, read_wfm
@@ -61,7 +64,7 @@ def test_real_candide3_reads(candide_path):
     again = parse_wfm(format_wfm(w))
     np.testing.assert_allclose(again.vertices, w.vertices)
     np.testing.assert_array_equal(again.faces, w.faces)
-    for a, b in zip(w.shape_units, again.shape_units):
+    for a, b in zip(w.shape_units, again.shape_units, strict=True):
         assert a.name == b.name
         np.testing.assert_allclose(a.deltas, b.deltas)
 
@@ -124,10 +127,8 @@ def test_truncated_files_fail_cleanly(cut):
 @settings(max_examples=200, deadline=None)
 @given(st.text(alphabet=st.sampled_from(list("#0123456789 .-\nVERTEXLISTFACEND:")), max_size=300))
 def test_random_text_never_crashes(text):
-    try:
+    with contextlib.suppress(InputError):
         parse_wfm(text)
-    except InputError:
-        pass
 
 
 def test_unit_dense():

@@ -10,7 +10,13 @@ from __future__ import annotations
 import numpy as np
 
 from faceinspect.algorithms.base import (
-    ALPHA, Algorithm, LinearBinding, exponential_falloff, nearest_points, pair_barycentrics, pairs_matrix,
+    ALPHA,
+    Algorithm,
+    LinearBinding,
+    exponential_falloff,
+    nearest_points,
+    pair_barycentrics,
+    pairs_matrix,
 )
 from faceinspect.algorithms.context import INSIDE_EPS
 

@@ -70,7 +70,7 @@ class Binding:
     def deform(self, control_displacements: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    def restricted(self, rows: np.ndarray) -> "Binding":
+    def restricted(self, rows: np.ndarray) -> Binding:
         """The same binding computing only head vertices ``rows`` (for metrics on the lips)."""
         raise NotImplementedError
 
@@ -118,7 +118,7 @@ class FrameBinding(Binding):
             out[block] = np.where(self.bound[None, :, None], positions - self.rest[None], 0.0)
         return out
 
-    def restricted(self, rows: np.ndarray) -> "FrameBinding":
+    def restricted(self, rows: np.ndarray) -> FrameBinding:
         return FrameBinding(self.ctx, self.features, self.full_matrix, self.extra, self.rows[rows])
 
 
@@ -138,7 +138,7 @@ class LinearBinding(Binding):
         out = self.matrix @ stacked
         return out.reshape(self.matrix.shape[0], frames, 3).transpose(1, 0, 2)
 
-    def restricted(self, rows: np.ndarray) -> "LinearBinding":
+    def restricted(self, rows: np.ndarray) -> LinearBinding:
         return LinearBinding(self.matrix[rows])
 
 

@@ -3,8 +3,8 @@ control elements, geodesic distances, reachability, closest elements (docs/algor
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 from functools import cached_property
 
 import numpy as np
@@ -111,7 +111,7 @@ class BindContext:
         if self.discontinuity == "mask":
             return self.head_region[vertices, None] == self.control_region[None, :]
         euclid = self.point_distances(vertices, euclidean=True)
-        return self.geodesic[:, vertices].T <= self.reach_factor * euclid + self.mean_edge
+        return self.reach_factor * euclid + self.mean_edge >= self.geodesic[:, vertices].T
 
     def element_reachable(self, vertices: np.ndarray) -> np.ndarray:
         """(len(vertices), k) bool. Geodesic: the element's nearest point along the surface is
@@ -132,7 +132,7 @@ class BindContext:
 
     # -- closest element ----------------------------------------------------------------------
     @cached_property
-    def closest(self) -> "Closest":
+    def closest(self) -> Closest:
         """Closest reachable element of every vertex to bind (by point-triangle distance)."""
         verts = self.vertices_to_bind
         element = np.full(len(verts), -1)

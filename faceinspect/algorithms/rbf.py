@@ -19,7 +19,7 @@ from scipy.interpolate import RBFInterpolator
 from faceinspect.algorithms.base import Algorithm, LinearBinding, Parameter
 
 SCIPY_KERNELS = ("gaussian", "multiquadric", "inverse_multiquadric", "inverse_quadratic", "thin_plate_spline")
-KERNEL = Parameter("kernel", str, "thin_plate_spline", "radial basis function", choices=SCIPY_KERNELS + ("wendland_c2",))
+KERNEL = Parameter("kernel", str, "thin_plate_spline", "radial basis function", choices=(*SCIPY_KERNELS, "wendland_c2"))
 EPSILON = Parameter("epsilon", float, 0.05, "shape parameter of gaussian and (inverse) multiquadric kernels, 1/head units", minimum=1e-9)
 SMOOTHING = Parameter("smoothing", float, 0.0, "0 interpolates the control points exactly", minimum=0.0)
 SUPPORT = Parameter("support", float, 60.0, "Wendland C2 support radius R, head units (mm)", minimum=1e-9)

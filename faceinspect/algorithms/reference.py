@@ -108,10 +108,7 @@ def associate_one(ctx: BindContext, v: int, system: str, radius: Radius | None, 
         d = _element_distance(ctx, v, k)
         if d >= r:
             continue
-        if system == "distance":
-            w = 1.0 / (1.0 + d**local)
-        else:
-            w = (0.5 * (1.0 + math.cos(math.pi * d / r))) ** n
+        w = 1.0 / (1.0 + d ** local) if system == "distance" else (0.5 * (1.0 + math.cos(math.pi * d / r))) ** n
         if w > 0:
             out.append((k, w))
     total = sum(w for _, w in out)
@@ -243,11 +240,11 @@ def _linear_one(algorithm, ctx, v, system, radius, params, disp):
         lam = plane_barycentrics_one(p, *(cp[j] for j in corners))
         inside = min(lam) >= -1e-9
         if algorithm == "barycentrics2" or algorithm == "soffd-thesis" or inside:
-            for j, l in zip(corners, lam):
-                add(j, w * l)
+            for j, coordinate in zip(corners, lam, strict=True):
+                add(j, w * coordinate)
         elif algorithm == "renato1":
-            for j, l in zip(corners, lam):
-                add(j, w * abs(l))
+            for j, coordinate in zip(corners, lam, strict=True):
+                add(j, w * abs(coordinate))
         elif algorithm == "renato3":
             for j in corners:
                 add(j, w * _falloff(p, cp[j], params["alpha"]))

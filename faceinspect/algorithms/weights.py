@@ -56,10 +56,7 @@ def associate(ctx: BindContext, system: str, radius: Radius | None, local: float
         d = ctx.element_distances(block)
         r = ctx.element_longest_edge[None, :] * (radius.value / 100.0) if radius.percent else np.full((1, ctx.n_elements), radius.value)
         within = (d < r) & ctx.element_reachable(block)
-        if system == "distance":
-            w = distance_weight(d, local)
-        else:
-            w = planarbones_weight(d, np.broadcast_to(r, d.shape), n)
+        w = distance_weight(d, local) if system == "distance" else planarbones_weight(d, np.broadcast_to(r, d.shape), n)
         w = np.where(within, w, 0.0)
         total = w.sum(axis=1)
         rows, cols = np.nonzero(w > 0)  # so total > 0 on every such row

@@ -148,9 +148,9 @@ def _params(pairs: list[str]) -> dict:
 
 
 def _load(args):
+    from faceinspect import paths
     from faceinspect.engine.scene import load_scene
     from faceinspect.io.setup import read_setup
-    from faceinspect import paths
 
     setup = read_setup(args.setup or paths.DEFAULT_SETUP)
     scene = load_scene(setup, args.profile, args.control)
@@ -355,7 +355,7 @@ def cmd_study(args) -> int:
             ("thesis", "thesis_mean", "{:.4f}"), ("th.var", "thesis_variance", "{:.1e}"), ("hits", "hits_animation", "{}")]
     for title, _, _ in spec:
         table.add_column(title, no_wrap=True)
-    for rec, row in zip(records, rows):
+    for rec, row in zip(records, rows, strict=True):
         rec["short"] = row.variant.algorithm + ("" if row.variant.weights == "none" else f" {row.variant.weights[:4]} {row.variant.radius}")
         table.add_row(*[("" if rec[k] == "" else fmt.format(rec[k])) for _, k, fmt in spec])
     console.print(table)
@@ -459,7 +459,7 @@ def cmd_strip(args) -> int:
     engine = Engine(scene)
     panels = resolve_variants(args.variants, scene)
     if scene.has_ground_truth:
-        panels = [(GROUND_TRUTH, None)] + panels
+        panels = [(GROUND_TRUTH, None), *panels]
     measured = render_strip(engine, panels, args.frame, args.out, _size(args.size), args.view, args.heatmap,
                             args.control_overlay)
     for m in measured:
@@ -519,7 +519,7 @@ def cmd_doctor(args) -> int:
     start = time.perf_counter()
     try:
         image = render_mesh(sphere.vertices, sphere.faces, framing_for("front", sphere.vertices), (256, 256))
-    except Exception as exc:  # noqa: BLE001 - the report is the point
+    except Exception as exc:
         print(f"rendering failed with {platform}: {type(exc).__name__}: {exc}", file=sys.stderr)
         print(f"install: apt-get install {DEBIAN_PACKAGES.get(platform, DEBIAN_PACKAGES['egl'])}", file=sys.stderr)
         return 1
@@ -670,7 +670,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("faceinspect: interrupted", file=sys.stderr)
         return 130
-    except Exception as exc:  # noqa: BLE001 - the promise is one line, not a traceback
+    except Exception as exc:
         if os.environ.get("FACEINSPECT_DEBUG"):
             raise
         print(f"faceinspect: internal error: {type(exc).__name__}: {exc} (FACEINSPECT_DEBUG=1 shows the traceback)", file=sys.stderr)

@@ -9,8 +9,8 @@ import numpy as np
 
 from faceinspect import paths
 from faceinspect.engine.heads import resolve_head
-from faceinspect.engine.profiles import check_parameters
 from faceinspect.engine.masks import mask_for_head
+from faceinspect.engine.profiles import check_parameters
 from faceinspect.engine.scene import Registration, Scene, jaw_regions
 from faceinspect.errors import InputError
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
@@ -58,7 +58,7 @@ def default_head_landmarks(head: HeadMesh) -> dict[str, int]:
     meta = _read_sidecar(paths.DEFAULT_MASK)
     if not meta or head.path is None or head.path.resolve() != paths.DEFAULT_HEAD.resolve():
         return {}
-    return {name: int(v) for name, v in zip(meta["names"], meta["head_vertex"])}
+    return {name: int(v) for name, v in zip(meta["names"], meta["head_vertex"], strict=True)}
 
 
 def fit_candide(control: Wireframe, head: HeadMesh) -> tuple[Registration, np.ndarray]:
@@ -240,6 +240,6 @@ def load_perceptual(profile: Profile, labels: list[Label]) -> PerceptualTable | 
         return read_perceptual(value)
     if value == "thesis" or value is None:
         table = read_perceptual(paths.PERCEPTUAL_TABLE)
-        if value == "thesis" or all(l.text in table.syllables for l in labels):
+        if value == "thesis" or all(label.text in table.syllables for label in labels):
             return table
     return None

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Callable
 
 import numpy as np
 
@@ -58,7 +58,7 @@ class RunResult:
         """The per-frame series the label tables average: summary roughness, errors, residual."""
         return {"roughness": self.summary[:, 2], **self.errors, "control_residual": self.control_residual}
 
-    def relabelled(self, labels: list) -> "RunResult":
+    def relabelled(self, labels: list) -> RunResult:
         """The same run with its label tables computed over other labels (no re-run needed)."""
         return dataclasses.replace(self, syllables=per_syllable(labels, self.times, self.per_frame_series()))
 

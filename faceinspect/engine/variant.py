@@ -20,7 +20,7 @@ class Variant:
 
     @classmethod
     def create(cls, algorithm="barycentrics2", weights="none", radius=None, params=None,
-               discontinuity="geodesic", letter=None) -> "Variant":
+               discontinuity="geodesic", letter=None) -> Variant:
         """Validated construction: unknown names and bad parameter values raise ValueError."""
         if algorithm not in REGISTRY:
             raise ValueError(f"unknown algorithm {algorithm!r} (known: {', '.join(REGISTRY)})")

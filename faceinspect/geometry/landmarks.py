@@ -76,7 +76,7 @@ class FaceLandmarks:
 
     def named(self) -> dict[str, int]:
         values = [*self.lips, *self.eyes[0], *self.eyes[1], self.nose_tip, self.chin]
-        return {name: int(v) for name, v in zip(LANDMARK_NAMES, values)}
+        return {name: int(v) for name, v in zip(LANDMARK_NAMES, values, strict=True)}
 
 
 def visible_from_front(vertices: np.ndarray, faces: np.ndarray, candidates: np.ndarray) -> np.ndarray:
@@ -87,7 +87,7 @@ def visible_from_front(vertices: np.ndarray, faces: np.ndarray, candidates: np.n
     reach = np.linalg.norm(corners[:, :, :2] - centre[:, None, :], axis=2).max()
     tree = cKDTree(centre)
     visible = []
-    for v, near in zip(candidates, tree.query_ball_point(vertices[candidates, :2], reach)):
+    for v, near in zip(candidates, tree.query_ball_point(vertices[candidates, :2], reach), strict=True):
         tri = corners[near]
         a, b, c = tri[:, 0, :2], tri[:, 1, :2], tri[:, 2, :2]
         p = vertices[v, :2]
@@ -283,7 +283,8 @@ def landmarks_from_mapping(mapping: dict[str, int], n_vertices: int, source: str
     if bad:
         raise MissingLandmarks(f"valid vertex numbers (0..{n_vertices - 1}) for {', '.join(bad)}")
     lips = np.array([mapping[n] for n in LIP_NAMES], int)
-    eye = lambda side: np.array([mapping[f"eye {side}, {p}"] for p in EYE_PARTS], int)
+    def eye(side):
+        return np.array([mapping[f"eye {side}, {p}"] for p in EYE_PARTS], int)
     roles = np.array([r[2] for r in CANDIDE_LIP_ROLES])
     return FaceLandmarks(lips, (eye("+x"), eye("-x")), int(mapping["nose tip"]), int(mapping["chin"]),
                          lips[roles != "lower"], lips[roles == "lower"], source)

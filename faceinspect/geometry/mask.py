@@ -146,7 +146,7 @@ def build_default_mask(head: HeadMesh, shapes: Blendshapes | None, options: Mask
         keep[:18] = True
         remap = np.cumsum(keep) - 1
         head_vertex, region, triangles = head_vertex[keep], region[keep], remap[triangles]
-        names = [n for n, k in zip(names, keep) if k]
+        names = [n for n, k in zip(names, keep, strict=True) if k]
 
     units = []
     for i, name in enumerate(shapes.names if shapes is not None else ()):

@@ -67,8 +67,8 @@ def parse_fau(text: str, path: str | Path, au_names: tuple[str, ...] | None = No
     """CANDIDE AU tracks: ``time a_0 ... a_n`` per line (whitespace or commas), ``#`` comments;
     or a CSV whose header is ``time`` and AU names (matched to ``au_names``)."""
     path = Path(path)
-    lines = [(i + 1, l.split("#", 1)[0].strip()) for i, l in enumerate(text.splitlines())]
-    lines = [(i, l) for i, l in lines if l]
+    lines = [(i + 1, line.split("#", 1)[0].strip()) for i, line in enumerate(text.splitlines())]
+    lines = [(i, line) for i, line in lines if line]
     if not lines:
         raise InputError(path, None, "expected AU frames: 'time a_0 a_1 ... a_n' per line")
     first = lines[0][1].replace(",", " ").split() or [""]
@@ -76,15 +76,16 @@ def parse_fau(text: str, path: str | Path, au_names: tuple[str, ...] | None = No
     try:
         float(first[0])
     except ValueError:
+        # A header line, not a frame: errors below are about the header, not about float().
         header = [h.strip() for h in (csv_rows(lines[0][1], path) or [(1, [""])])[0][1]]
         if not header or header[0].lower() != "time":
-            raise InputError(path, lines[0][0], "expected a header starting with 'time' or a numeric frame line")
+            raise InputError(path, lines[0][0], "expected a header starting with 'time' or a numeric frame line") from None
         names = header[1:]
         if au_names is not None:
             lookup = {n.lower(): i for i, n in enumerate(au_names)}
             missing = [n for n in names if n.lower() not in lookup]
             if missing:
-                raise InputError(path, lines[0][0], f"unknown AU names {missing} (control mesh has: {', '.join(au_names)})")
+                raise InputError(path, lines[0][0], f"unknown AU names {missing} (control mesh has: {', '.join(au_names)})") from None
             order = [lookup[n.lower()] for n in names]
         lines = lines[1:]
     else:

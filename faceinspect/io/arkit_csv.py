@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
-from faceinspect.io.checks import MAX_WEIGHT, check_times, csv_rows
 from faceinspect.io.animation import Animation
 from faceinspect.io.arkit import ARKIT_NAMES, is_arkit_name, match_blendshape_columns
+from faceinspect.io.checks import MAX_WEIGHT, check_times, csv_rows
 
 TIME_COLUMNS = ("time", "frame")
 IGNORED = frozenset({"_neutral"})

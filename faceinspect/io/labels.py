@@ -70,7 +70,7 @@ def read_labels(path: str | Path, tier: str | None = None) -> list[Label]:
 
 
 def format_labels(labels: list[Label]) -> str:
-    return "".join(f"{l.start:.6f}\t{l.end:.6f}\t{l.text}\n" for l in labels)
+    return "".join(f"{label.start:.6f}\t{label.end:.6f}\t{label.text}\n" for label in labels)
 
 
 def write_labels(path: Path, labels: list[Label]) -> None:
@@ -83,8 +83,8 @@ TIME_TOLERANCE = 1e-9  # seconds: a frame time printed and re-read is still in i
 def frame_ranges(labels: list[Label], times: np.ndarray) -> np.ndarray:
     """``(S, 2)`` first and past-the-last frame of each segment: frame ``f`` belongs to a segment
     when ``start <= times[f] < end``. ``times`` must be non-decreasing."""
-    starts = np.array([l.start for l in labels], float) - TIME_TOLERANCE
-    ends = np.array([l.end for l in labels], float) - TIME_TOLERANCE
+    starts = np.array([label.start for label in labels], float) - TIME_TOLERANCE
+    ends = np.array([label.end for label in labels], float) - TIME_TOLERANCE
     lo = np.searchsorted(times, starts, side="left")
     hi = np.maximum(np.searchsorted(times, ends, side="left"), lo)
     return np.stack([lo, hi], axis=1).reshape(-1, 2)
@@ -98,11 +98,11 @@ def frames_of(labels: list[Label], times: np.ndarray) -> list[np.ndarray]:
 def clip_labels(labels: list[Label], start: float, end: float) -> tuple[list[Label], str | None]:
     """The labels within an animation from ``start`` to ``end`` seconds, and a warning when some
     had to be clipped or dropped at its end; ``ValueError`` when none overlaps the animation."""
-    if not any(l.start < end - TIME_TOLERANCE and l.end > start + TIME_TOLERANCE for l in labels):
+    if not any(label.start < end - TIME_TOLERANCE and label.end > start + TIME_TOLERANCE for label in labels):
         raise ValueError(f"no label overlaps the animation ({start:g} to {end:g} s; the labels span "
-                         f"{min(l.start for l in labels):g} to {max(l.end for l in labels):g} s)")
-    kept = [Label(l.start, min(l.end, end), l.text) for l in labels if l.start < end - TIME_TOLERANCE]
-    last = max(l.end for l in labels)
+                         f"{min(label.start for label in labels):g} to {max(label.end for label in labels):g} s)")
+    kept = [Label(label.start, min(label.end, end), label.text) for label in labels if label.start < end - TIME_TOLERANCE]
+    last = max(label.end for label in labels)
     if last <= end + TIME_TOLERANCE:
         return labels, None
     dropped = len(labels) - len(kept)

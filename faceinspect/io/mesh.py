@@ -10,7 +10,6 @@ upper and lower lip vermilion, used to place the control mask's lip landmarks).
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,13 +18,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from faceinspect.errors import InputError
+from faceinspect.io.blendshapes import Blendshapes
 from faceinspect.io.checks import check_path
 from faceinspect.io.validate import (
     read_json_object,
     validate_head_sidecar,
     validate_mesh_arrays,
 )
-from faceinspect.io.blendshapes import Blendshapes
 
 MM_PER_UNIT = {"m": 1000.0, "cm": 10.0, "mm": 1.0}
 PLAUSIBLE_MM = (100.0, 2200.0)  # a head to a whole avatar, tall: how a file's unit is told from its size

@@ -45,7 +45,7 @@ class Radius:
     percent: bool = False
 
     @classmethod
-    def parse(cls, text: str) -> "Radius":
+    def parse(cls, text: str) -> Radius:
         text = text.strip()
         percent = text.endswith("%")
         value = float(text[:-1] if percent else text)

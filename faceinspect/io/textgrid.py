@@ -78,7 +78,7 @@ def _check_complete(text: str, path: Path, raw_tiers: list, class_lines: list[in
         raise InputError(path, number, f"the TextGrid declares {tiers} tiers but has {len(raw_tiers)} (truncated file?)")
     if len(class_lines) != len(raw_tiers):
         return
-    for (kind, name, entries), line in zip(raw_tiers, class_lines):
+    for (kind, name, entries), line in zip(raw_tiers, class_lines, strict=True):
         number, size = _declared_count(lines, line, 4)
         if size is None and number >= len(lines):
             raise InputError(path, number, f"tier {name!r}: expected its number of entries (truncated file?)")
@@ -94,7 +94,7 @@ def parse_textgrid(text: str, path: str | Path = "<TextGrid>") -> list[Tier]:
     try:
         grid = textgrid_io.parseTextgridStr(text, includeEmptyIntervals=True)
         raw_tiers = [(str(t["class"]), str(t["name"]), list(t["entries"])) for t in grid["tiers"]]
-    except Exception as exc:  # noqa: BLE001 - praatio raises IndexError, ValueError... on bad files
+    except Exception as exc:
         raise InputError(path, None, f"cannot read as a Praat TextGrid, long or short text format "
                                      f"({type(exc).__name__}: {exc})") from None
     lines = _class_lines(text)

@@ -107,7 +107,7 @@ class Wireframe:
             out = self.global_motion.apply(out)
         return out
 
-    def with_vertices(self, vertices: np.ndarray) -> "Wireframe":
+    def with_vertices(self, vertices: np.ndarray) -> Wireframe:
         return replace(self, vertices=np.asarray(vertices, float))
 
 
@@ -313,7 +313,7 @@ def format_wfm(w: Wireframe) -> str:
         out += ["", "", f"# {title}:", str(len(units))]
         for u in units:
             out += ["", f"# {u.name}", str(len(u.vertices))]
-            out += [f"{int(v)} " + " ".join(_fmt(c) for c in d) for v, d in zip(u.vertices, u.deltas)]
+            out += [f"{int(v)} " + " ".join(_fmt(c) for c in d) for v, d in zip(u.vertices, u.deltas, strict=True)]
     for title, params, n in (
         ("ANIMATION PARAMETERS", w.animation_parameters, len(w.animation_units)),
         ("SHAPE PARAMETERS", w.shape_parameters, len(w.shape_units)),
@@ -339,4 +339,4 @@ def write_wfm(path: str | Path, wireframe: Wireframe) -> None:
     write_text_atomic(Path(path), format_wfm(wireframe))
 
 
-__all__ = ["Unit", "GlobalMotion", "Wireframe", "parse_wfm", "read_wfm", "format_wfm", "write_wfm"]
+__all__ = ["GlobalMotion", "Unit", "Wireframe", "format_wfm", "parse_wfm", "read_wfm", "write_wfm"]

@@ -52,7 +52,7 @@ def per_syllable(labels: list[Label], times: np.ndarray, per_frame: dict[str, np
     """Mean of each per-frame series (``roughness`` and any others) per label and per segment."""
     times = np.asarray(times, float)
     ranges = frame_ranges(labels, times)
-    order = list(dict.fromkeys(l.text for l in labels))
+    order = list(dict.fromkeys(label.text for label in labels))
     segments_of: dict[str, list[int]] = {name: [] for name in order}
     for s, label in enumerate(labels):
         segments_of[label.text].append(s)
@@ -66,7 +66,7 @@ def per_syllable(labels: list[Label], times: np.ndarray, per_frame: dict[str, np
     columns = {name: np.array([series[f].mean() if len(f) else 0.0 for f in frames]) for name, series in per_frame.items()}
     segment_columns = {name: _segment_means(np.asarray(series, float), ranges) for name, series in per_frame.items()}
     segments = SegmentTable(
-        [l.text for l in labels], np.array([l.start for l in labels]), np.array([l.end for l in labels]),
+        [label.text for label in labels], np.array([label.start for label in labels]), np.array([label.end for label in labels]),
         ranges[:, 1] - ranges[:, 0], segment_columns.pop("roughness"), segment_columns)
     mean = columns.pop("roughness")
     return SyllableTable(order, np.array([len(f) for f in frames], int), mean, columns,

@@ -56,13 +56,13 @@ def agreement(syllables: list[str], roughness: np.ndarray, animation: np.ndarray
     out = {
         "threshold": threshold,
         "threshold_rule": rule,
-        "predicted_difficult": [s for s, p in zip(syllables, predicted) if p],
+        "predicted_difficult": [s for s, p in zip(syllables, predicted, strict=True) if p],
         "n_syllables": len(syllables),
     }
     for key, scores in (("animation", animation), ("real_video", real_video)):
         scores = np.asarray(scores, float)
         report = _score(roughness, predicted, scores)
-        report["difficult_syllables"] = [s for s, v in zip(syllables, scores) if v < DIFFICULT_BELOW_PCT]
+        report["difficult_syllables"] = [s for s, v in zip(syllables, scores, strict=True) if v < DIFFICULT_BELOW_PCT]
         out[key] = report
     return out
 

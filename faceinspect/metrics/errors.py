@@ -37,10 +37,10 @@ class GroundTruthProbe:
     @property
     def names(self) -> tuple[str, ...]:
         base = ("lve_mm2", "lve_mm", "mve_mm")
-        return base + ("aperture_ratio",) if self.slit_upper is not None else base
+        return (*base, "aperture_ratio") if self.slit_upper is not None else base
 
     @classmethod
-    def build(cls, head: HeadMesh, regions: LipRegions, head_region: np.ndarray | None) -> "GroundTruthProbe":
+    def build(cls, head: HeadMesh, regions: LipRegions, head_region: np.ndarray | None) -> GroundTruthProbe:
         faces = head.faces
         members = [np.unique(faces[regions.region_faces(i)]) for i in range(len(regions.labels))]
         lips = np.unique(np.concatenate(members))

@@ -22,7 +22,7 @@ class LipRegions:
     rings: int
 
     @classmethod
-    def build(cls, n_vertices: int, faces: np.ndarray, labels, seeds, rings: int = 2) -> "LipRegions":
+    def build(cls, n_vertices: int, faces: np.ndarray, labels, seeds, rings: int = 2) -> LipRegions:
         regions = faces_within_rings(n_vertices, faces, np.asarray(seeds), rings)
         union = np.unique(np.concatenate(regions))
         members = np.concatenate([np.searchsorted(union, r) for r in regions])

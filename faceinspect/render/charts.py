@@ -12,7 +12,6 @@ from faceinspect.io.atomic import atomic_output
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
 
-
 def _save(fig, path: Path) -> None:
     with atomic_output(path) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
@@ -30,7 +29,7 @@ def syllable_chart(syllables, roughness, perceptual, predicted: set[str], title:
     ax.axhline(np.mean(roughness), color="purple", ls=":", lw=1, label="mean roughness (prediction threshold)")
     ax.set_ylabel("mean lip roughness")
     ax.set_xticks(x, syllables)
-    for tick, name in zip(ax.get_xticklabels(), syllables):
+    for tick, name in zip(ax.get_xticklabels(), syllables, strict=True):
         if name in predicted:
             tick.set_color("purple")
             tick.set_fontweight("bold")
@@ -67,7 +66,7 @@ def variant_chart(rows, title: str, path: Path) -> None:
               ("variance (ours)", [r.variance for r in rows], "tab:blue"),
               ("mean roughness (thesis, fig. 4.3)", [r.thesis_mean or np.nan for r in rows], "tab:gray"),
               ("variance (thesis, fig. 4.4)", [r.thesis_variance or np.nan for r in rows], "tab:gray")]
-    for ax, (name, values, color) in zip(axes.T.ravel(), series):
+    for ax, (name, values, color) in zip(axes.T.ravel(), series, strict=True):
         values = np.asarray(values, float)
         ax.bar(x, values, color=color)
         ax.axhline(np.nanmean(values), color="black", lw=1.2)

@@ -39,7 +39,7 @@ def _marked_view(head: HeadMesh, named: dict[str, int], yaw: float, size, only: 
     draw = ImageDraw.Draw(image)
     text = font(max(11, size[1] // 60))
     r = max(3, size[0] // 180)
-    for number, ((u, v), d) in enumerate(zip(pixels, depth), start=1):
+    for number, ((u, v), d) in enumerate(zip(pixels, depth, strict=True), start=1):
         if only is not None and number > only:
             break
         col, row = round(u), round(v)
@@ -67,7 +67,7 @@ def render_landmarks(head: HeadMesh, landmarks: FaceLandmarks, path: Path, size=
     height = max(size[1], line * len(legend_lines) + 24)
     out = Image.new("RGB", (len(views) * (size[0] + 8) + legend_w + 8, height), (255, 255, 255))
     draw = ImageDraw.Draw(out)
-    for k, (view, title) in enumerate(zip(views, ("front", "lips", "side (+x)"))):
+    for k, (view, title) in enumerate(zip(views, ("front", "lips", "side (+x)"), strict=True)):
         out.paste(view, (k * (size[0] + 8), 0))
         draw.text((k * (size[0] + 8) + 10, 8), title, fill=(60, 60, 60), font=text)
     left = len(views) * (size[0] + 8) + 16

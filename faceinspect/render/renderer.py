@@ -8,6 +8,7 @@ one, for callers (the inspector) whose own threads come and go."""
 from __future__ import annotations
 
 import atexit
+import contextlib
 import threading
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -43,10 +44,8 @@ def release_thread_renderer() -> None:
     renderer = getattr(_local, "renderer", None)
     if renderer is not None:
         _local.renderer = None
-        try:
+        with contextlib.suppress(Exception):
             renderer.delete()
-        except Exception:  # noqa: BLE001 - freeing at shutdown must not raise
-            pass
 
 
 class RenderThread:
@@ -61,8 +60,6 @@ class RenderThread:
 
     def close(self) -> None:
         """Free the renderer in its own thread, then stop the thread."""
-        try:
+        with contextlib.suppress(Exception):
             self._pool.submit(release_thread_renderer).result(timeout=10)
-        except Exception:  # noqa: BLE001 - shutting down
-            pass
         self._pool.shutdown(wait=False, cancel_futures=True)

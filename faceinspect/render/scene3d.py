@@ -38,7 +38,7 @@ def framing_for(view: str, vertices: np.ndarray, lips: np.ndarray | None = None)
     raise ValueError(f"view must be one of {', '.join(VIEWS)}, got {view!r}")
 
 
-def look_at(eye: np.ndarray, target: np.ndarray, up=np.array([0.0, 1.0, 0.0])) -> np.ndarray:
+def look_at(eye: np.ndarray, target: np.ndarray, up: tuple[float, float, float] = (0.0, 1.0, 0.0)) -> np.ndarray:
     forward = target - eye
     forward /= np.linalg.norm(forward)
     right = np.cross(forward, up)
