@@ -25,7 +25,8 @@ class Tmux:
         self.socket = f"fi-{uuid.uuid4().hex[:8]}"
         env = {"PYTHONPATH": str(REPO), "TERM": "xterm-256color", "COLORTERM": "truecolor"}
         exports = " ".join(f"{k}={v}" for k, v in env.items())
-        command = f"cd {cwd} && env -u COLUMNS -u LINES {exports} {sys.executable} -m faceinspect {' '.join(args)}; echo EXITED $?; sleep 600"
+        command = (f"cd {cwd} && env -u COLUMNS -u LINES {exports} {sys.executable} -m faceinspect {' '.join(args)}; "
+                   "echo EXITED $?; sleep 600")
         subprocess.run(["tmux", "-L", self.socket, "-f", "/dev/null", "new-session", "-d", "-s", "t",
                         "-x", str(size[0]), "-y", str(size[1]), command], check=True)
 

@@ -79,5 +79,6 @@ def test_agreement_reads_a_runs_own_syllables_csv(tmp_path, default_result, defa
     expected = agreement_for(default_result.syllables.syllables, default_result.syllables.mean_roughness,
                              default_scene.perceptual)
     report = json.loads(out.read_text())
+    assert expected is not None
     assert report["animation"]["hits"] == expected["animation"]["hits"]
     assert report["predicted_difficult"] == expected["predicted_difficult"]

@@ -44,7 +44,9 @@ def test_subdivided_head_keeps_the_mask_and_the_ground_truth(default_scene):
     assert 3.9 * default_scene.head.n_vertices < dense.head.n_vertices < 4.1 * default_scene.head.n_vertices
     n = default_scene.head.n_vertices
     np.testing.assert_array_equal(dense.head.vertices[:n], default_scene.head.vertices)
-    truth = dense.true_displacements(slice(16, 17))[0]
+    moved = dense.true_displacements(slice(16, 17))
+    assert moved is not None
+    truth = moved[0]
     np.testing.assert_allclose(truth[:n], default_scene.true_displacements(slice(16, 17))[0], atol=1e-6)
     r = Engine(dense, chunk=64).run(Variant.create())
     assert np.isfinite(r.summary).all() and r.control_residual.max() < 1e-9

@@ -126,7 +126,10 @@ def textgrid_text(tiers, xmax, short=False) -> str:
 def take_tiers(anim):
     xmax = anim.n_frames / FPS
     syllables = [Label(label.start, label.end, text) for label, text in zip(anim.labels, TAKE_LABELS, strict=True)]
-    words = [Label(anim.labels[0].start, anim.labels[1].end, "pa mí"), Label(anim.labels[2].start, anim.labels[4].end, 'pa "fu" pa')]
+    words = [
+        Label(anim.labels[0].start, anim.labels[1].end, "pa mí"),
+        Label(anim.labels[2].start, anim.labels[4].end, 'pa "fu" pa'),
+    ]
     return xmax, [("IntervalTier", "sílabas", contiguous(syllables, xmax)),
                   ("TextTier", "bell", [Label(0.5, 0.5, "ding")]),
                   ("IntervalTier", "words", contiguous(words, xmax))]
@@ -196,6 +199,7 @@ def test_timecodes_give_the_times_sub_frames_included():
 def test_header_names_match_in_any_case():
     lower = "timecode,blendshapecount,jawopen,MOUTHCLOSE,headyaw\n00:00:00:00,2,0.5,0.25,3\n"
     anim = parse_live_link_csv(lower, "t.csv", NAMES)
+    assert anim.weights is not None
     assert anim.weights[0, NAMES.index("jawOpen")] == 0.5 and anim.weights[0, NAMES.index("mouthClose")] == 0.25
 
 
@@ -223,6 +227,7 @@ def test_mediapipe_blendshape_csv_with_a_frame_column():
     text = "frame,_neutral,jawOpen,mouthSmileLeft\n0,0.9,0.1,0\n1,0.8,0.2,0.05\n3,0.7,0.3,0.1\n"
     anim = parse_arkit_csv(text, "mp.csv", NAMES, fps=30)
     np.testing.assert_allclose(anim.times, [0, 1 / 30, 3 / 30])
+    assert anim.weights is not None
     assert anim.weights[2, NAMES.index("jawOpen")] == 0.3
     assert sum("no column for 50 ARKit" in w for w in anim.warnings) == 1
 
@@ -247,6 +252,7 @@ def test_textgrid_both_formats_both_encodings(tmp_path, short, utf16):
     assert [(label.start, label.end) for label in labels] == [(label.start, label.end) for label in anim.labels]
     assert [label.text for label in read_labels(path, "words")] == ["pa mí", 'pa "fu" pa']
     lines = (raw[2:].decode("utf-16-be") if utf16 else raw.decode()).splitlines()
+    assert tiers[1].line is not None
     assert lines[tiers[1].line - 1].strip() in ('class = "TextTier"', '"TextTier"')
 
 
@@ -274,6 +280,7 @@ def test_a_label_said_several_times_is_one_row_over_its_segments():
     assert table.mean_roughness.tolist() == [np.mean([1, 2, 6, 7]), 3.0]
     assert table.extra["lve_mm2"].tolist() == [2 * np.mean([1, 2, 6, 7]), 6.0]
     assert table.frames_outside == 5  # frames 0, 4, 5, 8, 9
+    assert table.segments is not None
     assert table.segments.labels == ["pa", "mí", "pa"] and table.segments.n_frames.tolist() == [2, 1, 2]
     assert table.segments.mean_roughness.tolist() == [1.5, 3.0, 6.5]
 
@@ -427,6 +434,7 @@ def test_bad_label_files(take_folder, tmp_path, capsys):
         grid = write_textgrid(tmp_path / f"t{short}.TextGrid", anim, short=short)
         setup = write_setup(tmp_path, str((take_folder / "take.csv").resolve()), grid.name, "labeltier=bell\n")
         tiers = parse_textgrid(grid.read_text(), grid)
+        assert tiers[1].line is not None
         _run_expecting(tmp_path, capsys, setup, grid.resolve(), tiers[1].line, "'bell' is a point tier", "sílabas, words")
         setup = write_setup(tmp_path, str((take_folder / "take.csv").resolve()), grid.name, "labeltier=phones\n")
         _run_expecting(tmp_path, capsys, setup, setup, 9, "labeltier: no tier named 'phones'")

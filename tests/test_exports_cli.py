@@ -46,7 +46,9 @@ def test_cli_run_writes_the_three_files(tmp_path, capsys):
     assert "wrote" in out and str(tmp_path / "e" / "dataMetrics.txt") in out
     rows = list(csv.DictReader((tmp_path / "e" / "syllables.csv").open()))
     assert len(rows) == 27 and rows[0]["syllable"] == "pa"
-    assert {"mean_roughness", "lve_mm2", "mve_mm", "aperture_ratio", "animation_recognition_pct", "predicted_difficult"} <= set(rows[0])
+    assert {"mean_roughness", "lve_mm2", "mve_mm", "aperture_ratio", "animation_recognition_pct", "predicted_difficult"} <= set(
+        rows[0]
+    )
     data = (tmp_path / "e" / "dataMetrics.txt").read_text().splitlines()
     resultados = (tmp_path / "e" / "resultados.txt").read_text().splitlines()
     # resultados is the per-syllable mean of dataMetrics' summary rows
@@ -56,6 +58,7 @@ def test_cli_run_writes_the_three_files(tmp_path, capsys):
     from faceinspect.io.blendshapes import load_blendshapes
     from faceinspect.io.syllables import syllable_animation
     labels = syllable_animation(load_blendshapes(paths.DEFAULT_BLENDSHAPES).names).labels
+    assert labels is not None
     pa = (times >= labels[0].start - 1e-9) & (times < labels[0].end - 1e-9)
     assert float(resultados[0].split()[1]) == pytest.approx(summary[pa].mean(), rel=1e-4)
 

@@ -39,7 +39,11 @@ def test_extreme_but_valid_numbers_give_finite_tables(tmp_path, default_result):
     np.testing.assert_allclose(result.summary, default_result.summary, rtol=1e-3, atol=1e-6)
     assert result.times[-1] == pytest.approx((far.n_frames - 1) / 9999)
     wild = Engine(load_scene(tmp_path / "s.txt", "wild"))
-    for variant in (Variant.create(), Variant.create("renato1", "distance", "1e5"), Variant.create("rbf", params={"smoothing": 1e6})):
+    for variant in (
+        Variant.create(),
+        Variant.create("renato1", "distance", "1e5"),
+        Variant.create("rbf", params={"smoothing": 1e6}),
+    ):
         r = wild.run(variant)
         for values in (r.per_lip, r.summary, r.syllables.mean_roughness, r.control_residual):
             assert np.all(np.isfinite(values)), variant.label
@@ -76,6 +80,7 @@ def test_a_writer_killed_at_random_moments_leaves_only_whole_sets(tmp_path):
     rng = random.Random(14)
     for _ in range(12):
         proc = subprocess.Popen([sys.executable, "-c", EXPORT_LOOP, str(tmp_path / "set")], stdout=subprocess.PIPE, env=ENV)
+        assert proc.stdout is not None
         assert proc.stdout.readline().strip() == b"ready"
         time.sleep(rng.uniform(0.0, 0.4))
         proc.send_signal(signal.SIGKILL)

@@ -20,7 +20,8 @@ NAMES = load_blendshapes(paths.DEFAULT_BLENDSHAPES).names
 
 def blocks(path: Path) -> list[str]:
     """The indented (code) blocks of a Markdown file, indentation removed."""
-    out, current = [], []
+    out: list[str] = []
+    current: list[str] = []
     for line in path.read_text(encoding="utf-8").splitlines():
         if line.startswith("    ") or (current and not line.strip()):
             current.append(line[4:])
@@ -45,6 +46,7 @@ DOCS = REPO / "docs" / "formats.md"
 def test_live_link_face_examples():
     take = parse_live_link_csv(block(DOCS, "Timecode,BlendShapeCount,JawOpen"), "t.csv", NAMES)
     np.testing.assert_allclose(take.times, [0, 1 / 60])
+    assert take.weights is not None
     assert take.weights[1, NAMES.index("jawOpen")] == 0.25
 
 

@@ -73,15 +73,19 @@ def _mutated(seed: bytes):
     """Bytes near a valid file: cut, spliced, with bytes flipped, inserted or repeated."""
     return st.one_of(
         st.integers(0, len(seed)).map(lambda k: seed[:k]),
-        st.tuples(st.integers(0, len(seed) - 1), st.integers(0, 255)).map(lambda t: seed[: t[0]] + bytes([t[1]]) + seed[t[0] + 1:]),
-        st.tuples(st.integers(0, len(seed)), st.binary(max_size=40)).map(lambda t: seed[: t[0]] + t[1] + seed[t[0]:]),
-        st.tuples(st.integers(0, len(seed)), st.integers(0, len(seed))).map(lambda t: seed[: min(t)] + seed[max(t):]),
+        st.tuples(st.integers(0, len(seed) - 1), st.integers(0, 255)).map(
+            lambda t: seed[: t[0]] + bytes([t[1]]) + seed[t[0] + 1 :]
+        ),
+        st.tuples(st.integers(0, len(seed)), st.binary(max_size=40)).map(lambda t: seed[: t[0]] + t[1] + seed[t[0] :]),
+        st.tuples(st.integers(0, len(seed)), st.integers(0, len(seed))).map(lambda t: seed[: min(t)] + seed[max(t) :]),
         st.binary(max_size=200),
     )
 
 
 def _text_from(alphabet: str, tokens: tuple[str, ...] = (), max_size: int = 300):
-    pieces = st.sampled_from(list(alphabet) + list(tokens) + ["\ufeff", "\r\n", "\t", "nan", "inf", "1e308", "-0", "9" * 400, "é"])
+    pieces = st.sampled_from(
+        list(alphabet) + list(tokens) + ["\ufeff", "\r\n", "\t", "nan", "inf", "1e308", "-0", "9" * 400, "é"]
+    )
     return st.lists(pieces, max_size=max_size // 3).map("".join)
 
 
@@ -90,12 +94,20 @@ def _finite(*arrays) -> bool:
 
 
 # -- text readers -----------------------------------------------------------------------------------
-SETUP_SEED = b"name=t\ndefault=1\nmeshpath=default\nposition=0 1 2\nrotation=0 90 0\nalpha=2\nfps=25\nradius=50%\nrings=2\nreach=3\nlipvertices=7 8 31\n\nname=u\ninterpolation=rbf\nepsilon=0.1\n"
+SETUP_SEED = (b"name=t\ndefault=1\nmeshpath=default\nposition=0 1 2\nrotation=0 90 0\nalpha=2\nfps=25\nradius=50%\nrings=2\n"
+              b"reach=3\nlipvertices=7 8 31\n\nname=u\ninterpolation=rbf\nepsilon=0.1\n")
 
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(_mutated(SETUP_SEED), _text_from("=#% .-0123456789\n", ("name", "alpha", "fps", "radius", "position", "default", "lipvertices", "rings")).map(str.encode)))
+@given(
+    st.one_of(
+        _mutated(SETUP_SEED),
+        _text_from("=#% .-0123456789\n", ("name", "alpha", "fps", "radius", "position", "default", "lipvertices", "rings")).map(
+            str.encode
+        ),
+    )
+)
 def test_fuzz_setup(data):
     setup = _rejects_cleanly(read_setup, _file("s.txt", data), name="s.txt")
     if setup is not None:
@@ -110,19 +122,31 @@ def wfm_seed(candide_path) -> bytes:
     return candide_path.read_bytes()[:6000]  # the head of the real file: vertices, then a cut
 
 
-SMALL_WFM = (b"# VERTEX LIST:\n4\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n# FACE LIST:\n2\n0 1 2\n0 2 3\n# ANIMATION UNITS LIST:\n1\n# jaw\n2\n"
-             b"0 0 -1 0\n1 0 -1 0\n# SHAPE UNITS LIST:\n0\n# ANIMATION PARAMETERS:\n0.5\n# GLOBAL MOTION:\nrotation 0 0 0\nscale 1\n"
-             b"translation 0 0 0\n# END OF FILE\n")
+SMALL_WFM = (
+    b"# VERTEX LIST:\n4\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n# FACE LIST:\n2\n0 1 2\n0 2 3\n# ANIMATION UNITS LIST:\n1\n# jaw\n2\n"
+    b"0 0 -1 0\n1 0 -1 0\n# SHAPE UNITS LIST:\n0\n# ANIMATION PARAMETERS:\n0.5\n# GLOBAL MOTION:\nrotation 0 0 0\nscale 1\n"
+    b"translation 0 0 0\n# END OF FILE\n"
+)
 
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(_mutated(SMALL_WFM), _text_from("#0123456789 .-\n:", ("VERTEX LIST", "FACE LIST", "END OF FILE", "ANIMATION UNITS LIST", "GLOBAL MOTION", "scale", "# jaw")).map(str.encode)))
+@given(
+    st.one_of(
+        _mutated(SMALL_WFM),
+        _text_from(
+            "#0123456789 .-\n:",
+            ("VERTEX LIST", "FACE LIST", "END OF FILE", "ANIMATION UNITS LIST", "GLOBAL MOTION", "scale", "# jaw"),
+        ).map(str.encode),
+    )
+)
 def test_fuzz_wfm(data):
     wire = _rejects_cleanly(read_wfm, _file("c.wfm", data), name="c.wfm")
     if wire is not None:
         assert _finite(wire.vertices) and np.abs(wire.vertices).max(initial=0) <= MAX_COORDINATE
-        assert wire.faces.ndim == 2 and (wire.faces.size == 0 or (wire.faces.min() >= 0 and wire.faces.max() < len(wire.vertices)))
+        assert wire.faces.ndim == 2 and (
+            wire.faces.size == 0 or (wire.faces.min() >= 0 and wire.faces.max() < len(wire.vertices))
+        )
         for unit in wire.animation_units + wire.shape_units:
             assert _finite(unit.deltas) and np.all(unit.vertices < len(wire.vertices))
 
@@ -147,12 +171,19 @@ def test_fuzz_labels(data):
         assert labels and all(np.isfinite([label.start, label.end]).all() and 0 <= label.start <= label.end for label in labels)
 
 
-REGISTRATION_SEED = format_registration(SavedRegistration(231.5, np.eye(3), np.array([0, 668.2, 121.0]), np.array([0.0, 0.12]), 2.3)).encode()
+REGISTRATION_SEED = format_registration(
+    SavedRegistration(231.5, np.eye(3), np.array([0, 668.2, 121.0]), np.array([0.0, 0.12]), 2.3)
+).encode()
 
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(_mutated(REGISTRATION_SEED), _text_from("=#0123456789 .-e\n", ("scale", "rotation", "translation", "shape_parameters", "rms_mm")).map(str.encode)))
+@given(
+    st.one_of(
+        _mutated(REGISTRATION_SEED),
+        _text_from("=#0123456789 .-e\n", ("scale", "rotation", "translation", "shape_parameters", "rms_mm")).map(str.encode),
+    )
+)
 def test_fuzz_registration(data):
     reg = _rejects_cleanly(read_registration, _file("r.txt", data), 2, name="r.txt")
     if reg is not None:
@@ -164,11 +195,20 @@ PERCEPTUAL_SEED = b"syllable,animation_recognition_pct,real_video_recognition_pc
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(_mutated(PERCEPTUAL_SEED), _text_from("syllabe_ntiomcrgp,0123456789.\n-\"", ("syllable,animation_recognition_pct,real_video_recognition_pct\n",)).map(str.encode)))
+@given(
+    st.one_of(
+        _mutated(PERCEPTUAL_SEED),
+        _text_from('syllabe_ntiomcrgp,0123456789.\n-"', ("syllable,animation_recognition_pct,real_video_recognition_pct\n",)).map(
+            str.encode
+        ),
+    )
+)
 def test_fuzz_perceptual(data):
     table = _rejects_cleanly(read_perceptual, _file("p.csv", data), name="p.csv")
     if table is not None:
-        assert np.all((table.animation >= 0) & (table.animation <= 100)) and np.all((table.real_video >= 0) & (table.real_video <= 100))
+        assert np.all((table.animation >= 0) & (table.animation <= 100)) and np.all(
+            (table.real_video >= 0) & (table.real_video <= 100)
+        )
 
 
 ROUGHNESS_SEED = b"syllable,n_frames,mean_roughness,lve\npa,12,0.0123,1.5\npi,12,0.02,\"1\"\n"
@@ -176,7 +216,14 @@ ROUGHNESS_SEED = b"syllable,n_frames,mean_roughness,lve\npa,12,0.0123,1.5\npi,12
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(_mutated(ROUGHNESS_SEED), _text_from("syllabe_mnrougph,0123456789.\n-\"", ("syllable,mean_roughness\n", "mean_roughness,syllable\n")).map(str.encode)))
+@given(
+    st.one_of(
+        _mutated(ROUGHNESS_SEED),
+        _text_from('syllabe_mnrougph,0123456789.\n-"', ("syllable,mean_roughness\n", "mean_roughness,syllable\n")).map(
+            str.encode
+        ),
+    )
+)
 def test_fuzz_syllable_roughness(data):
     out = _rejects_cleanly(read_syllable_roughness, _file("r.csv", data), name="r.csv")
     if out is not None:
@@ -190,8 +237,14 @@ FAU_CSV_SEED = b"time,Jaw drop,Lip stretcher\n0,0.1,0.2\n0.04,0.3,0.4\n"
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(_mutated(FAU_SEED), _mutated(FAU_CSV_SEED), _text_from("0123456789 .,-\n#e", ("time", "Jaw drop", "Lip stretcher")).map(str.encode)),
-       st.booleans())
+@given(
+    st.one_of(
+        _mutated(FAU_SEED),
+        _mutated(FAU_CSV_SEED),
+        _text_from("0123456789 .,-\n#e", ("time", "Jaw drop", "Lip stretcher")).map(str.encode),
+    ),
+    st.booleans(),
+)
 def test_fuzz_fau(data, named):
     au_names = ("Jaw drop", "Lip stretcher", "Other") if named else None
     anim = _rejects_cleanly(read_animation, _file("a.fau", data), (), au_names, None, None, name="a.fau")
@@ -206,7 +259,11 @@ LLF_SEED = ("Timecode,BlendshapeCount," + ",".join(NAMES) + ",HeadYaw\n"
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(_mutated(LLF_SEED), _text_from("0123456789:.,-\n", ("Timecode,BlendshapeCount,", "jawOpen", ",52,")).map(str.encode)))
+@given(
+    st.one_of(
+        _mutated(LLF_SEED), _text_from("0123456789:.,-\n", ("Timecode,BlendshapeCount,", "jawOpen", ",52,")).map(str.encode)
+    )
+)
 def test_fuzz_live_link_face(data):
     path = _file("take.csv", data)
     try:
@@ -225,7 +282,7 @@ def _npz(**arrays) -> bytes:
     return buffer.getvalue()
 
 
-ANY_ARRAY = st.one_of(
+ANY_ARRAY: st.SearchStrategy[np.ndarray] = st.one_of(
     hnp.arrays(st.sampled_from([np.float64, np.float32, np.int64, np.int16, np.uint8, np.bool_, np.complex64]),
                hnp.array_shapes(min_dims=0, max_dims=4, max_side=5)),
     hnp.arrays(hnp.unicode_string_dtypes(max_len=4), hnp.array_shapes(min_dims=0, max_dims=2, max_side=4)),
@@ -300,7 +357,11 @@ JSON_VALUES = st.recursive(
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(JSON_VALUES.map(lambda v: json.dumps(v).encode()), _mutated(b'{"nape": [0, 1], "units": "mm", "groups": {"lip": [2]}}')))
+@given(
+    st.one_of(
+        JSON_VALUES.map(lambda v: json.dumps(v).encode()), _mutated(b'{"nape": [0, 1], "units": "mm", "groups": {"lip": [2]}}')
+    )
+)
 def test_fuzz_sidecars(data):
     path = _file("side.json", data)
     meta = _rejects_cleanly(read_json_object, path, "sidecar", name="side.json")
@@ -321,12 +382,25 @@ FINITE = st.floats(-1e4, 1e4, allow_nan=False)
 
 
 @ROUND_TRIP
-@given(st.lists(st.tuples(st.floats(0, 1e4), st.floats(0, 100), st.text(st.characters(blacklist_categories=("Cc", "Cs", "Zl", "Zp")), min_size=1, max_size=8).filter(str.strip)), min_size=1, max_size=10))
+@given(
+    st.lists(
+        st.tuples(
+            st.floats(0, 1e4),
+            st.floats(0, 100),
+            st.text(st.characters(blacklist_categories=("Cc", "Cs", "Zl", "Zp")), min_size=1, max_size=8).filter(str.strip),
+        ),
+        min_size=1,
+        max_size=10,
+    )
+)
 def test_labels_round_trip(items):
     labels = [Label(round(s, 6), round(s + d, 6), t.strip()) for s, d, t in items]
     back = parse_labels(format_labels(labels), "l.txt")
     assert len(back) == len(labels)
-    assert all(abs(a.start - b.start) < 1e-6 and abs(a.end - b.end) < 1e-6 and a.text == b.text for a, b in zip(back, labels, strict=True))
+    assert all(
+        abs(a.start - b.start) < 1e-6 and abs(a.end - b.end) < 1e-6 and a.text == b.text
+        for a, b in zip(back, labels, strict=True)
+    )
 
 
 @ROUND_TRIP
@@ -365,7 +439,9 @@ def test_wfm_round_trip(wire):
 
 
 @ROUND_TRIP
-@given(st.lists(st.tuples(st.text("abcdefghijklmnopqrstuvwxyz", min_size=1, max_size=4), st.floats(0, 1e6)), min_size=1, max_size=10))
+@given(
+    st.lists(st.tuples(st.text("abcdefghijklmnopqrstuvwxyz", min_size=1, max_size=4), st.floats(0, 1e6)), min_size=1, max_size=10)
+)
 def test_syllables_csv_round_trip(items):
     from faceinspect.reports.exports import format_csv, g
 
@@ -400,7 +476,9 @@ def test_fau_and_npz_readers_agree_with_their_inputs(tmp_path):
     times = np.array([0.0, 0.5, 1.25])
     np.savez(tmp_path / "a.npz", displacements=np.arange(27.0).reshape(3, 3, 3), times=times)
     anim = read_npz_animation(tmp_path / "a.npz", 3)
+    assert anim.positions is not None
     assert anim.displacements and np.array_equal(anim.times, times) and anim.positions[2, 2, 2] == 26
     text = "".join(f"{t:g} {w:g}\n" for t, w in zip(times, [0.1, 0.2, 0.3], strict=True))
     fau = parse_fau(text, "a.fau")
+    assert fau.weights is not None
     np.testing.assert_allclose(fau.weights[:, 0], [0.1, 0.2, 0.3])

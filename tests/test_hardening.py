@@ -291,6 +291,7 @@ def test_a_control_mesh_without_triangles_is_an_input_error(tmp_path):
     setup = _tiny_profile(tmp_path, "0\n")
     with pytest.raises(InputError, match="triangle") as info:
         load_scene(setup)
+    assert info.value.path is not None
     assert info.value.path.name == "c.wfm"
 
 
@@ -328,6 +329,7 @@ def test_control_sidecars_of_the_wrong_type_are_input_errors(tmp_path, sidecar):
     (tmp_path / "c.json").write_text(sidecar)
     with pytest.raises(InputError) as info:
         load_scene(setup)
+    assert info.value.path is not None
     assert info.value.path.name == "c.json"
 
 
@@ -475,5 +477,7 @@ def test_json_sidecar_of_a_real_mask_still_loads(default_scene):
 def test_zip_with_a_huge_declared_member_is_refused(tmp_path):
     path = tmp_path / "zipbomb.npz"
     with zipfile.ZipFile(path, "w") as archive:
-        archive.writestr("positions.npy", b"\x93NUMPY\x01\x00" + b"v\x00{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999,), }")
+        archive.writestr(
+            "positions.npy", b"\x93NUMPY\x01\x00" + b"v\x00{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999,), }"
+        )
     _raises_naming(path, read_npz_animation, path)

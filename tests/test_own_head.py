@@ -56,6 +56,7 @@ def test_glb_head_is_read_in_millimetres_with_its_node_transform_and_morph_targe
     head, shapes = resolve_head(profile(folder, f"name=me\nmeshpath={glb.name}\n"))
     assert head.n_vertices == DEFAULT.n_vertices
     np.testing.assert_allclose(head.vertices, DEFAULT.vertices + TRANSLATION_M * 1000, atol=0.02)  # float32 metres
+    assert shapes is not None
     assert shapes.names == ARKIT_NAMES
     jaw = shapes.delta("jawOpen")
     assert 25 < np.linalg.norm(jaw, axis=1).max() < 60  # mm, not metres
@@ -165,6 +166,7 @@ def test_obj_shape_set(tmp_path):
     obj = tmp_path / "head.obj"
     trimesh.Trimesh(head.vertices, head.faces, process=False).export(obj)
     _, shapes = resolve_head(profile(tmp_path, f"name=o\nmeshpath={obj.name}\nblendshapes=shapes\n"))
+    assert shapes is not None
     assert sorted(shapes.names) == ["eyeBlinkLeft", "jawOpen"]
     np.testing.assert_allclose(shapes.delta("jawOpen"), deltas[names.index("jawOpen")], atol=1e-6)
     (folder / "smirk.obj").write_text((folder / "neutral.obj").read_text())
@@ -195,7 +197,9 @@ def test_a_flipped_triangle_is_repaired_so_a_flat_patch_is_smooth():
     assert fixed.notices == ("repaired the winding of 1 triangles",)
     assert trimesh.Trimesh(vertices, fixed.faces, process=False).is_winding_consistent
     # every normal points the way the unflipped patch's do (the metric itself ignores winding)
-    normals = np.cross(vertices[fixed.faces[:, 1]] - vertices[fixed.faces[:, 0]], vertices[fixed.faces[:, 2]] - vertices[fixed.faces[:, 0]])
+    normals = np.cross(
+        vertices[fixed.faces[:, 1]] - vertices[fixed.faces[:, 0]], vertices[fixed.faces[:, 2]] - vertices[fixed.faces[:, 0]]
+    )
     reference = np.cross(vertices[original[:, 1]] - vertices[original[:, 0]], vertices[original[:, 2]] - vertices[original[:, 0]])
     assert np.all(np.sign(normals[:, 2]) == np.sign(reference[:, 2]))
     assert triangle_roughness(vertices, fixed.faces).max() < 1e-9
@@ -283,8 +287,11 @@ def test_teethpath_gives_an_obj_head_its_teeth(tmp_path):
     scene = load_scene(setup)
     (rig,) = scene.accessory_rigs
     assert rig.accessory.kind == "teeth" and rig.own is None  # no teeth.npz: they follow the head
+    assert scene.animation.weights is not None and scene.blendshapes is not None
     frame = int(np.argmax(scene.animation.weights[:, scene.blendshapes.index("jawOpen")]))
-    truth = scene.head.vertices + scene.true_displacements(slice(frame, frame + 1))[0]
+    true_motion = scene.true_displacements(slice(frame, frame + 1))
+    assert true_motion is not None
+    truth = scene.head.vertices + true_motion[0]
     ((_, moved),) = scene.accessories_at(frame, truth, truth=True)
     drop = (moved - rig.accessory.vertices)[:, 1]
     # the lower teeth go with the jaw; the upper ones stay within 1.5 mm (following the head is
@@ -319,20 +326,30 @@ def test_sparse_morph_targets_as_blender_writes_them(tmp_path):
              pygltflib.BufferView(buffer=0, byteOffset=48, byteLength=24),
              pygltflib.BufferView(buffer=0, byteOffset=72, byteLength=2),
              pygltflib.BufferView(buffer=0, byteOffset=76, byteLength=12)]
-    sparse = pygltflib.Sparse(count=1, indices=pygltflib.AccessorSparseIndices(bufferView=2, componentType=pygltflib.UNSIGNED_SHORT),
-                              values=pygltflib.AccessorSparseValues(bufferView=3))
+    sparse = pygltflib.Sparse(
+        count=1,
+        indices=pygltflib.AccessorSparseIndices(bufferView=2, componentType=pygltflib.UNSIGNED_SHORT),
+        values=pygltflib.AccessorSparseValues(bufferView=3),
+    )
     accessors = [pygltflib.Accessor(bufferView=0, componentType=pygltflib.FLOAT, count=4, type="VEC3"),
                  pygltflib.Accessor(bufferView=1, componentType=pygltflib.UNSIGNED_INT, count=6, type="SCALAR"),
                  pygltflib.Accessor(componentType=pygltflib.FLOAT, count=4, type="VEC3", sparse=sparse)]
     mesh = pygltflib.Mesh(name="Head", extras={"targetNames": ["JawOpen"]}, primitives=[pygltflib.Primitive(
         attributes=pygltflib.Attributes(POSITION=0), indices=1, targets=[pygltflib.Attributes(POSITION=2)])])
-    gltf = pygltflib.GLTF2(scene=0, scenes=[pygltflib.Scene(nodes=[0])], nodes=[pygltflib.Node(mesh=0, scale=[2, 2, 2])],
-                           meshes=[mesh], accessors=accessors, bufferViews=views, buffers=[pygltflib.Buffer(byteLength=len(blob))])
+    gltf = pygltflib.GLTF2(
+        scene=0,
+        scenes=[pygltflib.Scene(nodes=[0])],
+        nodes=[pygltflib.Node(mesh=0, scale=[2, 2, 2])],
+        meshes=[mesh],
+        accessors=accessors,
+        bufferViews=views,
+        buffers=[pygltflib.Buffer(byteLength=len(blob))],
+    )
     gltf.set_binary_blob(blob)
     gltf.save_binary(str(tmp_path / "sparse.glb"))
     (prim,) = read_gltf(tmp_path / "sparse.glb")
     np.testing.assert_allclose(prim.vertices, vertices * 2)  # the node's scale applied
-    np.testing.assert_allclose(prim.target_deltas[0], [[0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 1.0]])
+    np.testing.assert_allclose(prim.target_deltas[0], np.array([[0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 1.0]]))
     assert prim.target_names == ("JawOpen",) and prim.faces.tolist() == faces.tolist()
 
 
@@ -346,6 +363,7 @@ def test_a_node_rotation_is_applied(tmp_path):
                      node_rotation=(-half, 0.0, 0.0, half))  # -90 degrees about x: the exporter's Y-up fix
     placed, shapes = resolve_head(profile(tmp_path, f"name=r\nmeshpath={path.name}\n"))
     np.testing.assert_allclose(placed.vertices, head.vertices, atol=0.02)
+    assert shapes is not None
     np.testing.assert_allclose(shapes.delta("jawOpen"), deltas[names.index("jawOpen")], atol=0.01)
     assert not any("turned" in n for n in placed.notices)
 

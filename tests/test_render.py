@@ -47,6 +47,7 @@ def test_snapshot_shows_the_head_and_exports_the_mesh(tmp_path, default_engine):
 
     exported = trimesh.load(mesh, process=False)
     expected = default_engine.deformed(Variant.create(), slice(16, 17))[0]
+    assert isinstance(exported, trimesh.Trimesh)
     np.testing.assert_allclose(exported.vertices, expected, atol=1e-5)
 
 

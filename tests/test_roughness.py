@@ -14,7 +14,7 @@ def reference_roughness(vertices, faces):
     rho_of_edge = {}
     for (fa, fb), edge in zip(mesh.face_adjacency, mesh.face_adjacency_edges, strict=True):
         rho_of_edge[tuple(sorted(edge))] = 1.0 - float(normals[fa] @ normals[fb])
-    per_vertex = {}
+    per_vertex: dict[int, list[float]] = {}
     for (a, b), rho in rho_of_edge.items():
         per_vertex.setdefault(a, []).append(rho)
         per_vertex.setdefault(b, []).append(rho)

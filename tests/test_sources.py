@@ -25,6 +25,7 @@ def test_blendshapes_are_the_52_arkit_units():
 
 def test_syllable_generator_follows_the_thesis_order_at_25_fps():
     anim = syllable_animation(NAMES)
+    assert anim.labels is not None and anim.weights is not None
     assert [label.text for label in anim.labels] == list(THESIS_SYLLABLES) and len(THESIS_SYLLABLES) == 27
     assert anim.fps == 25 and np.allclose(np.diff(anim.times), 0.04)
     assert anim.weights.shape == (anim.n_frames, 52)
@@ -71,9 +72,11 @@ def test_live_link_face_errors(text, line):
 
 def test_fau_plain_and_named():
     anim = parse_fau("# t a0 a1\n0 0.1 0.2\n0.04 0.3 0.4\n", "v.fau", ("Jaw drop", "Lip stretcher", "Other"))
+    assert anim.weights is not None
     assert anim.kind == "au" and anim.weights.shape == (2, 3)
     np.testing.assert_allclose(anim.weights[1], [0.3, 0.4, 0])
     named = parse_fau("time,Lip stretcher\n0,0.5\n", "v.csv", ("Jaw drop", "Lip stretcher"))
+    assert named.weights is not None
     np.testing.assert_allclose(named.weights, [[0, 0.5]])
     with pytest.raises(InputError) as info:
         parse_fau("0 1 2\n0.04 1\n", "v.fau")

@@ -16,7 +16,7 @@ def test_study_file_is_table_e1():
     thesis = list(csv.DictReader(paths.THESIS_TABLE_E1.open()))
     assert [v.letter for v in variants][:18] == [r["letter"] for r in thesis] == list("ABCDEFGHIJKLMNOPQR")
     assert [(v.letter, v.variant.algorithm) for v in variants[18:]] == [("S", "harmonic"), ("T", "biharmonic")]
-    for v, r in zip(variants, thesis, strict=True):
+    for v, r in zip(variants[:18], thesis, strict=True):
         assert v.variant.algorithm == r["algorithm"] and v.variant.weights == r["weights"]
     radii = {v.letter: str(v.variant.radius) for v in variants}
     assert radii["C"] == "10" and radii["D"] == "30" and radii["J"] == "50%" and radii["K"] == "100%"
@@ -29,6 +29,7 @@ def test_study_in_process_matches_single_runs(default_engine):
     single = default_engine.run(variants[0].variant)
     assert rows[0].mean == pytest.approx(single.mean_variance[0])
     assert rows[0].thesis_mean == pytest.approx(0.0414719)
+    assert rows[0].agreement is not None
     assert rows[0].agreement["animation"]["difficult"] == 13
 
 

@@ -59,6 +59,7 @@ def test_real_candide3_reads(candide_path):
     assert w.faces.shape == (184, 3)
     assert len(w.animation_units) == 14 and w.au_names[3] == "Jaw drop"
     assert len(w.shape_units) == 38
+    assert w.texture is not None and w.animation_parameters is not None
     assert w.texture.shape == (113, 2)
     assert w.animation_parameters.shape == (14,)
     again = parse_wfm(format_wfm(w))
@@ -75,6 +76,7 @@ def test_pose_applies_units_then_global_motion():
     expected = np.array([[-0.5, 0, 0], [1.5, 0, 0], [0, 0.5, 0]]) * 2 + [1, 2, 3]
     np.testing.assert_allclose(w.pose(), expected)
     np.testing.assert_allclose(w.pose(global_motion=False)[2], [0, 0.5, 0])
+    assert w.global_motion is not None
     assert w.global_motion.scale.tolist() == [2, 2, 2]
 
 
@@ -82,6 +84,7 @@ def test_round_trip_keeps_everything():
     w = parse_wfm(SMALL)
     again = parse_wfm(format_wfm(w))
     np.testing.assert_allclose(again.pose(), w.pose())
+    assert again.texture is not None and w.texture is not None
     np.testing.assert_allclose(again.texture, w.texture)
 
 
@@ -103,6 +106,7 @@ def test_global_motion_rotation_is_radians_about_z():
 def test_malformed_files_name_line_and_expectation(bad, line, words):
     with pytest.raises(InputError) as info:
         parse_wfm(bad, "x.wfm")
+    assert info.value.path is not None
     assert info.value.path.name == "x.wfm"
     if line is not None:
         assert info.value.line == line

@@ -1,4 +1,5 @@
-"""Interpolation algorithms: one module each, registered here by name (docs/algorithms.md; adding one: docs/architecture.md#adding-an-algorithm)."""
+"""Interpolation algorithms: one module each, registered here by name (docs/algorithms.md; adding one:
+docs/architecture.md#adding-an-algorithm)."""
 
 from __future__ import annotations
 

@@ -12,13 +12,16 @@ import numpy as np
 from faceinspect.algorithms.base import (
     ALPHA,
     Algorithm,
+    Binding,
     LinearBinding,
+    ParamValues,
     exponential_falloff,
     nearest_points,
     pair_barycentrics,
     pairs_matrix,
 )
-from faceinspect.algorithms.context import INSIDE_EPS
+from faceinspect.algorithms.context import INSIDE_EPS, BindContext
+from faceinspect.algorithms.weights import Pairs
 
 
 def inside_and_outside(ctx, pairs, alpha, k_nearest_reachable: bool):
@@ -46,5 +49,5 @@ class Barycentrics1(Algorithm):
     parameters = (ALPHA,)
     equation = "thesis eq. 1.1 inside, eq. 1.2 (3 nearest points, Euclidean) outside"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         return inside_and_outside(ctx, pairs, params["alpha"], k_nearest_reachable=False)

@@ -7,7 +7,9 @@ the elements within the radius (docs/algorithms.md#the-element-template)."""
 
 from __future__ import annotations
 
-from faceinspect.algorithms.base import Algorithm, LinearBinding, pair_barycentrics, pairs_matrix
+from faceinspect.algorithms.base import Algorithm, Binding, LinearBinding, ParamValues, pair_barycentrics, pairs_matrix
+from faceinspect.algorithms.context import BindContext
+from faceinspect.algorithms.weights import Pairs
 
 
 class Barycentrics2(Algorithm):
@@ -15,7 +17,7 @@ class Barycentrics2(Algorithm):
     title = "Barycentrics 2"
     equation = "thesis eq. 2.22-2.23 (eq. 1.1 extended outside)"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         lam = pair_barycentrics(ctx, pairs)
         value = lam * pairs.weight[:, None]
         control = ctx.control_faces[pairs.element]

@@ -4,8 +4,9 @@ binds a variant to the rest pose; the binding deforms whole frames at once."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 import scipy.sparse as sp
@@ -64,6 +65,24 @@ PLANAR_N = Parameter("n", float, 1.0, "exponent of the Planar Bones weights (eq.
 COMMON_PARAMETERS = (LOCAL, PLANAR_N)
 
 
+# Parameter values by name, each already converted to its Parameter.kind by Parameter.validate:
+# the kind depends on the name, so a value's static type is Any.
+ParamValues = Mapping[str, Any]
+
+# Deformed control points (F, c, 3) -> per-element feature vectors (F, m, 3).
+Features = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class NonlinearPart:
+    """Pairs of a frame-based binding that are not linear in their element's features (Planar
+    Bones' corner regions), added on top of the sparse product."""
+
+    # head rows -> (features (F, m, 3) -> their blended contribution (F, len(rows), 3))
+    evaluator_for: Callable[[np.ndarray], Features]
+    weight: np.ndarray  # (n,) pair weight each head vertex has in this part
+
+
 class Binding:
     """Deforms frames: control displacements ``(F, c, 3)`` to head displacements ``(F, n, 3)``."""
 
@@ -81,24 +100,24 @@ class FrameBinding(Binding):
     pair's deformed position is a fixed linear combination of them (its local coordinates), so
     after blending by the pair weights the whole head is one sparse product ``G @ features``.
     Pairs that are not linear in their element's features (Planar Bones' corner regions) come
-    as ``extra = (make(rows) -> evaluate(features) -> (F, len(rows), 3), weight (n,))``: the
-    blended contribution to the given head rows, and how much weight each vertex has there."""
+    as a ``NonlinearPart`` (``extra``)."""
 
-    def __init__(self, ctx: BindContext, features, matrix: sp.spmatrix, extra=None, rows: np.ndarray | None = None):
+    def __init__(self, ctx: BindContext, features: Features, matrix: sp.csr_matrix,
+                 extra: NonlinearPart | None = None, rows: np.ndarray | None = None):
         self.ctx, self.features, self.extra = ctx, features, extra
-        self.full_matrix = sp.csr_matrix(matrix)
+        self.full_matrix = matrix.tocsr()
         self.rows = np.arange(ctx.n_head) if rows is None else np.asarray(rows)
         self.matrix = self.full_matrix if rows is None else self.full_matrix[self.rows]
         weight = np.asarray(abs(self.matrix).sum(axis=1)).ravel()
-        self.extra_evaluate = None
+        self.extra_evaluate: Features | None = None
         if extra is not None:
-            self.extra_evaluate = extra[0](self.rows)
-            weight = weight + extra[1][self.rows]
+            self.extra_evaluate = extra.evaluator_for(self.rows)
+            weight = weight + extra.weight[self.rows]
         self.bound = weight > 0
         self.rest = ctx.head_vertices[self.rows]
 
     @staticmethod
-    def apply(matrix, values):
+    def apply(matrix: sp.csr_matrix, values: np.ndarray) -> np.ndarray:
         """``matrix (r x m)`` applied to ``values (F, m, 3)`` frame by frame: ``(F, r, 3)``."""
         f, m, _ = values.shape
         out = matrix @ np.ascontiguousarray(values.transpose(1, 0, 2)).reshape(m, f * 3)
@@ -127,10 +146,14 @@ class LinearBinding(Binding):
     with most entries non-zero (harmonic, Point Distance over all points, rbf) is kept dense so
     the product is one BLAS call instead of a sparse loop over its entries."""
 
-    def __init__(self, matrix: sp.spmatrix | np.ndarray):
-        if sp.issparse(matrix) and matrix.nnz > DENSE_FILL * matrix.shape[0] * matrix.shape[1]:
-            matrix = matrix.toarray()
-        self.matrix = matrix if isinstance(matrix, np.ndarray) else sp.csr_matrix(matrix)
+    def __init__(self, matrix: sp.csr_matrix | np.ndarray):
+        self.matrix: sp.csr_matrix | np.ndarray
+        if isinstance(matrix, np.ndarray):
+            self.matrix = matrix
+        elif matrix.nnz > DENSE_FILL * matrix.shape[0] * matrix.shape[1]:
+            self.matrix = matrix.toarray()
+        else:
+            self.matrix = matrix.tocsr()
 
     def deform(self, control_displacements: np.ndarray) -> np.ndarray:
         frames, c, _ = control_displacements.shape
@@ -149,7 +172,7 @@ class Algorithm:
     parameters: ClassVar[tuple[Parameter, ...]] = ()
     equation: ClassVar[str] = ""
 
-    def bind(self, ctx: BindContext, pairs: Pairs, params: dict) -> Binding:
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         raise NotImplementedError
 
 

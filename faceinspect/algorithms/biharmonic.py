@@ -18,8 +18,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from faceinspect.algorithms.base import Algorithm
+from faceinspect.algorithms.base import Algorithm, Binding, ParamValues
+from faceinspect.algorithms.context import BindContext
 from faceinspect.algorithms.harmonic import handle_solve, region_cut
+from faceinspect.algorithms.weights import Pairs
 from faceinspect.geometry.laplacian import cotangent_laplacian, lumped_mass
 
 MIN_MASS = 1e-300  # an isolated vertex has no area; it is in no constraint's part anyway
@@ -38,6 +40,6 @@ class Biharmonic(Algorithm):
     weightable = False
     equation = "Q_ff d_f = -Q_fh d_h, Q = L M^-1 L (handles at the control points)"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         cut = region_cut(ctx)
         return handle_solve(ctx, bilaplacian(ctx.head_vertices, ctx.head_faces, cut), cut)

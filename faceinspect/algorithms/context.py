@@ -43,6 +43,11 @@ class BindContext:
         if self.discontinuity == "mask" and (self.head_region is None or self.control_region is None):
             raise ValueError("discontinuity=mask needs region labels (a jaw-opening unit on the head or control mesh)")
 
+    def mask_regions(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(head_region, control_region)``, which ``discontinuity=mask`` guarantees (``__post_init__``)."""
+        assert self.head_region is not None and self.control_region is not None, "region labels are needed here"
+        return self.head_region, self.control_region
+
     # -- sizes and basic geometry ------------------------------------------------------------
     @property
     def n_head(self) -> int:
@@ -109,7 +114,8 @@ class BindContext:
         if self.discontinuity == "none":
             return np.ones((len(vertices), self.n_control), bool)
         if self.discontinuity == "mask":
-            return self.head_region[vertices, None] == self.control_region[None, :]
+            head_region, control_region = self.mask_regions()
+            return head_region[vertices, None] == control_region[None, :]
         euclid = self.point_distances(vertices, euclidean=True)
         return self.reach_factor * euclid + self.mean_edge >= self.geodesic[:, vertices].T
 
@@ -120,7 +126,10 @@ class BindContext:
         if self.discontinuity == "none":
             return np.ones((len(vertices), self.n_elements), bool)
         if self.discontinuity == "mask":
-            return self.head_region[vertices, None] == self.element_region[None, :]
+            head_region, _ = self.mask_regions()
+            element_region = self.element_region
+            assert element_region is not None  # mask_regions() checked control_region
+            return head_region[vertices, None] == element_region[None, :]
         euclid = self.point_distances(vertices, euclidean=True)[:, self.control_faces].min(axis=2)
         geo = self.geodesic[:, vertices].T[:, self.control_faces].min(axis=2)
         return geo <= self.reach_factor * euclid + self.mean_edge
@@ -155,7 +164,7 @@ class BindContext:
         verts, element, distance = verts[found], element[found], distance[found]
         corners = self.element_corners[element]
         bary = plane_barycentrics(self.head_vertices[verts], corners[:, 0], corners[:, 1], corners[:, 2])
-        return Closest(verts, element, distance, bary, (bary >= -INSIDE_EPS).all(axis=1))
+        return Closest(verts, element, distance, bary, np.all(bary >= -INSIDE_EPS, axis=1))
 
     def _closest_among(self, block: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rows = np.repeat(np.arange(len(block)), candidates.shape[1])

@@ -24,10 +24,14 @@ import numpy as np
 
 from faceinspect.algorithms.base import (
     Algorithm,
+    Binding,
     LinearBinding,
     Parameter,
+    ParamValues,
     pairs_matrix,
 )
+from faceinspect.algorithms.context import BindContext
+from faceinspect.algorithms.weights import Pairs
 
 DISTANCE = Parameter("kshirsagar_distance", str, "euclidean", "distances of eq. 2.2-2.4: straight (euclidean) or "
                      "along the surface (geodesic)", choices=("euclidean", "geodesic"))
@@ -38,7 +42,7 @@ KSHIRSAGAR = Parameter("kshirsagar", str, "thesis", "thesis: normalise by sum c 
 def control_neighbours(n_control: int, faces: np.ndarray) -> list[np.ndarray]:
     edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
     edges = np.unique(np.sort(edges, axis=1), axis=0)
-    out = [[] for _ in range(n_control)]
+    out: list[list[int]] = [[] for _ in range(n_control)]
     for a, b in edges:  # control mesh edges (~300), not head vertices
         out[a].append(b)
         out[b].append(a)
@@ -87,7 +91,7 @@ class Geometric(Algorithm):
     parameters = (KSHIRSAGAR, DISTANCE)
     equation = "thesis eq. 2.2-2.4 (Kshirsagar et al. 2000)"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         geodesic = params["kshirsagar_distance"] == "geodesic"
         fp1, d1p = feature_points(ctx, pairs.vertex, pairs.element, geodesic)
         w_feature = feature_weights(ctx, pairs.vertex, fp1, geodesic)

@@ -29,8 +29,9 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
-from faceinspect.algorithms.base import Algorithm, LinearBinding
+from faceinspect.algorithms.base import Algorithm, Binding, LinearBinding, ParamValues
 from faceinspect.algorithms.context import BindContext
+from faceinspect.algorithms.weights import Pairs
 from faceinspect.geometry.laplacian import cotangent_laplacian
 from faceinspect.geometry.topology import unique_edges
 
@@ -57,7 +58,7 @@ def cut_adjacency(ctx: BindContext, cut: np.ndarray | None) -> sp.csr_matrix:
     return sp.csr_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(ctx.n_head, ctx.n_head))
 
 
-def handle_solve(ctx: BindContext, energy: sp.spmatrix, cut: np.ndarray | None) -> LinearBinding:
+def handle_solve(ctx: BindContext, energy: sp.csr_matrix, cut: np.ndarray | None) -> LinearBinding:
     """``W`` minimising ``d^T E d`` with the handles and the fixed (non-movable) vertices
     constrained: ``E_ff W_f = -E_fh``. Parts of the cut mesh that no constraint reaches are
     left out of the solve and stay still."""
@@ -69,7 +70,6 @@ def handle_solve(ctx: BindContext, energy: sp.spmatrix, cut: np.ndarray | None) 
     anchored = np.zeros(part.max() + 1, bool)
     anchored[part[constrained]] = True
     free = np.flatnonzero(~constrained & anchored[part])
-    energy = sp.csr_matrix(energy)
     rhs = -energy[free][:, heads].toarray()  # (free, handles)
     rows = [heads]
     cols = [points]
@@ -92,6 +92,6 @@ class Harmonic(Algorithm):
     weightable = False
     equation = "L_ff d_f = -L_fh d_h (Laplace equation, handles at the control points)"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         cut = region_cut(ctx)
         return handle_solve(ctx, cotangent_laplacian(ctx.head_vertices, ctx.head_faces, cut), cut)

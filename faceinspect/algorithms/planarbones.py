@@ -28,11 +28,14 @@ import trimesh
 
 from faceinspect.algorithms.base import (
     Algorithm,
+    Binding,
     FrameBinding,
+    NonlinearPart,
     Parameter,
+    ParamValues,
     pair_barycentrics,
 )
-from faceinspect.algorithms.context import INSIDE_EPS
+from faceinspect.algorithms.context import INSIDE_EPS, BindContext
 from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
 from faceinspect.algorithms.weights import Pairs
 from faceinspect.geometry.triangles import plane_barycentrics
@@ -84,7 +87,7 @@ class PlanarBones(Algorithm):
     equation = "thesis eq. 2.8-2.15 (Sánchez Lorenzo & Maddock 2003)"
     parameters = (NORMALIZE,)
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         if not params.get("normalize", 1):
             pairs = Pairs(pairs.vertex, pairs.element, pairs.unnormalised)
         corners = ctx.element_corners[pairs.element]  # (p, 3, 3)
@@ -199,5 +202,5 @@ class PlanarBones(Algorithm):
 
             return evaluate
 
-        return make, weight
+        return NonlinearPart(make, weight)
 

@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from faceinspect.algorithms.base import LOCAL, Algorithm, LinearBinding, nearest_points, pairs_matrix
-from faceinspect.algorithms.weights import distance_weight
+from faceinspect.algorithms.base import LOCAL, Algorithm, Binding, LinearBinding, ParamValues, nearest_points, pairs_matrix
+from faceinspect.algorithms.context import BindContext
+from faceinspect.algorithms.weights import Pairs, distance_weight
 
 
 def point_distance_matrix(ctx, k: int | None, local: float):
@@ -31,7 +32,7 @@ class PointDistance3(Algorithm):
     parameters = (LOCAL,)
     equation = "thesis §3.3, eq. 2.5 weights over the 3 nearest points"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         return point_distance_matrix(ctx, 3, params["local"])
 
 
@@ -42,5 +43,5 @@ class PointDistanceAll(Algorithm):
     parameters = (LOCAL,)
     equation = "thesis §3.3, eq. 2.5 weights over every reachable point"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         return point_distance_matrix(ctx, None, params["local"])

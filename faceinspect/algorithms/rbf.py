@@ -16,11 +16,15 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.interpolate import RBFInterpolator
 
-from faceinspect.algorithms.base import Algorithm, LinearBinding, Parameter
+from faceinspect.algorithms.base import Algorithm, Binding, LinearBinding, Parameter, ParamValues
+from faceinspect.algorithms.context import BindContext
+from faceinspect.algorithms.weights import Pairs
 
 SCIPY_KERNELS = ("gaussian", "multiquadric", "inverse_multiquadric", "inverse_quadratic", "thin_plate_spline")
 KERNEL = Parameter("kernel", str, "thin_plate_spline", "radial basis function", choices=(*SCIPY_KERNELS, "wendland_c2"))
-EPSILON = Parameter("epsilon", float, 0.05, "shape parameter of gaussian and (inverse) multiquadric kernels, 1/head units", minimum=1e-9)
+EPSILON = Parameter(
+    "epsilon", float, 0.05, "shape parameter of gaussian and (inverse) multiquadric kernels, 1/head units", minimum=1e-9
+)
 SMOOTHING = Parameter("smoothing", float, 0.0, "0 interpolates the control points exactly", minimum=0.0)
 SUPPORT = Parameter("support", float, 60.0, "Wendland C2 support radius R, head units (mm)", minimum=1e-9)
 
@@ -49,7 +53,7 @@ class RBF(Algorithm):
     parameters = (KERNEL, EPSILON, SMOOTHING, SUPPORT)
     equation = "thesis eq. 2.17-2.21"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         vertices = ctx.vertices_to_bind
         used = np.unique(ctx.control_faces)  # points that carry motion
         groups = [(vertices, used)]
@@ -69,5 +73,7 @@ class RBF(Algorithm):
             rows = np.repeat(targets, len(centres))
             cols = np.tile(centres, len(targets))
             blocks.append(sp.csr_matrix((w.ravel(), (rows, cols)), shape=(ctx.n_head, ctx.n_control)))
-        matrix = sum(blocks) if blocks else sp.csr_matrix((ctx.n_head, ctx.n_control))
+        matrix = sp.csr_matrix((ctx.n_head, ctx.n_control))
+        for block in blocks:
+            matrix = matrix + block
         return LinearBinding(matrix)

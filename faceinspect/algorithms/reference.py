@@ -9,6 +9,7 @@ distances (input data, not part of any algorithm) are taken from the bind contex
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -65,8 +66,9 @@ def _element_reachable(ctx: BindContext, v: int, k: int) -> bool:
         return True
     corners = [int(j) for j in ctx.control_faces[k]]
     if ctx.discontinuity == "mask":
-        region = 1 if sum(int(ctx.control_region[j]) for j in corners) / 3 > 0.5 else 0
-        return int(ctx.head_region[v]) == region
+        head_region, control_region = ctx.mask_regions()
+        region = 1 if sum(int(control_region[j]) for j in corners) / 3 > 0.5 else 0
+        return int(head_region[v]) == region
     p = tuple(ctx.head_vertices[v])
     euclid = min(_norm(_sub(p, tuple(ctx.control_points[j]))) for j in corners)
     geo = min(float(ctx.geodesic[j, v]) for j in corners)
@@ -121,7 +123,8 @@ def _point_reachable(ctx: BindContext, v: int, j: int) -> bool:
     if ctx.discontinuity == "none":
         return True
     if ctx.discontinuity == "mask":
-        return int(ctx.head_region[v]) == int(ctx.control_region[j])
+        head_region, control_region = ctx.mask_regions()
+        return int(head_region[v]) == int(control_region[j])
     euclid = _norm(_sub(tuple(ctx.head_vertices[v]), tuple(ctx.control_points[j])))
     return float(ctx.geodesic[j, v]) <= ctx.reach_factor * euclid + ctx.mean_edge
 
@@ -167,7 +170,7 @@ def _cross(a, b):
 
 def _inverse(m):
     det = np.linalg.det(m)
-    if abs(det) <= 1e-12 * max(np.linalg.norm(m) ** 3, 1e-300):
+    if abs(det) <= 1e-12 * max(float(np.linalg.norm(m)) ** 3, 1e-300):
         return np.linalg.pinv(m)
     return np.linalg.inv(m)
 
@@ -281,7 +284,7 @@ def _planar_frames(v0, v1, v2):
     usable = []
     for f in frames:
         det = abs(np.linalg.det(f))
-        usable.append(det > 1e-9 * max(np.linalg.norm(f) ** 3, 1e-300) and _norm(n) > 0)
+        usable.append(det > 1e-9 * max(float(np.linalg.norm(f)) ** 3, 1e-300) and _norm(n) > 0)
     return frames, usable
 
 
@@ -301,7 +304,7 @@ def _planar_one(ctx, v, pairs, deformed):
             slot, origin, corner = 0, 0, False
         else:
             # closest feature of the triangle to S: the vertex or edge its closest point lies on
-            best = (math.inf, None)
+            best: tuple[float, tuple[str, int] | None] = (math.inf, None)
             for i in range(3):
                 d = _norm(_sub(tuple(s), tuple(rest[i])))
                 best = min(best, (d, ("C", i)))
@@ -309,6 +312,7 @@ def _planar_one(ctx, v, pairs, deformed):
                 t = float((s - rest[i]) @ e / max(e @ e, 1e-300))
                 if 1e-9 < t < 1 - 1e-9:
                     best = min(best, (float(np.linalg.norm(s - rest[i] - t * e)) - 1e-12, ("B", i)))
+            assert best[1] is not None  # the corners are at a finite distance
             kind, i = best[1]
             slot, origin, corner = (1 + i, i, False) if kind == "B" else (4 + i, i, True)
         if not usable[slot]:
@@ -374,7 +378,9 @@ def _rbf(ctx, params, disp):
     used = sorted({int(j) for f in ctx.control_faces for j in f})
     movable = [v for v in range(ctx.n_head) if ctx.movable[v]]
     if ctx.discontinuity != "none" and ctx.head_region is not None and ctx.control_region is not None:
-        groups = [([c for c in used if ctx.control_region[c] == r], [v for v in movable if ctx.head_region[v] == r]) for r in (0, 1)]
+        groups = [
+            ([c for c in used if ctx.control_region[c] == r], [v for v in movable if ctx.head_region[v] == r]) for r in (0, 1)
+        ]
     else:
         groups = [(used, movable)]
     for centres, targets in groups:
@@ -432,7 +438,7 @@ def _handle_based(algorithm, ctx, disp):
             value[h] = disp[j]
     # parts of the (cut) mesh: flood fill over the edges the cut keeps
     part = [-1] * n
-    neighbours = [set() for _ in range(n)]
+    neighbours: list[set[int]] = [set() for _ in range(n)]
     for face in ctx.head_faces:
         for i in range(3):
             a, b = int(face[i]), int(face[(i + 1) % 3])
@@ -463,7 +469,7 @@ def reference_deform(algorithm, ctx: BindContext, system="none", radius=None, pa
     vertex at a time."""
     from faceinspect.algorithms import parameters_of
 
-    values = {p.name: p.default for p in parameters_of(algorithm)}
+    values: dict[str, Any] = {p.name: p.default for p in parameters_of(algorithm)}  # as ParamValues
     values.update(params or {})
     disp = [tuple(d) for d in np.asarray(displacement, float)]
     deformed = ctx.control_points + np.asarray(displacement, float)

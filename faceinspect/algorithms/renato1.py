@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from faceinspect.algorithms.base import Algorithm, LinearBinding, pair_barycentrics, pairs_matrix
+from faceinspect.algorithms.base import Algorithm, Binding, LinearBinding, ParamValues, pair_barycentrics, pairs_matrix
+from faceinspect.algorithms.context import BindContext
+from faceinspect.algorithms.weights import Pairs
 
 
 class Renato1(Algorithm):
@@ -16,7 +18,7 @@ class Renato1(Algorithm):
     title = "Renato 1"
     equation = "thesis eq. 1.1, |mu| outside"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         lam = np.abs(pair_barycentrics(ctx, pairs))  # inside, all are >= 0 already
         value = lam * pairs.weight[:, None]
         control = ctx.control_faces[pairs.element]

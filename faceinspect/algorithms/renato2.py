@@ -8,7 +8,9 @@ the falloff length alpha^2 is 4 mm, about one lip height (our choice; docs/algor
 from __future__ import annotations
 
 from faceinspect.algorithms.barycentrics1 import inside_and_outside
-from faceinspect.algorithms.base import ALPHA, Algorithm
+from faceinspect.algorithms.base import ALPHA, Algorithm, Binding, ParamValues
+from faceinspect.algorithms.context import BindContext
+from faceinspect.algorithms.weights import Pairs
 
 
 class Renato2(Algorithm):
@@ -18,5 +20,5 @@ class Renato2(Algorithm):
     parameters = (ALPHA,)
     equation = "thesis eq. 1.1 inside, eq. 1.2 (3 nearest reachable points) outside"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         return inside_and_outside(ctx, pairs, params["alpha"], k_nearest_reachable=True)

@@ -8,8 +8,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from faceinspect.algorithms.base import ALPHA, Algorithm, LinearBinding, exponential_falloff, pair_barycentrics, pairs_matrix
-from faceinspect.algorithms.context import INSIDE_EPS
+from faceinspect.algorithms.base import (
+    ALPHA,
+    Algorithm,
+    Binding,
+    LinearBinding,
+    ParamValues,
+    exponential_falloff,
+    pair_barycentrics,
+    pairs_matrix,
+)
+from faceinspect.algorithms.context import INSIDE_EPS, BindContext
+from faceinspect.algorithms.weights import Pairs
 
 
 class Renato3(Algorithm):
@@ -18,9 +28,9 @@ class Renato3(Algorithm):
     parameters = (ALPHA,)
     equation = "thesis eq. 1.1 inside, eq. 1.2 on the element's vertices outside"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         lam = pair_barycentrics(ctx, pairs)
-        inside = (lam >= -INSIDE_EPS).all(axis=1)
+        inside = np.all(lam >= -INSIDE_EPS, axis=1)
         control = ctx.control_faces[pairs.element]  # (p, 3)
         falloff = exponential_falloff(ctx, pairs.vertex[:, None], control, params["alpha"])
         coefficient = np.where(inside[:, None], lam, falloff) * pairs.weight[:, None]

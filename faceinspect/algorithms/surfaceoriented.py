@@ -6,7 +6,8 @@ Rest frame of element k (rows): ``e1 = B - A``, ``e2 = C - A``, ``e3 = (e1 x e2)
 ``Q = [e1; e2; e3]``; local coordinates ``P^R = (P - A) Q^-1``. The deformed frame ``Q'`` comes
 from ``a, b, c`` alike; ``P_k^def = a + P^R Q'`` and ``P_def = sum_k u_k P_k^def`` with ``u_k`` the
 normalised weights of the variant (thesis eq. 2.5-2.7 with the Distance system; ``local``
-defaults to 2 (our choice; docs/algorithms.md#surface-oriented-ffd)). Unweighted, the closest element alone (docs/algorithms.md#the-element-template)."""
+defaults to 2 (our choice; docs/algorithms.md#surface-oriented-ffd)). Unweighted, the closest element alone
+(docs/algorithms.md#the-element-template)."""
 
 from __future__ import annotations
 
@@ -14,7 +15,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from faceinspect.algorithms.barycentrics2 import Barycentrics2
-from faceinspect.algorithms.base import Algorithm, FrameBinding
+from faceinspect.algorithms.base import Algorithm, Binding, FrameBinding, ParamValues
+from faceinspect.algorithms.context import BindContext
+from faceinspect.algorithms.weights import Pairs
 
 
 def element_frames(corners: np.ndarray) -> np.ndarray:
@@ -44,7 +47,7 @@ class SurfaceOriented(Algorithm):
     title = "Surface-Oriented FFD"
     equation = "thesis eq. 2.5-2.7 (Singh & Kokkevis 2000)"
 
-    def bind(self, ctx, pairs, params):
+    def bind(self, ctx: BindContext, pairs: Pairs, params: ParamValues) -> Binding:
         corners = ctx.element_corners[pairs.element]
         local = np.einsum("pj,pjk->pk", ctx.head_vertices[pairs.vertex] - corners[:, 0], safe_inverse(element_frames(corners)))
         # P_def = a' + sum_j P^R_j Q'_j: per element features [a', e1', e2', n'], 4 per element.

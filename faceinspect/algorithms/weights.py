@@ -54,7 +54,11 @@ def associate(ctx: BindContext, system: str, radius: Radius | None, local: float
     for start in range(0, len(closest.vertex), ctx.chunk):
         block = closest.vertex[start : start + ctx.chunk]
         d = ctx.element_distances(block)
-        r = ctx.element_longest_edge[None, :] * (radius.value / 100.0) if radius.percent else np.full((1, ctx.n_elements), radius.value)
+        r = (
+            ctx.element_longest_edge[None, :] * (radius.value / 100.0)
+            if radius.percent
+            else np.full((1, ctx.n_elements), radius.value)
+        )
         within = (d < r) & ctx.element_reachable(block)
         w = distance_weight(d, local) if system == "distance" else planarbones_weight(d, np.broadcast_to(r, d.shape), n)
         w = np.where(within, w, 0.0)

@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -153,6 +154,7 @@ def subdivided_scene(scene: Scene, times: int) -> Scene:
     indices, so the mask's projection holds); blendshapes and nape interpolate."""
     import trimesh
 
+    assert scene.blendshapes is not None  # the default head has its ARKit blendshapes
     vertices, faces = scene.head.vertices, scene.head.faces
     dense = scene.blendshapes.matrix.toarray().reshape(len(scene.blendshapes.names), -1, 3)
     attributes = {f"s{i}": dense[i] for i in range(len(dense))}
@@ -236,7 +238,7 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     report["switch_seconds"] = {row["letter"]: row["seconds"] for row in switches}
     report["switch_seconds_max"] = max(row["seconds"] for row in switches)
 
-    per_variant = []
+    per_variant: list[dict[str, Any]] = []
     for study in read_study():
         bind_s, ms = deform_and_roughness_ms(engine, study.variant)
         per_variant.append({"letter": study.letter, "variant": study.variant.label, "bind_s": bind_s, "per_frame_ms": ms})

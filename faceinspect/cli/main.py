@@ -30,7 +30,11 @@ def _add_profile_options(p: argparse.ArgumentParser, variant: bool = True) -> No
 
 def _add_render_options(p: argparse.ArgumentParser, default_size: str = "800x800", default_view: str = "front") -> None:
     p.add_argument("--frame", type=int, default=0, help="frame number (default 0)")
-    p.add_argument("--size", default=default_size, help=f"WxH pixels of the PNG (of each panel of a strip), caption included (default {default_size})")
+    p.add_argument(
+        "--size",
+        default=default_size,
+        help=f"WxH pixels of the PNG (of each panel of a strip), caption included (default {default_size})",
+    )
     p.add_argument("--view", default=default_view, choices=("front", "three-quarter", "lips"))
     p.add_argument("--control-overlay", action="store_true", help="draw the control mesh and its lip landmarks over the face")
 
@@ -57,7 +61,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a profile's variant over the whole animation and export its metrics")
     _add_profile_options(run)
-    run.add_argument("--export", type=Path, required=True, metavar="DIR", help="folder for dataMetrics.txt, resultados.txt, syllables.csv, segments.csv")
+    run.add_argument(
+        "--export",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="folder for dataMetrics.txt, resultados.txt, syllables.csv, segments.csv",
+    )
     run.add_argument("--overwrite", action="store_true", help="replace an earlier export in DIR instead of writing DIR-2")
     run.add_argument("--threshold", default="mean", help="agreement threshold: mean, median or pNN")
 
@@ -176,7 +186,9 @@ def cmd_run(args) -> int:
 
     console = Console(stderr=False)
     _, scene = _load(args)
-    variant = variant_from_profile(scene.profile, args.algorithm, args.weights, args.radius, _params(args.param), args.discontinuity)
+    variant = variant_from_profile(
+        scene.profile, args.algorithm, args.weights, args.radius, _params(args.param), args.discontinuity
+    )
     engine = Engine(scene)
     with console.status(f"running {variant.label} on {scene.name}") as status:
         result = engine.run(variant, progress=lambda f, m: status.update(m))
@@ -186,21 +198,29 @@ def cmd_run(args) -> int:
     mean, var = result.mean_variance
     table = Table(title=f"{scene.name}: {variant.label}", show_header=False)
     table.add_row("head", f"{scene.head.n_vertices} vertices, {len(scene.head.faces)} triangles")
-    table.add_row("control", f"{len(scene.control.vertices)} vertices, {len(scene.control.faces)} triangles; registration: {scene.registration.source}"
-                  + (f" (rms {scene.registration.rms:.2f})" if scene.registration.rms else ""))
+    table.add_row(
+        "control",
+        f"{len(scene.control.vertices)} vertices, {len(scene.control.faces)} triangles; registration: {scene.registration.source}"
+        + (f" (rms {scene.registration.rms:.2f})" if scene.registration.rms else ""),
+    )
     labels = result.syllables
     table.add_row("animation", f"{result.n_frames} frames")
     table.add_row("labels", f"{len(labels.syllables)} labels in {len(scene.labels)} segments"
                   + (f" (tier {scene.label_tier})" if scene.label_tier else "")
                   + f"; {labels.frames_outside} frames outside every segment")
-    table.add_row("roughness", f"mean {mean:.6g}, " + (f"variance {var:.6g} over labels" if labels.has_variance else "no variance (one label)"))
+    table.add_row(
+        "roughness",
+        f"mean {mean:.6g}, " + (f"variance {var:.6g} over labels" if labels.has_variance else "no variance (one label)"),
+    )
     for name, values in result.errors.items():
         table.add_row(name, f"{values.mean():.6g} (mean over frames)")
     table.add_row("control residual", f"{result.control_residual.max():.3g} (max)")
     if report is not None:
         for key in ("animation", "real_video"):
             r = report[key]
-            table.add_row(f"agreement {key}", f"hits {r['hits']}/{r['difficult']}, Spearman {r['spearman']:.3f}, p={r['p_value']:.3f}")
+            table.add_row(
+                f"agreement {key}", f"hits {r['hits']}/{r['difficult']}, Spearman {r['spearman']:.3f}, p={r['p_value']:.3f}"
+            )
     table.add_row("time", f"{result.seconds['total']:.2f} s (bind {result.seconds['bind']:.2f} s)")
     console.print(table)
     print(f"wrote {', '.join(str(folder / name) for name in EXPORT_FILES)}")
@@ -356,11 +376,13 @@ def cmd_study(args) -> int:
     for title, _, _ in spec:
         table.add_column(title, no_wrap=True)
     for rec, row in zip(records, rows, strict=True):
-        rec["short"] = row.variant.algorithm + ("" if row.variant.weights == "none" else f" {row.variant.weights[:4]} {row.variant.radius}")
+        rec["short"] = row.variant.algorithm + (
+            "" if row.variant.weights == "none" else f" {row.variant.weights[:4]} {row.variant.radius}"
+        )
         table.add_row(*[("" if rec[k] == "" else fmt.format(rec[k])) for _, k, fmt in spec])
     console.print(table)
-    theirs = [r.thesis_mean for r in rows]
-    if all(t is not None for t in theirs):
+    theirs = [r.thesis_mean for r in rows if r.thesis_mean is not None]
+    if len(theirs) == len(rows):
         from scipy.stats import spearmanr
 
         rho = spearmanr([r.mean for r in rows], theirs).statistic
@@ -383,7 +405,9 @@ def _engine_and_variant(args):
     from faceinspect.engine.run import Engine
 
     _, scene = _load(args)
-    variant = variant_from_profile(scene.profile, args.algorithm, args.weights, args.radius, _params(args.param), args.discontinuity)
+    variant = variant_from_profile(
+        scene.profile, args.algorithm, args.weights, args.radius, _params(args.param), args.discontinuity
+    )
     return Engine(scene), variant
 
 
@@ -478,7 +502,9 @@ def cmd_chart(args) -> int:
         from faceinspect.engine.run import Engine
 
         _, scene = _load(args)
-        variant = variant_from_profile(scene.profile, args.algorithm, args.weights, args.radius, _params(args.param), args.discontinuity)
+        variant = variant_from_profile(
+            scene.profile, args.algorithm, args.weights, args.radius, _params(args.param), args.discontinuity
+        )
         result = Engine(scene).run(variant)
         from faceinspect.metrics.agreement import agreement_for
 
@@ -568,11 +594,15 @@ def cmd_bench(args) -> int:
         table.add_column(c)
     table.add_row(f"study ({report['study_variants']} variants, cold)", f"{report['study_seconds']:.2f} s", "target < 10 s")
     slowest = max(report["switch_seconds"], key=report["switch_seconds"].get)
-    table.add_row("switch variant (bind + run), worst", f"{report['switch_seconds_max']:.2f} s", f"variant {slowest}; target <= 0.4 s")
+    table.add_row(
+        "switch variant (bind + run), worst", f"{report['switch_seconds_max']:.2f} s", f"variant {slowest}; target <= 0.4 s"
+    )
     table.add_row("deform + roughness per frame", f"{report['per_frame_ms']:.3f} ms", "median over variants; target < 2 ms")
     table.add_row("vectorised vs loop reference", f"{report['speedup_vs_reference']:.0f}x", "median; target >= 100x")
     p = report["projection"]
-    table.add_row("projection (kd-tree)", f"{p['kdtree_ms']:.2f} ms", f"brute force {p['brute_force_ms']:.2f} ms ({p['speedup']:.1f}x)")
+    table.add_row(
+        "projection (kd-tree)", f"{p['kdtree_ms']:.2f} ms", f"brute force {p['brute_force_ms']:.2f} ms ({p['speedup']:.1f}x)"
+    )
     r = report["roughness"]
     table.add_row("roughness per frame, whole head", f"{r['whole_head_ms']:.2f} ms",
                   f"trimesh {r['trimesh_whole_head_ms']:.2f} ms; lip regions only {r['lip_regions_ms']:.2f} ms")
@@ -580,16 +610,22 @@ def cmd_bench(args) -> int:
     for v in report["variants"]:
         table.add_row(f"  {v['letter']} {v['variant']}", f"bind {v['bind_s']:.3f} s", f"{v['per_frame_ms']:.3f} ms/frame")
     for s_ in report["reference"]:
-        table.add_row(f"  reference: {s_['algorithm']}", f"{s_['speedup']:.0f}x",
-                      f"{s_['vertices']} vertices x {s_['frames']} frames: {s_['reference_s']:.2f} s vs {s_['vectorised_s'] * 1000:.1f} ms")
+        table.add_row(
+            f"  reference: {s_['algorithm']}",
+            f"{s_['speedup']:.0f}x",
+            f"{s_['vertices']} vertices x {s_['frames']} frames: {s_['reference_s']:.2f} s vs {s_['vectorised_s'] * 1000:.1f} ms",
+        )
     for row in report["scaling"]:
         table.add_row(f"head x{4 ** row['subdivisions']} ({row['vertices']} vertices)",
                       f"{row['per_frame_ms_median']:.3f} ms/frame",
                       f"bind {row['bind_s_median']:.2f} s, run {row['run_s_median']:.2f} s, peak {row['peak_memory_mb']:.0f} MB")
     face = report.get("face_render", {})
     if "plain_ms" in face:
-        table.add_row(f"Face view render per frame ({face['size']})", f"{face['plain_ms']:.1f} ms",
-                      f"heat map {face['heatmap_ms']:.1f} ms, overlay {face['overlay_ms']:.1f} ms; target <= {face['target_ms']:.0f} ms")
+        table.add_row(
+            f"Face view render per frame ({face['size']})",
+            f"{face['plain_ms']:.1f} ms",
+            f"heat map {face['heatmap_ms']:.1f} ms, overlay {face['overlay_ms']:.1f} ms; target <= {face['target_ms']:.0f} ms",
+        )
     elif face:
         table.add_row("Face view render per frame", "unavailable", face["unavailable"])
     keys = report.get("keystrokes", {})
@@ -612,9 +648,21 @@ def cmd_serve(args) -> int:
 
 
 COMMANDS = {
-    "serve": cmd_serve, "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
-    "register": cmd_register, "mask": cmd_mask, "landmarks": cmd_landmarks, "algorithms": cmd_algorithms, "study": cmd_study, "tui": cmd_tui,
-    "snapshot": cmd_snapshot, "bench": cmd_bench, "strip": cmd_strip, "chart": cmd_chart, "doctor": cmd_doctor,
+    "serve": cmd_serve,
+    "run": cmd_run,
+    "roughness": cmd_roughness,
+    "agreement": cmd_agreement,
+    "register": cmd_register,
+    "mask": cmd_mask,
+    "landmarks": cmd_landmarks,
+    "algorithms": cmd_algorithms,
+    "study": cmd_study,
+    "tui": cmd_tui,
+    "snapshot": cmd_snapshot,
+    "bench": cmd_bench,
+    "strip": cmd_strip,
+    "chart": cmd_chart,
+    "doctor": cmd_doctor,
 }
 
 
@@ -673,5 +721,7 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:
         if os.environ.get("FACEINSPECT_DEBUG"):
             raise
-        print(f"faceinspect: internal error: {type(exc).__name__}: {exc} (FACEINSPECT_DEBUG=1 shows the traceback)", file=sys.stderr)
+        print(
+            f"faceinspect: internal error: {type(exc).__name__}: {exc} (FACEINSPECT_DEBUG=1 shows the traceback)", file=sys.stderr
+        )
         return EXIT_INTERNAL

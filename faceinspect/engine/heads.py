@@ -107,7 +107,13 @@ def resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None]
         if rotation is not None and not np.allclose(rotation, np.eye(3)):
             head, shapes = _turn(head, shapes, rotation, np.zeros(3))
             up = "xyz"[int(np.argmax(np.abs(rotation[:, 1])))]
-            head = replace(head, notices=(*head.notices, f"{head_path.name}: turned to face +z with +y up (the file's up axis is {up}; its face units say so)"))
+            head = replace(
+                head,
+                notices=(
+                    *head.notices,
+                    f"{head_path.name}: turned to face +z with +y up (the file's up axis is {up}; its face units say so)",
+                ),
+            )
     if not default_head and shapes is not None and not head.nape.any():
         motion = np.sqrt(np.asarray(shapes.matrix.multiply(shapes.matrix).sum(axis=0))).reshape(-1, 3).sum(axis=1)
         head = replace(head, nape=motion <= STILL_MM)
@@ -117,6 +123,7 @@ def resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None]
                               translation=np.asarray(get("position", np.zeros(3))))
         head, shapes = _turn(head, shapes, motion.matrix(), motion.translation)
         key = "position" if get("position") is not None else "rotation"
+        assert profile is not None  # without a profile get() answers None
         check_finite_array(head.vertices, profile.path, "position: the placed head's coordinates", MAX_COORDINATE,
                            profile.line_of(key))
     return head, shapes

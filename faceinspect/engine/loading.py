@@ -140,7 +140,7 @@ def load_scene(
         mask, _ = mask_for_head(head, shapes, profile)
         control, meta = mask.wireframe, mask.sidecar()
     else:
-        control_path = paths.DEFAULT_MASK if value in (None, "default", "mask") else value
+        control_path = value if isinstance(value, Path) else paths.DEFAULT_MASK  # None or a built-in name
         control = read_wfm(control_path)
         validate_mesh_arrays(control.vertices, control.faces, control_path, "control mesh")
         meta = validate_control_sidecar(_read_sidecar(control_path), control_path.with_suffix(".json"), len(control.vertices))
@@ -187,7 +187,9 @@ def _load_animation(profile: Profile, shapes: Blendshapes | None, control: Wiref
         check_fps(fps, profile.path, profile.line_of("fps"))
     if value in (None, "syllables"):
         if shapes is None:
-            raise profile.error("animation", "the built-in syllables drive blendshapes; this head has none (set blendshapes=FILE)")
+            raise profile.error(
+                "animation", "the built-in syllables drive blendshapes; this head has none (set blendshapes=FILE)"
+            )
         return syllable_animation(shapes.names, fps=fps or 25.0)
     anim = read_animation(value, shapes.names if shapes else (), tuple(control.au_names) or None, len(control.vertices), fps)
     if anim.kind == "blendshapes" and shapes is None:

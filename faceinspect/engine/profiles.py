@@ -4,15 +4,16 @@ profile's file and line when the bad value came from it."""
 from __future__ import annotations
 
 from faceinspect.algorithms import REGISTRY, parameters_of
+from faceinspect.algorithms.base import Parameter
 from faceinspect.engine.variant import Variant
 from faceinspect.errors import InputError
 from faceinspect.io.setup import LEGACY_KEYS, NEW_KEYS, Profile, Radius
 
 
-def registry_parameters() -> dict:
+def registry_parameters() -> dict[str, Parameter]:
     """Every algorithm parameter of the registry by name (one declaration may serve several
     algorithms, e.g. ``alpha`` or ``local``)."""
-    out = {}
+    out: dict[str, Parameter] = {}
     for name in REGISTRY:
         for parameter in parameters_of(name):
             out.setdefault(parameter.name, parameter)

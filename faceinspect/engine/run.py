@@ -195,6 +195,7 @@ class Engine:
                 frame_errors, lip_error = probe.measure(positions, measured, self.true_positions(frames))
                 for name, values in frame_errors.items():
                     errors[name][frames] = values
+                assert per_lip_error is not None  # allocated with the probe
                 per_lip_error[frames] = lip_error
             t_measure += time.perf_counter() - t2
             t_deform += t2 - t1

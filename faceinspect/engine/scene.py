@@ -69,6 +69,7 @@ class Scene:
 
         if tier not in self.label_tiers:
             raise ValueError(f"no interval tier {tier!r} (tiers: {', '.join(self.label_tiers)})")
+        assert self.profile is not None  # label tiers come from a profile's TextGrid
         self.labels, warning, _ = load_labels(self.profile, self.animation, tier)
         self.label_tier = tier
         self.perceptual = load_perceptual(self.profile, self.labels)
@@ -126,11 +127,14 @@ class Scene:
     def has_ground_truth(self) -> bool:
         return self.animation.kind == "blendshapes" and self.blendshapes is not None
 
-    def _weights(self, frames) -> np.ndarray:
-        return self.animation.weights[frames]
+    def _weights(self, frames: slice | np.ndarray) -> np.ndarray:
+        weights = self.animation.weights
+        assert weights is not None  # blendshape and AU animations have weights
+        return weights[frames]
 
     @cached_property
-    def _control_blendshape_matrix(self):
+    def _control_blendshape_matrix(self) -> np.ndarray:
+        assert self.blendshapes is not None  # a blendshape animation loads only with blendshapes
         cols = (3 * self.projection[:, None] + np.arange(3)).ravel()
         return self.blendshapes.matrix[:, cols].toarray()  # (shapes, 3c)
 
@@ -143,6 +147,7 @@ class Scene:
         if a.kind == "au":
             basis = self._au_basis  # (au, c, 3) in the head frame
             return np.tensordot(self._weights(frames), basis, axes=1)
+        assert a.positions is not None  # kind == "positions"
         positions = a.positions[frames]
         return positions if a.displacements else positions - self.control_points[None]
 
@@ -165,7 +170,7 @@ class Scene:
 
     def true_displacements(self, frames: slice | np.ndarray = slice(None)) -> np.ndarray | None:
         """(F, n, 3) ground-truth head motion, when the animation drives the head's blendshapes."""
-        if not self.has_ground_truth:
+        if not self.has_ground_truth or self.blendshapes is None:
             return None
         return self.blendshapes.displacements(self._weights(frames))
 

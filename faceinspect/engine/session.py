@@ -54,6 +54,11 @@ class Session:
             self.results.clear()
             self.pinned.clear()
 
+    def _loaded(self) -> tuple[Scene, Engine]:
+        if self.scene is None or self.engine is None:
+            raise RuntimeError("no scene loaded (Session.load first)")
+        return self.scene, self.engine
+
     def profile_variant(self, **overrides) -> Variant:
         return variant_from_profile(self.scene.profile if self.scene else None, **overrides)
 
@@ -64,14 +69,14 @@ class Session:
         hit = self.cached(variant)
         if hit is not None:
             return hit
-        result = self.engine.run(variant, progress=progress, cancelled=cancelled)
+        result = self._loaded()[1].run(variant, progress=progress, cancelled=cancelled)
         with self._lock:
             self.results[variant.key] = result
         return result
 
     def relabel(self, tier: str) -> None:
         """Label tables from another TextGrid tier, for the scene and every cached result."""
-        labels = self.scene.relabel(tier)
+        labels = self._loaded()[0].relabel(tier)
         with self._lock:
             self.results = {key: result.relabelled(labels) for key, result in self.results.items()}
 
@@ -88,4 +93,5 @@ class Session:
             return True
 
     def agreement(self, result: RunResult) -> dict | None:
-        return agreement_for(result.syllables.syllables, result.syllables.mean_roughness, self.scene.perceptual, self.threshold)
+        perceptual = self._loaded()[0].perceptual
+        return agreement_for(result.syllables.syllables, result.syllables.mean_roughness, perceptual, self.threshold)

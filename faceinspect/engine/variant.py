@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
 from faceinspect.algorithms.context import DISCONTINUITIES
@@ -47,7 +48,7 @@ class Variant:
         return cls(algorithm, weights, radius if weights != "none" else None, tuple(sorted(values.items())),
                    discontinuity, letter)
 
-    def param_values(self) -> dict[str, object]:
+    def param_values(self) -> dict[str, Any]:  # values of each parameter's own kind (ParamValues)
         values = {p.name: p.default for p in parameters_of(self.algorithm)}
         values.update(dict(self.params))
         return values

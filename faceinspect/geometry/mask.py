@@ -71,7 +71,7 @@ def _farthest_points(points: np.ndarray, seeds: np.ndarray, spacing: float) -> l
     """Greedy farthest-point sampling of ``points`` away from ``seeds`` until every point is
     within ``spacing`` of a chosen one."""
     distance = np.min(np.linalg.norm(points[:, None, :] - seeds[None, :, :], axis=2), axis=1)
-    chosen = []
+    chosen: list[int] = []
     while True:
         i = int(np.argmax(distance))
         if distance[i] < spacing:
@@ -150,6 +150,7 @@ def build_default_mask(head: HeadMesh, shapes: Blendshapes | None, options: Mask
 
     units = []
     for i, name in enumerate(shapes.names if shapes is not None else ()):
+        assert shapes is not None  # the loop runs only when there are shapes
         delta = shapes.matrix[i].toarray().reshape(-1, 3)[head_vertex]
         moved = np.flatnonzero(np.linalg.norm(delta, axis=1) > 0)
         units.append(Unit(name, moved, delta[moved]))

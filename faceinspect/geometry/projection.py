@@ -47,7 +47,7 @@ def project_one_to_one(
         raise ValueError(f"cannot project {n} control points one-to-one onto {len(allowed_idx)} head vertices")
     reference = points if coincide_at is None else coincide_at
     scale = np.linalg.norm(np.ptp(reference, axis=0))
-    tolerance = 1e-6 * scale if tolerance is None else tolerance
+    tolerance = float(1e-6 * scale) if tolerance is None else tolerance
     special: dict[int, np.ndarray] = {}
     for group in coinciding_groups(reference, tolerance):
         if control_region is None:
@@ -64,7 +64,7 @@ def project_one_to_one(
                 special[int(i)] = candidates
     tree = cKDTree(head_vertices[allowed_idx])
     k = min(len(allowed_idx), max(16, 2 * n))
-    distance, nearest = tree.query(points, k=k)
+    distance, nearest = (np.asarray(a) for a in tree.query(points, k=k))
     nearest = allowed_idx[nearest]
     order = np.argsort(distance[:, 0], kind="stable")
     taken: set[int] = set()

@@ -3,7 +3,7 @@ thesis' manual "ajuste", done here from landmark correspondences)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -13,14 +13,8 @@ class Similarity:
     """``x -> scale * x @ rotation.T + translation`` (rotation acts on column vectors)."""
 
     scale: float = 1.0
-    rotation: np.ndarray = None  # (3, 3)
-    translation: np.ndarray = None  # (3,)
-
-    def __post_init__(self):
-        if self.rotation is None:
-            object.__setattr__(self, "rotation", np.eye(3))
-        if self.translation is None:
-            object.__setattr__(self, "translation", np.zeros(3))
+    rotation: np.ndarray = field(default_factory=lambda: np.eye(3))  # (3, 3)
+    translation: np.ndarray = field(default_factory=lambda: np.zeros(3))  # (3,)
 
     def apply(self, points: np.ndarray) -> np.ndarray:
         return self.scale * np.asarray(points) @ self.rotation.T + self.translation

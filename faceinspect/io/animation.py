@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -31,10 +32,13 @@ from faceinspect.io.checks import (
 from faceinspect.io.labels import Label
 from faceinspect.io.npz import numeric, read_npz, scalar
 
+# What an animation's frames hold (the module docstring describes each).
+AnimationKind = Literal["blendshapes", "au", "positions"]
+
 
 @dataclass
 class Animation:
-    kind: str  # "blendshapes" | "au" | "positions"
+    kind: AnimationKind
     times: np.ndarray  # (F,) seconds
     names: tuple[str, ...] = ()
     weights: np.ndarray | None = None  # (F, len(names)) for blendshapes and au
@@ -73,6 +77,7 @@ def parse_fau(text: str, path: str | Path, au_names: tuple[str, ...] | None = No
         raise InputError(path, None, "expected AU frames: 'time a_0 a_1 ... a_n' per line")
     first = lines[0][1].replace(",", " ").split() or [""]
     order = None
+    names: list[str] | None = None  # the CSV header's AU names, if there is a header
     try:
         float(first[0])
     except ValueError:
@@ -85,11 +90,11 @@ def parse_fau(text: str, path: str | Path, au_names: tuple[str, ...] | None = No
             lookup = {n.lower(): i for i, n in enumerate(au_names)}
             missing = [n for n in names if n.lower() not in lookup]
             if missing:
-                raise InputError(path, lines[0][0], f"unknown AU names {missing} (control mesh has: {', '.join(au_names)})") from None
+                raise InputError(
+                    path, lines[0][0], f"unknown AU names {missing} (control mesh has: {', '.join(au_names)})"
+                ) from None
             order = [lookup[n.lower()] for n in names]
         lines = lines[1:]
-    else:
-        names = None
     rows = []
     width = None
     for number, line in lines:
@@ -97,29 +102,30 @@ def parse_fau(text: str, path: str | Path, au_names: tuple[str, ...] | None = No
         if width is None:
             width = len(parts) if names is None else len(names) + 1
         if len(parts) != width or width < 2:
+            layout = "time and one value per AU of the header" if names is not None else "time a_0 ... a_n"
             raise InputError(path, number, f"expected {width if width >= 2 else 'at least 2'} numbers per line "
-                                           f"({'time and one value per AU of the header' if names is not None else 'time a_0 ... a_n'}), got {len(parts)}")
+                                           f"({layout}), got {len(parts)}")
         values = [parse_number(parts[0], path, number, "time", 0.0, MAX_TIME_S)]
         values += [parse_number(p, path, number, f"AU value {i}", -MAX_WEIGHT, MAX_WEIGHT) for i, p in enumerate(parts[1:])]
         rows.append(values)
     if not rows:
         raise InputError(path, None, "expected at least one AU frame")
     data = np.asarray(rows)
-    times, values = data[:, 0], data[:, 1:]
+    times, read = data[:, 0], data[:, 1:]
     check_times(times, path, "time", [number for number, _ in lines])
     if au_names is not None:
         weights = np.zeros((len(times), len(au_names)))
         if order is not None:
-            weights[:, order] = values
+            weights[:, order] = read
         else:
-            if values.shape[1] > len(au_names):
-                raise InputError(path, lines[0][0], f"expected at most {len(au_names)} AU values per line, got {values.shape[1]}")
-            weights[:, : values.shape[1]] = values
-        names = tuple(au_names)
+            if read.shape[1] > len(au_names):
+                raise InputError(path, lines[0][0], f"expected at most {len(au_names)} AU values per line, got {read.shape[1]}")
+            weights[:, : read.shape[1]] = read
+        track_names = tuple(au_names)
     else:
-        weights = values
-        names = tuple(names) if names else tuple(f"AU{i}" for i in range(values.shape[1]))
-    return Animation("au", times, names, weights, path=path)
+        weights = read
+        track_names = tuple(names) if names else tuple(f"AU{i}" for i in range(read.shape[1]))
+    return Animation("au", times, track_names, weights, path=path)
 
 
 def read_npz_animation(path: str | Path, n_control: int | None = None) -> Animation:

@@ -55,14 +55,20 @@ def parse_arkit_csv(text: str, path: str | Path, head_names: tuple[str, ...], fp
             except ValueError:
                 raise InputError(path, number, f"column {header[c]}: expected a number, got {text_value.strip()!r}") from None
             if not np.isfinite(value) or (c != column and abs(value) > MAX_WEIGHT):
-                raise InputError(path, number, f"column {header[c]}: expected a finite number"
-                                               f"{'' if c == column else f' of magnitude up to {MAX_WEIGHT:g}'}, got {text_value.strip()!r}")
+                raise InputError(
+                    path,
+                    number,
+                    f"column {header[c]}: expected a finite number"
+                    f"{'' if c == column else f' of magnitude up to {MAX_WEIGHT:g}'}, got {text_value.strip()!r}",
+                )
             values.append(value)
         stamp = values[column]
         if clock == "frame" and stamp != int(stamp):
             raise InputError(path, number, f"column frame: expected a whole frame number, got {fields[column].strip()!r}")
         if stamps and stamp < stamps[-1]:
-            raise InputError(path, number, f"column {clock}: {fields[column].strip()} goes back in time (the row before is later)")
+            raise InputError(
+                path, number, f"column {clock}: {fields[column].strip()} goes back in time (the row before is later)"
+            )
         stamps.append(stamp)
         weights.append(columns.weights(values, len(names)))
     if not stamps:

@@ -66,7 +66,7 @@ def remove_stale_temporaries(folder: Path, prefix: str) -> list[Path]:
     """Remove files and folders in ``folder`` named ``<prefix><pid>-...`` whose process is dead."""
     import shutil
 
-    removed = []
+    removed: list[Path] = []
     try:
         entries = list(Path(folder).iterdir())
     except OSError:

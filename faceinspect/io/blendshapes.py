@@ -65,8 +65,8 @@ class Blendshapes:
 
     def arkit(self) -> Blendshapes | None:
         """The ARKit-named shapes only, renamed to ARKit's spelling (None when there are none)."""
-        found = [(i, arkit_name(n)) for i, n in enumerate(self.names)]
-        found = [(i, a) for i, a in found if a is not None]
+        named = [(i, arkit_name(n)) for i, n in enumerate(self.names)]
+        found = [(i, a) for i, a in named if a is not None]
         if not found:
             return None
         first: dict[str, int] = {}
@@ -92,8 +92,8 @@ class Blendshapes:
 
 
 def load_blendshapes(path: str | Path, n_vertices: int | None = None) -> Blendshapes:
-    """A blendshape ``.npz`` (or a folder holding an OBJ shape set, ``io.shapeset``): ``names`` (shapes,) strings, ``unit`` and ``vertex`` (k,) integer
-    indices, ``delta`` (k, 3) displacements, ``n_vertices`` the head's vertex count."""
+    """A blendshape ``.npz`` (or a folder holding an OBJ shape set, ``io.shapeset``): ``names`` (shapes,) strings, ``unit``
+    and ``vertex`` (k,) integer indices, ``delta`` (k, 3) displacements, ``n_vertices`` the head's vertex count."""
     path = Path(path)
     if os.path.isdir(path):  # False, not OSError, for a name too long: read_npz then says so
         from faceinspect.io.shapeset import read_shape_set
@@ -102,10 +102,14 @@ def load_blendshapes(path: str | Path, n_vertices: int | None = None) -> Blendsh
     data = read_npz(path, "blendshape .npz")
     missing = [k for k in ("names", "unit", "vertex", "delta", "n_vertices") if k not in data]
     if missing:
-        raise InputError(path, None, f"expected a blendshape .npz with names, unit, vertex, delta, n_vertices (missing {', '.join(missing)})")
+        raise InputError(
+            path, None, f"expected a blendshape .npz with names, unit, vertex, delta, n_vertices (missing {', '.join(missing)})"
+        )
     names_array = data["names"]
     if names_array.dtype.kind != "U" or names_array.ndim != 1 or names_array.size == 0:
-        raise InputError(path, None, f"names: expected a list of blendshape names, got {names_array.dtype} of shape {names_array.shape}")
+        raise InputError(
+            path, None, f"names: expected a list of blendshape names, got {names_array.dtype} of shape {names_array.shape}"
+        )
     names = tuple(str(n) for n in names_array)
     n = int(scalar(data, "n_vertices", path, "iu"))
     if not 1 <= n <= 10**8:

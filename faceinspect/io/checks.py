@@ -81,7 +81,9 @@ def check_finite_array(values: np.ndarray, path: str | Path | None, what: str, l
         raise InputError(path, line, f"{what}: expected finite numbers, found {values[where]} at {list(map(int, where))}")
     if limit is not None and values.size and float(np.abs(values).max()) > limit:
         where = np.unravel_index(int(np.argmax(np.abs(values))), values.shape)
-        raise InputError(path, line, f"{what}: expected magnitudes up to {limit:g}, found {values[where]:g} at {list(map(int, where))}")
+        raise InputError(
+            path, line, f"{what}: expected magnitudes up to {limit:g}, found {values[where]:g} at {list(map(int, where))}"
+        )
     return values
 
 
@@ -93,7 +95,9 @@ def check_times(times: np.ndarray, path: str | Path | None, what: str = "times",
     back = np.flatnonzero(np.diff(times) < 0)
     if back.size:
         k = int(back[0]) + 1
-        raise InputError(path, lines[k] if lines else None, f"{what}: expected increasing times, entry {k} goes back to {times[k]:g}")
+        raise InputError(
+            path, lines[k] if lines else None, f"{what}: expected increasing times, entry {k} goes back to {times[k]:g}"
+        )
     if times.size and (abs(times[0]) > MAX_TIME_S or times[-1] - times[0] > MAX_TIME_S):
         raise InputError(path, None, f"{what}: expected times within {MAX_TIME_S:g} s")
     return times
@@ -131,7 +135,7 @@ def csv_rows(text: str, path: str | Path) -> list[tuple[int, list[str]]]:
     MAX_FIELD_CHARS, NUL bytes, bad quoting) becomes an InputError on that line."""
     lines = text.splitlines()
     reader = csv.reader(lines)
-    out = []
+    out: list[tuple[int, list[str]]] = []
     while True:
         try:
             row = next(reader)

@@ -45,7 +45,9 @@ def _plan(target: Path, names: tuple[str, ...], overwrite: bool) -> Path:
         foreign = _foreign_entries(target, names)
         holds_set = any((target / n).exists() for n in names)
         if overwrite and foreign:
-            raise InputError(target, None, f"--overwrite replaces only an earlier export, and this folder also holds {_listed(foreign)}")
+            raise InputError(
+                target, None, f"--overwrite replaces only an earlier export, and this folder also holds {_listed(foreign)}"
+            )
         if not overwrite and foreign and not holds_set:
             raise InputError(target, None, f"expected a new or empty folder for the export, this one holds {_listed(foreign)}")
     parent = _existing_ancestor(target)
@@ -136,7 +138,7 @@ def _replace(staging: Path, target: Path) -> Path:
 
 
 _RENAME_EXCHANGE = 2
-_libc = None
+_libc: ctypes.CDLL | bool | None = None  # False: renameat2 is not available here
 
 
 def _exchange(a: Path, b: Path) -> bool:
@@ -150,7 +152,7 @@ def _exchange(a: Path, b: Path) -> bool:
             _libc.renameat2  # noqa: B018 - glibc >= 2.28
         except (OSError, AttributeError):
             _libc = False
-    if not _libc:
+    if not isinstance(_libc, ctypes.CDLL):
         return False
     at_fdcwd = -100
     result = _libc.renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), _RENAME_EXCHANGE)

@@ -20,7 +20,14 @@ import numpy as np
 from faceinspect.errors import InputError
 
 # componentType -> numpy dtype; accessor type -> components
-COMPONENT = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
+COMPONENT: dict[int, type[np.integer] | type[np.floating]] = {
+    5120: np.int8,
+    5121: np.uint8,
+    5122: np.int16,
+    5123: np.uint16,
+    5125: np.uint32,
+    5126: np.float32,
+}
 WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 # Geometry compression this reader cannot decode: such a file needs re-exporting without it.
@@ -189,7 +196,9 @@ def read_gltf(path: str | Path) -> list[GltfPrimitive]:
             if len(faces) == 0:
                 continue
             if faces.max() >= n:
-                raise InputError(path, None, f"mesh {mesh.name or node.mesh}: triangle index {faces.max()} beyond its {n} vertices")
+                raise InputError(
+                    path, None, f"mesh {mesh.name or node.mesh}: triangle index {faces.max()} beyond its {n} vertices"
+                )
             targets = prim.targets or []
             names = [str(t) for t in extras.get("targetNames", [])]
             if len(names) != len(targets):

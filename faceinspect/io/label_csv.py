@@ -26,7 +26,9 @@ def parse_label_csv(text: str, path: str | Path = "<labels.csv>") -> list[Label]
         try:
             start, end = float(row[0]), float(row[1])
         except ValueError:
-            raise InputError(path, number, f"expected start and end in seconds, got {row[0].strip()!r} and {row[1].strip()!r}") from None
+            raise InputError(
+                path, number, f"expected start and end in seconds, got {row[0].strip()!r} and {row[1].strip()!r}"
+            ) from None
         if not (np.isfinite(start) and np.isfinite(end)) or start < 0 or end < start:
             raise InputError(path, number, f"expected 0 <= start <= end, got {row[0].strip()} and {row[1].strip()}")
         if not row[2].strip():

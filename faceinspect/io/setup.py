@@ -1,5 +1,5 @@
-"""Setup profiles (``setups/*.txt``, docs/formats.md#setup-profiles---setup-file): blocks of ``key=value`` lines separated by blank
-lines, ``#`` comments. Legacy keys of the thesis' application are kept; new keys are optional.
+"""Setup profiles (``setups/*.txt``, docs/formats.md#setup-profiles---setup-file): blocks of ``key=value`` lines separated by
+blank lines, ``#`` comments. Legacy keys of the thesis' application are kept; new keys are optional.
 
 Paths are relative to the setup file. The parser checks syntax, numbers and files; the names of
 algorithms and weight systems are checked against the registry by the engine, which reports the
@@ -85,6 +85,8 @@ class Profile:
                 raise self.error(key, f"cannot open the {what}: {exc.strerror or exc}") from None
             if not found:
                 raise self.error(key, f"{what} not found: {value}")
+            return value
+        assert value is None or isinstance(value, str), f"{key} is not a path-valued key"
         return value
 
     def parameters(self) -> dict[str, object]:
@@ -127,6 +129,7 @@ def _numbers(text: str, count: int) -> np.ndarray:
 
 
 def _convert(key: str, raw: str, base: Path):
+    value: float  # or an int, for the integer keys
     if key in ("position", "rotation"):
         return _numbers(raw, 3), "three numbers 'x y z'"
     if key == "lipvertices":
@@ -165,10 +168,14 @@ def _convert(key: str, raw: str, base: Path):
 
 
 EXPECTED = {
-    "position": "three numbers 'x y z'", "rotation": "three numbers (degrees about x y z)",
-    "meshindex": "an integer", "rings": "an integer of at least 1",
+    "position": "three numbers 'x y z'",
+    "rotation": "three numbers (degrees about x y z)",
+    "meshindex": "an integer",
+    "rings": "an integer of at least 1",
     "reach": "a positive number",
-    "default": "0 or 1", "lipvertices": "control vertex indices separated by spaces or commas", "radius": "a non-negative number, optionally with a % suffix",
+    "default": "0 or 1",
+    "lipvertices": "control vertex indices separated by spaces or commas",
+    "radius": "a non-negative number, optionally with a % suffix",
     "scale": "a positive number (millimetres per head unit)",
 }
 

@@ -14,7 +14,12 @@ from scipy.ndimage import gaussian_filter1d
 from faceinspect.io.animation import Animation
 from faceinspect.io.labels import Label
 
-THESIS_SYLLABLES = tuple(["pa", "pi", "pu", "ta", "ti", "tu", "ka", "ki", "ku", "ba", "bi", "bu", "ma", "mi", "mu", "fa", "fi", "fu", "sa", "si", "su", "ya", "yi", "yu", "da", "di", "du"])
+# The thesis' order; each row is three consonants, each with a, i and u.
+THESIS_SYLLABLES = (
+    "pa", "pi", "pu", "ta", "ti", "tu", "ka", "ki", "ku",
+    "ba", "bi", "bu", "ma", "mi", "mu", "fa", "fi", "fu",
+    "sa", "si", "su", "ya", "yi", "yu", "da", "di", "du",
+)
 FPS = 25.0
 
 

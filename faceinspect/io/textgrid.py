@@ -90,7 +90,9 @@ def _check_complete(text: str, path: Path, raw_tiers: list, class_lines: list[in
 def parse_textgrid(text: str, path: str | Path = "<TextGrid>") -> list[Tier]:
     path = Path(path)
     if '"ooTextFile' not in text.split("\n", 1)[0] or '"TextGrid"' not in text[:200]:
-        raise InputError(path, 1, "expected a Praat TextGrid text file ('File type = \"ooTextFile\"', 'Object class = \"TextGrid\"')")
+        raise InputError(
+            path, 1, "expected a Praat TextGrid text file ('File type = \"ooTextFile\"', 'Object class = \"TextGrid\"')"
+        )
     try:
         grid = textgrid_io.parseTextgridStr(text, includeEmptyIntervals=True)
         raw_tiers = [(str(t["class"]), str(t["name"]), list(t["entries"])) for t in grid["tiers"]]
@@ -148,7 +150,9 @@ def tier_labels(tiers: list[Tier], path: Path, name: str | None = None) -> list[
     else:
         tier = next((t for t in tiers if t.name == name), None)
         if tier is None:
-            raise TierNotFound(f"no tier named {name!r} in {path} (interval tiers: {', '.join(interval_tier_names(tiers)) or 'none'})")
+            raise TierNotFound(
+                f"no tier named {name!r} in {path} (interval tiers: {', '.join(interval_tier_names(tiers)) or 'none'})"
+            )
         if tier.kind != INTERVAL_TIER:
             raise InputError(path, tier.line, f"tier {name!r} is a point tier; labeltier= must name an interval tier "
                                               f"({', '.join(interval_tier_names(tiers)) or 'none here'})")

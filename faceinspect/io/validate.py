@@ -32,13 +32,17 @@ def validate_mesh_arrays(vertices, faces, path: str | Path | None, what: str = "
     if faces.ndim != 2 or faces.shape[1] != 3:
         raise InputError(path, None, f"{what}: expected triangles (3 vertex indices each), got shape {faces.shape}")
     if len(faces) < min_triangles:
-        raise InputError(path, None, f"{what}: expected at least {min_triangles} triangle{'s' if min_triangles > 1 else ''}, got {len(faces)}")
+        raise InputError(
+            path, None, f"{what}: expected at least {min_triangles} triangle{'s' if min_triangles > 1 else ''}, got {len(faces)}"
+        )
     if faces.dtype.kind not in "iu" and (faces.dtype.kind != "f" or not np.all(np.isfinite(faces))
                                          or np.any(faces != np.round(faces))):
         raise InputError(path, None, f"{what}: expected integer vertex indices in the triangles")
     if faces.size and (faces.min() < 0 or faces.max() >= len(vertices)):
         bad = int(np.flatnonzero((faces < 0).any(axis=1) | (faces >= len(vertices)).any(axis=1))[0])
-        raise InputError(path, None, f"{what}: triangle {bad} has a vertex index outside 0..{len(vertices) - 1} ({faces[bad].tolist()})")
+        raise InputError(
+            path, None, f"{what}: triangle {bad} has a vertex index outside 0..{len(vertices) - 1} ({faces[bad].tolist()})"
+        )
     faces = faces.astype(np.int64)
     repeated = (faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 0] == faces[:, 2])
     if repeated.all():

@@ -190,7 +190,7 @@ def _read_units(lines: _Lines, n_vertices: int, kind: str) -> tuple[Unit, ...]:
 
 
 def _read_parameters(lines: _Lines, n: int, what: str) -> np.ndarray:
-    values = []
+    values: list[float] = []
     while len(values) < n:
         number, text = lines.peek()
         if text is None or _section_name(text):
@@ -272,7 +272,7 @@ def parse_wfm(text: str, path: str | Path = "<wfm>") -> Wireframe:
 
 
 def _read_global_motion(lines: _Lines) -> GlobalMotion:
-    fields = {"rotation": 3, "scale": (1, 3), "translation": 3}
+    fields: dict[str, tuple[int, ...]] = {"rotation": (3,), "scale": (1, 3), "translation": (3,)}
     values: dict[str, np.ndarray] = {}
     order = iter(fields)
     while True:
@@ -285,7 +285,7 @@ def _read_global_motion(lines: _Lines) -> GlobalMotion:
             raise lines.error(number, f"expected 'rotation', 'scale' or 'translation' in GLOBAL MOTION, got {text!r}")
         lines.next(key)
         numbers = parts[1:] if parts[0].isalpha() else parts
-        allowed = fields[key] if isinstance(fields[key], tuple) else (fields[key],)
+        allowed = fields[key]
         try:
             vec = np.asarray([float(p) for p in numbers])
         except ValueError:

@@ -48,7 +48,9 @@ def _score(roughness: np.ndarray, predicted: np.ndarray, recognition: np.ndarray
     }
 
 
-def agreement(syllables: list[str], roughness: np.ndarray, animation: np.ndarray, real_video: np.ndarray, rule: str = "mean") -> dict:
+def agreement(
+    syllables: list[str], roughness: np.ndarray, animation: np.ndarray, real_video: np.ndarray, rule: str = "mean"
+) -> dict:
     """The agreement report for syllables scored in both tables (same order in all arrays)."""
     roughness = np.asarray(roughness, float)
     threshold = threshold_value(roughness, rule)

@@ -50,7 +50,7 @@ class GroundTruthProbe:
             candidates = np.setdiff1d(lips, regions.seeds)
             up, low = candidates[head_region[candidates] == 0], candidates[head_region[candidates] == 1]
             if len(up) and len(low):
-                distance, nearest = cKDTree(head.vertices[up]).query(head.vertices[low])
+                distance, nearest = (np.asarray(a) for a in cKDTree(head.vertices[up]).query(head.vertices[low]))
                 best = np.argsort(distance)[:SLIT_PAIRS]
                 upper, lower = up[nearest[best]], low[best]
         vertices = np.unique(np.concatenate([lips, animated]))

@@ -66,8 +66,8 @@ def variant_chart(rows, title: str, path: Path) -> None:
               ("variance (ours)", [r.variance for r in rows], "tab:blue"),
               ("mean roughness (thesis, fig. 4.3)", [r.thesis_mean or np.nan for r in rows], "tab:gray"),
               ("variance (thesis, fig. 4.4)", [r.thesis_variance or np.nan for r in rows], "tab:gray")]
-    for ax, (name, values, color) in zip(axes.T.ravel(), series, strict=True):
-        values = np.asarray(values, float)
+    for ax, (name, column, color) in zip(axes.T.ravel(), series, strict=True):
+        values = np.asarray(column, float)
         ax.bar(x, values, color=color)
         ax.axhline(np.nanmean(values), color="black", lw=1.2)
         ax.set_xticks(x, letters)

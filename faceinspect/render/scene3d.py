@@ -103,9 +103,8 @@ def render_mesh(
     import trimesh
 
     width, height = size
-    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    mesh = trimesh.Trimesh(vertices, faces, face_colors=face_colors, process=False)
     if face_colors is not None:
-        mesh.visual.face_colors = face_colors
         node = pyrender.Mesh.from_trimesh(mesh, smooth=False)
     else:
         material = pyrender.MetallicRoughnessMaterial(baseColorFactor=(*base_color, 1.0), metallicFactor=0.0,
@@ -123,7 +122,11 @@ def render_mesh(
                                          znear=framing.radius * 0.05, zfar=framing.radius * 40), pose=pose)
     target = framing.target
     # key light above right, fill from the left, a weak one from below: reads the lips' shape
-    for offset, intensity in ((np.array([0.5, 0.6, 1.0]), 2.2), (np.array([-0.9, 0.1, 0.5]), 0.8), (np.array([0.1, -0.7, 0.7]), 0.35)):
+    for offset, intensity in (
+        (np.array([0.5, 0.6, 1.0]), 2.2),
+        (np.array([-0.9, 0.1, 0.5]), 0.8),
+        (np.array([0.1, -0.7, 0.7]), 0.35),
+    ):
         scene.add(pyrender.DirectionalLight(intensity=intensity), pose=look_at(target + offset * 100.0, target))
     color, depth = thread_renderer(width, height).render(scene)
     image = np.asarray(color[..., :3], np.uint8)

@@ -45,7 +45,9 @@ def format_data_metrics(result: RunResult) -> str:
 
 def format_resultados(result: RunResult) -> str:
     table = result.syllables
-    return "".join(f"{s} {g(m)} {int(n)}\n" for s, m, n in zip(table.syllables, table.mean_roughness, table.n_frames, strict=True))
+    return "".join(
+        f"{s} {g(m)} {int(n)}\n" for s, m, n in zip(table.syllables, table.mean_roughness, table.n_frames, strict=True)
+    )
 
 
 def syllable_rows(result: RunResult, perceptual: PerceptualTable | None, report: dict | None = None) -> list[dict]:
@@ -124,8 +126,10 @@ def check_finite_export(result: RunResult, rows: list[dict]) -> None:
     for row in rows:
         for column, value in row.items():
             if isinstance(value, float) and not np.isfinite(value):
-                raise NonFiniteResult(f"refusing to export {result.variant.label}: {column} of syllable "
-                                      f"{row.get('syllable', row.get('label'))!r} is {value}; check the animation and the algorithm parameters")
+                raise NonFiniteResult(
+                    f"refusing to export {result.variant.label}: {column} of syllable "
+                    f"{row.get('syllable', row.get('label'))!r} is {value}; check the animation and the algorithm parameters"
+                )
 
 
 def export_run(result: RunResult, folder: Path, perceptual: PerceptualTable | None = None,
