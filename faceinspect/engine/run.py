@@ -24,7 +24,7 @@ from faceinspect.metrics.aggregate import SyllableTable, per_syllable, variant_s
 from faceinspect.metrics.errors import GroundTruthProbe
 from faceinspect.metrics.lips import LipRegions
 
-Progress = Callable[[float, str], None]
+Progress = Callable[[float, str], object]  # (fraction done, message); its result is ignored
 TRUTH_CACHE_BYTES = 128 << 20  # true positions of a whole run kept for every variant up to this size
 
 

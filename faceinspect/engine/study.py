@@ -105,7 +105,7 @@ def run_study(
     control: Path | str | None = None,
     variants: list[StudyVariant] | None = None,
     workers: int | None = None,
-    progress: Callable[[int, int, StudyRow], None] | None = None,
+    progress: Callable[[int, int, StudyRow], object] | None = None,  # its result is ignored
     threshold: str = "mean",
     executor: Executor | None = None,
     start_method: str | None = None,
