@@ -4,6 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from conftest import grid_mesh
 from scipy.spatial import Delaunay
 
 from faceinspect.algorithms import REGISTRY, get_algorithm

@@ -4,7 +4,11 @@ like with like); no timing is asserted here (targets are the benchmark's, README
 import numpy as np
 
 from faceinspect.bench import (
-    brute_force_projection, deform_and_roughness_ms, reference_speedup, subdivided_scene, trimesh_roughness,
+    brute_force_projection,
+    deform_and_roughness_ms,
+    reference_speedup,
+    subdivided_scene,
+    trimesh_roughness,
 )
 from faceinspect.engine.run import Engine
 from faceinspect.engine.variant import Variant
@@ -56,7 +60,9 @@ def test_subdivided_head_keeps_the_mask_and_the_ground_truth(default_scene):
     assert 3.9 * default_scene.head.n_vertices < dense.head.n_vertices < 4.1 * default_scene.head.n_vertices
     n = default_scene.head.n_vertices
     np.testing.assert_array_equal(dense.head.vertices[:n], default_scene.head.vertices)
-    truth = dense.true_displacements(slice(16, 17))[0]
+    moved = dense.true_displacements(slice(16, 17))
+    assert moved is not None
+    truth = moved[0]
     np.testing.assert_allclose(truth[:n], default_scene.true_displacements(slice(16, 17))[0], atol=1e-6)
     r = Engine(dense, chunk=64).run(Variant.create())
     assert np.isfinite(r.summary).all() and r.control_residual.max() < 1e-9
@@ -72,8 +78,8 @@ def test_switch_seconds_cover_every_study_variant(default_scene):
 def test_face_render_timing_covers_every_mode(default_engine):
     import os
 
-    from faceinspect.render.timing import face_render_ms
     from faceinspect.render.backend import available_platforms
+    from faceinspect.render.timing import face_render_ms
 
     if not available_platforms() and not os.environ.get("PYOPENGL_PLATFORM"):
         import pytest

@@ -3,6 +3,7 @@ tools that make them do: Live Link Face CSVs (the app's header, sub-frame timeco
 camelCase CSVs, Praat TextGrids in both text formats and both encodings, Audacity and CSV labels.
 """
 
+import contextlib
 import csv
 from pathlib import Path
 
@@ -124,8 +125,11 @@ def textgrid_text(tiers, xmax, short=False) -> str:
 
 def take_tiers(anim):
     xmax = anim.n_frames / FPS
-    syllables = [Label(l.start, l.end, text) for l, text in zip(anim.labels, TAKE_LABELS)]
-    words = [Label(anim.labels[0].start, anim.labels[1].end, "pa mí"), Label(anim.labels[2].start, anim.labels[4].end, 'pa "fu" pa')]
+    syllables = [Label(label.start, label.end, text) for label, text in zip(anim.labels, TAKE_LABELS, strict=True)]
+    words = [
+        Label(anim.labels[0].start, anim.labels[1].end, "pa mí"),
+        Label(anim.labels[2].start, anim.labels[4].end, 'pa "fu" pa'),
+    ]
     return xmax, [("IntervalTier", "sílabas", contiguous(syllables, xmax)),
                   ("TextTier", "bell", [Label(0.5, 0.5, "ding")]),
                   ("IntervalTier", "words", contiguous(words, xmax))]
@@ -195,6 +199,7 @@ def test_timecodes_give_the_times_sub_frames_included():
 def test_header_names_match_in_any_case():
     lower = "timecode,blendshapecount,jawopen,MOUTHCLOSE,headyaw\n00:00:00:00,2,0.5,0.25,3\n"
     anim = parse_live_link_csv(lower, "t.csv", NAMES)
+    assert anim.weights is not None
     assert anim.weights[0, NAMES.index("jawOpen")] == 0.5 and anim.weights[0, NAMES.index("mouthClose")] == 0.25
 
 
@@ -222,6 +227,7 @@ def test_mediapipe_blendshape_csv_with_a_frame_column():
     text = "frame,_neutral,jawOpen,mouthSmileLeft\n0,0.9,0.1,0\n1,0.8,0.2,0.05\n3,0.7,0.3,0.1\n"
     anim = parse_arkit_csv(text, "mp.csv", NAMES, fps=30)
     np.testing.assert_allclose(anim.times, [0, 1 / 30, 3 / 30])
+    assert anim.weights is not None
     assert anim.weights[2, NAMES.index("jawOpen")] == 0.3
     assert sum("no column for 50 ARKit" in w for w in anim.warnings) == 1
 
@@ -242,10 +248,11 @@ def test_textgrid_both_formats_both_encodings(tmp_path, short, utf16):
     tiers = read_textgrid(path)
     assert [(t.name, t.kind) for t in tiers] == [("sílabas", "IntervalTier"), ("bell", "TextTier"), ("words", "IntervalTier")]
     labels = read_labels(path)  # the first interval tier; empty intervals are not segments
-    assert [l.text for l in labels] == list(TAKE_LABELS)
-    assert [(l.start, l.end) for l in labels] == [(l.start, l.end) for l in anim.labels]
-    assert [l.text for l in read_labels(path, "words")] == ["pa mí", 'pa "fu" pa']
+    assert [label.text for label in labels] == list(TAKE_LABELS)
+    assert [(label.start, label.end) for label in labels] == [(label.start, label.end) for label in anim.labels]
+    assert [label.text for label in read_labels(path, "words")] == ["pa mí", 'pa "fu" pa']
     lines = (raw[2:].decode("utf-16-be") if utf16 else raw.decode()).splitlines()
+    assert tiers[1].line is not None
     assert lines[tiers[1].line - 1].strip() in ('class = "TextTier"', '"TextTier"')
 
 
@@ -273,6 +280,7 @@ def test_a_label_said_several_times_is_one_row_over_its_segments():
     assert table.mean_roughness.tolist() == [np.mean([1, 2, 6, 7]), 3.0]
     assert table.extra["lve_mm2"].tolist() == [2 * np.mean([1, 2, 6, 7]), 6.0]
     assert table.frames_outside == 5  # frames 0, 4, 5, 8, 9
+    assert table.segments is not None
     assert table.segments.labels == ["pa", "mí", "pa"] and table.segments.n_frames.tolist() == [2, 1, 2]
     assert table.segments.mean_roughness.tolist() == [1.5, 3.0, 6.5]
 
@@ -285,10 +293,10 @@ def test_run_with_a_textgrid_end_to_end(take_folder, tmp_path, capsys):
     n = take().n_frames
     data = (out / "dataMetrics.txt").read_text(encoding="utf-8").splitlines()
     assert len(data) == 19 * n
-    summary = [l.split() for l in data if l.split()[2] == "-1"]
+    summary = [line.split() for line in data if line.split()[2] == "-1"]
     assert [int(r[0]) for r in summary] == list(range(n))
     assert [r[1] for r in summary] == [f"{k / FPS:g}" for k in range(n)]  # from 0 in steps of 1/fps
-    resultados = [l.split() for l in (out / "resultados.txt").read_text(encoding="utf-8").splitlines()]
+    resultados = [line.split() for line in (out / "resultados.txt").read_text(encoding="utf-8").splitlines()]
     assert [r[0] for r in resultados] == ["pa", "mí", "fu"]
     times = np.array([float(r[1]) for r in summary])
     roughness = np.array([float(r[5]) for r in summary])
@@ -318,7 +326,7 @@ def test_another_tier_and_a_clipped_label_track(take_folder, tmp_path, capsys):
     assert main(["run", "--setup", str(setup), "--export", str(tmp_path / "a")]) == 0
     err = capsys.readouterr().err
     assert err.count("warning") == 1 and "clipped" in err and "1 label(s) after its end dropped" in err
-    assert [l.split()[0] for l in (tmp_path / "a" / "resultados.txt").read_text().splitlines()] == ["pa", "pi"]
+    assert [line.split()[0] for line in (tmp_path / "a" / "resultados.txt").read_text().splitlines()] == ["pa", "pi"]
     setup = write_setup(take_folder, "take.csv", "take.TextGrid", "labeltier=words\n")
     assert main(["run", "--setup", str(setup), "--export", str(tmp_path / "b")]) == 0
     rows = (tmp_path / "b" / "resultados.txt").read_text(encoding="utf-8").splitlines()
@@ -426,6 +434,7 @@ def test_bad_label_files(take_folder, tmp_path, capsys):
         grid = write_textgrid(tmp_path / f"t{short}.TextGrid", anim, short=short)
         setup = write_setup(tmp_path, str((take_folder / "take.csv").resolve()), grid.name, "labeltier=bell\n")
         tiers = parse_textgrid(grid.read_text(), grid)
+        assert tiers[1].line is not None
         _run_expecting(tmp_path, capsys, setup, grid.resolve(), tiers[1].line, "'bell' is a point tier", "sílabas, words")
         setup = write_setup(tmp_path, str((take_folder / "take.csv").resolve()), grid.name, "labeltier=phones\n")
         _run_expecting(tmp_path, capsys, setup, setup, 9, "labeltier: no tier named 'phones'")
@@ -467,10 +476,8 @@ def test_truncated_takes_fail_cleanly():
     anim = take()
     for text, parse in ((live_link_text(anim)[:8000], parse_live_link_csv), (camel_csv_text(anim)[:8000], parse_arkit_csv)):
         for cut in range(0, len(text), 5):
-            try:
+            with contextlib.suppress(InputError):
                 parse(text[:cut], "t.csv", NAMES)
-            except InputError:
-                pass
 
 
 def test_a_truncated_textgrid_through_the_cli(take_folder, tmp_path, capsys):
@@ -484,7 +491,7 @@ def test_a_truncated_textgrid_through_the_cli(take_folder, tmp_path, capsys):
     cut = text[:text.index("intervals [3]")]
     grid.write_text(cut, encoding="utf-8")
     lines = cut.splitlines()
-    line = next(n for n, l in enumerate(lines, start=1) if l.startswith("        intervals: size = "))
+    line = next(n for n, text in enumerate(lines, start=1) if text.startswith("        intervals: size = "))
     size = int(lines[line - 1].split("=")[1])
     assert size > 2
     _run_expecting(tmp_path, capsys, setup, grid.resolve(), line, f"declares {size} intervals but has 2")

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from conftest import grid_mesh
 
 from faceinspect.geometry.geodesic import edge_geodesics
 from faceinspect.geometry.projection import project_one_to_one
@@ -83,7 +84,7 @@ def test_rings_and_interior_edges():
 
 
 def test_projection_is_one_to_one_and_separates_coinciding_lip_points():
-    v, f = grid_mesh(9, 8.0)
+    v, _f = grid_mesh(9, 8.0)
     head_region = (v[:, 1] < 0).astype(int)  # lower half moves with the jaw
     pts = np.array([[0.1, 0.05, 0], [0.1, 0.05, 0], [3.0, 3.0, 0], [3.0, 3.0, 0.01]])
     region = np.array([0, 1, 0, 0])

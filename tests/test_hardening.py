@@ -291,6 +291,7 @@ def test_a_control_mesh_without_triangles_is_an_input_error(tmp_path):
     setup = _tiny_profile(tmp_path, "0\n")
     with pytest.raises(InputError, match="triangle") as info:
         load_scene(setup)
+    assert info.value.path is not None
     assert info.value.path.name == "c.wfm"
 
 
@@ -328,6 +329,7 @@ def test_control_sidecars_of_the_wrong_type_are_input_errors(tmp_path, sidecar):
     (tmp_path / "c.json").write_text(sidecar)
     with pytest.raises(InputError) as info:
         load_scene(setup)
+    assert info.value.path is not None
     assert info.value.path.name == "c.json"
 
 
@@ -371,7 +373,7 @@ def test_concurrent_exports_claim_distinct_folders(tmp_path, default_result):
     def export():
         try:
             folders.append(export_run(default_result, tmp_path / "out"))
-        except Exception as exc:  # noqa: BLE001 - the test reports it
+        except Exception as exc:
             errors.append(exc)
 
     threads = [threading.Thread(target=export) for _ in range(6)]
@@ -393,7 +395,7 @@ def test_bad_export_destinations_are_one_line_errors_naming_the_path(tmp_path, d
     busy = tmp_path / "busy"
     busy.mkdir()
     (busy / "notes.txt").write_text("mine")
-    with pytest.raises(InputError, match="notes.txt"):
+    with pytest.raises(InputError, match=r"notes\.txt"):
         export_run(default_result, busy, overwrite=True)
     assert (busy / "notes.txt").read_text() == "mine"
 
@@ -475,7 +477,9 @@ def test_json_sidecar_of_a_real_mask_still_loads(default_scene):
 def test_zip_with_a_huge_declared_member_is_refused(tmp_path):
     path = tmp_path / "zipbomb.npz"
     with zipfile.ZipFile(path, "w") as archive:
-        archive.writestr("positions.npy", b"\x93NUMPY\x01\x00" + b"v\x00{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999,), }")
+        archive.writestr(
+            "positions.npy", b"\x93NUMPY\x01\x00" + b"v\x00{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999,), }"
+        )
     _raises_naming(path, read_npz_animation, path)
 
 

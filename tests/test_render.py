@@ -47,6 +47,7 @@ def test_snapshot_shows_the_head_and_exports_the_mesh(tmp_path, default_engine):
 
     exported = trimesh.load(mesh, process=False)
     expected = default_engine.deformed(Variant.create(), slice(16, 17))[0]
+    assert isinstance(exported, trimesh.Trimesh)
     np.testing.assert_allclose(exported.vertices, expected, atol=1e-5)
 
 
@@ -82,8 +83,8 @@ def test_ground_truth_and_strip(tmp_path, capsys):
 def test_control_overlay_draws_the_mask_and_red_lip_landmarks(tmp_path):
     plain, drawn = tmp_path / "plain.png", tmp_path / "overlay.png"
     common = ["snapshot", "--frame", "16", "--size", "300x300", "--view", "lips"]
-    assert main(common + ["--out", str(plain)]) == 0
-    assert main(common + ["--control-overlay", "--out", str(drawn)]) == 0
+    assert main([*common, "--out", str(plain)]) == 0
+    assert main([*common, "--control-overlay", "--out", str(drawn)]) == 0
     a, b = load(plain), load(drawn)
     assert a.shape == b.shape == (300, 300, 3)
     changed = np.abs(a - b).sum(axis=2) > 60
@@ -118,8 +119,9 @@ def test_syllable_chart(tmp_path):
 
 @pytest.mark.asyncio
 async def test_tui_snapshot_key_renders_the_current_frame(tmp_path, monkeypatch):
-    from faceinspect.tui.app import FaceInspectApp
     from test_tui import until
+
+    from faceinspect.tui.app import FaceInspectApp
 
     monkeypatch.chdir(tmp_path)
     app = FaceInspectApp()

@@ -3,6 +3,7 @@ control elements, geodesic distances, reachability, closest elements (docs/algor
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Callable
@@ -43,6 +44,11 @@ class BindContext:
         check_name("discontinuity", self.discontinuity, DISCONTINUITIES)
         if self.discontinuity == "mask" and (self.head_region is None or self.control_region is None):
             raise ValueError("discontinuity=mask needs region labels (a jaw-opening unit on the head or control mesh)")
+
+    def mask_regions(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(head_region, control_region)``, which ``discontinuity=mask`` guarantees (``__post_init__``)."""
+        assert self.head_region is not None and self.control_region is not None, "region labels are needed here"
+        return self.head_region, self.control_region
 
     # -- sizes and basic geometry ------------------------------------------------------------
     @property
@@ -110,9 +116,10 @@ class BindContext:
         if self.discontinuity == "none":
             return np.ones((len(vertices), self.n_control), bool)
         if self.discontinuity == "mask":
-            return self.head_region[vertices, None] == self.control_region[None, :]
+            head_region, control_region = self.mask_regions()
+            return head_region[vertices, None] == control_region[None, :]
         euclid = self.point_distances(vertices, euclidean=True)
-        return self.geodesic[:, vertices].T <= self.reach_factor * euclid + self.mean_edge
+        return self.reach_factor * euclid + self.mean_edge >= self.geodesic[:, vertices].T
 
     @cached_property
     def _element_tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -145,7 +152,10 @@ class BindContext:
         if self.discontinuity == "none":
             return np.ones((len(vertices), self.n_elements), bool)
         if self.discontinuity == "mask":
-            return self.head_region[vertices, None] == self.element_region[None, :]
+            head_region, _ = self.mask_regions()
+            element_region = self.element_region
+            assert element_region is not None  # mask_regions() checked control_region
+            return head_region[vertices, None] == element_region[None, :]
         euclid = self.point_distances(vertices, euclidean=True)[:, self.control_faces].min(axis=2)
         geo = self.geodesic[:, vertices].T[:, self.control_faces].min(axis=2)
         return geo <= self.reach_factor * euclid + self.mean_edge
@@ -161,7 +171,7 @@ class BindContext:
 
     # -- closest element ----------------------------------------------------------------------
     @cached_property
-    def closest(self) -> "Closest":
+    def closest(self) -> Closest:
         """Closest reachable element of every vertex to bind (by point-triangle distance)."""
         verts = self.vertices_to_bind
         element = np.full(len(verts), -1)
@@ -184,7 +194,7 @@ class BindContext:
         verts, element, distance = verts[found], element[found], distance[found]
         corners = self.element_corners[element]
         bary = plane_barycentrics(self.head_vertices[verts], corners[:, 0], corners[:, 1], corners[:, 2])
-        return Closest(verts, element, distance, bary, (bary >= -INSIDE_EPS).all(axis=1))
+        return Closest(verts, element, distance, bary, np.all(bary >= -INSIDE_EPS, axis=1))
 
     def _closest_among(self, block: np.ndarray, candidates: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         rows = np.repeat(np.arange(len(block)), candidates.shape[1])

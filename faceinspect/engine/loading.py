@@ -9,8 +9,8 @@ import numpy as np
 
 from faceinspect import paths
 from faceinspect.engine.heads import resolve_head
-from faceinspect.engine.profiles import check_parameters
 from faceinspect.engine.masks import mask_for_head
+from faceinspect.engine.profiles import check_parameters
 from faceinspect.engine.scene import Registration, Scene, jaw_regions
 from faceinspect.errors import InputError
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
@@ -58,7 +58,7 @@ def default_head_landmarks(head: HeadMesh) -> dict[str, int]:
     meta = _read_sidecar(paths.DEFAULT_MASK)
     if not meta or head.path is None or head.path.resolve() != paths.DEFAULT_HEAD.resolve():
         return {}
-    return {name: int(v) for name, v in zip(meta["names"], meta["head_vertex"])}
+    return {name: int(v) for name, v in zip(meta["names"], meta["head_vertex"], strict=True)}
 
 
 def fit_candide(control: Wireframe, head: HeadMesh) -> tuple[Registration, np.ndarray]:
@@ -140,7 +140,7 @@ def load_scene(
         mask, _ = mask_for_head(head, shapes, profile)
         control, meta = mask.wireframe, mask.sidecar()
     else:
-        control_path = paths.DEFAULT_MASK if value in (None, "default", "mask") else value
+        control_path = value if isinstance(value, Path) else paths.DEFAULT_MASK  # None or a built-in name
         control = read_wfm(control_path)
         validate_mesh_arrays(control.vertices, control.faces, control_path, "control mesh")
         meta = validate_control_sidecar(_read_sidecar(control_path), control_path.with_suffix(".json"), len(control.vertices))
@@ -187,7 +187,9 @@ def _load_animation(profile: Profile, shapes: Blendshapes | None, control: Wiref
         check_fps(fps, profile.path, profile.line_of("fps"))
     if value in (None, "syllables"):
         if shapes is None:
-            raise profile.error("animation", "the built-in syllables drive blendshapes; this head has none (set blendshapes=FILE)")
+            raise profile.error(
+                "animation", "the built-in syllables drive blendshapes; this head has none (set blendshapes=FILE)"
+            )
         return syllable_animation(shapes.names, fps=fps or 25.0)
     anim = read_animation(value, shapes.names if shapes else (), tuple(control.au_names) or None, len(control.vertices), fps)
     if anim.kind == "blendshapes" and shapes is None:
@@ -240,6 +242,6 @@ def load_perceptual(profile: Profile, labels: list[Label]) -> PerceptualTable | 
         return read_perceptual(value)
     if value == "thesis" or value is None:
         table = read_perceptual(paths.PERCEPTUAL_TABLE)
-        if value == "thesis" or all(l.text in table.syllables for l in labels):
+        if value == "thesis" or all(label.text in table.syllables for label in labels):
             return table
     return None

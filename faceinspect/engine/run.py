@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Callable
 
 import numpy as np
 
@@ -26,7 +26,7 @@ from faceinspect.metrics.agreement import agreement_for
 from faceinspect.metrics.errors import GroundTruthProbe
 from faceinspect.metrics.lips import LipRegions
 
-Progress = Callable[[float, str], None]
+Progress = Callable[[float, str], object]  # (fraction done, message); its result is ignored
 TRUTH_CACHE_BYTES = 128 << 20  # true positions of a whole run kept for every variant up to this size
 
 
@@ -225,6 +225,7 @@ class Engine:
                 frame_errors, lip_error = probe.measure_rows(positions, measured, self.true_measured(frames))
                 for name, values in frame_errors.items():
                     errors[name][frames] = values
+                assert per_lip_error is not None  # allocated with the probe
                 per_lip_error[frames] = lip_error
             t_measure += time.perf_counter() - t2
             t_deform += t2 - t1

@@ -7,10 +7,10 @@ import csv
 import functools
 import os
 import time
+from collections.abc import Callable
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -103,7 +103,7 @@ def run_study(
     control: Path | str | None = None,
     variants: list[StudyVariant] | None = None,
     workers: int | None = None,
-    progress: Callable[[int, int, StudyRow], None] | None = None,
+    progress: Callable[[int, int, StudyRow], object] | None = None,  # its result is ignored
     threshold: str = "mean",
     executor: Executor | None = None,
     cancelled: Callable[[], bool] | None = None,

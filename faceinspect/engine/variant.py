@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
 from faceinspect.algorithms.context import DISCONTINUITIES
@@ -21,7 +22,7 @@ class Variant:
 
     @classmethod
     def create(cls, algorithm="barycentrics2", weights="none", radius=None, params=None,
-               discontinuity="geodesic", letter=None) -> "Variant":
+               discontinuity="geodesic", letter=None) -> Variant:
         """Validated construction: unknown names and bad parameter values raise ValueError."""
         check_name("algorithm", algorithm, REGISTRY)
         check_name("weight system", weights, WEIGHT_SYSTEMS)
@@ -45,7 +46,7 @@ class Variant:
         return cls(algorithm, weights, radius if weights != "none" else None, tuple(sorted(values.items())),
                    discontinuity, letter)
 
-    def param_values(self) -> dict[str, object]:
+    def param_values(self) -> dict[str, Any]:  # values of each parameter's own kind (ParamValues)
         values = {p.name: p.default for p in parameters_of(self.algorithm)}
         values.update(dict(self.params))
         return values

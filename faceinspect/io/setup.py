@@ -1,5 +1,5 @@
-"""Setup profiles (``setups/*.txt``, docs/formats.md#setup-profiles---setup-file): blocks of ``key=value`` lines separated by blank
-lines, ``#`` comments. Legacy keys of the thesis' application are kept; new keys are optional.
+"""Setup profiles (``setups/*.txt``, docs/formats.md#setup-profiles---setup-file): blocks of ``key=value`` lines separated by
+blank lines, ``#`` comments. Legacy keys of the thesis' application are kept; new keys are optional.
 
 Paths are relative to the setup file. The parser checks syntax, numbers and files; the names of
 algorithms and weight systems are checked against the registry by the engine, which reports the
@@ -46,7 +46,7 @@ class Radius:
     percent: bool = False
 
     @classmethod
-    def parse(cls, text: str) -> "Radius":
+    def parse(cls, text: str) -> Radius:
         text = text.strip()
         percent = text.endswith("%")
         value = float(text[:-1] if percent else text)
@@ -86,6 +86,8 @@ class Profile:
                 raise self.error(key, f"cannot open the {what}: {exc.strerror or exc}") from None
             if not found:
                 raise self.error(key, f"{what} not found: {value}")
+            return value
+        assert value is None or isinstance(value, str), f"{key} is not a path-valued key"
         return value
 
     def parameters(self) -> dict[str, object]:

@@ -127,7 +127,7 @@ def parse_textgrid(text: str, path: str | Path = "<TextGrid>") -> list[Tier]:
     try:
         grid = textgrid_io.parseTextgridStr(plain, includeEmptyIntervals=True)
         raw_tiers = [(str(t["class"]), str(t["name"]), list(t["entries"])) for t in grid["tiers"]]
-    except Exception as exc:  # noqa: BLE001 - praatio raises IndexError, ValueError... on bad files
+    except Exception as exc:
         raise InputError(path, None, f"cannot read as a Praat TextGrid, long or short text format "
                                      f"({type(exc).__name__}: {exc})") from None
     lines = _class_lines(text)
@@ -181,7 +181,9 @@ def tier_labels(tiers: list[Tier], path: Path, name: str | None = None) -> list[
     else:
         tier = next((t for t in tiers if t.name == name), None)
         if tier is None:
-            raise TierNotFound(f"no tier named {name!r} in {path} (interval tiers: {', '.join(interval_tier_names(tiers)) or 'none'})")
+            raise TierNotFound(
+                f"no tier named {name!r} in {path} (interval tiers: {', '.join(interval_tier_names(tiers)) or 'none'})"
+            )
         if tier.kind != INTERVAL_TIER:
             raise InputError(path, tier.line, f"tier {name!r} is a point tier; labeltier= must name an interval tier "
                                               f"({', '.join(interval_tier_names(tiers)) or 'none here'})")

@@ -186,7 +186,7 @@ def _read_units(lines: _Lines, n_vertices: int, kind: str) -> tuple[Unit, ...]:
 
 
 def _read_parameters(lines: _Lines, n: int, what: str) -> np.ndarray:
-    values = []
+    values: list[float] = []
     while len(values) < n:
         number, text = lines.peek()
         if text is None or _section_name(text):
@@ -268,7 +268,7 @@ def parse_wfm(text: str, path: str | Path = "<wfm>") -> Wireframe:
 
 
 def _read_global_motion(lines: _Lines) -> GlobalMotion:
-    fields = {"rotation": 3, "scale": (1, 3), "translation": 3}
+    fields: dict[str, tuple[int, ...]] = {"rotation": (3,), "scale": (1, 3), "translation": (3,)}
     values: dict[str, np.ndarray] = {}
     order = iter(fields)
     while True:
@@ -281,7 +281,7 @@ def _read_global_motion(lines: _Lines) -> GlobalMotion:
             raise lines.error(number, f"expected 'rotation', 'scale' or 'translation' in GLOBAL MOTION, got {text!r}")
         lines.next(key)
         numbers = parts[1:] if parts[0].isalpha() else parts
-        allowed = fields[key] if isinstance(fields[key], tuple) else (fields[key],)
+        allowed = fields[key]
         try:
             vec = np.asarray([float(p) for p in numbers])
         except ValueError:
@@ -309,7 +309,7 @@ def format_wfm(w: Wireframe) -> str:
         out += ["", "", f"# {title}:", str(len(units))]
         for u in units:
             out += ["", f"# {u.name}", str(len(u.vertices))]
-            out += [f"{int(v)} " + " ".join(_fmt(c) for c in d) for v, d in zip(u.vertices, u.deltas)]
+            out += [f"{int(v)} " + " ".join(_fmt(c) for c in d) for v, d in zip(u.vertices, u.deltas, strict=True)]
     for title, params, n in (
         ("ANIMATION PARAMETERS", w.animation_parameters, len(w.animation_units)),
         ("SHAPE PARAMETERS", w.shape_parameters, len(w.shape_units)),
@@ -335,4 +335,4 @@ def write_wfm(path: str | Path, wireframe: Wireframe) -> None:
     write_text_atomic(Path(path), format_wfm(wireframe))
 
 
-__all__ = ["Unit", "GlobalMotion", "Wireframe", "parse_wfm", "read_wfm", "format_wfm", "write_wfm"]
+__all__ = ["GlobalMotion", "Unit", "Wireframe", "format_wfm", "parse_wfm", "read_wfm", "write_wfm"]

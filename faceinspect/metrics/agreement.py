@@ -73,7 +73,9 @@ def _score(roughness: np.ndarray, predicted: np.ndarray, recognition: np.ndarray
     }
 
 
-def agreement(syllables: list[str], roughness: np.ndarray, animation: np.ndarray, real_video: np.ndarray, rule: str = "mean") -> dict:
+def agreement(
+    syllables: list[str], roughness: np.ndarray, animation: np.ndarray, real_video: np.ndarray, rule: str = "mean"
+) -> dict:
     """The agreement report for syllables scored in both tables (same order in all arrays)."""
     roughness = np.asarray(roughness, float)
     threshold = threshold_value(roughness, rule)
@@ -81,13 +83,13 @@ def agreement(syllables: list[str], roughness: np.ndarray, animation: np.ndarray
     out = {
         "threshold": threshold,
         "threshold_rule": rule,
-        "predicted_difficult": [s for s, p in zip(syllables, predicted) if p],
+        "predicted_difficult": [s for s, p in zip(syllables, predicted, strict=True) if p],
         "n_syllables": len(syllables),
     }
     for key, scores in (("animation", animation), ("real_video", real_video)):
         scores = np.asarray(scores, float)
         report = _score(roughness, predicted, scores)
-        report["difficult_syllables"] = [s for s, v in zip(syllables, scores) if v < DIFFICULT_BELOW_PCT]
+        report["difficult_syllables"] = [s for s, v in zip(syllables, scores, strict=True) if v < DIFFICULT_BELOW_PCT]
         out[key] = report
     return out
 

@@ -124,8 +124,10 @@ def check_finite_export(result: RunResult, rows: list[dict]) -> None:
     for row in rows:
         for column, value in row.items():
             if isinstance(value, float) and not np.isfinite(value):
-                raise NonFiniteResult(f"refusing to export {result.variant.label}: {column} of syllable "
-                                      f"{row.get('syllable', row.get('label'))!r} is {value}; check the animation and the algorithm parameters")
+                raise NonFiniteResult(
+                    f"refusing to export {result.variant.label}: {column} of syllable "
+                    f"{row.get('syllable', row.get('label'))!r} is {value}; check the animation and the algorithm parameters"
+                )
 
 
 def export_run(result: RunResult, folder: Path, perceptual: PerceptualTable | None = None,
