@@ -4,7 +4,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from conftest import grid_mesh
+from helpers import grid_mesh
 from scipy.spatial import Delaunay
 
 from faceinspect.algorithms import REGISTRY, get_algorithm
@@ -12,8 +12,6 @@ from faceinspect.algorithms.context import BindContext
 from faceinspect.algorithms.reference import REFERENCE_ALGORITHMS, reference_deform
 from faceinspect.algorithms.weights import associate
 from faceinspect.io.setup import Radius
-
-from helpers import grid_mesh
 
 WEIGHTINGS = [("none", None), ("distance", Radius(0.8)), ("planarbones", Radius(0.8)), ("planarbones", Radius(150, True))]
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from faceinspect.cli.main import main
-from faceinspect.reports.exports import export_run, format_data_metrics, format_resultados, cpp_stream_number
+from faceinspect.reports.exports import cpp_stream_number, export_run, format_data_metrics, format_resultados
 
 
 def test_numbers_print_like_cpp_streams():

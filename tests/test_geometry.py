@@ -1,14 +1,12 @@
 import numpy as np
 import pytest
-from conftest import grid_mesh
+from helpers import grid_mesh
 
 from faceinspect.geometry.geodesic import edge_geodesics
 from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
 from faceinspect.geometry.topology import faces_within_rings, interior_edge_faces
 from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_distance
-
-from helpers import grid_mesh
 
 
 def rotation(ax, angle):

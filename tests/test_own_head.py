@@ -186,10 +186,8 @@ def test_arkit_names_in_any_case_and_exporter_spellings():
 
 
 def test_a_flipped_triangle_is_repaired_so_a_flat_patch_is_smooth():
-    from helpers import grid_mesh
-
     import trimesh
-    from conftest import grid_mesh
+    from helpers import grid_mesh
 
     vertices, original = grid_mesh()
     faces = original.copy()

@@ -1,11 +1,9 @@
 import numpy as np
 import trimesh
-from conftest import grid_mesh
+from helpers import grid_mesh
 
 from faceinspect.metrics.lips import LipRegions
 from faceinspect.metrics.roughness import RoughnessOperator, triangle_roughness
-
-from helpers import grid_mesh
 
 
 def reference_roughness(vertices, faces):

@@ -1,4 +1,3 @@
-import contextlib
 
 import numpy as np
 import pytest

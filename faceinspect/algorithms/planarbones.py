@@ -191,4 +191,4 @@ class PlanarBones(Algorithm):
 
             return evaluate
 
-        return make, weight
+        return NonlinearPart(make, weight)

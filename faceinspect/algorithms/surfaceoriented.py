@@ -15,7 +15,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from faceinspect.algorithms.barycentrics2 import Barycentrics2
-from faceinspect.algorithms.base import Algorithm, FrameBinding
+from faceinspect.algorithms.base import Algorithm, Binding, FrameBinding, ParamValues
+from faceinspect.algorithms.context import BindContext
+from faceinspect.algorithms.weights import Pairs
 from faceinspect.geometry.topology import cross3
 
 

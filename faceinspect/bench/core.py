@@ -142,7 +142,7 @@ def reference_speedup(scene: Scene, variant: Variant, n_vertices: int, frames: l
     fast_s, fast = timed(vectorised, repeat=3)
     slow_s, slow = timed(loops)
     return {
-        "algorithm": variant.label, "vertices": int(len(chosen)), "frames": len(frames),
+        "algorithm": variant.label, "vertices": len(chosen), "frames": len(frames),
         "vectorised_s": fast_s, "reference_s": slow_s, "speedup": slow_s / fast_s,
         "max_difference": float(np.abs(fast - slow).max()),
     }
@@ -173,7 +173,7 @@ def scaling_point(times: int, chunk: int, variants: list[Variant]) -> dict:
     scene = subdivided_scene(base, times) if times else base
     setup_s = time.perf_counter() - start
     engine = Engine(scene, chunk=chunk)
-    row = {"subdivisions": times, "vertices": int(scene.head.n_vertices), "triangles": int(len(scene.head.faces)),
+    row = {"subdivisions": times, "vertices": int(scene.head.n_vertices), "triangles": len(scene.head.faces),
            "setup_s": setup_s}
     bind, per_frame, run_s = [], [], []
     for v in variants:
@@ -225,7 +225,7 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     kd_s, kd = timed(lambda: project_one_to_one(points, scene.head.vertices, allowed), repeat=5)
     brute_s, brute = timed(lambda: brute_force_projection(points, scene.head.vertices, allowed), repeat=5)
     report["projection"] = {"kdtree_ms": kd_s * 1000, "brute_force_ms": brute_s * 1000, "speedup": brute_s / kd_s,
-                            "same_vertices": int((kd == brute).sum()), "control_points": int(len(points))}
+                            "same_vertices": int((kd == brute).sum()), "control_points": len(points)}
 
     progress("bind and per-frame deform + roughness, every study variant…")
     engine = Engine(scene)

@@ -5,7 +5,8 @@ same run. Every executor starts cold: its workers load the scene themselves, ins
 from __future__ import annotations
 
 import time
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from faceinspect.engine.sweep import Cell, CellFailed, expand_grid, forget_engines, run_cell, run_cells, run_on_pool
 from faceinspect.io.setup import read_setup

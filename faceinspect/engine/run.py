@@ -65,7 +65,7 @@ class RunResult:
         None without a table or with fewer than two labels it scores."""
         return agreement_for(self.syllables.syllables, self.syllables.mean_roughness, perceptual, threshold)
 
-    def relabelled(self, labels: list) -> "RunResult":
+    def relabelled(self, labels: list) -> RunResult:
         """The same run with its label tables computed over other labels (no re-run needed)."""
         return dataclasses.replace(self, syllables=per_syllable(labels, self.times, self.per_frame_series()))
 

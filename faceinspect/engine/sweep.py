@@ -238,7 +238,7 @@ def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None,
         for cell in cells:
             try:
                 yield run_cell(cell)
-            except Exception as exc:  # noqa: BLE001 - as on a pool: reported with the cell, the sweep goes on
+            except Exception as exc:
                 yield CellFailed(cell, exc)
     else:
         yield from run_on_pool(cells, workers, start_method)

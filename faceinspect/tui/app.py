@@ -16,8 +16,16 @@ from faceinspect import paths
 from faceinspect.engine.run import Cancelled, RunResult
 from faceinspect.engine.session import Session
 from faceinspect.errors import FaceinspectError
-from faceinspect.tui.messages import (FileWritten, ProfileFailed, RunFinished, RunProgress, SceneLoaded, StudyFinished, StudyProgress,
-                                     WorkFailed)
+from faceinspect.tui.messages import (
+    FileWritten,
+    ProfileFailed,
+    RunFinished,
+    RunProgress,
+    SceneLoaded,
+    StudyFinished,
+    StudyProgress,
+    WorkFailed,
+)
 from faceinspect.tui.widgets.compare import CompareView
 from faceinspect.tui.widgets.dialogs import ExportScreen, HelpScreen
 from faceinspect.tui.widgets.face import FacePanel, FaceView
@@ -149,7 +157,7 @@ class FaceInspectApp(App):
             else:
                 scene = self.session.load(profile, self.control)
             variant = self.session.profile_variant()
-        except Exception as exc:  # noqa: BLE001 - shown to the user, app stays usable
+        except Exception as exc:
             self.post_message(ProfileFailed(profile, message_of(exc)))
             return
         self.post_message(SceneLoaded(scene))
@@ -159,7 +167,7 @@ class FaceInspectApp(App):
     def run_variant(self, values: dict) -> None:
         try:
             variant = self.session.profile_variant(**values)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             self.post_message(WorkFailed("variant", message_of(exc)))
             return
         self._run(variant)
@@ -172,7 +180,7 @@ class FaceInspectApp(App):
                                       cancelled=lambda: worker.is_cancelled)
         except Cancelled:
             return
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             self.post_message(WorkFailed("run", message_of(exc)))
             return
         if not worker.is_cancelled:
@@ -190,7 +198,7 @@ class FaceInspectApp(App):
                                       cancelled=lambda: worker.is_cancelled)  # quitting ends the pool
         except Cancelled:
             return
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             self.post_message(WorkFailed("study", message_of(exc)))
             return
         self.post_message(StudyFinished(rows, seconds))
@@ -203,7 +211,7 @@ class FaceInspectApp(App):
         try:
             written = export_run(result, Path(folder).expanduser(), self.session.scene.perceptual,
                                  self.session.agreement(result))
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             self.post_message(WorkFailed("export", message_of(exc)))
             return
         self.post_message(FileWritten("export", [written / name for name in EXPORT_FILES]))
@@ -226,7 +234,7 @@ class FaceInspectApp(App):
             try:
                 render_frame(engine, result.variant, frame, path, view=mode.view, heatmap=mode.heatmap,
                              overlay=mode.overlay)
-            except Exception as exc:  # noqa: BLE001
+            except Exception as exc:
                 self.post_message(WorkFailed("snapshot", message_of(exc)))
                 return
             self.post_message(FileWritten("snapshot", [path]))
@@ -292,7 +300,7 @@ class FaceInspectApp(App):
             return
         try:
             self.session.relabel(message.tier)
-        except Exception as exc:  # noqa: BLE001 - shown to the user, app stays usable
+        except Exception as exc:
             self.notify(message_of(exc), title="labels", severity="error", timeout=10)
             return
         if self.result is not None:

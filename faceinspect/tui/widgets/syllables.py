@@ -14,7 +14,6 @@ from faceinspect.engine.run import RunResult
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
-
 COLUMNS = ("label", "segs", "frames", "rough", "LVE mm²", "anim%", "video%", "hard", "pred")
 
 
