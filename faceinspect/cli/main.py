@@ -329,10 +329,11 @@ def cmd_study(args) -> int:
     from rich.table import Table
 
     from faceinspect import paths
-    from faceinspect.engine.study import CSV_COLUMNS, read_study, run_study, study_records
+    from faceinspect.engine.study import read_study, run_study
     from faceinspect.errors import InputError
     from faceinspect.io.atomic import write_text_atomic
     from faceinspect.reports.exports import format_csv
+    from faceinspect.reports.tables import SCREEN_COLUMNS, study_records
 
     if args.workers is not None and args.workers < 1:
         raise InputError(None, None, f"--workers: expected at least 1, got {args.workers}")
@@ -347,17 +348,11 @@ def cmd_study(args) -> int:
                                progress=lambda i, n, row: bar.update(task, completed=i, description=f"{row.letter} done",
                                                                      refresh=True),
                                threshold=args.threshold)
-    records = study_records(rows)
     table = Table(title=f"thesis study: {len(rows)} variants in {wall:.1f} s", header_style="bold")
-    spec = [("#", "letter", "{}"), ("variant", "short", "{}"), ("mean", "mean_roughness", "{:.4f}"),
-            ("var", "variance", "{:.1e}"), ("LVE mm²", "lve", "{:.1f}"), ("MVE", "mve", "{:.2f}"),
-            ("aper", "aperture_ratio", "{:.2f}"), ("s", "seconds", "{:.1f}"),
-            ("thesis", "thesis_mean", "{:.4f}"), ("th.var", "thesis_variance", "{:.1e}"), ("hits", "hits_animation", "{}")]
-    for title, _, _ in spec:
-        table.add_column(title, no_wrap=True)
-    for rec, row in zip(records, rows):
-        rec["short"] = row.variant.algorithm + ("" if row.variant.weights == "none" else f" {row.variant.weights[:4]} {row.variant.radius}")
-        table.add_row(*[("" if rec[k] == "" else fmt.format(rec[k])) for _, k, fmt in spec])
+    for column in SCREEN_COLUMNS:
+        table.add_column(column.header, no_wrap=True)
+    for row in rows:
+        table.add_row(*[column.cell(row) for column in SCREEN_COLUMNS])
     console.print(table)
     theirs = [r.thesis_mean for r in rows]
     if all(t is not None for t in theirs):
@@ -366,7 +361,7 @@ def cmd_study(args) -> int:
         rho = spearmanr([r.mean for r in rows], theirs).statistic
         console.print(f"rank correlation of mean roughness with the thesis' (Spearman): {rho:.3f}")
     if args.csv:
-        text = format_csv([{c: rec.get(c, "") for c in CSV_COLUMNS} for rec in records])
+        text = format_csv(study_records(rows))
         write_text_atomic(args.csv, text)
         console.print(f"wrote {args.csv}")
     return 0

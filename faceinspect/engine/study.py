@@ -149,32 +149,3 @@ def run_study(
                 pool.shutdown(cancel_futures=True)  # after a cancel or an error: the rest never start
     return [rows[s.letter] for s in variants], time.perf_counter() - start
 
-
-CSV_COLUMNS = (
-    "letter", "variant", "algorithm", "weights", "radius", "mean_roughness", "variance", "lve", "lve_mm",
-    "mve", "aperture_ratio", "control_residual", "seconds", "thesis_mean", "thesis_variance",
-    "hits_animation", "difficult_animation", "spearman_animation", "hits_real_video", "difficult_real_video",
-    "spearman_real_video",
-)
-
-
-def study_records(rows: list[StudyRow]) -> list[dict]:
-    out = []
-    for r in rows:
-        a = r.agreement or {}
-        rec = {
-            "letter": r.letter, "variant": r.title, "algorithm": r.variant.algorithm, "weights": r.variant.weights,
-            "radius": "" if r.variant.radius is None else str(r.variant.radius),
-            "mean_roughness": r.mean, "variance": r.variance,
-            "lve": r.errors.get("lve_mm2", ""), "lve_mm": r.errors.get("lve_mm", ""), "mve": r.errors.get("mve_mm", ""),
-            "aperture_ratio": r.errors.get("aperture_ratio", ""), "control_residual": r.control_residual,
-            "seconds": r.seconds, "thesis_mean": "" if r.thesis_mean is None else r.thesis_mean,
-            "thesis_variance": "" if r.thesis_variance is None else r.thesis_variance,
-        }
-        for key in ("animation", "real_video"):
-            report = a.get(key, {})
-            rec[f"hits_{key}"] = report.get("hits", "")
-            rec[f"difficult_{key}"] = report.get("difficult", "")
-            rec[f"spearman_{key}"] = report.get("spearman", "")
-        out.append(rec)
-    return out

@@ -1,0 +1,78 @@
+"""The columns of a study row, defined once: the study CSV (``faceinspect study --csv``), the CLI's
+study table and the TUI's Compare view all read them from ``STUDY_COLUMNS``."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from faceinspect.engine.study import StudyRow
+
+
+@dataclass(frozen=True)
+class StudyColumn:
+    """One column of a study row.
+
+    ``name`` is the CSV header; ``header`` the short title on screen (``None``: the column is in
+    the CSV only); ``format`` formats the value on screen (the CSV keeps full precision);
+    ``source`` reads the value from a row, ``None`` where it does not apply (an empty cell)."""
+
+    name: str
+    header: str | None
+    format: str
+    source: Callable[[StudyRow], object]
+    in_csv: bool = True
+
+    def value(self, row: StudyRow) -> object:
+        return self.source(row)
+
+    def cell(self, row: StudyRow) -> str:
+        """The value formatted for the screen; an empty string where there is none."""
+        value = self.source(row)
+        return "" if value is None or value == "" else self.format.format(value)
+
+
+def _agreement(key: str, field: str) -> Callable[[StudyRow], object]:
+    return lambda row: (row.agreement or {}).get(key, {}).get(field)
+
+
+def _error(name: str) -> Callable[[StudyRow], object]:
+    return lambda row: row.errors.get(name)
+
+
+STUDY_COLUMNS: tuple[StudyColumn, ...] = (
+    StudyColumn("letter", "#", "{}", lambda r: r.letter or None),
+    StudyColumn("variant", None, "{}", lambda r: r.title),
+    StudyColumn("label", "variant", "{}", lambda r: r.variant.label, in_csv=False),
+    StudyColumn("algorithm", None, "{}", lambda r: r.variant.algorithm),
+    StudyColumn("weights", None, "{}", lambda r: r.variant.weights),
+    StudyColumn("radius", None, "{}", lambda r: None if r.variant.radius is None else str(r.variant.radius)),
+    StudyColumn("mean_roughness", "mean", "{:.4f}", lambda r: r.mean),
+    StudyColumn("variance", "var", "{:.1e}", lambda r: r.variance),
+    StudyColumn("lve", "LVE mm²", "{:.1f}", _error("lve_mm2")),
+    StudyColumn("lve_mm", None, "{:.2f}", _error("lve_mm")),
+    StudyColumn("mve", "MVE", "{:.2f}", _error("mve_mm")),
+    StudyColumn("aperture_ratio", "aper", "{:.2f}", _error("aperture_ratio")),
+    StudyColumn("control_residual", None, "{:.2e}", lambda r: r.control_residual),
+    StudyColumn("seconds", "s", "{:.1f}", lambda r: r.seconds),
+    StudyColumn("thesis_mean", "thesis", "{:.4f}", lambda r: r.thesis_mean),
+    StudyColumn("thesis_variance", "th.var", "{:.1e}", lambda r: r.thesis_variance),
+    StudyColumn("hits_animation", "hits", "{}", _agreement("animation", "hits")),
+    StudyColumn("difficult_animation", None, "{}", _agreement("animation", "difficult")),
+    StudyColumn("spearman_animation", None, "{:.3f}", _agreement("animation", "spearman")),
+    StudyColumn("hits_real_video", None, "{}", _agreement("real_video", "hits")),
+    StudyColumn("difficult_real_video", None, "{}", _agreement("real_video", "difficult")),
+    StudyColumn("spearman_real_video", None, "{:.3f}", _agreement("real_video", "spearman")),
+)
+
+CSV_COLUMNS: tuple[StudyColumn, ...] = tuple(c for c in STUDY_COLUMNS if c.in_csv)
+SCREEN_COLUMNS: tuple[StudyColumn, ...] = tuple(c for c in STUDY_COLUMNS if c.header is not None)
+
+
+def study_records(rows: list[StudyRow]) -> list[dict[str, object]]:
+    """One dict per row, keyed by the CSV header, in column order; ``""`` where a value does not apply."""
+    records = []
+    for row in rows:
+        values = {c.name: c.value(row) for c in CSV_COLUMNS}
+        records.append({name: "" if value is None else value for name, value in values.items()})
+    return records
