@@ -6,14 +6,10 @@ import pytest
 from textual.widgets import DataTable, Input, Select
 
 from faceinspect.tui.app import FaceInspectApp
+from faceinspect.tui.views import COMPARE, SYLLABLES, VIEWS
+from tui_helpers import default_app, fresh_default_app, recorded, until  # noqa: F401 - fixtures
 
-
-async def until(pilot, condition, timeout=60.0):
-    for _ in range(int(timeout / 0.05)):
-        if condition():
-            return
-        await pilot.pause(0.05)
-    raise AssertionError("timed out waiting for the app")
+pytestmark = pytest.mark.tui
 
 
 def lip_rows(app):
@@ -22,8 +18,8 @@ def lip_rows(app):
 
 
 @pytest.mark.asyncio
-async def test_opens_on_the_default_profile_and_steps_frames():
-    app = FaceInspectApp()
+async def test_opens_on_the_default_profile_and_steps_frames(default_app):
+    app = default_app
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)
         assert app.result.variant.algorithm == "barycentrics2"
@@ -46,8 +42,8 @@ async def test_opens_on_the_default_profile_and_steps_frames():
 
 
 @pytest.mark.asyncio
-async def test_picking_an_algorithm_reruns_and_caches():
-    app = FaceInspectApp()
+async def test_picking_an_algorithm_reruns_and_caches(default_app):
+    app = default_app
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)
         first = app.result
@@ -61,8 +57,9 @@ async def test_picking_an_algorithm_reruns_and_caches():
 
 
 @pytest.mark.asyncio
-async def test_weights_radius_and_bad_input_leave_the_app_usable():
-    app = FaceInspectApp()
+async def test_weights_radius_and_bad_input_leave_the_app_usable(default_app):
+    app = default_app
+    seen = recorded(app)
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)
         first = app.result
@@ -74,7 +71,7 @@ async def test_weights_radius_and_bad_input_leave_the_app_usable():
         radius.focus()
         await pilot.press("enter")
         await pilot.pause(0.2)
-        assert app.result is first and any("radius" in n.message for n in app._notifications)
+        assert app.result is first and any("radius" in m for m in seen)
         radius.value = "10"
         await pilot.press("enter")
         await until(pilot, lambda: app.result is not first)
@@ -82,11 +79,11 @@ async def test_weights_radius_and_bad_input_leave_the_app_usable():
 
 
 @pytest.mark.asyncio
-async def test_syllables_view_and_agreement():
-    app = FaceInspectApp()
+async def test_syllables_view_and_agreement(default_app):
+    app = default_app
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)
-        await pilot.press("2")
+        await pilot.press(SYLLABLES.key)
         table = app.query_one("#syllable-table", DataTable)
         assert table.row_count == 27
         assert [str(table.get_row_at(i)[0]) for i in range(3)] == ["pa", "pi", "pu"]
@@ -95,8 +92,8 @@ async def test_syllables_view_and_agreement():
 
 
 @pytest.mark.asyncio
-async def test_export_and_read_back(tmp_path):
-    app = FaceInspectApp()
+async def test_export_and_read_back(default_app, tmp_path):
+    app = default_app
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)
         await pilot.press("e")
@@ -112,17 +109,22 @@ async def test_export_and_read_back(tmp_path):
 
 
 @pytest.mark.asyncio
-async def test_pin_compare_help_and_quit():
-    app = FaceInspectApp()
+async def test_pin_compare_help_and_quit(default_app):
+    app = default_app
     async with app.run_test(size=(80, 24)) as pilot:
         await until(pilot, lambda: app.result is not None)
         await pilot.press("p")
-        await pilot.press("3")
+        await pilot.press(COMPARE.key)
         table = app.query_one("#compare-table", DataTable)
         assert table.row_count == 1 and str(table.get_row_at(0)[0]) == "★"
         assert str(table.get_row_at(0)[1]) == "B"  # barycentrics2 unweighted is the thesis' B
         await pilot.press("question_mark")
         assert app.screen.__class__.__name__ == "HelpScreen"
+        help_text = str(app.screen.query_one("#help-lines").render())
+        for view in VIEWS:  # the help is generated from the bindings, the views' keys among them
+            assert f"{view.key} " in help_text and view.help in help_text
+        assert "pin / unpin the variant for comparison" in help_text and "^q" in help_text
+        assert "←/→" in help_text and "Home/End" in help_text
         await pilot.press("escape")
         await pilot.press("ctrl+q")
     assert app.return_code == 0
@@ -133,9 +135,10 @@ async def test_a_bad_setup_shows_an_error_not_a_crash(tmp_path):
     setup = tmp_path / "s.txt"
     setup.write_text("name=x\nalpha=many\n")
     app = FaceInspectApp(setup)
+    seen = recorded(app)
     async with app.run_test(size=(80, 24)) as pilot:
         await pilot.pause(0.3)
-        assert any("alpha" in n.message for n in app._notifications)
+        assert any("alpha" in m for m in seen)
         await pilot.press("ctrl+q")
     assert app.return_code == 0
 
@@ -146,23 +149,42 @@ async def settled(pilot):
     await pilot.pause(0.3)
 
 
-@pytest.mark.parametrize("size", [(80, 24), (120, 40)])
-def test_snapshot_frames_view(snap_compare, size):
-    assert snap_compare(FaceInspectApp(), terminal_size=size, run_before=settled)
+def test_the_tabs_and_number_keys_are_the_views():
+    from textual.binding import Binding
 
-
-def test_snapshot_syllables_view(snap_compare):
-    async def syllables(pilot):
-        await settled(pilot)
-        await pilot.press("2")
-        await pilot.pause(0.2)
-
-    assert snap_compare(FaceInspectApp(), terminal_size=(120, 40), run_before=syllables)
+    actions = {b.key: b.action for b in FaceInspectApp.BINDINGS if isinstance(b, Binding)}
+    assert [actions[v.key] for v in VIEWS] == [f"tab('{v.id}')" for v in VIEWS]
 
 
 @pytest.mark.asyncio
-async def test_play_pause_and_goto():
-    app = FaceInspectApp()
+async def test_tabs_follow_the_number_keys(default_app):
+    app = default_app
+    async with app.run_test(size=(100, 32)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        for view in reversed(VIEWS):
+            await pilot.press(view.key)
+            assert app.query_one("#tabs").active == view.id
+            assert app.query_one(f"#{view.id}").__class__.__name__ == "TabPane"
+
+
+@pytest.mark.parametrize("size", [(80, 24), (120, 40)])
+def test_snapshot_frames_view(snap_compare, fresh_default_app, size):
+    assert snap_compare(fresh_default_app, terminal_size=size, run_before=settled)
+
+
+def test_snapshot_syllables_view(snap_compare, fresh_default_app):
+    async def syllables(pilot):
+        await settled(pilot)
+        await pilot.press(SYLLABLES.key)
+        await pilot.pause(0.2)
+
+    assert snap_compare(fresh_default_app, terminal_size=(120, 40), run_before=syllables)
+
+
+@pytest.mark.asyncio
+async def test_play_pause_and_goto(default_app):
+    app = default_app
+    seen = recorded(app)
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)
         app.query_one("#lips", DataTable).focus()
@@ -180,7 +202,7 @@ async def test_play_pause_and_goto():
         goto.value = "99999"
         goto.focus()
         await pilot.press("enter")
-        assert app.frame == 200 and any("frame" in n.message for n in app._notifications)
+        assert app.frame == 200 and any("frame" in m for m in seen)
 
 
 def test_the_inspector_takes_its_options_without_the_tui_word(monkeypatch, tmp_path):
@@ -200,8 +222,9 @@ async def test_a_profile_that_fails_clears_the_old_result_and_another_can_be_pic
     # the shipped 'candide' profile points at a candide3.wfm the repository does not ship
     monkeypatch.chdir(tmp_path)
     app = FaceInspectApp(profile="candide")
+    seen = recorded(app)
     async with app.run_test(size=(100, 32)) as pilot:
-        await until(pilot, lambda: any("candide3.wfm" in n.message for n in app._notifications))
+        await until(pilot, lambda: any("candide3.wfm" in m for m in seen))
         assert app.result is None and app.session.scene is None
         app.query_one("#profile", Select).value = "default"  # the first profile failed: another still loads
         await until(pilot, lambda: app.result is not None)
@@ -211,7 +234,7 @@ async def test_a_profile_that_fails_clears_the_old_result_and_another_can_be_pic
         assert app.query_one("#lips", DataTable).row_count == 0
         await pilot.press("e")  # nothing stale to export under the failed profile's name
         assert app.screen.__class__.__name__ != "ExportScreen"
-        assert any("nothing to export" in n.message for n in app._notifications)
+        assert any("nothing to export" in m for m in seen)
         app.query_one("#profile", Select).value = "default"  # and back
         await until(pilot, lambda: app.result is not None)
 
@@ -221,10 +244,11 @@ async def test_an_error_in_one_profile_leaves_the_others_usable(tmp_path):
     setup = tmp_path / "s.txt"
     setup.write_text("name=good\ndefault=1\n\nname=bad\nalpha=many\n")
     app = FaceInspectApp(setup)
+    seen = recorded(app)
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)  # the good profile loads and runs
         assert app.session.scene.name == "good"
-        assert any("alpha" in n.message and "s.txt:5" in n.message for n in app._notifications)
+        assert any("alpha" in m and "s.txt:5" in m for m in seen)
         app.query_one("#profile", Select).value = "bad"  # listed; picking it shows its error
         await until(pilot, lambda: app.result is None)
         assert app.query_one("#status").render().plain.startswith("profile bad failed")

@@ -5,15 +5,11 @@ import pytest
 from textual.widgets import DataTable, Select
 
 from faceinspect.tui.app import FaceInspectApp
+from faceinspect.tui.views import SYLLABLES
 from test_captures import live_link_text, take, write_textgrid
+from tui_helpers import default_app, until  # noqa: F401 - fixture
 
-
-async def until(pilot, condition, timeout=60.0):
-    for _ in range(int(timeout / 0.05)):
-        if condition():
-            return
-        await pilot.pause(0.05)
-    raise AssertionError("timed out waiting for the app")
+pytestmark = pytest.mark.tui
 
 
 def label_rows(app):
@@ -37,7 +33,7 @@ async def test_tier_picker_relabels_without_a_rerun(take_setup):
     app = FaceInspectApp(take_setup)
     async with app.run_test(size=(110, 34)) as pilot:
         await until(pilot, lambda: app.result is not None)
-        await pilot.press("2")
+        await pilot.press(SYLLABLES.key)
         await until(pilot, lambda: len(label_rows(app)) == 3)
         assert [r[:2] for r in label_rows(app)] == [["pa", "3"], ["mí", "1"], ["fu", "1"]]
         picker = app.query_one("#label-tier", Select)
@@ -55,7 +51,7 @@ async def test_a_take_without_labels_shows_the_whole_take(take_setup):
     app = FaceInspectApp(take_setup, profile="bare")
     async with app.run_test(size=(110, 34)) as pilot:
         await until(pilot, lambda: app.result is not None and app.session.scene.name == "bare")
-        await pilot.press("2")
+        await pilot.press(SYLLABLES.key)
         await until(pilot, lambda: len(label_rows(app)) == 1)
         row = label_rows(app)[0]
         assert row[:3] == ["whole take", "1", str(take().n_frames)]
@@ -64,11 +60,11 @@ async def test_a_take_without_labels_shows_the_whole_take(take_setup):
 
 
 @pytest.mark.asyncio
-async def test_default_profile_has_its_27_syllables_and_no_tier_picker():
-    app = FaceInspectApp()
+async def test_default_profile_has_its_27_syllables_and_no_tier_picker(default_app):
+    app = default_app
     async with app.run_test(size=(110, 34)) as pilot:
         await until(pilot, lambda: app.result is not None)
-        await pilot.press("2")
+        await pilot.press(SYLLABLES.key)
         await until(pilot, lambda: len(label_rows(app)) == 27)
         assert label_rows(app)[0][:2] == ["pa", "1"] and not app.query_one("#tier-row").display
         assert "0 frames" not in str(app.query_one("#label-summary").render())

@@ -21,7 +21,7 @@ class HelpScreen(ModalScreen[None]):
         with Vertical(id="help-box"):
             yield Label("faceinspect — keys", id="help-title")
             yield Static(lines + "\n\n  Pickers re-run the variant in the background; results are cached.\n"
-                         "  Enter in an input applies it. Esc closes this help.")
+                         "  Enter in an input applies it. Esc closes this help.", id="help-lines")
 
 
 class ExportScreen(ModalScreen[str | None]):

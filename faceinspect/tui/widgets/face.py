@@ -21,6 +21,7 @@ from textual_image.widget import Image as DetectedImage
 
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.variant import Variant
+from faceinspect.tui.messages import WorkFailed
 from faceinspect.render.faces import (
     FaceImages,
     FaceKey,
@@ -196,7 +197,7 @@ class FaceView(Vertical):
     def on_face_rendered(self, message: FaceRendered) -> None:
         message.stop()
         if message.error is not None:
-            self.app.notify(message.error, title="face", severity="error", timeout=10)
+            self.post_message(WorkFailed("face", message.error))  # the app reports every failure
             return
         for i, key in enumerate(self._current):
             if key == message.key and i < len(self.panels):

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 from rich.text import Text
+from textual import on
 from textual.app import ComposeResult
-from textual.binding import Binding
+from textual.binding import Binding, BindingType
+from textual.message import Message
 from textual.containers import Horizontal, Vertical
 from textual.widgets import DataTable, Input, Label, Sparkline, Static
 
@@ -15,7 +17,7 @@ from faceinspect.engine.run import RunResult
 class LipTable(DataTable):
     """Arrow keys step frames here (rows move with up/down), like everywhere else in the app."""
 
-    BINDINGS = [
+    BINDINGS: list[BindingType] = [
         Binding("left", "app.step(-1)", "prev frame", show=False),
         Binding("right", "app.step(1)", "next frame", show=False),
         Binding("home", "app.first", "first frame", show=False),
@@ -33,6 +35,20 @@ class Marker(Static):
 
 
 class FramesView(Vertical):
+    """Owns the result and frame it shows; the go-to field posts ``FramePicked`` (the app
+    holds the frame, which the Face view follows too)."""
+
+    class FramePicked(Message):
+        def __init__(self, frame: int) -> None:
+            self.frame = frame
+            super().__init__()
+
+    def __init__(self, *, id: str | None = None) -> None:
+        super().__init__(id=id)
+        self.result: RunResult | None = None
+        self.frame = 0
+        self._series_of: tuple[RunResult, int] | None = None  # (result, row) whose series the sparklines hold
+
     def compose(self) -> ComposeResult:
         with Horizontal(id="frame-bar"):
             yield Label("frame –", id="frame-label")
@@ -48,9 +64,34 @@ class FramesView(Vertical):
     def on_mount(self) -> None:
         table = self.query_one(LipTable)
         table.add_columns("vertex", "min", "max", "mean", "err mm")
-        self._series_of = None  # (result, row) whose series the sparklines hold
+
+    def ask_frame(self) -> None:
+        self.query_one("#goto", Input).focus()
+
+    @on(Input.Submitted, "#goto")
+    def _goto_submitted(self, event: Input.Submitted) -> None:
+        event.stop()
+        if self.result is None or not event.value.strip():
+            return
+        try:
+            frame = int(event.value)
+        except ValueError:
+            self.notify(f"frame: expected a whole number, got {event.value!r}", severity="error")
+            return
+        if not 0 <= frame < self.result.n_frames:
+            self.notify(f"frame: expected 0..{self.result.n_frames - 1}, got {frame}", severity="error")
+            return
+        self.post_message(self.FramePicked(frame))
+        self.query_one(LipTable).focus()
+
+    @on(DataTable.RowHighlighted, "#lips")
+    def _row_highlighted(self, event: DataTable.RowHighlighted) -> None:
+        event.stop()
+        if self.result is not None:
+            self.show_vertex(self.result, self.frame)
 
     def show(self, result: RunResult, frame: int, syllable: str) -> None:
+        self.result, self.frame = result, frame
         table = self.query_one(LipTable)
         row = table.cursor_row
         table.clear()
@@ -88,6 +129,7 @@ class FramesView(Vertical):
 
     def clear(self) -> None:
         """No result to show (its profile failed to load)."""
+        self.result = None
         self.query_one(LipTable).clear()
         self.query_one("#frame-label", Label).update("frame –")
         for spark in self.query(Sparkline):

@@ -3,13 +3,18 @@ generated from the registry's declarations."""
 
 from __future__ import annotations
 
+from typing import Any
+
+from textual import on
 from textual.app import ComposeResult
 from textual.containers import VerticalScroll
+from textual.message import Message
 from textual.validation import Function
 from textual.widgets import Input, Label, Select
 
 from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
 from faceinspect.algorithms.context import DISCONTINUITIES
+from faceinspect.engine.variant import Variant
 from faceinspect.io.setup import Radius
 
 
@@ -22,12 +27,26 @@ def valid_radius(text: str) -> bool:
 
 
 class Pickers(VerticalScroll):
-    """Left column. Emits the standard Select.Changed / Input.Submitted messages; the app
-    reads ``values()``."""
+    """Left column. Posts ``ProfilePicked`` when the user picks another profile and
+    ``VariantPicked`` when the pickers describe another variant; values the app shows
+    (``show_profile``, ``show_variant``) post neither."""
 
-    def __init__(self, profiles: list[str], **kwargs) -> None:
-        super().__init__(**kwargs)
+    class ProfilePicked(Message):
+        def __init__(self, profile: str) -> None:
+            self.profile = profile
+            super().__init__()
+
+    class VariantPicked(Message):
+        def __init__(self, values: dict[str, Any]) -> None:
+            self.values = values  # the keyword arguments of ``Session.profile_variant``
+            super().__init__()
+
+    def __init__(self, profiles: list[str], *, id: str | None = None) -> None:
+        super().__init__(id=id)
         self.profiles = profiles
+        # the profile on show (the select's first, until the app shows the one it loads): its change event is no pick
+        self._shown_profile: str | None = profiles[0] if profiles else None
+        self._suspended = False  # while the app sets the pickers to a loaded profile's variant
 
     def compose(self) -> ComposeResult:
         yield Label("profile")
@@ -44,7 +63,70 @@ class Pickers(VerticalScroll):
         yield Label("parameters", id="params-title")
         yield VerticalScroll(id="params")
 
-    async def show_parameters(self, algorithm: str, values: dict | None = None) -> None:
+    def show_profile(self, profile: str) -> None:
+        self._shown_profile = profile
+        select: Select[str] = self.query_one("#profile", Select)
+        if select.value != profile:
+            select.value = profile
+
+    async def show_variant(self, variant: Variant) -> None:
+        """Set the pickers to a loaded profile's variant; their change events are not picks."""
+        self._suspended = True
+        try:
+            self.query_one("#algorithm", Select).value = variant.algorithm
+            self.query_one("#weights", Select).value = variant.weights
+            self.query_one("#discontinuity", Select).value = variant.discontinuity
+            self.query_one("#radius", Input).value = "" if variant.radius is None else str(variant.radius)
+            await self.show_parameters(variant.algorithm, variant.param_values())
+        finally:
+            self.call_after_refresh(self._resume)
+
+    def _resume(self) -> None:
+        self._suspended = False
+
+    @on(Select.Changed, "#profile")
+    def _profile_changed(self, event: Select.Changed) -> None:
+        event.stop()
+        if event.value != event.select.value:
+            return  # a change event that arrives after a newer change (set at mount, then picked)
+        if event.value != Select.BLANK and event.value != self._shown_profile:
+            self._shown_profile = str(event.value)
+            self.post_message(self.ProfilePicked(str(event.value)))
+
+    @on(Select.Changed, "#algorithm")
+    async def _algorithm_changed(self, event: Select.Changed) -> None:
+        event.stop()
+        if self._suspended:
+            return
+        await self.show_parameters(str(event.value))
+        self._picked()
+
+    @on(Select.Changed, "#weights")
+    @on(Select.Changed, "#discontinuity")
+    @on(Select.Changed, ".param")
+    def _select_changed(self, event: Select.Changed) -> None:
+        event.stop()
+        if not self._suspended:
+            self._picked()
+
+    @on(Input.Submitted, "#radius")
+    @on(Input.Submitted, ".param")
+    def _input_submitted(self, event: Input.Submitted) -> None:
+        event.stop()
+        if event.validation_result is not None and not event.validation_result.is_valid:
+            self.notify(f"{event.input.id}: {'; '.join(event.validation_result.failure_descriptions)}",
+                        severity="error", title="input")
+            return
+        self._picked()
+
+    def _picked(self) -> None:
+        values = self.values()
+        if values["weights"] != "none" and not values["radius"]:
+            self.notify("weights need a radius: type one (e.g. 10 or 50%) and press Enter", title="radius", severity="warning")
+            return
+        self.post_message(self.VariantPicked(values))
+
+    async def show_parameters(self, algorithm: str, values: dict[str, Any] | None = None) -> None:
         box = self.query_one("#params", VerticalScroll)
         await box.remove_children()  # before mounting widgets with the same ids
         widgets = []
@@ -60,14 +142,14 @@ class Pickers(VerticalScroll):
             await box.mount(*widgets)
         self.query_one("#weights", Select).disabled = not REGISTRY[algorithm].weightable
 
-    def values(self) -> dict:
-        algorithm = self.query_one("#algorithm", Select).value
+    def values(self) -> dict[str, Any]:
+        algorithm = str(self.query_one("#algorithm", Select).value)
         weights = self.query_one("#weights", Select).value if REGISTRY[algorithm].weightable else "none"
         radius = self.query_one("#radius", Input).value.strip() or None
-        params = {}
+        params: dict[str, Any] = {}
         for widget in self.query(".param"):
-            name = widget.id.removeprefix("param-")
-            params[name] = widget.value
+            assert isinstance(widget, (Input, Select)) and widget.id is not None
+            params[widget.id.removeprefix("param-")] = widget.value
         discontinuity = self.query_one("#discontinuity", Select).value
         return {"algorithm": algorithm, "weights": weights, "radius": radius, "params": params,
                 "discontinuity": discontinuity}
