@@ -8,12 +8,13 @@ import os
 import numpy as np
 import pytest
 from PIL import Image
-from test_tui import until
 from textual.widgets import DataTable, Sparkline
 
-from faceinspect.engine.session import Session
 from faceinspect.render.backend import available_platforms
 from faceinspect.tui.app import FaceInspectApp
+from tui_helpers import shared_session, until
+
+pytestmark = [pytest.mark.tui, pytest.mark.render]
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -24,11 +25,12 @@ def opengl():
         pytest.skip("no offscreen OpenGL")
 
 
-@pytest.fixture(scope="module")
-def session():
-    """One loaded scene for every app of this module (loading is the slow part)."""
-    s = Session()
-    s.load()
+@pytest.fixture()
+def session(default_scene, default_engine, default_result):
+    """A fresh session over the scene loaded once for the whole run (loading is the slow part),
+    its default variant already run."""
+    s = shared_session(default_scene, default_engine)
+    s.add(default_result)
     return s
 
 

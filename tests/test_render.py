@@ -11,6 +11,8 @@ from PIL import Image
 from faceinspect.cli.main import main
 from faceinspect.render.backend import available_platforms
 
+pytestmark = pytest.mark.render
+
 
 @pytest.fixture(scope="module", autouse=True)
 def opengl():

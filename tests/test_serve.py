@@ -15,6 +15,8 @@ import pytest
 from PIL import Image
 from terminal import alive, descendants
 
+pytestmark = pytest.mark.tui
+
 REPO = Path(__file__).resolve().parent.parent
 CHROMIUM = "/usr/bin/chromium"
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",

@@ -7,6 +7,10 @@ import time
 import pytest
 from terminal import Tmux, alive, descendants
 
+from faceinspect.engine.study import read_study
+
+pytestmark = pytest.mark.tui
+
 
 @pytest.fixture
 def tmux(tmp_path, request):
@@ -18,15 +22,16 @@ def tmux(tmp_path, request):
 
 def compare_letters(screen: str) -> set[str]:
     """Letters in the '#' column of the Compare table (rows look like '│  ★  B  barycentrics2 …')."""
-    return set(re.findall(r"│\s+★?\s+([A-R])\s{2}\S", screen))
+    return set(re.findall(r"│\s+★?\s+([A-Z])\s{2}\S", screen))
 
 
 def test_the_study_runs_from_a_real_terminal(tmux):
     tmux.wait_for(lambda s: "mean 0." in s)  # the default variant has run
     tmux.press("S")
-    screen = tmux.wait_for(lambda s: "study: 18 variants" in s or "failed" in s, timeout=180)
+    letters = {s.letter for s in read_study()}  # the thesis' A-R and the two beyond it
+    screen = tmux.wait_for(lambda s: f"study: {len(letters)} variants" in s or "failed" in s, timeout=180)
     assert "failed" not in screen, screen
-    assert compare_letters(screen) == set("ABCDEFGHIJKLMNOPQR"), screen
+    assert compare_letters(screen) == letters, screen
 
 
 def image_rows(ansi: str) -> list[str]:
@@ -60,7 +65,7 @@ def test_face_view_in_tmux_at_80x24(tmux):
     assert overlay != frame16 and overlay != heat
     tmux.press("e")
     dialog = tmux.wait_for(lambda s: "this folder:" in s)
-    assert "syllables.csv of the" in dialog  # the dialog text is whole at 80 columns
+    assert "segments.csv of the" in dialog  # the dialog text is whole at 80 columns
 
 
 def test_sigterm_during_the_study_ends_the_app_and_every_process_it_started(tmux):

@@ -5,6 +5,7 @@ import csv
 import pytest
 from textual.widgets import DataTable, Input, Select
 
+from faceinspect.reports.tables import SCREEN_COLUMNS
 from faceinspect.tui.app import FaceInspectApp
 from faceinspect.tui.views import COMPARE, SYLLABLES, VIEWS
 from tui_helpers import default_app, fresh_default_app, recorded, until  # noqa: F401 - fixtures
@@ -118,11 +119,12 @@ async def test_pin_compare_help_and_quit(default_app):
         table = app.query_one("#compare-table", DataTable)
         assert table.row_count == 1 and str(table.get_row_at(0)[0]) == "★"
         assert str(table.get_row_at(0)[1]) == "B"  # barycentrics2 unweighted is the thesis' B
+        assert [str(c.label) for c in table.columns.values()] == ["pin", *[c.header for c in SCREEN_COLUMNS]]
         await pilot.press("question_mark")
         assert app.screen.__class__.__name__ == "HelpScreen"
         help_text = str(app.screen.query_one("#help-lines").render())
-        for view in VIEWS:  # the help is generated from the bindings, the views' keys among them
-            assert f"{view.key} " in help_text and view.help in help_text
+        keys = "/".join(view.key for view in VIEWS)  # the help is generated from the bindings, the views' among them
+        assert keys in help_text and " / ".join(view.title.lower() for view in VIEWS) in help_text
         assert "pin / unpin the variant for comparison" in help_text and "^q" in help_text
         assert "←/→" in help_text and "Home/End" in help_text
         await pilot.press("escape")
@@ -242,13 +244,14 @@ async def test_a_profile_that_fails_clears_the_old_result_and_another_can_be_pic
 @pytest.mark.asyncio
 async def test_an_error_in_one_profile_leaves_the_others_usable(tmp_path):
     setup = tmp_path / "s.txt"
-    setup.write_text("name=good\ndefault=1\n\nname=bad\nalpha=many\n")
+    # fps is a setup key, checked as the file is read (alpha is an algorithm parameter, checked when the profile loads)
+    setup.write_text("name=good\ndefault=1\n\nname=bad\nfps=many\n")
     app = FaceInspectApp(setup)
     seen = recorded(app)
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)  # the good profile loads and runs
         assert app.session.scene.name == "good"
-        assert any("alpha" in m and "s.txt:5" in m for m in seen)
+        assert any("fps" in m and "s.txt:5" in m for m in seen)
         app.query_one("#profile", Select).value = "bad"  # listed; picking it shows its error
         await until(pilot, lambda: app.result is None)
         assert app.query_one("#status").render().plain.startswith("profile bad failed")

@@ -13,6 +13,8 @@ import pytest
 
 from test_captures import live_link_text, take, write_textgrid
 
+pytestmark = pytest.mark.tui
+
 REPO = Path(__file__).resolve().parent.parent
 
 

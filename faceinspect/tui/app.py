@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from collections.abc import Iterator
+from typing import ClassVar
 
 from textual import on, work
 from textual.app import App, ComposeResult
@@ -17,7 +18,7 @@ from textual.widgets import Footer, Header, Label, ProgressBar, TabbedContent, T
 from textual.worker import Worker, WorkerState, get_current_worker
 
 from faceinspect import paths
-from faceinspect.engine.run import Cancelled, RunResult
+from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.session import Session
 from faceinspect.engine.variant import Variant
@@ -33,6 +34,12 @@ from faceinspect.tui.widgets.pickers import Pickers
 from faceinspect.tui.widgets.syllables import SyllablesView
 
 PLAY_INTERVAL = 0.08  # seconds between playback updates
+
+# keys that share a line of the help
+STEP = Binding.Group("previous / next frame")
+ENDS = Binding.Group("first / last frame")
+VIEW_KEYS = Binding.Group(" / ".join(view.title.lower() for view in VIEWS) + " view")
+FACE_MODES = Binding.Group("face view: heat map / control mesh overlay / front, lips, three-quarter")
 
 
 def message_of(exc: BaseException) -> str:
@@ -50,25 +57,26 @@ class ProfileLoadFailed(Exception):
 class FaceInspectApp(App[None]):
     TITLE = "faceinspect"
     CSS_PATH = "app.tcss"
-    # The help screen is generated from these: the description is the footer's word, the tooltip the help's line.
-    BINDINGS: list[BindingType] = [
+    # The help screen is generated from these: the description is the footer's word; the help's line
+    # is the group's description, else the tooltip.
+    BINDINGS: ClassVar[list[BindingType]] = [
         Binding("ctrl+q", "quit", "quit", priority=True, tooltip="quit"),
         Binding("question_mark,f1", "help", "help", tooltip="this help"),
         Binding("space", "play", "play/pause", tooltip="play / pause"),
-        Binding("left", "step(-1)", "prev", show=False, key_display="←", tooltip="previous / next frame"),
-        Binding("right", "step(1)", "next", show=False, key_display="→", tooltip="previous / next frame"),
-        Binding("home", "first", "first", show=False, key_display="Home", tooltip="first / last frame"),
-        Binding("end", "last", "last", show=False, key_display="End", tooltip="first / last frame"),
+        Binding("left", "step(-1)", "prev", show=False, key_display="←", group=STEP),
+        Binding("right", "step(1)", "next", show=False, key_display="→", group=STEP),
+        Binding("home", "first", "first", show=False, key_display="Home", group=ENDS),
+        Binding("end", "last", "last", show=False, key_display="End", group=ENDS),
         Binding("g", "goto", "go to frame", show=False, tooltip="go to a frame"),
         Binding("e", "export", "export",
                 tooltip="export the current variant (dataMetrics.txt, resultados.txt, syllables.csv, segments.csv)"),
         Binding("n", "snapshot", "snapshot", tooltip="snapshot of the current frame (PNG)"),
         Binding("p", "pin", "pin", tooltip="pin / unpin the variant for comparison"),
         Binding("S", "study", "study", tooltip="run the thesis' 18-variant study in the background"),
-        *[Binding(view.key, f"tab('{view.id}')", view.id, show=False, tooltip=view.help) for view in VIEWS],
-        Binding("h", "face('heatmap')", "heat map", show=False, tooltip="face view: heat map of the roughness"),
-        Binding("c", "face('overlay')", "control mesh", show=False, tooltip="face view: control mesh overlay"),
-        Binding("v", "face('view')", "face view", show=False, tooltip="face view: front, lips, three-quarter"),
+        *[Binding(view.key, f"tab('{view.id}')", view.id, show=False, tooltip=view.help, group=VIEW_KEYS) for view in VIEWS],
+        Binding("h", "face('heatmap')", "heat map", show=False, group=FACE_MODES),
+        Binding("c", "face('overlay')", "control mesh", show=False, group=FACE_MODES),
+        Binding("v", "face('view')", "face view", show=False, group=FACE_MODES),
     ]
 
     def __init__(self, setup: Path | None = None, profile: str | None = None, control: Path | None = None,
@@ -99,6 +107,12 @@ class FaceInspectApp(App[None]):
         assert scene is not None
         return scene
 
+    @property
+    def engine(self) -> Engine:
+        engine = self.session.engine
+        assert engine is not None
+        return engine
+
     # -- layout ---------------------------------------------------------------------------------
     def compose(self) -> ComposeResult:
         yield Header(show_clock=False)
@@ -127,13 +141,15 @@ class FaceInspectApp(App[None]):
             yield FaceView(id="face-view")
 
     def help_rows(self) -> list[tuple[str, str]]:
-        """The help screen's lines, from the bindings (keys that share a line are joined)."""
+        """The help screen's lines, from the bindings: the keys of a group share a line; quit and
+        help come last."""
         rows: dict[str, list[str]] = {}
-        for binding in self.BINDINGS:
-            assert isinstance(binding, Binding)
+        bindings = [b for b in self.BINDINGS if isinstance(b, Binding)]
+        for binding in sorted(bindings, key=lambda b: b.action in ("quit", "help")):
+            text = binding.group.description if binding.group else binding.tooltip or binding.description
             for key in binding.key.split(","):
                 display = binding.key_display or self.get_key_display(Binding(key.strip(), binding.action))
-                rows.setdefault(binding.tooltip or binding.description, []).append(display)
+                rows.setdefault(text, []).append(display)
         return [("/".join(keys), text) for text, keys in rows.items()]
 
     def on_mount(self) -> None:
@@ -178,12 +194,18 @@ class FaceInspectApp(App[None]):
         worker = get_current_worker()
         cached = self.session.cached(variant) is not None
         try:
-            result = self.session.run(variant, progress=lambda f, m: self.post_message(RunProgress(f, m)),
+            result = self.session.run(variant, progress=lambda f, m: self.report_progress(f, m),
                                       cancelled=lambda: worker.is_cancelled)
         except Cancelled:
             return
         if not worker.is_cancelled:
             self.post_message(RunFinished(result, cached))
+
+    def report_progress(self, fraction: float, text: str) -> None:  # on a worker thread
+        self.post_message(RunProgress(fraction, text))
+
+    def report_study(self, done: int, total: int, letter: str) -> None:  # on a worker thread
+        self.post_message(StudyProgress(done, total, letter))
 
     @work(thread=True, exclusive=True, group="study", exit_on_error=False)
     def run_study(self) -> None:
@@ -193,7 +215,7 @@ class FaceInspectApp(App[None]):
         try:
             variants = read_study()
             rows, seconds = run_study(self.session.setup_path, self.scene.name, self.control, variants,
-                                      progress=lambda i, n, row: self.post_message(StudyProgress(i, n, row.letter)),
+                                      progress=lambda i, n, row: self.report_study(i, n, row.letter),
                                       cancelled=lambda: worker.is_cancelled)  # quitting ends the pool
         except Cancelled:
             return
@@ -230,7 +252,7 @@ class FaceInspectApp(App[None]):
             self.notify("snapshots need the render package (faceinspect[render]); "
                         "see 'faceinspect doctor'", title="snapshot", severity="warning")
             return
-        engine, mode = self.session.engine, self.query_one(FaceView).mode
+        engine, mode = self.engine, self.query_one(FaceView).mode
         path = snapshot_path(result, frame, reserved=self._snapshot_paths)
         self._snapshot_paths.add(path)
 
@@ -360,7 +382,7 @@ class FaceInspectApp(App[None]):
         if self.result is None or self.query_one(TabbedContent).active != FACE.id:
             return  # rendered only while visible
         ahead = self.play_step if self.playing is not None else 0
-        self.query_one(FaceView).show(self.session.engine, self.face_panels(self.result), self.frame, ahead)
+        self.query_one(FaceView).show(self.engine, self.face_panels(self.result), self.frame, ahead)
 
     @on(TabbedContent.TabActivated)
     def tab_activated(self, event: TabbedContent.TabActivated) -> None:

@@ -14,6 +14,7 @@ TARGET_MS = 100.0
 async def _measure(steps: int) -> dict:
     from faceinspect.engine.session import Session
     from faceinspect.tui.app import FaceInspectApp
+    from faceinspect.tui.widgets.face import FaceView
 
     session = Session()
     session.load()
@@ -26,7 +27,7 @@ async def _measure(steps: int) -> dict:
         for view, key in (("frames", "1"), ("face", "4")):
             await pilot.press(key)
             if view == "face":  # render the frames once, then come back to frame 0
-                face = app.query_one("#face-view")
+                face = app.query_one(FaceView)
                 for _ in range(steps):
                     await pilot.press("right")
                     while any(k is None or k[2] != app.frame for k in face.showing()):

@@ -5,6 +5,7 @@ beside the ground truth or the other pinned variant. Numbers first, the image fo
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from PIL import Image as PILImage
 from textual.app import ComposeResult
@@ -155,7 +156,7 @@ class FaceView(Vertical):
         self.engine, self.panels = None, []
         self._shown, self._current = [None, None], [None, None]
         for i in range(2):
-            self.query_one(f"#face-image-{i}").image = None
+            self._image_widget(i).image = None
             self.query_one(f"#face-panel-{i}").display = False
         self.query_one("#face-info", Static).update("")
 
@@ -182,10 +183,14 @@ class FaceView(Vertical):
         waiting = "" if picture is not None else "  (rendering…)"
         self.query_one(f"#face-caption-{i}", Label).update(f"{panel.title}{heat}{waiting}")
 
+    def _image_widget(self, i: int) -> Any:
+        """The i-th image widget (its class is picked at run time: ``image_widget_class``)."""
+        return self.query_one(f"#face-image-{i}")
+
     def _put(self, i: int, key: FaceKey | None, picture: FacePicture) -> None:
         if self._shown[i] == key:
             return
-        self.query_one(f"#face-image-{i}").image = PILImage.fromarray(picture.image)
+        self._image_widget(i).image = PILImage.fromarray(picture.image)
         self._shown[i] = key
 
     def _done(self, key: FaceKey, outcome) -> None:  # on the render thread
@@ -198,6 +203,8 @@ class FaceView(Vertical):
         message.stop()
         if message.error is not None:
             self.post_message(WorkFailed("face", message.error))  # the app reports every failure
+            return
+        if message.picture is None:
             return
         for i, key in enumerate(self._current):
             if key == message.key and i < len(self.panels):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 from rich.text import Text
 from textual import on
@@ -17,7 +19,7 @@ from faceinspect.engine.run import RunResult
 class LipTable(DataTable):
     """Arrow keys step frames here (rows move with up/down), like everywhere else in the app."""
 
-    BINDINGS: list[BindingType] = [
+    BINDINGS: ClassVar[list[BindingType]] = [
         Binding("left", "app.step(-1)", "prev frame", show=False),
         Binding("right", "app.step(1)", "next frame", show=False),
         Binding("home", "app.first", "first frame", show=False),

@@ -10,6 +10,7 @@ from textual.app import ComposeResult
 from textual.containers import VerticalScroll
 from textual.message import Message
 from textual.validation import Function
+from textual.widget import Widget
 from textual.widgets import Input, Label, Select
 
 from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
@@ -129,7 +130,7 @@ class Pickers(VerticalScroll):
     async def show_parameters(self, algorithm: str, values: dict[str, Any] | None = None) -> None:
         box = self.query_one("#params", VerticalScroll)
         await box.remove_children()  # before mounting widgets with the same ids
-        widgets = []
+        widgets: list[Widget] = []
         for p in parameters_of(algorithm):
             current = (values or {}).get(p.name, p.default)
             widgets.append(Label(f"{p.name}", classes="param-label"))
