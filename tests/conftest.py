@@ -52,6 +52,29 @@ def default_result(default_engine):
     return default_engine.run(Variant.create())
 
 
+@pytest.fixture()
+def default_app(default_scene, default_engine, default_result):
+    """The TUI on the default profile, its scene loaded once for all tests and its default variant
+    already run (the app shows it from the cache)."""
+    from tui_helpers import shared_session
+
+    from faceinspect.tui.app import FaceInspectApp
+
+    session = shared_session(default_scene, default_engine)
+    session.add(default_result)
+    return FaceInspectApp(session=session)
+
+
+@pytest.fixture()
+def fresh_default_app(default_scene, default_engine):
+    """The TUI on the default scene loaded once, running its variant itself (as a user sees it)."""
+    from tui_helpers import shared_session
+
+    from faceinspect.tui.app import FaceInspectApp
+
+    return FaceInspectApp(session=shared_session(default_scene, default_engine))
+
+
 @pytest.fixture(scope="session")
 def candide_scene(candide_path):
     from faceinspect.engine.scene import load_scene

@@ -5,7 +5,12 @@ import pytest
 
 from faceinspect.engine.study import StudyVariant, row_from_result
 from faceinspect.reports.exports import format_csv
-from faceinspect.reports.tables import CSV_COLUMNS, SCREEN_COLUMNS, STUDY_COLUMNS, study_records
+from faceinspect.reports.tables import (
+    CSV_COLUMNS,
+    SCREEN_COLUMNS,
+    STUDY_COLUMNS,
+    study_records,
+)
 
 
 @pytest.fixture(scope="module")

@@ -4,11 +4,11 @@ import csv
 
 import pytest
 from textual.widgets import DataTable, Input, Select
+from tui_helpers import recorded, until
 
 from faceinspect.reports.tables import SCREEN_COLUMNS
 from faceinspect.tui.app import FaceInspectApp
 from faceinspect.tui.views import COMPARE, SYLLABLES, VIEWS
-from tui_helpers import default_app, fresh_default_app, recorded, until  # noqa: F401 - fixtures
 
 pytestmark = pytest.mark.tui
 
@@ -120,6 +120,11 @@ async def test_pin_compare_help_and_quit(default_app):
         assert table.row_count == 1 and str(table.get_row_at(0)[0]) == "★"
         assert str(table.get_row_at(0)[1]) == "B"  # barycentrics2 unweighted is the thesis' B
         assert [str(c.label) for c in table.columns.values()] == ["pin", *[c.header for c in SCREEN_COLUMNS]]
+        table.focus()
+        await pilot.press("enter")  # the Compare view's own pin: Enter on a row
+        assert str(table.get_row_at(0)[0]) == "" and not app.session.pinned
+        await pilot.press("enter")
+        assert str(table.get_row_at(0)[0]) == "★" and len(app.session.pinned) == 1
         await pilot.press("question_mark")
         assert app.screen.__class__.__name__ == "HelpScreen"
         help_text = str(app.screen.query_one("#help-lines").render())

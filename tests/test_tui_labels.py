@@ -2,12 +2,12 @@
 TextGrid with several interval tiers, one "whole take" row for a take without labels."""
 
 import pytest
+from test_captures import live_link_text, take, write_textgrid
 from textual.widgets import DataTable, Select
+from tui_helpers import until
 
 from faceinspect.tui.app import FaceInspectApp
 from faceinspect.tui.views import SYLLABLES
-from test_captures import live_link_text, take, write_textgrid
-from tui_helpers import default_app, until  # noqa: F401 - fixture
 
 pytestmark = pytest.mark.tui
 

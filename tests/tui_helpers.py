@@ -1,11 +1,10 @@
 """What the TUI tests share: waiting on the app, the notifications it showed (through its public
-``notify``, not Textual's private list), and sessions over one loaded default scene."""
+``notify``, not Textual's private list), and sessions over one loaded default scene (the
+``default_app`` fixtures in conftest.py)."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
-
-import pytest
 
 from faceinspect import paths
 from faceinspect.engine.session import Session
@@ -38,17 +37,3 @@ def shared_session(scene, engine) -> Session:
     """A fresh session (no results, nothing pinned) over the default scene loaded once per test run."""
     return Session(paths.DEFAULT_SETUP, setup=read_setup(paths.DEFAULT_SETUP, lenient=True), scene=scene, engine=engine)
 
-
-@pytest.fixture()
-def default_app(default_scene, default_engine, default_result) -> FaceInspectApp:
-    """The app on the default profile, its scene loaded once for all tests and its default variant
-    already run (the app shows it from the cache)."""
-    session = shared_session(default_scene, default_engine)
-    session.add(default_result)
-    return FaceInspectApp(session=session)
-
-
-@pytest.fixture()
-def fresh_default_app(default_scene, default_engine) -> FaceInspectApp:
-    """The app on the default scene loaded once, but running its variant itself (as a user sees it)."""
-    return FaceInspectApp(session=shared_session(default_scene, default_engine))

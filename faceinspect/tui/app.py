@@ -3,9 +3,8 @@ comparison of everything run in the session; export and snapshot (README, "What 
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from collections.abc import Iterator
+from pathlib import Path
 from typing import ClassVar
 
 from textual import on, work
@@ -23,7 +22,15 @@ from faceinspect.engine.scene import Scene
 from faceinspect.engine.session import Session
 from faceinspect.engine.variant import Variant
 from faceinspect.errors import FaceinspectError
-from faceinspect.tui.messages import FileWritten, RunFinished, RunProgress, SceneLoaded, StudyFinished, StudyProgress, WorkFailed
+from faceinspect.tui.messages import (
+    FileWritten,
+    RunFinished,
+    RunProgress,
+    SceneLoaded,
+    StudyFinished,
+    StudyProgress,
+    WorkFailed,
+)
 from faceinspect.tui.views import COMPARE, FACE, FRAMES, SYLLABLES, VIEWS
 from faceinspect.tui.widgets.compare import CompareView
 from faceinspect.tui.widgets.dialogs import ExportScreen, HelpScreen
@@ -180,7 +187,7 @@ class FaceInspectApp(App[None]):
             else:
                 scene = self.session.load(profile, self.control)
             variant = self.session.profile_variant()
-        except Exception as exc:  # noqa: BLE001 - shown to the user, app stays usable
+        except Exception as exc:  # shown by on_worker_state_changed; the app stays usable
             raise ProfileLoadFailed(profile, message_of(exc)) from exc
         assert scene is not None
         self.post_message(SceneLoaded(scene))
@@ -403,6 +410,9 @@ class FaceInspectApp(App[None]):
         if self.session.scene is not None:
             self.run_variant(message.values)
 
+    def on_compare_view_pin_toggled(self, message: CompareView.PinToggled) -> None:
+        self.toggle_pin(message.variant)
+
     def on_frames_view_frame_picked(self, message: FramesView.FramePicked) -> None:
         self.frame = message.frame
         self.refresh_frame()
@@ -469,11 +479,18 @@ class FaceInspectApp(App[None]):
         self.snapshot(self.result, self.frame)
 
     def action_pin(self) -> None:
-        if self.result is None:
+        if self.result is not None:
+            self.toggle_pin(self.result.variant)
+
+    def toggle_pin(self, variant: Variant) -> None:
+        """Pin or unpin a variant run in this session (a study row alone has no frames to show)."""
+        if self.session.cached(variant) is None:
+            self.notify(f"pick {variant.label} in the pickers to run it, then pin it", title=COMPARE.id, severity="warning")
             return
-        pinned = self.session.toggle_pin(self.result.variant)
-        self.notify(f"{'pinned' if pinned else 'unpinned'} {self.result.variant.label}", title=COMPARE.id)
+        pinned = self.session.toggle_pin(variant)
+        self.notify(f"{'pinned' if pinned else 'unpinned'} {variant.label}", title=COMPARE.id)
         self.refresh_compare()
+        self.refresh_face()
 
     def action_study(self) -> None:
         if self.session.scene is None:

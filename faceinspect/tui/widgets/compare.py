@@ -3,20 +3,29 @@ columns are the study row's (``faceinspect.reports.tables``), after a pin marker
 
 from __future__ import annotations
 
+from textual import on
 from textual.app import ComposeResult
 from textual.containers import Vertical
+from textual.message import Message
 from textual.widgets import DataTable, Label, ProgressBar
 
 from faceinspect.engine.run import RunResult
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.study import StudyRow, StudyVariant, read_study, row_from_result
+from faceinspect.engine.variant import Variant
 from faceinspect.reports.tables import SCREEN_COLUMNS
 
 PIN = "★"
 
 
 class CompareView(Vertical):
-    """Owns the study's rows (once it ran) and the sort order the user picked."""
+    """Owns the study's rows (once it ran), the rows on show and the sort order the user picked.
+    Enter (or a click) on a row posts ``PinToggled`` with its variant."""
+
+    class PinToggled(Message):
+        def __init__(self, variant: Variant) -> None:
+            self.variant = variant
+            super().__init__()
 
     def __init__(self, *, id: str | None = None) -> None:
         super().__init__(id=id)
@@ -24,6 +33,7 @@ class CompareView(Vertical):
         self.reverse = False
         self.study_rows: dict[tuple, StudyRow] = {}
         self._letters: dict[tuple, str] | None = None
+        self._shown: dict[str, StudyRow] = {}  # row key -> its row
 
     def letters(self) -> dict[tuple, str]:
         """Variant key -> letter of the thesis' study; read once."""
@@ -32,7 +42,8 @@ class CompareView(Vertical):
         return self._letters
 
     def compose(self) -> ComposeResult:
-        yield Label("variants run in this session (click a header to sort; S runs the 18-variant study)", id="compare-help")
+        yield Label("variants run in this session (click a header to sort, Enter on a row pins it; S runs the study)",
+                    id="compare-help")
         yield ProgressBar(total=18, show_eta=False, id="study-progress")
         yield DataTable(id="compare-table", cursor_type="row", zebra_stripes=True)
 
@@ -52,6 +63,7 @@ class CompareView(Vertical):
             for key, result in results.items():
                 study = StudyVariant(letters.get(key, ""), result.variant.label, result.variant)
                 rows[key] = row_from_result(study, result, scene)
+        self._shown = {repr(key): row for key, row in rows.items()}
         table = self.query_one("#compare-table", DataTable)
         table.clear()
         for key, row in sorted(rows.items(), key=lambda item: item[0] not in pinned):
@@ -84,3 +96,10 @@ class CompareView(Vertical):
         self.reverse = not self.reverse if self.sort_column == column else False
         self.sort_column = column
         event.data_table.sort(column, key=self._sort_key, reverse=self.reverse)
+
+    @on(DataTable.RowSelected, "#compare-table")
+    def _row_selected(self, event: DataTable.RowSelected) -> None:
+        event.stop()
+        row = self._shown.get(str(event.row_key.value))
+        if row is not None:
+            self.post_message(self.PinToggled(row.variant))

@@ -22,7 +22,6 @@ from textual_image.widget import Image as DetectedImage
 
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.variant import Variant
-from faceinspect.tui.messages import WorkFailed
 from faceinspect.render.faces import (
     FaceImages,
     FaceKey,
@@ -30,6 +29,7 @@ from faceinspect.render.faces import (
     FacePicture,
     face_key,
 )
+from faceinspect.tui.messages import WorkFailed
 
 VIEWS = ("front", "lips", "three-quarter")
 AHEAD = 4  # frames rendered ahead during playback
