@@ -48,9 +48,3 @@ class FileWritten(Message):
     def __init__(self, what: str, paths: list) -> None:
         self.what, self.paths = what, paths
         super().__init__()
-
-
-class ProfileFailed(Message):
-    def __init__(self, profile: str | None, error: str) -> None:
-        self.profile, self.error = profile, error
-        super().__init__()
