@@ -7,6 +7,10 @@ import time
 import pytest
 from terminal import Tmux, alive, descendants
 
+from faceinspect.engine.study import read_study
+
+pytestmark = pytest.mark.tui
+
 
 @pytest.fixture
 def tmux(tmp_path, request):
@@ -26,7 +30,7 @@ def test_the_study_runs_from_a_real_terminal(tmux):
     tmux.press("S")
     from faceinspect.engine.study import read_study
 
-    letters = {variant.letter for variant in read_study()}
+    letters = {s.letter for s in read_study()}  # the thesis' A-R and the two beyond it
     screen = tmux.wait_for(lambda s: f"study: {len(letters)} variants" in s or "failed" in s, timeout=180)
     assert "failed" not in screen, screen
     assert compare_letters(screen) == letters, screen

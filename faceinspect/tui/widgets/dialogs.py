@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 from textual.app import ComposeResult
-from textual.binding import Binding
+from textual.binding import Binding, BindingType
 from textual.containers import Vertical
 from textual.screen import ModalScreen
 from textual.widgets import Button, Input, Label, Static
 
 
 class HelpScreen(ModalScreen[None]):
-    BINDINGS = [Binding("escape,q,question_mark", "app.pop_screen", "close")]
+    BINDINGS: ClassVar[list[BindingType]] = [Binding("escape,q,question_mark", "app.pop_screen", "close")]
 
     def __init__(self, bindings: list[tuple[str, str]]) -> None:
         super().__init__()
@@ -21,11 +23,11 @@ class HelpScreen(ModalScreen[None]):
         with Vertical(id="help-box"):
             yield Label("faceinspect — keys", id="help-title")
             yield Static(lines + "\n\n  Pickers re-run the variant in the background; results are cached.\n"
-                         "  Enter in an input applies it. Esc closes this help.")
+                         "  Enter in an input applies it. Esc closes this help.", id="help-lines")
 
 
 class ExportScreen(ModalScreen[str | None]):
-    BINDINGS = [Binding("escape", "cancel", "cancel")]
+    BINDINGS: ClassVar[list[BindingType]] = [Binding("escape", "cancel", "cancel")]
 
     def __init__(self, default: str) -> None:
         super().__init__()
