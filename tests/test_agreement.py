@@ -98,4 +98,6 @@ def test_rank_correlation_and_tail_equal_scipy_stats():
             assert spearman_rho(x, y) == pytest.approx(spearmanr(x, y).statistic, abs=1e-12)
         k, m = int(rng.integers(0, n + 1)), int(rng.integers(0, n + 1))
         for hits in range(min(k, m) + 2):
-            assert hypergeometric_tail(hits, n, k, m) == pytest.approx(float(hypergeom.sf(hits - 1, n, k, m)), rel=1e-9, abs=1e-15)
+            assert hypergeometric_tail(hits, n, k, m) == pytest.approx(
+                float(hypergeom.sf(hits - 1, n, k, m)), rel=1e-9, abs=1e-15
+            )

@@ -56,7 +56,7 @@ def all_frames(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     ra = element_frames(corners)
     n = ra[..., 2, :]
     edges = np.stack([corners[..., (i + 1) % 3, :] - corners[..., i, :] for i in range(3)], axis=-2)  # e_i
-    side, side_len = _unit(cross3(edges, n[..., None, :]))  # (e_i x n)/|.|
+    side, _ = _unit(cross3(edges, n[..., None, :]))  # (e_i x n)/|.|
     rb = np.stack([edges, side, np.broadcast_to(n[..., None, :], edges.shape)], axis=-2)  # (..., 3, 3, 3)
     prev = np.roll(side, 1, axis=-2)  # (e_{i-1} x n)/|.|
     rc = np.stack([side, prev, np.broadcast_to(n[..., None, :], side.shape)], axis=-2)

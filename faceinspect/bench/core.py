@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 from dataclasses import replace
+from functools import partial
 
 import numpy as np
 import scipy.sparse as sp
@@ -102,7 +103,13 @@ def switch_seconds(scene: Scene) -> list[dict]:
     share (bind context, lip regions, ground truth) already computed: what switching variant in
     the inspector waits for."""
     engine = Engine(scene)
-    shared = (scene.bind_context().closest, engine.measured_vertices, engine.probe, engine.true_measured(slice(0, 1)), engine.all_control_displacements)
+    shared = (
+        scene.bind_context().closest,
+        engine.measured_vertices,
+        engine.probe,
+        engine.true_measured(slice(0, 1)),
+        engine.all_control_displacements,
+    )
     out = []
     for study in read_study():
         start = time.perf_counter()
@@ -180,7 +187,7 @@ def scaling_point(times: int, chunk: int, variants: list[Variant]) -> dict:
         b, ms = deform_and_roughness_ms(engine, v)
         bind.append(b)
         per_frame.append(ms)
-        run_s.append(timed(lambda: engine.run(v))[0])
+        run_s.append(timed(partial(engine.run, v))[0])
     row.update(bind_s_median=statistics.median(bind), per_frame_ms_median=statistics.median(per_frame),
                run_s_median=statistics.median(run_s))
     frame = scene.head.vertices

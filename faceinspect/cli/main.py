@@ -57,7 +57,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Inspect facial animation by control-point interpolation: lip roughness per frame, lip vertex and syllable.",
     )
     parser.add_argument("--version", action="store_true", help="print the version and exit")
-    parser.add_argument("--sweep", type=Path, metavar="DIR", help="open a sweep's results (faceinspect sweep --out DIR) in Compare")
+    parser.add_argument(
+        "--sweep", type=Path, metavar="DIR", help="open a sweep's results (faceinspect sweep --out DIR) in Compare"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     run = sub.add_parser("run", help="run a profile's variant over the whole animation and export its metrics")
@@ -99,7 +101,10 @@ def build_parser() -> argparse.ArgumentParser:
     marks.add_argument("--size", default="900x900", help="WxH pixels of each view (default 900x900)")
 
     # the study forks its workers from the CLI: rich's progress thread holds no state they use
-    study = sub.add_parser("study", help="run the study's variants (setups/study.txt: the thesis' 18, then harmonic and biharmonic) on a profile and compare")
+    study = sub.add_parser(
+        "study",
+        help="run the study's variants (setups/study.txt: the thesis' 18, then harmonic and biharmonic) on a profile and compare",
+    )
     _add_profile_options(study, variant=False)
     study.add_argument("--variants", type=Path, help="study file of variants (default: setups/study.txt)")
     study.add_argument("--csv", type=Path, help="write the table as CSV")
@@ -662,9 +667,22 @@ def cmd_sweep(args) -> int:
 
 
 COMMANDS = {
-    "serve": cmd_serve, "sweep": cmd_sweep, "run": cmd_run, "roughness": cmd_roughness, "agreement": cmd_agreement,
-    "register": cmd_register, "mask": cmd_mask, "landmarks": cmd_landmarks, "algorithms": cmd_algorithms, "study": cmd_study, "tui": cmd_tui,
-    "snapshot": cmd_snapshot, "bench": cmd_bench, "strip": cmd_strip, "chart": cmd_chart, "doctor": cmd_doctor,
+    "serve": cmd_serve,
+    "sweep": cmd_sweep,
+    "run": cmd_run,
+    "roughness": cmd_roughness,
+    "agreement": cmd_agreement,
+    "register": cmd_register,
+    "mask": cmd_mask,
+    "landmarks": cmd_landmarks,
+    "algorithms": cmd_algorithms,
+    "study": cmd_study,
+    "tui": cmd_tui,
+    "snapshot": cmd_snapshot,
+    "bench": cmd_bench,
+    "strip": cmd_strip,
+    "chart": cmd_chart,
+    "doctor": cmd_doctor,
 }
 
 

@@ -92,7 +92,9 @@ def expand_grid(blocks: list[SweepBlock], setup: SetupFile, control: str | Path 
     points = skipped = 0
     checked: set[str] = set()
     for block in blocks:
-        params = {k: v for k, v in block.values.items() if k not in ("profiles", "algorithms", "weights", "radii", "discontinuity")}
+        params = {
+            k: v for k, v in block.values.items() if k not in ("profiles", "algorithms", "weights", "radii", "discontinuity")
+        }
         names = list(params)
         for profile_name in _axis(block, "profiles"):
             try:
@@ -113,7 +115,7 @@ def expand_grid(blocks: list[SweepBlock], setup: SetupFile, control: str | Path 
                 if chosen in REGISTRY and not REGISTRY[chosen].weightable:
                     weights, radius = "none", None
                 try:
-                    variant = variant_from_profile(profile, algorithm, weights, radius, dict(zip(names, values)),
+                    variant = variant_from_profile(profile, algorithm, weights, radius, dict(zip(names, values, strict=True)),
                                                    discontinuity)
                 except InputError as exc:
                     if exc.path is not None:  # the profile's own line is the better pointer
@@ -228,8 +230,8 @@ class CellFailed(Exception):
 def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None,
               start_method: str | None = None) -> Generator[dict[str, Any] | CellFailed, None, None]:
     """Outcomes as cells finish (any order): in this process (``workers=1``), a process pool,
-    or the Dask cluster at ``scheduler`` (its address, or a ``distributed.Client``). Closing the iterator (or Ctrl+C while it waits)
-    cancels what has not started."""
+    or the Dask cluster at ``scheduler`` (its address, or a ``distributed.Client``). Closing the
+    iterator (or Ctrl+C while it waits) cancels what has not started."""
     if not cells:
         return
     if scheduler is not None:
@@ -244,7 +246,9 @@ def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None,
         yield from run_on_pool(cells, workers, start_method)
 
 
-def run_on_pool(cells: list[Cell], workers: int, start_method: str | None = None) -> Generator[dict[str, Any] | CellFailed, None, None]:
+def run_on_pool(
+    cells: list[Cell], workers: int, start_method: str | None = None
+) -> Generator[dict[str, Any] | CellFailed, None, None]:
     """Outcomes from a pool of ``workers`` processes (even one), each loading its scenes itself."""
     method = start_method or ("fork" if os.name == "posix" and threading.active_count() == 1 else "spawn")
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=_ignore_sigint)

@@ -131,10 +131,15 @@ def _numbers(text: str, count: int) -> np.ndarray:
 
 # What each typed key's value must be: the one description, used in every error about it.
 EXPECTED = {
-    "position": "three numbers 'x y z'", "rotation": "three numbers (degrees about x y z)",
-    "meshindex": "an integer", "rings": "an integer of at least 1",
-    "reach": "a positive number", "fps": "a finite number",
-    "default": "0 or 1", "lipvertices": "control vertex indices separated by spaces or commas", "radius": "a non-negative number, optionally with a % suffix",
+    "position": "three numbers 'x y z'",
+    "rotation": "three numbers (degrees about x y z)",
+    "meshindex": "an integer",
+    "rings": "an integer of at least 1",
+    "reach": "a positive number",
+    "fps": "a finite number",
+    "default": "0 or 1",
+    "lipvertices": "control vertex indices separated by spaces or commas",
+    "radius": "a non-negative number, optionally with a % suffix",
     "scale": "a positive number (millimetres per head unit)",
     **{key: "a file path" for key in PATH_KEYS},
 }

@@ -110,7 +110,7 @@ def _check_complete(text: str, path: Path, raw_tiers: list, class_lines: list[in
         raise InputError(path, number, f"the TextGrid declares {tiers} tiers but has {len(raw_tiers)} (truncated file?)")
     if len(class_lines) != len(raw_tiers):
         return
-    for (kind, name, entries), line in zip(raw_tiers, class_lines):
+    for (kind, name, entries), line in zip(raw_tiers, class_lines, strict=True):
         number, size = _declared_count(lines, line, 4, path)
         if size is None and number >= len(lines):
             raise InputError(path, number, f"tier {name!r}: expected its number of entries (truncated file?)")
@@ -122,7 +122,9 @@ def _check_complete(text: str, path: Path, raw_tiers: list, class_lines: list[in
 def parse_textgrid(text: str, path: str | Path = "<TextGrid>") -> list[Tier]:
     path = Path(path)
     if '"ooTextFile' not in text.split("\n", 1)[0] or '"TextGrid"' not in text[:200]:
-        raise InputError(path, 1, "expected a Praat TextGrid text file ('File type = \"ooTextFile\"', 'Object class = \"TextGrid\"')")
+        raise InputError(
+            path, 1, "expected a Praat TextGrid text file ('File type = \"ooTextFile\"', 'Object class = \"TextGrid\"')"
+        )
     plain = _plain_long_times(text, path)
     try:
         grid = textgrid_io.parseTextgridStr(plain, includeEmptyIntervals=True)
@@ -143,7 +145,9 @@ def parse_textgrid(text: str, path: str | Path = "<TextGrid>") -> list[Tier]:
                 except (TypeError, ValueError, IndexError):
                     raise InputError(path, line, f"tier {name!r}: expected intervals 'xmin xmax text', got {entry!r}") from None
                 if not (math.isfinite(start) and math.isfinite(end)) or not 0 <= start <= end:  # as every label format
-                    raise InputError(path, line, f"tier {name!r}: expected finite times 0 <= xmin <= xmax, got {start:g} and {end:g}")
+                    raise InputError(
+                        path, line, f"tier {name!r}: expected finite times 0 <= xmin <= xmax, got {start:g} and {end:g}"
+                    )
                 if text_value.strip():
                     labels.append(Label(start, end, text_value.strip()))
         tiers.append(Tier(name, kind, line, tuple(labels)))

@@ -36,7 +36,7 @@ def format_data_metrics(result: RunResult) -> str:
     lines = []
     for f in range(result.n_frames):
         t = cpp_stream_number(result.times[f])
-        for label, (lo, hi, mean) in zip(result.lip_labels, result.per_lip[f]):
+        for label, (lo, hi, mean) in zip(result.lip_labels, result.per_lip[f], strict=True):
             lines.append(f"{f} {t} {int(label)} {cpp_stream_number(lo)} {cpp_stream_number(hi)} {cpp_stream_number(mean)}")
         lo, hi, mean = result.summary[f]
         lines.append(f"{f} {t} -1 {cpp_stream_number(lo)} {cpp_stream_number(hi)} {cpp_stream_number(mean)}")
@@ -45,7 +45,10 @@ def format_data_metrics(result: RunResult) -> str:
 
 def format_resultados(result: RunResult) -> str:
     table = result.syllables
-    return "".join(f"{s} {cpp_stream_number(m)} {int(n)}\n" for s, m, n in zip(table.syllables, table.mean_roughness, table.n_frames))
+    return "".join(
+        f"{s} {cpp_stream_number(m)} {int(n)}\n"
+        for s, m, n in zip(table.syllables, table.mean_roughness, table.n_frames, strict=True)
+    )
 
 
 def syllable_rows(result: RunResult, perceptual: PerceptualTable | None, report: dict | None = None) -> list[dict]:

@@ -187,7 +187,7 @@ def _group_validity(rows: list[dict[str, Any]]) -> dict[str, Any]:
     for name in ERROR_NAMES:
         errors = [r[name] if r.get(name) is not None else float("nan") for r in rows]
         rc = rank_correlation(roughness, errors)
-        both = sum(1 for a, b in zip(roughness, errors) if math.isfinite(a) and math.isfinite(b))
+        both = sum(1 for a, b in zip(roughness, errors, strict=True) if math.isfinite(a) and math.isfinite(b))
         out["spearman"][name] = None if rc is None else {"rho": rc[0], "p_value": rc[1], "cells": both}
     per_frame = [r["frame_rank_lve"] for r in rows if r.get("frame_rank_lve") is not None]
     out["frame_rank_lve"] = {"median": statistics.median(per_frame) if per_frame else None, "cells": len(per_frame)}

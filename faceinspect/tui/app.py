@@ -3,6 +3,7 @@ comparison of everything run in the session; export and snapshot (README, "What 
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import ClassVar
@@ -168,10 +169,10 @@ class FaceInspectApp(App[None]):
         import asyncio
         import signal
 
-        try:  # SIGTERM (kill, systemd, textual-serve closing a session) quits cleanly, like ctrl+q
+        # SIGTERM (kill, systemd, textual-serve closing a session) quits cleanly, like ctrl+q;
+        # not possible off the main thread or off POSIX.
+        with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
             asyncio.get_running_loop().add_signal_handler(signal.SIGTERM, self.exit)
-        except (NotImplementedError, RuntimeError, ValueError):  # not the main thread, or not POSIX
-            pass
         for error in self.session.setup.broken.values() if self.session.setup else ():
             self.notify(f"{error} (the other profiles are usable)", title="setup", severity="error", timeout=15)
         if self.sweep is not None:
@@ -317,7 +318,9 @@ class FaceInspectApp(App[None]):
 
     async def on_scene_loaded(self, message: SceneLoaded) -> None:
         scene = message.scene
-        self.sub_title = f"{scene.name}: {scene.head.n_vertices} head vertices, {len(scene.control.vertices)} control, {scene.n_frames} frames"
+        self.sub_title = (
+            f"{scene.name}: {scene.head.n_vertices} head vertices, {len(scene.control.vertices)} control, {scene.n_frames} frames"
+        )
         pickers = self.query_one(Pickers)
         if scene.name in self.profiles:
             pickers.show_profile(scene.name)
@@ -383,7 +386,7 @@ class FaceInspectApp(App[None]):
         """Two pinned variants side by side; else the current variant beside the ground truth."""
         pinned = self.pinned_results()
         if len(pinned) == 2:
-            return [FacePanel(f"{name}: {r.variant.label}", r.variant, r) for name, r in zip("AB", pinned)]
+            return [FacePanel(f"{name}: {r.variant.label}", r.variant, r) for name, r in zip("AB", pinned, strict=True)]
         panels = [FacePanel(result.variant.label, result.variant, result)]
         if self.scene.has_ground_truth:
             panels.append(FacePanel("ground truth", None, None))

@@ -32,7 +32,7 @@ class Marker(Static):
 
     def mark(self, position: float) -> None:
         width = max(1, self.size.width)
-        column = int(round(np.clip(position, 0.0, 1.0) * (width - 1)))
+        column = round(np.clip(position, 0.0, 1.0) * (width - 1))
         self.update(" " * column + "▲")
 
 

@@ -188,7 +188,7 @@ class SweepCompareView(Vertical):
         if key in self.pinned:
             self.pinned.remove(key)
         else:
-            self.pinned = (self.pinned + [key])[-2:]  # the two most recent pins are compared
+            self.pinned = [*self.pinned, key][-2:]  # the two most recent pins are compared
         self.show()
 
     def label_rows(self, key: str) -> list[dict]:

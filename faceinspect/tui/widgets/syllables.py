@@ -78,7 +78,9 @@ class SyllablesView(Vertical):
             anim = real = None
             if perceptual is not None and name in perceptual.syllables:
                 anim, real = perceptual.lookup(name)
-            hard = "".join(flag for flag, score in (("A", anim), ("V", real)) if score is not None and score < DIFFICULT_BELOW_PCT)
+            hard = "".join(
+                flag for flag, score in (("A", anim), ("V", real)) if score is not None and score < DIFFICULT_BELOW_PCT
+            )
             pred = Text("yes", style="bold red") if name in predicted else ""
             segments = str(int(t.n_segments[i])) if len(t.n_segments) else "–"
             rows.append((
