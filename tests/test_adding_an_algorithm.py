@@ -43,7 +43,7 @@ def nearest_one(ctx, vertex: int, gain: float, displacement: np.ndarray) -> np.n
     """Step 3, the loop reference: the same rule for one head vertex, in plain Python."""
     best, best_distance = 0, float("inf")
     for j, point in enumerate(ctx.control_points):
-        distance = sum((float(a) - float(b)) ** 2 for a, b in zip(ctx.head_vertices[vertex], point))
+        distance = sum((float(a) - float(b)) ** 2 for a, b in zip(ctx.head_vertices[vertex], point, strict=True))
         if distance < best_distance:
             best, best_distance = j, distance
     return gain * displacement[best]

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from PIL import Image
 from textual.widgets import DataTable, Sparkline
+from tui_helpers import shared_session, until
 
 from faceinspect.render.backend import available_platforms
 from faceinspect.tui.app import FaceInspectApp
-from tui_helpers import shared_session, until
 
 pytestmark = [pytest.mark.tui, pytest.mark.render]
 

@@ -500,7 +500,7 @@ def test_textgrid_times_in_exponent_notation_are_read(short):
     from faceinspect.io.textgrid import parse_textgrid
 
     (tier,) = parse_textgrid(_one_interval_grid("2.5e-05", "7.5E-1", short), "t.TextGrid")
-    assert [(l.start, l.end, l.text) for l in tier.labels] == [(2.5e-05, 0.75, "pa")]
+    assert [(label.start, label.end, label.text) for label in tier.labels] == [(2.5e-05, 0.75, "pa")]
 
 
 @pytest.mark.parametrize("short", [False, True], ids=["long", "short"])
@@ -510,7 +510,7 @@ def test_textgrid_negative_or_infinite_times_are_input_errors(start, end, short)
     let infinite times through as labels."""
     from faceinspect.io.textgrid import parse_textgrid
 
-    with pytest.raises(InputError, match="time|xmin") as info:
+    with pytest.raises(InputError, match=r"time|xmin") as info:
         parse_textgrid(_one_interval_grid(start, end, short), "t.TextGrid")
     assert info.value.path.name == "t.TextGrid" and "\n" not in str(info.value)
 

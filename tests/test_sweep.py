@@ -47,7 +47,7 @@ def assert_same_numbers(rows, reference):
     assert set(by_cell(rows)) == set(by_cell(reference))
     ref = by_cell(reference)
     for row in rows:
-        for name in ("profile", "algorithm", "weights", "radius", "params", "discontinuity") + NUMBERS:
+        for name in ("profile", "algorithm", "weights", "radius", "params", "discontinuity", *NUMBERS):
             expected = ref[row["cell"]][name]
             assert row[name] == (pytest.approx(expected, rel=1e-12, abs=1e-15) if isinstance(expected, float) else expected), name
 
@@ -156,7 +156,7 @@ def test_local_sweep_writes_every_table(local_sweep):
         assert row["worker"] == f"{socket.gethostname()}:{os.getpid()}"
         assert json.loads(row["params"])["local"] in (1.0, 2.0)
     labels = pq.read_table(out / "labels.parquet").to_pylist()
-    assert len(labels) == 12 * 27 and {l["label"] for l in labels} >= {"pa", "ki", "du"}
+    assert len(labels) == 12 * 27 and {row["label"] for row in labels} >= {"pa", "ki", "du"}
     csv_lines = (out / "sweep.csv").read_text().splitlines()
     assert csv_lines[0] == ",".join(SWEEP_COLUMNS) and len(csv_lines) == 13
     validity = json.loads((out / "validity.json").read_text())

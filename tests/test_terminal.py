@@ -28,8 +28,6 @@ def compare_letters(screen: str) -> set[str]:
 def test_the_study_runs_from_a_real_terminal(tmux):
     tmux.wait_for(lambda s: "mean 0." in s)  # the default variant has run
     tmux.press("S")
-    from faceinspect.engine.study import read_study
-
     letters = {s.letter for s in read_study()}  # the thesis' A-R and the two beyond it
     screen = tmux.wait_for(lambda s: f"study: {len(letters)} variants" in s or "failed" in s, timeout=180)
     assert "failed" not in screen, screen
