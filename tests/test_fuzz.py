@@ -102,8 +102,11 @@ def _text_from(alphabet: str, tokens: tuple[str, ...] = (), max_size: int = 300)
 # Numbers as a file may spell them: every float, exponents, signs, digit strings too long for
 # int(), spellings Python's float() takes (underscores, other scripts' digits) and non-numbers.
 NUMBER_TEXT = st.one_of(
-    st.floats(allow_nan=True, allow_infinity=True).map(repr), st.integers(-10**20, 10**20).map(str),
-    st.sampled_from(["-0", "1e-05", "1E5", "99", "999999999", "nan", "-inf", "9" * 5000, "1" + "0" * 400, "0x10", "1_0", "١٢", "", " 1 "]),
+    st.floats(allow_nan=True, allow_infinity=True).map(repr),
+    st.integers(-(10**20), 10**20).map(str),
+    st.sampled_from(
+        ["-0", "1e-05", "1E5", "99", "999999999", "nan", "-inf", "9" * 5000, "1" + "0" * 400, "0x10", "1_0", "١٢", "", " 1 "]
+    ),
 )
 _NUMBER = re.compile(r"-?[\d.]+(?:[eE][-+]?\d+)?")
 
@@ -304,7 +307,9 @@ LLF_HEADER = ["Timecode", "BlendShapeCount", *(n[0].upper() + n[1:] for n in ARK
 LLF_SEED = (",".join(LLF_HEADER) + "\r\n"  # as the iPhone app writes a take: 63 fields, count 61, CRLF
             + "".join(f"14:03:59:{f:02d}.207,61," + ",".join(f"{0.01 * ((f + k) % 90):.4f}" for k in range(61)) + "\r\n"
                       for f in (57, 58, 59))).encode()
-LLF_SMALL_SEED = b"Timecode,BlendShapeCount,JawOpen,MouthClose,HeadYaw\n00:00:00:00.000,3,0.10,0.00,0.02\n00:00:00:01.000,3,0.25,0.05,0.02\n"
+LLF_SMALL_SEED = (
+    b"Timecode,BlendShapeCount,JawOpen,MouthClose,HeadYaw\n00:00:00:00.000,3,0.10,0.00,0.02\n00:00:00:01.000,3,0.25,0.05,0.02\n"
+)
 
 
 def _check_animation(anim, names: tuple[str, ...]) -> None:
@@ -325,9 +330,18 @@ def _read_text_then(parse, name: str, data: bytes, *args):
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(_mutated(LLF_SEED), _mutated(LLF_SMALL_SEED), *(_renumbered(seed.decode()).map(str.encode) for seed in (LLF_SEED, LLF_SMALL_SEED)),
-                 _text_from("0123456789:.,-\n", ("Timecode,BlendShapeCount,", "JawOpen", "jawopen", "HeadYaw", ",61,", "23:59:59:59.")).map(str.encode)),
-       st.sampled_from([NAMES, ()]), st.sampled_from([60.0, 30.0, 23.976]))
+@given(
+    st.one_of(
+        _mutated(LLF_SEED),
+        _mutated(LLF_SMALL_SEED),
+        *(_renumbered(seed.decode()).map(str.encode) for seed in (LLF_SEED, LLF_SMALL_SEED)),
+        _text_from(
+            "0123456789:.,-\n", ("Timecode,BlendShapeCount,", "JawOpen", "jawopen", "HeadYaw", ",61,", "23:59:59:59.")
+        ).map(str.encode),
+    ),
+    st.sampled_from([NAMES, ()]),
+    st.sampled_from([60.0, 30.0, 23.976]),
+)
 def test_fuzz_live_link_face(data, names, fps):
     anim = _read_text_then(parse_live_link_csv, "take.csv", data, names, fps)
     _outcome(anim)
@@ -336,16 +350,32 @@ def test_fuzz_live_link_face(data, names, fps):
         assert anim.times[0] == 0  # measured from the first row's timecode
 
 
-ARKIT_CSV_SEED = ("time," + ",".join(ARKIT_NAMES) + "\n" + "".join(
-    f"{t!r}," + ",".join(f"{0.02 * ((k + i) % 50):.3f}" for i in range(52)) + "\n" for k, t in enumerate((0.0, 1 / 30, 2 / 30)))).encode()
-MEDIAPIPE_SEED = b"frame,_neutral,jawOpen,mouthSmileLeft,MouthClose\n0,0.91,0.10,0.00,0\n1,0.84,0.21,0.05,0.1\n2,0.8,0.3,0.1,0.2\n"
+ARKIT_CSV_SEED = (
+    "time,"
+    + ",".join(ARKIT_NAMES)
+    + "\n"
+    + "".join(
+        f"{t!r}," + ",".join(f"{0.02 * ((k + i) % 50):.3f}" for i in range(52)) + "\n"
+        for k, t in enumerate((0.0, 1 / 30, 2 / 30))
+    )
+).encode()
+MEDIAPIPE_SEED = (
+    b"frame,_neutral,jawOpen,mouthSmileLeft,MouthClose\n0,0.91,0.10,0.00,0\n1,0.84,0.21,0.05,0.1\n2,0.8,0.3,0.1,0.2\n"
+)
 
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(_mutated(ARKIT_CSV_SEED), _mutated(MEDIAPIPE_SEED), *(_renumbered(seed.decode()).map(str.encode) for seed in (ARKIT_CSV_SEED, MEDIAPIPE_SEED)),
-                 _text_from("0123456789.,-\n\"e", ("time,", "frame,", "jawOpen", "JAWOPEN", "_neutral", "mouthClose")).map(str.encode)),
-       st.sampled_from([NAMES, ()]), st.sampled_from([None, 30.0]))
+@given(
+    st.one_of(
+        _mutated(ARKIT_CSV_SEED),
+        _mutated(MEDIAPIPE_SEED),
+        *(_renumbered(seed.decode()).map(str.encode) for seed in (ARKIT_CSV_SEED, MEDIAPIPE_SEED)),
+        _text_from('0123456789.,-\n"e', ("time,", "frame,", "jawOpen", "JAWOPEN", "_neutral", "mouthClose")).map(str.encode),
+    ),
+    st.sampled_from([NAMES, ()]),
+    st.sampled_from([None, 30.0]),
+)
 def test_fuzz_arkit_csv(data, names, fps):
     anim = _read_text_then(parse_arkit_csv, "mp.csv", data, names, fps)
     _outcome(anim)
@@ -369,19 +399,46 @@ def _check_tiers(tiers, path: Path) -> None:
     assert tiers and all(t.kind in ("IntervalTier", "TextTier") and isinstance(t.name, str) for t in tiers)
     for tier in tiers:
         assert tier.kind == "IntervalTier" or not tier.labels
-        assert all(np.isfinite([l.start, l.end]).all() and l.start <= l.end and l.text == l.text.strip() != "" for l in tier.labels)
+        assert all(
+            np.isfinite([label.start, label.end]).all() and label.start <= label.end and label.text == label.text.strip() != ""
+            for label in tier.labels
+        )
     labels = _rejects_cleanly(tier_labels, tiers, path, name=path.name)
     assert labels is None or labels
 
 
 @pytest.mark.slow
 @FUZZ
-@given(st.one_of(*(_mutated(_praat_bytes(text, encoding)) for text in (TEXTGRID_LONG, TEXTGRID_SHORT) for encoding in ("utf-8", "utf-16-be")),
-                 _mutated(_praat_bytes(TEXTGRID_SHORT, "utf-16-le")),
-                 *(st.tuples(_renumbered(text), st.sampled_from(sorted(TEXTGRID_ENCODINGS))).map(lambda t: _praat_bytes(*t))
-                   for text in (TEXTGRID_LONG, TEXTGRID_SHORT)),
-                 _text_from('0123456789. \n"=[]:-', ('File type = "ooTextFile"\nObject class = "TextGrid"\n', '"IntervalTier"', '"TextTier"',
-                                                    "xmin = ", "xmax = ", "size = ", "intervals: size = ", "text = ", "item [1]:", "<exists>", "inf")).map(str.encode)))
+@given(
+    st.one_of(
+        *(
+            _mutated(_praat_bytes(text, encoding))
+            for text in (TEXTGRID_LONG, TEXTGRID_SHORT)
+            for encoding in ("utf-8", "utf-16-be")
+        ),
+        _mutated(_praat_bytes(TEXTGRID_SHORT, "utf-16-le")),
+        *(
+            st.tuples(_renumbered(text), st.sampled_from(sorted(TEXTGRID_ENCODINGS))).map(lambda t: _praat_bytes(*t))
+            for text in (TEXTGRID_LONG, TEXTGRID_SHORT)
+        ),
+        _text_from(
+            '0123456789. \n"=[]:-',
+            (
+                'File type = "ooTextFile"\nObject class = "TextGrid"\n',
+                '"IntervalTier"',
+                '"TextTier"',
+                "xmin = ",
+                "xmax = ",
+                "size = ",
+                "intervals: size = ",
+                "text = ",
+                "item [1]:",
+                "<exists>",
+                "inf",
+            ),
+        ).map(str.encode),
+    )
+)
 def test_fuzz_textgrid(data):
     path = _file("t.TextGrid", data)
     tiers = _rejects_cleanly(read_textgrid, path, name="t.TextGrid")
@@ -401,7 +458,8 @@ def test_fuzz_label_csv(data):
     labels = _rejects_cleanly(read_labels, _file("l.csv", data), name="l.csv")
     _outcome(labels)
     if labels is not None:
-        assert labels and all(np.isfinite([l.start, l.end]).all() and 0 <= l.start <= l.end and l.text == l.text.strip() != "" for l in labels)
+        assert labels and all(np.isfinite([label.start, label.end]).all() and 0 <= label.start <= label.end
+                              and label.text == label.text.strip() != "" for label in labels)
 
 
 # -- binary readers ---------------------------------------------------------------------------------
@@ -532,7 +590,9 @@ def test_labels_round_trip(items):
     )
 
 
-LABEL_TEXT = st.text(st.characters(blacklist_categories=("Cc", "Cs", "Zl", "Zp")), min_size=1, max_size=8).filter(lambda t: t == t.strip() != "")
+LABEL_TEXT = st.text(st.characters(blacklist_categories=("Cc", "Cs", "Zl", "Zp")), min_size=1, max_size=8).filter(
+    lambda t: t == t.strip() != ""
+)
 
 
 @ROUND_TRIP
@@ -544,14 +604,20 @@ def test_label_csv_round_trip(items, header):
     writer = csv.writer(buffer)
     if header:
         writer.writerow(["start", "end", "label"])
-    writer.writerows([l.start, l.end, l.text] for l in labels)
+    writer.writerows([label.start, label.end, label.text] for label in labels)
     assert read_labels(_file("round.csv", buffer.getvalue().encode())) == labels
 
 
 @st.composite
 def textgrids(draw):
     """(xmax, tiers) as ``textgrid_text`` writes them: interval tiers covering 0..xmax, point tiers inside it."""
-    steps = draw(st.lists(st.tuples(st.floats(1e-3, 100), st.one_of(LABEL_TEXT, st.sampled_from(["", " ", '"', 'a "b" c']))), min_size=1, max_size=6))
+    steps = draw(
+        st.lists(
+            st.tuples(st.floats(1e-3, 100), st.one_of(LABEL_TEXT, st.sampled_from(["", " ", '"', 'a "b" c']))),
+            min_size=1,
+            max_size=6,
+        )
+    )
     intervals, t = [], 0.0
     for duration, text in steps:
         intervals.append(Label(t, t + duration, text))
@@ -562,7 +628,13 @@ def textgrids(draw):
         if draw(st.booleans()):
             cuts = sorted(set(draw(st.lists(st.floats(1e-3, xmax - 1e-3), max_size=4)) if xmax > 2e-3 else []))
             bounds = [0.0, *cuts, xmax]
-            tiers.append(("IntervalTier", draw(LABEL_TEXT), [Label(a, b, draw(LABEL_TEXT)) for a, b in itertools.pairwise(bounds) if a < b]))
+            tiers.append(
+                (
+                    "IntervalTier",
+                    draw(LABEL_TEXT),
+                    [Label(a, b, draw(LABEL_TEXT)) for a, b in itertools.pairwise(bounds) if a < b],
+                )
+            )
         else:
             points = sorted(draw(st.lists(st.floats(0, xmax), max_size=3)))
             tiers.append(("TextTier", draw(LABEL_TEXT), [Label(p, p, draw(LABEL_TEXT)) for p in points]))
@@ -577,8 +649,12 @@ def test_textgrid_round_trip(grid, short, encoding):
     xmax, tiers = grid
     back = read_textgrid(_file("round.TextGrid", _praat_bytes(textgrid_text(tiers, xmax, short), encoding)))
     assert [(t.kind, t.name) for t in back] == [(kind, name) for kind, name, _ in tiers]
-    for tier, (kind, _, items) in zip(back, tiers):
-        expected = [Label(l.start, l.end, l.text.strip()) for l in items if l.text.strip()] if kind == "IntervalTier" else []
+    for tier, (kind, _, items) in zip(back, tiers, strict=True):
+        expected = (
+            [Label(item.start, item.end, item.text.strip()) for item in items if item.text.strip()]
+            if kind == "IntervalTier"
+            else []
+        )
         assert list(tier.labels) == expected
 
 
