@@ -145,7 +145,11 @@ class BindContext:
         within ``reach_factor`` times its nearest Euclidean vertex distance plus one mean edge
         (paths through the mouth cavity are refused). Mask: same region."""
         rows = self._table_rows(vertices)
-        return self._element_reachable(vertices) if rows is None else self._element_tables[1][rows]
+        if rows is None:
+            return self._element_reachable(vertices)
+        tables = self._element_tables
+        assert tables is not None  # rows come from the tables
+        return tables[1][rows]
 
     def _element_reachable(self, vertices: np.ndarray) -> np.ndarray:
         if self.discontinuity == "none":
@@ -163,7 +167,11 @@ class BindContext:
         """(len(vertices), k) distance to each element's nearest vertex (thesis §3.3: the
         distance weights use), geodesic when ``discontinuity=geodesic``."""
         rows = self._table_rows(vertices)
-        return self._element_distances(vertices) if rows is None else self._element_tables[0][rows]
+        if rows is None:
+            return self._element_distances(vertices)
+        tables = self._element_tables
+        assert tables is not None  # rows come from the tables
+        return tables[0][rows]
 
     def _element_distances(self, vertices: np.ndarray) -> np.ndarray:
         return self.point_distances(vertices)[:, self.control_faces].min(axis=2)

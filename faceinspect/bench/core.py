@@ -15,6 +15,7 @@ import sys
 import time
 from dataclasses import replace
 from functools import partial
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -161,7 +162,9 @@ def subdivided_scene(scene: Scene, times: int) -> Scene:
     import trimesh
 
     vertices, faces = scene.head.vertices, scene.head.faces
-    dense = scene.blendshapes.matrix.toarray().reshape(len(scene.blendshapes.names), -1, 3)
+    blendshapes = scene.blendshapes
+    assert blendshapes is not None  # the default head carries the ARKit blendshapes
+    dense = blendshapes.matrix.toarray().reshape(len(blendshapes.names), -1, 3)
     attributes = {f"s{i}": dense[i] for i in range(len(dense))}
     attributes["nape"] = scene.head.nape.astype(float)
     for _ in range(times):
@@ -169,7 +172,7 @@ def subdivided_scene(scene: Scene, times: int) -> Scene:
     shapes = np.stack([attributes[f"s{i}"] for i in range(len(dense))]).reshape(len(dense), -1)
     matrix = sp.csr_matrix(np.where(np.abs(shapes) > 1e-9, shapes, 0.0))
     head = HeadMesh(vertices, faces, attributes["nape"] > 0.999, None, scene.head.units, {})
-    return replace(scene, head=head, blendshapes=Blendshapes(scene.blendshapes.names, matrix), _contexts={},
+    return replace(scene, head=head, blendshapes=Blendshapes(blendshapes.names, matrix), _contexts={},
                    head_region=None)
 
 
@@ -243,7 +246,7 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     report["switch_seconds"] = {row["letter"]: row["seconds"] for row in switches}
     report["switch_seconds_max"] = max(row["seconds"] for row in switches)
 
-    per_variant = []
+    per_variant: list[dict[str, Any]] = []
     for study in read_study():
         bind_s, ms = deform_and_roughness_ms(engine, study.variant)
         per_variant.append({"letter": study.letter, "variant": study.variant.label, "bind_s": bind_s, "per_frame_ms": ms})

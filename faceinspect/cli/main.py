@@ -378,6 +378,7 @@ def cmd_study(args) -> int:
                                threshold=args.threshold)
     table = Table(title=f"thesis study: {len(rows)} variants in {wall:.1f} s", header_style="bold")
     for column in SCREEN_COLUMNS:
+        assert column.header is not None  # SCREEN_COLUMNS are the columns with a header
         table.add_column(column.header, no_wrap=True)
     for row in rows:
         table.add_row(*[column.cell(row) for column in SCREEN_COLUMNS])

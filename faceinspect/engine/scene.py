@@ -173,6 +173,7 @@ class Scene:
         costs a fraction of the whole head's sparse product."""
         if not self.has_ground_truth:
             return None
+        assert self.blendshapes is not None  # has_ground_truth checked it
         cols = (3 * np.asarray(vertices)[:, None] + np.arange(3)).ravel()
         return (self._weights(frames) @ self.blendshapes.matrix.toarray()[:, cols]).reshape(-1, len(vertices), 3)
 

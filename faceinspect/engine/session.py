@@ -92,4 +92,5 @@ class Session:
             return True
 
     def agreement(self, result: RunResult) -> dict | None:
-        return result.agreement(self.scene.perceptual, self.threshold)
+        scene, _ = self._loaded()  # a result exists only once its scene is loaded
+        return result.agreement(scene.perceptual, self.threshold)

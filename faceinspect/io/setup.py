@@ -157,10 +157,10 @@ def _convert(key: str, raw: str, base: Path):
     if key == "meshindex":
         return int(raw)
     if key == "rings":
-        value = int(raw)
-        if value < 1:
+        rings = int(raw)
+        if rings < 1:
             raise ValueError
-        return value
+        return rings
     if key == "default":
         if raw not in ("0", "1"):
             raise ValueError

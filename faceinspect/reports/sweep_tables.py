@@ -28,8 +28,9 @@ from faceinspect.io.atomic import atomic_output, write_text_atomic
 from faceinspect.metrics.validity import rank_correlation
 from faceinspect.reports.exports import format_csv
 
-TEXT = pa.string()
-NUMBER = pa.float64()
+TEXT: pa.DataType = pa.string()
+NUMBER: pa.DataType = pa.float64()
+COUNT: pa.DataType = pa.int32()
 SWEEP_SCHEMA = pa.schema(
     [("profile", TEXT), ("algorithm", TEXT), ("weights", TEXT), ("radius", TEXT), ("params", TEXT),
      ("discontinuity", TEXT), ("mean_roughness", NUMBER), ("variance", NUMBER)]
@@ -37,7 +38,7 @@ SWEEP_SCHEMA = pa.schema(
     + [("control_residual", NUMBER), ("frame_rank_lve", NUMBER), ("seconds", NUMBER), ("worker", TEXT), ("cell", TEXT)]
 )
 LABEL_SCHEMA = pa.schema(
-    [("cell", TEXT), ("label_index", pa.int32()), ("label", TEXT), ("n_frames", pa.int32()), ("mean_roughness", NUMBER)]
+    [("cell", TEXT), ("label_index", COUNT), ("label", TEXT), ("n_frames", COUNT), ("mean_roughness", NUMBER)]
     + [(name, NUMBER) for name in ERROR_NAMES] + [("control_residual", NUMBER)]
 )
 SWEEP_COLUMNS = tuple(SWEEP_SCHEMA.names)

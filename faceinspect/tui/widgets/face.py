@@ -10,6 +10,7 @@ from typing import Any
 from PIL import Image as PILImage
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
+from textual.css.scalar import Scalar
 from textual.message import Message
 from textual.widgets import Label, Static
 from textual_image._terminal import get_cell_size
@@ -92,7 +93,7 @@ class FaceView(Vertical):
         cells_w = min(width, round(height * ratio))
         cells_h = max(1, round(cells_w / ratio))
         for image in self.query(".face-image"):
-            if (image.styles.width, image.styles.height) != (cells_w, cells_h):
+            if (image.styles.width, image.styles.height) != (Scalar.from_number(cells_w), Scalar.from_number(cells_h)):
                 image.styles.width, image.styles.height = cells_w, cells_h
 
     def on_unmount(self) -> None:
