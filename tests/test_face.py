@@ -8,7 +8,7 @@ import os
 import numpy as np
 import pytest
 from PIL import Image
-from textual.widgets import DataTable, Sparkline
+from textual.widgets import DataTable, Select, Sparkline, TabbedContent
 from tui_helpers import shared_session, until
 
 from faceinspect.render.backend import available_platforms
@@ -58,8 +58,9 @@ async def test_face_view_steps_toggles_and_caches(session):
     app = FaceInspectApp(session=session)
     async with app.run_test(size=(80, 24)) as pilot:
         await until(pilot, lambda: app.result is not None)
+        assert app.result is not None
         await pilot.press("4")
-        assert app.query_one("#tabs").active == "face"
+        assert app.query_one("#tabs", TabbedContent).active == "face"
         await shown(pilot, 0)
         titles = [p.title for p in face(app).panels]
         assert titles == [app.result.variant.label, "ground truth"]
@@ -100,19 +101,20 @@ async def test_two_pinned_variants_side_by_side_with_their_differences(session):
         await until(pilot, lambda: app.result is not None)
         first = app.result
         await pilot.press("p")
-        app.query_one("#algorithm").value = "pointdistance_all"
+        app.query_one("#algorithm", Select).value = "pointdistance_all"
         await until(pilot, lambda: app.result is not first and app.result is not None)
         await pilot.press("p")
         await pilot.press("3")
         diff = app.query_one("#diff-table", DataTable)
         await until(pilot, lambda: diff.row_count == 27)
         a, b = first, app.result
+        assert a is not None and b is not None
         row = [str(c) for c in diff.get_row_at(0)]
         assert row[0] == "pa"
         expected = a.syllables.mean_roughness[0] - b.syllables.mean_roughness[0]
         assert float(row[1]) == pytest.approx(expected, abs=5e-5)
         spark = app.query_one("#spark-diff", Sparkline)
-        assert len(spark.data) == a.n_frames
+        assert spark.data is not None and len(spark.data) == a.n_frames
         assert spark.data[16] == pytest.approx(a.summary[16, 2] - b.summary[16, 2])
         await pilot.press("4")
         await shown(pilot, 0)

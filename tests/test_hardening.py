@@ -512,7 +512,7 @@ def test_textgrid_negative_or_infinite_times_are_input_errors(start, end, short)
 
     with pytest.raises(InputError, match=r"time|xmin") as info:
         parse_textgrid(_one_interval_grid(start, end, short), "t.TextGrid")
-    assert info.value.path.name == "t.TextGrid" and "\n" not in str(info.value)
+    assert info.value.path is not None and info.value.path.name == "t.TextGrid" and "\n" not in str(info.value)
 
 
 def test_a_live_link_take_spanning_more_than_a_day_is_an_input_error_on_its_row():
@@ -523,7 +523,7 @@ def test_a_live_link_take_spanning_more_than_a_day_is_an_input_error_on_its_row(
     text = "Timecode,BlendShapeCount,JawOpen\n00:00:00:00.000,1,0.1\n23:59:59:59.000,1,0.2\n999999999:00:00:00.000,1,0.3\n"
     with pytest.raises(InputError, match="expected a take within 86400 s") as info:
         parse_live_link_csv(text, "take.csv", ())
-    assert info.value.path.name == "take.csv" and info.value.line == 4
+    assert info.value.path is not None and info.value.path.name == "take.csv" and info.value.line == 4
     assert parse_live_link_csv(text.rsplit("9999", 1)[0].rsplit("\n", 1)[0] + "\n", "take.csv", ()).times[-1] < 86400
 
 
@@ -540,4 +540,4 @@ def test_a_textgrid_count_of_thousands_of_digits_is_an_input_error(short):
     lines[count] = lines[count].replace("1", "9" * 5000)
     with pytest.raises(InputError, match="5000 digits") as info:
         parse_textgrid("\n".join(lines), "t.TextGrid")
-    assert info.value.path.name == "t.TextGrid" and info.value.line == count + 1
+    assert info.value.path is not None and info.value.path.name == "t.TextGrid" and info.value.line == count + 1

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import re
+from typing import cast
 
 import numpy as np
 import pytest
@@ -47,7 +48,7 @@ def test_every_check_of_a_name_uses_the_one_wording(tmp_path):
         "view": lambda: framing_for("nope", np.zeros((3, 3))),
         "key": lambda: variant_from_profile(setup.profile()),
         "registration key": lambda: parse_registration("colour=1\n", tmp_path / "r.txt"),
-        "bind weights": lambda: associate(None, "nope", None),
+        "bind weights": lambda: associate(cast(BindContext, None), "nope", None),  # the name is checked first
         "bind discontinuity": lambda: BindContext(np.zeros((3, 3)), np.zeros((1, 3), int), np.zeros((3, 3)),
                                                   np.zeros((1, 3), int), np.arange(3), np.ones(3, bool), "nope"),
     }

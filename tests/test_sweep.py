@@ -9,9 +9,11 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pyarrow.parquet as pq
 import pytest
+from textual.coordinate import Coordinate
 
 from faceinspect import paths
 from faceinspect.cli.main import main
@@ -216,7 +218,7 @@ class Cluster:
     def __init__(self, workers: int = 2):
         self.address = f"tcp://127.0.0.1:{free_port()}"
         dask = [sys.executable, "-m", "dask"]
-        quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env()}
+        quiet: dict[str, Any] = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env()}
         self.scheduler = subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", self.address.rsplit(":", 1)[1],
                                            "--no-dashboard"], **quiet)
         self.workers = [subprocess.Popen([*dask, "worker", self.address, "--nthreads", "1", "--no-dashboard",
@@ -343,7 +345,7 @@ async def test_sweep_compare_sorts_by_a_header_click_and_filters_by_the_value_un
         await pilot.pause(0.1)
         shown = [float(table.get_row_at(i)[index]) for i in range(table.row_count)]
         assert len(shown) == 12 and shown == sorted(shown)
-        table.cursor_coordinate = (0, [str(c.key.value) for c in columns].index("algorithm"))
+        table.cursor_coordinate = Coordinate(0, [str(c.key.value) for c in columns].index("algorithm"))
         first = table.get_row_at(0)[2]
         await pilot.press("f")
         await pilot.pause(0.1)

@@ -3,7 +3,7 @@
 import csv
 
 import pytest
-from textual.widgets import DataTable, Input, Select
+from textual.widgets import DataTable, Input, Label, Select
 from tui_helpers import recorded, until
 
 from faceinspect.reports.tables import SCREEN_COLUMNS
@@ -16,6 +16,12 @@ pytestmark = pytest.mark.tui
 def lip_rows(app):
     table = app.query_one("#lips", DataTable)
     return [[str(c) for c in table.get_row_at(i)] for i in range(table.row_count)]
+
+
+def scene_name(app: FaceInspectApp) -> str:
+    scene = app.session.scene
+    assert scene is not None, "no scene loaded"
+    return scene.name
 
 
 @pytest.mark.asyncio
@@ -215,7 +221,7 @@ async def test_play_pause_and_goto(default_app):
 def test_the_inspector_takes_its_options_without_the_tui_word(monkeypatch, tmp_path):
     from faceinspect.cli import main as cli
 
-    seen = {}
+    seen: dict[str, object] = {}
     monkeypatch.setattr("faceinspect.tui.app.run_tui", lambda setup, profile, control: seen.update(
         setup=setup, profile=profile, control=control) or 0)
     setup = tmp_path / "s.txt"
@@ -235,7 +241,7 @@ async def test_a_profile_that_fails_clears_the_old_result_and_another_can_be_pic
         assert app.result is None and app.session.scene is None
         app.query_one("#profile", Select).value = "default"  # the first profile failed: another still loads
         await until(pilot, lambda: app.result is not None)
-        assert app.session.scene.name == "default"
+        assert scene_name(app) == "default"
         app.query_one("#profile", Select).value = "candide"  # now a failure after a good run
         await until(pilot, lambda: app.result is None)
         assert app.query_one("#lips", DataTable).row_count == 0
@@ -255,8 +261,8 @@ async def test_an_error_in_one_profile_leaves_the_others_usable(tmp_path):
     seen = recorded(app)
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)  # the good profile loads and runs
-        assert app.session.scene.name == "good"
+        assert scene_name(app) == "good"
         assert any("fps" in m and "s.txt:5" in m for m in seen)
         app.query_one("#profile", Select).value = "bad"  # listed; picking it shows its error
         await until(pilot, lambda: app.result is None)
-        assert app.query_one("#status").render().plain.startswith("profile bad failed")
+        assert str(app.query_one("#status", Label).render()).startswith("profile bad failed")

@@ -38,9 +38,12 @@ async def test_tier_picker_relabels_without_a_rerun(take_setup):
         assert [r[:2] for r in label_rows(app)] == [["pa", "3"], ["mí", "1"], ["fu", "1"]]
         picker = app.query_one("#label-tier", Select)
         assert app.query_one("#tier-row").display and picker.value == "sílabas"
+        assert app.result is not None
         summary = app.result.summary
         picker.value = "words"
-        await until(pilot, lambda: app.session.scene.label_tier == "words" and len(label_rows(app)) == 2)
+        await until(
+            pilot, lambda: app.session.scene is not None and app.session.scene.label_tier == "words" and len(label_rows(app)) == 2
+        )
         assert [r[0] for r in label_rows(app)] == ["pa mí", 'pa "fu" pa']
         assert app.result.syllables.syllables == ["pa mí", 'pa "fu" pa']
         assert app.result.summary is summary and len(app.session.results) == 1  # no re-run
@@ -50,7 +53,7 @@ async def test_tier_picker_relabels_without_a_rerun(take_setup):
 async def test_a_take_without_labels_shows_the_whole_take(take_setup):
     app = FaceInspectApp(take_setup, profile="bare")
     async with app.run_test(size=(110, 34)) as pilot:
-        await until(pilot, lambda: app.result is not None and app.session.scene.name == "bare")
+        await until(pilot, lambda: app.result is not None and app.session.scene is not None and app.session.scene.name == "bare")
         await pilot.press(SYLLABLES.key)
         await until(pilot, lambda: len(label_rows(app)) == 1)
         row = label_rows(app)[0]
