@@ -10,7 +10,7 @@ REPO = Path(__file__).resolve().parent.parent
 SKIP_DIRS = {".git", ".venv", "__pycache__", ".pytest_cache", ".hypothesis", ".mypy_cache", ".ruff_cache", "out"}
 TEXT_SUFFIXES = {".py", ".md", ".txt", ".toml", ".tcss", ".cfg", ".json", ".csv", ""}
 # Built from parts so that this file does not match itself.
-PLANNING_NOTE = re.compile(r"\b" + "SP" + r"EC\b|\[" + "decis" + r"ion\]")
+PLANNING_NOTE = re.compile(r"\b" + "SP" + r"EC\b|\[" + "decis" + r"ion\b")
 DOC_LINK = re.compile(r"docs/([\w.-]+\.md)(?:#([\w-]+))?")
 
 

@@ -2,7 +2,7 @@
 
 Inside its closest element a vertex moves by eq. 1.1 (as ``barycentrics2``). Outside every
 triangle it takes thesis eq. 1.2 over the three nearest control points by Euclidean distance,
-with no reachability check [decision: this is what separates it from ``renato2``]:
+with no reachability check (our reading: this is what separates it from ``renato2``; docs/algorithms.md#barycentrics-1):
 ``D_P = sum_{j in 3 nearest} D_j exp(-|P - C_j| / alpha^2)``, not normalised, as in the thesis."""
 
 from __future__ import annotations

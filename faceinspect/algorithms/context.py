@@ -133,23 +133,22 @@ class BindContext:
         row[verts] = np.arange(len(verts))
         return self._element_distances(verts), self._element_reachable(verts), row
 
-    def _table_rows(self, vertices: np.ndarray) -> np.ndarray | None:
+    def _from_tables(self, vertices: np.ndarray, column: int,
+                     compute: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+        """Column ``column`` of ``_element_tables`` for ``vertices`` when the tables hold them
+        all, else ``compute(vertices)``."""
         tables = self._element_tables
-        if tables is None:
-            return None
-        rows = tables[2][vertices]
-        return rows if (rows >= 0).all() else None
+        if tables is not None:
+            rows = tables[2][vertices]
+            if (rows >= 0).all():
+                return tables[column][rows]
+        return compute(vertices)
 
     def element_reachable(self, vertices: np.ndarray) -> np.ndarray:
         """(len(vertices), k) bool. Geodesic: the element's nearest point along the surface is
         within ``reach_factor`` times its nearest Euclidean vertex distance plus one mean edge
         (paths through the mouth cavity are refused). Mask: same region."""
-        rows = self._table_rows(vertices)
-        if rows is None:
-            return self._element_reachable(vertices)
-        tables = self._element_tables
-        assert tables is not None  # rows come from the tables
-        return tables[1][rows]
+        return self._from_tables(vertices, 1, self._element_reachable)
 
     def _element_reachable(self, vertices: np.ndarray) -> np.ndarray:
         if self.discontinuity == "none":
@@ -166,12 +165,7 @@ class BindContext:
     def element_distances(self, vertices: np.ndarray) -> np.ndarray:
         """(len(vertices), k) distance to each element's nearest vertex (thesis §3.3: the
         distance weights use), geodesic when ``discontinuity=geodesic``."""
-        rows = self._table_rows(vertices)
-        if rows is None:
-            return self._element_distances(vertices)
-        tables = self._element_tables
-        assert tables is not None  # rows come from the tables
-        return tables[0][rows]
+        return self._from_tables(vertices, 0, self._element_distances)
 
     def _element_distances(self, vertices: np.ndarray) -> np.ndarray:
         return self.point_distances(vertices)[:, self.control_faces].min(axis=2)

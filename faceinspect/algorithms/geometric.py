@@ -10,8 +10,8 @@ below pi/2 (those that qualify; none gives ``W = 1``).
 weighted); ``d_1P = 0`` gives ``D_FP1``. With one element P copies FP1, the thesis' equation.
 When every ``W_k`` is 0 (P beyond its feature points' neighbours) the sum is 0/0; P then takes
 that one-element limit on its closest element and copies that element's FP1, so a rigid motion
-of the control mesh moves every bound vertex with it [decision: the oracle rule that the whole
-head follows a translation wins over "zero sum leaves P still"].
+of the control mesh moves every bound vertex with it (our reading: a head that follows a translation of its
+control mesh wins over "zero sum leaves P still"; docs/algorithms.md#geometric).
 ``kshirsagar=attenuated`` divides by ``sum_k c_k`` instead, so motion fades with W (the
 reading of the original paper that could not be checked).
 ``kshirsagar_distance=geodesic`` measures ``d_1P``, ``d_1j`` and ``c_k`` (and picks FP1) along

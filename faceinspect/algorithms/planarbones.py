@@ -2,8 +2,8 @@
 docs/algorithms.md#planar-bones).
 
 The projection S of P on the element's plane is classified by its closest feature of the
-triangle [decision: this Voronoi partition is the thesis' regions of figure 2.5 and its c_i
-tests]:
+triangle (our reading: this Voronoi partition is the thesis' regions of figure 2.5 and its c_i
+tests; docs/algorithms.md#planar-bones):
 - ``RA`` (inside), eq. 2.8: ``p = a + (P - A) [B-A; C-A; n]^-1 [b-a; c-a; n']``;
 - ``RB_i`` (closest to the interior of edge i, from vertex i to i+1): edge frames
   ``[e_i; (e_i x n)/|e_i x n|; n]``, rest with the rest normal and deformed with ``e_i', n'``;
