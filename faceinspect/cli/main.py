@@ -175,7 +175,6 @@ def _load(args):
     scene = load_scene(setup, args.profile, args.control)
     for warning in scene.warnings:
         print(f"faceinspect: warning: {warning}", file=sys.stderr)
-    _print_notices(scene.head.notices)
     return setup, scene
 
 

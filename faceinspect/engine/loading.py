@@ -175,7 +175,7 @@ def load_scene(
         control_region=control_region, head_region=head_region, lip_control=lips,
         animation=animation, labels=labels, perceptual=perceptual, profile=profile,
         rings=int(profile.get("rings", 2)), reach=float(profile.get("reach", 3.0)),
-        warnings=[*animation.warnings, *([label_warning] if label_warning else [])],
+        warnings=[*head.notices, *animation.warnings, *([label_warning] if label_warning else [])],
         label_tiers=tiers, label_tier=(profile.get("labeltier") or (tiers[0] if tiers else None)),
     )
 

@@ -58,7 +58,9 @@ class Scene:
     profile: Profile | None = None
     rings: int = 2
     reach: float = 3.0  # geodesic reachability factor (docs/algorithms.md#discontinuities)
-    warnings: list[str] = field(default_factory=list)  # one line each: stderr in the CLI, notices in the TUI
+    # what loading repaired, assumed or clipped (the head's notices, then the animation's and the
+    # labels' warnings), one line each: stderr in the CLI, notifications in the TUI
+    warnings: list[str] = field(default_factory=list)
     label_tiers: tuple[str, ...] = ()  # interval tiers of a TextGrid label file
     label_tier: str | None = None  # the tier the labels come from
     _contexts: dict = field(default_factory=dict, repr=False)
