@@ -75,6 +75,27 @@ def test_chunk_size_does_not_change_results(default_scene, default_result):
     np.testing.assert_allclose(small.errors["lve_mm"], default_result.errors["lve_mm"])
 
 
+def test_a_run_on_threads_equals_the_serial_run_and_can_be_cancelled(default_scene):
+    variant = Variant.create("planarbones", "planarbones", "50%")  # frame-based, with corner regions
+    serial = Engine(default_scene, chunk=64).run(variant)
+    threaded_engine = Engine(default_scene, chunk=64, threads=2)
+    seen = []
+    threaded = threaded_engine.run(variant, progress=lambda f, m: seen.append(f))
+    assert seen == sorted(seen) and seen[-1] == 1.0 and len(seen) == 1 + -(-default_scene.n_frames // 64)
+    np.testing.assert_array_equal(threaded.per_lip, serial.per_lip)
+    np.testing.assert_array_equal(threaded.summary, serial.summary)
+    for name, values in serial.errors.items():
+        np.testing.assert_array_equal(threaded.errors[name], values)
+    asked = []
+
+    def cancel_after_two_chunks():
+        asked.append(1)
+        return len(asked) > 2
+
+    with pytest.raises(Cancelled):
+        threaded_engine.run(variant, cancelled=cancel_after_two_chunks)
+
+
 def test_real_candide3_on_the_default_head(candide_scene):
     s = candide_scene
     assert s.lip_control.tolist() == list(CANDIDE_LIP_VERTICES)

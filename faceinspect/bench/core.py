@@ -23,6 +23,7 @@ import scipy.sparse as sp
 from faceinspect.algorithms import get_algorithm
 from faceinspect.algorithms.reference import reference_deform
 from faceinspect.algorithms.weights import associate
+from faceinspect.engine.processes import interactive_threads
 from faceinspect.engine.run import Engine
 from faceinspect.engine.scene import Scene, load_scene
 from faceinspect.engine.study import read_study, run_study
@@ -102,8 +103,8 @@ def deform_and_roughness_ms(engine: Engine, variant: Variant) -> tuple[float, fl
 def switch_seconds(scene: Scene) -> list[dict]:
     """Bind + run of every study variant with the scene loaded and everything the variants
     share (bind context, lip regions, ground truth) already computed: what switching variant in
-    the inspector waits for."""
-    engine = Engine(scene)
+    the inspector waits for (its engine measures a run's chunks on several threads)."""
+    engine = Engine(scene, threads=interactive_threads())
     shared = (
         scene.bind_context().closest,
         engine.measured_vertices,

@@ -187,6 +187,7 @@ def cmd_run(args) -> int:
     from rich.console import Console
     from rich.table import Table
 
+    from faceinspect.engine.processes import interactive_threads
     from faceinspect.engine.profiles import variant_from_profile
     from faceinspect.engine.run import Engine
     from faceinspect.reports.exports import EXPORT_FILES, export_run
@@ -196,7 +197,7 @@ def cmd_run(args) -> int:
     variant = variant_from_profile(
         scene.profile, args.algorithm, args.weights, args.radius, _params(args.param), args.discontinuity
     )
-    engine = Engine(scene)
+    engine = Engine(scene, threads=interactive_threads())
     with console.status(f"running {variant.label} on {scene.name}") as status:
         result = engine.run(variant, progress=lambda f, m: status.update(m))
     report = result.agreement(scene.perceptual, args.threshold)

@@ -25,6 +25,13 @@ PRELOAD = ["faceinspect.engine.study"]  # numpy, scipy, trimesh and the engine, 
 _prepared = False
 
 
+def interactive_threads() -> int:
+    """Threads one run may use when someone waits for it alone (the inspector's variant switch,
+    ``faceinspect run``): the machine's cores, up to four. A study or sweep worker uses one, as
+    its pool already has a process per core."""
+    return max(1, min(4, os.cpu_count() or 1))
+
+
 def has_fork_server() -> bool:
     return os.name == "posix" and "forkserver" in multiprocessing.get_all_start_methods()
 

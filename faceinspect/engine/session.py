@@ -10,6 +10,7 @@ from pathlib import Path
 
 from faceinspect import paths
 from faceinspect.engine.loading import load_scene
+from faceinspect.engine.processes import interactive_threads
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, Progress, RunResult
 from faceinspect.engine.scene import Scene
@@ -43,7 +44,7 @@ class Session:
             if self.scene is None or scene.name != self.scene.name:
                 self.results.clear()
                 self.pinned.clear()
-            self.scene, self.engine = scene, Engine(scene)
+            self.scene, self.engine = scene, Engine(scene, threads=interactive_threads())
         return scene
 
     def forget_scene(self) -> None:
