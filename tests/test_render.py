@@ -135,3 +135,50 @@ async def test_tui_snapshot_key_renders_the_current_frame(tmp_path, monkeypatch)
         files = list((tmp_path / "faceinspect-snapshots").glob("*.png"))
         assert files[0].name.endswith("f0002.png")
         await until(pilot, lambda: any("wrote" in n.message for n in app._notifications), timeout=10)
+
+
+def test_face_view_pictures_skip_multisampling_and_snapshots_keep_it(default_engine):
+    from faceinspect.render.scene3d import framing_for, render_mesh
+
+    head = default_engine.scene.head
+    framing = framing_for("front", head.vertices)
+    smooth = render_mesh(head.vertices, head.faces, framing, (200, 200)).astype(int)
+    aliased = render_mesh(head.vertices, head.faces, framing, (200, 200), antialias=False).astype(int)
+    again = render_mesh(head.vertices, head.faces, framing, (200, 200)).astype(int)
+    np.testing.assert_array_equal(smooth, again)  # two renderers in one thread, each keeps its samples
+    difference = np.abs(smooth - aliased).max(axis=2)
+    assert 0 < (difference > 40).mean() < 0.05  # the same picture, its silhouette's edges stepped
+    # multisampling blends edge pixels with the white background: more intermediate shades
+    assert len(np.unique(smooth.reshape(-1, 3), axis=0)) > len(np.unique(aliased.reshape(-1, 3), axis=0))
+
+
+def test_back_faces_are_culled_only_for_a_head_wound_outward(default_engine):
+    from faceinspect.render.scene3d import framing_for, render_mesh, wound_outward
+
+    head = default_engine.scene.head
+    inward = head.faces[:, ::-1]
+    assert wound_outward(head.vertices, head.faces) and not wound_outward(head.vertices, inward)
+    framing = framing_for("front", head.vertices)
+    _, outward_depth = render_mesh(head.vertices, head.faces, framing, (160, 160), with_depth=True, antialias=False)
+    _, inward_depth = render_mesh(head.vertices, inward, framing, (160, 160), with_depth=True, antialias=False)
+    # drawn double-sided, the inward-wound head still shows its front surface, not the inside of its back
+    covered = (outward_depth > 0) & (inward_depth > 0)
+    assert covered.mean() > 0.2
+    np.testing.assert_allclose(np.median(inward_depth[covered]), np.median(outward_depth[covered]), rtol=0.01)
+
+
+def test_closing_one_render_thread_leaves_the_other_renderers_working(default_engine):
+    from faceinspect.render.renderer import RenderThread
+    from faceinspect.render.scene3d import framing_for, render_mesh
+
+    head = default_engine.scene.head
+    framing = framing_for("front", head.vertices)
+    # this thread's two renderers (with and without multisampling): one of them is not current
+    before = [render_mesh(head.vertices, head.faces, framing, (96, 96), antialias=a) for a in (True, False)]
+    thread = RenderThread()
+    other = thread.submit(render_mesh, head.vertices, head.faces, framing, (96, 96)).result()
+    thread.close()  # frees that thread's renderer
+    np.testing.assert_array_equal(other, before[0])
+    for antialias, image in zip((True, False), before, strict=True):
+        np.testing.assert_array_equal(render_mesh(head.vertices, head.faces, framing, (96, 96), antialias=antialias),
+                                      image)

@@ -32,9 +32,8 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Area-weighted vertex normals (unit; zero for isolated vertices)."""
     a = vertices[faces[:, 0]]
     n = np.cross(vertices[faces[:, 1]] - a, vertices[faces[:, 2]] - a)
-    acc = np.zeros_like(vertices, dtype=float)
-    for corner in range(3):
-        np.add.at(acc, faces[:, corner], n)
+    corners = np.asarray(faces).ravel()  # each face's three corners, face by face
+    acc = np.stack([np.bincount(corners, np.repeat(n[:, k], 3), minlength=len(vertices)) for k in range(3)], axis=1)
     length = np.linalg.norm(acc, axis=1, keepdims=True)
     return np.divide(acc, length, out=np.zeros_like(acc), where=length > 0)
 

@@ -47,7 +47,8 @@ def render_face(engine: Engine, variant: Variant | None, frame: int, mode: FaceM
     """One face image, in the calling thread (with that thread's renderer)."""
     start = time.perf_counter()
     heat = heat_range_of(engine, [variant], frame) if mode.heatmap else None
-    image = render_panel(engine, variant, frame, mode.size, mode.view, heat, mode.overlay)
+    # no multisampling: the terminal scales the picture to its cells, where it would not show
+    image = render_panel(engine, variant, frame, mode.size, mode.view, heat, mode.overlay, antialias=False)
     return FacePicture(image, heat, time.perf_counter() - start)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import os
 import threading
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -19,33 +20,85 @@ from faceinspect.render.backend import RenderUnavailable, require_platform
 _local = threading.local()
 
 
-def thread_renderer(width: int, height: int):
-    """This thread's ``pyrender.OffscreenRenderer``, created on first use, resized to
-    ``width`` x ``height``."""
-    renderer = getattr(_local, "renderer", None)
+def thread_renderer(width: int, height: int, antialias: bool = True):
+    """This thread's ``pyrender.OffscreenRenderer`` (one with 4x multisampling, one without),
+    created on first use, resized to ``width`` x ``height``. Render with :func:`render_with`."""
+    renderers = _local.__dict__.setdefault("renderers", {})
+    renderer = renderers.get(antialias)
     if renderer is None:
         require_platform()
         import pyrender
 
+        _adapt_pyrender()
         try:
             renderer = pyrender.OffscreenRenderer(width, height)
         except Exception as exc:  # the platform's libraries are missing or broken
             raise RenderUnavailable(f"cannot create an offscreen renderer ({type(exc).__name__}: {exc}); "
                                     "run 'faceinspect doctor'") from None
-        _local.renderer = renderer
-        if threading.current_thread() is threading.main_thread():
-            atexit.register(release_thread_renderer)  # free the context before the interpreter tears down
+        if not renderers and threading.current_thread() is threading.main_thread():
+            atexit.register(release_thread_renderer)  # free the contexts before the interpreter tears down
+        renderers[antialias] = renderer
+        _samples_of[id(renderer)] = MULTISAMPLES if antialias else 0
     renderer.viewport_width, renderer.viewport_height = width, height
     return renderer
 
 
+MULTISAMPLES = 4  # pyrender's own choice, kept for snapshots
+_samples_of: dict[int, int] = {}
+
+
+def render_with(renderer, scene):
+    """``renderer.render(scene)`` with the renderer's own sample count for any framebuffer it
+    (re)creates in this render (on its first use or after a resize)."""
+    _local.samples = _samples_of.get(id(renderer), MULTISAMPLES)
+    try:
+        return renderer.render(scene)
+    finally:
+        _local.samples = None
+
+
+def _adapt_pyrender() -> None:
+    """Two changes to pyrender 0.1.45 (unmaintained), made once:
+
+    - its framebuffer is allocated with a hard-coded 4 samples: that call goes through the
+      sample count :func:`render_with` set for this thread;
+    - deleting an EGL renderer terminates the EGL display, which every renderer of the
+      process shares (``EGL_DEFAULT_DISPLAY``), so closing one render thread broke the
+      renderers of the others (``EGL_BAD_CONTEXT``): deleting now destroys only that
+      renderer's own context."""
+    import pyrender.renderer as module
+
+    allocate = module.glRenderbufferStorageMultisample
+    if getattr(allocate, "faceinspect_samples", False):
+        return
+
+    def allocate_with_samples(target, samples, internal_format, width, height):
+        chosen = getattr(_local, "samples", None)
+        return allocate(target, samples if chosen is None else chosen, internal_format, width, height)
+
+    allocate_with_samples.faceinspect_samples = True  # type: ignore[attr-defined]
+    module.glRenderbufferStorageMultisample = allocate_with_samples
+    if os.environ.get("PYOPENGL_PLATFORM") == "egl":
+        from pyrender.platforms.egl import EGLPlatform
+
+        def delete_own_context(platform) -> None:
+            from OpenGL.EGL import eglDestroyContext
+
+            if platform._egl_display is not None and platform._egl_context is not None:
+                eglDestroyContext(platform._egl_display, platform._egl_context)
+            platform._egl_context = platform._egl_display = None
+
+        EGLPlatform.delete_context = delete_own_context
+
+
 def release_thread_renderer() -> None:
-    """Free this thread's renderer (in this thread, where its context is current)."""
-    renderer = getattr(_local, "renderer", None)
-    if renderer is not None:
-        _local.renderer = None
+    """Free this thread's renderers (in this thread, where their contexts are current)."""
+    renderers = _local.__dict__.get("renderers", {})
+    for renderer in list(renderers.values()):
+        _samples_of.pop(id(renderer), None)
         with contextlib.suppress(Exception):
             renderer.delete()
+    renderers.clear()
 
 
 class RenderThread:

@@ -8,8 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from faceinspect.errors import unknown_name
+from faceinspect.geometry.topology import cross3, face_normals, vertex_normals
 from faceinspect.render.backend import require_platform
-from faceinspect.render.renderer import thread_renderer
+from faceinspect.render.renderer import render_with, thread_renderer
 
 VIEWS = ("front", "three-quarter", "lips")
 FOV = np.radians(30.0)
@@ -95,29 +96,27 @@ def render_mesh(
     base_color=(0.80, 0.60, 0.52),
     parts: tuple[Part, ...] = (),
     with_depth: bool = False,
+    antialias: bool = True,
 ):
     """RGB image ``(h, w, 3)`` uint8, the head with ``parts`` (eyes, teeth) beside it, rendered
     by the calling thread's own renderer; with ``with_depth`` also the camera distance of each
-    pixel ``(h, w)`` (0 where nothing is)."""
+    pixel ``(h, w)`` (0 where nothing is). ``face_colors`` ``(f, 3|4)`` uint8 colours the
+    triangles flat (the heat map); otherwise the head is smooth-shaded in ``base_color``.
+    ``antialias=False`` skips the 4x multisampling, which on a software rasteriser costs
+    about a third of the render (the inspector's pictures are scaled to terminal cells)."""
     require_platform()
     import pyrender
-    import trimesh
 
     width, height = size
-    mesh = trimesh.Trimesh(vertices, faces, face_colors=face_colors, process=False)
-    if face_colors is not None:
-        node = pyrender.Mesh.from_trimesh(mesh, smooth=False)
-    else:
-        material = pyrender.MetallicRoughnessMaterial(baseColorFactor=(*base_color, 1.0), metallicFactor=0.0,
-                                                      roughnessFactor=0.75, doubleSided=True)
-        node = pyrender.Mesh.from_trimesh(mesh, material=material, smooth=True)
     scene = pyrender.Scene(bg_color=(1.0, 1.0, 1.0, 1.0), ambient_light=(0.12, 0.12, 0.12))
-    scene.add(node)
+    if face_colors is not None:
+        scene.add(pyrender.Mesh([flat_primitive(vertices, faces, face_colors)]))
+    else:
+        # back faces culled where the winding is known to face out: a fifth less raster work
+        scene.add(pyrender.Mesh([smooth_primitive(vertices, faces, base_color, roughness=0.75,
+                                                  double_sided=not wound_outward(vertices, faces))]))
     for part in parts:
-        material = pyrender.MetallicRoughnessMaterial(baseColorFactor=(*part.color, 1.0), metallicFactor=0.0,
-                                                      roughnessFactor=0.4, doubleSided=True)
-        scene.add(pyrender.Mesh.from_trimesh(trimesh.Trimesh(part.vertices, part.faces, process=False),
-                                             material=material, smooth=True))
+        scene.add(pyrender.Mesh([smooth_primitive(part.vertices, part.faces, part.color, roughness=0.4)]))
     pose = camera_pose(framing, width / height)
     scene.add(pyrender.PerspectiveCamera(yfov=FOV, aspectRatio=width / height,
                                          znear=framing.radius * 0.05, zfar=framing.radius * 40), pose=pose)
@@ -129,6 +128,46 @@ def render_mesh(
         (np.array([0.1, -0.7, 0.7]), 0.35),
     ):
         scene.add(pyrender.DirectionalLight(intensity=intensity), pose=look_at(target + offset * 100.0, target))
-    color, depth = thread_renderer(width, height).render(scene)
+    color, depth = render_with(thread_renderer(width, height, antialias), scene)
     image = np.asarray(color[..., :3], np.uint8)
     return (image, np.asarray(depth)) if with_depth else image
+
+
+def wound_outward(vertices: np.ndarray, faces: np.ndarray) -> bool:
+    """Whether the triangles' normals point away from the mesh's centre overall (their
+    area-weighted sum of ``n . (centroid_f - centre)`` is positive): then the back faces are
+    the inside and need not be drawn. An open head (neck, mouth) qualifies; a mesh wound
+    inward, or not consistently, does not."""
+    corners = np.asarray(vertices, float)[faces]
+    normals = cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])  # twice the area
+    centre = corners.reshape(-1, 3).mean(axis=0)
+    return bool(np.einsum("fk,fk->", normals, corners.mean(axis=1) - centre) > 0)
+
+
+def smooth_primitive(vertices: np.ndarray, faces: np.ndarray, color, roughness: float, double_sided: bool = True):
+    """A smooth-shaded pyrender primitive in one colour, with area-weighted vertex normals
+    (computed here rather than by building a trimesh each frame, which cost a fifth of a
+    render)."""
+    import pyrender
+
+    material = pyrender.MetallicRoughnessMaterial(baseColorFactor=(*color, 1.0), metallicFactor=0.0,
+                                                  roughnessFactor=roughness, doubleSided=double_sided)
+    return pyrender.Primitive(positions=np.asarray(vertices, np.float32),
+                              normals=vertex_normals(vertices, faces).astype(np.float32),
+                              indices=np.asarray(faces, np.uint32), material=material)
+
+
+def flat_primitive(vertices: np.ndarray, faces: np.ndarray, face_colors: np.ndarray):
+    """A flat-shaded, opaque pyrender primitive with one colour per triangle (each triangle
+    gets its own three vertices)."""
+    import pyrender
+
+    vertices = np.asarray(vertices, float)
+    material = pyrender.MetallicRoughnessMaterial(alphaMode="OPAQUE", baseColorFactor=(1.0, 1.0, 1.0, 1.0),
+                                                  metallicFactor=0.2, roughnessFactor=0.8)
+    colors = np.asarray(face_colors)
+    if colors.shape[1] == 3:
+        colors = np.column_stack([colors, np.full(len(colors), 255, colors.dtype)])
+    return pyrender.Primitive(positions=vertices[faces].reshape(-1, 3).astype(np.float32),
+                              normals=np.repeat(face_normals(vertices, faces), 3, axis=0).astype(np.float32),
+                              color_0=np.repeat(colors, 3, axis=0), material=material)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import threading
 import weakref
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
@@ -20,16 +21,44 @@ GROUND_TRUTH = "ground truth"
 OVERLAY_DEPTH_TOLERANCE = 0.03  # of the framing radius: control points sit on the skin
 
 _operators: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_operators_lock = threading.Lock()
+_recent: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # engine -> its last few frames
+_lock = threading.Lock()
+RECENT_FRAMES = 8  # a strip's panels, or a heat map's scale and its picture, share these
 
 
 def head_roughness(engine: Engine, vertices: np.ndarray) -> np.ndarray:
     """Roughness of every head triangle in one frame; the topology is built once per engine."""
-    with _operators_lock:
+    with _lock:
         operator = _operators.get(engine)
         if operator is None:
             operator = _operators[engine] = RoughnessOperator(engine.scene.head.n_vertices, engine.scene.head.faces)
     return operator(np.asarray(vertices, float))
+
+
+def _remembered(engine: Engine, key: tuple, compute):
+    with _lock:
+        recent = _recent.setdefault(engine, OrderedDict())
+        if key in recent:
+            recent.move_to_end(key)
+            return recent[key]
+    value = compute()
+    if isinstance(value, np.ndarray):
+        value.setflags(write=False)  # shared by whoever asks next
+    with _lock:
+        recent[key] = value
+        while len(recent) > RECENT_FRAMES:
+            recent.popitem(last=False)
+    return value
+
+
+def frame_roughness(engine: Engine, variant: Variant | None, frame: int) -> np.ndarray:
+    """:func:`head_roughness` of :func:`frame_vertices`, computed once for a recent frame."""
+    return _remembered(engine, ("roughness", _variant_key(variant), frame),
+                       lambda: head_roughness(engine, frame_vertices(engine, variant, frame)))
+
+
+def _variant_key(variant: Variant | None):
+    return "truth" if variant is None else variant.key
 
 
 def control_positions(engine: Engine, frame: int) -> np.ndarray:
@@ -39,16 +68,21 @@ def control_positions(engine: Engine, frame: int) -> np.ndarray:
 
 
 def frame_vertices(engine: Engine, variant: Variant | None, frame: int) -> np.ndarray:
-    """Deformed head of a frame; ``None`` for the ground truth."""
+    """Deformed head of a frame (read-only; kept for a few recent frames); ``None`` for the
+    ground truth."""
     s = engine.scene
     if not 0 <= frame < s.n_frames:
         raise ValueError(f"frame: expected 0..{s.n_frames - 1}, got {frame}")
-    if variant is None:
-        truth = s.true_displacements(slice(frame, frame + 1))
-        if truth is None:
-            raise ValueError("this animation has no ground truth (it does not drive the head's blendshapes)")
-        return s.head.vertices + truth[0]
-    return engine.deformed(variant, slice(frame, frame + 1))[0]
+
+    def compute() -> np.ndarray:
+        if variant is None:
+            truth = s.true_displacements(slice(frame, frame + 1))
+            if truth is None:
+                raise ValueError("this animation has no ground truth (it does not drive the head's blendshapes)")
+            return s.head.vertices + truth[0]
+        return engine.deformed(variant, slice(frame, frame + 1))[0]
+
+    return _remembered(engine, ("vertices", _variant_key(variant), frame), compute)
 
 
 def lip_points(engine: Engine, vertices: np.ndarray) -> np.ndarray:
@@ -64,19 +98,21 @@ def accessory_parts(engine: Engine, variant: Variant | None, frame: int, vertice
 
 
 def render_panel(engine: Engine, variant: Variant | None, frame: int, size, view: str, heat_range=None,
-                 overlay: bool = False) -> np.ndarray:
+                 overlay: bool = False, antialias: bool = True) -> np.ndarray:
     """The head of one frame, ``size`` = (width, height) pixels; ``heat_range`` colours its
-    triangles by roughness, ``overlay`` draws the control mesh and its lip landmarks on it."""
+    triangles by roughness, ``overlay`` draws the control mesh and its lip landmarks on it
+    (``antialias``: see :func:`faceinspect.render.scene3d.render_mesh`)."""
     vertices = frame_vertices(engine, variant, frame)
     faces = engine.scene.head.faces
     framing = framing_for(view, vertices, lip_points(engine, vertices))
     colors = None
     if heat_range is not None:
-        colors = heat_colors(head_roughness(engine, vertices), *heat_range)
+        colors = heat_colors(frame_roughness(engine, variant, frame), *heat_range)
     parts = accessory_parts(engine, variant, frame, vertices)
     if not overlay:
-        return render_mesh(vertices, faces, framing, size, colors, parts=parts)
-    image, depth = render_mesh(vertices, faces, framing, size, colors, parts=parts, with_depth=True)
+        return render_mesh(vertices, faces, framing, size, colors, parts=parts, antialias=antialias)
+    image, depth = render_mesh(vertices, faces, framing, size, colors, parts=parts, with_depth=True,
+                               antialias=antialias)
     s = engine.scene
     points = control_positions(engine, frame)
     pixels, distance = project_points(points, framing, size)
@@ -88,7 +124,7 @@ def render_panel(engine: Engine, variant: Variant | None, frame: int, size, view
 
 def heat_range_of(engine: Engine, variants: list[Variant | None], frame: int) -> tuple[float, float]:
     """A colour scale shared by panels: 0 to the 99th percentile of their triangle roughness."""
-    top = max(float(np.percentile(head_roughness(engine, frame_vertices(engine, v, frame)), 99)) for v in variants)
+    top = max(float(np.percentile(frame_roughness(engine, v, frame), 99)) for v in variants)
     return 0.0, max(top, 1e-6)
 
 
