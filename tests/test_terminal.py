@@ -85,3 +85,13 @@ def test_sigterm_during_the_study_ends_the_app_and_every_process_it_started(tmux
     while any(alive(p) for p in family) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert not [p for p in family if alive(p)]
+
+
+@pytest.mark.slow
+def test_the_bench_times_keystrokes_on_the_inspector_in_a_pseudo_terminal():
+    from faceinspect.tui.timing import keystroke_ms
+
+    report = keystroke_ms(steps=3)
+    for view in ("frames", "face"):
+        median, worst = report[f"{view}_step_ms"], report[f"{view}_step_max_ms"]
+        assert 0 < median <= worst < 30_000  # each step's new frame number reached the terminal

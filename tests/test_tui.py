@@ -39,6 +39,9 @@ async def test_opens_on_the_default_profile_and_steps_frames(default_app):
         assert app.frame == 16
         frame16 = lip_rows(app)
         assert frame16 != frame0  # the mouth opens for "pa"; the numbers follow
+        result = app.result
+        assert [row[3] for row in frame16[:-1]] == [f"{m:.5f}" for m in result.per_lip[16, :, 2]]
+        assert frame16[-1][1:4] == [f"{v:.5f}" for v in result.summary[16]]
         assert "pa" in str(app.query_one("#frame-label").render())
         await pilot.press("end")
         assert app.frame == app.result.n_frames - 1

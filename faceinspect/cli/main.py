@@ -577,11 +577,11 @@ def _interactive_bench(quick: bool, progress) -> dict:
                                             list(range(0, 480, 40 if quick else 16)))
     except RenderUnavailable as exc:
         out["face_render"] = {"unavailable": str(exc)}
-    progress("inspector keystrokes with cached answers (headless)…")
+    progress("inspector keystrokes with cached answers (the inspector in a pseudo-terminal)…")
     try:
         out["keystrokes"] = keystroke_ms(8 if quick else 20)
-    except RenderUnavailable as exc:
-        out["keystrokes"] = {"unavailable": str(exc)}
+    except (OSError, RuntimeError, TimeoutError) as exc:  # no pseudo-terminals here, or the inspector failed
+        out["keystrokes"] = {"unavailable": f"{type(exc).__name__}: {exc}"}
     return out
 
 
@@ -636,9 +636,11 @@ def cmd_bench(args) -> int:
         table.add_row("Face view render per frame", "unavailable", face["unavailable"])
     keys = report.get("keystrokes", {})
     if "frames_step_ms" in keys:
-        table.add_row("cached keystroke (frame step)", f"{keys['frames_step_ms']:.0f} ms",
+        table.add_row("cached keystroke (frame step, key to screen)", f"{keys['frames_step_ms']:.0f} ms",
                       f"Frames view; Face view {keys['face_step_ms']:.0f} ms (worst {keys['face_step_max_ms']:.0f} ms); "
                       f"target < {keys['target_ms']:.0f} ms")
+    elif keys:
+        table.add_row("cached keystroke (frame step)", "unavailable", keys["unavailable"])
     table.add_row("peak memory (this process)", f"{report['peak_memory_mb']:.0f} MB", "")
     sweep = report["sweep"]
     one = sweep["in_process"]

@@ -1,49 +1,141 @@
-"""For ``faceinspect bench``: how fast the inspector answers a keystroke whose answer is cached: a frame step in the
-Frames view and in the Face view (images already rendered), measured headless through
-Textual's pilot from the key press until the app is idle again (its screen refreshed)."""
+"""For ``faceinspect bench``: how fast the inspector answers a keystroke whose answer is cached
+(a frame step in the Frames view, and in the Face view with its images already rendered).
+
+Measured as a user meets it: the inspector runs as its own process in a pseudo-terminal, and
+each figure is the time from writing the key's bytes to the terminal until the new frame's
+number arrives on the terminal's output (the app's refreshed screen). A test pilot is not
+used: waiting for its idea of "idle" costs about as much as the answer itself."""
 
 from __future__ import annotations
 
-import asyncio
+import fcntl
+import os
+import pty
+import re
 import statistics
+import struct
+import subprocess
+import sys
+import termios
+import threading
 import time
 
 TARGET_MS = 100.0
+RIGHT, HOME = b"\x1b[C", b"\x1b[H"
+SIZE = (100, 32)  # columns, rows
 
 
-async def _measure(steps: int) -> dict:
-    from faceinspect.engine.session import Session
-    from faceinspect.tui.app import FaceInspectApp
-    from faceinspect.tui.widgets.face import FaceView
+class TerminalOutput:
+    """Everything a process writes to its pseudo-terminal, read on a thread as it comes."""
 
-    session = Session()
-    session.load()
-    app = FaceInspectApp(session=session)
-    out: dict = {"steps": steps, "target_ms": TARGET_MS}
-    async with app.run_test(size=(100, 32)) as pilot:
-        while app.result is None:
-            await pilot.pause(0.05)
-        app.query_one("#lips").focus()
-        for view, key in (("frames", "1"), ("face", "4")):
-            await pilot.press(key)
-            if view == "face":  # render the frames once, then come back to frame 0
-                face = app.query_one(FaceView)
-                for _ in range(steps):
-                    await pilot.press("right")
-                    while any(k is None or k[2] != app.frame for k in face.showing()):
-                        await pilot.pause(0.02)
-                await pilot.press("home")
-            await pilot.pause(0.3)
-            seconds = []
-            for _ in range(steps):
-                start = time.perf_counter()
-                await pilot.press("right")  # returns when the app has handled the key and is idle
-                seconds.append(time.perf_counter() - start)
-            out[f"{view}_step_ms"] = statistics.median(seconds) * 1000
-            out[f"{view}_step_max_ms"] = max(seconds) * 1000
-    return out
+    def __init__(self, master: int) -> None:
+        self.master = master
+        self.data = bytearray()
+        self.changed = threading.Condition()
+        self.thread = threading.Thread(target=self._read, daemon=True)
+        self.thread.start()
+
+    def _read(self) -> None:
+        while True:
+            try:
+                chunk = os.read(self.master, 65536)
+            except OSError:
+                chunk = b""
+            with self.changed:
+                if not chunk:
+                    self.data += b"\0EOF"
+                    self.changed.notify_all()
+                    return
+                self.data += chunk
+                self.changed.notify_all()
+
+    def mark(self) -> int:
+        with self.changed:
+            return len(self.data)
+
+    def wait_for(self, pattern: bytes, since: int = 0, timeout: float = 120.0) -> re.Match:
+        """The first match of ``pattern`` in what arrived after ``since``."""
+        regex = re.compile(pattern)
+        deadline = time.monotonic() + timeout
+        with self.changed:
+            while True:
+                found = regex.search(self.data, since)
+                if found:
+                    return found
+                if self.data.endswith(b"\0EOF"):
+                    raise RuntimeError("the inspector exited; its last output: " + _tail(self.data))
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise TimeoutError(f"no {pattern!r} on the terminal; its last output: " + _tail(self.data))
+                self.changed.wait(left)
 
 
-def keystroke_ms(steps: int = 20) -> dict:
-    """Median and worst milliseconds per cached frame step, Frames and Face views."""
-    return asyncio.run(_measure(steps))
+def _tail(data: bytearray) -> str:
+    return re.sub(rb"\x1b\[[0-9;?]*[A-Za-z]", b" ", bytes(data[-2000:])).decode(errors="replace")
+
+
+def _start_inspector(size: tuple[int, int]) -> tuple[subprocess.Popen, int]:
+    master, slave = pty.openpty()
+    columns, rows = size
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", rows, columns, 0, 0))
+    env = {k: v for k, v in os.environ.items() if k not in ("COLUMNS", "LINES")}
+    env["TERM"] = "xterm-256color"
+    process = subprocess.Popen([sys.executable, "-m", "faceinspect"], stdin=slave, stdout=slave, stderr=slave,
+                               env=env, start_new_session=True, close_fds=True)
+    os.close(slave)
+    return process, master
+
+
+def _steps(output: TerminalOutput, master: int, frames_label: bytes, first: int, count: int) -> list[float]:
+    """Seconds per frame step, from frame ``first``: key written -> the next frame's label seen."""
+    seconds = []
+    for frame in range(first + 1, first + 1 + count):
+        since = output.mark()
+        start = time.perf_counter()
+        os.write(master, RIGHT)
+        output.wait_for(frames_label % frame, since, timeout=30)
+        seconds.append(time.perf_counter() - start)
+    return seconds
+
+
+def keystroke_ms(steps: int = 20, size: tuple[int, int] = SIZE) -> dict:
+    """Median and worst milliseconds per cached frame step, Frames and Face views, in a
+    pseudo-terminal of ``size`` (columns, rows)."""
+    process, master = _start_inspector(size)
+    output = TerminalOutput(master)
+    out: dict = {"steps": steps, "target_ms": TARGET_MS, "terminal": f"{size[0]}x{size[1]} pseudo-terminal"}
+    try:
+        output.wait_for(rb"frame 0/\d+")  # the default variant has run
+        time.sleep(0.5)
+        seconds = _steps(output, master, rb"frame %d/\d+", 0, steps)
+        out["frames_step_ms"] = statistics.median(seconds) * 1000
+        out["frames_step_max_ms"] = max(seconds) * 1000
+        since = output.mark()
+        os.write(master, HOME)
+        output.wait_for(rb"frame 0/\d+", since)
+        since = output.mark()
+        os.write(master, b"4")  # the Face view
+        output.wait_for(rb"frame 0  ", since)
+        # render the frames once (two panels of about 50 ms each per step), then back to frame 0
+        for frame in range(1, steps + 1):
+            since = output.mark()
+            os.write(master, RIGHT)
+            output.wait_for(rb"frame %d  " % frame, since, timeout=30)
+            time.sleep(0.3)
+        time.sleep(1.0)
+        since = output.mark()
+        os.write(master, HOME)
+        output.wait_for(rb"frame 0  ", since)
+        time.sleep(0.5)
+        seconds = _steps(output, master, rb"frame %d  ", 0, steps)
+        out["face_step_ms"] = statistics.median(seconds) * 1000
+        out["face_step_max_ms"] = max(seconds) * 1000
+        return out
+    finally:
+        process.terminate()
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        os.close(master)

@@ -10,6 +10,7 @@ from textual import on
 from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
 from textual.containers import Horizontal, Vertical
+from textual.coordinate import Coordinate
 from textual.message import Message
 from textual.widgets import DataTable, Input, Label, Sparkline, Static
 
@@ -33,7 +34,7 @@ class Marker(Static):
     def mark(self, position: float) -> None:
         width = max(1, self.size.width)
         column = round(np.clip(position, 0.0, 1.0) * (width - 1))
-        self.update(" " * column + "▲")
+        self.update(" " * column + "▲", layout=False)  # one row, its width set by its parent
 
 
 class FramesView(Vertical):
@@ -50,6 +51,7 @@ class FramesView(Vertical):
         self.result: RunResult | None = None
         self.frame = 0
         self._series_of: tuple[RunResult, int] | None = None  # (result, row) whose series the sparklines hold
+        self._labels: tuple = ()  # lip labels the table's rows are for
 
     def compose(self) -> ComposeResult:
         with Horizontal(id="frame-bar"):
@@ -95,25 +97,43 @@ class FramesView(Vertical):
     def show(self, result: RunResult, frame: int, syllable: str) -> None:
         self.result, self.frame = result, frame
         table = self.query_one(LipTable)
-        row = table.cursor_row
-        table.clear()
-        errors = result.per_lip_error[frame] if result.per_lip_error is not None else None
-        for i, label in enumerate(result.lip_labels):
-            lo, hi, mean = result.per_lip[frame, i]
-            err = f"{errors[i]:.2f}" if errors is not None else "–"
-            table.add_row(str(int(label)), f"{lo:.5f}", f"{hi:.5f}", f"{mean:.5f}", err)
-        lo, hi, mean = result.summary[frame]
-        table.add_row(Text("all", style="bold"), f"{lo:.5f}", f"{hi:.5f}", Text(f"{mean:.5f}", style="bold"), "")
-        if 0 <= row < table.row_count:
-            table.move_cursor(row=row, animate=False)
+        rows = self._rows(result, frame)
+        if table.row_count == len(rows) and self._labels == tuple(result.lip_labels):
+            # stepping frames: the same rows with new numbers (rebuilding the table cost more
+            # than the rest of the step)
+            for r, row in enumerate(rows):
+                for c, value in enumerate(row):
+                    if c and table.get_cell_at(Coordinate(r, c)) != value:
+                        table.update_cell_at(Coordinate(r, c), value)
+        else:
+            cursor = table.cursor_row
+            table.clear()
+            for row in rows:
+                table.add_row(*row)
+            if 0 <= cursor < table.row_count:
+                table.move_cursor(row=cursor, animate=False)
+            self._labels = tuple(result.lip_labels)
         t = result.times[frame]
-        self.query_one("#frame-label", Label).update(
-            f"frame {frame}/{result.n_frames - 1}  t={t:.2f}s  {syllable or '(rest)'}")
+        self.query_one("#frame-label", Label).update(  # its size is fixed by the stylesheet: no layout pass
+            f"frame {frame}/{result.n_frames - 1}  t={t:.2f}s  {syllable or '(rest)'}", layout=False)
         if self._series_of is None or self._series_of[0] is not result:  # stepping frames keeps the series
             self.query_one("#spark-frames", Sparkline).data = list(result.summary[:, 2])
         position = frame / max(1, result.n_frames - 1)
         self.query_one("#mark-frames", Marker).mark(position)
         self.show_vertex(result, frame)
+
+    @staticmethod
+    def _rows(result: RunResult, frame: int) -> list[tuple]:
+        """The table's rows at ``frame``: one per lip vertex, then the summary."""
+        errors = result.per_lip_error[frame] if result.per_lip_error is not None else None
+        rows: list[tuple] = []
+        for i, label in enumerate(result.lip_labels):
+            lo, hi, mean = result.per_lip[frame, i]
+            rows.append((str(int(label)), f"{lo:.5f}", f"{hi:.5f}", f"{mean:.5f}",
+                         f"{errors[i]:.2f}" if errors is not None else "–"))
+        lo, hi, mean = result.summary[frame]
+        rows.append((Text("all", style="bold"), f"{lo:.5f}", f"{hi:.5f}", Text(f"{mean:.5f}", style="bold"), ""))
+        return rows
 
     def show_vertex(self, result: RunResult, frame: int) -> None:
         row = self.query_one(LipTable).cursor_row
@@ -133,6 +153,7 @@ class FramesView(Vertical):
         """No result to show (its profile failed to load)."""
         self.result = None
         self.query_one(LipTable).clear()
+        self._labels = ()
         self.query_one("#frame-label", Label).update("frame –")
         for spark in self.query(Sparkline):
             spark.data = []
