@@ -35,13 +35,20 @@ class SavedRegistration:
     rms: float | None = None
 
 
+def _exact(values) -> str:
+    """Numbers as the shortest text that reads back to the same float: a saved fit must give
+    the same projection as the fit itself (a control point near the edge between two head
+    vertices otherwise lands on the other one)."""
+    return " ".join(repr(float(x)) for x in np.ravel(values))
+
+
 def format_registration(reg: SavedRegistration) -> str:
     lines = [
         "# faceinspect registration",
-        f"scale={reg.scale:.12g}",
-        "rotation=" + " ".join(f"{x:.12g}" for x in np.ravel(reg.rotation)),
-        "translation=" + " ".join(f"{x:.12g}" for x in reg.translation),
-        "shape_parameters=" + " ".join(f"{x:.12g}" for x in reg.shape_parameters),
+        f"scale={_exact(reg.scale)}",
+        f"rotation={_exact(reg.rotation)}",
+        f"translation={_exact(reg.translation)}",
+        f"shape_parameters={_exact(reg.shape_parameters)}",
     ]
     if reg.rms is not None:
         lines.append(f"rms_mm={reg.rms:.6g}")
