@@ -18,6 +18,7 @@ from typing import Any
 from faceinspect.render.backend import RenderUnavailable, require_platform
 
 _local = threading.local()
+_adapting = threading.Lock()
 
 
 def thread_renderer(width: int, height: int, antialias: bool = True):
@@ -68,6 +69,11 @@ def _adapt_pyrender() -> None:
       renderer's own context."""
     import pyrender.renderer as module
 
+    with _adapting:
+        _adapt_pyrender_once(module)
+
+
+def _adapt_pyrender_once(module) -> None:
     allocate = module.glRenderbufferStorageMultisample
     if getattr(allocate, "faceinspect_samples", False):
         return
