@@ -11,7 +11,6 @@ import dataclasses
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TypeVar
@@ -215,15 +214,15 @@ class Engine:
             errors = {name: np.zeros(n) for name in probe.names}
             per_lip_error = np.zeros((n, len(s.lip_control)))
         seconds = {"deform": 0.0, "measure": 0.0}  # summed over threads
-        true_measured = self.true_measured  # computed before any thread needs it
-        if probe is not None:
-            true_measured(slice(0, 1))
+        control_all = self.all_control_displacements  # the engine's caches every chunk reads,
+        if probe is not None:  # filled here once rather than by whichever thread comes first
+            _ = self._true_measured_all
 
         def measure_chunk(frames: slice) -> tuple[float, float]:
             if cancelled is not None and cancelled():
                 raise Cancelled(variant.label)
             t1 = time.perf_counter()
-            control = self.all_control_displacements[frames]
+            control = control_all[frames]
             disp = binding.deform(control)
             disp[:, still] = 0.0
             positions = rest[None] + disp
@@ -232,7 +231,7 @@ class Engine:
             per_lip[frames], summary[frames] = self.regions.statistics(rough)
             residual[frames] = np.linalg.norm(disp[:, local["control"]] - control[:, s.element_vertices], axis=2).max(axis=1)
             if probe is not None:
-                frame_errors, lip_error = probe.measure_rows(positions, measured, true_measured(frames))
+                frame_errors, lip_error = probe.measure_rows(positions, measured, self.true_measured(frames))
                 for name, values in frame_errors.items():
                     errors[name][frames] = values
                 assert per_lip_error is not None  # allocated with the probe
@@ -240,13 +239,11 @@ class Engine:
             return t2 - t1, time.perf_counter() - t2
 
         chunks = [slice(start, min(n, start + self.chunk)) for start in range(0, n, self.chunk)]
-        self.all_control_displacements  # noqa: B018 -- computed once, before the threads read it
-        with _chunk_runner(self.threads) as run_chunk:
-            for frames, (deform_s, measure_s) in run_chunk(measure_chunk, chunks):
-                seconds["deform"] += deform_s
-                seconds["measure"] += measure_s
-                if progress:
-                    progress(frames.stop / n, f"{variant.label}: frame {frames.stop}/{n}")
+        for frames, (deform_s, measure_s) in _each_done(measure_chunk, chunks, self.threads):
+            seconds["deform"] += deform_s
+            seconds["measure"] += measure_s
+            if progress:
+                progress(frames.stop / n, f"{variant.label}: frame {frames.stop}/{n}")
         table = per_syllable(s.labels, s.times, {"roughness": summary[:, 2], **errors, "control_residual": residual})
         total = time.perf_counter() - t0
         return RunResult(
@@ -257,24 +254,19 @@ class Engine:
         )
 
 
-@contextmanager
-def _chunk_runner(threads: int) -> Iterator[Callable[[Callable[[slice], T], list[slice]], Iterator[tuple[slice, T]]]]:
-    """Runs a chunk function over chunks, yielding each chunk and its result once it is done, in order: in
-    this thread, or on a pool of ``threads`` (numpy and scipy's sparse products release the GIL
-    for the array work, about 1.4x on two cores)."""
+def _each_done(function: Callable[[slice], T], chunks: list[slice], threads: int) -> Iterator[tuple[slice, T]]:
+    """Each chunk with ``function(chunk)``, in order: computed here, or on a pool of
+    ``threads`` (numpy and scipy's sparse products release the GIL for the array work, about
+    1.4x on two cores). An error stops the chunks not yet started."""
     if threads == 1:
-        def serial(function, chunks):
-            for chunk in chunks:
-                yield chunk, function(chunk)
-        yield serial
+        for chunk in chunks:
+            yield chunk, function(chunk)
         return
     with ThreadPoolExecutor(threads) as pool:
-        def pooled(function, chunks):
-            futures = [pool.submit(function, chunk) for chunk in chunks]
-            try:
-                for chunk, future in zip(chunks, futures, strict=True):
-                    yield chunk, future.result()
-            finally:
-                for future in futures:
-                    future.cancel()
-        yield pooled
+        futures = [pool.submit(function, chunk) for chunk in chunks]
+        try:
+            for chunk, future in zip(chunks, futures, strict=True):
+                yield chunk, future.result()
+        finally:
+            for future in futures:
+                future.cancel()

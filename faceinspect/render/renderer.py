@@ -1,8 +1,9 @@
-"""One offscreen renderer per thread.
+"""Offscreen renderers per thread: one with 4x multisampling (snapshots), one without (the
+inspector's pictures).
 
 An EGL (or OSMesa) context belongs to the thread that made it current, so a renderer must be
 created and used in one thread. Creating one costs far more than a small render, so each
-thread keeps its own and resizes it; :class:`RenderThread` is a long-lived thread that owns
+thread keeps its own and resizes them; :class:`RenderThread` is a long-lived thread that owns
 one, for callers (the inspector) whose own threads come and go."""
 
 from __future__ import annotations
@@ -19,11 +20,15 @@ from faceinspect.render.backend import RenderUnavailable, require_platform
 
 _local = threading.local()
 _adapting = threading.Lock()
+_adapted = False
 
 
-def thread_renderer(width: int, height: int, antialias: bool = True):
-    """This thread's ``pyrender.OffscreenRenderer`` (one with 4x multisampling, one without),
-    created on first use, resized to ``width`` x ``height``. Render with :func:`render_with`."""
+MULTISAMPLES = 4  # pyrender's own choice, kept for snapshots
+
+
+def render_offscreen(scene, width: int, height: int, antialias: bool = True):
+    """``(color, depth)`` of a pyrender scene, by this thread's renderer with (or without)
+    4x multisampling: one of each is created on first use and resized to ``width`` x ``height``."""
     renderers = _local.__dict__.setdefault("renderers", {})
     renderer = renderers.get(antialias)
     if renderer is None:
@@ -39,19 +44,9 @@ def thread_renderer(width: int, height: int, antialias: bool = True):
         if not renderers and threading.current_thread() is threading.main_thread():
             atexit.register(release_thread_renderer)  # free the contexts before the interpreter tears down
         renderers[antialias] = renderer
-        _samples_of[id(renderer)] = MULTISAMPLES if antialias else 0
     renderer.viewport_width, renderer.viewport_height = width, height
-    return renderer
-
-
-MULTISAMPLES = 4  # pyrender's own choice, kept for snapshots
-_samples_of: dict[int, int] = {}
-
-
-def render_with(renderer, scene):
-    """``renderer.render(scene)`` with the renderer's own sample count for any framebuffer it
-    (re)creates in this render (on its first use or after a resize)."""
-    _local.samples = _samples_of.get(id(renderer), MULTISAMPLES)
+    # the sample count of any framebuffer this render (re)creates: on first use, after a resize
+    _local.samples = MULTISAMPLES if antialias else 0
     try:
         return renderer.render(scene)
     finally:
@@ -59,49 +54,45 @@ def render_with(renderer, scene):
 
 
 def _adapt_pyrender() -> None:
-    """Two changes to pyrender 0.1.45 (unmaintained), made once:
+    """Two changes to pyrender 0.1.45 (unmaintained), made once per process:
 
     - its framebuffer is allocated with a hard-coded 4 samples: that call goes through the
-      sample count :func:`render_with` set for this thread;
+      sample count :func:`render_offscreen` set for this thread;
     - deleting an EGL renderer terminates the EGL display, which every renderer of the
       process shares (``EGL_DEFAULT_DISPLAY``), so closing one render thread broke the
       renderers of the others (``EGL_BAD_CONTEXT``): deleting now destroys only that
       renderer's own context."""
-    import pyrender.renderer as module
-
+    global _adapted
     with _adapting:
-        _adapt_pyrender_once(module)
+        if _adapted:
+            return
+        import pyrender.renderer as module
 
+        allocate = module.glRenderbufferStorageMultisample
 
-def _adapt_pyrender_once(module) -> None:
-    allocate = module.glRenderbufferStorageMultisample
-    if getattr(allocate, "faceinspect_samples", False):
-        return
+        def allocate_with_samples(target, samples, internal_format, width, height):
+            chosen = getattr(_local, "samples", None)
+            return allocate(target, samples if chosen is None else chosen, internal_format, width, height)
 
-    def allocate_with_samples(target, samples, internal_format, width, height):
-        chosen = getattr(_local, "samples", None)
-        return allocate(target, samples if chosen is None else chosen, internal_format, width, height)
+        module.glRenderbufferStorageMultisample = allocate_with_samples
+        if os.environ.get("PYOPENGL_PLATFORM") == "egl":
+            from pyrender.platforms.egl import EGLPlatform
 
-    allocate_with_samples.faceinspect_samples = True  # type: ignore[attr-defined]
-    module.glRenderbufferStorageMultisample = allocate_with_samples
-    if os.environ.get("PYOPENGL_PLATFORM") == "egl":
-        from pyrender.platforms.egl import EGLPlatform
+            def delete_own_context(platform) -> None:
+                from OpenGL.EGL import eglDestroyContext
 
-        def delete_own_context(platform) -> None:
-            from OpenGL.EGL import eglDestroyContext
+                if platform._egl_display is not None and platform._egl_context is not None:
+                    eglDestroyContext(platform._egl_display, platform._egl_context)
+                platform._egl_context = platform._egl_display = None
 
-            if platform._egl_display is not None and platform._egl_context is not None:
-                eglDestroyContext(platform._egl_display, platform._egl_context)
-            platform._egl_context = platform._egl_display = None
-
-        EGLPlatform.delete_context = delete_own_context
+            EGLPlatform.delete_context = delete_own_context
+        _adapted = True
 
 
 def release_thread_renderer() -> None:
     """Free this thread's renderers (in this thread, where their contexts are current)."""
     renderers = _local.__dict__.get("renderers", {})
     for renderer in list(renderers.values()):
-        _samples_of.pop(id(renderer), None)
         with contextlib.suppress(Exception):
             renderer.delete()
     renderers.clear()

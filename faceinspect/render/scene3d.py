@@ -10,7 +10,7 @@ import numpy as np
 from faceinspect.errors import unknown_name
 from faceinspect.geometry.topology import cross3, face_normals, vertex_normals
 from faceinspect.render.backend import require_platform
-from faceinspect.render.renderer import render_with, thread_renderer
+from faceinspect.render.renderer import render_offscreen
 
 VIEWS = ("front", "three-quarter", "lips")
 FOV = np.radians(30.0)
@@ -128,7 +128,7 @@ def render_mesh(
         (np.array([0.1, -0.7, 0.7]), 0.35),
     ):
         scene.add(pyrender.DirectionalLight(intensity=intensity), pose=look_at(target + offset * 100.0, target))
-    color, depth = render_with(thread_renderer(width, height, antialias), scene)
+    color, depth = render_offscreen(scene, width, height, antialias)
     image = np.asarray(color[..., :3], np.uint8)
     return (image, np.asarray(depth)) if with_depth else image
 

@@ -86,15 +86,22 @@ def _start_inspector(size: tuple[int, int]) -> tuple[subprocess.Popen, int]:
     return process, master
 
 
-def _steps(output: TerminalOutput, master: int, frames_label: bytes, first: int, count: int) -> list[float]:
-    """Seconds per frame step, from frame ``first``: key written -> the next frame's label seen."""
+def _press(output: TerminalOutput, master: int, key: bytes, answer: bytes) -> float:
+    """Seconds from writing ``key`` to the terminal until ``answer`` (a pattern) comes back."""
+    since = output.mark()
+    start = time.perf_counter()
+    os.write(master, key)
+    output.wait_for(answer, since, timeout=30)
+    return time.perf_counter() - start
+
+
+def _steps(output: TerminalOutput, master: int, label: bytes, count: int, settle: float = 0.0) -> list[float]:
+    """Seconds per frame step from frame 0, each until the next frame's ``label`` (a pattern
+    with ``%d``) is seen, then ``settle`` seconds more (for its renders to finish)."""
     seconds = []
-    for frame in range(first + 1, first + 1 + count):
-        since = output.mark()
-        start = time.perf_counter()
-        os.write(master, RIGHT)
-        output.wait_for(frames_label % frame, since, timeout=30)
-        seconds.append(time.perf_counter() - start)
+    for frame in range(1, count + 1):
+        seconds.append(_press(output, master, RIGHT, label % frame))
+        time.sleep(settle)
     return seconds
 
 
@@ -107,29 +114,19 @@ def keystroke_ms(steps: int = 20, size: tuple[int, int] = SIZE) -> dict:
     try:
         output.wait_for(rb"frame 0/\d+")  # the default variant has run
         time.sleep(0.5)
-        seconds = _steps(output, master, rb"frame %d/\d+", 0, steps)
-        out["frames_step_ms"] = statistics.median(seconds) * 1000
-        out["frames_step_max_ms"] = max(seconds) * 1000
-        since = output.mark()
-        os.write(master, HOME)
-        output.wait_for(rb"frame 0/\d+", since)
-        since = output.mark()
-        os.write(master, b"4")  # the Face view
-        output.wait_for(rb"frame 0  ", since)
-        # render the frames once (two panels of about 50 ms each per step), then back to frame 0
-        for frame in range(1, steps + 1):
-            since = output.mark()
-            os.write(master, RIGHT)
-            output.wait_for(rb"frame %d  " % frame, since, timeout=30)
-            time.sleep(0.3)
-        time.sleep(1.0)
-        since = output.mark()
-        os.write(master, HOME)
-        output.wait_for(rb"frame 0  ", since)
-        time.sleep(0.5)
-        seconds = _steps(output, master, rb"frame %d  ", 0, steps)
-        out["face_step_ms"] = statistics.median(seconds) * 1000
-        out["face_step_max_ms"] = max(seconds) * 1000
+        # the Frames view is open at start; "4" opens the Face view
+        for view, key, label in (("frames", None, rb"frame %d/\d+"), ("face", b"4", rb"frame %d  ")):
+            if key is not None:
+                _press(output, master, key, label % 0)
+            if view == "face":  # render the frames once (two panels of about 50 ms a step), then back
+                _steps(output, master, label, steps, settle=0.3)
+                time.sleep(1.0)
+                _press(output, master, HOME, label % 0)
+            time.sleep(0.5)
+            seconds = _steps(output, master, label, steps)
+            out[f"{view}_step_ms"] = statistics.median(seconds) * 1000
+            out[f"{view}_step_max_ms"] = max(seconds) * 1000
+            _press(output, master, HOME, label % 0)
         return out
     finally:
         process.terminate()
