@@ -1,13 +1,15 @@
 """The inspector driven as a user would, through Textual's pilot, plus SVG snapshots."""
 
 import csv
+import gc
+import weakref
 
 import pytest
 from textual.widgets import DataTable, Input, Label, Select
 from tui_helpers import recorded, until
 
 from faceinspect.reports.tables import SCREEN_COLUMNS
-from faceinspect.tui.app import FaceInspectApp
+from faceinspect.tui.app import FaceInspectApp, settle_heap
 from faceinspect.tui.views import COMPARE, SYLLABLES, VIEWS
 
 pytestmark = pytest.mark.tui
@@ -269,3 +271,40 @@ async def test_an_error_in_one_profile_leaves_the_others_usable(tmp_path):
         app.query_one("#profile", Select).value = "bad"  # listed; picking it shows its error
         await until(pilot, lambda: app.result is None)
         assert str(app.query_one("#status", Label).render()).startswith("profile bad failed")
+
+
+class _Cycle:
+    def __init__(self) -> None:
+        self.me = self
+
+
+def test_settling_the_heap_reclaims_cycles_that_died_frozen():
+    cycle = _Cycle()
+    alive = weakref.ref(cycle)
+    gc.collect()
+    gc.freeze()
+    try:
+        del cycle
+        gc.collect()
+        assert alive() is not None  # frozen: a collection does not see it
+        settle_heap()
+        assert alive() is None
+        assert gc.get_freeze_count() > 0  # what survived is frozen again
+    finally:
+        gc.unfreeze()
+
+
+@pytest.mark.asyncio
+async def test_the_running_inspector_keeps_its_heap_frozen_and_thaws_it_at_exit(fresh_default_app):
+    app = fresh_default_app
+    gc.unfreeze()
+    async with app.run_test(size=(100, 32)) as pilot:
+        await until(pilot, lambda: app.result is not None and gc.get_freeze_count() > 0)
+        made_since = _Cycle()  # an object made after the freeze: frozen within the next second
+        await until(pilot, lambda: gc.is_tracked(made_since) and _frozen(made_since), timeout=10)
+    assert gc.get_freeze_count() == 0
+
+
+def _frozen(obj) -> bool:
+    """Whether ``obj`` is in the permanent generation, which gc.get_objects never lists."""
+    return not any(o is obj for generation in range(3) for o in gc.get_objects(generation=generation))

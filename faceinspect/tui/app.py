@@ -4,6 +4,7 @@ comparison of everything run in the session; export and snapshot (README, "What 
 from __future__ import annotations
 
 import contextlib
+import gc
 from collections.abc import Iterator
 from pathlib import Path
 from typing import ClassVar
@@ -42,12 +43,35 @@ from faceinspect.tui.widgets.pickers import Pickers
 from faceinspect.tui.widgets.syllables import SyllablesView
 
 PLAY_INTERVAL = 0.08  # seconds between playback updates
+FREEZE_EVERY = 1.0  # seconds between freezes of the heap's survivors (freeze_survivors)
 
 # keys that share a line of the help
 STEP = Binding.Group("previous / next frame")
 ENDS = Binding.Group("first / last frame")
 VIEW_KEYS = Binding.Group(" / ".join(view.title.lower() for view in VIEWS) + " view")
 FACE_MODES = Binding.Group("face view: heat map / control mesh overlay / front, lips, three-quarter")
+
+
+def settle_heap() -> None:
+    """Collect all garbage, then exempt every surviving object from later collections.
+
+    The inspector's heap holds a few hundred thousand long-lived objects (modules, the scene's
+    tables, the widgets). While frames are stepped Python starts a full collection every second
+    or two, and scanning them all took 110-230 ms: the slowest keystrokes. Frozen (``gc.freeze``),
+    they are skipped. Done after a new result is on screen, when the user has just waited for a
+    run; unfreezing first lets this collection reclaim whatever was frozen and has since become
+    garbage (only reference cycles wait for it: everything else is freed when its last
+    reference goes, frozen or not)."""
+    gc.unfreeze()
+    freeze_survivors()
+
+
+def freeze_survivors() -> None:
+    """Collect what was made since the last freeze and freeze what survived. Every second, so
+    that Python's own full collections only ever scan the objects of the last second (a few
+    milliseconds) instead of the heap."""
+    gc.collect()
+    gc.freeze()
 
 
 def message_of(exc: BaseException) -> str:
@@ -173,6 +197,7 @@ class FaceInspectApp(App[None]):
         # not possible off the main thread or off POSIX.
         with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
             asyncio.get_running_loop().add_signal_handler(signal.SIGTERM, self.exit)
+        self.set_interval(FREEZE_EVERY, freeze_survivors)
         for error in self.session.setup.broken.values() if self.session.setup else ():
             self.notify(f"{error} (the other profiles are usable)", title="setup", severity="error", timeout=15)
         if self.sweep is not None:
@@ -185,6 +210,9 @@ class FaceInspectApp(App[None]):
         if self.start_profile and self.start_profile in self.profiles:
             self.query_one(Pickers).show_profile(self.start_profile)
         self.load_profile(self.start_profile)
+
+    def on_unmount(self) -> None:
+        gc.unfreeze()  # the process goes on without the inspector (tests, a caller of run_tui)
 
     # -- workers (their errors all go to on_worker_state_changed) --------------------------------
     @work(thread=True, exclusive=True, group="run", exit_on_error=False)
@@ -350,6 +378,8 @@ class FaceInspectApp(App[None]):
         cached = " (cached)" if message.cached else ""  # times are in the compare view
         self.query_one("#status", Label).update(f"{result.variant.label}: mean {mean:.5f}{cached}")
         self.refresh_views()
+        if not message.cached:
+            self.call_after_refresh(settle_heap)
 
     def on_study_progress(self, message: StudyProgress) -> None:
         self.query_one(CompareView).show_study_progress(message.done, message.total)
@@ -358,6 +388,7 @@ class FaceInspectApp(App[None]):
         self.query_one(CompareView).show_study(message.rows)
         self.notify(f"study: {len(message.rows)} variants in {message.seconds:.1f} s", title="study")
         self.refresh_compare()
+        self.call_after_refresh(settle_heap)
 
     # -- views ----------------------------------------------------------------------------------
     def syllable_at(self, frame: int) -> str:

@@ -4,6 +4,7 @@ beside the ground truth or the other pinned variant. Numbers first, the image fo
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Any
 
@@ -18,6 +19,7 @@ from textual_image._terminal import get_cell_size
 # textual-image asks the terminal what it can draw when imported: this must happen before the
 # app takes over the terminal, so it is imported with this module (which app.py imports).
 from textual_image.renderable import Image as DetectedRenderable
+from textual_image.renderable.halfcell import Image as HalfcellRenderable
 from textual_image.widget import HalfcellImage
 from textual_image.widget import Image as DetectedImage
 
@@ -36,13 +38,41 @@ VIEWS = ("front", "lips", "three-quarter")
 AHEAD = 4  # frames rendered ahead during playback
 
 
-def image_widget_class():
+@functools.cache
+def image_widget_class() -> Any:
     """Terminal graphics when the terminal answered for them, else half-blocks (better than
     the plain-Unicode fallback textual-image picks when there is no terminal to ask, as under
     textual-serve, whose browser terminal draws half-blocks well)."""
     if DetectedRenderable.__module__.rsplit(".", 1)[-1] in ("sixel", "tgp"):
-        return DetectedImage
-    return HalfcellImage
+        return _sized_in_cells(DetectedImage, DetectedRenderable)
+    return _sized_in_cells(HalfcellImage, HalfcellRenderable)
+
+
+def _sized_in_cells(image_class: Any, renderable: Any) -> Any:
+    """textual-image's widget whose size the Face view sets in cells (``FaceView.fit_images``).
+
+    Its ``image`` setter asks for a layout pass, since an image's own pixel size may change the
+    widget's; here the size never comes from the image, so a new picture only repaints instead
+    of laying out the whole screen again on every frame step."""
+
+    class SizedInCells(image_class, Renderable=renderable):  # type: ignore[call-arg]
+        _swapping = False
+
+        @image_class.image.setter
+        def image(self, value: Any) -> None:
+            self._swapping = True
+            try:
+                image_class.image.fset(self, value)
+            finally:
+                self._swapping = False
+
+        def refresh(self, *regions: Any, repaint: bool = True, layout: bool = False,
+                    recompose: bool = False) -> Any:
+            return super().refresh(*regions, repaint=repaint, layout=layout and not self._swapping,
+                                   recompose=recompose)
+
+    SizedInCells.__name__ = f"SizedInCells{image_class.__name__}"
+    return SizedInCells
 
 
 @dataclass(frozen=True)
@@ -68,6 +98,7 @@ class FaceView(Vertical):
         self.frame = 0
         self._shown: list[FaceKey | None] = [None, None]  # key each image widget shows
         self._current: list[FaceKey | None] = [None, None]  # key each image widget should show
+        self._info_text = ""
 
     def compose(self) -> ComposeResult:
         image_class = image_widget_class()
@@ -148,8 +179,15 @@ class FaceView(Vertical):
             for panel in self.panels:
                 for k in range(1, AHEAD + 1):
                     self.images.request(engine, panel.variant, (frame + k * ahead) % n_frames, self.mode)
-        self.query_one("#face-info", Static).update(self.numbers_text() + "\n" + self.mode_text())
+        self._info(self.numbers_text() + "\n" + self.mode_text())
         self.call_after_refresh(self.fit_images)
+
+    def _info(self, text: str) -> None:
+        """The numbers and modes above the pictures; a layout pass only when the text's length
+        changes, since only then may it wrap onto another number of lines."""
+        layout = len(text) != len(self._info_text)
+        self._info_text = text
+        self.query_one("#face-info", Static).update(text, layout=layout)
 
     def clear(self) -> None:
         """Nothing to show (the profile failed to load)."""
@@ -159,7 +197,7 @@ class FaceView(Vertical):
         for i in range(2):
             self._image_widget(i).image = None
             self.query_one(f"#face-panel-{i}").display = False
-        self.query_one("#face-info", Static).update("")
+        self._info("")
 
     def numbers_text(self) -> str:
         parts = []
@@ -182,7 +220,7 @@ class FaceView(Vertical):
         if picture is not None and picture.heat_range is not None:
             heat = f"  heat 0–{picture.heat_range[1]:.3g}"
         waiting = "" if picture is not None else "  (rendering…)"
-        self.query_one(f"#face-caption-{i}", Label).update(f"{panel.title}{heat}{waiting}")
+        self.query_one(f"#face-caption-{i}", Label).update(f"{panel.title}{heat}{waiting}", layout=False)
 
     def _image_widget(self, i: int) -> Any:
         """The i-th image widget (its class is picked at run time: ``image_widget_class``)."""
