@@ -17,7 +17,8 @@ async def until(pilot, condition: Callable[[], object], timeout: float = 60.0) -
         if condition():
             return
         await pilot.pause(0.05)
-    raise AssertionError("timed out waiting for the app")
+    workers = [f"{w.name}: {w.state.name}{f' ({w.error!r})' if w.error else ''}" for w in pilot.app.workers]
+    raise AssertionError(f"timed out waiting for the app; its workers: {workers or 'none'}")
 
 
 def recorded(app: FaceInspectApp) -> list[str]:
