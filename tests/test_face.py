@@ -135,3 +135,20 @@ async def test_snapshot_key_twice_writes_two_pngs_in_the_face_modes(session, tmp
             image = np.asarray(Image.open(path).convert("RGB"))
             assert image.shape == (800, 800, 3)
             assert ((image[..., 0] > 200) & (image[..., 1] < 60) & (image[..., 2] < 60)).sum() > 50  # overlay on
+
+
+def test_a_new_picture_repaints_without_laying_out_the_screen(monkeypatch):
+    """The Face view sizes its image widgets in cells, so swapping the picture (every frame
+    step) needs no layout pass; a change of the widget's own styles still gets one."""
+    from faceinspect.tui.widgets.face import image_widget_class
+
+    widget_class = image_widget_class()
+    asked: list[bool] = []
+    base = widget_class.__mro__[1]
+    monkeypatch.setattr(base, "refresh", lambda self, *regions, layout=False, **kwargs: asked.append(layout))
+    widget = widget_class(None)
+    asked.clear()
+    widget.image = Image.new("RGB", (32, 32))
+    assert asked == [False]
+    widget.refresh(layout=True)
+    assert asked == [False, True]
