@@ -63,14 +63,15 @@ def settle_heap() -> None:
     garbage (only reference cycles wait for it: everything else is freed when its last
     reference goes, frozen or not)."""
     gc.unfreeze()
-    freeze_survivors()
+    gc.collect()
+    gc.freeze()
 
 
 def freeze_survivors() -> None:
-    """Collect what was made since the last freeze and freeze what survived. Every second, so
-    that Python's own full collections only ever scan the objects of the last second (a few
-    milliseconds) instead of the heap."""
-    gc.collect()
+    """Every second: freeze what was made since, so that Python's own full collections only
+    ever scan the objects of the last second (a few milliseconds) instead of the heap. It
+    collects nothing itself: a collection every second, even while idle, once made an event of
+    the app's go missing in the test suite, and what dies frozen waits for ``settle_heap``."""
     gc.freeze()
 
 
