@@ -153,11 +153,12 @@ def test_face_view_pictures_skip_multisampling_and_snapshots_keep_it(default_eng
 
 
 def test_back_faces_are_culled_only_for_a_head_wound_outward(default_engine):
-    from faceinspect.render.scene3d import framing_for, render_mesh, wound_outward
+    from faceinspect.geometry.topology import outwardness
+    from faceinspect.render.scene3d import framing_for, render_mesh
 
     head = default_engine.scene.head
     inward = head.faces[:, ::-1]
-    assert wound_outward(head.vertices, head.faces) and not wound_outward(head.vertices, inward)
+    assert outwardness(head.vertices, head.faces) > 0 > outwardness(head.vertices, inward)
     framing = framing_for("front", head.vertices)
     _, outward_depth = render_mesh(head.vertices, head.faces, framing, (160, 160), with_depth=True, antialias=False)
     _, inward_depth = render_mesh(head.vertices, inward, framing, (160, 160), with_depth=True, antialias=False)

@@ -13,6 +13,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
+from faceinspect.geometry.topology import outwardness
+
 MERGE_FRACTION = 1e-7  # of the bounding-box diagonal: closer vertices are one
 
 
@@ -67,10 +69,7 @@ def consistent_winding(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndar
     mesh = trimesh.Trimesh(vertices, faces.copy(), process=False)
     trimesh.repair.fix_winding(mesh)
     fixed = np.asarray(mesh.faces, int)
-    p = vertices[fixed]
-    normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    outward = float(np.sum(normal * (p.mean(axis=1) - vertices.mean(axis=0))))
-    if outward < 0:
+    if outwardness(vertices, fixed) < 0:
         fixed = fixed[:, ::-1]
     return fixed, int(np.count_nonzero(~_same_cycle(fixed, faces)))
 

@@ -28,14 +28,31 @@ def cross3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return out
 
 
-def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Area-weighted vertex normals (unit; zero for isolated vertices)."""
+def vertex_normal_sums(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Per vertex, the sum of its triangles' normals weighted by twice their areas (unnormalised
+    area-weighted normals; zero for isolated vertices)."""
     a = vertices[faces[:, 0]]
-    n = np.cross(vertices[faces[:, 1]] - a, vertices[faces[:, 2]] - a)
+    n = cross3(vertices[faces[:, 1]] - a, vertices[faces[:, 2]] - a)
     corners = np.asarray(faces).ravel()  # each face's three corners, face by face
-    acc = np.stack([np.bincount(corners, np.repeat(n[:, k], 3), minlength=len(vertices)) for k in range(3)], axis=1)
+    return np.stack([np.bincount(corners, np.repeat(n[:, k], 3), minlength=len(vertices)) for k in range(3)], axis=1)
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray, sums: np.ndarray | None = None) -> np.ndarray:
+    """Area-weighted vertex normals (unit; zero for isolated vertices); ``sums``: their
+    :func:`vertex_normal_sums`, when the caller has them already."""
+    acc = vertex_normal_sums(vertices, faces) if sums is None else sums
     length = np.linalg.norm(acc, axis=1, keepdims=True)
     return np.divide(acc, length, out=np.zeros_like(acc), where=length > 0)
+
+
+def outwardness(vertices: np.ndarray, faces: np.ndarray, sums: np.ndarray | None = None) -> float:
+    """Positive when the triangles face away from the vertices' centre ``c`` overall, negative
+    when they face it: ``sum_f n_f . (centroid_f - c)``, with ``n_f`` twice the triangle's area
+    along its normal. That sum is ``1/3 sum_v s_v . (v - c)`` over the
+    :func:`vertex_normal_sums` ``s_v``, which is how it is computed (``sums`` if given)."""
+    vertices = np.asarray(vertices, float)
+    acc = vertex_normal_sums(vertices, faces) if sums is None else sums
+    return float(np.einsum("vk,vk->", acc, vertices - vertices.mean(axis=0))) / 3.0
 
 
 def unique_edges(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from faceinspect.errors import unknown_name
-from faceinspect.geometry.topology import cross3, face_normals, vertex_normals
+from faceinspect.geometry.topology import face_normals, outwardness, vertex_normal_sums, vertex_normals
 from faceinspect.render.backend import require_platform
 from faceinspect.render.renderer import render_offscreen
 
@@ -113,8 +113,10 @@ def render_mesh(
         scene.add(pyrender.Mesh([flat_primitive(vertices, faces, face_colors)]))
     else:
         # back faces culled where the winding is known to face out: a fifth less raster work
+        sums = vertex_normal_sums(vertices, faces)
         scene.add(pyrender.Mesh([smooth_primitive(vertices, faces, base_color, roughness=0.75,
-                                                  double_sided=not wound_outward(vertices, faces))]))
+                                                  double_sided=outwardness(vertices, faces, sums) <= 0,
+                                                  normals=vertex_normals(vertices, faces, sums))]))
     for part in parts:
         scene.add(pyrender.Mesh([smooth_primitive(part.vertices, part.faces, part.color, roughness=0.4)]))
     pose = camera_pose(framing, width / height)
@@ -133,27 +135,20 @@ def render_mesh(
     return (image, np.asarray(depth)) if with_depth else image
 
 
-def wound_outward(vertices: np.ndarray, faces: np.ndarray) -> bool:
-    """Whether the triangles' normals point away from the mesh's centre overall (their
-    area-weighted sum of ``n . (centroid_f - centre)`` is positive): then the back faces are
-    the inside and need not be drawn. An open head (neck, mouth) qualifies; a mesh wound
-    inward, or not consistently, does not."""
-    corners = np.asarray(vertices, float)[faces]
-    normals = cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])  # twice the area
-    centre = corners.reshape(-1, 3).mean(axis=0)
-    return bool(np.einsum("fk,fk->", normals, corners.mean(axis=1) - centre) > 0)
-
-
-def smooth_primitive(vertices: np.ndarray, faces: np.ndarray, color, roughness: float, double_sided: bool = True):
+def smooth_primitive(vertices: np.ndarray, faces: np.ndarray, color, roughness: float, double_sided: bool = True,
+                     normals: np.ndarray | None = None):
     """A smooth-shaded pyrender primitive in one colour, with area-weighted vertex normals
-    (computed here rather than by building a trimesh each frame, which cost a fifth of a
+    (``normals``, or computed here: building a trimesh each frame for them cost a fifth of a
     render)."""
     import pyrender
+
+    if normals is None:
+        normals = vertex_normals(vertices, faces)
 
     material = pyrender.MetallicRoughnessMaterial(baseColorFactor=(*color, 1.0), metallicFactor=0.0,
                                                   roughnessFactor=roughness, doubleSided=double_sided)
     return pyrender.Primitive(positions=np.asarray(vertices, np.float32),
-                              normals=vertex_normals(vertices, faces).astype(np.float32),
+                              normals=normals.astype(np.float32),
                               indices=np.asarray(faces, np.uint32), material=material)
 
 
