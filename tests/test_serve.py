@@ -15,6 +15,8 @@ import pytest
 from PIL import Image
 from terminal import alive, descendants
 
+from faceinspect.engine.processes import end_process
+
 pytestmark = pytest.mark.tui
 
 REPO = Path(__file__).resolve().parent.parent
@@ -57,12 +59,7 @@ def server(tmp_path):
         assert time.monotonic() < deadline, "faceinspect serve did not start listening"
         time.sleep(0.2)
     yield f"http://127.0.0.1:{port}/", tmp_path, process
-    if process.poll() is None:
-        process.terminate()
-    try:
-        process.wait(timeout=15)
-    except subprocess.TimeoutExpired:
-        process.kill()
+    end_process(process, timeout=15)
     log.close()
 
 

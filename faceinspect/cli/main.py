@@ -580,7 +580,7 @@ def _interactive_bench(quick: bool, progress) -> dict:
     progress("inspector keystrokes with cached answers (the inspector in a pseudo-terminal)…")
     try:
         out["keystrokes"] = keystroke_ms(8 if quick else 20)
-    except (OSError, RuntimeError, TimeoutError) as exc:  # no pseudo-terminals here, or the inspector failed
+    except (OSError, RuntimeError) as exc:  # no pseudo-terminal here (TimeoutError is an OSError), or the inspector failed
         out["keystrokes"] = {"unavailable": f"{type(exc).__name__}: {exc}"}
     return out
 

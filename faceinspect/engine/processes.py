@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import subprocess
 import sys
 import threading
 from multiprocessing.context import BaseContext
@@ -77,3 +78,14 @@ def process_context(threaded: bool | None = None) -> BaseContext:
         raise RuntimeError("worker processes were not prepared before stderr was replaced "
                            "(call faceinspect.engine.processes.prepare_processes() first)")
     return multiprocessing.get_context("forkserver")
+
+
+def end_process(process: subprocess.Popen, timeout: float) -> None:
+    """Ask ``process`` to end (SIGTERM), wait up to ``timeout`` seconds, then kill it."""
+    if process.poll() is None:
+        process.terminate()
+    try:
+        process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()

@@ -20,6 +20,8 @@ import termios
 import threading
 import time
 
+from faceinspect.engine.processes import end_process
+
 TARGET_MS = 100.0
 RIGHT, HOME = b"\x1b[C", b"\x1b[H"
 SIZE = (100, 32)  # columns, rows
@@ -129,10 +131,5 @@ def keystroke_ms(steps: int = 20, size: tuple[int, int] = SIZE) -> dict:
             _press(output, master, HOME, label % 0)
         return out
     finally:
-        process.terminate()
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
+        end_process(process, timeout=10)
         os.close(master)
