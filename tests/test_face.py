@@ -137,9 +137,34 @@ async def test_snapshot_key_twice_writes_two_pngs_in_the_face_modes(session, tmp
             assert ((image[..., 0] > 200) & (image[..., 1] < 60) & (image[..., 2] < 60)).sum() > 50  # overlay on
 
 
+@pytest.mark.asyncio
+@pytest.mark.parametrize("size", [(80, 24), (120, 40)])
+async def test_the_pictures_fill_their_panels_square_with_their_captions_in_sight(session, size):
+    from textual_image._terminal import get_cell_size
+
+    app = FaceInspectApp(session=session)
+    async with app.run_test(size=size) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        app.action_tab("face")
+        # its numbers are in place before its pane is first laid out
+        assert str(app.query_one("#face-info").render()).startswith("frame 0 ")
+        await shown(pilot, 0)
+        cell = get_cell_size()
+        footer = app.query_one("Footer").region
+        for i in range(2):
+            panel = app.query_one(f"#face-panel-{i}").region
+            image = app.query_one(f"#face-image-{i}").region
+            caption = app.query_one(f"#face-caption-{i}").region
+            assert panel.contains_region(image) and panel.contains_region(caption)
+            assert caption.y == image.bottom and caption.bottom <= footer.y  # the caption under its picture
+            # as large as the panel allows in one direction, square in pixels
+            assert image.width == panel.width - 1 or image.height == panel.height - 1
+            assert abs(image.width * cell.width - image.height * cell.height) <= cell.height
+
+
 def test_a_new_picture_repaints_without_laying_out_the_screen(monkeypatch):
-    """The Face view sizes its image widgets in cells, so swapping the picture (every frame
-    step) needs no layout pass; a change of the widget's own styles still gets one."""
+    """The Face view's image widgets are sized by their panels, not their pictures, so swapping
+    the picture (every frame step) needs no layout pass; other changes still get one."""
     from faceinspect.tui.widgets.face import image_widget_class
 
     widget_class = image_widget_class()

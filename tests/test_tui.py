@@ -11,6 +11,7 @@ from tui_helpers import recorded, until
 from faceinspect.reports.tables import SCREEN_COLUMNS
 from faceinspect.tui.app import FaceInspectApp, settle_heap
 from faceinspect.tui.views import COMPARE, SYLLABLES, VIEWS
+from faceinspect.tui.widgets.text_table import TextTable
 
 pytestmark = pytest.mark.tui
 
@@ -96,9 +97,9 @@ async def test_syllables_view_and_agreement(default_app):
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)
         await pilot.press(SYLLABLES.key)
-        table = app.query_one("#syllable-table", DataTable)
+        table = app.query_one("#syllable-table", TextTable)
         assert table.row_count == 27
-        assert [str(table.get_row_at(i)[0]) for i in range(3)] == ["pa", "pi", "pu"]
+        assert [table.get_row(i)[0] for i in range(3)] == ["pa", "pi", "pu"]
         agreement = str(app.query_one("#agreement").render())
         assert "animation:" in agreement and "/13 hits" in agreement
 
@@ -183,6 +184,20 @@ async def test_tabs_follow_the_number_keys(default_app):
             await pilot.press(view.key)
             assert app.query_one("#tabs").active == view.id
             assert app.query_one(f"#{view.id}").__class__.__name__ == "TabPane"
+
+
+@pytest.mark.asyncio
+@pytest.mark.parametrize("size", [(80, 24), (120, 40)])
+async def test_every_view_ends_above_the_footer(default_app, size):
+    app = default_app
+    async with app.run_test(size=size) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        footer = app.query_one("Footer").region
+        for view in VIEWS:
+            await pilot.press(view.key)
+            await pilot.pause()
+            pane = app.query_one(f"#{view.id}").region
+            assert pane.height > 0 and pane.bottom <= footer.y, view.id  # its last row is not under the footer
 
 
 @pytest.mark.parametrize("size", [(80, 24), (120, 40)])

@@ -3,18 +3,19 @@ TextGrid with several interval tiers, one "whole take" row for a take without la
 
 import pytest
 from test_captures import live_link_text, take, write_textgrid
-from textual.widgets import DataTable, Select
+from textual.widgets import Select
 from tui_helpers import until
 
 from faceinspect.tui.app import FaceInspectApp
 from faceinspect.tui.views import SYLLABLES
+from faceinspect.tui.widgets.text_table import TextTable
 
 pytestmark = pytest.mark.tui
 
 
 def label_rows(app):
-    table = app.query_one("#syllable-table", DataTable)
-    return [[str(c) for c in table.get_row_at(i)] for i in range(table.row_count)]
+    table = app.query_one("#syllable-table", TextTable)
+    return [list(table.get_row(i)) for i in range(table.row_count)]
 
 
 @pytest.fixture()

@@ -126,6 +126,7 @@ class FaceInspectApp(App[None]):
         self.frame = 0
         self.playing: Timer | None = None
         self.play_step = 1
+        self._filled_view: str | None = None  # a view given its frame just before it was shown
         self.profiles: list[str] = []
         self.setup_error: str | None = None
         self._snapshot_paths: set[Path] = set()  # queued snapshots are not on disk yet
@@ -407,12 +408,14 @@ class FaceInspectApp(App[None]):
         self.refresh_compare()
         self.refresh_face()
 
-    def refresh_frame(self) -> None:
+    def refresh_frame(self, view: str | None = None) -> None:
+        """The current frame in ``view`` (default: the visible one), if it shows frames."""
         if self.result is None:
             return
-        if self.query_one(TabbedContent).active in (FRAMES.id, ""):  # the others do not show the frame's table
+        view = view or self.query_one(TabbedContent).active or FRAMES.id
+        if view == FRAMES.id:
             self.query_one(FramesView).show(self.result, self.frame, self.syllable_at(self.frame))
-        self.refresh_face()
+        self.refresh_face(view)
 
     def face_panels(self, result: RunResult) -> list[FacePanel]:
         """Two pinned variants side by side; else the current variant beside the ground truth."""
@@ -428,18 +431,18 @@ class FaceInspectApp(App[None]):
         """Pinned runs in the order they were run (A first)."""
         return [r for k, r in self.session.results.items() if k in self.session.pinned]
 
-    def refresh_face(self) -> None:
-        if self.result is None or self.query_one(TabbedContent).active != FACE.id:
-            return  # rendered only while visible
+    def refresh_face(self, view: str | None = None) -> None:
+        """The Face view's numbers and pictures, if it is ``view`` (default: the visible one)."""
+        if self.result is None or (view or self.query_one(TabbedContent).active) != FACE.id:
+            return
         ahead = self.play_step if self.playing is not None else 0
         self.query_one(FaceView).show(self.engine, self.face_panels(self.result), self.frame, ahead)
 
     @on(TabbedContent.TabActivated)
     def tab_activated(self, event: TabbedContent.TabActivated) -> None:
-        if self.query_one(TabbedContent).active == FRAMES.id:
+        filled, self._filled_view = self._filled_view, None
+        if filled != self.query_one(TabbedContent).active:  # shown by a click on its tab
             self.refresh_frame()
-        else:
-            self.refresh_face()
 
     def refresh_compare(self) -> None:
         self.query_one(CompareView).show(self.session.results, self.session.pinned, self.session.scene)
@@ -492,7 +495,12 @@ class FaceInspectApp(App[None]):
         self.playing = self.set_interval(PLAY_INTERVAL, lambda: self.action_step(step))
 
     def action_tab(self, name: str) -> None:
-        self.query_one(TabbedContent).active = name
+        tabs = self.query_one(TabbedContent)
+        if tabs.active != name:
+            # the view's frame before its pane appears, so that its pane is laid out once
+            self.refresh_frame(name)
+            self._filled_view = name
+        tabs.active = name
 
     def action_face(self, what: str) -> None:
         self.query_one(FaceView).toggle(what)

@@ -11,7 +11,7 @@ from typing import Any
 from PIL import Image as PILImage
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
-from textual.css.scalar import Scalar
+from textual.geometry import Size
 from textual.message import Message
 from textual.widgets import Label, Static
 from textual_image._terminal import get_cell_size
@@ -44,18 +44,29 @@ def image_widget_class() -> Any:
     the plain-Unicode fallback textual-image picks when there is no terminal to ask, as under
     textual-serve, whose browser terminal draws half-blocks well)."""
     if DetectedRenderable.__module__.rsplit(".", 1)[-1] in ("sixel", "tgp"):
-        return _sized_in_cells(DetectedImage, DetectedRenderable)
-    return _sized_in_cells(HalfcellImage, HalfcellRenderable)
+        return _square_filling(DetectedImage, DetectedRenderable)
+    return _square_filling(HalfcellImage, HalfcellRenderable)
 
 
-def _sized_in_cells(image_class: Any, renderable: Any) -> Any:
-    """textual-image's widget whose size the Face view sets in cells (``FaceView.fit_images``).
+def square_in_cells(container: Size) -> Size:
+    """The largest region of ``container`` (in cells) that shows a square picture square, given
+    the terminal's cell shape (a cell is about twice as tall as wide)."""
+    cell = get_cell_size()
+    ratio = cell.height / cell.width
+    width = max(1, min(container.width, round(container.height * ratio)))
+    return Size(width, max(1, min(container.height, round(width / ratio))))
 
-    Its ``image`` setter asks for a layout pass, since an image's own pixel size may change the
-    widget's; here the size never comes from the image, so a new picture only repaints instead
-    of laying out the whole screen again on every frame step."""
 
-    class SizedInCells(image_class, Renderable=renderable):  # type: ignore[call-arg]
+def _square_filling(image_class: Any, renderable: Any) -> Any:
+    """textual-image's widget, with ``width: auto; height: auto``, sized by the layout itself to
+    the largest square its container holds (``square_in_cells``), whether or not it has a
+    picture yet: the Face view's pictures are square and all of one size.
+
+    textual-image sizes the widget from its picture's pixels, so a picture arriving or changing
+    would ask for another layout pass of the whole screen; here a new picture only repaints,
+    and a view shown for the first time is laid out once, with its pictures' places known."""
+
+    class SquareFilling(image_class, Renderable=renderable):  # type: ignore[call-arg]
         _swapping = False
 
         @image_class.image.setter
@@ -71,8 +82,17 @@ def _sized_in_cells(image_class: Any, renderable: Any) -> Any:
             return super().refresh(*regions, repaint=repaint, layout=layout and not self._swapping,
                                    recompose=recompose)
 
-    SizedInCells.__name__ = f"SizedInCells{image_class.__name__}"
-    return SizedInCells
+        def get_content_width(self, container: Size, viewport: Size) -> int:
+            return square_in_cells(container).width
+
+        def get_content_height(self, container: Size, viewport: Size, width: int) -> int:
+            return square_in_cells(Size(width, container.height)).height
+
+        def _get_styled_size(self) -> tuple[int, int]:  # the picture fills the widget
+            return self.content_size.width, self.content_size.height
+
+    SquareFilling.__name__ = f"SquareFilling{image_class.__name__}"
+    return SquareFilling
 
 
 @dataclass(frozen=True)
@@ -106,26 +126,9 @@ class FaceView(Vertical):
         with Horizontal(id="face-panels"):
             for i in range(2):
                 with Vertical(classes="face-panel", id=f"face-panel-{i}"):
-                    yield image_class(None, id=f"face-image-{i}", classes="face-image")
+                    with Vertical(classes="face-frame"):  # the panel less its caption's row
+                        yield image_class(None, id=f"face-image-{i}", classes="face-image")
                     yield Label("", id=f"face-caption-{i}", classes="face-caption")
-
-    def on_resize(self) -> None:
-        self.fit_images()
-
-    def fit_images(self) -> None:
-        """Size the image widgets in cells: as large as the panel allows, square in pixels
-        (textual-image would otherwise ask for the image's own pixel size)."""
-        panels = self.query_one("#face-panels")
-        n = max(1, len(self.panels))
-        width = max(4, panels.size.width // n - 1)
-        height = max(2, panels.size.height - 1)  # one row for the caption
-        cell = get_cell_size()
-        ratio = cell.height / cell.width  # a cell is this many times taller than wide
-        cells_w = min(width, round(height * ratio))
-        cells_h = max(1, round(cells_w / ratio))
-        for image in self.query(".face-image"):
-            if (image.styles.width, image.styles.height) != (Scalar.from_number(cells_w), Scalar.from_number(cells_h)):
-                image.styles.width, image.styles.height = cells_w, cells_h
 
     def on_unmount(self) -> None:
         self.images.close()
@@ -180,7 +183,6 @@ class FaceView(Vertical):
                 for k in range(1, AHEAD + 1):
                     self.images.request(engine, panel.variant, (frame + k * ahead) % n_frames, self.mode)
         self._info(self.numbers_text() + "\n" + self.mode_text())
-        self.call_after_refresh(self.fit_images)
 
     def _info(self, text: str) -> None:
         """The numbers and modes above the pictures; a layout pass only when the text's length

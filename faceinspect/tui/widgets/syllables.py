@@ -8,11 +8,12 @@ from rich.text import Text
 from textual.app import ComposeResult
 from textual.containers import Horizontal, Vertical
 from textual.message import Message
-from textual.widgets import DataTable, Label, Select, Sparkline, Static
+from textual.widgets import Label, Select, Sparkline, Static
 
 from faceinspect.engine.run import RunResult
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
+from faceinspect.tui.widgets.text_table import TextTable
 
 COLUMNS = ("label", "segs", "frames", "rough", "LVE mm²", "anim%", "video%", "hard", "pred")
 
@@ -38,7 +39,7 @@ class SyllablesView(Vertical):
             yield Select([("(no tiers)", "")], id="label-tier", allow_blank=False)
         yield Static("", id="agreement")
         yield Static("", id="label-summary")
-        yield DataTable(id="syllable-table", cursor_type="row", zebra_stripes=True)
+        yield TextTable(id="syllable-table")
         yield Label("roughness per label", classes="spark-title")
         yield Sparkline([], id="spark-syllables", summary_function=max)
 
@@ -69,7 +70,6 @@ class SyllablesView(Vertical):
     def show(self, result: RunResult, perceptual: PerceptualTable | None, report: dict | None,
              tiers: tuple[str, ...] = (), tier: str | None = None) -> None:
         self.show_tiers(tiers, tier)
-        table = self.query_one("#syllable-table", DataTable)
         t = result.syllables
         lve = t.extra.get("lve_mm2")
         predicted = set(report["predicted_difficult"]) if report else set()
@@ -88,11 +88,7 @@ class SyllablesView(Vertical):
                 "–" if lve is None else f"{lve[i]:.1f}",
                 "–" if anim is None else f"{anim:.0f}", "–" if real is None else f"{real:.0f}", hard, pred,
             ))
-        # Columns are rebuilt to the widths of these labels (a tier's words are wider than syllables).
-        table.clear(columns=True)
-        for c, title in enumerate(COLUMNS):
-            table.add_column(title, width=max([len(title)] + [len(str(row[c])) for row in rows]))
-        table.add_rows(rows)
+        self.query_one("#syllable-table", TextTable).set_rows(COLUMNS, rows)
         self.query_one("#spark-syllables", Sparkline).data = list(t.mean_roughness)
         mean, var = result.mean_variance
         spread = f"variance {var:.3g}" if t.has_variance else "no variance (one label)"
@@ -111,6 +107,6 @@ class SyllablesView(Vertical):
 
     def clear(self) -> None:
         """No result to show (its profile failed to load)."""
-        self.query_one("#syllable-table", DataTable).clear()
+        self.query_one("#syllable-table", TextTable).clear()
         self.query_one("#spark-syllables", Sparkline).data = []
         self.query_one("#agreement", Static).update("")

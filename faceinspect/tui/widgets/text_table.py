@@ -1,0 +1,191 @@
+"""A read-only table drawn a line at a time: a header that stays put, zebra rows, a row cursor,
+scrolling both ways.
+
+For tables that are rebuilt whenever the variant changes and shown whole (the Syllables view).
+Textual's DataTable renders each cell through Rich the first time it is drawn, about 0.2 ms a
+cell, which made the first sight of a 27-row table the slowest keystroke of the inspector; here
+each row is laid out once, when it is set, as one run of text, and drawing it costs a crop."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import ClassVar
+
+from rich.segment import Segment
+from rich.style import Style
+from rich.text import Text
+from textual import events
+from textual.binding import Binding, BindingType
+from textual.geometry import Size
+from textual.reactive import reactive
+from textual.scroll_view import ScrollView
+from textual.strip import Strip
+
+Cell = str | Text
+PADDING = 1  # blank cells on each side of a column
+
+
+def is_numeric(cells: Sequence[str]) -> bool:
+    """A column of numbers (or dashes for a missing one), to be right-justified."""
+    found = False
+    for cell in cells:
+        if cell in ("", "–", "-"):
+            continue
+        try:
+            float(cell)
+        except ValueError:
+            return False
+        found = True
+    return found
+
+
+def _style_of(cell: Cell) -> Style | None:
+    if not isinstance(cell, Text) or not cell.style:
+        return None
+    return Style.parse(cell.style) if isinstance(cell.style, str) else cell.style
+
+
+class TextTable(ScrollView, can_focus=True):
+    """Rows of cells under a header; ``up``/``down`` move the row cursor, ``left``/``right``
+    scroll sideways when the table is wider than its place."""
+
+    DEFAULT_CSS = """
+    TextTable {
+        background: $surface;
+        color: $foreground;
+        & > .text-table--header {
+            text-style: bold;
+            background: $panel;
+            color: $foreground;
+        }
+        & > .text-table--stripe {
+            background: $surface-lighten-1 50%;
+        }
+        &:dark > .text-table--stripe {
+            background: $surface-darken-1 40%;
+        }
+        & > .text-table--cursor {
+            background: $block-cursor-blurred-background;
+            color: $block-cursor-blurred-foreground;
+            text-style: $block-cursor-blurred-text-style;
+        }
+        &:focus {
+            background-tint: $foreground 5%;
+            & > .text-table--cursor {
+                background: $block-cursor-background;
+                color: $block-cursor-foreground;
+                text-style: $block-cursor-text-style;
+            }
+        }
+    }
+    """
+    COMPONENT_CLASSES: ClassVar[set[str]] = {"text-table--header", "text-table--stripe", "text-table--cursor"}
+    BINDINGS: ClassVar[list[BindingType]] = [
+        Binding("up", "cursor(-1)", "cursor up", show=False),
+        Binding("down", "cursor(1)", "cursor down", show=False),
+        Binding("pageup", "page(-1)", "page up", show=False),
+        Binding("pagedown", "page(1)", "page down", show=False),
+        Binding("ctrl+home", "cursor(-1_000_000)", "top", show=False),
+        Binding("ctrl+end", "cursor(1_000_000)", "bottom", show=False),
+        Binding("left", "scroll_left", "scroll left", show=False),
+        Binding("right", "scroll_right", "scroll right", show=False),
+    ]
+
+    cursor_row: reactive[int] = reactive(0, always_update=True)
+
+    def __init__(self, *, zebra_stripes: bool = True, name: str | None = None, id: str | None = None,
+                 classes: str | None = None) -> None:
+        super().__init__(name=name, id=id, classes=classes)
+        self.zebra_stripes = zebra_stripes
+        self._columns: tuple[str, ...] = ()
+        self._rows: list[tuple[str, ...]] = []
+        self._header: list[Segment] = []
+        self._lines: list[list[Segment]] = []
+
+    # -- content --------------------------------------------------------------------------------
+    def set_rows(self, columns: Sequence[str], rows: Sequence[Sequence[Cell]]) -> None:
+        """Show these rows (each a cell per column) under ``columns``, every column as wide as
+        its widest cell; columns of numbers are right-justified. The cursor keeps its row."""
+        plain = [tuple(cell.plain if isinstance(cell, Text) else cell for cell in row) for row in rows]
+        if any(len(row) != len(columns) for row in plain):
+            raise ValueError(f"every row needs {len(columns)} cells")
+        widths = [max([len(title)] + [len(row[c]) for row in plain]) for c, title in enumerate(columns)]
+        right = [is_numeric([row[c] for row in plain]) for c in range(len(columns))]
+
+        def line(cells: Sequence[Cell]) -> list[Segment]:
+            segments = []
+            for cell, width, justify_right in zip(cells, widths, right, strict=True):
+                text = cell.plain if isinstance(cell, Text) else cell
+                gap = " " * (width - len(text))
+                segments.append(Segment(" " * PADDING + (gap if justify_right else "")))
+                segments.append(Segment(text, _style_of(cell)))
+                segments.append(Segment((gap if not justify_right else "") + " " * PADDING))
+            return segments
+
+        self._columns, self._rows = tuple(columns), plain
+        self._header = line(columns)
+        self._lines = [line(row) for row in rows]
+        self.virtual_size = Size(sum(widths) + 2 * PADDING * len(widths), len(rows) + 1)
+        self.cursor_row = max(0, min(self.cursor_row, len(rows) - 1))
+        self.refresh()
+
+    def clear(self) -> None:
+        self.set_rows(self._columns, [])
+
+    @property
+    def row_count(self) -> int:
+        return len(self._rows)
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return self._columns
+
+    def get_row(self, index: int) -> tuple[str, ...]:
+        """The cells of row ``index`` as text."""
+        return self._rows[index]
+
+    # -- cursor ---------------------------------------------------------------------------------
+    def watch_cursor_row(self, row: int) -> None:
+        """Keep the cursor's row in sight (under the header, which takes the first line)."""
+        visible = max(1, self.scrollable_content_region.height - 1)
+        if row < self.scroll_y:
+            self.scroll_to(y=row, animate=False)
+        elif row >= self.scroll_y + visible:
+            self.scroll_to(y=row - visible + 1, animate=False)
+        self.refresh()
+
+    def action_cursor(self, delta: int) -> None:
+        if self._rows:
+            self.cursor_row = max(0, min(len(self._rows) - 1, self.cursor_row + delta))
+
+    def action_page(self, direction: int) -> None:
+        self.action_cursor(direction * max(1, self.scrollable_content_region.height - 1))
+
+    def on_click(self, event: events.Click) -> None:
+        offset = event.get_content_offset(self)
+        if offset is not None and offset.y >= 1:
+            row = round(self.scroll_y) + offset.y - 1
+            if row < len(self._rows):
+                self.cursor_row = row
+
+    # -- drawing --------------------------------------------------------------------------------
+    def render_line(self, y: int) -> Strip:
+        width = self.scrollable_content_region.width
+        base = self.rich_style
+        if y == 0:
+            segments, style = self._header, self.get_component_rich_style("text-table--header")
+        else:
+            row = round(self.scroll_y) + y - 1
+            if row >= len(self._lines):
+                return Strip.blank(width, base)
+            segments, style = self._lines[row], self._row_style(row, base)
+        x = round(self.scroll_x)
+        strip = Strip(Segment.apply_style(segments, style), self.virtual_size.width)
+        return strip.crop(x, x + width).extend_cell_length(width, style)
+
+    def _row_style(self, row: int, base: Style) -> Style:
+        if row == self.cursor_row:
+            return self.get_component_rich_style("text-table--cursor")
+        if self.zebra_stripes and row % 2 == 0:
+            return self.get_component_rich_style("text-table--stripe")
+        return base

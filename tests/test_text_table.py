@@ -1,0 +1,96 @@
+"""The read-only table of the Syllables view (TextTable): columns as wide as their widest cell,
+numbers right-justified, a header that stays on top while the rows scroll under it, a row
+cursor kept in sight, sideways scrolling, and cell styles kept."""
+
+import pytest
+from rich.color import Color
+from rich.text import Text
+from textual.app import App, ComposeResult
+
+from faceinspect.tui.widgets.text_table import TextTable, is_numeric
+
+pytestmark = pytest.mark.tui
+
+COLUMNS = ("label", "frames", "rough", "pred")
+ROWS = [(f"s{i}", str(10 + i), f"{i / 100:.5f}", Text("yes", style="bold red") if i % 2 else "") for i in range(30)]
+
+
+class TableApp(App[None]):
+    CSS = "TextTable { height: 1fr; }"
+
+    def compose(self) -> ComposeResult:
+        yield TextTable(id="table")
+
+
+def lines(table: TextTable) -> list[str]:
+    return [table.render_line(y).text for y in range(table.scrollable_content_region.height)]
+
+
+@pytest.mark.asyncio
+async def test_columns_fit_their_cells_and_numbers_are_right_justified():
+    app = TableApp()
+    async with app.run_test(size=(40, 12)) as pilot:
+        table = app.query_one(TextTable)
+        table.set_rows(COLUMNS, ROWS)
+        await pilot.pause()
+        shown = lines(table)
+        assert shown[0].rstrip() == " label  frames    rough  pred"
+        assert shown[1].rstrip() == " s0         10  0.00000"
+        assert shown[2].rstrip() == " s1         11  0.01000  yes"
+        assert all(len(line) == table.scrollable_content_region.width for line in shown)
+        assert table.row_count == 30 and table.get_row(1) == ("s1", "11", "0.01000", "yes")
+        assert table.columns == COLUMNS
+        styles = {segment.text: segment.style for segment in table.render_line(2)}
+        assert styles["yes"] is not None and styles["yes"].bold and str(styles["yes"].color) == str(Color.parse("red"))
+
+
+@pytest.mark.asyncio
+async def test_the_cursor_stays_in_sight_under_a_header_that_stays_put():
+    app = TableApp()
+    async with app.run_test(size=(40, 12)) as pilot:
+        table = app.query_one(TextTable)
+        table.set_rows(COLUMNS, ROWS)
+        table.focus()
+        await pilot.pause()
+        visible = table.scrollable_content_region.height - 1
+        for _ in range(visible + 3):
+            await pilot.press("down")
+        await pilot.pause()
+        assert table.cursor_row == visible + 3
+        shown = lines(table)
+        assert shown[0].startswith(" label")
+        assert shown[-1].startswith(f" s{visible + 3} ")  # the cursor's row is the last one drawn
+        assert next(iter(table.render_line(len(shown) - 1))).style == table.get_component_rich_style("text-table--cursor")
+        await pilot.press("ctrl+end")
+        assert table.cursor_row == 29 and lines(table)[-1].startswith(" s29 ")
+        await pilot.press("ctrl+home")
+        assert table.cursor_row == 0 and table.scroll_y == 0 and lines(table)[1].startswith(" s0 ")
+        await pilot.press("pagedown")
+        assert table.cursor_row == visible
+
+
+@pytest.mark.asyncio
+async def test_a_narrow_table_scrolls_sideways_and_new_rows_keep_the_cursor_in_range():
+    app = TableApp()
+    async with app.run_test(size=(16, 12)) as pilot:
+        table = app.query_one(TextTable)
+        table.set_rows(COLUMNS, ROWS)
+        table.focus()
+        await pilot.pause()
+        assert table.virtual_size.width > table.scrollable_content_region.width
+        await pilot.press("right", "right", "right")
+        await pilot.pause()
+        assert table.scroll_x == 3 and lines(table)[0].startswith("bel  frames")
+        table.cursor_row = 20
+        table.set_rows(COLUMNS, ROWS[:5])
+        assert table.cursor_row == 4 and table.row_count == 5
+        table.clear()
+        await pilot.pause()
+        assert table.row_count == 0 and lines(table)[0].startswith("bel")
+        assert set(lines(table)[1]) == {" "}
+
+
+def test_rows_must_have_a_cell_per_column_and_numbers_are_recognised():
+    with pytest.raises(ValueError, match="4 cells"):
+        TextTable().set_rows(COLUMNS, [("a", "1")])
+    assert is_numeric(["1", "–", "2.5", ""]) and not is_numeric(["1", "A"]) and not is_numeric(["", "–"])
