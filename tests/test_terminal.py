@@ -8,6 +8,7 @@ import pytest
 from terminal import Tmux, alive, descendants
 
 from faceinspect.engine.study import read_study
+from faceinspect.tui.views import VIEWS
 
 pytestmark = pytest.mark.tui
 
@@ -95,3 +96,7 @@ def test_the_bench_times_keystrokes_on_the_inspector_in_a_pseudo_terminal():
     for view in ("frames", "face"):
         median, worst = report[f"{view}_step_ms"], report[f"{view}_step_max_ms"]
         assert 0 < median <= worst < 30_000  # each step's new frame number reached the terminal
+    # every view's own content reached the terminal, on its first visit and again
+    assert set(report["view_first_ms"]) == {view.id for view in VIEWS[1:]}
+    assert set(report["view_again_ms"]) == {view.id for view in VIEWS}
+    assert all(0 < ms < 30_000 for visits in ("view_first_ms", "view_again_ms") for ms in report[visits].values())

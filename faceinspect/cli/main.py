@@ -635,6 +635,11 @@ def cmd_bench(args) -> int:
     elif face:
         table.add_row("Face view render per frame", "unavailable", face["unavailable"])
     keys = report.get("keystrokes", {})
+    if "view_first_ms" in keys:
+        first, again = keys["view_first_ms"], keys["view_again_ms"]
+        table.add_row("cached keystroke (view switch, first visit), worst", f"{max(first.values()):.0f} ms",
+                      ", ".join(f"{view} {ms:.0f}" for view, ms in first.items())
+                      + f" ms; visited again: worst {max(again.values()):.0f} ms; target < {keys['target_ms']:.0f} ms")
     if "frames_step_ms" in keys:
         table.add_row("cached keystroke (frame step, key to screen)", f"{keys['frames_step_ms']:.0f} ms",
                       f"Frames view; Face view {keys['face_step_ms']:.0f} ms (worst {keys['face_step_max_ms']:.0f} ms); "

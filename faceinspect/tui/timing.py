@@ -1,5 +1,6 @@
-"""For ``faceinspect bench``: how fast the inspector answers a keystroke whose answer is cached
-(a frame step in the Frames view, and in the Face view with its images already rendered).
+"""For ``faceinspect bench``: how fast the inspector answers a keystroke whose answer is cached:
+switching view (the first visit of each, then again), a frame step in the Frames view, and in
+the Face view with its images already rendered.
 
 Measured as a user meets it: the inspector runs as its own process in a pseudo-terminal, and
 each figure is the time from writing the key's bytes to the terminal until the new frame's
@@ -21,10 +22,13 @@ import threading
 import time
 
 from faceinspect.engine.processes import end_process
+from faceinspect.tui.views import COMPARE, FACE, FRAMES, SYLLABLES, VIEWS
 
 TARGET_MS = 100.0
 RIGHT, HOME = b"\x1b[C", b"\x1b[H"
 SIZE = (100, 32)  # columns, rows
+# what each view draws and no other does, at frame 0: the answer to its key
+VIEW_ANSWERS = {FRAMES.id: rb"err mm", SYLLABLES.id: rb"video%", COMPARE.id: rb"MVE", FACE.id: rb"frame 0  "}
 
 
 class TerminalOutput:
@@ -107,27 +111,39 @@ def _steps(output: TerminalOutput, master: int, label: bytes, count: int, settle
     return seconds
 
 
+def _view_switches(output: TerminalOutput, master: int) -> dict:
+    """Milliseconds per view switch from the Frames view: each other view's first visit, then
+    every view's visit again (its content unchanged since)."""
+    visits: list[dict[str, float]] = [{}, {}]
+    for seen in visits:
+        for view in (*VIEWS[1:], VIEWS[0]):
+            seen[view.id] = _press(output, master, view.key.encode(), VIEW_ANSWERS[view.id]) * 1000
+            time.sleep(1.0)  # the Face view's pictures arrive before the next key
+    first, again = visits
+    del first[FRAMES.id]  # shown at start
+    return {"view_first_ms": first, "view_again_ms": again}
+
+
 def keystroke_ms(steps: int = 20, size: tuple[int, int] = SIZE) -> dict:
-    """Median and worst milliseconds per cached frame step, Frames and Face views, in a
-    pseudo-terminal of ``size`` (columns, rows)."""
+    """Milliseconds per cached keystroke in a pseudo-terminal of ``size`` (columns, rows): each
+    view switch, and the median and worst frame step in the Frames and Face views."""
     process, master = _start_inspector(size)
     output = TerminalOutput(master)
     out: dict = {"steps": steps, "target_ms": TARGET_MS, "terminal": f"{size[0]}x{size[1]} pseudo-terminal"}
     try:
         output.wait_for(rb"frame 0/\d+")  # the default variant has run
         time.sleep(0.5)
-        # the Frames view is open at start; "4" opens the Face view
-        for view, key, label in (("frames", None, rb"frame %d/\d+"), ("face", b"4", rb"frame %d  ")):
-            if key is not None:
-                _press(output, master, key, label % 0)
-            if view == "face":  # render the frames once (two panels of about 50 ms a step), then back
+        out.update(_view_switches(output, master))
+        for view, label in ((FRAMES, rb"frame %d/\d+"), (FACE, rb"frame %d  ")):  # the switches end in Frames
+            if view is FACE:  # render the frames once (two panels of about 50 ms a step), then back
+                _press(output, master, view.key.encode(), label % 0)
                 _steps(output, master, label, steps, settle=0.3)
                 time.sleep(1.0)
                 _press(output, master, HOME, label % 0)
             time.sleep(0.5)
             seconds = _steps(output, master, label, steps)
-            out[f"{view}_step_ms"] = statistics.median(seconds) * 1000
-            out[f"{view}_step_max_ms"] = max(seconds) * 1000
+            out[f"{view.id}_step_ms"] = statistics.median(seconds) * 1000
+            out[f"{view.id}_step_max_ms"] = max(seconds) * 1000
             _press(output, master, HOME, label % 0)
         return out
     finally:
