@@ -8,11 +8,12 @@ import os
 import numpy as np
 import pytest
 from PIL import Image
-from textual.widgets import DataTable, Select, Sparkline, TabbedContent
+from textual.widgets import Select, Sparkline, TabbedContent
 from tui_helpers import shared_session, until
 
 from faceinspect.render.backend import available_platforms
 from faceinspect.tui.app import FaceInspectApp
+from faceinspect.tui.widgets.text_table import TextTable
 
 pytestmark = [pytest.mark.tui, pytest.mark.render]
 
@@ -105,11 +106,11 @@ async def test_two_pinned_variants_side_by_side_with_their_differences(session):
         await until(pilot, lambda: app.result is not first and app.result is not None)
         await pilot.press("p")
         await pilot.press("3")
-        diff = app.query_one("#diff-table", DataTable)
+        diff = app.query_one("#diff-table", TextTable)
         await until(pilot, lambda: diff.row_count == 27)
         a, b = first, app.result
         assert a is not None and b is not None
-        row = [str(c) for c in diff.get_row_at(0)]
+        row = diff.get_row(0)
         assert row[0] == "pa"
         expected = a.syllables.mean_roughness[0] - b.syllables.mean_roughness[0]
         assert float(row[1]) == pytest.approx(expected, abs=5e-5)

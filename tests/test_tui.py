@@ -5,7 +5,7 @@ import gc
 import weakref
 
 import pytest
-from textual.widgets import DataTable, Input, Label, Select
+from textual.widgets import Input, Label, Select, Sparkline
 from tui_helpers import recorded, until
 
 from faceinspect.reports.tables import SCREEN_COLUMNS
@@ -17,8 +17,8 @@ pytestmark = pytest.mark.tui
 
 
 def lip_rows(app):
-    table = app.query_one("#lips", DataTable)
-    return [[str(c) for c in table.get_row_at(i)] for i in range(table.row_count)]
+    table = app.query_one("#lips", TextTable)
+    return [list(table.get_row(i)) for i in range(table.row_count)]
 
 
 def scene_name(app: FaceInspectApp) -> str:
@@ -36,7 +36,7 @@ async def test_opens_on_the_default_profile_and_steps_frames(default_app):
         rows = lip_rows(app)
         assert len(rows) == 19 and rows[0][0] == "0" and rows[-1][0] == "all"
         frame0 = rows
-        app.query_one("#lips", DataTable).focus()
+        app.query_one("#lips", TextTable).focus()
         for _ in range(16):
             await pilot.press("right")
         assert app.frame == 16
@@ -52,6 +52,11 @@ async def test_opens_on_the_default_profile_and_steps_frames(default_app):
         assert app.frame == 0 and lip_rows(app) == frame0
         await pilot.press("left")
         assert app.frame == app.result.n_frames - 1  # wraps
+        await pilot.press("down", "down")  # the lower sparkline follows the highlighted lip vertex
+        label = app.result.lip_labels[2]
+        assert str(app.query_one("#vertex-title").render()).startswith(f"lip vertex {int(label)}:")
+        spark = app.query_one("#spark-vertex", Sparkline)
+        assert spark.data is not None and list(spark.data) == list(app.result.per_lip[:, 2, 2])
 
 
 @pytest.mark.asyncio
@@ -122,21 +127,46 @@ async def test_export_and_read_back(default_app, tmp_path):
 
 
 @pytest.mark.asyncio
+async def test_compare_sorts_by_a_header_click_and_a_click_on_a_row_pins_it(default_app):
+    app = default_app
+    async with app.run_test(size=(120, 40)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        first = app.result
+        app.query_one("#algorithm", Select).value = "pointdistance_all"
+        await until(pilot, lambda: app.result is not first and app.result is not None)
+        await pilot.press(COMPARE.key)
+        table = app.query_one("#compare-table", TextTable)
+        await until(pilot, lambda: table.row_count == 2)
+        column = table.columns.index("mean")
+        means = lambda: [float(table.get_row(i)[column]) for i in range(table.row_count)]  # noqa: E731
+        assert means()[0] == pytest.approx(first.mean_variance[0], abs=1e-4)  # in run order
+        x = table.render_line(0).text.index("mean")
+        for descending in (False, True):
+            await pilot.click("#compare-table", offset=(x, 0))
+            assert means() == sorted(means(), reverse=descending)
+        assert means()[0] > means()[1]
+        smaller = min((first, app.result), key=lambda r: r.mean_variance[0])
+        await pilot.click("#compare-table", offset=(x, 2))  # the second row: the smaller mean
+        assert app.session.pinned == {smaller.variant.key}
+        assert [table.get_row(i)[0] for i in range(2)] == ["", "★"]  # still sorted, pinned or not
+
+
+@pytest.mark.asyncio
 async def test_pin_compare_help_and_quit(default_app):
     app = default_app
     async with app.run_test(size=(80, 24)) as pilot:
         await until(pilot, lambda: app.result is not None)
         await pilot.press("p")
         await pilot.press(COMPARE.key)
-        table = app.query_one("#compare-table", DataTable)
-        assert table.row_count == 1 and str(table.get_row_at(0)[0]) == "★"
-        assert str(table.get_row_at(0)[1]) == "B"  # barycentrics2 unweighted is the thesis' B
-        assert [str(c.label) for c in table.columns.values()] == ["pin", *[c.header for c in SCREEN_COLUMNS]]
+        table = app.query_one("#compare-table", TextTable)
+        assert table.row_count == 1 and table.get_row(0)[0] == "★"
+        assert table.get_row(0)[1] == "B"  # barycentrics2 unweighted is the thesis' B
+        assert list(table.columns) == ["pin", *[c.header for c in SCREEN_COLUMNS]]
         table.focus()
         await pilot.press("enter")  # the Compare view's own pin: Enter on a row
-        assert str(table.get_row_at(0)[0]) == "" and not app.session.pinned
+        assert table.get_row(0)[0] == "" and not app.session.pinned
         await pilot.press("enter")
-        assert str(table.get_row_at(0)[0]) == "★" and len(app.session.pinned) == 1
+        assert table.get_row(0)[0] == "★" and len(app.session.pinned) == 1
         await pilot.press("question_mark")
         assert app.screen.__class__.__name__ == "HelpScreen"
         help_text = str(app.screen.query_one("#help-lines").render())
@@ -220,7 +250,7 @@ async def test_play_pause_and_goto(default_app):
     seen = recorded(app)
     async with app.run_test(size=(100, 32)) as pilot:
         await until(pilot, lambda: app.result is not None)
-        app.query_one("#lips", DataTable).focus()
+        app.query_one("#lips", TextTable).focus()
         await pilot.press("space")
         await until(pilot, lambda: app.frame >= 6, timeout=10)
         await pilot.press("space")
@@ -264,7 +294,7 @@ async def test_a_profile_that_fails_clears_the_old_result_and_another_can_be_pic
         assert scene_name(app) == "default"
         app.query_one("#profile", Select).value = "candide"  # now a failure after a good run
         await until(pilot, lambda: app.result is None)
-        assert app.query_one("#lips", DataTable).row_count == 0
+        assert app.query_one("#lips", TextTable).row_count == 0
         await pilot.press("e")  # nothing stale to export under the failed profile's name
         assert app.screen.__class__.__name__ != "ExportScreen"
         assert any("nothing to export" in m for m in seen)

@@ -7,15 +7,17 @@ from textual import on
 from textual.app import ComposeResult
 from textual.containers import Vertical
 from textual.message import Message
-from textual.widgets import DataTable, Label, ProgressBar
+from textual.widgets import Label, ProgressBar
 
 from faceinspect.engine.run import RunResult
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.study import StudyRow, StudyVariant, read_study, row_from_result
 from faceinspect.engine.variant import Variant
 from faceinspect.reports.tables import SCREEN_COLUMNS
+from faceinspect.tui.widgets.text_table import TextTable
 
 PIN = "★"
+COLUMNS = ("pin", *[c.header or c.name for c in SCREEN_COLUMNS])
 
 
 class CompareView(Vertical):
@@ -29,11 +31,12 @@ class CompareView(Vertical):
 
     def __init__(self, *, id: str | None = None) -> None:
         super().__init__(id=id)
-        self.sort_column: str | None = None
+        self.sort_column: int | None = None  # of COLUMNS
         self.reverse = False
         self.study_rows: dict[tuple, StudyRow] = {}
         self._letters: dict[tuple, str] | None = None
         self._shown: dict[str, StudyRow] = {}  # row key -> its row
+        self._cells: list[tuple[str, tuple[str, ...]]] = []  # (row key, cells) in run order, pinned first
 
     def letters(self) -> dict[tuple, str]:
         """Variant key -> letter of the thesis' study; read once."""
@@ -45,13 +48,10 @@ class CompareView(Vertical):
         yield Label("variants run in this session (click a header to sort, Enter on a row pins it; S runs the study)",
                     id="compare-help")
         yield ProgressBar(total=18, show_eta=False, id="study-progress")
-        yield DataTable(id="compare-table", cursor_type="row", zebra_stripes=True)
+        yield TextTable(id="compare-table")
 
     def on_mount(self) -> None:
-        table = self.query_one("#compare-table", DataTable)
-        table.add_column("pin", key="pin")
-        for column in SCREEN_COLUMNS:
-            table.add_column(column.header or column.name, key=column.name)
+        self.query_one("#compare-table", TextTable).set_rows(COLUMNS, [])
         self.query_one("#study-progress", ProgressBar).display = False
 
     def show(self, results: dict[tuple, RunResult], pinned: set[tuple], scene: Scene | None) -> None:
@@ -64,12 +64,18 @@ class CompareView(Vertical):
                 study = StudyVariant(letters.get(key, ""), result.variant.label, result.variant)
                 rows[key] = row_from_result(study, result, scene)
         self._shown = {repr(key): row for key, row in rows.items()}
-        table = self.query_one("#compare-table", DataTable)
-        table.clear()
-        for key, row in sorted(rows.items(), key=lambda item: item[0] not in pinned):
-            table.add_row(PIN if key in pinned else "", *[c.cell(row) for c in SCREEN_COLUMNS], key=repr(key))
-        if self.sort_column:
-            table.sort(self.sort_column, key=self._sort_key, reverse=self.reverse)
+        self._cells = [(repr(key), (PIN if key in pinned else "", *[c.cell(row) for c in SCREEN_COLUMNS]))
+                       for key, row in sorted(rows.items(), key=lambda item: item[0] not in pinned)]
+        self._fill()
+
+    def _fill(self) -> None:
+        """The rows on show, in the order the user picked."""
+        cells = self._cells
+        if self.sort_column is not None:
+            column = self.sort_column
+            cells = sorted(cells, key=lambda item: self._sort_key(item[1][column]), reverse=self.reverse)
+        self.query_one("#compare-table", TextTable).set_rows(COLUMNS, [row for _, row in cells],
+                                                             keys=[key for key, _ in cells])
 
     def show_study_progress(self, done: int, total: int) -> None:
         bar = self.query_one("#study-progress", ProgressBar)
@@ -91,15 +97,16 @@ class CompareView(Vertical):
         except ValueError:
             return (1, str(value))
 
-    def on_data_table_header_selected(self, event: DataTable.HeaderSelected) -> None:
-        column = str(event.column_key.value)
-        self.reverse = not self.reverse if self.sort_column == column else False
-        self.sort_column = column
-        event.data_table.sort(column, key=self._sort_key, reverse=self.reverse)
-
-    @on(DataTable.RowSelected, "#compare-table")
-    def _row_selected(self, event: DataTable.RowSelected) -> None:
+    @on(TextTable.HeaderSelected, "#compare-table")
+    def _header_selected(self, event: TextTable.HeaderSelected) -> None:
         event.stop()
-        row = self._shown.get(str(event.row_key.value))
+        self.reverse = not self.reverse if self.sort_column == event.column else False
+        self.sort_column = event.column
+        self._fill()
+
+    @on(TextTable.RowSelected, "#compare-table")
+    def _row_selected(self, event: TextTable.RowSelected) -> None:
+        event.stop()
+        row = self._shown.get(event.key or "")
         if row is not None:
             self.post_message(self.PinToggled(row.variant))

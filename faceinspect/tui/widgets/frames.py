@@ -10,14 +10,16 @@ from textual import on
 from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
 from textual.containers import Horizontal, Vertical
-from textual.coordinate import Coordinate
 from textual.message import Message
-from textual.widgets import DataTable, Input, Label, Sparkline, Static
+from textual.widgets import Input, Label, Sparkline, Static
 
 from faceinspect.engine.run import RunResult
+from faceinspect.tui.widgets.text_table import TextTable
+
+LIP_COLUMNS = ("vertex", "min", "max", "mean", "err mm")
 
 
-class LipTable(DataTable):
+class LipTable(TextTable):
     """Arrow keys step frames here (rows move with up/down), like everywhere else in the app."""
 
     BINDINGS: ClassVar[list[BindingType]] = [
@@ -51,13 +53,12 @@ class FramesView(Vertical):
         self.result: RunResult | None = None
         self.frame = 0
         self._series_of: tuple[RunResult, int] | None = None  # (result, row) whose series the sparklines hold
-        self._labels: tuple = ()  # lip labels the table's rows are for
 
     def compose(self) -> ComposeResult:
         with Horizontal(id="frame-bar"):
             yield Label("frame –", id="frame-label")
             yield Input(placeholder="go to frame", id="goto", type="integer", compact=True)
-        yield LipTable(id="lips", cursor_type="row", zebra_stripes=True)
+        yield LipTable(id="lips")
         yield Label("summary roughness over frames", classes="spark-title")
         yield Sparkline([], id="spark-frames", summary_function=max)
         yield Marker("", id="mark-frames")
@@ -66,8 +67,7 @@ class FramesView(Vertical):
         yield Marker("", id="mark-vertex")
 
     def on_mount(self) -> None:
-        table = self.query_one(LipTable)
-        table.add_columns("vertex", "min", "max", "mean", "err mm")
+        self.query_one(LipTable).set_rows(LIP_COLUMNS, [])
 
     def ask_frame(self) -> None:
         self.query_one("#goto", Input).focus()
@@ -88,31 +88,15 @@ class FramesView(Vertical):
         self.post_message(self.FramePicked(frame))
         self.query_one(LipTable).focus()
 
-    @on(DataTable.RowHighlighted, "#lips")
-    def _row_highlighted(self, event: DataTable.RowHighlighted) -> None:
+    @on(TextTable.CursorMoved, "#lips")
+    def _row_highlighted(self, event: TextTable.CursorMoved) -> None:
         event.stop()
         if self.result is not None:
             self.show_vertex(self.result, self.frame)
 
     def show(self, result: RunResult, frame: int, syllable: str) -> None:
         self.result, self.frame = result, frame
-        table = self.query_one(LipTable)
-        rows = self._rows(result, frame)
-        if table.row_count == len(rows) and self._labels == tuple(result.lip_labels):
-            # stepping frames: the same rows with new numbers (rebuilding the table cost more
-            # than the rest of the step)
-            for r, row in enumerate(rows):
-                for c, value in enumerate(row):
-                    if c and table.get_cell_at(Coordinate(r, c)) != value:
-                        table.update_cell_at(Coordinate(r, c), value)
-        else:
-            cursor = table.cursor_row
-            table.clear()
-            for row in rows:
-                table.add_row(*row)
-            if 0 <= cursor < table.row_count:
-                table.move_cursor(row=cursor, animate=False)
-            self._labels = tuple(result.lip_labels)
+        self.query_one(LipTable).set_rows(LIP_COLUMNS, self._rows(result, frame))
         t = result.times[frame]
         self.query_one("#frame-label", Label).update(  # its size is fixed by the stylesheet: no layout pass
             f"frame {frame}/{result.n_frames - 1}  t={t:.2f}s  {syllable or '(rest)'}", layout=False)
@@ -153,7 +137,6 @@ class FramesView(Vertical):
         """No result to show (its profile failed to load)."""
         self.result = None
         self.query_one(LipTable).clear()
-        self._labels = ()
         self.query_one("#frame-label", Label).update("frame –")
         for spark in self.query(Sparkline):
             spark.data = []

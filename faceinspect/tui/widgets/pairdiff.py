@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 from textual.app import ComposeResult
 from textual.containers import Vertical
-from textual.widgets import DataTable, Label, Sparkline
+from textual.widgets import Label, Sparkline
 
 from faceinspect.engine.run import RunResult
+from faceinspect.tui.widgets.text_table import TextTable
 
 COLUMNS = ("syl", "Δ rough", "Δ LVE mm²", "Δ aper")
 
@@ -21,12 +22,12 @@ def _difference(a: RunResult, b: RunResult, column: str) -> np.ndarray | None:
 class PairDiff(Vertical):
     def compose(self) -> ComposeResult:
         yield Label("", id="diff-title")
-        yield DataTable(id="diff-table", cursor_type="row", zebra_stripes=True)
+        yield TextTable(id="diff-table")
         yield Label("per-frame lip roughness, A − B", classes="spark-title")
         yield Sparkline([], id="spark-diff", summary_function=max)
 
     def on_mount(self) -> None:
-        self.query_one("#diff-table", DataTable).add_columns(*COLUMNS)
+        self.query_one("#diff-table", TextTable).set_rows(COLUMNS, [])
         self.display = False
 
     def show(self, pair: list[RunResult]) -> None:
@@ -36,11 +37,10 @@ class PairDiff(Vertical):
         a, b = pair
         self.display = True
         self.query_one("#diff-title", Label).update(f"A − B: A = {a.variant.label}, B = {b.variant.label}")
-        table = self.query_one("#diff-table", DataTable)
-        table.clear()
         rough = a.syllables.mean_roughness - b.syllables.mean_roughness
         lve, aperture = _difference(a, b, "lve_mm2"), _difference(a, b, "aperture_ratio")
-        for i, name in enumerate(a.syllables.syllables):
-            table.add_row(name, f"{rough[i]:+.4f}", "–" if lve is None else f"{lve[i]:+.2f}",
-                          "–" if aperture is None else f"{aperture[i]:+.3f}")
+        self.query_one("#diff-table", TextTable).set_rows(COLUMNS, [
+            (name, f"{rough[i]:+.4f}", "–" if lve is None else f"{lve[i]:+.2f}",
+             "–" if aperture is None else f"{aperture[i]:+.3f}")
+            for i, name in enumerate(a.syllables.syllables)])
         self.query_one("#spark-diff", Sparkline).data = list(a.summary[:, 2] - b.summary[:, 2])

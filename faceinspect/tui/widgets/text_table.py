@@ -1,13 +1,16 @@
 """A read-only table drawn a line at a time: a header that stays put, zebra rows, a row cursor,
-scrolling both ways.
+scrolling both ways; Enter or a click selects a row, a click on the header picks a column.
 
-For tables that are rebuilt whenever the variant changes and shown whole (the Syllables view).
+For the views' tables, rebuilt on every frame step or run and shown whole (lip vertices,
+labels, variants, A − B).
 Textual's DataTable renders each cell through Rich the first time it is drawn, about 0.2 ms a
 cell, which made the first sight of a 27-row table the slowest keystroke of the inspector; here
 each row is laid out once, when it is set, as one run of text, and drawing it costs a crop."""
 
 from __future__ import annotations
 
+import bisect
+import itertools
 from collections.abc import Sequence
 from typing import ClassVar
 
@@ -17,6 +20,7 @@ from rich.text import Text
 from textual import events
 from textual.binding import Binding, BindingType
 from textual.geometry import Size
+from textual.message import Message
 from textual.reactive import reactive
 from textual.scroll_view import ScrollView
 from textual.strip import Strip
@@ -46,8 +50,36 @@ def _style_of(cell: Cell) -> Style | None:
 
 
 class TextTable(ScrollView, can_focus=True):
-    """Rows of cells under a header; ``up``/``down`` move the row cursor, ``left``/``right``
-    scroll sideways when the table is wider than its place."""
+    """Rows of cells under a header; ``up``/``down`` move the row cursor (``CursorMoved``),
+    ``left``/``right`` scroll sideways when the table is wider than its place, Enter or a click
+    on a row posts ``RowSelected``, a click on a column's title ``HeaderSelected``."""
+
+    class CursorMoved(Message):
+        def __init__(self, table: TextTable, row: int) -> None:
+            self.table, self.row = table, row
+            super().__init__()
+
+        @property
+        def control(self) -> TextTable:
+            return self.table
+
+    class RowSelected(Message):
+        def __init__(self, table: TextTable, row: int, key: str | None) -> None:
+            self.table, self.row, self.key = table, row, key
+            super().__init__()
+
+        @property
+        def control(self) -> TextTable:
+            return self.table
+
+    class HeaderSelected(Message):
+        def __init__(self, table: TextTable, column: int) -> None:
+            self.table, self.column = table, column
+            super().__init__()
+
+        @property
+        def control(self) -> TextTable:
+            return self.table
 
     DEFAULT_CSS = """
     TextTable {
@@ -81,6 +113,7 @@ class TextTable(ScrollView, can_focus=True):
     """
     COMPONENT_CLASSES: ClassVar[set[str]] = {"text-table--header", "text-table--stripe", "text-table--cursor"}
     BINDINGS: ClassVar[list[BindingType]] = [
+        Binding("enter", "select", "select", show=False),
         Binding("up", "cursor(-1)", "cursor up", show=False),
         Binding("down", "cursor(1)", "cursor down", show=False),
         Binding("pageup", "page(-1)", "page up", show=False),
@@ -99,16 +132,22 @@ class TextTable(ScrollView, can_focus=True):
         self.zebra_stripes = zebra_stripes
         self._columns: tuple[str, ...] = ()
         self._rows: list[tuple[str, ...]] = []
+        self._keys: list[str] | None = None
+        self._edges: list[int] = []  # where each column ends, in cells from the left
         self._header: list[Segment] = []
         self._lines: list[list[Segment]] = []
 
     # -- content --------------------------------------------------------------------------------
-    def set_rows(self, columns: Sequence[str], rows: Sequence[Sequence[Cell]]) -> None:
+    def set_rows(self, columns: Sequence[str], rows: Sequence[Sequence[Cell]],
+                 keys: Sequence[str] | None = None) -> None:
         """Show these rows (each a cell per column) under ``columns``, every column as wide as
-        its widest cell; columns of numbers are right-justified. The cursor keeps its row."""
+        its widest cell; columns of numbers are right-justified. ``keys``: one per row, for
+        ``RowSelected``. The cursor keeps its row."""
         plain = [tuple(cell.plain if isinstance(cell, Text) else cell for cell in row) for row in rows]
         if any(len(row) != len(columns) for row in plain):
             raise ValueError(f"every row needs {len(columns)} cells")
+        if keys is not None and len(keys) != len(rows):
+            raise ValueError(f"expected a key per row ({len(rows)}), got {len(keys)}")
         widths = [max([len(title)] + [len(row[c]) for row in plain]) for c, title in enumerate(columns)]
         right = [is_numeric([row[c] for row in plain]) for c in range(len(columns))]
 
@@ -122,10 +161,11 @@ class TextTable(ScrollView, can_focus=True):
                 segments.append(Segment((gap if not justify_right else "") + " " * PADDING))
             return segments
 
-        self._columns, self._rows = tuple(columns), plain
+        self._columns, self._rows, self._keys = tuple(columns), plain, None if keys is None else list(keys)
+        self._edges = list(itertools.accumulate(width + 2 * PADDING for width in widths))
         self._header = line(columns)
         self._lines = [line(row) for row in rows]
-        self.virtual_size = Size(sum(widths) + 2 * PADDING * len(widths), len(rows) + 1)
+        self.virtual_size = Size(self._edges[-1] if self._edges else 0, len(rows) + 1)
         self.cursor_row = max(0, min(self.cursor_row, len(rows) - 1))
         self.refresh()
 
@@ -144,8 +184,11 @@ class TextTable(ScrollView, can_focus=True):
         """The cells of row ``index`` as text."""
         return self._rows[index]
 
+    def get_key(self, index: int) -> str | None:
+        return None if self._keys is None else self._keys[index]
+
     # -- cursor ---------------------------------------------------------------------------------
-    def watch_cursor_row(self, row: int) -> None:
+    def watch_cursor_row(self, previous: int, row: int) -> None:
         """Keep the cursor's row in sight (under the header, which takes the first line)."""
         visible = max(1, self.scrollable_content_region.height - 1)
         if row < self.scroll_y:
@@ -153,6 +196,8 @@ class TextTable(ScrollView, can_focus=True):
         elif row >= self.scroll_y + visible:
             self.scroll_to(y=row - visible + 1, animate=False)
         self.refresh()
+        if row != previous:
+            self.post_message(self.CursorMoved(self, row))
 
     def action_cursor(self, delta: int) -> None:
         if self._rows:
@@ -161,12 +206,23 @@ class TextTable(ScrollView, can_focus=True):
     def action_page(self, direction: int) -> None:
         self.action_cursor(direction * max(1, self.scrollable_content_region.height - 1))
 
+    def action_select(self) -> None:
+        if self._rows:
+            self.post_message(self.RowSelected(self, self.cursor_row, self.get_key(self.cursor_row)))
+
     def on_click(self, event: events.Click) -> None:
         offset = event.get_content_offset(self)
-        if offset is not None and offset.y >= 1:
-            row = round(self.scroll_y) + offset.y - 1
-            if row < len(self._rows):
-                self.cursor_row = row
+        if offset is None:
+            return
+        if offset.y == 0:
+            column = bisect.bisect_right(self._edges, offset.x + round(self.scroll_x))
+            if column < len(self._edges):
+                self.post_message(self.HeaderSelected(self, column))
+            return
+        row = round(self.scroll_y) + offset.y - 1
+        if row < len(self._rows):
+            self.cursor_row = row
+            self.action_select()
 
     # -- drawing --------------------------------------------------------------------------------
     def render_line(self, y: int) -> Strip:
