@@ -163,18 +163,30 @@ async def test_the_pictures_fill_their_panels_square_with_their_captions_in_sigh
             assert abs(image.width * cell.width - image.height * cell.height) <= cell.height
 
 
-def test_a_new_picture_repaints_without_laying_out_the_screen(monkeypatch):
+def graphics_widget_class():
+    from textual_image.renderable.sixel import Image as SixelRenderable
+    from textual_image.widget import SixelImage
+
+    from faceinspect.tui.widgets.face import _graphics_filling_square
+
+    return _graphics_filling_square(SixelImage, SixelRenderable)
+
+
+@pytest.mark.parametrize("terminal", ["half-blocks", "terminal graphics"])
+def test_a_new_picture_repaints_without_laying_out_the_screen(monkeypatch, terminal):
     """The Face view's image widgets are sized by their panels, not their pictures, so swapping
     the picture (every frame step) needs no layout pass; other changes still get one."""
+    from textual.widget import Widget
+
     from faceinspect.tui.widgets.face import image_widget_class
 
-    widget_class = image_widget_class()
+    widget_class = image_widget_class() if terminal == "half-blocks" else graphics_widget_class()
     asked: list[bool] = []
-    base = widget_class.__mro__[1]
-    monkeypatch.setattr(base, "refresh", lambda self, *regions, layout=False, **kwargs: asked.append(layout))
+    monkeypatch.setattr(Widget, "refresh", lambda self, *regions, layout=False, **kwargs: asked.append(layout))
     widget = widget_class(None)
     asked.clear()
     widget.image = Image.new("RGB", (32, 32))
-    assert asked == [False]
+    assert asked and not any(asked)  # repainted, never laid out
+    asked.clear()
     widget.refresh(layout=True)
-    assert asked == [False, True]
+    assert asked == [True]

@@ -19,8 +19,6 @@ from textual_image._terminal import get_cell_size
 # textual-image asks the terminal what it can draw when imported: this must happen before the
 # app takes over the terminal, so it is imported with this module (which app.py imports).
 from textual_image.renderable import Image as DetectedRenderable
-from textual_image.renderable.halfcell import Image as HalfcellRenderable
-from textual_image.widget import HalfcellImage
 from textual_image.widget import Image as DetectedImage
 
 from faceinspect.engine.run import Engine, RunResult
@@ -33,6 +31,7 @@ from faceinspect.render.faces import (
     face_key,
 )
 from faceinspect.tui.messages import WorkFailed
+from faceinspect.tui.widgets.halfblocks import HalfBlockPicture
 
 VIEWS = ("front", "lips", "three-quarter")
 AHEAD = 4  # frames rendered ahead during playback
@@ -40,12 +39,13 @@ AHEAD = 4  # frames rendered ahead during playback
 
 @functools.cache
 def image_widget_class() -> Any:
-    """Terminal graphics when the terminal answered for them, else half-blocks (better than
-    the plain-Unicode fallback textual-image picks when there is no terminal to ask, as under
-    textual-serve, whose browser terminal draws half-blocks well)."""
+    """textual-image's Sixel or Kitty widget when the terminal answered for terminal graphics,
+    else half-blocks (``HalfBlockPicture``: better than the plain-Unicode fallback textual-image
+    picks when there is no terminal to ask, as under textual-serve, whose browser terminal
+    draws half-blocks well). Either fills the largest square of its place (``FillsSquare``)."""
     if DetectedRenderable.__module__.rsplit(".", 1)[-1] in ("sixel", "tgp"):
-        return _square_filling(DetectedImage, DetectedRenderable)
-    return _square_filling(HalfcellImage, HalfcellRenderable)
+        return _graphics_filling_square(DetectedImage, DetectedRenderable)
+    return SquareHalfBlocks
 
 
 def square_in_cells(container: Size) -> Size:
@@ -57,16 +57,29 @@ def square_in_cells(container: Size) -> Size:
     return Size(width, max(1, min(container.height, round(width / ratio))))
 
 
-def _square_filling(image_class: Any, renderable: Any) -> Any:
-    """textual-image's widget, with ``width: auto; height: auto``, sized by the layout itself to
-    the largest square its container holds (``square_in_cells``), whether or not it has a
-    picture yet: the Face view's pictures are square and all of one size.
+class FillsSquare:
+    """A picture widget (``width: auto; height: auto``) sized by the layout itself to the
+    largest square its container holds, whether or not it has a picture yet: the Face view's
+    pictures are square and all of one size, so a new picture only repaints, and a view shown
+    for the first time is laid out once, with its pictures' places known."""
 
-    textual-image sizes the widget from its picture's pixels, so a picture arriving or changing
-    would ask for another layout pass of the whole screen; here a new picture only repaints,
-    and a view shown for the first time is laid out once, with its pictures' places known."""
+    def get_content_width(self, container: Size, viewport: Size) -> int:
+        return square_in_cells(container).width
 
-    class SquareFilling(image_class, Renderable=renderable):  # type: ignore[call-arg]
+    def get_content_height(self, container: Size, viewport: Size, width: int) -> int:
+        return square_in_cells(Size(width, container.height)).height
+
+
+class SquareHalfBlocks(FillsSquare, HalfBlockPicture):
+    pass
+
+
+def _graphics_filling_square(image_class: Any, renderable: Any) -> Any:
+    """textual-image's terminal-graphics widget, filling its square. textual-image sizes the
+    widget from its picture's pixels, so its ``image`` setter asks for a layout pass of the
+    whole screen; here the size never comes from the picture, and the setter only repaints."""
+
+    class SquareGraphics(FillsSquare, image_class, Renderable=renderable):  # type: ignore[call-arg]
         _swapping = False
 
         @image_class.image.setter
@@ -82,17 +95,11 @@ def _square_filling(image_class: Any, renderable: Any) -> Any:
             return super().refresh(*regions, repaint=repaint, layout=layout and not self._swapping,
                                    recompose=recompose)
 
-        def get_content_width(self, container: Size, viewport: Size) -> int:
-            return square_in_cells(container).width
-
-        def get_content_height(self, container: Size, viewport: Size, width: int) -> int:
-            return square_in_cells(Size(width, container.height)).height
-
         def _get_styled_size(self) -> tuple[int, int]:  # the picture fills the widget
             return self.content_size.width, self.content_size.height
 
-    SquareFilling.__name__ = f"SquareFilling{image_class.__name__}"
-    return SquareFilling
+    SquareGraphics.__name__ = f"Square{image_class.__name__}"
+    return SquareGraphics
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,81 @@
+"""A picture in Unicode half-blocks, for terminals without graphics (tmux, plain SSH, the
+browser's terminal under ``faceinspect serve``): each cell is "▀" with the upper pixel as its
+colour and the lower pixel as its background, so a cell shows two pixels.
+
+textual-image draws half-blocks too, as a Rich renderable of one segment and one new style per
+cell; Textual then splits and crops those segments line by line on every repaint, which was
+about half of each frame step in the Face view. Here the picture becomes strips once, when it
+is set (or the widget resized), a run of cells of one colour pair being one segment, and a
+repaint hands the strips over."""
+
+from __future__ import annotations
+
+import numpy as np
+from PIL import Image as PILImage
+from rich.color import Color
+from rich.segment import Segment
+from rich.style import Style
+from textual.geometry import Size
+from textual.strip import Strip
+from textual.widget import Widget
+
+UPPER_HALF = "▀"
+_styles: dict[int, Style] = {}  # colour pair (upper << 24 | lower) -> its style, shared by all pictures
+MAX_STYLES = 1 << 16
+
+
+def _style(pair: int) -> Style:
+    style = _styles.get(pair)
+    if style is None:
+        if len(_styles) >= MAX_STYLES:
+            _styles.clear()
+        upper, lower = pair >> 24, pair & 0xFFFFFF
+        style = _styles[pair] = Style(color=Color.from_rgb(upper >> 16, (upper >> 8) & 255, upper & 255),
+                                      bgcolor=Color.from_rgb(lower >> 16, (lower >> 8) & 255, lower & 255))
+    return style
+
+
+def half_block_strips(image: PILImage.Image, size: Size) -> list[Strip]:
+    """``image`` averaged down to ``size`` cells (two pixel rows per cell), one strip per row,
+    each run of cells with the same two colours one segment."""
+    if size.width <= 0 or size.height <= 0:
+        return []
+    pixels = np.asarray(image.convert("RGB").resize((size.width, 2 * size.height), PILImage.Resampling.BOX),
+                        dtype=np.int64)
+    packed = (pixels[..., 0] << 16) | (pixels[..., 1] << 8) | pixels[..., 2]
+    pairs = (packed[0::2] << 24) | packed[1::2]  # rows of cells: upper pixel, lower pixel
+    strips = []
+    for row in pairs:
+        starts = np.flatnonzero(np.diff(row, prepend=-1))
+        lengths = np.diff(starts, append=len(row))
+        strips.append(Strip([Segment(UPPER_HALF * n, _style(pair)) for pair, n in
+                             zip(row[starts].tolist(), lengths.tolist(), strict=True)], size.width))
+    return strips
+
+
+class HalfBlockPicture(Widget):
+    """``image`` (a PIL image, or None) drawn in half-blocks over the whole widget."""
+
+    def __init__(self, image: PILImage.Image | None = None, *, id: str | None = None,
+                 classes: str | None = None) -> None:
+        super().__init__(id=id, classes=classes)
+        self._image = image
+        self._strips: tuple[Size, list[Strip]] | None = None
+
+    @property
+    def image(self) -> PILImage.Image | None:
+        return self._image
+
+    @image.setter
+    def image(self, value: PILImage.Image | None) -> None:
+        self._image, self._strips = value, None
+        self.refresh()  # the widget's size does not follow the picture's: no layout pass
+
+    def render_line(self, y: int) -> Strip:
+        size = self.size
+        if self._image is None:
+            return Strip.blank(size.width, self.rich_style)
+        if self._strips is None or self._strips[0] != size:
+            self._strips = (size, half_block_strips(self._image, size))
+        strips = self._strips[1]
+        return strips[y] if y < len(strips) else Strip.blank(size.width, self.rich_style)
