@@ -180,16 +180,33 @@ class FaceView(Vertical):
                 wanted += [face_key(engine, panel.variant, (frame + k * ahead) % n_frames, self.mode)
                            for k in range(1, AHEAD + 1)]
         self.images.want(wanted)
-        for i, panel in enumerate(self.panels):
-            picture = self.images.request(engine, panel.variant, frame, self.mode, self._done)
+        missing = False
+        for i, current in enumerate(self._current[: len(self.panels)]):
+            picture = self.images.cached(current) if current is not None else None
             self._caption(i, picture)
             if picture is not None:
+                self._put(i, current, picture)
+            missing = missing or picture is None
+        self._info(self.numbers_text() + "\n" + self.mode_text())
+        if missing or ahead:
+            # once the numbers are on screen: rendering competes with drawing for the interpreter
+            self.call_after_refresh(self._request_renders, engine, frame, self.mode, ahead)
+
+    def _request_renders(self, engine: Engine, frame: int, mode: FaceMode, ahead: int) -> None:
+        """Render what ``show`` found missing, and the frames ahead, unless a newer ``show`` has
+        asked for others since."""
+        if engine is not self.engine or frame != self.frame or mode != self.mode:
+            return
+        for i, panel in enumerate(self.panels):
+            picture = self.images.request(engine, panel.variant, frame, mode, self._done)
+            if picture is not None:  # rendered ahead since
                 self._put(i, self._current[i], picture)
+                self._caption(i, picture)
         if ahead:
+            n_frames = engine.scene.n_frames
             for panel in self.panels:
                 for k in range(1, AHEAD + 1):
-                    self.images.request(engine, panel.variant, (frame + k * ahead) % n_frames, self.mode)
-        self._info(self.numbers_text() + "\n" + self.mode_text())
+                    self.images.request(engine, panel.variant, (frame + k * ahead) % n_frames, mode)
 
     def _info(self, text: str) -> None:
         """The numbers and modes above the pictures; a layout pass only when the text's length

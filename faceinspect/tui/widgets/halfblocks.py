@@ -15,7 +15,7 @@ from PIL import Image as PILImage
 from rich.color import Color
 from rich.segment import Segment
 from rich.style import Style
-from textual.geometry import Size
+from textual.geometry import Region, Size
 from textual.strip import Strip
 from textual.widget import Widget
 
@@ -61,6 +61,7 @@ class HalfBlockPicture(Widget):
         super().__init__(id=id, classes=classes)
         self._image = image
         self._strips: tuple[Size, list[Strip]] | None = None
+        self._blank: Strip | None = None  # during a repaint
 
     @property
     def image(self) -> PILImage.Image | None:
@@ -71,11 +72,19 @@ class HalfBlockPicture(Widget):
         self._image, self._strips = value, None
         self.refresh()  # the widget's size does not follow the picture's: no layout pass
 
+    def render_lines(self, crop: Region) -> list[Strip]:
+        self._blank = Strip.blank(self.size.width, self.rich_style)  # its style walks the ancestors: once
+        try:
+            return super().render_lines(crop)
+        finally:
+            self._blank = None
+
     def render_line(self, y: int) -> Strip:
         size = self.size
+        blank = self._blank or Strip.blank(size.width, self.rich_style)
         if self._image is None:
-            return Strip.blank(size.width, self.rich_style)
+            return blank
         if self._strips is None or self._strips[0] != size:
             self._strips = (size, half_block_strips(self._image, size))
         strips = self._strips[1]
-        return strips[y] if y < len(strips) else Strip.blank(size.width, self.rich_style)
+        return strips[y] if y < len(strips) else blank

@@ -19,7 +19,7 @@ from rich.style import Style
 from rich.text import Text
 from textual import events
 from textual.binding import Binding, BindingType
-from textual.geometry import Size
+from textual.geometry import Region, Size
 from textual.message import Message
 from textual.reactive import reactive
 from textual.scroll_view import ScrollView
@@ -27,6 +27,7 @@ from textual.strip import Strip
 
 Cell = str | Text
 PADDING = 1  # blank cells on each side of a column
+LINE_STYLES = ("text-table--header", "text-table--stripe", "text-table--cursor")
 
 
 def is_numeric(cells: Sequence[str]) -> bool:
@@ -136,6 +137,7 @@ class TextTable(ScrollView, can_focus=True):
         self._edges: list[int] = []  # where each column ends, in cells from the left
         self._header: list[Segment] = []
         self._lines: list[list[Segment]] = []
+        self._line_styles: tuple[Style, Style, Style, Style] | None = None  # during a repaint
 
     # -- content --------------------------------------------------------------------------------
     def set_rows(self, columns: Sequence[str], rows: Sequence[Sequence[Cell]],
@@ -225,23 +227,30 @@ class TextTable(ScrollView, can_focus=True):
             self.action_select()
 
     # -- drawing --------------------------------------------------------------------------------
+    def render_lines(self, crop: Region) -> list[Strip]:
+        # the widget's own style walks its ancestors: once a repaint, not once a line
+        self._line_styles = self._styles_now()
+        try:
+            return super().render_lines(crop)
+        finally:
+            self._line_styles = None
+
+    def _styles_now(self) -> tuple[Style, Style, Style, Style]:
+        """The widget's style and its header's, stripes' and cursor's."""
+        header, stripe, cursor = (self.get_component_rich_style(name) for name in LINE_STYLES)
+        return self.rich_style, header, stripe, cursor
+
     def render_line(self, y: int) -> Strip:
+        base, header, stripe, cursor = self._line_styles or self._styles_now()
         width = self.scrollable_content_region.width
-        base = self.rich_style
         if y == 0:
-            segments, style = self._header, self.get_component_rich_style("text-table--header")
+            segments, style = self._header, header
         else:
             row = round(self.scroll_y) + y - 1
             if row >= len(self._lines):
                 return Strip.blank(width, base)
-            segments, style = self._lines[row], self._row_style(row, base)
+            segments = self._lines[row]
+            style = cursor if row == self.cursor_row else stripe if self.zebra_stripes and row % 2 == 0 else base
         x = round(self.scroll_x)
         strip = Strip(Segment.apply_style(segments, style), self.virtual_size.width)
         return strip.crop(x, x + width).extend_cell_length(width, style)
-
-    def _row_style(self, row: int, base: Style) -> Style:
-        if row == self.cursor_row:
-            return self.get_component_rich_style("text-table--cursor")
-        if self.zebra_stripes and row % 2 == 0:
-            return self.get_component_rich_style("text-table--stripe")
-        return base
