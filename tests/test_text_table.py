@@ -2,12 +2,15 @@
 numbers right-justified, a header that stays on top while the rows scroll under it, a row
 cursor kept in sight, sideways scrolling, and cell styles kept."""
 
+import contextlib
+
 import pytest
 from rich.color import Color
 from rich.text import Text
+from textual import on
 from textual.app import App, ComposeResult
 
-from faceinspect.tui.widgets.text_table import TextTable, is_numeric
+from faceinspect.tui.widgets.text_table import TableMessage, TextTable, is_numeric
 
 pytestmark = pytest.mark.tui
 
@@ -18,8 +21,30 @@ ROWS = [(f"s{i}", str(10 + i), f"{i / 100:.5f}", Text("yes", style="bold red") i
 class TableApp(App[None]):
     CSS = "TextTable { height: 1fr; }"
 
+    def __init__(self) -> None:
+        super().__init__()
+        self.seen: list[TableMessage] = []
+
     def compose(self) -> ComposeResult:
         yield TextTable(id="table")
+
+    @on(TextTable.CursorMoved, "#table")
+    @on(TextTable.RowSelected, "#table")
+    @on(TextTable.HeaderSelected, "#table")
+    def _record(self, message: TableMessage) -> None:
+        self.seen.append(message)
+
+
+@contextlib.asynccontextmanager
+async def table_of(size):
+    """A focused TextTable of ROWS in an app of ``size``, and its pilot."""
+    app = TableApp()
+    async with app.run_test(size=size) as pilot:
+        table = app.query_one(TextTable)
+        table.set_rows(COLUMNS, ROWS)
+        table.focus()
+        await pilot.pause()
+        yield table, pilot
 
 
 def lines(table: TextTable) -> list[str]:
@@ -28,11 +53,7 @@ def lines(table: TextTable) -> list[str]:
 
 @pytest.mark.asyncio
 async def test_columns_fit_their_cells_and_numbers_are_right_justified():
-    app = TableApp()
-    async with app.run_test(size=(40, 12)) as pilot:
-        table = app.query_one(TextTable)
-        table.set_rows(COLUMNS, ROWS)
-        await pilot.pause()
+    async with table_of((40, 12)) as (table, _):
         shown = lines(table)
         assert shown[0].rstrip() == " label  frames    rough  pred"
         assert shown[1].rstrip() == " s0         10  0.00000"
@@ -46,12 +67,7 @@ async def test_columns_fit_their_cells_and_numbers_are_right_justified():
 
 @pytest.mark.asyncio
 async def test_the_cursor_stays_in_sight_under_a_header_that_stays_put():
-    app = TableApp()
-    async with app.run_test(size=(40, 12)) as pilot:
-        table = app.query_one(TextTable)
-        table.set_rows(COLUMNS, ROWS)
-        table.focus()
-        await pilot.pause()
+    async with table_of((40, 12)) as (table, pilot):
         visible = table.scrollable_content_region.height - 1
         for _ in range(visible + 3):
             await pilot.press("down")
@@ -71,12 +87,7 @@ async def test_the_cursor_stays_in_sight_under_a_header_that_stays_put():
 
 @pytest.mark.asyncio
 async def test_a_narrow_table_scrolls_sideways_and_new_rows_keep_the_cursor_in_range():
-    app = TableApp()
-    async with app.run_test(size=(16, 12)) as pilot:
-        table = app.query_one(TextTable)
-        table.set_rows(COLUMNS, ROWS)
-        table.focus()
-        await pilot.pause()
+    async with table_of((16, 12)) as (table, pilot):
         assert table.virtual_size.width > table.scrollable_content_region.width
         await pilot.press("right", "right", "right")
         await pilot.pause()
@@ -88,6 +99,25 @@ async def test_a_narrow_table_scrolls_sideways_and_new_rows_keep_the_cursor_in_r
         await pilot.pause()
         assert table.row_count == 0 and lines(table)[0].startswith("bel")
         assert set(lines(table)[1]) == {" "}
+
+
+@pytest.mark.asyncio
+async def test_enter_and_clicks_select_a_row_or_a_column():
+    async with table_of((40, 12)) as (table, pilot):
+        seen = table.app.seen
+        seen.clear()
+        table.set_rows(COLUMNS, ROWS, keys=[f"key{i}" for i in range(len(ROWS))])
+        await pilot.press("down", "enter")
+        await pilot.click("#table", offset=(table.render_line(0).text.index("rough"), 0))
+        await pilot.click("#table", offset=(2, 4))  # the fourth row under the header
+        await pilot.pause()
+        picked = [(type(m).__name__, getattr(m, "row", None), getattr(m, "key", getattr(m, "column", None)))
+                  for m in seen]
+        assert picked == [("CursorMoved", 1, None), ("RowSelected", 1, "key1"), ("HeaderSelected", None, 2),
+                          ("CursorMoved", 3, None), ("RowSelected", 3, "key3")]
+        assert all(m.control is table for m in seen)
+    with pytest.raises(ValueError, match="a key per row"):
+        TextTable().set_rows(COLUMNS, ROWS[:2], keys=["one"])
 
 
 def test_rows_must_have_a_cell_per_column_and_numbers_are_recognised():

@@ -6,7 +6,7 @@ import weakref
 
 import pytest
 from textual.widgets import Input, Label, Select, Sparkline
-from tui_helpers import recorded, until
+from tui_helpers import recorded, run_algorithm, until
 
 from faceinspect.reports.tables import SCREEN_COLUMNS
 from faceinspect.tui.app import FaceInspectApp, settle_heap
@@ -63,10 +63,7 @@ async def test_opens_on_the_default_profile_and_steps_frames(default_app):
 async def test_picking_an_algorithm_reruns_and_caches(default_app):
     app = default_app
     async with app.run_test(size=(100, 32)) as pilot:
-        await until(pilot, lambda: app.result is not None)
-        first = app.result
-        app.query_one("#algorithm", Select).value = "pointdistance_all"
-        await until(pilot, lambda: app.result is not first)
+        first, _ = await run_algorithm(pilot, "pointdistance_all")
         assert app.result.variant.algorithm == "pointdistance_all"
         assert app.query_one("#weights", Select).disabled  # not weightable
         app.query_one("#algorithm", Select).value = "barycentrics2"
@@ -130,10 +127,7 @@ async def test_export_and_read_back(default_app, tmp_path):
 async def test_compare_sorts_by_a_header_click_and_a_click_on_a_row_pins_it(default_app):
     app = default_app
     async with app.run_test(size=(120, 40)) as pilot:
-        await until(pilot, lambda: app.result is not None)
-        first = app.result
-        app.query_one("#algorithm", Select).value = "pointdistance_all"
-        await until(pilot, lambda: app.result is not first and app.result is not None)
+        first, second = await run_algorithm(pilot, "pointdistance_all")
         await pilot.press(COMPARE.key)
         table = app.query_one("#compare-table", TextTable)
         await until(pilot, lambda: table.row_count == 2)
@@ -145,7 +139,7 @@ async def test_compare_sorts_by_a_header_click_and_a_click_on_a_row_pins_it(defa
             await pilot.click("#compare-table", offset=(x, 0))
             assert means() == sorted(means(), reverse=descending)
         assert means()[0] > means()[1]
-        smaller = min((first, app.result), key=lambda r: r.mean_variance[0])
+        smaller = min((first, second), key=lambda r: r.mean_variance[0])
         await pilot.click("#compare-table", offset=(x, 2))  # the second row: the smaller mean
         assert app.session.pinned == {smaller.variant.key}
         assert [table.get_row(i)[0] for i in range(2)] == ["", "★"]  # still sorted, pinned or not

@@ -21,6 +21,17 @@ async def until(pilot, condition: Callable[[], object], timeout: float = 60.0) -
     raise AssertionError(f"timed out waiting for the app; its workers: {workers or 'none'}")
 
 
+async def run_algorithm(pilot, algorithm: str):
+    """Pick ``algorithm`` in the pickers and wait for its result (the one shown before it ran
+    is returned first)."""
+    app = pilot.app
+    await until(pilot, lambda: app.result is not None)
+    first = app.result
+    app.query_one("#algorithm").value = algorithm
+    await until(pilot, lambda: app.result is not first and app.result is not None)
+    return first, app.result
+
+
 def recorded(app: FaceInspectApp) -> list[str]:
     """The messages of every notification ``app`` shows from now on (widgets notify through it)."""
     messages: list[str] = []

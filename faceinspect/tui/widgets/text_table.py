@@ -50,37 +50,37 @@ def _style_of(cell: Cell) -> Style | None:
     return Style.parse(cell.style) if isinstance(cell.style, str) else cell.style
 
 
+class TableMessage(Message):
+    """A message from a ``TextTable``, which ``@on(Message, "#table-id")`` matches by its id."""
+
+    def __init__(self, table: TextTable) -> None:
+        self.table = table
+        super().__init__()
+
+    @property
+    def control(self) -> TextTable:
+        return self.table
+
+
 class TextTable(ScrollView, can_focus=True):
     """Rows of cells under a header; ``up``/``down`` move the row cursor (``CursorMoved``),
     ``left``/``right`` scroll sideways when the table is wider than its place, Enter or a click
     on a row posts ``RowSelected``, a click on a column's title ``HeaderSelected``."""
 
-    class CursorMoved(Message):
+    class CursorMoved(TableMessage):
         def __init__(self, table: TextTable, row: int) -> None:
-            self.table, self.row = table, row
-            super().__init__()
+            self.row = row
+            super().__init__(table)
 
-        @property
-        def control(self) -> TextTable:
-            return self.table
-
-    class RowSelected(Message):
+    class RowSelected(TableMessage):
         def __init__(self, table: TextTable, row: int, key: str | None) -> None:
-            self.table, self.row, self.key = table, row, key
-            super().__init__()
+            self.row, self.key = row, key
+            super().__init__(table)
 
-        @property
-        def control(self) -> TextTable:
-            return self.table
-
-    class HeaderSelected(Message):
+    class HeaderSelected(TableMessage):
         def __init__(self, table: TextTable, column: int) -> None:
-            self.table, self.column = table, column
-            super().__init__()
-
-        @property
-        def control(self) -> TextTable:
-            return self.table
+            self.column = column
+            super().__init__(table)
 
     DEFAULT_CSS = """
     TextTable {
