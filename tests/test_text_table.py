@@ -120,6 +120,16 @@ async def test_enter_and_clicks_select_a_row_or_a_column():
         TextTable().set_rows(COLUMNS, ROWS[:2], keys=["one"])
 
 
+@pytest.mark.asyncio
+async def test_columns_are_as_wide_as_their_cells_in_the_terminal():
+    async with table_of((40, 12)) as (table, pilot):
+        table.set_rows(("label", "n"), [("語彙", "1"), ("mi\u0301", "2"), ("pa", "3")])  # wide, combining
+        await pilot.pause()
+        shown = lines(table)
+        assert [table.render_line(y).cell_length for y in range(4)] == [table.scrollable_content_region.width] * 4
+        assert shown[1].startswith(" 語彙   1") and shown[2].startswith(" mi\u0301     2") and shown[3].startswith(" pa     3")
+
+
 def test_rows_must_have_a_cell_per_column_and_numbers_are_recognised():
     with pytest.raises(ValueError, match="4 cells"):
         TextTable().set_rows(COLUMNS, [("a", "1")])

@@ -2,10 +2,10 @@
 scrolling both ways; Enter or a click selects a row, a click on the header picks a column.
 
 For the views' tables, rebuilt on every frame step or run and shown whole (lip vertices,
-labels, variants, A − B).
-Textual's DataTable renders each cell through Rich the first time it is drawn, about 0.2 ms a
-cell, which made the first sight of a 27-row table the slowest keystroke of the inspector; here
-each row is laid out once, when it is set, as one run of text, and drawing it costs a crop."""
+labels, variants, A − B). Textual's DataTable renders each cell through Rich the first time it
+is drawn, about 0.2 ms a cell, which made the first sight of a 27-row table the slowest
+keystroke of the inspector; here each row is laid out once, when it is set, and drawing it
+costs a crop."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ import itertools
 from collections.abc import Sequence
 from typing import ClassVar
 
+from rich.cells import cell_len
 from rich.segment import Segment
 from rich.style import Style
 from rich.text import Text
@@ -112,7 +113,7 @@ class TextTable(ScrollView, can_focus=True):
         }
     }
     """
-    COMPONENT_CLASSES: ClassVar[set[str]] = {"text-table--header", "text-table--stripe", "text-table--cursor"}
+    COMPONENT_CLASSES: ClassVar[set[str]] = set(LINE_STYLES)
     BINDINGS: ClassVar[list[BindingType]] = [
         Binding("enter", "select", "select", show=False),
         Binding("up", "cursor(-1)", "cursor up", show=False),
@@ -150,14 +151,14 @@ class TextTable(ScrollView, can_focus=True):
             raise ValueError(f"every row needs {len(columns)} cells")
         if keys is not None and len(keys) != len(rows):
             raise ValueError(f"expected a key per row ({len(rows)}), got {len(keys)}")
-        widths = [max([len(title)] + [len(row[c]) for row in plain]) for c, title in enumerate(columns)]
+        widths = [max([cell_len(title)] + [cell_len(row[c]) for row in plain]) for c, title in enumerate(columns)]
         right = [is_numeric([row[c] for row in plain]) for c in range(len(columns))]
 
         def line(cells: Sequence[Cell]) -> list[Segment]:
             segments = []
             for cell, width, justify_right in zip(cells, widths, right, strict=True):
                 text = cell.plain if isinstance(cell, Text) else cell
-                gap = " " * (width - len(text))
+                gap = " " * (width - cell_len(text))  # in cells: a label may hold wide or combining characters
                 segments.append(Segment(" " * PADDING + (gap if justify_right else "")))
                 segments.append(Segment(text, _style_of(cell)))
                 segments.append(Segment((gap if not justify_right else "") + " " * PADDING))
