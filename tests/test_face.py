@@ -96,6 +96,22 @@ async def test_face_view_steps_toggles_and_caches(session):
 
 
 @pytest.mark.asyncio
+async def test_a_mode_key_elsewhere_opens_the_face_view_in_that_mode_filled_once(session, monkeypatch):
+    from faceinspect.tui.widgets.face import FaceView
+
+    app = FaceInspectApp(session=session)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        shows = []
+        show = FaceView.show
+        monkeypatch.setattr(FaceView, "show", lambda self, *a, **k: shows.append(a[2]) or show(self, *a, **k))
+        await pilot.press("h")  # from the Frames view
+        assert app.query_one("#tabs", TabbedContent).active == "face"
+        await shown(pilot, 0, heatmap=True)
+        assert shows == [0]  # filled before its pane appeared, not again when it did
+
+
+@pytest.mark.asyncio
 async def test_two_pinned_variants_side_by_side_with_their_differences(session):
     app = FaceInspectApp(session=session)
     async with app.run_test(size=(120, 40)) as pilot:

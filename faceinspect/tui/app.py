@@ -504,8 +504,10 @@ class FaceInspectApp(App[None]):
 
     def action_face(self, what: str) -> None:
         self.query_one(FaceView).toggle(what)
-        self.action_tab(FACE.id)
-        self.refresh_face()
+        if self.query_one(TabbedContent).active == FACE.id:
+            self.refresh_face()
+        else:
+            self.action_tab(FACE.id)  # which fills the view in its new mode
 
     def action_help(self) -> None:
         self.push_screen(HelpScreen(self.help_rows()))

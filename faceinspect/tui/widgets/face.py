@@ -163,7 +163,6 @@ class FaceView(Vertical):
             self.images.clear()
             self.engine = engine
         self.panels, self.frame = panels[:2], frame
-        n_frames = engine.scene.n_frames
         wanted = []
         for i in range(2):
             box = self.query_one(f"#face-panel-{i}")
@@ -176,9 +175,7 @@ class FaceView(Vertical):
             key = face_key(engine, panel.variant, frame, self.mode)
             self._current[i] = key
             wanted.append(key)
-            if ahead:
-                wanted += [face_key(engine, panel.variant, (frame + k * ahead) % n_frames, self.mode)
-                           for k in range(1, AHEAD + 1)]
+            wanted += [face_key(engine, panel.variant, later, self.mode) for later in self._ahead(frame, ahead)]
         self.images.want(wanted)
         missing = False
         for i, current in enumerate(self._current[: len(self.panels)]):
@@ -202,11 +199,16 @@ class FaceView(Vertical):
             if picture is not None:  # rendered ahead since
                 self._put(i, self._current[i], picture)
                 self._caption(i, picture)
-        if ahead:
-            n_frames = engine.scene.n_frames
-            for panel in self.panels:
-                for k in range(1, AHEAD + 1):
-                    self.images.request(engine, panel.variant, (frame + k * ahead) % n_frames, mode)
+        for panel in self.panels:
+            for later in self._ahead(frame, ahead):
+                self.images.request(engine, panel.variant, later, mode)
+
+    def _ahead(self, frame: int, step: int) -> list[int]:
+        """The frames playback at ``step`` frames a tick shows next (none when not playing)."""
+        if not step or self.engine is None:
+            return []
+        n_frames = self.engine.scene.n_frames
+        return [(frame + k * step) % n_frames for k in range(1, AHEAD + 1)]
 
     def _info(self, text: str) -> None:
         """The numbers and modes above the pictures; a layout pass only when the text's length
