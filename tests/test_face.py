@@ -102,9 +102,14 @@ async def test_a_mode_key_elsewhere_opens_the_face_view_in_that_mode_filled_once
     app = FaceInspectApp(session=session)
     async with app.run_test(size=(80, 24)) as pilot:
         await until(pilot, lambda: app.result is not None)
-        shows = []
+        shows: list[int] = []
         show = FaceView.show
-        monkeypatch.setattr(FaceView, "show", lambda self, *a, **k: shows.append(a[2]) or show(self, *a, **k))
+
+        def counted(self, engine, panels, frame, ahead=0):
+            shows.append(frame)
+            show(self, engine, panels, frame, ahead)
+
+        monkeypatch.setattr(FaceView, "show", counted)
         await pilot.press("h")  # from the Frames view
         assert app.query_one("#tabs", TabbedContent).active == "face"
         await shown(pilot, 0, heatmap=True)
