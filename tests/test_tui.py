@@ -347,3 +347,34 @@ async def test_the_running_inspector_keeps_its_heap_frozen_and_thaws_it_at_exit(
 def _frozen(obj) -> bool:
     """Whether ``obj`` is in the permanent generation, which gc.get_objects never lists."""
     return not any(o is obj for generation in range(3) for o in gc.get_objects(generation=generation))
+
+
+@pytest.mark.asyncio
+async def test_change_events_of_a_shown_variant_are_no_pick(default_app):
+    """Setting the pickers to a loaded variant posts change events that arrive whenever the
+    message queue gets to them, before or after the next refresh; none of them is a pick. The
+    late arrival is forced here by posting the same events again once the variant is shown."""
+    app = default_app
+    async with app.run_test(size=(100, 32)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        await pilot.pause()
+        picks: list[dict] = []
+        original = app.run_variant
+
+        def counting(values):
+            picks.append(values)
+            return original(values)
+
+        app.run_variant = counting
+        pickers = app.query_one("#pickers")
+        await pickers.show_variant(app.session.profile_variant())
+        await pilot.pause()
+        for select in app.query(Select):
+            if select.id != "profile":
+                select.post_message(Select.Changed(select, select.value))
+        await pilot.pause()
+        await pilot.pause()
+        assert picks == []
+        app.query_one("#algorithm", Select).value = "pointdistance_all"  # a real pick still is one
+        await until(pilot, lambda: len(picks) == 1)
+        assert picks[0]["algorithm"] == "pointdistance_all"

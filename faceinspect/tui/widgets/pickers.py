@@ -47,7 +47,11 @@ class Pickers(VerticalScroll):
         self.profiles = profiles
         # the profile on show (the select's first, until the app shows the one it loads): its change event is no pick
         self._shown_profile: str | None = profiles[0] if profiles else None
-        self._suspended = False  # while the app sets the pickers to a loaded profile's variant
+        # What the pickers last described, as shown by the app or picked by the user. A change
+        # event is a pick only if it leaves the pickers describing something else: the events
+        # that setting a value posts arrive later, in no order tied to a refresh, and must not
+        # re-run the shown variant.
+        self._described: dict[str, Any] | None = None
 
     def compose(self) -> ComposeResult:
         yield Label("profile")
@@ -72,18 +76,12 @@ class Pickers(VerticalScroll):
 
     async def show_variant(self, variant: Variant) -> None:
         """Set the pickers to a loaded profile's variant; their change events are not picks."""
-        self._suspended = True
-        try:
-            self.query_one("#algorithm", Select).value = variant.algorithm
-            self.query_one("#weights", Select).value = variant.weights
-            self.query_one("#discontinuity", Select).value = variant.discontinuity
-            self.query_one("#radius", Input).value = "" if variant.radius is None else str(variant.radius)
-            await self.show_parameters(variant.algorithm, variant.param_values())
-        finally:
-            self.call_after_refresh(self._resume)
-
-    def _resume(self) -> None:
-        self._suspended = False
+        self.query_one("#algorithm", Select).value = variant.algorithm
+        self.query_one("#weights", Select).value = variant.weights
+        self.query_one("#discontinuity", Select).value = variant.discontinuity
+        self.query_one("#radius", Input).value = "" if variant.radius is None else str(variant.radius)
+        await self.show_parameters(variant.algorithm, variant.param_values())
+        self._described = self.values()
 
     @on(Select.Changed, "#profile")
     def _profile_changed(self, event: Select.Changed) -> None:
@@ -97,8 +95,8 @@ class Pickers(VerticalScroll):
     @on(Select.Changed, "#algorithm")
     async def _algorithm_changed(self, event: Select.Changed) -> None:
         event.stop()
-        if self._suspended:
-            return
+        if self._described is not None and event.value == self._described["algorithm"] == self.values()["algorithm"]:
+            return  # the shown algorithm, whose parameters are on show already
         await self.show_parameters(str(event.value))
         self._picked()
 
@@ -107,8 +105,7 @@ class Pickers(VerticalScroll):
     @on(Select.Changed, ".param")
     def _select_changed(self, event: Select.Changed) -> None:
         event.stop()
-        if not self._suspended:
-            self._picked()
+        self._picked()
 
     @on(Input.Submitted, "#radius")
     @on(Input.Submitted, ".param")
@@ -122,9 +119,12 @@ class Pickers(VerticalScroll):
 
     def _picked(self) -> None:
         values = self.values()
+        if values == self._described:
+            return
         if values["weights"] != "none" and not values["radius"]:
             self.notify("weights need a radius: type one (e.g. 10 or 50%) and press Enter", title="radius", severity="warning")
             return
+        self._described = values
         self.post_message(self.VariantPicked(values))
 
     async def show_parameters(self, algorithm: str, values: dict[str, Any] | None = None) -> None:
