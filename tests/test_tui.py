@@ -5,12 +5,15 @@ import gc
 import weakref
 
 import pytest
+from textual.app import App
 from textual.widgets import Input, Label, Select, Sparkline
 from tui_helpers import recorded, run_algorithm, until
 
+from faceinspect.engine.variant import Variant
 from faceinspect.reports.tables import SCREEN_COLUMNS
 from faceinspect.tui.app import FaceInspectApp, settle_heap
 from faceinspect.tui.views import COMPARE, SYLLABLES, VIEWS
+from faceinspect.tui.widgets.pickers import Pickers
 from faceinspect.tui.widgets.text_table import TextTable
 
 pytestmark = pytest.mark.tui
@@ -349,32 +352,44 @@ def _frozen(obj) -> bool:
     return not any(o is obj for generation in range(3) for o in gc.get_objects(generation=generation))
 
 
+class PickersHost(App):
+    """The pickers alone, recording every pick they post."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.picks: list[dict] = []
+
+    def compose(self):
+        yield Pickers(["default"], id="pickers")
+
+    def on_pickers_variant_picked(self, message: Pickers.VariantPicked) -> None:
+        self.picks.append(message.values)
+
+
+def post_change_events(app: App) -> None:
+    """The change events of every variant picker again, as if they arrived late."""
+    for select in app.query(Select):
+        if select.id != "profile":
+            select.post_message(Select.Changed(select, select.value))
+
+
 @pytest.mark.asyncio
-async def test_change_events_of_a_shown_variant_are_no_pick(default_app):
-    """Setting the pickers to a loaded variant posts change events that arrive whenever the
-    message queue gets to them, before or after the next refresh; none of them is a pick. The
-    late arrival is forced here by posting the same events again once the variant is shown."""
-    app = default_app
+async def test_change_events_of_a_shown_variant_are_no_pick():
+    """Setting the pickers' values (at mount, or to show a loaded variant) posts change events
+    that arrive whenever the message queue gets to them, before or after the next refresh and
+    before or after the profile's scene is loaded; none of them is a pick. Their late arrival is
+    forced here by posting the same events again."""
+    app = PickersHost()
     async with app.run_test(size=(100, 32)) as pilot:
-        await until(pilot, lambda: app.result is not None)
         await pilot.pause()
-        picks: list[dict] = []
-        original = app.run_variant
-
-        def counting(values):
-            picks.append(values)
-            return original(values)
-
-        app.run_variant = counting
-        pickers = app.query_one("#pickers")
-        await pickers.show_variant(app.session.profile_variant())
+        post_change_events(app)  # mount's events, after a preloaded scene's own run began
         await pilot.pause()
-        for select in app.query(Select):
-            if select.id != "profile":
-                select.post_message(Select.Changed(select, select.value))
+        pickers = app.query_one(Pickers)
+        await pickers.show_variant(Variant.create("barycentrics2", "distance", "30"))
+        post_change_events(app)
         await pilot.pause()
         await pilot.pause()
-        assert picks == []
+        assert app.picks == []
         app.query_one("#algorithm", Select).value = "pointdistance_all"  # a real pick still is one
-        await until(pilot, lambda: len(picks) == 1)
-        assert picks[0]["algorithm"] == "pointdistance_all"
+        await until(pilot, lambda: len(app.picks) == 1)
+        assert app.picks[0]["algorithm"] == "pointdistance_all"

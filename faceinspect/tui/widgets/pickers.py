@@ -49,8 +49,9 @@ class Pickers(VerticalScroll):
         self._shown_profile: str | None = profiles[0] if profiles else None
         # What the pickers last described, as shown by the app or picked by the user. A change
         # event is a pick only if it leaves the pickers describing something else: the events
-        # that setting a value posts arrive later, in no order tied to a refresh, and must not
-        # re-run the shown variant.
+        # that setting a value posts (at mount, and when the app shows a variant) arrive later,
+        # in no order tied to a refresh or to the profile's loading, and must not re-run the
+        # shown variant. Until the app shows one, the pickers describe nothing to change.
         self._described: dict[str, Any] | None = None
 
     def compose(self) -> ComposeResult:
@@ -95,8 +96,8 @@ class Pickers(VerticalScroll):
     @on(Select.Changed, "#algorithm")
     async def _algorithm_changed(self, event: Select.Changed) -> None:
         event.stop()
-        if self._described is not None and event.value == self._described["algorithm"] == self.values()["algorithm"]:
-            return  # the shown algorithm, whose parameters are on show already
+        if self._described is None or event.value == self._described["algorithm"] == self.values()["algorithm"]:
+            return  # nothing shown yet, or the shown algorithm, whose parameters are on show already
         await self.show_parameters(str(event.value))
         self._picked()
 
@@ -119,7 +120,7 @@ class Pickers(VerticalScroll):
 
     def _picked(self) -> None:
         values = self.values()
-        if values == self._described:
+        if self._described is None or values == self._described:
             return
         if values["weights"] != "none" and not values["radius"]:
             self.notify("weights need a radius: type one (e.g. 10 or 50%) and press Enter", title="radius", severity="warning")
