@@ -112,6 +112,22 @@ def test_strip_rejects_unknown_variants(tmp_path, capsys):
     assert not out.exists() and list(tmp_path.iterdir()) == []  # nothing rendered, nothing half-written
 
 
+@pytest.mark.parametrize("argv", [["snapshot", "--frame", "9999"], ["snapshot", "--frame", "492", "--ground-truth"],
+                                  ["strip", "--variants", "A", "--frame", "600"]])
+def test_a_frame_beyond_the_animation_names_the_valid_range(tmp_path, capsys, argv):
+    out = tmp_path / "x.png"
+    assert main([*argv, "--out", str(out)]) == 2
+    error = capsys.readouterr().err.strip().splitlines()
+    given = argv[argv.index("--frame") + 1]
+    assert error == [f"faceinspect: error: --frame: expected 0..491 (the animation's 492 frames), got {given}"]
+    assert not out.exists()
+
+
+def test_a_frame_beyond_the_animation_is_a_value_error_in_the_engine(default_engine):
+    with pytest.raises(ValueError, match=r"^frame: expected 0\.\.491 .*got 492$"):
+        default_engine.frame_metrics(None, 492)
+
+
 def test_syllable_chart(tmp_path):
     out = tmp_path / "c.png"
     assert main(["chart", "syllables", "--out", str(out)]) == 0

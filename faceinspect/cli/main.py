@@ -419,6 +419,16 @@ def _engine_and_variant(args):
     return Engine(scene), variant
 
 
+def _check_frame(args, scene) -> None:
+    """``--frame`` against the loaded animation, before any work (the range is known only now)."""
+    from faceinspect.errors import InputError
+
+    try:
+        scene.check_frame(args.frame, "--frame")
+    except ValueError as exc:
+        raise InputError(None, None, str(exc)) from None
+
+
 def _render_errors(func):
     """Rendering and frame problems become input errors (one line, exit 2)."""
     from faceinspect.errors import InputError
@@ -444,6 +454,7 @@ def cmd_snapshot(args) -> int:
     from faceinspect.reports.meshes import export_mesh
 
     engine, variant = _engine_and_variant(args)
+    _check_frame(args, engine.scene)
     chosen = None if args.ground_truth else variant
     start = time.perf_counter()
     info = render_frame(engine, chosen, args.frame, args.out, _size(args.size), args.view, args.heatmap,
@@ -488,6 +499,7 @@ def cmd_strip(args) -> int:
     from faceinspect.render.snapshot import GROUND_TRUTH, render_strip
 
     _, scene = _load(args)
+    _check_frame(args, scene)
     engine = Engine(scene)
     panels = resolve_variants(args.variants, scene)
     if scene.has_ground_truth:

@@ -174,7 +174,7 @@ class Engine:
         """Summary roughness ``(min, max, mean)`` and ground-truth errors of one frame, without a
         whole run; ``variant=None`` measures the ground truth itself (errors are then zero)."""
         s = self.scene
-        frames = slice(frame, frame + 1)
+        frames = slice(s.check_frame(frame), frame + 1)
         truth = s.true_displacements(frames)
         if variant is None:
             if truth is None:

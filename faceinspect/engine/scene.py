@@ -95,6 +95,12 @@ class Scene:
     def n_frames(self) -> int:
         return self.animation.n_frames
 
+    def check_frame(self, frame: int, what: str = "frame") -> int:
+        """``frame`` if the animation has it, else a ValueError naming the valid range."""
+        if not 0 <= frame < self.n_frames:
+            raise ValueError(f"{what}: expected 0..{self.n_frames - 1} (the animation's {self.n_frames} frames), got {frame}")
+        return frame
+
     @property
     def times(self) -> np.ndarray:
         return self.animation.times

@@ -71,8 +71,7 @@ def frame_vertices(engine: Engine, variant: Variant | None, frame: int) -> np.nd
     """Deformed head of a frame (read-only; kept for a few recent frames); ``None`` for the
     ground truth."""
     s = engine.scene
-    if not 0 <= frame < s.n_frames:
-        raise ValueError(f"frame: expected 0..{s.n_frames - 1}, got {frame}")
+    s.check_frame(frame)
 
     def compute() -> np.ndarray:
         if variant is None:
