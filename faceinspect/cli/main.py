@@ -4,6 +4,7 @@ exit code, never a traceback (set FACEINSPECT_DEBUG=1 to see one)."""
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import sys
@@ -13,6 +14,7 @@ import numpy as np
 
 EXIT_INPUT = 2  # bad input or usage
 EXIT_INTERNAL = 70  # a bug: please report
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, as a shell reports a command killed by it
 
 
 def _add_profile_options(p: argparse.ArgumentParser, variant: bool = True) -> None:
@@ -35,7 +37,8 @@ def _add_render_options(p: argparse.ArgumentParser, default_size: str = "800x800
         default=default_size,
         help=f"WxH pixels of the PNG (of each panel of a strip), caption included (default {default_size})",
     )
-    p.add_argument("--view", default=default_view, choices=("front", "three-quarter", "lips"))
+    p.add_argument("--view", default=default_view, choices=("front", "three-quarter", "lips"),
+                   help=f"camera: the face from the front, from three-quarter, or the lips close up (default {default_view})")
     p.add_argument("--control-overlay", action="store_true", help="draw the control mesh and its lip landmarks over the face")
 
 
@@ -49,6 +52,22 @@ def _size(text: str) -> tuple[int, int]:
     if not (16 <= w <= 8192 and 16 <= h <= 8192):
         raise InputError(None, None, f"--size: expected 16 to 8192 pixels a side, got {text!r}")
     return w, h
+
+
+def letter_span(letters: list[str]) -> str:
+    """``A-T`` for consecutive letters, else the letters themselves (``A, B, X``)."""
+    consecutive = all(ord(b) - ord(a) == 1 for a, b in itertools.pairwise(letters))
+    if len(letters) > 2 and consecutive and all(len(x) == 1 for x in letters):
+        return f"{letters[0]}-{letters[-1]}"
+    return ", ".join(letters)
+
+
+def study_letters() -> str:
+    """The embedded study file's letters (its profiles' names), as help and errors show them."""
+    from faceinspect import paths
+    from faceinspect.io.setup import read_setup
+
+    return letter_span([p.name for p in read_setup(paths.STUDY_SETUP).profiles])
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -75,7 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--threshold", default="mean", help="agreement threshold: mean, median or pNN")
 
     rough = sub.add_parser("roughness", help="min/max/mean roughness of any mesh file trimesh reads")
-    rough.add_argument("mesh", type=Path)
+    rough.add_argument("mesh", type=Path, help="mesh file (.obj, .ply, .stl, .glb, ...: any format trimesh reads)")
     rough.add_argument("--csv", type=Path, help="write 'triangle,roughness' per triangle, in file order")
 
     agree = sub.add_parser("agreement", help="agreement of a per-syllable roughness table with perceptual scores")
@@ -125,15 +144,20 @@ def build_parser() -> argparse.ArgumentParser:
     _add_profile_options(strip, variant=False)
     _add_render_options(strip, default_size="400x400", default_view="lips")
     strip.add_argument("--variants", required=True,
-                       help="comma-separated study letters (A-R) or algorithm[/weights/radius], e.g. A,H,O")
-    strip.add_argument("--out", type=Path, required=True)
-    strip.add_argument("--heatmap", action="store_true")
+                       help=f"comma-separated study letters ({study_letters()}: setups/study.txt) "
+                            "or algorithm[/weights/radius], e.g. A,H,O")
+    strip.add_argument("--out", type=Path, required=True, help="PNG to write")
+    strip.add_argument("--heatmap", action="store_true",
+                       help="colour triangles by roughness, one scale for every panel, with a colour bar")
 
     chart = sub.add_parser("chart", help="the thesis' plots: syllables (fig. 4.2) or variants (fig. 4.3-4.4)")
     _add_profile_options(chart)
-    chart.add_argument("kind", choices=("syllables", "variants"))
-    chart.add_argument("--out", type=Path, required=True)
-    chart.add_argument("--workers", type=int, default=None)
+    chart.add_argument("kind", choices=("syllables", "variants"),
+                       help="syllables: roughness and recognition per syllable of one variant; "
+                            "variants: mean and variance of every study variant, ours beside the thesis'")
+    chart.add_argument("--out", type=Path, required=True, help="PNG to write")
+    chart.add_argument("--workers", type=int, default=None,
+                       help="processes for the study behind 'variants' (default: one per core)")
 
     bench = sub.add_parser("bench", help="time every stage against its baseline, with scaling to subdivided heads")
     bench.add_argument("--quick", action="store_true", help="fewer variants and vertices in the slow baselines")
@@ -334,19 +358,32 @@ def cmd_landmarks(args) -> int:
     return 0
 
 
-def cmd_algorithms(args) -> int:
-    from rich.console import Console
+def algorithms_table():
+    """The registry as a table whose cells wrap and never cut: one parameter a line and a word too
+    long for a narrow terminal folded onto the next line rather than ending in an ellipsis."""
+    from rich import box
     from rich.table import Table
 
-    from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
+    from faceinspect.algorithms import REGISTRY, parameters_of
 
-    table = Table(title="algorithms")
-    for column in ("name", "title", "weightable", "parameters"):
-        table.add_column(column)
-    for name, cls in REGISTRY.items():
-        params = ", ".join(f"{p.name}={p.default}" for p in parameters_of(name))
-        table.add_row(name, cls.title, "yes" if cls.weightable else "no", params)
-    Console().print(table)
+    rows = [(name, cls.title, "yes" if cls.weightable else "no",
+             "\n".join(f"{p.name}={p.default}" for p in parameters_of(name))) for name, cls in REGISTRY.items()]
+    table = Table(title="algorithms", box=box.SIMPLE_HEAD, pad_edge=False)
+    table.add_column("name", overflow="fold")
+    table.add_column("title", overflow="fold", max_width=20)  # the parameters need the room more
+    table.add_column("weights", overflow="fold")
+    table.add_column("parameters", overflow="fold")
+    for row in rows:
+        table.add_row(*row)
+    return table
+
+
+def cmd_algorithms(args) -> int:
+    from rich.console import Console
+
+    from faceinspect.algorithms import WEIGHT_SYSTEMS
+
+    Console().print(algorithms_table())
     print("weight systems: " + ", ".join(WEIGHT_SYSTEMS))
     return 0
 
@@ -470,7 +507,7 @@ def cmd_snapshot(args) -> int:
 
 
 def resolve_variants(text: str, scene):
-    """Study letters (A-R) or ``algorithm[/weights/radius]`` names, comma-separated."""
+    """Study letters (those of setups/study.txt) or ``algorithm[/weights/radius]`` names, comma-separated."""
     from faceinspect.engine.profiles import variant_from_profile
     from faceinspect.engine.study import read_study
     from faceinspect.errors import InputError
@@ -483,7 +520,8 @@ def resolve_variants(text: str, scene):
             continue
         parts = item.split("/")
         if len(parts) not in (1, 3):
-            raise InputError(None, None, f"--variants: expected a study letter A-R or algorithm[/weights/radius], got {item!r}")
+            raise InputError(None, None, f"--variants: expected a study letter ({letter_span(list(study))}) "
+                             f"or algorithm[/weights/radius], got {item!r}")
         algorithm = parts[0]
         weights, radius = (parts[1], parts[2]) if len(parts) == 3 else (None, None)
         v = variant_from_profile(None, algorithm, weights, radius)
@@ -760,6 +798,10 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("faceinspect: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # e.g. '| head': the reader has seen enough, which is no error of ours
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # Python's own flush at exit would fail again
+        return EXIT_BROKEN_PIPE
     except Exception as exc:
         if os.environ.get("FACEINSPECT_DEBUG"):
             raise

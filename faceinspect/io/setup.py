@@ -75,6 +75,17 @@ class Profile:
     def error(self, key: str, expected: str) -> InputError:
         return InputError(self.path, self.line_of(key), f"{key}: {expected}")
 
+    def _embedded_hint(self, key: str) -> str:
+        """What to do when a file named by the embedded setup (inside the installed package,
+        which nobody should edit) is missing: copy the setup first, or override the key."""
+        from faceinspect import paths
+
+        if self.path.resolve() != paths.DEFAULT_SETUP.resolve():
+            return ""
+        override = "pass --control FILE, or " if key == "controlpath" else ""
+        return (f" (the embedded setup file names it: {override}copy {self.path} beside your files, "
+                f"set {key}= there and pass --setup with the copy)")
+
     def path_value(self, key: str, what: str) -> Path | str | None:
         """A path-valued key, checked to exist now (profiles are parsed without touching the
         disk so one profile's missing file does not break the others)."""
@@ -85,7 +96,7 @@ class Profile:
             except OSError as exc:  # e.g. a name too long for the file system
                 raise self.error(key, f"cannot open the {what}: {exc.strerror or exc}") from None
             if not found:
-                raise self.error(key, f"{what} not found: {value}")
+                raise self.error(key, f"{what} not found: {value}" + self._embedded_hint(key))
             return value
         assert value is None or isinstance(value, str), f"{key} is not a path-valued key"
         return value
