@@ -330,7 +330,8 @@ def test_another_tier_and_a_clipped_label_track(take_folder, tmp_path, capsys):
     setup = write_setup(take_folder, "take.csv", "take.TextGrid", "labeltier=words\n")
     assert main(["run", "--setup", str(setup), "--export", str(tmp_path / "b")]) == 0
     rows = (tmp_path / "b" / "resultados.txt").read_text(encoding="utf-8").splitlines()
-    assert [r.rsplit(" ", 2)[0] for r in rows] == ["pa mí", 'pa "fu" pa']
+    # one whitespace-free field per label (docs/formats.md): a reader may split on whitespace
+    assert [r.split()[0] for r in rows] == ["pa_mí", 'pa_"fu"_pa'] and all(len(r.split()) == 3 for r in rows)
 
 
 def test_a_take_without_labels_is_one_whole_take_row(take_folder, tmp_path, capsys):
@@ -338,7 +339,7 @@ def test_a_take_without_labels_is_one_whole_take_row(take_folder, tmp_path, caps
     assert main(["run", "--setup", str(setup), "--export", str(tmp_path / "w")]) == 0
     out = flat(capsys.readouterr().out)
     rows = (tmp_path / "w" / "resultados.txt").read_text().splitlines()
-    assert len(rows) == 1 and rows[0].startswith("whole take ") and rows[0].endswith(f" {take().n_frames}")
+    assert len(rows) == 1 and rows[0].split()[::2] == ["whole_take", str(take().n_frames)]
     assert "no variance (one label)" in out and "0 frames outside every segment" in out
 
 

@@ -42,6 +42,11 @@ def _add_render_options(p: argparse.ArgumentParser, default_size: str = "800x800
     p.add_argument("--control-overlay", action="store_true", help="draw the control mesh and its lip landmarks over the face")
 
 
+def counted(n: int, noun: str) -> str:
+    """``1 label``, ``2 labels``."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def _size(text: str) -> tuple[int, int]:
     from faceinspect.errors import InputError
 
@@ -237,9 +242,9 @@ def cmd_run(args) -> int:
     )
     labels = result.syllables
     table.add_row("animation", f"{result.n_frames} frames")
-    table.add_row("labels", f"{len(labels.syllables)} labels in {len(scene.labels)} segments"
+    table.add_row("labels", f"{counted(len(labels.syllables), 'label')} in {counted(len(scene.labels), 'segment')}"
                   + (f" (tier {scene.label_tier})" if scene.label_tier else "")
-                  + f"; {labels.frames_outside} frames outside every segment")
+                  + f"; {counted(labels.frames_outside, 'frame')} outside every segment")
     table.add_row(
         "roughness",
         f"mean {mean:.6g}, " + (f"variance {var:.6g} over labels" if labels.has_variance else "no variance (one label)"),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -9,6 +10,13 @@ from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
 from faceinspect.algorithms.context import DISCONTINUITIES
 from faceinspect.errors import check_name
 from faceinspect.io.setup import Radius
+
+UNSAFE_IN_FILE_NAMES = re.compile(r"[^\w.=-]+")  # \w keeps accented letters: profile names may have them
+
+
+def file_name_part(text: str) -> str:
+    """``text`` safe in a file name and a download's name: no slash, space, ``%`` or quote."""
+    return UNSAFE_IN_FILE_NAMES.sub("_", text).strip("_") or "_"
 
 
 @dataclass(frozen=True)
@@ -61,6 +69,26 @@ class Variant:
         if self.discontinuity != "geodesic":
             text += f" [{self.discontinuity}]"
         return text
+
+    def file_name(self, profile: str | None = None) -> str:
+        """The one name of this variant in file names (exports, snapshots, downloads): every
+        part that tells it from another variant, as :attr:`label` shows them, e.g.
+        ``default-barycentrics2-distance-r30-local=3-disc=mask`` (``%`` of a radius is ``pct``)."""
+        parts = [] if profile is None else [profile]
+        parts.append(self.algorithm)
+        if self.weights != "none":
+            radius = "" if self.radius is None else str(self.radius).replace("%", "pct")
+            parts += [self.weights, f"r{radius}"]
+        parts += [f"{k}={v}" for k, v in self.params]
+        if self.discontinuity != "geodesic":
+            parts.append(f"disc={self.discontinuity}")
+        return "-".join(file_name_part(p) for p in parts)
+
+    def description(self) -> dict[str, Any]:
+        """What makes this variant, for a file that records it (an export's ``variant.json``)."""
+        return {"variant": self.label, "algorithm": self.algorithm, "weights": self.weights,
+                "radius": None if self.radius is None else str(self.radius), "params": dict(self.params),
+                "discontinuity": self.discontinuity, **({"study_letter": self.letter} if self.letter else {})}
 
     @property
     def key(self) -> tuple:

@@ -93,6 +93,13 @@ def side_by_side(panels: list[np.ndarray], gap: int = 8) -> np.ndarray:
     return out
 
 
-def save_png(image: np.ndarray, path) -> None:
+def save_png(image: np.ndarray, path, text: dict[str, str] | None = None) -> None:
+    """``image`` as a PNG; ``text`` goes into its metadata (iTXt chunks: UTF-8), where an image
+    viewer or ``PIL.Image.open(path).text`` finds it."""
+    from PIL.PngImagePlugin import PngInfo
+
+    info = PngInfo()
+    for key, value in (text or {}).items():
+        info.add_itxt(key, value)
     with atomic_output(path) as tmp:
-        Image.fromarray(image).save(tmp, format="PNG")
+        Image.fromarray(image).save(tmp, format="PNG", pnginfo=info)

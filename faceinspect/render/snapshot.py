@@ -141,8 +141,14 @@ def render_frame(engine: Engine, variant: Variant | None, frame: int, path: Path
     """Render one frame to ``path``, a PNG of exactly ``size`` pixels, caption included.
     Returns what was measured at that frame."""
     lines, measured = frame_caption(engine, variant, frame)
-    save_png(snapshot_image(engine, variant, frame, size, view, heatmap, overlay, lines), path)
+    save_png(snapshot_image(engine, variant, frame, size, view, heatmap, overlay, lines), path,
+             picture_record(engine, [GROUND_TRUTH if variant is None else variant.label], frame))
     return measured
+
+
+def picture_record(engine: Engine, variants: list[str], frame: int) -> dict[str, str]:
+    """What a snapshot or strip shows, kept in the PNG's metadata (``variant``: one a line)."""
+    return {"profile": engine.scene.name, "variant": "\n".join(variants), "frame": str(frame)}
 
 
 def snapshot_image(engine: Engine, variant: Variant | None, frame: int, size=(800, 800), view="front",
@@ -176,7 +182,7 @@ def render_strip(engine: Engine, panels: list[tuple[str, Variant | None]], frame
     strip = side_by_side(images)
     if heat is not None:
         strip = add_legend(strip, *heat, title="roughness")
-    save_png(strip, path)
+    save_png(strip, path, picture_record(engine, [name for name, _ in panels], frame))
     return measured
 
 
@@ -184,7 +190,7 @@ def snapshot_path(result: RunResult, frame: int, folder: Path = Path("faceinspec
                   reserved: set | frozenset = frozenset()) -> Path:
     """A fresh file name for the TUI's snapshot key: never an existing file (never overwrites)
     nor one of ``reserved`` (names given to snapshots still being rendered)."""
-    stem = f"{result.scene_name}-{result.variant.algorithm}-{result.variant.weights}-f{frame:04d}"
+    stem = f"{result.variant.file_name(result.scene_name)}-f{frame:04d}"
     path = folder / f"{stem}.png"
     n = 2
     while path.exists() or path in reserved:

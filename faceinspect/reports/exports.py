@@ -1,11 +1,15 @@
-"""``dataMetrics.txt``, ``resultados.txt``, ``syllables.csv`` and ``segments.csv`` (thesis §3.2.2).
+"""``dataMetrics.txt``, ``resultados.txt``, ``syllables.csv`` and ``segments.csv`` (thesis §3.2.2),
+and ``variant.json``, which records the run they come from (the thesis' formats have no room
+for it: see docs/formats.md).
 
 ``resultados.txt`` and ``syllables.csv`` have one row per label (a label said several times is
 one row over all its segments), in order of first appearance; ``segments.csv`` one row per
-segment, in the label file's order. Text is UTF-8.
+segment, in the label file's order. Text is UTF-8. ``resultados.txt`` is read as
+whitespace-separated fields, as the thesis' program read it, so a label's spaces are written as
+``_`` there (``whole_take``); the CSVs keep the label as it is.
 
 Numbers are printed as C++ streams print them by default (6 significant digits, ``%g``), so
-files are comparable with the thesis' own. The four files are written atomically as
+files are comparable with the thesis' own. The files are written atomically as
 a set, into a folder that holds no earlier export unless overwriting is asked for (else
 ``DIR-2``, ``DIR-3``...).
 """
@@ -14,6 +18,8 @@ from __future__ import annotations
 
 import csv
 import io
+import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +30,8 @@ from faceinspect.io.folders import plan_folder, write_folder_set
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
 
-EXPORT_FILES = ("dataMetrics.txt", "resultados.txt", "syllables.csv", "segments.csv")
+EXPORT_FILES = ("dataMetrics.txt", "resultados.txt", "syllables.csv", "segments.csv", "variant.json")
+WHITESPACE = re.compile(r"\s+")
 
 
 def cpp_stream_number(x: float) -> str:
@@ -43,12 +50,27 @@ def format_data_metrics(result: RunResult) -> str:
     return "\n".join(lines) + "\n"
 
 
+def resultados_label(label: str) -> str:
+    """A label as one whitespace-free field of ``resultados.txt`` (spaces and tabs become ``_``)."""
+    return WHITESPACE.sub("_", label.strip()) or "_"
+
+
 def format_resultados(result: RunResult) -> str:
     table = result.syllables
     return "".join(
-        f"{s} {cpp_stream_number(m)} {int(n)}\n"
+        f"{resultados_label(s)} {cpp_stream_number(m)} {int(n)}\n"
         for s, m, n in zip(table.syllables, table.mean_roughness, table.n_frames, strict=True)
     )
+
+
+def format_variant_record(result: RunResult) -> str:
+    """``variant.json``: which profile and variant the other files of the export measure."""
+    from faceinspect import __version__
+
+    record = {"profile": result.scene_name, **result.variant.description(),
+              "file_name": result.variant.file_name(result.scene_name), "n_frames": int(result.n_frames),
+              "faceinspect": __version__}
+    return json.dumps(record, indent=2, ensure_ascii=False) + "\n"
 
 
 def syllable_rows(result: RunResult, perceptual: PerceptualTable | None, report: dict | None = None) -> list[dict]:
@@ -135,10 +157,11 @@ def check_finite_export(result: RunResult, rows: list[dict]) -> None:
 
 def export_run(result: RunResult, folder: Path, perceptual: PerceptualTable | None = None,
                report: dict | None = None, overwrite: bool = False) -> Path:
-    """Write the four files as one set (see ``faceinspect.io.folders``); the folder used."""
+    """Write the export's files as one set (see ``faceinspect.io.folders``); the folder used."""
     rows = syllable_rows(result, perceptual, report)
     segments = segment_rows(result)
     check_finite_export(result, rows + segments)
-    texts = (format_data_metrics(result), format_resultados(result), format_csv(rows), format_csv(segments))
+    texts = (format_data_metrics(result), format_resultados(result), format_csv(rows), format_csv(segments),
+             format_variant_record(result))
     files = dict(zip(EXPORT_FILES, texts, strict=True))
     return write_folder_set(folder, files, overwrite)

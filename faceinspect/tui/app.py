@@ -272,7 +272,9 @@ class FaceInspectApp(App[None]):
         from faceinspect.reports.exports import EXPORT_FILES, export_run
 
         written = export_run(result, Path(folder).expanduser(), self.scene.perceptual, self.session.agreement(result))
-        self.post_message(FileWritten("export", [written / name for name in EXPORT_FILES]))
+        # a browser saves every download in one folder: each file's name says which run it is
+        self.post_message(FileWritten("export", [written / name for name in EXPORT_FILES],
+                                      download_prefix=result.variant.file_name(result.scene_name)))
 
     def on_worker_state_changed(self, event: Worker.StateChanged) -> None:
         """The one place a failed worker is reported: the app stays usable."""
@@ -319,10 +321,11 @@ class FaceInspectApp(App[None]):
         self.notify(f"wrote {', '.join(str(p) for p in message.paths)}", title=message.what)
         if self.is_web:
             for path in message.paths:
+                name = message.download_name(path)
                 if path.suffix == ".png":
-                    self.deliver_binary(path, save_filename=path.name, mime_type="image/png")
+                    self.deliver_binary(path, save_filename=name, mime_type="image/png")
                 else:
-                    self.deliver_text(path, save_filename=path.name, mime_type="text/plain")
+                    self.deliver_text(path, save_filename=name, mime_type="text/plain")
 
     # -- messages from workers ------------------------------------------------------------------
     def on_run_progress(self, message: RunProgress) -> None:
@@ -517,7 +520,7 @@ class FaceInspectApp(App[None]):
         if result is None:
             self.notify("nothing to export yet: the run is still going", severity="warning")
             return
-        default = f"faceinspect-export/{self.scene.name}-{result.variant.algorithm}"
+        default = f"faceinspect-export/{result.variant.file_name(result.scene_name)}"
 
         def chosen(folder: str | None) -> None:
             if folder:

@@ -45,6 +45,12 @@ class StudyFinished(Message):
 
 
 class FileWritten(Message):
-    def __init__(self, what: str, paths: list) -> None:
-        self.what, self.paths = what, paths
+    """Files written for the user; ``download_prefix`` starts the names a browser saves them
+    under when their own names do not say which variant they are (``dataMetrics.txt``)."""
+
+    def __init__(self, what: str, paths: list, download_prefix: str | None = None) -> None:
+        self.what, self.paths, self.download_prefix = what, paths, download_prefix
         super().__init__()
+
+    def download_name(self, path) -> str:
+        return path.name if self.download_prefix is None else f"{self.download_prefix}-{path.name}"
