@@ -93,7 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         required=True,
         metavar="DIR",
-        help="folder for dataMetrics.txt, resultados.txt, syllables.csv, segments.csv",
+        help="folder for dataMetrics.txt, resultados.txt, syllables.csv, segments.csv and variant.json",
     )
     run.add_argument("--overwrite", action="store_true", help="replace an earlier export in DIR instead of writing DIR-2")
     run.add_argument("--threshold", default="mean", help="agreement threshold: mean, median or pNN")

@@ -23,28 +23,32 @@ def heat_colors(values: np.ndarray, vmin: float, vmax: float) -> np.ndarray:
     return (colormaps["inferno"](scaled) * 255).astype(np.uint8)
 
 
-def add_legend(image: np.ndarray, vmin: float, vmax: float, title: str = "roughness") -> np.ndarray:
-    """A vertical colour bar with its range on the right edge."""
-    img = Image.fromarray(image)
-    w, h = img.size
-    size = max(12, h // 45)
+def colour_bar(height: int, vmin: float, vmax: float, title: str = "roughness") -> np.ndarray:
+    """A white panel ``height`` pixels tall holding a vertical colour bar of the heat map's
+    range, its title and its two ends: it goes beside a picture (:func:`with_colour_bar`),
+    never over it, so that no face is hidden behind it."""
+    size = max(12, height // 45)
     f = font(size)
-    draw = ImageDraw.Draw(img)
+    measure = ImageDraw.Draw(Image.new("RGB", (1, 1)))
     labels = (f"{vmax:.3g}", f"{vmin:.3g}")
-    text_w = max(draw.textlength(t, font=f) for t in labels)
-    title_w = draw.textlength(title, font=f)
-    bar_w, bar_h = max(12, w // 40), h // 2
-    x0 = int(w - bar_w - text_w - 16)
-    y0 = h // 4
+    text_w = int(max(measure.textlength(t, font=f) for t in labels)) + 1
+    title_w = int(measure.textlength(title, font=f)) + 1
+    pad, bar_w, bar_h = size // 2 + 2, max(12, size), max(1, height // 2)
+    width = max(title_w, bar_w + 6 + text_w) + 2 * pad
+    img = Image.new("RGB", (width, height), (255, 255, 255))
+    y0 = height // 4
     ramp = heat_colors(np.linspace(vmax, vmin, bar_h), vmin, vmax)[:, :3]
-    left = int(min(x0, w - title_w - 4)) - 4
-    draw.rectangle([left, y0 - 2 * size - 4, w - 2, y0 + bar_h + size], fill=(255, 255, 255))
-    img.paste(Image.fromarray(np.repeat(ramp[:, None, :], bar_w, axis=1)), (x0, y0))
+    img.paste(Image.fromarray(np.repeat(ramp[:, None, :], bar_w, axis=1)), (pad, y0))
     draw = ImageDraw.Draw(img)
-    draw.text((x0 + bar_w + 6, y0 - size // 2), labels[0], fill=(0, 0, 0), font=f)
-    draw.text((x0 + bar_w + 6, y0 + bar_h - size // 2), labels[1], fill=(0, 0, 0), font=f)
-    draw.text((min(x0, w - title_w - 4), y0 - 2 * size), title, fill=(0, 0, 0), font=f)
+    draw.text((pad + bar_w + 6, y0 - size // 2), labels[0], fill=(0, 0, 0), font=f)
+    draw.text((pad + bar_w + 6, y0 + bar_h - size // 2), labels[1], fill=(0, 0, 0), font=f)
+    draw.text((pad, max(0, y0 - 2 * size)), title, fill=(0, 0, 0), font=f)
     return np.asarray(img)
+
+
+def with_colour_bar(image: np.ndarray, vmin: float, vmax: float, title: str = "roughness") -> np.ndarray:
+    """``image`` with :func:`colour_bar` to its right (the result is wider than ``image``)."""
+    return side_by_side([image, colour_bar(image.shape[0], vmin, vmax, title)], gap=0)
 
 
 def caption_font_size(width: int) -> int:

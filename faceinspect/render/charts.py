@@ -17,14 +17,20 @@ def _save(fig, path: Path) -> None:
         fig.savefig(tmp, dpi=110, format="png")
 
 
-def syllable_chart(syllables, roughness, perceptual, predicted: set[str], title: str, path: Path) -> None:
+def _pyplot():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    return plt
+
+
+def syllable_figure(syllables, roughness, perceptual, predicted: set[str], title: str):
+    """Figure 4.2's plot; its legend sits under the axes, outside them, so it covers no point."""
+    plt = _pyplot()
     x = np.arange(len(syllables))
-    fig, ax = plt.subplots(figsize=(12, 4.8))
+    fig, ax = plt.subplots(figsize=(12, 5.2), layout="constrained")
     ax.plot(x, roughness, "o-", color="purple", label="roughness per syllable (left axis)")
     ax.axhline(np.mean(roughness), color="purple", ls=":", lw=1, label="mean roughness (prediction threshold)")
     ax.set_ylabel("mean lip roughness")
@@ -33,6 +39,7 @@ def syllable_chart(syllables, roughness, perceptual, predicted: set[str], title:
         if name in predicted:
             tick.set_color("purple")
             tick.set_fontweight("bold")
+    handles, labels = ax.get_legend_handles_labels()
     if perceptual is not None:
         other = ax.twinx()
         scores = np.array([perceptual.lookup(s) if s in perceptual.syllables else (np.nan, np.nan) for s in syllables])
@@ -41,41 +48,47 @@ def syllable_chart(syllables, roughness, perceptual, predicted: set[str], title:
         other.axhline(DIFFICULT_BELOW_PCT, color="black", lw=1.2, label="70%: difficult below")
         other.set_ylabel("recognition (%)")
         other.set_ylim(0, 105)
-        lines = ax.get_legend_handles_labels()
         more = other.get_legend_handles_labels()
-        ax.legend(lines[0] + more[0], lines[1] + more[1], loc="lower left", fontsize=8, ncol=2)
-    else:
-        ax.legend(loc="lower left", fontsize=8)
+        handles, labels = handles + more[0], labels + more[1]
+    fig.legend(handles, labels, loc="outside lower center", fontsize=8, ncol=min(len(labels), 5))
     ax.set_title(title + " (bold purple: predicted difficult)")
-    fig.tight_layout()
+    return fig
+
+
+def syllable_chart(syllables, roughness, perceptual, predicted: set[str], title: str, path: Path) -> None:
+    fig = syllable_figure(syllables, roughness, perceptual, predicted, title)
     _save(fig, path)
-    plt.close(fig)
+    _pyplot().close(fig)
+
+
+def variant_figure(rows, title: str):
+    """Mean and variance per variant, ours (every row) beside the thesis' (the rows it has: a
+    variant beyond the thesis gets no empty slot there). Bars start at zero."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 2, figsize=(13, 7), layout="constrained")
+    theirs = [r for r in rows if r.thesis_mean is not None and r.thesis_variance is not None]
+    series = [("mean roughness (ours)", rows, [r.mean for r in rows], "tab:blue"),
+              ("variance (ours)", rows, [r.variance for r in rows], "tab:blue"),
+              ("mean roughness (thesis, fig. 4.3)", theirs, [r.thesis_mean for r in theirs], "tab:gray"),
+              ("variance (thesis, fig. 4.4)", theirs, [r.thesis_variance for r in theirs], "tab:gray")]
+    for ax, (name, shown, column, color) in zip(axes.T.ravel(), series, strict=True):
+        ax.set_title(name, fontsize=10)
+        if not shown:
+            ax.text(0.5, 0.5, "no thesis figures for these variants", ha="center", va="center", transform=ax.transAxes)
+            ax.set_axis_off()
+            continue
+        x = np.arange(len(shown))
+        values = np.asarray(column, float)
+        ax.bar(x, values, color=color)
+        ax.axhline(np.mean(values), color="black", lw=1.2)
+        ax.set_xticks(x, [r.letter for r in shown])
+        ax.set_ylim(0, max(float(values.max()), 1e-12) * 1.05)
+    fig.suptitle(title + " — black line: mean over variants")
+    return fig
 
 
 def variant_chart(rows, title: str, path: Path) -> None:
     """``rows``: StudyRow-like objects with letter, mean, variance, thesis_mean, thesis_variance."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    letters = [r.letter for r in rows]
-    x = np.arange(len(rows))
-    fig, axes = plt.subplots(2, 2, figsize=(13, 7))
-    series = [("mean roughness (ours)", [r.mean for r in rows], "tab:blue"),
-              ("variance (ours)", [r.variance for r in rows], "tab:blue"),
-              ("mean roughness (thesis, fig. 4.3)", [r.thesis_mean or np.nan for r in rows], "tab:gray"),
-              ("variance (thesis, fig. 4.4)", [r.thesis_variance or np.nan for r in rows], "tab:gray")]
-    for ax, (name, column, color) in zip(axes.T.ravel(), series, strict=True):
-        values = np.asarray(column, float)
-        ax.bar(x, values, color=color)
-        ax.axhline(np.nanmean(values), color="black", lw=1.2)
-        ax.set_xticks(x, letters)
-        ax.set_title(name, fontsize=10)
-        finite = values[np.isfinite(values)]
-        if len(finite):
-            ax.set_ylim(finite.min() * 0.9 if finite.min() > 0 else 0, finite.max() * 1.05)
-    fig.suptitle(title + " — black line: mean over variants")
-    fig.tight_layout()
+    fig = variant_figure(rows, title)
     _save(fig, path)
-    plt.close(fig)
+    _pyplot().close(fig)

@@ -13,7 +13,15 @@ import numpy as np
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.variant import Variant
 from faceinspect.metrics.roughness import RoughnessOperator
-from faceinspect.render.annotate import add_legend, caption, heat_colors, image_size_for, save_png, side_by_side
+from faceinspect.render.annotate import (
+    caption,
+    colour_bar,
+    heat_colors,
+    image_size_for,
+    save_png,
+    side_by_side,
+    with_colour_bar,
+)
 from faceinspect.render.overlay import draw_control_overlay, mesh_edges, visible
 from faceinspect.render.scene3d import PART_COLORS, Part, framing_for, project_points, render_mesh
 
@@ -157,10 +165,14 @@ def snapshot_image(engine: Engine, variant: Variant | None, frame: int, size=(80
     if lines is None:
         lines, _ = frame_caption(engine, variant, frame)
     heat = heat_range_of(engine, [variant], frame) if heatmap else None
-    image = render_panel(engine, variant, frame, image_size_for(size, len(lines)), view, heat, overlay)
-    if heat is not None:
-        image = add_legend(image, *heat, title="triangle roughness")
-    return caption(image, lines)
+    width, height = image_size_for(size, len(lines))
+    if heat is None:
+        return caption(render_panel(engine, variant, frame, (width, height), view, heat, overlay), lines)
+    bar = colour_bar(height, *heat, title="triangle roughness")  # beside the face, which is narrowed to keep ``size``
+    if width - bar.shape[1] < 16:
+        raise ValueError(f"--size: {size[0]}x{size[1]} leaves no room for the face beside its colour bar")
+    face = render_panel(engine, variant, frame, (width - bar.shape[1], height), view, heat, overlay)
+    return caption(side_by_side([face, bar], gap=0), lines)
 
 
 def render_strip(engine: Engine, panels: list[tuple[str, Variant | None]], frame: int, path: Path,
@@ -181,7 +193,7 @@ def render_strip(engine: Engine, panels: list[tuple[str, Variant | None]], frame
         measured.append({"panel": name, "roughness": float(summary[2]), **({} if variant is None else errors)})
     strip = side_by_side(images)
     if heat is not None:
-        strip = add_legend(strip, *heat, title="roughness")
+        strip = with_colour_bar(strip, *heat, title="roughness")  # to the right of the last panel
     save_png(strip, path, picture_record(engine, [name for name, _ in panels], frame))
     return measured
 
