@@ -76,11 +76,12 @@ def opengl():
 @pytest.mark.render
 def test_a_strips_colour_bar_lies_beside_the_last_face(opengl, default_engine, tmp_path):
     from faceinspect.engine.study import read_study
+    from faceinspect.engine.variant import Variant
     from faceinspect.render.annotate import caption, colour_bar, image_size_for
     from faceinspect.render.snapshot import heat_range_of, render_panel, render_strip
 
     study = {s.letter: s.variant for s in read_study()}
-    panels = [("A", study["A"]), ("H", study["H"])]
+    panels: list[tuple[str, Variant | None]] = [("A", study["A"]), ("H", study["H"])]
     size, frame, gap = (200, 220), 100, 8
     out = tmp_path / "strip.png"
     render_strip(default_engine, panels, frame, out, size, "lips", heatmap=True)
