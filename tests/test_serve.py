@@ -15,7 +15,7 @@ import pytest
 from PIL import Image
 from terminal import alive, descendants
 
-from faceinspect.engine.processes import end_process
+from faceinspect.engine.processes import PARENT_PID_VARIABLE, end_process
 
 pytestmark = pytest.mark.tui
 
@@ -85,6 +85,40 @@ def wait_until(condition, timeout: float, what: str):
         time.sleep(0.5)
 
 
+PARENT = """
+import subprocess, sys, time
+child = subprocess.Popen([sys.executable, "-c", sys.argv[1]], stdin=subprocess.DEVNULL,
+                         stdout=open(sys.argv[2], "w"), stderr=subprocess.STDOUT)
+print(child.pid, flush=True)
+time.sleep(600)
+"""
+CHILD = """
+import os, time
+from faceinspect.engine.processes import end_with_parent
+print("armed" if end_with_parent(os.getppid()) else "unsupported", flush=True)
+time.sleep(600)  # silent and idle: nothing of its own would notice the parent's death
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the parent-death signal is Linux'")
+def test_a_process_that_asked_to_end_with_its_parent_dies_when_the_parent_is_killed(tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    log = tmp_path / "child.log"
+    parent = subprocess.Popen([sys.executable, "-c", PARENT, CHILD, str(log)], stdout=subprocess.PIPE, env=env)
+    assert parent.stdout is not None
+    child = int(parent.stdout.readline())
+    try:
+        wait_until(lambda: log.read_text() or None, 60, "the child did not start")
+        assert log.read_text().strip() == "armed"
+        parent.kill()
+        parent.wait()
+        wait_until(lambda: True if not alive(child) else None, 20, "the child outlived its SIGKILLed parent")
+    finally:
+        if alive(child):
+            os.kill(child, 9)
+        end_process(parent, timeout=5)
+
+
 def test_the_inspector_in_a_browser(server):
     playwright = pytest.importorskip("playwright.sync_api")
     url, folder, process = server
@@ -93,6 +127,8 @@ def test_the_inspector_in_a_browser(server):
         try:
             context = browser.new_context(accept_downloads=True, viewport={"width": 1100, "height": 700})
             page = context.new_page()
+            requests: list[str] = []
+            page.on("request", lambda request: requests.append(request.url))
             page.goto(url)
             start = shot(page)  # textual-serve's start page: a logo on a dotted background
             # the app's screen: a large part of the page redrawn, with many colours (text, borders, tabs)
@@ -101,15 +137,20 @@ def test_the_inspector_in_a_browser(server):
                 return s if changed_fraction(s, start) > 0.2 and distinct_colours(s) > 40 else None
 
             first = wait_until(app_screen, 60, "the app's screen did not appear")
-            page.mouse.click(550, 350)
-            page.wait_for_timeout(3000)
-            before = shot(page)
+            # keys act without a click first: the page gives the terminal focus on load
+            assert page.evaluate("document.activeElement && document.activeElement.tagName") == "TEXTAREA"
+            def settled():  # the first run's numbers drawn: two shots in a row alike
+                a = shot(page)
+                page.wait_for_timeout(700)
+                return a if changed_fraction(a, shot(page)) < 0.001 else None
+
+            before = wait_until(settled, 60, "the screen did not settle")
             page.keyboard.press("3")  # Compare view
             def another_view():
                 s = shot(page)
                 return s if changed_fraction(s, before) > 0.02 else None
 
-            changed = wait_until(another_view, 20, "pressing 3 did not change the view")
+            changed = wait_until(another_view, 20, "pressing 3 (no click before) did not change the view")
             assert changed.shape == first.shape
             download = None
             for _ in range(12):  # n before the default variant has run only warns; try again
@@ -123,23 +164,72 @@ def test_the_inspector_in_a_browser(server):
             assert download is not None, "no snapshot download arrived"
             target = folder / "downloaded.png"
             download.save_as(target)
-            assert download.suggested_filename.endswith(".png")
+            assert download.suggested_filename == "default-barycentrics2-f0000.png"
             image = Image.open(target)
             image.verify()  # a valid PNG
             image = Image.open(target)
             assert image.format == "PNG" and image.size == (800, 800)
             on_server = list((folder / "faceinspect-snapshots").glob("*.png"))
             assert len(on_server) == 1 and on_server[0].read_bytes() == target.read_bytes()
-            # SIGTERM ends the server and everything it started: the session's inspector, its
-            # fork server and resource tracker
+            # an export's files arrive under names that say the variant, not as bare dataMetrics.txt
+            with page.expect_download(timeout=30000) as info:
+                page.keyboard.press("e")
+                page.wait_for_timeout(1000)
+                page.keyboard.press("Enter")
+            assert info.value.suggested_filename == "default-barycentrics2-dataMetrics.txt"
+            # nothing was asked of another machine: fonts and scripts all came from the server
+            port = url.split(":")[2].rstrip("/")
+            assert requests and all(r.startswith((f"http://127.0.0.1:{port}/", f"ws://127.0.0.1:{port}/")) for r in requests), [
+                r for r in requests if "127.0.0.1" not in r]
+            assert page.evaluate("document.fonts.check('16px \"Roboto Mono\"')")
+            assert any(r.endswith(".ttf") for r in requests)  # the shipped Roboto Mono, from this server
+            # SIGTERM ends the server promptly with the tab still open, and everything it
+            # started: the session's inspector, its fork server and resource tracker
             family = [process.pid, *descendants(process.pid)]
             assert len(family) >= 3
-            context.close()  # the browser's keep-alive connections would hold aiohttp's shutdown
+            inspector = next(pid for pid in family if b"faceinspect\0tui" in Path(f"/proc/{pid}/cmdline").read_bytes())
+            # the tab's inspector is the server's own child (no shell between them, which would
+            # be the parent whose death it follows) and was told the server's pid
+            assert int(Path(f"/proc/{inspector}/stat").read_text().split(")")[-1].split()[1]) == process.pid
+            environ = Path(f"/proc/{inspector}/environ").read_bytes().split(b"\0")
+            assert f"{PARENT_PID_VARIABLE}={process.pid}".encode() in environ
             process.terminate()
-            assert process.wait(timeout=20) == 0
-            deadline = time.monotonic() + 20
-            while any(alive(p) for p in family) and time.monotonic() < deadline:
-                time.sleep(0.2)
-            assert not [p for p in family if alive(p)]
+            assert process.wait(timeout=3) == 0
+            wait_until(lambda: True if not [p for p in family if alive(p)] else None, 20,
+                       "the inspector or its fork server outlived the server")
+        finally:
+            browser.close()
+
+
+def test_a_killed_servers_tabs_die_with_it(server):
+    """SIGKILL leaves the server no chance to clean up: the tab's inspector and its fork server
+    must still end (the kernel's parent-death signal), not stay behind as orphans."""
+    playwright = pytest.importorskip("playwright.sync_api")
+    url, _, process = server
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        try:
+            page = browser.new_page()
+            page.goto(url)
+
+            def inspector_and_fork_server():
+                family = descendants(process.pid)
+                commands = [Path(f"/proc/{pid}/cmdline").read_bytes() for pid in family if alive(pid)]
+                started = any(b"faceinspect\0tui" in c for c in commands) and any(b"forkserver" in c for c in commands)
+                return family if started else None
+
+            family = wait_until(inspector_and_fork_server, 60, "the tab's inspector and fork server did not start")
+            start = shot(page)
+
+            def settled():  # the first run drawn and the inspector idle: it writes nothing that could fail
+                a = shot(page)
+                page.wait_for_timeout(1000)
+                return a if changed_fraction(a, start) > 0.2 and changed_fraction(a, shot(page)) < 0.001 else None
+
+            wait_until(settled, 90, "the inspector's screen did not settle")
+            process.kill()
+            process.wait()
+            wait_until(lambda: True if not [p for p in family if alive(p)] else None, 20,
+                       f"orphans left by the killed server: {[p for p in family if alive(p)]}")
         finally:
             browser.close()

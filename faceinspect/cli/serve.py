@@ -1,14 +1,52 @@
 """``faceinspect serve``: the inspector in a web browser through textual-serve. Each browser
 tab runs its own ``faceinspect tui`` process on this machine; ``n`` and ``e`` write their files
 here (in the directory the server was started from) and also hand them to the browser as
-downloads."""
+downloads.
+
+Three things differ from textual-serve's own server (docs/architecture.md, "Browser mode"):
+
+- the page asks nothing of the internet: textual-serve's template links Google's fonts, which
+  fail offline; ours declares the Roboto Mono that textual-serve ships in its static folder;
+- the page gives the terminal keyboard focus on load, so keys work before any click;
+- SIGTERM ends the server within seconds with tabs open (the tabs' inspectors are asked to
+  quit, and cut off if they take longer than ``QUIT_GRACE_S``), and each tab's inspector dies
+  with the server even if it is SIGKILLed (``end_with_parent``)."""
 
 from __future__ import annotations
 
 import argparse
+import asyncio
+import os
+import re
 import shlex
 import socket
 import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+QUIT_GRACE_S = 1.0  # how long a tab's inspector gets to quit at shutdown before it is cut off
+TEMPLATE = "app_index.html"
+# a <link> to anything off this machine (textual-serve's template: Google Fonts)
+OFF_MACHINE_LINK = re.compile(r"<link\b[^>]*?\bhref=\"(?:https?:)?//[^\"]*\"[^>]*>\s*", re.S)
+FONT_FACE = """@font-face {{ font-family: "Roboto Mono"; font-style: {style}; font-weight: 100 700;
+  src: url("{{{{ config.static.url }}}}fonts/{file}") format("truetype"); }}"""
+FOCUS_ON_LOAD = """<script>
+  // keys act at once, without a click first: focus the terminal's input as soon as it exists
+  (function () {
+    function focusTerminal() {
+      const input = document.querySelector("#terminal textarea");
+      if (input && document.activeElement !== input) input.focus();
+      return input !== null;
+    }
+    document.addEventListener("DOMContentLoaded", function () {
+      if (focusTerminal()) return;
+      const watcher = new MutationObserver(function () { if (focusTerminal()) watcher.disconnect(); });
+      watcher.observe(document.body, { childList: true, subtree: true });
+    });
+  })();
+</script>
+"""
 
 
 def add_serve_parser(sub) -> None:
@@ -22,13 +60,14 @@ def add_serve_parser(sub) -> None:
 
 
 def app_command(args: argparse.Namespace) -> str:
-    """The shell command textual-serve runs for each browser session."""
+    """The shell command textual-serve runs for each browser session. ``exec``: the inspector
+    replaces the shell, so that its parent is the server (whose death it follows)."""
     parts = [sys.executable, "-m", "faceinspect", "tui"]
     for option in ("setup", "profile", "control"):
         value = getattr(args, option)
         if value:
             parts += [f"--{option}", str(value)]
-    return shlex.join(parts)
+    return "exec " + shlex.join(parts)
 
 
 def port_free(host: str, port: int) -> bool:
@@ -41,14 +80,75 @@ def port_free(host: str, port: int) -> bool:
     return True
 
 
+def local_template(original: str, fonts: list[str]) -> str:
+    """textual-serve's page with no request off the machine and focus on load: links to other
+    hosts removed, the shipped ``fonts`` (file names in its static ``fonts/``) declared."""
+    page = OFF_MACHINE_LINK.sub("", original)
+    faces = [FONT_FACE.format(style="italic" if "Italic" in name else "normal", file=name) for name in fonts]
+    head = ("<style>\n" + "\n".join(faces) + "\n</style>\n" if faces else "") + FOCUS_ON_LOAD
+    if "</head>" not in page:
+        return head + page
+    return page.replace("</head>", head + "</head>", 1)
+
+
+def _server_class():
+    from textual_serve.server import Server
+
+    class InspectorServer(Server):
+        """textual-serve's server with our page and a prompt shutdown (see the module's doc)."""
+
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            self.sessions: set[asyncio.Task] = set()
+
+        async def handle_websocket(self, request):
+            task = asyncio.current_task()
+            assert task is not None
+            self.sessions.add(task)
+            try:
+                return await super().handle_websocket(request)
+            finally:
+                self.sessions.discard(task)
+
+        async def on_shutdown(self, app) -> None:
+            """Before aiohttp waits for the sessions (which would last until the browser's
+            heartbeat times out): each is cancelled, which asks its inspector to quit; one
+            that is still at it after ``QUIT_GRACE_S`` is cancelled again, which stops waiting
+            for it (its inspector dies with this process, ``end_with_parent``)."""
+            await super().on_shutdown(app)
+            for attempt in range(2):
+                pending = [task for task in self.sessions if not task.done()]
+                if not pending:
+                    return
+                for task in pending:
+                    task.cancel()
+                await asyncio.wait(pending, timeout=QUIT_GRACE_S if attempt == 0 else 0.3)
+
+    return InspectorServer
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
+    from faceinspect.engine.processes import PARENT_PID_VARIABLE
     from faceinspect.errors import InputError
 
     if not 1 <= args.port <= 65535:
         raise InputError(None, None, f"--port: expected 1 to 65535, got {args.port}")
     if not port_free(args.host, args.port):
         raise InputError(None, None, f"--port: {args.host}:{args.port} is in use or not available; pick another with --port")
-    from textual_serve.server import Server
+    import textual_serve
 
-    Server(app_command(args), host=args.host, port=args.port, title="faceinspect", public_url=args.public_url).serve()
-    return 0
+    shipped = Path(textual_serve.__file__).parent
+    fonts = sorted(p.name for p in (shipped / "static" / "fonts").glob("*.ttf"))
+    os.environ[PARENT_PID_VARIABLE] = str(os.getpid())  # the tabs' inspectors inherit it (end_with_server)
+    with tempfile.TemporaryDirectory(prefix="faceinspect-serve-") as templates:
+        page = local_template((shipped / "templates" / TEMPLATE).read_text(encoding="utf-8"), fonts)
+        (Path(templates) / TEMPLATE).write_text(page, encoding="utf-8")
+        server = _server_class()(app_command(args), host=args.host, port=args.port, title="faceinspect",
+                                 public_url=args.public_url, statics_path=shipped / "static", templates_path=templates)
+        server.serve()
+    # Served and cleaned up: nothing is left to finalize, and the interpreter's own finalization
+    # (modules, the event loop's subprocess transports) took 1.5 s of the 3 s that SIGTERM may
+    # take on a loaded machine (measured at load 12 on 2 cores); the tabs' inspectors end with us.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)

@@ -89,3 +89,36 @@ def end_process(process: subprocess.Popen, timeout: float) -> None:
     except subprocess.TimeoutExpired:
         process.kill()
         process.wait()
+
+
+PARENT_PID_VARIABLE = "FACEINSPECT_END_WITH_PARENT"  # set by 'faceinspect serve' for each tab's inspector
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def end_with_parent(parent: int) -> bool:
+    """Have the kernel kill this process the moment ``parent`` ends, however it ends (also by
+    SIGKILL, when it can run no clean-up of its own): Linux' parent-death signal,
+    ``prctl(PR_SET_PDEATHSIG, SIGKILL)``. A watchdog thread on the parent's pid or on stdin
+    would be ours to keep alive, and would miss its moment while the process is busy in numpy
+    with the GIL held; the kernel's signal needs nothing from this process. The fork server
+    and its workers follow by themselves: they end when the pipes from this process close.
+    False where there is no such call (not Linux)."""
+    import ctypes
+    import ctypes.util
+    import signal
+
+    if not sys.platform.startswith("linux"):
+        return False
+    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+    if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
+        return False
+    if os.getppid() != parent:  # it ended before the call: the signal will never come
+        os._exit(1)
+    return True
+
+
+def end_with_server() -> None:
+    """:func:`end_with_parent` of the server named in the environment, if any (see ``serve``)."""
+    value = os.environ.get(PARENT_PID_VARIABLE)
+    if value and value.isdigit():
+        end_with_parent(int(value))
