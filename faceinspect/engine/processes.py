@@ -99,8 +99,8 @@ def end_with_parent(parent: int) -> bool:
     """Have the kernel kill this process the moment ``parent`` ends, however it ends (also by
     SIGKILL, when it can run no clean-up of its own): Linux' parent-death signal,
     ``prctl(PR_SET_PDEATHSIG, SIGKILL)``. A watchdog thread on the parent's pid or on stdin
-    would be ours to keep alive, and would miss its moment while the process is busy in numpy
-    with the GIL held; the kernel's signal needs nothing from this process. The fork server
+    would poll, and would then have to bring down a process that may be busy or stuck; the
+    kernel's signal needs nothing from this process. The fork server
     and its workers follow by themselves: they end when the pipes from this process close.
     False where there is no such call (not Linux)."""
     import ctypes

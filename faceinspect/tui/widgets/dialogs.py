@@ -36,7 +36,7 @@ class ExportScreen(ModalScreen[str | None]):
     def compose(self) -> ComposeResult:
         with Vertical(id="export-box"):
             yield Static("export dataMetrics.txt, resultados.txt, syllables.csv and segments.csv of the "
-                         "current variant to this folder:", id="export-text")
+                         "current variant, and variant.json naming it, to this folder:", id="export-text")
             yield Input(self.default, id="export-path")
             yield Button("export", variant="primary", id="export-go")
 
