@@ -193,6 +193,8 @@ def test_the_inspector_in_a_browser(server):
             assert int(Path(f"/proc/{inspector}/stat").read_text().split(")")[-1].split()[1]) == process.pid
             environ = Path(f"/proc/{inspector}/environ").read_bytes().split(b"\0")
             assert f"{PARENT_PID_VARIABLE}={process.pid}".encode() in environ
+            for pid in descendants(inspector):  # the inspector's own children are not told it: it is not their parent
+                assert PARENT_PID_VARIABLE.encode() not in Path(f"/proc/{pid}/environ").read_bytes()
             process.terminate()
             assert process.wait(timeout=3) == 0
             wait_until(lambda: True if not [p for p in family if alive(p)] else None, 20,

@@ -118,7 +118,8 @@ def end_with_parent(parent: int) -> bool:
 
 
 def end_with_server() -> None:
-    """:func:`end_with_parent` of the server named in the environment, if any (see ``serve``)."""
-    value = os.environ.get(PARENT_PID_VARIABLE)
+    """:func:`end_with_parent` of the server named in the environment, if any (see ``serve``).
+    The variable is removed: it names this process' parent, not that of its own children."""
+    value = os.environ.pop(PARENT_PID_VARIABLE, None)
     if value and value.isdigit():
         end_with_parent(int(value))
