@@ -153,7 +153,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "or algorithm[/weights/radius], e.g. A,H,O")
     strip.add_argument("--out", type=Path, required=True, help="PNG to write")
     strip.add_argument("--heatmap", action="store_true",
-                       help="colour triangles by roughness, one scale for every panel, with a colour bar")
+                       help="colour triangles by roughness, one scale for every panel, with a colour bar right of them")
 
     chart = sub.add_parser("chart", help="the thesis' plots: syllables (fig. 4.2) or variants (fig. 4.3-4.4)")
     _add_profile_options(chart)
