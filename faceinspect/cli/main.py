@@ -107,9 +107,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_profile_options(study, variant=False)
     study.add_argument("--variants", type=Path, help="study file of variants (default: setups/study.txt)")
-    study.add_argument("--csv", type=Path, help="write the table as CSV")
+    study.add_argument("--csv", type=Path, help="write the table as CSV (and beside it FILE.frames.csv, FILE.labels.csv "
+                                                 "for faceinspect validity)")
     study.add_argument("--workers", type=int, default=None, help="processes (default: one per core; 1 runs in this process)")
     study.add_argument("--threshold", default="mean", help="agreement threshold: mean, median or pNN")
+
+    valid = sub.add_parser("validity", help="test every signal against every ground-truth error (variants, frames, labels)")
+    source = valid.add_mutually_exclusive_group(required=True)
+    source.add_argument("--study", type=Path, metavar="CSV", help="a study CSV (faceinspect study --csv)")
+    source.add_argument("--sweep", type=Path, metavar="DIR", help="a sweep folder (faceinspect sweep --out)")
+    valid.add_argument("--out", type=Path, required=True, help="folder for validity.json, validity.md and the scatter plots")
+    valid.add_argument("--seed", type=int, default=None, help="seed of the permutations (default: fixed)")
+    valid.add_argument("--permutations", type=int, default=None, help="random permutations per test (default 9999)")
 
     sub.add_parser("algorithms", help="list the algorithms, weight systems and their parameters")
 
@@ -390,9 +399,35 @@ def cmd_study(args) -> int:
         rho = spearmanr([r.mean for r in rows], theirs).statistic
         console.print(f"rank correlation of mean roughness with the thesis' (Spearman): {rho:.3f}")
     if args.csv:
-        text = format_csv(study_records(rows))
-        write_text_atomic(args.csv, text)
-        console.print(f"wrote {args.csv}")
+        from faceinspect.reports.tables import study_frame_records, study_label_records
+        from faceinspect.reports.validity import study_sidecars
+
+        frames_path, labels_path = study_sidecars(args.csv)
+        write_text_atomic(frames_path, format_csv(study_frame_records(rows)))
+        write_text_atomic(labels_path, format_csv(study_label_records(rows)))
+        write_text_atomic(args.csv, format_csv(study_records(rows)))  # last: the tables beside it are already there
+        console.print(f"wrote {args.csv} (and {frames_path.name}, {labels_path.name})")
+    return 0
+
+
+def cmd_validity(args) -> int:
+    from faceinspect.errors import InputError
+    from faceinspect.metrics.validity import PERMUTATIONS, SEED
+    from faceinspect.render.charts import validity_scatters
+    from faceinspect.reports.validity import read_study_tables, read_sweep_data, validity_report, write_report
+
+    permutations = PERMUTATIONS if args.permutations is None else args.permutations
+    if permutations < 99:
+        raise InputError(None, None, f"--permutations: expected at least 99, got {permutations}")
+    data = read_study_tables(args.study) if args.study is not None else read_sweep_data(args.sweep)
+    if not any(v == v for v in data.values["lve_mm2"].tolist()):
+        raise InputError(args.study or args.sweep, None,
+                         "ground-truth errors (these runs had no ground truth: nothing to test against)")
+    report = validity_report(data, SEED if args.seed is None else args.seed, permutations)
+    written = write_report(report, args.out)
+    written += validity_scatters(report, data, args.out)
+    print((args.out / "validity.md").read_text(), end="")
+    print("wrote " + ", ".join(str(p) for p in written))
     return 0
 
 
@@ -685,6 +720,7 @@ COMMANDS = {
     "landmarks": cmd_landmarks,
     "algorithms": cmd_algorithms,
     "study": cmd_study,
+    "validity": cmd_validity,
     "tui": cmd_tui,
     "snapshot": cmd_snapshot,
     "bench": cmd_bench,

@@ -14,11 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+import trimesh
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from faceinspect.io.blendshapes import Blendshapes, arkit_name
 from faceinspect.io.mesh import Accessory, HeadMesh
+from faceinspect.metrics.signals import TeethPiece, outward
 
 ANCHORS = 12  # head vertices per piece
 JAW_FRACTION = 0.3  # of jawOpen's largest move: beyond it a head vertex is lower jaw
@@ -101,3 +103,20 @@ def rig_accessory(accessory: Accessory, head: HeadMesh, shapes: Blendshapes | No
                 nearest = nearest[np.argsort(stillness[movable[nearest]], kind="stable")]
             anchors.append(movable[nearest[:ANCHORS]])
     return AccessoryRig(accessory, piece, np.asarray(anchors), own)
+
+
+def teeth_pieces(rigs: tuple[AccessoryRig, ...]) -> tuple[TeethPiece, ...]:
+    """Each connected piece of the teeth at rest, with the head vertices that move it in a
+    variant (for the lip-teeth signals; docs/metrics.md#lip-teeth-interpenetration)."""
+    out = []
+    for rig in rigs:
+        if rig.accessory.kind != "teeth":
+            continue
+        faces = rig.accessory.faces
+        for p, anchors in enumerate(rig.anchors):
+            own = faces[(rig.piece[faces] == p).all(axis=1)]
+            if len(own):
+                mesh = trimesh.Trimesh(rig.accessory.vertices, own, process=False)
+                mesh.remove_unreferenced_vertices()
+                out.append(TeethPiece(outward(mesh), np.asarray(anchors)))
+    return tuple(out)

@@ -20,6 +20,7 @@ import numpy as np
 from faceinspect.algorithms import get_algorithm
 from faceinspect.algorithms.base import Binding
 from faceinspect.algorithms.weights import associate
+from faceinspect.engine.accessories import teeth_pieces
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.variant import Variant
 from faceinspect.io.perceptual import PerceptualTable
@@ -27,6 +28,7 @@ from faceinspect.metrics.aggregate import SyllableTable, per_syllable, variant_s
 from faceinspect.metrics.agreement import agreement_for
 from faceinspect.metrics.errors import GroundTruthProbe
 from faceinspect.metrics.lips import LipRegions
+from faceinspect.metrics.signals import LipPanel, SignalInput, measure_signals
 
 Progress = Callable[[float, str], object]  # (fraction done, message); its result is ignored
 T = TypeVar("T")
@@ -49,6 +51,10 @@ class RunResult:
     errors: dict[str, np.ndarray]  # per-frame ground-truth errors (empty without ground truth)
     per_lip_error: np.ndarray | None  # (F, L) max L2 error in each lip region, head units
     syllables: SyllableTable
+    # per-frame panel signals (metrics.signals.SIGNALS) this head allows; truth_roughness is the
+    # ground truth's own summary roughness on the same lip region (None without ground truth)
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
+    truth_roughness: np.ndarray | None = None
     seconds: dict[str, float] = field(default_factory=dict)
 
     @property
@@ -61,7 +67,8 @@ class RunResult:
 
     def per_frame_series(self) -> dict[str, np.ndarray]:
         """The per-frame series the label tables average: summary roughness, errors, residual."""
-        return {"roughness": self.summary[:, 2], **self.errors, "control_residual": self.control_residual}
+        return {"roughness": self.summary[:, 2], **self.errors, "control_residual": self.control_residual,
+                **self.signals}
 
     def agreement(self, perceptual: PerceptualTable | None, threshold: str = "mean") -> dict | None:
         """Agreement of the per-label roughness with ``perceptual`` (docs/metrics.md#agreement-with-perceptual-scores);
@@ -100,6 +107,31 @@ class Engine:
         if not s.has_ground_truth:
             return None
         return GroundTruthProbe.build(s.head, self.regions, s.head_region_for_mask)
+
+    @cached_property
+    def panel(self) -> LipPanel:
+        """The panel signals' rest geometry: the lip region, the slit, the teeth pieces."""
+        s = self.scene
+        return LipPanel.build(s.head.vertices, s.head.faces[self.regions.faces], s.head_region_for_mask,
+                              teeth_pieces(s.accessory_rigs))
+
+    @cached_property
+    def truth_roughness(self) -> np.ndarray | None:
+        """(F,) the ground truth's own summary mean roughness on the lip region (the same for
+        every variant: computed once per engine, chunk by chunk)."""
+        s = self.scene
+        if not s.has_ground_truth:
+            return None
+        needed = self.roughness.vertices_needed
+        rest = s.head.vertices[needed]
+        out = np.zeros(s.n_frames)
+        for start in range(0, s.n_frames, self.chunk):
+            frames = slice(start, min(s.n_frames, start + self.chunk))
+            truth = s.true_displacements_at(needed, frames)
+            assert truth is not None  # has_ground_truth
+            _, summary = self.regions.statistics(self.roughness(rest[None] + truth))
+            out[frames] = summary[:, 2]
+        return out
 
     @cached_property
     def _true_positions_all(self) -> np.ndarray | None:
@@ -143,7 +175,7 @@ class Engine:
     def measured_vertices(self) -> np.ndarray:
         """Head vertices a run deforms: roughness' vertices, the control points' and, with
         ground truth, every vertex the errors compare."""
-        parts = [self.roughness.vertices_needed, self.scene.projection]
+        parts = [self.roughness.vertices_needed, self.scene.projection, self.panel.vertices]
         if self.probe is not None:
             parts.append(self.probe.vertices)
         return np.unique(np.concatenate(parts))
@@ -200,13 +232,15 @@ class Engine:
 
         measured = self.measured_vertices
         local = {name: np.searchsorted(measured, idx) for name, idx in (
-            ("rough", self.roughness.vertices_needed), ("control", s.projection[s.element_vertices]))}
+            ("rough", self.roughness.vertices_needed), ("control", s.projection[s.element_vertices]),
+            ("panel", self.panel.vertices))}
         rest = s.head.vertices[measured]
         still = s.head.nape[measured]
         n = s.n_frames
         per_lip = np.zeros((n, len(s.lip_control), 3))
         summary = np.zeros((n, 3))
         residual = np.zeros(n)
+        panel_positions = np.zeros((n, len(self.panel.vertices), 3))
         errors: dict[str, np.ndarray] = {}
         per_lip_error = None
         probe = self.probe
@@ -226,6 +260,7 @@ class Engine:
             disp = binding.deform(control)
             disp[:, still] = 0.0
             positions = rest[None] + disp
+            panel_positions[frames] = positions[:, local["panel"]]
             t2 = time.perf_counter()
             rough = self.roughness(positions[:, local["rough"]])
             per_lip[frames], summary[frames] = self.regions.statistics(rough)
@@ -244,12 +279,17 @@ class Engine:
             seconds["measure"] += measure_s
             if progress:
                 progress(frames.stop / n, f"{variant.label}: frame {frames.stop}/{n}")
-        table = per_syllable(s.labels, s.times, {"roughness": summary[:, 2], **errors, "control_residual": residual})
+        t3 = time.perf_counter()
+        truth_roughness = self.truth_roughness
+        signals = measure_signals(SignalInput(self.panel, panel_positions, s.times, summary[:, 2], truth_roughness))
+        seconds["signals"] = time.perf_counter() - t3
+        table = per_syllable(s.labels, s.times, {"roughness": summary[:, 2], **errors, "control_residual": residual,
+                                                 **signals})
         total = time.perf_counter() - t0
         return RunResult(
             variant=variant, scene_name=s.name, times=s.times, lip_labels=s.lip_control,
             per_lip=per_lip, summary=summary, control_residual=residual, errors=errors,
-            per_lip_error=per_lip_error, syllables=table,
+            per_lip_error=per_lip_error, syllables=table, signals=signals, truth_roughness=truth_roughness,
             seconds={"bind": t_bind, **seconds, "total": total},
         )
 

@@ -47,6 +47,11 @@ class StudyRow:
     thesis_mean: float | None = None
     thesis_variance: float | None = None
     extra: dict = field(default_factory=dict)
+    signals: dict[str, float] = field(default_factory=dict)  # mean over frames of each panel signal the head allows
+    # what ``faceinspect validity`` reads beside the variant's means: per frame, roughness, the
+    # truth's own, the errors and the signals; per label, the same averaged, and its perceptual scores
+    frames: dict[str, np.ndarray] = field(default_factory=dict)
+    labels: list[dict] = field(default_factory=list)
 
 
 def read_study(path: Path | str | None = None) -> list[StudyVariant]:
@@ -65,6 +70,30 @@ def thesis_table() -> dict[str, tuple[float, float]]:
         return {r["letter"]: (float(r["mean_roughness"]), float(r["variance"])) for r in csv.DictReader(handle)}
 
 
+def label_records(result: RunResult, scene: Scene) -> list[dict]:
+    """One dict per label with frames: its mean roughness, errors and signals, and its
+    perceptual scores where the profile has them."""
+    table = result.syllables
+    records = []
+    for i, label in enumerate(table.syllables):
+        if table.n_frames[i] == 0:
+            continue
+        record: dict = {"label": label, "n_frames": int(table.n_frames[i]), "mean_roughness": float(table.mean_roughness[i])}
+        record.update({name: float(values[i]) for name, values in table.extra.items()})
+        if scene.perceptual is not None and label in scene.perceptual.syllables:
+            record["animation_recognition_pct"], record["real_video_recognition_pct"] = scene.perceptual.lookup(label)
+        records.append(record)
+    return records
+
+
+def frame_series(result: RunResult) -> dict[str, np.ndarray]:
+    """The run's per-frame series, with the truth's own roughness where it is known."""
+    series = {"time_s": result.times, **result.per_frame_series()}
+    if result.truth_roughness is not None:
+        series["truth_roughness"] = result.truth_roughness
+    return series
+
+
 def row_from_result(study: StudyVariant, result: RunResult, scene: Scene, threshold: str = "mean") -> StudyRow:
     mean, var = result.mean_variance
     thesis = thesis_table().get(study.letter) if study.letter else None
@@ -75,6 +104,8 @@ def row_from_result(study: StudyVariant, result: RunResult, scene: Scene, thresh
         syllable_roughness=result.syllables.mean_roughness, summary=result.summary[:, 2],
         agreement=result.agreement(scene.perceptual, threshold),
         thesis_mean=thesis[0] if thesis else None, thesis_variance=thesis[1] if thesis else None,
+        signals={name: float(values.mean()) for name, values in result.signals.items()},
+        frames=frame_series(result), labels=label_records(result, scene),
     )
 
 

@@ -1,9 +1,27 @@
-"""Does roughness predict the true error? Rank correlations over cells and over frames."""
+"""Does a signal predict the true error? Rank correlations with permutation p-values
+(docs/metrics.md#validity).
+
+Variants are not independent samples: several belong to one algorithm family and some are the
+same computation under another name. So p-values here come from permutations, never from the
+independent-samples formula: across all variants (``pooled``), inside each family, and for the
+families together with the labels permuted inside each family only (``within``: does the
+signal rank the variants of one algorithm?). Frame-level tests shift one series circularly
+against the other, which keeps each series' own autocorrelation. Everything is seeded.
+"""
 
 from __future__ import annotations
 
+import itertools
+import math
+from dataclasses import dataclass
+
 import numpy as np
-from scipy.stats import spearmanr
+from scipy.stats import rankdata, spearmanr
+
+PERMUTATIONS = 9999
+EXACT_UP_TO = 8  # at most this many items: every permutation is enumerated (8! = 40320)
+ALPHA = 0.05
+SEED = 20240521
 
 
 def rank_correlation(x, y) -> tuple[float, float] | None:
@@ -17,3 +35,173 @@ def rank_correlation(x, y) -> tuple[float, float] | None:
         return None
     result = spearmanr(x, y)
     return float(result.statistic), float(result.pvalue)
+
+
+@dataclass(frozen=True)
+class Test:
+    """One correlation: Spearman's ``rho``, its permutation ``p_value`` (two-sided) and the
+    number of items ``n``; ``rho`` and ``p_value`` are None when it cannot be computed."""
+
+    rho: float | None
+    p_value: float | None
+    n: int
+
+    def as_dict(self) -> dict[str, float | int | None]:
+        return {"rho": self.rho, "p_value": self.p_value, "n": self.n}
+
+    @property
+    def significant(self) -> bool:
+        return self.p_value is not None and self.p_value < ALPHA
+
+
+def _pearson_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Pearson correlation of ``a`` with each row of ``b`` (``(k, n)``)."""
+    a = a - a.mean()
+    b = b - b.mean(axis=-1, keepdims=True)
+    denominator = np.sqrt((a * a).sum() * (b * b).sum(axis=-1))
+    return np.divide((b * a).sum(axis=-1), denominator, out=np.zeros(b.shape[:-1]), where=denominator > 0)
+
+
+def _permutations(n: int, rng: np.random.Generator, count: int) -> np.ndarray:
+    """(k, n) index permutations: all of them for small ``n``, else ``count`` random ones."""
+    if n <= EXACT_UP_TO:
+        return np.array(list(itertools.permutations(range(n))))
+    return _random_orders(n, rng, count)
+
+
+def _random_orders(n: int, rng: np.random.Generator, count: int) -> np.ndarray:
+    return rng.permuted(np.tile(np.arange(n), (count, 1)), axis=1)
+
+
+def _finite_pairs(x, y) -> tuple[np.ndarray, np.ndarray]:
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    keep = np.isfinite(x) & np.isfinite(y)
+    return x[keep], y[keep]
+
+
+def permutation_spearman(x, y, seed: int = SEED, permutations: int = PERMUTATIONS) -> Test:
+    """Spearman's rho of ``x`` with ``y`` and the share of permutations of ``y`` whose |rho| is
+    at least as large (exact for up to ``EXACT_UP_TO`` items; else ``(1 + hits) / (1 +
+    permutations)``)."""
+    x, y = _finite_pairs(x, y)
+    n = len(x)
+    if n < 3 or np.ptp(x) == 0 or np.ptp(y) == 0:
+        return Test(None, None, n)
+    rx, ry = rankdata(x), rankdata(y)
+    rho = float(_pearson_rows(rx, ry[None])[0])
+    order = _permutations(n, np.random.default_rng(seed), permutations)
+    null = _pearson_rows(rx, ry[order])
+    hits = int((np.abs(null) >= abs(rho) - 1e-12).sum())
+    p = hits / len(order) if n <= EXACT_UP_TO else (1 + hits) / (1 + len(order))
+    return Test(rho, p, n)
+
+
+def within_groups(x, y, groups, seed: int = SEED, permutations: int = PERMUTATIONS) -> Test:
+    """Do ``x`` and ``y`` go together inside the groups? The groups' Spearman rhos averaged with
+    weights ``n_g`` (groups of at least three items where neither side is constant), against
+    the same average with ``y`` permuted inside each group only. ``n`` counts the items of the
+    groups used."""
+    x, y, groups = np.asarray(x, float), np.asarray(y, float), np.asarray(groups)
+    keep = np.isfinite(x) & np.isfinite(y)
+    x, y, groups = x[keep], y[keep], groups[keep]
+    members = []
+    for g in dict.fromkeys(groups.tolist()):
+        idx = np.flatnonzero(groups == g)
+        if len(idx) >= 3 and np.ptp(x[idx]) > 0 and np.ptp(y[idx]) > 0:
+            members.append(idx)
+    if not members:
+        return Test(None, None, 0)
+    rng = np.random.default_rng(seed)
+    total = sum(len(m) for m in members)
+    observed = 0.0
+    null = np.zeros(permutations)
+    for idx in members:
+        rx, ry = rankdata(x[idx]), rankdata(y[idx])
+        weight = len(idx) / total
+        observed += weight * float(_pearson_rows(rx, ry[None])[0])
+        order = _random_orders(len(idx), rng, permutations)
+        null += weight * _pearson_rows(rx, ry[order])
+    hits = int((np.abs(null) >= abs(observed) - 1e-12).sum())
+    return Test(observed, (1 + hits) / (1 + permutations), total)
+
+
+def partial_ranks(x, y, control) -> tuple[np.ndarray, np.ndarray]:
+    """The ranks of ``x`` and ``y`` with the ranks of ``control`` regressed out (least squares
+    with an intercept): their Pearson correlation is the partial Spearman correlation."""
+    rc = rankdata(control)
+    design = np.stack([np.ones_like(rc), rc], axis=1)
+
+    def residual(values):
+        r = rankdata(values)
+        coefficients = np.linalg.lstsq(design, r, rcond=None)[0]
+        return r - design @ coefficients
+
+    return residual(x), residual(y)
+
+
+def circular_shift_test(x, y, control=None, seed: int = SEED, permutations: int = 999) -> Test:
+    """Spearman's rho of two per-frame series (partial, controlling for ``control``, when given)
+    and a p-value from circular shifts of ``y`` against ``x``: each series keeps its own
+    autocorrelation, which frames of one animation have and a plain permutation would ignore.
+    Shifts closer than a tenth of the series to no shift are not used."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    c = None if control is None else np.asarray(control, float)
+    keep = np.isfinite(x) & np.isfinite(y) & (np.isfinite(c) if c is not None else True)
+    x, y = x[keep], y[keep]
+    n = len(x)
+    if n < 10 or np.ptp(x) == 0 or np.ptp(y) == 0:
+        return Test(None, None, n)
+    if c is not None:
+        c = c[keep]
+        a, b = partial_ranks(x, y, c) if np.ptp(c) > 0 else (rankdata(x), rankdata(y))
+    else:
+        a, b = rankdata(x), rankdata(y)
+    rho = float(_pearson_rows(a, b[None])[0])
+    margin = max(1, n // 10)
+    shifts = np.arange(margin, n - margin + 1)
+    if len(shifts) > permutations:
+        shifts = np.random.default_rng(seed).choice(shifts, permutations, replace=False)
+    if c is not None and np.ptp(c) > 0:  # shift y and its control together, then take the control out again
+        null = np.array([_pearson_rows(*[v[None] for v in partial_ranks(x, np.roll(y, s), c)])[0] for s in shifts])
+    else:
+        null = _pearson_rows(a, np.stack([np.roll(b, s) for s in shifts]))
+    hits = int((np.abs(null) >= abs(rho) - 1e-12).sum())
+    return Test(rho, (1 + hits) / (1 + len(shifts)), n)
+
+
+def distinct_items(values: np.ndarray, digits: int = 9) -> tuple[np.ndarray, list[list[int]]]:
+    """Rows of ``values`` ``(k, m)`` equal to ``digits`` significant digits (NaN equal to NaN)
+    are one computation: the index of the first of each, in order, and the groups of more than
+    one row."""
+    groups: dict[tuple, list[int]] = {}
+    for i, row in enumerate(np.asarray(values, float)):
+        groups.setdefault(tuple(_significant(v, digits) for v in row), []).append(i)
+    firsts = np.array(sorted(g[0] for g in groups.values()), int)
+    return firsts, [g for g in groups.values() if len(g) > 1]
+
+
+def _significant(value: float, digits: int) -> object:
+    if not math.isfinite(value):
+        return "nan"
+    return float(f"{value:.{digits}g}")
+
+
+def verdict(pooled: Test, within: Test) -> str:
+    """One line from the numbers: what the signal's ranking is worth."""
+    pooled_up = pooled.significant and (pooled.rho or 0) > 0
+    pooled_down = pooled.significant and (pooled.rho or 0) < 0
+    within_up = within.significant and (within.rho or 0) > 0
+    within_down = within.significant and (within.rho or 0) < 0
+    if pooled_up and within_down:
+        return "correlated pooled but anti-correlated within families: it ranks families, and misranks variants inside them"
+    if pooled_down and within_up:
+        return "anti-correlated pooled but correlated within families"
+    if within_up:
+        return "ranks within families" + (" (and families)" if pooled_up else "")
+    if within_down:
+        return "ranks within families inversely (higher signal, lower error)"
+    if pooled_up:
+        return "ranks families (not shown within them)"
+    if pooled_down:
+        return "ranks families inversely (higher signal, lower error)"
+    return "no evidence"

@@ -79,3 +79,49 @@ def variant_chart(rows, title: str, path: Path) -> None:
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
+
+
+def validity_scatters(report, data, out: Path) -> list[Path]:
+    """``validity-strongest.png`` and ``validity-weakest.png``: the signal-error pairs with the
+    largest and smallest |rho| over the variants, one point per distinct variant, coloured by
+    algorithm family, each named (``report``/``data`` from ``faceinspect.reports.validity``)."""
+    import matplotlib
+
+    from faceinspect.reports.validity import ERROR_TITLES, RHO, pairs_by_strength
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pairs = pairs_by_strength(report)
+    if not pairs:
+        return []
+    chosen = [("strongest", pairs[0]), ("weakest", pairs[-1])]
+    keep = np.array(sorted({data.names.index(n) for n in data.names} - {
+        data.names.index(n) for group in report["collapsed"] for n in group[1:]}))
+    families = sorted(set(np.asarray(data.families)[keep].tolist()))
+    colours = {f: plt.get_cmap("tab20")(i % 20) for i, f in enumerate(families)}
+    written = []
+    for title, (signal, error, _) in chosen:
+        entry = report["signals"][signal][error]
+        fig, ax = plt.subplots(figsize=(7.5, 5.5))
+        x, y = data.values[signal][keep], data.values[error][keep]
+        for family in families:
+            mine = np.asarray(data.families)[keep] == family
+            ax.scatter(x[mine], y[mine], color=colours[family], label=family, s=36)
+        if len(keep) <= 40:
+            for i, name in enumerate(np.asarray(data.names)[keep]):
+                ax.annotate(str(name)[:12], (x[i], y[i]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        pooled, within = entry["pooled"], entry["within_families"]
+        within_text = "–" if within["rho"] is None else f"{within['rho']:+.2f} (p {within['p_value']:.2g}, n {within['n']})"
+        ax.set_title(f"{title}: {signal} vs {ERROR_TITLES[error]}\n"
+                     f"pooled {RHO} {pooled['rho']:+.2f} (p {pooled['p_value']:.2g}, n {pooled['n']}); within {within_text}",
+                     fontsize=9)
+        ax.set_xlabel(signal)
+        ax.set_ylabel(ERROR_TITLES[error])
+        ax.legend(fontsize=7, loc="best", ncol=2)
+        fig.tight_layout()
+        path = out / f"validity-{title}.png"
+        _save(fig, path)
+        plt.close(fig)
+        written.append(path)
+    return written

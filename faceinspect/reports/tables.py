@@ -7,6 +7,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from faceinspect.engine.study import StudyRow
+from faceinspect.metrics.signals import SIGNALS
+
+SIGNAL_PRIORITY = 8  # the panel's columns go first when the screen is narrow
 
 
 @dataclass(frozen=True)
@@ -22,6 +25,9 @@ class StudyColumn:
     format: str
     source: Callable[[StudyRow], object]
     in_csv: bool = True
+    # which columns a narrow screen keeps: 0 always, higher numbers are dropped first
+    priority: int = 0
+    absent: str = ""  # shown on screen where the value cannot exist on this head (e.g. "no teeth")
 
     def value(self, row: StudyRow) -> object:
         return self.source(row)
@@ -29,11 +35,15 @@ class StudyColumn:
     def cell(self, row: StudyRow) -> str:
         """The value formatted for the screen; an empty string where there is none."""
         value = self.source(row)
-        return "" if value is None or value == "" else self.format.format(value)
+        return self.absent if value is None or value == "" else self.format.format(value)
 
 
 def _agreement(key: str, field: str) -> Callable[[StudyRow], object]:
     return lambda row: (row.agreement or {}).get(key, {}).get(field)
+
+
+def _signal(name: str) -> Callable[[StudyRow], object]:
+    return lambda row: row.signals.get(name)
 
 
 def _error(name: str) -> Callable[[StudyRow], object]:
@@ -63,6 +73,8 @@ STUDY_COLUMNS: tuple[StudyColumn, ...] = (
     StudyColumn("hits_real_video", None, "{}", _agreement("real_video", "hits")),
     StudyColumn("difficult_real_video", None, "{}", _agreement("real_video", "difficult")),
     StudyColumn("spearman_real_video", None, "{:.3f}", _agreement("real_video", "spearman")),
+    *(StudyColumn(s.name, s.header, "{:.3g}", _signal(s.name), priority=SIGNAL_PRIORITY, absent=s.absent)
+      for s in SIGNALS),
 )
 
 CSV_COLUMNS: tuple[StudyColumn, ...] = tuple(c for c in STUDY_COLUMNS if c.in_csv)
@@ -76,3 +88,23 @@ def study_records(rows: list[StudyRow]) -> list[dict[str, object]]:
         values = {c.name: c.value(row) for c in CSV_COLUMNS}
         records.append({name: "" if value is None else value for name, value in values.items()})
     return records
+
+
+def _identity(row: StudyRow) -> dict[str, object]:
+    return {"letter": row.letter, "variant": row.variant.label, "algorithm": row.variant.algorithm}
+
+
+def study_frame_records(rows: list[StudyRow]) -> list[dict[str, object]]:
+    """One dict per variant and frame: the per-frame series ``faceinspect validity`` reads
+    (roughness, the truth's own, the errors, the signals), beside the study CSV."""
+    records = []
+    for row in rows:
+        names = list(row.frames)
+        for f in range(len(row.summary)):
+            records.append({**_identity(row), "frame": f, **{n: float(row.frames[n][f]) for n in names}})
+    return records
+
+
+def study_label_records(rows: list[StudyRow]) -> list[dict[str, object]]:
+    """One dict per variant and label: its means and perceptual scores (``StudyRow.labels``)."""
+    return [{**_identity(row), **label} for row in rows for label in row.labels]

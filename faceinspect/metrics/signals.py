@@ -1,0 +1,371 @@
+"""Ground-truth-free signals of lip quality, beside roughness (docs/metrics.md#a-panel-of-signals).
+
+Each signal is one entry of ``SIGNALS``: its column name, its title on screen, its unit, a
+one-line description and the function that computes it, per frame, from a run's lip positions
+(``SignalInput``). Labels and variants average the per-frame values, as they average roughness.
+A signal that cannot be computed on a head (no teeth, no upper/lower lip labels, no ground
+truth) returns ``None`` and its ``absent`` text says why; tables show that text, never a NaN.
+
+The geometry is fixed at rest (``LipPanel.build``): which vertex faces which triangle across
+the slit, which triangle pairs may cross, the lip edges' rest lengths, the teeth pieces. Every
+frame is then measured with array operations over those pairs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import trimesh
+from scipy.spatial import cKDTree
+
+from faceinspect.geometry.triangles import point_triangle_distance
+
+SLIT_BAND = 0.25  # closure is measured on the lip vertices within this fraction of the mouth's width of its middle
+SLIT_CANDIDATES = 12  # triangles of the other lip each slit vertex is measured against (nearest at rest)
+CROSSING_REACH = 3.0  # triangle pairs whose centroids are within this many mean lip edges at rest may cross
+SEPARATION_RINGS = 3  # a vertex and a triangle within this many edge rings are joined by the mesh (mouth corners)
+TEETH_CANDIDATES = 8  # teeth triangles (nearest centres) a lip vertex is measured against
+FRAME_BLOCK = 64  # frames measured at once by the pairwise tests (bounded memory on long takes)
+
+
+@dataclass(frozen=True)
+class TeethPiece:
+    """One rigid piece of the teeth at rest (the upper or the lower teeth) and the head
+    vertices whose mean displacement moves it (``engine.accessories``)."""
+
+    mesh: trimesh.Trimesh
+    anchors: np.ndarray  # head vertices
+
+
+@dataclass
+class LipPanel:
+    """What the signals need, fixed at rest. ``vertices`` are the head vertices whose
+    positions a run hands over, in this order: the lip region's, then the teeth anchors'."""
+
+    vertices: np.ndarray  # (P,) head vertices
+    lip_rows: np.ndarray  # rows of ``vertices`` that are lip-region vertices
+    faces: np.ndarray  # (T, 3) lip-region triangles, as rows of ``vertices``
+    rest: np.ndarray  # (P, 3) rest positions
+    edges: np.ndarray  # (E, 2) lip-region edges, rows
+    rest_lengths: np.ndarray  # (E,)
+    vertex_area: np.ndarray  # (P,) a third of the incident lip triangles' rest area (0 off the lips)
+    slit_points: np.ndarray | None  # (K,) rows measured across the slit
+    slit_triangles: np.ndarray | None  # (K, SLIT_CANDIDATES) triangles of the other lip, indices into faces
+    crossing_pairs: np.ndarray | None  # (Q, 2) upper-lip, lower-lip triangle pairs that may cross
+    teeth: tuple[TeethPiece, ...]
+    teeth_rows: tuple[np.ndarray, ...]  # per piece, the rows of its anchors
+    teeth_candidates: np.ndarray  # rows of lip vertices tested against the teeth
+
+    @classmethod
+    def build(cls, rest_vertices: np.ndarray, lip_faces: np.ndarray, region: np.ndarray | None,
+              teeth: tuple[TeethPiece, ...] = (), width_axis: int = 0) -> LipPanel:
+        """``rest_vertices`` ``(n, 3)`` of the whole head; ``lip_faces`` the lip region's
+        triangles (head vertex indices); ``region`` 0 upper face / 1 lower jaw per head vertex
+        (None: closure and crossing are unavailable); ``teeth`` the rigid teeth pieces."""
+        lip_vertices = np.unique(lip_faces)
+        anchor_list = [p.anchors for p in teeth]
+        vertices = np.unique(np.concatenate([lip_vertices, *anchor_list])) if anchor_list else lip_vertices
+        rows = np.searchsorted(vertices, lip_vertices)
+        faces = np.searchsorted(vertices, lip_faces)
+        rest = np.asarray(rest_vertices, float)[vertices]
+        edges = np.unique(np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1), axis=0)
+        rest_lengths = np.linalg.norm(rest[edges[:, 1]] - rest[edges[:, 0]], axis=1)
+        areas = trimesh.triangles.area(rest[faces])
+        vertex_area = np.bincount(faces.ravel(), np.repeat(areas / 3.0, 3), minlength=len(vertices))
+        slit_points = slit_triangles = crossing = None
+        if region is not None:
+            side = np.asarray(region)[vertices]
+            slit_points, slit_triangles, crossing = _slit_geometry(rest, faces, rows, side, edges, rest_lengths, width_axis)
+        candidates = rows
+        teeth_rows = tuple(np.searchsorted(vertices, a) for a in anchor_list)
+        return cls(vertices, rows, faces, rest, edges, rest_lengths, vertex_area, slit_points, slit_triangles,
+                   crossing, tuple(teeth), teeth_rows, candidates)
+
+
+def _ring_reach(n: int, edges: np.ndarray, rings: int) -> sp.csr_matrix:
+    """Boolean ``(n, n)``: vertices within ``rings`` edges of each other."""
+    adjacency = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    step = ((adjacency + adjacency.T + sp.identity(n)) > 0).astype(np.int32).tocsr()
+    reach = step
+    for _ in range(rings - 1):
+        reach = ((reach @ step) > 0).astype(np.int32).tocsr()
+    return reach
+
+
+def _slit_geometry(rest, faces, rows, side, edges, rest_lengths, width_axis):
+    """Slit vertices with their candidate triangles of the other lip, and the triangle pairs
+    of the two lips that may cross; None where the lips are not both there."""
+    face_side = side[faces]
+    upper_faces = np.flatnonzero((face_side == 0).all(axis=1))
+    lower_faces = np.flatnonzero((face_side == 1).all(axis=1))
+    if not len(upper_faces) or not len(lower_faces):
+        return None, None, None
+    reach = _ring_reach(len(rest), edges, SEPARATION_RINGS)
+    coordinate = rest[rows, width_axis]
+    middle, half_width = (coordinate.max() + coordinate.min()) / 2, (coordinate.max() - coordinate.min()) / 2
+    centroids = rest[faces].mean(axis=1)
+    points, triangles = [], []
+    for mine, theirs in ((0, lower_faces), (1, upper_faces)):
+        chosen = rows[(side[rows] == mine) & (np.abs(coordinate - middle) <= 2 * SLIT_BAND * half_width)]
+        k = min(SLIT_CANDIDATES, len(theirs))
+        if not len(chosen):
+            continue
+        nearest = np.asarray(cKDTree(centroids[theirs]).query(rest[chosen], k=k)[1]).reshape(len(chosen), k)
+        candidate = theirs[nearest]
+        if k < SLIT_CANDIDATES:  # pad by repeating the nearest (a minimum is unchanged)
+            candidate = np.concatenate([candidate, np.repeat(candidate[:, :1], SLIT_CANDIDATES - k, axis=1)], axis=1)
+        corner_vertices = faces[candidate]  # (K, SLIT_CANDIDATES, 3)
+        point_index = np.broadcast_to(chosen[:, None, None], corner_vertices.shape)
+        joined = np.asarray(reach[point_index.ravel(), corner_vertices.ravel()]).reshape(corner_vertices.shape).any(axis=2)
+        keep = ~joined.all(axis=1)
+        # a joined candidate is replaced by the point's first separated one (a minimum is unchanged)
+        first = np.argmax(~joined, axis=1)
+        candidate = np.where(joined, candidate[np.arange(len(chosen)), first][:, None], candidate)
+        points.append(chosen[keep])
+        triangles.append(candidate[keep])
+    slit_points = np.concatenate(points) if points else np.zeros(0, int)
+    slit_triangles = np.concatenate(triangles) if triangles else np.zeros((0, SLIT_CANDIDATES), int)
+    pairs = cKDTree(centroids[upper_faces]).query_ball_tree(cKDTree(centroids[lower_faces]),
+                                                             CROSSING_REACH * float(rest_lengths.mean()))
+    crossing = np.array([(upper_faces[i], lower_faces[j]) for i, js in enumerate(pairs) for j in js], int).reshape(-1, 2)
+    if len(crossing):  # triangles sharing a vertex touch there: not a crossing
+        shared = (faces[crossing[:, 0]][:, :, None] == faces[crossing[:, 1]][:, None, :]).any(axis=(1, 2))
+        crossing = crossing[~shared]
+    return (slit_points if len(slit_points) else None), (slit_triangles if len(slit_points) else None), crossing
+
+
+# -- per-frame geometry, vectorised over frames and pairs ----------------------------------------
+def slit_gap(positions: np.ndarray, faces: np.ndarray, points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(F,) smallest distance from a slit vertex to a triangle of the other lip
+    (docs/metrics.md#lip-closure): ``min over (v, T) of |v - closest point of T|``."""
+    out = np.empty(len(positions))
+    k = triangles.shape[1]
+    for start in range(0, len(positions), FRAME_BLOCK):
+        block = positions[start:start + FRAME_BLOCK]
+        f = len(block)
+        p = np.repeat(block[:, points], k, axis=1).reshape(-1, 3)
+        corners = block[:, faces[triangles.ravel()]].reshape(-1, 3, 3)
+        distance = point_triangle_distance(p, corners[:, 0], corners[:, 1], corners[:, 2])
+        out[start:start + f] = distance.reshape(f, -1).min(axis=1)
+    return out
+
+
+def segments_cross_triangles(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """(k,) whether segment ``pq`` passes through triangle ``abc`` (Möller–Trumbore with the
+    ray parameter limited to the segment); a segment in the triangle's plane does not."""
+    direction = q - p
+    e1, e2 = b - a, c - a
+    h = np.cross(direction, e2)
+    det = np.einsum("ij,ij->i", e1, h)
+    ok = np.abs(det) > 1e-12 * np.maximum(np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1), 1e-300) \
+        * np.linalg.norm(direction, axis=1)
+    inv = np.divide(1.0, det, out=np.zeros_like(det), where=ok)
+    s = p - a
+    u = np.einsum("ij,ij->i", s, h) * inv
+    qv = np.cross(s, e1)
+    v = np.einsum("ij,ij->i", direction, qv) * inv
+    t = np.einsum("ij,ij->i", e2, qv) * inv
+    return ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)
+
+
+def triangles_intersect(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """(k,) whether triangle ``first[i]`` ``(k, 3, 3)`` intersects ``second[i]``: some edge of
+    one passes through the other (two triangles in general position cross exactly then)."""
+    hit = np.zeros(len(first), bool)
+    for edge_of, other in ((first, second), (second, first)):
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            hit |= segments_cross_triangles(edge_of[:, i], edge_of[:, j], other[:, 0], other[:, 1], other[:, 2])
+    return hit
+
+
+def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """(F,) half the area of the lip triangles that pass through a triangle of the other lip
+    (docs/metrics.md#lip-crossing): a patch of one lip through the other counts about once."""
+    out = np.zeros(len(positions))
+    if not len(pairs):
+        return out
+    for start in range(0, len(positions), FRAME_BLOCK):
+        block = positions[start:start + FRAME_BLOCK]
+        f = len(block)
+        corners = block[:, faces]  # (f, T, 3, 3)
+        lo, hi = corners.min(axis=2), corners.max(axis=2)
+        # only pairs whose bounding boxes overlap can intersect: the exact test runs on those
+        overlap = ((lo[:, pairs[:, 0]] <= hi[:, pairs[:, 1]]) & (lo[:, pairs[:, 1]] <= hi[:, pairs[:, 0]])).all(axis=2)
+        frame_of, pair_of = np.nonzero(overlap)
+        hit = np.zeros((f, len(pairs)), bool)
+        hit[frame_of, pair_of] = triangles_intersect(corners[frame_of, pairs[pair_of, 0]], corners[frame_of, pairs[pair_of, 1]])
+        involved = np.zeros((f, len(faces)), bool)
+        frame_index = np.nonzero(hit)
+        involved[frame_index[0], pairs[frame_index[1], 0]] = True
+        involved[frame_index[0], pairs[frame_index[1], 1]] = True
+        area = trimesh.triangles.area(corners.reshape(-1, 3, 3)).reshape(f, len(faces))
+        out[start:start + f] = 0.5 * (area * involved).sum(axis=1)
+    return out
+
+
+def penetration(points: np.ndarray, mesh: trimesh.Trimesh) -> np.ndarray:
+    """(k,) how deep each point is inside ``mesh`` (0 outside): the distance to its closest
+    surface point where the point is behind that triangle's outward normal
+    (docs/metrics.md#lip-teeth-interpenetration). Only points in the mesh's bounds are
+    measured, each against the ``TEETH_CANDIDATES`` triangles with the nearest centres."""
+    depth = np.zeros(len(points))
+    lo, hi = mesh.bounds
+    inside_box = np.flatnonzero(((points >= lo) & (points <= hi)).all(axis=1))
+    if not len(inside_box):
+        return depth
+    k = min(TEETH_CANDIDATES, len(mesh.faces))
+    query = points[inside_box]
+    nearest = np.asarray(cKDTree(mesh.triangles_center).query(query, k=k)[1]).reshape(len(query), k)
+    repeated = np.repeat(query, k, axis=0)
+    closest = trimesh.triangles.closest_point(mesh.triangles[nearest.ravel()], repeated).reshape(len(query), k, 3)
+    distance = np.linalg.norm(query[:, None] - closest, axis=2)
+    best = np.argmin(distance, axis=1)
+    rows = np.arange(len(query))
+    offset = query - closest[rows, best]
+    behind = np.einsum("ij,ij->i", offset, mesh.face_normals[nearest[rows, best]]) < 0
+    depth[inside_box] = np.where(behind, distance[rows, best], 0.0)
+    return depth
+
+
+def outward(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
+    """``mesh`` with its triangles wound so that their normals point away from its centre on
+    the whole (an open piece such as a row of teeth has no volume to orient it by)."""
+    facing = np.einsum("ij,ij->i", mesh.triangles_center - mesh.vertices.mean(axis=0), mesh.face_normals)
+    if facing.sum() < 0:
+        return trimesh.Trimesh(mesh.vertices, mesh.faces[:, ::-1], process=False)
+    return mesh
+
+
+def teeth_penetration(positions: np.ndarray, panel: LipPanel) -> tuple[np.ndarray, np.ndarray]:
+    """(F,) deepest lip vertex inside the teeth, mm, and (F,) lip area inside them, mm²: each
+    piece translated by its anchors' mean displacement, so the lip positions are moved back by
+    it and measured against the piece at rest."""
+    f = len(positions)
+    rows = panel.teeth_candidates
+    depth = np.zeros((f, len(rows)))
+    for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
+        shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (F, 3)
+        local = positions[:, rows] - shift[:, None, :]
+        depth = np.maximum(depth, penetration(local.reshape(-1, 3), piece.mesh).reshape(f, len(rows)))
+    return depth.max(axis=1), ((depth > 0) * panel.vertex_area[rows]).sum(axis=1)
+
+
+def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """(F, V) magnitude of each vertex's acceleration by second differences over uneven times:
+    ``a_t = 2 ((x_{t+1} - x_t)/(t_{t+1} - t_t) - (x_t - x_{t-1})/(t_t - t_{t-1})) / (t_{t+1} - t_{t-1})``;
+    the first and last frames take their neighbour's value. Fewer than three frames: 0."""
+    f = len(positions)
+    if f < 3:
+        return np.zeros(positions.shape[:2])
+    t = np.asarray(times, float)
+    dt = np.maximum(np.diff(t), 1e-12)
+    velocity = np.diff(positions, axis=0) / dt[:, None, None]
+    span = np.maximum(t[2:] - t[:-2], 1e-12)
+    acceleration = 2.0 * np.diff(velocity, axis=0) / span[:, None, None]
+    magnitude = np.linalg.norm(acceleration, axis=2)
+    return np.concatenate([magnitude[:1], magnitude, magnitude[-1:]])
+
+
+def edge_strain(positions: np.ndarray, panel: LipPanel) -> np.ndarray:
+    """(F, E) each lip edge's length over its rest length, minus 1 (positive: stretched)."""
+    vectors = positions[:, panel.edges[:, 1]] - positions[:, panel.edges[:, 0]]
+    return np.linalg.norm(vectors, axis=2) / np.maximum(panel.rest_lengths, 1e-12) - 1.0
+
+
+# -- the registry ------------------------------------------------------------------------------------
+@dataclass
+class SignalInput:
+    """One run's per-frame material: ``positions`` ``(F, P, 3)`` of ``panel.vertices``, the
+    frame ``times``, the summary ``roughness`` ``(F,)`` and, with ground truth, the truth's own
+    summary roughness on the same lip region."""
+
+    panel: LipPanel
+    positions: np.ndarray
+    times: np.ndarray
+    roughness: np.ndarray
+    truth_roughness: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A per-frame quality signal: ``name`` the column, ``header`` its title on screen, ``unit``,
+    ``doc`` one line, ``compute`` its per-frame values (None: not on this head, ``absent`` says
+    why); ``truth_free`` False for a signal that reads the ground truth."""
+
+    name: str
+    header: str
+    unit: str
+    doc: str
+    compute: Callable[[SignalInput], np.ndarray | None]
+    absent: str
+    truth_free: bool = True
+
+
+def _closure(x: SignalInput) -> np.ndarray | None:
+    p = x.panel
+    if p.slit_points is None or p.slit_triangles is None:
+        return None
+    return slit_gap(x.positions, p.faces, p.slit_points, p.slit_triangles)
+
+
+def _crossing(x: SignalInput) -> np.ndarray | None:
+    p = x.panel
+    return None if p.crossing_pairs is None else crossing_area(x.positions, p.faces, p.crossing_pairs)
+
+
+def _teeth(which: int) -> Callable[[SignalInput], np.ndarray | None]:
+    def compute(x: SignalInput) -> np.ndarray | None:
+        return None if not x.panel.teeth else teeth_penetration(x.positions, x.panel)[which]
+    return compute
+
+
+def _jitter(x: SignalInput) -> np.ndarray:
+    acceleration = second_difference(x.positions[:, x.panel.lip_rows], x.times)
+    return np.sqrt((acceleration**2).mean(axis=1))
+
+
+def _stretch(x: SignalInput) -> np.ndarray:
+    return np.maximum(edge_strain(x.positions, x.panel), 0.0).mean(axis=1)
+
+
+def _compression(x: SignalInput) -> np.ndarray:
+    return np.maximum(-edge_strain(x.positions, x.panel), 0.0).mean(axis=1)
+
+
+def _roughness_minus_truth(x: SignalInput) -> np.ndarray | None:
+    return None if x.truth_roughness is None else x.roughness - x.truth_roughness
+
+
+NO_LIPS = "no upper and lower lip labels on this head"
+SIGNALS: tuple[Signal, ...] = (
+    Signal("lip_closure_mm", "clos", "mm", "smallest gap between the upper and lower lip along the slit", _closure, NO_LIPS),
+    Signal("teeth_depth_mm", "tth", "mm", "deepest lip vertex inside the teeth", _teeth(0), "no teeth"),
+    Signal("teeth_area_mm2", "tth²", "mm²", "lip area inside the teeth", _teeth(1), "no teeth"),
+    Signal("lip_crossing_mm2", "cross", "mm²", "area where the upper and lower lip pass through each other",
+           _crossing, NO_LIPS),
+    Signal("jitter_mm_s2", "jit", "mm/s²", "RMS over lip vertices of their acceleration (second differences)",
+           _jitter, ""),
+    Signal("lip_stretch", "str", "", "mean over lip edges of their stretch against the rest pose", _stretch, ""),
+    Signal("lip_compression", "cmp", "", "mean over lip edges of their compression against the rest pose",
+           _compression, ""),
+    Signal("roughness_minus_truth", "Δρ", "", "summary roughness minus the truth's own on the same lip region",
+           _roughness_minus_truth, "no ground truth", truth_free=False),
+)
+SIGNAL_NAMES: tuple[str, ...] = tuple(s.name for s in SIGNALS)
+
+
+def signal_named(name: str) -> Signal:
+    return next(s for s in SIGNALS if s.name == name)
+
+
+def measure_signals(x: SignalInput) -> dict[str, np.ndarray]:
+    """Every signal that this head allows, per frame (the absent ones are left out)."""
+    out = {}
+    for signal in SIGNALS:
+        values = signal.compute(x)
+        if values is not None:
+            out[signal.name] = np.asarray(values, float)
+    return out
