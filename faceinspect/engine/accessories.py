@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 
 from faceinspect.io.blendshapes import Blendshapes, arkit_name
 from faceinspect.io.mesh import Accessory, HeadMesh
-from faceinspect.metrics.signals import TeethPiece, outward
+from faceinspect.metrics.signals import TeethPiece
 
 ANCHORS = 12  # head vertices per piece
 JAW_FRACTION = 0.3  # of jawOpen's largest move: beyond it a head vertex is lower jaw
@@ -118,5 +118,5 @@ def teeth_pieces(rigs: tuple[AccessoryRig, ...]) -> tuple[TeethPiece, ...]:
             if len(own):
                 mesh = trimesh.Trimesh(rig.accessory.vertices, own, process=False)
                 mesh.remove_unreferenced_vertices()
-                out.append(TeethPiece(outward(mesh), np.asarray(anchors)))
+                out.append(TeethPiece(mesh, np.asarray(anchors)))
     return tuple(out)

@@ -21,7 +21,7 @@ import scipy.sparse as sp
 import trimesh
 from scipy.spatial import cKDTree
 
-from faceinspect.geometry.triangles import point_triangle_distance
+from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_distance
 
 SLIT_BAND = 0.25  # closure is measured on the lip vertices within this fraction of the mouth's width of its middle
 SLIT_CANDIDATES = 12  # triangles of the other lip each slit vertex is measured against (nearest at rest)
@@ -80,6 +80,7 @@ class LipPanel:
             side = np.asarray(region)[vertices]
             slit_points, slit_triangles, crossing = _slit_geometry(rest, faces, rows, side, edges, rest_lengths, width_axis)
         candidates = rows
+        teeth = tuple(TeethPiece(facing(piece.mesh, rest[rows]), piece.anchors) for piece in teeth)
         teeth_rows = tuple(np.searchsorted(vertices, a) for a in anchor_list)
         return cls(vertices, rows, faces, rest, edges, rest_lengths, vertex_area, slit_points, slit_triangles,
                    crossing, tuple(teeth), teeth_rows, candidates)
@@ -206,35 +207,45 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
     return out
 
 
-def penetration(points: np.ndarray, mesh: trimesh.Trimesh) -> np.ndarray:
-    """(k,) how deep each point is inside ``mesh`` (0 outside): the distance to its closest
-    surface point where the point is behind that triangle's outward normal
-    (docs/metrics.md#lip-teeth-interpenetration). Only points in the mesh's bounds are
-    measured, each against the ``TEETH_CANDIDATES`` triangles with the nearest centres."""
+def depth_behind(points: np.ndarray, mesh: trimesh.Trimesh) -> np.ndarray:
+    """(k,) how far each point is behind the surface ``mesh`` (0 in front of it): among the
+    ``TEETH_CANDIDATES`` triangles with the nearest centres, those whose plane the point
+    projects into (it is straight behind or in front of them), the nearest one's signed plane
+    distance ``s = (p - a) . n``; the depth is ``max(0, -s)``
+    (docs/metrics.md#lip-teeth-interpenetration). The triangles' normals must point to the
+    front side (``facing``). A point beside the surface's edge is in front of it: teeth may be
+    open sheets (the default head's are)."""
     depth = np.zeros(len(points))
     lo, hi = mesh.bounds
-    inside_box = np.flatnonzero(((points >= lo) & (points <= hi)).all(axis=1))
-    if not len(inside_box):
+    boxed = np.flatnonzero(((points >= lo) & (points <= hi)).all(axis=1))  # behind a tooth is within its bounds
+    if not len(boxed):
         return depth
-    k = min(TEETH_CANDIDATES, len(mesh.faces))
-    query = points[inside_box]
-    nearest = np.asarray(cKDTree(mesh.triangles_center).query(query, k=k)[1]).reshape(len(query), k)
-    repeated = np.repeat(query, k, axis=0)
-    closest = trimesh.triangles.closest_point(mesh.triangles[nearest.ravel()], repeated).reshape(len(query), k, 3)
-    distance = np.linalg.norm(query[:, None] - closest, axis=2)
-    best = np.argmin(distance, axis=1)
-    rows = np.arange(len(query))
-    offset = query - closest[rows, best]
-    behind = np.einsum("ij,ij->i", offset, mesh.face_normals[nearest[rows, best]]) < 0
-    depth[inside_box] = np.where(behind, distance[rows, best], 0.0)
+    depth[boxed] = _depth_behind(points[boxed], mesh)
     return depth
 
 
-def outward(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
-    """``mesh`` with its triangles wound so that their normals point away from its centre on
-    the whole (an open piece such as a row of teeth has no volume to orient it by)."""
-    facing = np.einsum("ij,ij->i", mesh.triangles_center - mesh.vertices.mean(axis=0), mesh.face_normals)
-    if facing.sum() < 0:
+def _depth_behind(points: np.ndarray, mesh: trimesh.Trimesh) -> np.ndarray:
+    depth = np.zeros(len(points))
+    k = min(TEETH_CANDIDATES, len(mesh.faces))
+    nearest = np.asarray(cKDTree(mesh.triangles_center).query(points, k=k)[1]).reshape(len(points), k)
+    corners = mesh.triangles[nearest.ravel()]
+    repeated = np.repeat(points, k, axis=0)
+    inside = (plane_barycentrics(repeated, corners[:, 0], corners[:, 1], corners[:, 2]) >= 0).all(axis=1)
+    signed = np.einsum("ij,ij->i", repeated - corners[:, 0], mesh.face_normals[nearest.ravel()])
+    distance = np.where(inside, np.abs(signed), np.inf).reshape(len(points), k)
+    best = np.argmin(distance, axis=1)
+    rows = np.arange(len(points))
+    found = np.isfinite(distance[rows, best])
+    depth[found] = np.maximum(0.0, -signed.reshape(len(points), k)[rows, best][found])
+    return depth
+
+
+def facing(mesh: trimesh.Trimesh, front: np.ndarray) -> trimesh.Trimesh:
+    """``mesh`` wound so that its normals point to the side the ``front`` points are on (the
+    lips at rest are in front of the teeth)."""
+    nearest = np.asarray(cKDTree(mesh.triangles_center).query(front)[1])
+    side = np.einsum("ij,ij->i", front - mesh.triangles_center[nearest], mesh.face_normals[nearest])
+    if side.sum() < 0:
         return trimesh.Trimesh(mesh.vertices, mesh.faces[:, ::-1], process=False)
     return mesh
 
@@ -249,7 +260,7 @@ def teeth_penetration(positions: np.ndarray, panel: LipPanel) -> tuple[np.ndarra
     for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
         shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (F, 3)
         local = positions[:, rows] - shift[:, None, :]
-        depth = np.maximum(depth, penetration(local.reshape(-1, 3), piece.mesh).reshape(f, len(rows)))
+        depth = np.maximum(depth, depth_behind(local.reshape(-1, 3), piece.mesh).reshape(f, len(rows)))
     return depth.max(axis=1), ((depth > 0) * panel.vertex_area[rows]).sum(axis=1)
 
 
@@ -308,7 +319,10 @@ def _closure(x: SignalInput) -> np.ndarray | None:
     p = x.panel
     if p.slit_points is None or p.slit_triangles is None:
         return None
-    return slit_gap(x.positions, p.faces, p.slit_points, p.slit_triangles)
+    gap = slit_gap(x.positions, p.faces, p.slit_points, p.slit_triangles)
+    if p.crossing_pairs is not None:  # lips through each other are closed, whatever the vertices' gaps
+        gap[crossing_area(x.positions, p.faces, p.crossing_pairs) > 0] = 0.0
+    return gap
 
 
 def _crossing(x: SignalInput) -> np.ndarray | None:

@@ -1,0 +1,164 @@
+"""The panel of ground-truth-free lip signals on constructed meshes whose values are known
+(docs/metrics.md#a-panel-of-signals), and on the default head."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from faceinspect.metrics.signals import (
+    SIGNAL_NAMES,
+    SIGNALS,
+    LipPanel,
+    SignalInput,
+    TeethPiece,
+    measure_signals,
+    signal_named,
+)
+
+
+def strip(y: float, nx: int = 11, nz: int = 5, width: float = 20.0, depth: float = 4.0, z0: float = 0.0):
+    """A flat grid in the plane y = ``y``, x across the mouth, z from the front."""
+    xs, zs = np.meshgrid(np.linspace(-width / 2, width / 2, nx), np.linspace(z0, z0 + depth, nz), indexing="ij")
+    vertices = np.stack([xs.ravel(), np.full(xs.size, y), zs.ravel()], axis=1)
+    faces = []
+    for i in range(nx - 1):
+        for j in range(nz - 1):
+            a, b, c, d = i * nz + j, (i + 1) * nz + j, (i + 1) * nz + j + 1, i * nz + j + 1
+            faces += [(a, b, c), (a, c, d)]
+    return vertices, np.array(faces)
+
+
+def two_lips(gap: float):
+    """An upper lip strip at y = gap/2 (region 0) and a lower one at y = -gap/2 (region 1)."""
+    upper_v, upper_f = strip(gap / 2)
+    lower_v, lower_f = strip(-gap / 2)
+    vertices = np.concatenate([upper_v, lower_v])
+    faces = np.concatenate([upper_f, lower_f + len(upper_v)])
+    region = np.concatenate([np.zeros(len(upper_v), int), np.ones(len(lower_v), int)])
+    return vertices, faces, region
+
+
+def signals_of(panel: LipPanel, positions: np.ndarray, times=None, truth=None) -> dict[str, np.ndarray]:
+    times = np.arange(len(positions)) / 25.0 if times is None else times
+    return measure_signals(SignalInput(panel, positions, times, np.zeros(len(positions)), truth))
+
+
+def test_lips_3_mm_apart_have_closure_3():
+    vertices, faces, region = two_lips(3.0)
+    panel = LipPanel.build(vertices, faces, region)
+    values = signals_of(panel, panel.rest[None])
+    assert values["lip_closure_mm"][0] == pytest.approx(3.0)
+    assert values["lip_crossing_mm2"][0] == 0.0
+
+
+def test_closure_follows_the_lips_as_they_close():
+    vertices, faces, region = two_lips(3.0)
+    panel = LipPanel.build(vertices, faces, region)
+    moved = np.repeat(panel.rest[None], 2, axis=0)
+    lower = region[panel.vertices] == 1
+    moved[1, lower, 1] += 2.5  # the lower lip rises by 2.5 mm
+    assert signals_of(panel, moved)["lip_closure_mm"] == pytest.approx([3.0, 0.5])
+
+
+def test_crossing_lips_give_crossing_area():
+    vertices, faces, region = two_lips(3.0)
+    panel = LipPanel.build(vertices, faces, region)
+    crossed = panel.rest.copy()
+    lower = region[panel.vertices] == 1
+    # tilt the lower lip about the x axis so that its back half passes up through the upper lip
+    z = crossed[lower, 2]
+    crossed[lower, 1] += 2.0 * z  # y from -1.5 (front) to 6.5 (back): it crosses y = 1.5 at z = 1.5
+    values = signals_of(panel, crossed[None])
+    assert values["lip_crossing_mm2"][0] > 0
+    assert values["lip_closure_mm"][0] == pytest.approx(0.0, abs=1e-9)
+
+
+def tooth_box():
+    """A closed box, 10 x 10 x 6 mm, its front face at z = 0: a tooth behind the lips."""
+    box = trimesh.creation.box(extents=(10.0, 10.0, 6.0))
+    box.apply_translation((0.0, 0.0, -3.0))
+    return box
+
+
+def lip_in_front_of_a_tooth(anchor_vertices: int = 4):
+    """A lip sheet in the plane z = 1, 1 mm in front of the tooth's face, and some far-away
+    vertices (the tooth's anchors) that move the tooth."""
+    grid_v, grid_f = strip(0.0, nx=9, nz=9, width=8.0, depth=8.0, z0=-4.0)
+    lip_v = np.stack([grid_v[:, 0], grid_v[:, 2], np.full(len(grid_v), 1.0)], axis=1)  # x, y in [-4, 4]
+    anchors = np.array([[0.0, 20.0 + i, -10.0] for i in range(anchor_vertices)])
+    vertices = np.concatenate([lip_v, anchors])
+    return vertices, grid_f, np.arange(len(lip_v), len(vertices))
+
+
+def test_a_lip_pushed_2_mm_into_a_tooth_has_depth_2():
+    vertices, faces, anchors = lip_in_front_of_a_tooth()
+    panel = LipPanel.build(vertices, faces, None, (TeethPiece(tooth_box(), anchors),))
+    centre = int(np.argmin(np.linalg.norm(panel.rest[:, :2], axis=1) + 100 * np.isin(panel.vertices, anchors)))
+    pushed = np.repeat(panel.rest[None], 2, axis=0)
+    pushed[1, centre, 2] = -2.0  # from 1 mm in front of the tooth's face to 2 mm behind it
+    values = signals_of(panel, pushed)
+    assert values["teeth_depth_mm"] == pytest.approx([0.0, 2.0])
+    assert values["teeth_area_mm2"][0] == 0.0
+    assert values["teeth_area_mm2"][1] == pytest.approx(panel.vertex_area[centre])
+    assert values["teeth_area_mm2"][1] > 0
+
+
+def test_teeth_moving_with_their_anchors_carry_the_depth_with_them():
+    vertices, faces, anchors = lip_in_front_of_a_tooth()
+    panel = LipPanel.build(vertices, faces, None, (TeethPiece(tooth_box(), anchors),))
+    moved = panel.rest[None].copy()
+    anchor_rows = np.isin(panel.vertices, anchors)
+    moved[0, anchor_rows, 2] += 3.0  # the tooth comes 3 mm forward: the lip is 2 mm inside it
+    assert signals_of(panel, moved)["teeth_depth_mm"][0] == pytest.approx(2.0)
+
+
+def test_a_head_without_teeth_says_so():
+    vertices, faces, region = two_lips(3.0)
+    values = signals_of(LipPanel.build(vertices, faces, region), LipPanel.build(vertices, faces, region).rest[None])
+    assert "teeth_depth_mm" not in values and "teeth_area_mm2" not in values
+    assert signal_named("teeth_depth_mm").absent == "no teeth"
+    without_regions = signals_of(LipPanel.build(vertices, faces, None), vertices[None])
+    assert "lip_closure_mm" not in without_regions and signal_named("lip_closure_mm").absent
+
+
+def test_a_still_animation_has_jitter_0_and_constant_acceleration_is_measured():
+    vertices, faces, region = two_lips(3.0)
+    panel = LipPanel.build(vertices, faces, region)
+    still = np.repeat(panel.rest[None], 30, axis=0)
+    assert signals_of(panel, still)["jitter_mm_s2"] == pytest.approx(np.zeros(30), abs=1e-9)
+    times = np.cumsum(np.r_[0.0, np.full(29, 0.04)])
+    times[10:] += 0.01  # an uneven step: the second differences use the real times
+    accelerating = still + (0.5 * 800.0 * times**2)[:, None, None] * np.array([0.0, 0.0, 1.0])
+    assert signals_of(panel, accelerating, times)["jitter_mm_s2"] == pytest.approx(np.full(30, 800.0))
+
+
+@pytest.mark.parametrize(("scale", "stretch", "compression"), [(1.1, 0.1, 0.0), (0.9, 0.0, 0.1), (1.0, 0.0, 0.0)])
+def test_strain_of_a_uniformly_scaled_region(scale, stretch, compression):
+    vertices, faces, region = two_lips(3.0)
+    panel = LipPanel.build(vertices, faces, region)
+    values = signals_of(panel, panel.rest[None] * scale)
+    assert values["lip_stretch"][0] == pytest.approx(stretch)
+    assert values["lip_compression"][0] == pytest.approx(compression)
+
+
+def test_roughness_minus_truth_needs_the_truth():
+    vertices, faces, region = two_lips(3.0)
+    panel = LipPanel.build(vertices, faces, region)
+    x = SignalInput(panel, panel.rest[None].repeat(2, axis=0), np.array([0.0, 0.04]), np.array([0.2, 0.1]), None)
+    assert "roughness_minus_truth" not in measure_signals(x)
+    x.truth_roughness = np.array([0.15, 0.15])
+    assert measure_signals(x)["roughness_minus_truth"] == pytest.approx([0.05, -0.05])
+    assert not signal_named("roughness_minus_truth").truth_free
+
+
+def test_the_default_head_measures_every_signal(default_result):
+    assert set(default_result.signals) == set(SIGNAL_NAMES)
+    for name, values in default_result.signals.items():
+        assert values.shape == (default_result.n_frames,) and np.isfinite(values).all(), name
+    # the default head's lips close (bilabials) and its teeth are there
+    assert default_result.signals["lip_closure_mm"].min() < 0.5
+    assert default_result.truth_roughness is not None
+    table = default_result.syllables
+    assert all(s.name in table.extra for s in SIGNALS)
