@@ -161,10 +161,8 @@ def circular_shift_test(x, y, control=None, seed: int = SEED, permutations: int 
     shifts = np.arange(margin, n - margin + 1)
     if len(shifts) > permutations:
         shifts = np.random.default_rng(seed).choice(shifts, permutations, replace=False)
-    if c is not None and np.ptp(c) > 0:  # shift y and its control together, then take the control out again
-        null = np.array([_pearson_rows(*[v[None] for v in partial_ranks(x, np.roll(y, s), c)])[0] for s in shifts])
-    else:
-        null = _pearson_rows(a, np.stack([np.roll(b, s) for s in shifts]))
+    # y moves together with its own control: what the opening leaves of y, shifted against what it leaves of x
+    null = _pearson_rows(a, np.stack([np.roll(b, s) for s in shifts]))
     hits = int((np.abs(null) >= abs(rho) - 1e-12).sum())
     return Test(rho, (1 + hits) / (1 + len(shifts)), n)
 
