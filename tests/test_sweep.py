@@ -122,8 +122,11 @@ def test_profiles_are_an_axis_and_validity_is_per_profile(candide_path, tmp_path
     rows = pq.read_table(out / "sweep.parquet").to_pylist()
     assert [r["profile"] for r in rows] == ["default"] * 3 + ["candide"] * 3
     validity = json.loads((out / "validity.json").read_text())
-    assert set(validity["profiles"]) == {"default", "candide"} and validity["all"]["cells"] == 6
-    assert validity["profiles"]["candide"]["spearman"]["lve_mm2"]["cells"] == 3
+    assert set(validity["profiles"]) == {"default", "candide"} and validity["variants"] == 6
+    assert validity["profiles"]["candide"]["roughness"]["lve_mm2"]["pooled"]["n"] == 3
+    # pooled over both profiles, an algorithm on one head is another family than on the other
+    assert set(validity["signals"]["roughness"]["lve_mm2"]["within"]) == {
+        f"{p}/{a}" for p in ("default", "candide") for a in ("barycentrics2", "pointdistance3", "geometric")}
 
 
 def test_opening_a_folder_without_a_sweep_is_a_one_line_error(tmp_path, capsys):
@@ -162,9 +165,11 @@ def test_local_sweep_writes_every_table(local_sweep):
     csv_lines = (out / "sweep.csv").read_text().splitlines()
     assert csv_lines[0] == ",".join(SWEEP_COLUMNS) and len(csv_lines) == 13
     validity = json.loads((out / "validity.json").read_text())
-    rho = validity["all"]["spearman"]["lve_mm2"]
-    assert rho["cells"] == 12 and -1 <= rho["rho"] <= 1 and 0 <= rho["p_value"] <= 1
-    assert -1 <= validity["all"]["frame_rank_lve"]["median"] <= 1 and "default" in validity["profiles"]
+    assert validity["variants"] == 12
+    for signal in ("roughness", "lip_closure_mm", "jitter_mm_s2", "roughness_minus_truth"):
+        test = validity["signals"][signal]["lve_mm2"]["pooled"]
+        assert test["n"] == validity["distinct_variants"] and -1 <= test["rho"] <= 1 and 0 < test["p_value"] <= 1
+    assert (out / "validity.md").read_text().startswith("# Validity")
     assert len(list((out / "parts").glob("cells-*.parquet"))) == 1  # compacted
 
 

@@ -33,6 +33,7 @@ from faceinspect.engine.variant import Variant
 from faceinspect.errors import InputError
 from faceinspect.io.setup import PATH_KEYS, SetupFile
 from faceinspect.io.sweep import SweepBlock
+from faceinspect.metrics.signals import SIGNAL_NAMES
 from faceinspect.metrics.validity import rank_correlation
 
 ERROR_NAMES = ("lve_mm2", "lve_mm", "mve_mm", "aperture_ratio")
@@ -188,6 +189,9 @@ def outcome_of(cell: Cell, result: RunResult, seconds: float) -> dict[str, Any]:
     lve = result.errors.get("lve_mm2")
     rank = None if lve is None else rank_correlation(result.summary[:, 2], lve)
     row["frame_rank_lve"] = None if rank is None else rank[0]  # per-frame Spearman, roughness vs LVE
+    for name in SIGNAL_NAMES:
+        values = result.signals.get(name)
+        row[name] = None if values is None else _finite(values.mean())
     row["seconds"] = seconds
     row["worker"] = worker_name()
     table = result.syllables

@@ -12,9 +12,7 @@ were run with, so cells of another scene are never mixed in.
 from __future__ import annotations
 
 import json
-import math
 import os
-import statistics
 import time
 from pathlib import Path
 from typing import Any
@@ -25,8 +23,9 @@ import pyarrow.parquet as pq
 from faceinspect.engine.sweep import ERROR_NAMES, Cell
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import atomic_output, write_text_atomic
-from faceinspect.metrics.validity import rank_correlation
+from faceinspect.metrics.signals import SIGNAL_NAMES
 from faceinspect.reports.exports import format_csv
+from faceinspect.reports.validity import ERROR_TITLES, data_from_sweep_rows, validity_markdown, validity_report
 
 TEXT: pa.DataType = pa.string()
 NUMBER: pa.DataType = pa.float64()
@@ -35,14 +34,15 @@ SWEEP_SCHEMA = pa.schema(
     [("profile", TEXT), ("algorithm", TEXT), ("weights", TEXT), ("radius", TEXT), ("params", TEXT),
      ("discontinuity", TEXT), ("mean_roughness", NUMBER), ("variance", NUMBER)]
     + [(name, NUMBER) for name in ERROR_NAMES]
-    + [("control_residual", NUMBER), ("frame_rank_lve", NUMBER), ("seconds", NUMBER), ("worker", TEXT), ("cell", TEXT)]
+    + [("control_residual", NUMBER), ("frame_rank_lve", NUMBER)] + [(name, NUMBER) for name in SIGNAL_NAMES]
+    + [("seconds", NUMBER), ("worker", TEXT), ("cell", TEXT)]
 )
 LABEL_SCHEMA = pa.schema(
     [("cell", TEXT), ("label_index", COUNT), ("label", TEXT), ("n_frames", COUNT), ("mean_roughness", NUMBER)]
-    + [(name, NUMBER) for name in ERROR_NAMES] + [("control_residual", NUMBER)]
+    + [(name, NUMBER) for name in ERROR_NAMES] + [("control_residual", NUMBER)] + [(name, NUMBER) for name in SIGNAL_NAMES]
 )
 SWEEP_COLUMNS = tuple(SWEEP_SCHEMA.names)
-TABLE_FILES = ("sweep.parquet", "sweep.csv", "labels.parquet", "validity.json")
+TABLE_FILES = ("sweep.parquet", "sweep.csv", "labels.parquet", "validity.json", "validity.md")
 
 
 def _table(rows: list[dict[str, Any]], schema: pa.Schema) -> pa.Table:
@@ -151,8 +151,9 @@ class SweepStore:
         write_text_atomic(self.folder / "sweep.csv", format_csv([{k: row.get(k) for k in SWEEP_COLUMNS} for row in rows])
                           or ",".join(SWEEP_COLUMNS) + "\n")
         write_parquet_atomic(self.folder / "labels.parquet", _table(labels, LABEL_SCHEMA))
-        report = validity(rows)
-        write_text_atomic(self.folder / "validity.json", json.dumps(report, indent=2) + "\n")
+        report = validity(rows, labels, str(self.folder))
+        write_text_atomic(self.folder / "validity.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
+        write_text_atomic(self.folder / "validity.md", validity_markdown(report))
         self.compact()
         return rows, report
 
@@ -182,46 +183,37 @@ def read_sweep_labels(folder: Path | str) -> list[dict[str, Any]]:
 
 
 # -- does roughness predict the truth? ----------------------------------------------------------
-def _group_validity(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    roughness = [r["mean_roughness"] if r["mean_roughness"] is not None else float("nan") for r in rows]
-    out: dict[str, Any] = {"cells": len(rows), "spearman": {}}
-    for name in ERROR_NAMES:
-        errors = [r[name] if r.get(name) is not None else float("nan") for r in rows]
-        rc = rank_correlation(roughness, errors)
-        both = sum(1 for a, b in zip(roughness, errors, strict=True) if math.isfinite(a) and math.isfinite(b))
-        out["spearman"][name] = None if rc is None else {"rho": rc[0], "p_value": rc[1], "cells": both}
-    per_frame = [r["frame_rank_lve"] for r in rows if r.get("frame_rank_lve") is not None]
-    out["frame_rank_lve"] = {"median": statistics.median(per_frame) if per_frame else None, "cells": len(per_frame)}
-    return out
-
-
-def validity(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """Across the cells: Spearman (rho, p) of mean roughness against each ground-truth error;
-    and the median over cells of each cell's per-frame Spearman of summary roughness against
-    LVE. Over all cells and per profile (heads and control meshes differ in scale)."""
-    report: dict[str, Any] = {
-        "about": "Spearman rank correlation across cells of mean_roughness with each ground-truth error "
-                 "(rho, two-sided p-value, cells with both values); frame_rank_lve: median over cells of the "
-                 "per-frame Spearman of summary roughness with lve_mm2. null: fewer than 3 cells or a constant column.",
-        "all": _group_validity(rows),
-        "profiles": {},
-    }
-    for profile in dict.fromkeys(r["profile"] for r in rows):
-        report["profiles"][profile] = _group_validity([r for r in rows if r["profile"] == profile])
+def validity(rows: list[dict[str, Any]], labels: list[dict[str, Any]] | None = None, source: str = "sweep") -> dict[str, Any]:
+    """``faceinspect validity``'s report over the cells (docs/metrics.md#validity): every signal
+    against every error, pooled and within algorithm families, with permutation p-values;
+    with several profiles also per profile (heads and control meshes differ in scale). A sweep
+    keeps no per-frame series, so its ``frames`` level is empty."""
+    if not rows:
+        return {"variants": 0, "signals": {}, "frames": {}, "labels": {}, "profiles": {}}
+    report = validity_report(data_from_sweep_rows(rows, labels or [], source))
+    report["profiles"] = {}
+    profiles = list(dict.fromkeys(r["profile"] for r in rows))
+    if len(profiles) > 1:
+        for profile in profiles:
+            mine = [r for r in rows if r["profile"] == profile]
+            keys = {r["cell"] for r in mine}
+            report["profiles"][profile] = validity_report(
+                data_from_sweep_rows(mine, [e for e in labels or [] if e["cell"] in keys], source))["signals"]
     return report
 
 
 def validity_lines(report: dict[str, Any]) -> list[str]:
-    """The report as a few lines for the terminal."""
-    groups = [("all cells", report["all"])]
-    if len(report["profiles"]) > 1:
-        groups += [(f"profile {name}", g) for name, g in report["profiles"].items()]
+    """Each signal against LVE (mm²) in a line for the terminal: pooled, within families, verdict."""
     lines = []
-    for title, group in groups:
-        parts = []
-        for name, value in group["spearman"].items():
-            parts.append(f"{name} " + ("n/a" if value is None else f"{value['rho']:+.2f} (p={value['p_value']:.2g})"))
-        frame = group["frame_rank_lve"]["median"]
-        parts.append("per-frame vs LVE, median " + ("n/a" if frame is None else f"{frame:+.2f}"))
-        lines.append(f"{title} ({group['cells']}): " + "; ".join(parts))
-    return lines
+    for signal, by_error in report.get("signals", {}).items():
+        entry = by_error.get("lve_mm2")
+        if entry is None:
+            continue
+        pooled, within = entry["pooled"], entry["within_families"]
+        lines.append(f"{signal} vs {ERROR_TITLES['lve_mm2']}: pooled {_rho(pooled)}, within families {_rho(within)}: "
+                     f"{entry['verdict']}")
+    return lines or ["validity: no ground-truth errors to test against"]
+
+
+def _rho(test: dict[str, Any]) -> str:
+    return "n/a" if test["rho"] is None else f"{test['rho']:+.2f} (p={test['p_value']:.2g}, n={test['n']})"
