@@ -166,8 +166,8 @@ def test_local_sweep_writes_every_table(local_sweep):
     assert csv_lines[0] == ",".join(SWEEP_COLUMNS) and len(csv_lines) == 13
     validity = json.loads((out / "validity.json").read_text())
     assert validity["variants"] == 12
-    for signal in ("roughness", "lip_closure_mm", "jitter_mm_s2", "roughness_minus_truth"):
-        test = validity["signals"][signal]["lve_mm2"]["pooled"]
+    for name in ("roughness", "lip_closure_mm", "jitter_mm_s2", "roughness_minus_truth"):
+        test = validity["signals"][name]["lve_mm2"]["pooled"]
         assert test["n"] == validity["distinct_variants"] and -1 <= test["rho"] <= 1 and 0 < test["p_value"] <= 1
     assert (out / "validity.md").read_text().startswith("# Validity")
     assert len(list((out / "parts").glob("cells-*.parquet"))) == 1  # compacted

@@ -89,7 +89,8 @@ def test_permutation_p_values_are_exact_for_small_samples_and_seeded():
     assert exact.rho == pytest.approx(1.0) and exact.p_value == pytest.approx(2 / 24)  # both perfect orders of 4! = 24
     x = np.arange(30.0)
     y = x + np.random.default_rng(0).normal(0, 20, 30)
-    first, again, other = permutation_spearman(x, y, seed=7), permutation_spearman(x, y, seed=7), permutation_spearman(x, y, seed=8)
+    first, again = permutation_spearman(x, y, seed=7), permutation_spearman(x, y, seed=7)
+    other = permutation_spearman(x, y, seed=8)
     assert first == again and first.rho == other.rho
     assert permutation_spearman([1, 1, 1], [1, 2, 3]).rho is None
 
@@ -104,11 +105,12 @@ def test_frame_level_takes_the_mouth_opening_out():
     opening = np.sin(np.linspace(0, 12 * np.pi, 400)) ** 2  # both series follow the mouth opening
     error = opening + rng.normal(0, 0.05, 400)
     signal = opening + rng.normal(0, 0.05, 400)
-    assert circular_shift_test(signal, error).rho > 0.8  # raw: they agree only through the opening
-    partial = circular_shift_test(signal, error, control=opening)
-    assert abs(partial.rho) < 0.2  # what is left is mostly the noise of two independent series
+    raw = circular_shift_test(signal, error).rho
+    assert raw is not None and raw > 0.8  # raw: they agree only through the opening
+    partial = circular_shift_test(signal, error, control=opening).rho
+    assert partial is not None and abs(partial) < 0.2  # what is left is mostly the noise of two independent series
     linked = circular_shift_test(signal + 2 * error, error, control=opening)
-    assert linked.rho > 0.5 and linked.p_value < 0.05
+    assert linked.rho is not None and linked.p_value is not None and linked.rho > 0.5 and linked.p_value < 0.05
 
 
 def test_the_markdown_table_quotes_every_signal_with_n_rho_p_and_verdict():

@@ -88,11 +88,12 @@ class LipPanel:
 
 def _ring_reach(n: int, edges: np.ndarray, rings: int) -> sp.csr_matrix:
     """Boolean ``(n, n)``: vertices within ``rings`` edges of each other."""
-    adjacency = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    step = ((adjacency + adjacency.T + sp.identity(n)) > 0).astype(np.int32).tocsr()
+    adjacency = sp.csr_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    # entries are counts of paths (never negative): non-zero is reachable
+    step = sp.csr_matrix((adjacency + adjacency.T + sp.identity(n, format="csr")).astype(bool).astype(np.int32))
     reach = step
     for _ in range(rings - 1):
-        reach = ((reach @ step) > 0).astype(np.int32).tocsr()
+        reach = sp.csr_matrix((reach @ step).astype(bool).astype(np.int32))
     return reach
 
 
@@ -120,7 +121,8 @@ def _slit_geometry(rest, faces, rows, side, edges, rest_lengths, width_axis):
             candidate = np.concatenate([candidate, np.repeat(candidate[:, :1], SLIT_CANDIDATES - k, axis=1)], axis=1)
         corner_vertices = faces[candidate]  # (K, SLIT_CANDIDATES, 3)
         point_index = np.broadcast_to(chosen[:, None, None], corner_vertices.shape)
-        joined = np.asarray(reach[point_index.ravel(), corner_vertices.ravel()]).reshape(corner_vertices.shape).any(axis=2)
+        looked_up = np.asarray(reach[point_index.ravel(), corner_vertices.ravel()]).reshape(corner_vertices.shape)
+        joined = np.asarray(looked_up.astype(bool).any(axis=2))
         keep = ~joined.all(axis=1)
         # a joined candidate is replaced by the point's first separated one (a minimum is unchanged)
         first = np.argmax(~joined, axis=1)

@@ -11,12 +11,28 @@ from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
 from textual.containers import Horizontal, Vertical
 from textual.message import Message
-from textual.widgets import Input, Label, Sparkline, Static
+from textual.widgets import Input, Label, Select, Sparkline, Static
 
 from faceinspect.engine.run import RunResult
+from faceinspect.metrics.signals import SIGNALS
 from faceinspect.tui.widgets.text_table import TextTable
 
 LIP_COLUMNS = ("vertex", "min", "max", "mean", "err mm")
+ROUGHNESS = "roughness"
+TRUTH_ROUGHNESS = "truth_roughness"
+
+
+def frame_series(result: RunResult) -> dict[str, tuple[str, np.ndarray]]:
+    """What the frames sparkline can show: name -> (title, per-frame values); the summary
+    roughness, the truth's own where it is known, then each panel signal this head allows."""
+    out = {ROUGHNESS: ("summary roughness over frames", result.summary[:, 2])}
+    if result.truth_roughness is not None:
+        out[TRUTH_ROUGHNESS] = ("ground truth's own roughness over frames", result.truth_roughness)
+    for signal in SIGNALS:
+        if signal.name in result.signals:
+            unit = f" ({signal.unit})" if signal.unit else ""
+            out[signal.name] = (f"{signal.doc}{unit}", result.signals[signal.name])
+    return out
 
 
 class LipTable(TextTable):
@@ -53,13 +69,17 @@ class FramesView(Vertical):
         self.result: RunResult | None = None
         self.frame = 0
         self._series_of: tuple[RunResult, int] | None = None  # (result, row) whose series the sparklines hold
+        self.series = ROUGHNESS  # what the frames sparkline shows (the picker's value)
+        self._frames_of: tuple[RunResult, str] | None = None  # (result, series) the frames sparkline holds
 
     def compose(self) -> ComposeResult:
         with Horizontal(id="frame-bar"):
             yield Label("frame –", id="frame-label")
+            yield Select([(ROUGHNESS, ROUGHNESS)], value=ROUGHNESS, allow_blank=False, compact=True, id="spark-series",
+                         tooltip="what the frames sparkline shows")
             yield Input(placeholder="go to frame", id="goto", type="integer", compact=True)
         yield LipTable(id="lips")
-        yield Label("summary roughness over frames", classes="spark-title")
+        yield Label("summary roughness over frames", classes="spark-title", id="frames-title")
         yield Sparkline([], id="spark-frames", summary_function=max)
         yield Marker("", id="mark-frames")
         yield Label("highlighted lip vertex", classes="spark-title", id="vertex-title")
@@ -100,8 +120,7 @@ class FramesView(Vertical):
         t = result.times[frame]
         self.query_one("#frame-label", Label).update(  # its size is fixed by the stylesheet: no layout pass
             f"frame {frame}/{result.n_frames - 1}  t={t:.2f}s  {syllable or '(rest)'}", layout=False)
-        if self._series_of is None or self._series_of[0] is not result:  # stepping frames keeps the series
-            self.query_one("#spark-frames", Sparkline).data = list(result.summary[:, 2])
+        self.show_series(result)
         position = frame / max(1, result.n_frames - 1)
         self.query_one("#mark-frames", Marker).mark(position)
         self.show_vertex(result, frame)
@@ -118,6 +137,31 @@ class FramesView(Vertical):
         lo, hi, mean = result.summary[frame]
         rows.append((Text("all", style="bold"), f"{lo:.5f}", f"{hi:.5f}", Text(f"{mean:.5f}", style="bold"), ""))
         return rows
+
+    def show_series(self, result: RunResult) -> None:
+        """The picked per-frame series on the frames sparkline (stepping frames keeps it)."""
+        if self._frames_of is not None and self._frames_of[0] is result and self._frames_of[1] == self.series:
+            return
+        available = frame_series(result)
+        picker = self.query_one("#spark-series", Select)
+        if self._frames_of is None or self._frames_of[0] is not result:
+            if self.series not in available:
+                self.series = ROUGHNESS
+            with picker.prevent(Select.Changed):
+                picker.set_options([(name, name) for name in available])
+                picker.value = self.series
+        title, values = available[self.series]
+        self.query_one("#frames-title", Label).update(title)
+        self.query_one("#spark-frames", Sparkline).data = list(values)
+        self._frames_of = (result, self.series)
+
+    @on(Select.Changed, "#spark-series")
+    def _series_picked(self, event: Select.Changed) -> None:
+        event.stop()
+        if isinstance(event.value, str) and event.value != self.series:
+            self.series = event.value
+            if self.result is not None:
+                self.show_series(self.result)
 
     def show_vertex(self, result: RunResult, frame: int) -> None:
         row = self.query_one(LipTable).cursor_row
@@ -141,3 +185,4 @@ class FramesView(Vertical):
         for spark in self.query(Sparkline):
             spark.data = []
         self._series_of = None
+        self._frames_of = None
