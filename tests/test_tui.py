@@ -393,3 +393,40 @@ async def test_change_events_of_a_shown_variant_are_no_pick():
         app.query_one("#algorithm", Select).value = "pointdistance_all"  # a real pick still is one
         await until(pilot, lambda: len(app.picks) == 1)
         assert app.picks[0]["algorithm"] == "pointdistance_all"
+
+
+@pytest.mark.asyncio
+async def test_the_frames_sparkline_shows_the_signal_picked(default_app):
+    app = default_app
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        spark = app.query_one("#spark-frames", Sparkline)
+        picker = app.query_one("#spark-series", Select)
+        assert spark.data is not None and list(spark.data) == list(app.result.summary[:, 2])
+        assert {"roughness", "truth_roughness", "lip_closure_mm", "teeth_depth_mm", "jitter_mm_s2"} <= {
+            value for _, value in picker._options}
+        picker.value = "lip_closure_mm"
+        await until(pilot, lambda: list(spark.data or []) == list(app.result.signals["lip_closure_mm"]))
+        assert "smallest gap" in str(app.query_one("#frames-title", Label).render())
+        app.query_one("#lips", TextTable).focus()
+        await pilot.press("right", "right")  # stepping frames keeps the series picked
+        assert app.frame == 2 and list(spark.data or []) == list(app.result.signals["lip_closure_mm"])
+        picker.value = "truth_roughness"
+        await until(pilot, lambda: list(spark.data or []) == list(app.result.truth_roughness))
+
+
+@pytest.mark.asyncio
+async def test_compare_has_a_column_per_panel_signal(default_app):
+    from faceinspect.metrics.signals import SIGNALS
+
+    app = default_app
+    async with app.run_test(size=(160, 32)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        await pilot.press("3")
+        table = app.query_one("#compare-table", TextTable)
+        await until(pilot, lambda: table.row_count == 1)
+        headers = list(table.columns)
+        row = list(table.get_row(0))
+        for signal in SIGNALS:
+            cell = row[headers.index(signal.header)]
+            assert cell == f"{app.result.signals[signal.name].mean():.3g}"
