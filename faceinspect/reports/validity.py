@@ -316,7 +316,8 @@ def validity_markdown(report: dict[str, Any]) -> str:
                   "| --- | --- | --- | --- | --- | --- |"]
         for signal, by_error in report["frames"].items():
             for error, entry in by_error.items():
-                lines.append(f"| {signal} | {ERROR_TITLES[error]} | {entry['variants']} | {entry['median_rho']:+.2f} | "
+                title = ERROR_TITLES[error].replace("|", "\\|")  # a bar inside a Markdown table cell
+                lines.append(f"| {signal} | {title} | {entry['variants']} | {entry['median_rho']:+.2f} | "
                              f"{entry['significant_positive']} | {entry['significant_negative']} |")
         lines.append("")
     labels = report["labels"]
