@@ -14,7 +14,8 @@ frame is then measured with array operations over those pairs.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -24,8 +25,9 @@ from scipy.spatial import cKDTree
 from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_distance
 
 SLIT_BAND = 0.25  # closure is measured on the lip vertices within this fraction of the mouth's width of its middle
-SLIT_CANDIDATES = 12  # triangles of the other lip each slit vertex is measured against (nearest at rest)
-CROSSING_REACH = 3.0  # triangle pairs whose centroids are within this many mean lip edges at rest may cross
+SLIT_CANDIDATES = 6  # triangles of the other lip each slit vertex is measured against (nearest at rest)
+SLIT_REACH = 3.0  # head units: slit vertices farther than this beyond the smallest gap at rest are never the closest
+CROSSING_REACH = 2.0  # triangle pairs whose centroids are within this many mean lip edges at rest may cross
 SEPARATION_RINGS = 3  # a vertex and a triangle within this many edge rings are joined by the mesh (mouth corners)
 TEETH_CANDIDATES = 8  # teeth triangles (nearest centres) a lip vertex is measured against
 FRAME_BLOCK = 64  # frames measured at once by the pairwise tests (bounded memory on long takes)
@@ -131,6 +133,13 @@ def _slit_geometry(rest, faces, rows, side, edges, rest_lengths, width_axis):
         triangles.append(candidate[keep])
     slit_points = np.concatenate(points) if points else np.zeros(0, int)
     slit_triangles = np.concatenate(triangles) if triangles else np.zeros((0, SLIT_CANDIDATES), int)
+    if len(slit_points):  # the outer contours never come closest: measure the inner lips only
+        k = slit_triangles.shape[1]
+        corners = rest[faces[slit_triangles.ravel()]]
+        rest_gap = point_triangle_distance(np.repeat(rest[slit_points], k, axis=0), corners[:, 0], corners[:, 1],
+                                           corners[:, 2]).reshape(-1, k).min(axis=1)
+        near = rest_gap <= rest_gap.min() + SLIT_REACH
+        slit_points, slit_triangles = slit_points[near], slit_triangles[near]
     pairs = cKDTree(centroids[upper_faces]).query_ball_tree(cKDTree(centroids[lower_faces]),
                                                              CROSSING_REACH * float(rest_lengths.mean()))
     crossing = np.array([(upper_faces[i], lower_faces[j]) for i, js in enumerate(pairs) for j in js], int).reshape(-1, 2)
@@ -300,6 +309,12 @@ class SignalInput:
     times: np.ndarray
     roughness: np.ndarray
     truth_roughness: np.ndarray | None
+    _shared: dict = field(default_factory=dict, repr=False)  # what two signals both need, computed once
+
+    def shared(self, key: str, compute: Callable[[], object]) -> Any:
+        if key not in self._shared:
+            self._shared[key] = compute()
+        return self._shared[key]
 
 
 @dataclass(frozen=True)
@@ -322,19 +337,22 @@ def _closure(x: SignalInput) -> np.ndarray | None:
     if p.slit_points is None or p.slit_triangles is None:
         return None
     gap = slit_gap(x.positions, p.faces, p.slit_points, p.slit_triangles)
-    if p.crossing_pairs is not None:  # lips through each other are closed, whatever the vertices' gaps
-        gap[crossing_area(x.positions, p.faces, p.crossing_pairs) > 0] = 0.0
+    crossing = _crossing(x)
+    if crossing is not None:  # lips through each other are closed, whatever the vertices' gaps
+        gap[crossing > 0] = 0.0
     return gap
 
 
 def _crossing(x: SignalInput) -> np.ndarray | None:
-    p = x.panel
-    return None if p.crossing_pairs is None else crossing_area(x.positions, p.faces, p.crossing_pairs)
+    pairs = x.panel.crossing_pairs
+    return None if pairs is None else x.shared("crossing", lambda: crossing_area(x.positions, x.panel.faces, pairs))
 
 
 def _teeth(which: int) -> Callable[[SignalInput], np.ndarray | None]:
     def compute(x: SignalInput) -> np.ndarray | None:
-        return None if not x.panel.teeth else teeth_penetration(x.positions, x.panel)[which]
+        if not x.panel.teeth:
+            return None
+        return x.shared("teeth", lambda: teeth_penetration(x.positions, x.panel))[which]
     return compute
 
 
