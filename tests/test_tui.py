@@ -10,6 +10,7 @@ from textual.widgets import Input, Label, Select, Sparkline
 from tui_helpers import recorded, run_algorithm, until
 
 from faceinspect.engine.variant import Variant
+from faceinspect.metrics.signals import SIGNALS
 from faceinspect.reports.tables import SCREEN_COLUMNS
 from faceinspect.tui.app import FaceInspectApp, settle_heap
 from faceinspect.tui.views import COMPARE, SYLLABLES, VIEWS
@@ -159,6 +160,9 @@ async def test_pin_compare_help_and_quit(default_app):
         assert table.row_count == 1 and table.get_row(0)[0] == "★"
         assert table.get_row(0)[1] == "B"  # barycentrics2 unweighted is the thesis' B
         assert list(table.columns) == ["pin", *[c.header for c in SCREEN_COLUMNS]]
+        row, headers = list(table.get_row(0)), list(table.columns)
+        for signal in SIGNALS:  # a column per panel signal
+            assert row[headers.index(signal.header)] == f"{app.result.signals[signal.name].mean():.3g}"
         table.focus()
         await pilot.press("enter")  # the Compare view's own pin: Enter on a row
         assert table.get_row(0)[0] == "" and not app.session.pinned
@@ -413,20 +417,3 @@ async def test_the_frames_sparkline_shows_the_signal_picked(default_app):
         assert app.frame == 2 and list(spark.data or []) == list(app.result.signals["lip_closure_mm"])
         picker.value = "truth_roughness"
         await until(pilot, lambda: list(spark.data or []) == list(app.result.truth_roughness))
-
-
-@pytest.mark.asyncio
-async def test_compare_has_a_column_per_panel_signal(default_app):
-    from faceinspect.metrics.signals import SIGNALS
-
-    app = default_app
-    async with app.run_test(size=(160, 32)) as pilot:
-        await until(pilot, lambda: app.result is not None)
-        await pilot.press("3")
-        table = app.query_one("#compare-table", TextTable)
-        await until(pilot, lambda: table.row_count == 1)
-        headers = list(table.columns)
-        row = list(table.get_row(0))
-        for signal in SIGNALS:
-            cell = row[headers.index(signal.header)]
-            assert cell == f"{app.result.signals[signal.name].mean():.3g}"
