@@ -111,6 +111,8 @@ def switch_seconds(scene: Scene) -> list[dict]:
         engine.probe,
         engine.true_measured(slice(0, 1)),
         engine.all_control_displacements,
+        engine.panel,  # the panel signals' rest geometry and the truth's roughness: once per scene
+        engine.truth_roughness,
     )
     out = []
     for study in read_study():

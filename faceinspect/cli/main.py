@@ -411,6 +411,8 @@ def cmd_study(args) -> int:
 
 
 def cmd_validity(args) -> int:
+    import numpy as np
+
     from faceinspect.errors import InputError
     from faceinspect.metrics.validity import PERMUTATIONS, SEED
     from faceinspect.render.charts import validity_scatters
@@ -420,7 +422,7 @@ def cmd_validity(args) -> int:
     if permutations < 99:
         raise InputError(None, None, f"--permutations: expected at least 99, got {permutations}")
     data = read_study_tables(args.study) if args.study is not None else read_sweep_data(args.sweep)
-    if not any(v == v for v in data.values["lve_mm2"].tolist()):
+    if not np.isfinite(data.values["lve_mm2"]).any():
         raise InputError(args.study or args.sweep, None,
                          "ground-truth errors (these runs had no ground truth: nothing to test against)")
     report = validity_report(data, SEED if args.seed is None else args.seed, permutations)
