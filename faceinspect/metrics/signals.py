@@ -59,7 +59,6 @@ class LipPanel:
     crossing_pairs: np.ndarray | None  # (Q, 2) upper-lip, lower-lip triangle pairs that may cross
     teeth: tuple[TeethPiece, ...]
     teeth_rows: tuple[np.ndarray, ...]  # per piece, the rows of its anchors
-    teeth_candidates: np.ndarray  # rows of lip vertices tested against the teeth
 
     @classmethod
     def build(cls, rest_vertices: np.ndarray, lip_faces: np.ndarray, region: np.ndarray | None,
@@ -81,11 +80,10 @@ class LipPanel:
         if region is not None:
             side = np.asarray(region)[vertices]
             slit_points, slit_triangles, crossing = _slit_geometry(rest, faces, rows, side, edges, rest_lengths, width_axis)
-        candidates = rows
         teeth = tuple(TeethPiece(facing(piece.mesh, rest[rows]), piece.anchors) for piece in teeth)
         teeth_rows = tuple(np.searchsorted(vertices, a) for a in anchor_list)
         return cls(vertices, rows, faces, rest, edges, rest_lengths, vertex_area, slit_points, slit_triangles,
-                   crossing, tuple(teeth), teeth_rows, candidates)
+                   crossing, tuple(teeth), teeth_rows)
 
 
 def _ring_reach(n: int, edges: np.ndarray, rings: int) -> sp.csr_matrix:
@@ -266,7 +264,7 @@ def teeth_penetration(positions: np.ndarray, panel: LipPanel) -> tuple[np.ndarra
     piece translated by its anchors' mean displacement, so the lip positions are moved back by
     it and measured against the piece at rest."""
     f = len(positions)
-    rows = panel.teeth_candidates
+    rows = panel.lip_rows
     depth = np.zeros((f, len(rows)))
     for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
         shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (F, 3)

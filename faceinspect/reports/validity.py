@@ -27,7 +27,6 @@ from faceinspect.metrics.validity import (
     ALPHA,
     PERMUTATIONS,
     SEED,
-    Test,
     circular_shift_test,
     distinct_items,
     permutation_spearman,
@@ -341,7 +340,3 @@ def write_report(report: dict[str, Any], out: Path) -> list[Path]:
     write_text_atomic(json_path, json.dumps(report, indent=2, allow_nan=False) + "\n")
     write_text_atomic(md_path, validity_markdown(report))
     return [json_path, md_path]
-
-
-def as_test(entry: dict[str, Any]) -> Test:
-    return Test(entry["rho"], entry["p_value"], entry["n"])

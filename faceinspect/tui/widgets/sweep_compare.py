@@ -13,12 +13,14 @@ from textual.binding import Binding
 from textual.containers import Vertical
 from textual.widgets import DataTable, Input, Label
 
+from faceinspect.metrics.signals import SIGNAL_NAMES
 from faceinspect.reports.sweep_tables import read_sweep_labels, read_sweep_table
 
 COLUMNS = ("pin", "profile", "algorithm", "weights", "radius", "params", "discontinuity", "mean_roughness", "variance",
-           "lve_mm2", "lve_mm", "mve_mm", "aperture_ratio", "control_residual", "frame_rank_lve", "seconds", "worker")
+           "lve_mm2", "lve_mm", "mve_mm", "aperture_ratio", "control_residual", "frame_rank_lve", *SIGNAL_NAMES,
+           "seconds", "worker")
 NUMBERS = ("mean_roughness", "variance", "lve_mm2", "lve_mm", "mve_mm", "aperture_ratio", "control_residual", "frame_rank_lve",
-           "seconds")
+           *SIGNAL_NAMES, "seconds")
 LABEL_DIFF = ("mean_roughness", "lve_mm2", "aperture_ratio")
 
 
