@@ -10,6 +10,7 @@ from textual.widgets import Input, Label, Select, Sparkline
 from tui_helpers import recorded, run_algorithm, until
 
 from faceinspect.engine.variant import Variant
+from faceinspect.metrics.signals import SIGNALS
 from faceinspect.reports.tables import SCREEN_COLUMNS
 from faceinspect.tui.app import FaceInspectApp, settle_heap
 from faceinspect.tui.views import COMPARE, SYLLABLES, VIEWS
@@ -159,6 +160,9 @@ async def test_pin_compare_help_and_quit(default_app):
         assert table.row_count == 1 and table.get_row(0)[0] == "★"
         assert table.get_row(0)[1] == "B"  # barycentrics2 unweighted is the thesis' B
         assert list(table.columns) == ["pin", *[c.header for c in SCREEN_COLUMNS]]
+        row, headers = list(table.get_row(0)), list(table.columns)
+        for signal in SIGNALS:  # a column per panel signal
+            assert row[headers.index(signal.header)] == f"{app.result.signals[signal.name].mean():.3g}"
         table.focus()
         await pilot.press("enter")  # the Compare view's own pin: Enter on a row
         assert table.get_row(0)[0] == "" and not app.session.pinned
@@ -393,3 +397,23 @@ async def test_change_events_of_a_shown_variant_are_no_pick():
         app.query_one("#algorithm", Select).value = "pointdistance_all"  # a real pick still is one
         await until(pilot, lambda: len(app.picks) == 1)
         assert app.picks[0]["algorithm"] == "pointdistance_all"
+
+
+@pytest.mark.asyncio
+async def test_the_frames_sparkline_shows_the_signal_picked(default_app):
+    app = default_app
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        spark = app.query_one("#spark-frames", Sparkline)
+        picker = app.query_one("#spark-series", Select)
+        assert spark.data is not None and list(spark.data) == list(app.result.summary[:, 2])
+        assert {"roughness", "truth_roughness", "lip_closure_mm", "teeth_depth_mm", "jitter_mm_s2"} <= {
+            value for _, value in picker._options}
+        picker.value = "lip_closure_mm"
+        await until(pilot, lambda: list(spark.data or []) == list(app.result.signals["lip_closure_mm"]))
+        assert "smallest gap" in str(app.query_one("#frames-title", Label).render())
+        app.query_one("#lips", TextTable).focus()
+        await pilot.press("right", "right")  # stepping frames keeps the series picked
+        assert app.frame == 2 and list(spark.data or []) == list(app.result.signals["lip_closure_mm"])
+        picker.value = "truth_roughness"
+        await until(pilot, lambda: list(spark.data or []) == list(app.result.truth_roughness))
