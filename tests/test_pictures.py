@@ -93,7 +93,11 @@ def test_a_strips_colour_bar_lies_beside_the_last_face(opengl, default_engine, t
     lines = ["H", f"rough {summary[2]:.4f}", f"LVE {errors['lve_mm']:.2f} mm"]
     alone = caption(render_panel(default_engine, study["H"], frame, image_size_for(size, 3), "lips", heat), lines)
     last = strip[:, size[0] + gap: 2 * size[0] + gap]
-    assert np.array_equal(last, alone), "something is drawn over the last face"
+    # Mesa's software rasteriser is not bit-exact from one render to the next (a pixel or two of
+    # a face's 44,000 differ between two renders of the same panel); a colour bar drawn over the
+    # face would change thousands.
+    differing = np.any(last != alone, axis=2)
+    assert differing.sum() <= 0.0005 * differing.size, f"something is drawn over the last face ({differing.sum()} pixels)"
     assert np.array_equal(strip[:, 2 * size[0] + gap:], bar)
 
 
