@@ -6,7 +6,8 @@ textual-image draws half-blocks too, as a Rich renderable of one segment and one
 cell; Textual then splits and crops those segments line by line on every repaint, which was
 about half of each frame step in the Face view. Here the picture becomes strips once, when it
 is set (or the widget resized), a run of cells of one colour pair being one segment, and a
-repaint hands the strips over."""
+repaint hands the strips over. In a terminal with 256 colours the picture is dithered to the
+xterm palette then (``faceinspect.tui.colours``), once per picture and size."""
 
 from __future__ import annotations
 
@@ -19,42 +20,57 @@ from textual.geometry import Region, Size
 from textual.strip import Strip
 from textual.widget import Widget
 
+from faceinspect.tui.colours import dither_xterm256
+
 UPPER_HALF = "▀"
-_styles: dict[int, Style] = {}  # colour pair (upper << 24 | lower) -> its style, shared by all pictures
+TRUECOLOR, EIGHT_BIT = "truecolor", "256"
+# colour pair (upper << 24 | lower: RGB, or palette indices) -> its style, shared by all pictures
+_styles: dict[tuple[str, int], Style] = {}
 MAX_STYLES = 1 << 16
 
 
-def _style(pair: int) -> Style:
-    style = _styles.get(pair)
+def _style(colours: str, pair: int) -> Style:
+    style = _styles.get((colours, pair))
     if style is None:
         if len(_styles) >= MAX_STYLES:
             _styles.clear()
         upper, lower = pair >> 24, pair & 0xFFFFFF
-        style = _styles[pair] = Style(color=Color.from_rgb(upper >> 16, (upper >> 8) & 255, upper & 255),
-                                      bgcolor=Color.from_rgb(lower >> 16, (lower >> 8) & 255, lower & 255))
+        if colours == EIGHT_BIT:  # palette indices, sent as such: Rich would map RGB to its own choice
+            style = Style(color=Color.from_ansi(upper), bgcolor=Color.from_ansi(lower))
+        else:
+            style = Style(color=Color.from_rgb(upper >> 16, (upper >> 8) & 255, upper & 255),
+                          bgcolor=Color.from_rgb(lower >> 16, (lower >> 8) & 255, lower & 255))
+        _styles[(colours, pair)] = style
     return style
 
 
-def half_block_strips(image: PILImage.Image, size: Size) -> list[Strip]:
+def half_block_strips(image: PILImage.Image, size: Size, colours: str = TRUECOLOR) -> list[Strip]:
     """``image`` averaged down to ``size`` cells (two pixel rows per cell), one strip per row,
-    each run of cells with the same two colours one segment."""
+    each run of cells with the same two colours one segment. ``colours``: the terminal's colour
+    system (Rich's names); with ``256`` the cells are dithered to the xterm palette's 240 fixed
+    colours (``dither_xterm256``). A 16-colour terminal gets Rich's nearest colours: its
+    palette is the theme's, unknown here."""
     if size.width <= 0 or size.height <= 0:
         return []
     pixels = np.asarray(image.convert("RGB").resize((size.width, 2 * size.height), PILImage.Resampling.BOX),
                         dtype=np.int64)
-    packed = (pixels[..., 0] << 16) | (pixels[..., 1] << 8) | pixels[..., 2]
+    if colours == EIGHT_BIT:
+        packed = dither_xterm256(pixels)
+    else:
+        colours, packed = TRUECOLOR, (pixels[..., 0] << 16) | (pixels[..., 1] << 8) | pixels[..., 2]
     pairs = (packed[0::2] << 24) | packed[1::2]  # rows of cells: upper pixel, lower pixel
     strips = []
     for row in pairs:
         starts = np.flatnonzero(np.diff(row, prepend=-1))
         lengths = np.diff(starts, append=len(row))
-        strips.append(Strip([Segment(UPPER_HALF * n, _style(pair)) for pair, n in
+        strips.append(Strip([Segment(UPPER_HALF * n, _style(colours, pair)) for pair, n in
                              zip(row[starts].tolist(), lengths.tolist(), strict=True)], size.width))
     return strips
 
 
 class HalfBlockPicture(Widget):
-    """``image`` (a PIL image, or None) drawn in half-blocks over the whole widget."""
+    """``image`` (a PIL image, or None) drawn in half-blocks over the whole widget, in the colours
+    the app's console draws with (``App.console.color_system``: what the terminal advertises)."""
 
     def __init__(self, image: PILImage.Image | None = None, *, id: str | None = None,
                  classes: str | None = None) -> None:
@@ -85,6 +101,7 @@ class HalfBlockPicture(Widget):
         if self._image is None:
             return blank
         if self._strips is None or self._strips[0] != size:
-            self._strips = (size, half_block_strips(self._image, size))
+            colours = self.app.console.color_system or TRUECOLOR  # None: no terminal (tests)
+            self._strips = (size, half_block_strips(self._image, size, colours))
         strips = self._strips[1]
         return strips[y] if y < len(strips) else blank
