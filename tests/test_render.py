@@ -183,3 +183,22 @@ def test_closing_one_render_thread_leaves_the_other_renderers_working(default_en
     for antialias, image in zip((True, False), before, strict=True):
         np.testing.assert_array_equal(render_mesh(head.vertices, head.faces, framing, (96, 96), antialias=antialias),
                                       image)
+
+
+def test_doctor_says_what_the_terminal_advertises_and_how_to_get_truecolor(monkeypatch, capsys):
+    from faceinspect.tui.colours import terminal_report
+
+    for name in ("COLORTERM", "TEXTUAL_COLOR_SYSTEM", "TMUX", "SSH_CONNECTION"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("TERM", "tmux-256color")  # plain tmux, or SSH, which does not forward COLORTERM
+    assert main(["doctor"]) == 0
+    out = capsys.readouterr().out
+    assert "TERM=tmux-256color COLORTERM=(not set)" in out and "colours: 256 (" in out and "dithered" in out
+    assert "set -as terminal-features ',*:RGB'" in out and "SendEnv COLORTERM" in out and "AcceptEnv COLORTERM" in out
+    monkeypatch.setenv("COLORTERM", "truecolor")
+    assert main(["doctor"]) == 0
+    out = capsys.readouterr().out
+    assert "colours: truecolor" in out and "SendEnv" not in out
+    tmux_without_rgb = terminal_report({"TERM": "tmux-256color", "COLORTERM": "truecolor", "TMUX": "/tmp/x"}, tmux_rgb=False)
+    assert any("maps every colour to 256 itself" in line for line in tmux_without_rgb)
+    assert terminal_report({"TERM": "xterm", "TEXTUAL_COLOR_SYSTEM": "truecolor"})[1].startswith("colours: truecolor")

@@ -139,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--quick", action="store_true", help="fewer variants and vertices in the slow baselines")
     bench.add_argument("--json", type=Path, help="write the figures as JSON")
 
-    doctor = sub.add_parser("doctor", help="check offscreen rendering and render a test image")
+    doctor = sub.add_parser("doctor", help="check the terminal's colours and offscreen rendering, and render a test image")
     doctor.add_argument("--out", type=Path, help="where to write the test image (default: a temporary file)")
 
     tui = sub.add_parser("tui", help="open the terminal inspector (also: faceinspect with no command)")
@@ -532,7 +532,10 @@ def cmd_doctor(args) -> int:
     import time
 
     from faceinspect.render.backend import DEBIAN_PACKAGES, available_platforms, choose_platform
+    from faceinspect.tui.colours import terminal_report, tmux_has_rgb
 
+    for line in terminal_report(tmux_rgb=tmux_has_rgb()):
+        print(line)
     found = available_platforms()
     print(f"offscreen OpenGL libraries found: {', '.join(found) or 'none'}")
     platform = choose_platform()
