@@ -1,5 +1,6 @@
-"""The columns of a study row, defined once: the study CSV (``faceinspect study --csv``), the CLI's
-study table and the TUI's Compare view all read them from ``STUDY_COLUMNS``."""
+"""Columns of the tables on screen (``ScreenColumn``: a title, a priority, a shorter title), and
+the columns of a study row, defined once: the study CSV (``faceinspect study --csv``), the
+CLI's study table and the TUI's Compare view all read them from ``STUDY_COLUMNS``."""
 
 from __future__ import annotations
 
@@ -8,6 +9,24 @@ from dataclasses import dataclass
 
 from faceinspect.engine.study import StudyRow
 
+ALWAYS = 0  # the priority of a column that is never hidden (a row's name)
+
+
+@dataclass(frozen=True)
+class ScreenColumn:
+    """A column of a table on screen, and what it may give up where the table is too narrow.
+
+    ``priority``: ``ALWAYS`` (0) is always shown; otherwise the larger the number, the sooner
+    the column is hidden (a table shows the highest-priority columns that fit, and says how
+    many it hides). ``short``: its title where the full titles do not fit. ``min_width``: its
+    cells may be shortened to this many cells (cut in the middle) before any column is
+    hidden; ``None``, never."""
+
+    title: str
+    priority: int = ALWAYS
+    short: str | None = None
+    min_width: int | None = None
+
 
 @dataclass(frozen=True)
 class StudyColumn:
@@ -15,13 +34,21 @@ class StudyColumn:
 
     ``name`` is the CSV header; ``header`` the short title on screen (``None``: the column is in
     the CSV only); ``format`` formats the value on screen (the CSV keeps full precision);
-    ``source`` reads the value from a row, ``None`` where it does not apply (an empty cell)."""
+    ``source`` reads the value from a row, ``None`` where it does not apply (an empty cell);
+    ``priority``, ``short`` and ``min_width`` are its ``ScreenColumn``'s."""
 
     name: str
     header: str | None
     format: str
     source: Callable[[StudyRow], object]
     in_csv: bool = True
+    priority: int = ALWAYS
+    short: str | None = None
+    min_width: int | None = None
+
+    @property
+    def screen(self) -> ScreenColumn:
+        return ScreenColumn(self.header or self.name, self.priority, self.short, self.min_width)
 
     def value(self, row: StudyRow) -> object:
         return self.source(row)
@@ -43,21 +70,21 @@ def _error(name: str) -> Callable[[StudyRow], object]:
 STUDY_COLUMNS: tuple[StudyColumn, ...] = (
     StudyColumn("letter", "#", "{}", lambda r: r.letter or None),
     StudyColumn("variant", None, "{}", lambda r: r.title),
-    StudyColumn("label", "variant", "{}", lambda r: r.variant.label, in_csv=False),
+    StudyColumn("label", "variant", "{}", lambda r: r.variant.label, in_csv=False, min_width=14),
     StudyColumn("algorithm", None, "{}", lambda r: r.variant.algorithm),
     StudyColumn("weights", None, "{}", lambda r: r.variant.weights),
     StudyColumn("radius", None, "{}", lambda r: None if r.variant.radius is None else str(r.variant.radius)),
-    StudyColumn("mean_roughness", "mean", "{:.4f}", lambda r: r.mean),
-    StudyColumn("variance", "var", "{:.1e}", lambda r: r.variance),
-    StudyColumn("lve", "LVE mm²", "{:.1f}", _error("lve_mm2")),
+    StudyColumn("mean_roughness", "mean", "{:.4f}", lambda r: r.mean, priority=1),
+    StudyColumn("variance", "var", "{:.1e}", lambda r: r.variance, priority=2),
+    StudyColumn("lve", "LVE mm²", "{:.1f}", _error("lve_mm2"), priority=3, short="LVE"),
     StudyColumn("lve_mm", None, "{:.2f}", _error("lve_mm")),
-    StudyColumn("mve", "MVE", "{:.2f}", _error("mve_mm")),
-    StudyColumn("aperture_ratio", "aper", "{:.2f}", _error("aperture_ratio")),
+    StudyColumn("mve", "MVE", "{:.2f}", _error("mve_mm"), priority=6),
+    StudyColumn("aperture_ratio", "aper", "{:.2f}", _error("aperture_ratio"), priority=5),
     StudyColumn("control_residual", None, "{:.2e}", lambda r: r.control_residual),
-    StudyColumn("seconds", "s", "{:.1f}", lambda r: r.seconds),
-    StudyColumn("thesis_mean", "thesis", "{:.4f}", lambda r: r.thesis_mean),
-    StudyColumn("thesis_variance", "th.var", "{:.1e}", lambda r: r.thesis_variance),
-    StudyColumn("hits_animation", "hits", "{}", _agreement("animation", "hits")),
+    StudyColumn("seconds", "s", "{:.1f}", lambda r: r.seconds, priority=9),
+    StudyColumn("thesis_mean", "thesis", "{:.4f}", lambda r: r.thesis_mean, priority=4, short="th."),
+    StudyColumn("thesis_variance", "th.var", "{:.1e}", lambda r: r.thesis_variance, priority=8),
+    StudyColumn("hits_animation", "hits", "{}", _agreement("animation", "hits"), priority=7),
     StudyColumn("difficult_animation", None, "{}", _agreement("animation", "difficult")),
     StudyColumn("spearman_animation", None, "{:.3f}", _agreement("animation", "spearman")),
     StudyColumn("hits_real_video", None, "{}", _agreement("real_video", "hits")),

@@ -15,13 +15,14 @@ from textual.binding import Binding, BindingType
 from textual.containers import Horizontal, Vertical
 from textual.timer import Timer
 from textual.widget import Widget
-from textual.widgets import Footer, Header, Label, ProgressBar, TabbedContent, TabPane
+from textual.widgets import Footer, Header, ProgressBar, TabbedContent, TabPane
 from textual.worker import Worker, WorkerState, get_current_worker
 
 from faceinspect import paths
 from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.session import Session
+from faceinspect.engine.study import StudyRow
 from faceinspect.engine.variant import Variant
 from faceinspect.errors import FaceinspectError
 from faceinspect.tui.messages import (
@@ -40,6 +41,7 @@ from faceinspect.tui.widgets.face import FacePanel, FaceView
 from faceinspect.tui.widgets.frames import FramesView
 from faceinspect.tui.widgets.pairdiff import PairDiff
 from faceinspect.tui.widgets.pickers import Pickers
+from faceinspect.tui.widgets.status import StatusLine
 from faceinspect.tui.widgets.syllables import SyllablesView
 
 PLAY_INTERVAL = 0.08  # seconds between playback updates
@@ -156,7 +158,7 @@ class FaceInspectApp(App[None]):
             yield Pickers(self.profiles, id="pickers")
             with Vertical(id="views"):
                 with Horizontal(id="status-bar"):
-                    yield Label("starting…", id="status")
+                    yield StatusLine("starting…", id="status")
                     yield ProgressBar(total=1.0, show_eta=False, show_percentage=False, id="progress")
                 with TabbedContent(id="tabs", initial=VIEWS[0].id):
                     for view in VIEWS:
@@ -207,7 +209,7 @@ class FaceInspectApp(App[None]):
             self.action_tab("compare")
         if self.setup_error:
             self.notify(self.setup_error, title="setup", severity="error", timeout=15)
-            self.query_one("#status", Label).update("no setup loaded")
+            self.query_one(StatusLine).say("no setup loaded")
             return
         if self.start_profile and self.start_profile in self.profiles:
             self.query_one(Pickers).show_profile(self.start_profile)
@@ -250,8 +252,8 @@ class FaceInspectApp(App[None]):
     def report_progress(self, fraction: float, text: str) -> None:  # on a worker thread
         self.post_message(RunProgress(fraction, text))
 
-    def report_study(self, done: int, total: int, letter: str) -> None:  # on a worker thread
-        self.post_message(StudyProgress(done, total, letter))
+    def report_study(self, done: int, total: int, row: StudyRow) -> None:  # on a worker thread
+        self.post_message(StudyProgress(done, total, row.letter, row))
 
     @work(thread=True, exclusive=True, group="study", exit_on_error=False)
     def run_study(self) -> None:
@@ -261,7 +263,7 @@ class FaceInspectApp(App[None]):
         try:
             variants = read_study()
             rows, seconds = run_study(self.session.setup_path, self.scene.name, self.control, variants,
-                                      progress=lambda i, n, row: self.report_study(i, n, row.letter),
+                                      progress=lambda i, n, row: self.report_study(i, n, row),
                                       cancelled=lambda: worker.is_cancelled)  # quitting ends the pool
         except Cancelled:
             return
@@ -286,7 +288,7 @@ class FaceInspectApp(App[None]):
 
     def on_work_failed(self, message: WorkFailed) -> None:
         """Failures of workers and of the render thread's jobs (snapshots, face images)."""
-        self.query_one("#status", Label).update(f"{message.what} failed")
+        self.query_one(StatusLine).say(f"{message.what} failed")
         self.notify(message.error, title=message.what, severity="error", timeout=10)
 
     def snapshot(self, result: RunResult, frame: int) -> None:
@@ -326,8 +328,10 @@ class FaceInspectApp(App[None]):
 
     # -- messages from workers ------------------------------------------------------------------
     def on_run_progress(self, message: RunProgress) -> None:
-        self.query_one("#status", Label).update(message.text)
-        self.query_one("#progress", ProgressBar).update(progress=message.fraction)
+        self.query_one(StatusLine).say(message.text)
+        bar = self.query_one("#progress", ProgressBar)
+        bar.display = True
+        bar.update(progress=message.fraction)
 
     def profile_failed(self, profile: str | None, error: str) -> None:
         """The previous profile's numbers must not stay on screen (nor be exported under the
@@ -343,7 +347,7 @@ class FaceInspectApp(App[None]):
         self.query_one(CompareView).forget_study()
         self.refresh_compare()
         self.sub_title = f"{profile or 'default profile'}: not loaded"
-        self.query_one("#status", Label).update(f"profile {profile or '(default)'} failed: pick another")
+        self.query_one(StatusLine).say(f"profile {profile or '(default)'} failed: pick another")
         self.notify(error, title="profile", severity="error", timeout=15)
 
     async def on_scene_loaded(self, message: SceneLoaded) -> None:
@@ -375,18 +379,22 @@ class FaceInspectApp(App[None]):
         result = message.result
         self.result = result
         self.frame = min(self.frame, result.n_frames - 1)
-        self.query_one("#progress", ProgressBar).update(progress=1.0)
+        self.query_one("#progress", ProgressBar).display = False  # its place goes to the status: the mean in sight
         mean, _ = result.mean_variance
-        cached = " (cached)" if message.cached else ""  # times are in the compare view
-        self.query_one("#status", Label).update(f"{result.variant.label}: mean {mean:.5f}{cached}")
+        self.query_one(StatusLine).show_result(result.variant.label, mean, message.cached)  # times are in Compare
         self.refresh_views()
         if not message.cached:
             self.call_after_refresh(settle_heap)
 
     def on_study_progress(self, message: StudyProgress) -> None:
-        self.query_one(CompareView).show_study_progress(message.done, message.total)
+        """The count in the status line (in sight in every view) and in Compare, whose table
+        gets each variant's row as it finishes."""
+        self.query_one(StatusLine).show_study(message.done, message.total)
+        self.query_one(CompareView).show_study_progress(message.done, message.total, message.row)
+        self.refresh_compare()
 
     def on_study_finished(self, message: StudyFinished) -> None:
+        self.query_one(StatusLine).study_done()
         self.query_one(CompareView).show_study(message.rows)
         self.notify(f"study: {len(message.rows)} variants in {message.seconds:.1f} s", title="study")
         self.refresh_compare()

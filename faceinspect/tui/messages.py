@@ -6,6 +6,7 @@ from textual.message import Message
 
 from faceinspect.engine.run import RunResult
 from faceinspect.engine.scene import Scene
+from faceinspect.engine.study import StudyRow
 
 
 class SceneLoaded(Message):
@@ -33,8 +34,10 @@ class WorkFailed(Message):
 
 
 class StudyProgress(Message):
-    def __init__(self, done: int, total: int, letter: str) -> None:
-        self.done, self.total, self.letter = done, total, letter
+    """``row``: the variant that has just finished."""
+
+    def __init__(self, done: int, total: int, letter: str, row: StudyRow | None = None) -> None:
+        self.done, self.total, self.letter, self.row = done, total, letter, row
         super().__init__()
 
 

@@ -13,11 +13,11 @@ from faceinspect.engine.run import RunResult
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.study import StudyRow, StudyVariant, read_study, row_from_result
 from faceinspect.engine.variant import Variant
-from faceinspect.reports.tables import SCREEN_COLUMNS
+from faceinspect.reports.tables import SCREEN_COLUMNS, ScreenColumn
 from faceinspect.tui.widgets.text_table import TextTable
 
 PIN = "★"
-COLUMNS = ("pin", *[c.header or c.name for c in SCREEN_COLUMNS])
+COLUMNS = (ScreenColumn("pin", short=PIN), *[c.screen for c in SCREEN_COLUMNS])
 
 
 class CompareView(Vertical):
@@ -77,10 +77,14 @@ class CompareView(Vertical):
         self.query_one("#compare-table", TextTable).set_rows(COLUMNS, [row for _, row in cells],
                                                              keys=[key for key, _ in cells])
 
-    def show_study_progress(self, done: int, total: int) -> None:
+    def show_study_progress(self, done: int, total: int, row: StudyRow | None = None) -> None:
+        """The bar, and the row of the variant that has just finished (shown from the next
+        ``show``)."""
         bar = self.query_one("#study-progress", ProgressBar)
         bar.display = True
         bar.update(total=total, progress=done)
+        if row is not None:
+            self.study_rows[row.variant.key] = row
 
     def show_study(self, rows: list[StudyRow]) -> None:
         self.study_rows = {r.variant.key: r for r in rows}

@@ -14,9 +14,11 @@ from textual.message import Message
 from textual.widgets import Input, Label, Sparkline, Static
 
 from faceinspect.engine.run import RunResult
+from faceinspect.reports.tables import ScreenColumn
 from faceinspect.tui.widgets.text_table import TextTable
 
-LIP_COLUMNS = ("vertex", "min", "max", "mean", "err mm")
+LIP_COLUMNS = (ScreenColumn("vertex"), ScreenColumn("min", 4), ScreenColumn("max", 3), ScreenColumn("mean", 1),
+               ScreenColumn("err mm", 2, short="err"))
 
 
 class LipTable(TextTable):

@@ -9,9 +9,11 @@ from textual.containers import Vertical
 from textual.widgets import Label, Sparkline
 
 from faceinspect.engine.run import RunResult
+from faceinspect.reports.tables import ScreenColumn
 from faceinspect.tui.widgets.text_table import TextTable
 
-COLUMNS = ("syl", "Δ rough", "Δ LVE mm²", "Δ aper")
+COLUMNS = (ScreenColumn("syl", min_width=8), ScreenColumn("Δ rough", 1), ScreenColumn("Δ LVE mm²", 2, short="Δ LVE"),
+           ScreenColumn("Δ aper", 3))
 
 
 def _difference(a: RunResult, b: RunResult, column: str) -> np.ndarray | None:

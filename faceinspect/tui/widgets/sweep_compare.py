@@ -5,18 +5,44 @@ difference, overall and per label (from ``DIR/labels.parquet``)."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, ClassVar
 
+from rich.cells import cell_len
+from textual import events
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Vertical
 from textual.widgets import DataTable, Input, Label
 
 from faceinspect.reports.sweep_tables import read_sweep_labels, read_sweep_table
+from faceinspect.reports.tables import ALWAYS, ScreenColumn
+from faceinspect.tui.widgets.text_table import fit_columns, hidden_marker, shorten
 
-COLUMNS = ("pin", "profile", "algorithm", "weights", "radius", "params", "discontinuity", "mean_roughness", "variance",
-           "lve_mm2", "lve_mm", "mve_mm", "aperture_ratio", "control_residual", "frame_rank_lve", "seconds", "worker")
+# the table's columns (a cell's field, or the pin), as they give way in a narrow terminal
+SCREEN_COLUMNS = {
+    "pin": ScreenColumn("pin", short="★"),
+    "profile": ScreenColumn("profile", 5, min_width=8),
+    "algorithm": ScreenColumn("algorithm", ALWAYS, short="alg", min_width=10),
+    "weights": ScreenColumn("weights", 3, short="wts"),
+    "radius": ScreenColumn("radius", 2, short="r"),
+    "params": ScreenColumn("params", 3, min_width=9),
+    "discontinuity": ScreenColumn("discontinuity", 5, short="disc"),
+    "mean_roughness": ScreenColumn("mean_roughness", 1, short="mean"),
+    "variance": ScreenColumn("variance", 4, short="var"),
+    "lve_mm2": ScreenColumn("lve_mm2", 2, short="LVE mm²"),
+    "lve_mm": ScreenColumn("lve_mm", 9, short="LVE mm"),
+    "mve_mm": ScreenColumn("mve_mm", 6, short="MVE"),
+    "aperture_ratio": ScreenColumn("aperture_ratio", 6, short="aper"),
+    "control_residual": ScreenColumn("control_residual", 9, short="resid"),
+    "frame_rank_lve": ScreenColumn("frame_rank_lve", 7, short="f.rank"),
+    "seconds": ScreenColumn("seconds", 10, short="s"),
+    "worker": ScreenColumn("worker", 11, min_width=8),
+}
+COLUMNS = tuple(SCREEN_COLUMNS)
+SAME_IN_EVERY_CELL = 100  # the priority of a column with one value throughout
+ALIASES = {c.short: name for name, c in SCREEN_COLUMNS.items() if c.short and name != "pin"}  # a filter takes either
 NUMBERS = ("mean_roughness", "variance", "lve_mm2", "lve_mm", "mve_mm", "aperture_ratio", "control_residual", "frame_rank_lve",
            "seconds")
 LABEL_DIFF = ("mean_roughness", "lve_mm2", "aperture_ratio")
@@ -40,12 +66,14 @@ def cell_text(column: str, value: Any) -> str:
 
 
 def parse_filter(text: str) -> list[tuple[str, str]]:
-    """``"algorithm=rbf radius=10"`` -> ``[("algorithm", "rbf"), ("radius", "10")]``; a term
-    without ``=`` or naming no column raises ValueError."""
+    """``"algorithm=rbf radius=10"`` -> ``[("algorithm", "rbf"), ("radius", "10")]``; a column
+    may also be named by its short title (``mean=…``); a term without ``=`` or naming no column
+    raises ValueError."""
     terms = []
     for term in text.split():
         column, sep, value = term.partition("=")
-        if not sep or column not in COLUMNS:
+        column = ALIASES.get(column, column)
+        if not sep or column not in COLUMNS or column == "pin":
             raise ValueError(f"expected column=value with a column of {', '.join(COLUMNS[1:])}; got {term!r}")
         terms.append((column, value))
     return terms
@@ -91,6 +119,7 @@ class SweepCompareView(Vertical):
         self.terms: list[tuple[str, str]] = []
         self.sort_column: str | None = None
         self.reverse = False
+        self._fit = fit_columns(list(SCREEN_COLUMNS.values()), [0] * len(COLUMNS), None)  # until it is fitted
 
     def compose(self) -> ComposeResult:
         yield Label("", id="sweep-help")
@@ -101,8 +130,7 @@ class SweepCompareView(Vertical):
 
     def on_mount(self) -> None:
         table = self.query_one("#sweep-table", DataTable)
-        for name in COLUMNS:
-            table.add_column(name, key=name)
+        self._fit_to_width(None)
         diff = self.query_one("#sweep-diff", DataTable)
         for name, width in (("what", 26), ("A", 11), ("B", 11), ("A − B", 11)):
             diff.add_column(name, key=name, width=width)
@@ -110,6 +138,39 @@ class SweepCompareView(Vertical):
         table.focus()
 
     # -- the table ------------------------------------------------------------------------------
+    def _fit_to_width(self, available: int | None) -> bool:
+        """Fit the columns to ``available`` cells (``fit_columns``; every cell's text counts,
+        shown or filtered out, so a filter does not move them); the hidden ones go last, a
+        scroll away, first among them those with one value in every cell, which tells no cell
+        from another. True if the columns changed."""
+        texts = {c: {cell_text(c, row.get(c)) for row in self.rows} for c in COLUMNS}
+        widths = [max([cell_len(text) for text in texts[c]] + [1]) for c in COLUMNS]
+        specs = [spec if spec.priority == ALWAYS or len(texts[c]) > 1 else replace(spec, priority=SAME_IN_EVERY_CELL)
+                 for c, spec in SCREEN_COLUMNS.items()]
+        fit = fit_columns(specs, widths, available, padding=2, marked=False)  # the help line says what is hidden
+        if fit == self._fit:
+            return False
+        self._fit = fit
+        table = self.query_one("#sweep-table", DataTable)
+        table.clear(columns=True)
+        for c in fit.order:
+            table.add_column(fit.titles[c], key=COLUMNS[c], width=fit.widths[c])
+        return True
+
+    def on_resize(self, event: events.Resize) -> None:
+        table = self.query_one("#sweep-table", DataTable)
+        scrollbar = table.styles.scrollbar_size_vertical if len(self.rows) + 1 > table.size.height else 0
+        if self._fit_to_width(max(1, event.size.width - scrollbar)):
+            self.show()
+
+    @property
+    def hidden_columns(self) -> tuple[str, ...]:
+        return tuple(COLUMNS[c] for c in self._fit.hidden)
+
+    def _cells(self, row: dict) -> list[str]:
+        """A row's cells in the table's order, shortened where its column is."""
+        return [shorten(cell_text(COLUMNS[c], row.get(COLUMNS[c])), self._fit.widths[c]) for c in self._fit.order]
+
     def shown_rows(self) -> list[dict]:
         rows = [r for r in self.rows if matches(r, self.terms)]
         return sorted(rows, key=lambda r: r["cell"] not in self.pinned)  # pinned first
@@ -119,13 +180,13 @@ class SweepCompareView(Vertical):
         table.clear()
         shown = self.shown_rows()
         for row in shown:
-            values = {**row, "pin": "★" if row["cell"] in self.pinned else ""}
-            table.add_row(*[cell_text(c, values.get(c)) for c in COLUMNS], key=row["cell"])
+            table.add_row(*self._cells({**row, "pin": "★" if row["cell"] in self.pinned else ""}), key=row["cell"])
         if self.sort_column:
             table.sort(self.sort_column, key=sort_key, reverse=self.reverse)
         where = " where " + " ".join(f"{c}={v}" for c, v in self.terms) if self.terms else ""
+        hidden = f" ·{hidden_marker(len(self._fit.hidden))}" if self._fit.hidden else ""
         self.query_one("#sweep-help", Label).update(
-            f"{len(shown)} of {len(self.rows)} cells{where} · click a header to sort · f filter by the value "
+            f"{len(shown)} of {len(self.rows)} cells{where}{hidden} · click a header to sort · f filter by the value "
             f"under the cursor · p pin · sweep {self.folder}")
         self.show_diff()
 

@@ -13,9 +13,12 @@ from textual.widgets import Label, Select, Sparkline, Static
 from faceinspect.engine.run import RunResult
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
+from faceinspect.reports.tables import ScreenColumn
 from faceinspect.tui.widgets.text_table import TextTable
 
-COLUMNS = ("label", "segs", "frames", "rough", "LVE mm²", "anim%", "video%", "hard", "pred")
+COLUMNS = (ScreenColumn("label", min_width=8), ScreenColumn("segs", 7, short="seg"), ScreenColumn("frames", 6, short="fr"),
+           ScreenColumn("rough", 1), ScreenColumn("LVE mm²", 2, short="LVE"), ScreenColumn("anim%", 4, short="an%"),
+           ScreenColumn("video%", 4, short="vid%"), ScreenColumn("hard", 3), ScreenColumn("pred", 2))
 
 
 class SyllablesView(Vertical):
