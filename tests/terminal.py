@@ -17,15 +17,19 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 class Tmux:
-    def __init__(self, cwd: Path, size: tuple[int, int] = (100, 32), args: tuple[str, ...] = ()) -> None:
+    def __init__(self, cwd: Path, size: tuple[int, int] = (100, 32), args: tuple[str, ...] = (),
+                 truecolor: bool = True) -> None:
+        """``truecolor=False``: the terminal advertises 256 colours only (TERM=xterm-256color and
+        no COLORTERM, as plain tmux or SSH give)."""
         if shutil.which("tmux") is None:
             if os.environ.get("CI"):
                 pytest.fail("tmux is missing: .ci/run installs it")
             pytest.skip("tmux is not installed")
         self.socket = f"fi-{uuid.uuid4().hex[:8]}"
-        env = {"PYTHONPATH": str(REPO), "TERM": "xterm-256color", "COLORTERM": "truecolor"}
+        env = {"PYTHONPATH": str(REPO), "TERM": "xterm-256color"} | ({"COLORTERM": "truecolor"} if truecolor else {})
         exports = " ".join(f"{k}={v}" for k, v in env.items())
-        command = (f"cd {cwd} && env -u COLUMNS -u LINES {exports} {sys.executable} -m faceinspect {' '.join(args)}; "
+        command = (f"cd {cwd} && env -u COLUMNS -u LINES -u COLORTERM -u TEXTUAL_COLOR_SYSTEM {exports} "
+                   f"{sys.executable} -m faceinspect {' '.join(args)}; "
                    "echo EXITED $?; sleep 600")
         subprocess.run(["tmux", "-L", self.socket, "-f", "/dev/null", "new-session", "-d", "-s", "t",
                         "-x", str(size[0]), "-y", str(size[1]), command], check=True)

@@ -1,10 +1,16 @@
 """Every view at 80×24, the size the README promises, with a study, a sweep and a take loaded:
 each table keeps its key columns in sight and says how many it hides, the status line keeps
-the mean and the study's count. Through Textual's pilot, and once in tmux."""
+the mean and the study's count. Through Textual's pilot, and in tmux, where also the Face view
+in a terminal of 256 colours is compared with the same frame in truecolor."""
 
+import re
+import time
 from dataclasses import replace
 
+import numpy as np
 import pytest
+from terminal import Tmux
+from test_halfblocks import blurred
 from test_tui_labels import take_setup  # noqa: F401  (a fixture)
 from textual.widgets import DataTable
 from tui_helpers import until
@@ -12,6 +18,7 @@ from tui_helpers import until
 from faceinspect.cli.main import main
 from faceinspect.engine.study import StudyVariant, read_study, row_from_result
 from faceinspect.tui.app import FaceInspectApp
+from faceinspect.tui.colours import PALETTE
 from faceinspect.tui.messages import StudyProgress
 from faceinspect.tui.views import COMPARE, FACE, FRAMES, SYLLABLES
 from faceinspect.tui.widgets.status import ShownResult, StatusLine, status_text
@@ -138,3 +145,96 @@ async def test_a_take_with_a_tier_picker_at_80x24(take_setup):  # noqa: F811
             assert title in header(table)
         assert [table.render_line(y).text.split()[0] for y in (1, 2, 3)] == ["pa", "mí", "fu"]
         assert "mean 0." in status(app)
+
+
+# -- in a real terminal ---------------------------------------------------------------------------
+def test_syllables_compare_and_the_study_in_tmux_at_80x24(tmp_path):
+    term = Tmux(tmp_path, SIZE)
+    try:
+        term.wait_for(lambda s: "mean 0." in s)
+        term.press(SYLLABLES.key)
+        screen = term.wait_for(lambda s: " label " in s and " pred " in s)
+        header = next(line for line in screen.splitlines() if " label " in line)
+        assert all(f" {title} " in header for title in ("rough", "LVE", "an%", "vid%", "hard", "pred")), screen
+        assert re.search(r"\+\d →", header), screen
+        term.press("S")  # the study, in the background: its count in the status line, its rows as they finish
+        screen = term.wait_for(lambda s: re.search(r"mean 0\.\d{5}.* · study [1-9]\d*/20", s) is not None, timeout=180)
+        term.press(COMPARE.key)
+        screen = term.wait_for(lambda s: re.search(r"│\s+[A-T]\s{2}\S", s) is not None and " · study " in s, timeout=180)
+        header = next(line for line in screen.splitlines() if " variant " in line)
+        assert all(f" {title} " in header for title in ("mean", "var", "LVE")) and re.search(r"\+\d →", header), screen
+    finally:
+        term.close()
+
+
+def cells_of(ansi_line: str) -> list[tuple[str, object, object]]:
+    """(character, colour, background) of every cell of a ``capture-pane -e`` line; a colour is
+    ("256", index) or ("rgb", (r, g, b)), None for the default."""
+    colours: list[object] = [None, None]
+    cells = []
+    for match in re.finditer(r"\x1b\[([0-9;]*)m|([^\x1b])", ansi_line):
+        if match.group(2) is not None:
+            cells.append((match.group(2), colours[0], colours[1]))
+            continue
+        params = [int(p) for p in match.group(1).split(";") if p] or [0]
+        i = 0
+        while i < len(params):
+            code = params[i]
+            if code == 0:
+                colours = [None, None]
+            elif code in (39, 49):
+                colours[code == 49] = None
+            elif code in (38, 48) and params[i + 1] == 5:
+                colours[code == 48] = ("256", params[i + 2])
+                i += 2
+            elif code in (38, 48) and params[i + 1] == 2:
+                colours[code == 48] = ("rgb", tuple(params[i + 2:i + 5]))
+                i += 4
+            i += 1
+    return cells
+
+
+def first_picture(ansi: str) -> tuple[np.ndarray, set[str]]:
+    """The left picture of the Face view as RGB pixels (two per cell), and the kinds of colour
+    its cells were sent in."""
+    rows, kinds = [], set()
+    for line in ansi.splitlines():
+        cells = cells_of(line)
+        start = next((i for i, c in enumerate(cells) if c[0] == "▀"), None)
+        if start is None or sum(c[0] == "▀" for c in cells) < 20:
+            continue
+        end = next((i for i in range(start, len(cells)) if cells[i][0] != "▀"), len(cells))
+        upper, lower = [], []
+        for _, colour, background in cells[start:end]:
+            for value, into in ((colour, upper), (background, lower)):
+                kind, number = value  # type: ignore[misc]
+                kinds.add(kind)
+                into.append(PALETTE[number - 16] if kind == "256" else number)
+        rows += [upper, lower]
+    return np.array(rows, dtype=float), kinds
+
+
+def test_the_face_in_a_256_colour_tmux_keeps_the_lips_of_the_truecolor_one(tmp_path):
+    """The same frame in two terminals at 80×24, one advertising 256 colours: its picture is
+    sent in palette colours whose local mean is the truecolor picture's."""
+    terms = {truecolor: Tmux(tmp_path, SIZE, truecolor=truecolor) for truecolor in (True, False)}
+    try:
+        pictures = {}
+        for truecolor, term in terms.items():
+            term.wait_for(lambda s: "mean 0." in s)
+            term.press(FACE.key, "v")  # the lips view
+            term.wait_for(lambda s: "view lips" in s and "rendering" not in s and s.count("▀") > 200)
+            time.sleep(0.5)
+            pictures[truecolor] = first_picture(term.screen_ansi())
+    finally:
+        for term in terms.values():
+            term.close()
+    (true, true_kinds), (shown, kinds) = pictures[True], pictures[False]
+    assert true_kinds == {"rgb"} and kinds == {"256"} and shown.shape == true.shape and shown.shape[0] >= 20
+    height, width = true.shape[:2]
+    mouth = (slice(int(0.35 * height), int(0.75 * height)), slice(int(0.15 * width), int(0.85 * width)))
+    seen, expected = blurred(shown)[mouth], blurred(true)[mouth]
+    mean_error = np.abs(seen.mean(axis=(0, 1)) - expected.mean(axis=(0, 1))).max()
+    shading_error = np.sqrt((((seen - expected) @ np.array([0.299, 0.587, 0.114])) ** 2).mean())
+    assert mean_error < 2 and shading_error < 2, (mean_error, shading_error)
+    assert len({tuple(c) for c in shown.reshape(-1, 3)}) > 12

@@ -3,6 +3,7 @@ cluster (``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1)."""
 
 import json
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -321,7 +322,8 @@ def test_the_inspector_opens_a_sweep_in_compare_in_a_real_terminal(local_sweep):
         time.sleep(1.0)  # the filter input takes the focus before the text arrives
         subprocess.run([*TMUX, "send-keys", "-t", session, "radius=20", "Enter"], check=True)
         screen = wait_screen(session, "4 of 12 cells where radius=20")
-        table_lines = [line for line in screen.splitlines() if " distance " in line and " geodesic " in line]
+        table_lines = [line for line in screen.splitlines()  # the cells' rows, right of the pickers
+                       if re.match(r"\s+★?\s+(barycentrics2|surfaceoriented)\s", line.split("│", 1)[-1])]
         assert table_lines and all(" 20 " in line for line in table_lines)
     finally:
         subprocess.run([*TMUX, "kill-server"], capture_output=True)

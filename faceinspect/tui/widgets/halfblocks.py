@@ -13,20 +13,27 @@ from __future__ import annotations
 
 import numpy as np
 from PIL import Image as PILImage
-from rich.color import Color
+from rich.color import Color, ColorTriplet, ColorType
 from rich.segment import Segment
 from rich.style import Style
 from textual.geometry import Region, Size
 from textual.strip import Strip
 from textual.widget import Widget
 
-from faceinspect.tui.colours import dither_xterm256
+from faceinspect.tui.colours import PALETTE, dither_xterm256
 
 UPPER_HALF = "▀"
 TRUECOLOR, EIGHT_BIT = "truecolor", "256"
 # colour pair (upper << 24 | lower: RGB, or palette indices) -> its style, shared by all pictures
 _styles: dict[tuple[str, int], Style] = {}
 MAX_STYLES = 1 << 16
+
+
+def _palette_colour(index: int) -> Color:
+    """Palette entry ``index`` with its RGB: Textual turns a colour without RGB into RGB (its
+    ANSI filter), which the console would then map back to a palette entry of Rich's choice,
+    for a near-grey often another than the dithering chose."""
+    return Color(f"color({index})", ColorType.EIGHT_BIT, number=index, triplet=ColorTriplet(*PALETTE[index - 16].tolist()))
 
 
 def _style(colours: str, pair: int) -> Style:
@@ -36,7 +43,7 @@ def _style(colours: str, pair: int) -> Style:
             _styles.clear()
         upper, lower = pair >> 24, pair & 0xFFFFFF
         if colours == EIGHT_BIT:  # palette indices, sent as such: Rich would map RGB to its own choice
-            style = Style(color=Color.from_ansi(upper), bgcolor=Color.from_ansi(lower))
+            style = Style(color=_palette_colour(upper), bgcolor=_palette_colour(lower))
         else:
             style = Style(color=Color.from_rgb(upper >> 16, (upper >> 8) & 255, upper & 255),
                           bgcolor=Color.from_rgb(lower >> 16, (lower >> 8) & 255, lower & 255))

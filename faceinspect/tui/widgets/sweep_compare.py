@@ -158,8 +158,8 @@ class SweepCompareView(Vertical):
         return True
 
     def on_resize(self, event: events.Resize) -> None:
-        table = self.query_one("#sweep-table", DataTable)
-        scrollbar = table.styles.scrollbar_size_vertical if len(self.rows) + 1 > table.size.height else 0
+        # room for a vertical scrollbar, always: whether there is one depends on the horizontal one
+        scrollbar = self.query_one("#sweep-table", DataTable).styles.scrollbar_size_vertical
         if self._fit_to_width(max(1, event.size.width - scrollbar)):
             self.show()
 
