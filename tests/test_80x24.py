@@ -6,6 +6,7 @@ in a terminal of 256 colours is compared with the same frame in truecolor."""
 import re
 import time
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 import pytest
@@ -167,10 +168,13 @@ def test_syllables_compare_and_the_study_in_tmux_at_80x24(tmp_path):
         term.close()
 
 
-def cells_of(ansi_line: str) -> list[tuple[str, object, object]]:
+Colour = tuple[str, Any] | None
+
+
+def cells_of(ansi_line: str) -> list[tuple[str, Colour, Colour]]:
     """(character, colour, background) of every cell of a ``capture-pane -e`` line; a colour is
     ("256", index) or ("rgb", (r, g, b)), None for the default."""
-    colours: list[object] = [None, None]
+    colours: list[Colour] = [None, None]
     cells = []
     for match in re.finditer(r"\x1b\[([0-9;]*)m|([^\x1b])", ansi_line):
         if match.group(2) is not None:
@@ -204,10 +208,12 @@ def first_picture(ansi: str) -> tuple[np.ndarray, set[str]]:
         if start is None or sum(c[0] == "▀" for c in cells) < 20:
             continue
         end = next((i for i in range(start, len(cells)) if cells[i][0] != "▀"), len(cells))
-        upper, lower = [], []
+        upper: list[Any] = []
+        lower: list[Any] = []
         for _, colour, background in cells[start:end]:
             for value, into in ((colour, upper), (background, lower)):
-                kind, number = value  # type: ignore[misc]
+                assert value is not None, "a picture's cell in the terminal's default colour"
+                kind, number = value
                 kinds.add(kind)
                 into.append(PALETTE[number - 16] if kind == "256" else number)
         rows += [upper, lower]

@@ -188,7 +188,7 @@ async def test_the_widget_shows_the_columns_that_fit_says_how_many_are_past_the_
         table = app.query_one(TextTable)
         table.set_rows(columns, rows)
         await pilot.pause()
-        assert table.hidden_columns == ("segs", "pred") and table.shown_titles[:3] == ("label", "rough", "LVE")
+        assert list(table.hidden_columns) == ["segs", "pred"] and table.shown_titles[:3] == ("label", "rough", "LVE")
         header = lines(table)[0]
         assert header.rstrip().endswith("+2 →") and "rough" in header and "LVE" in header
         assert lines(table)[1].startswith(" syllable0  0.00000  57.0")
@@ -198,4 +198,4 @@ async def test_the_widget_shows_the_columns_that_fit_says_how_many_are_past_the_
         assert [m.column for m in app.seen if isinstance(m, TextTable.HeaderSelected)] == [3]  # as declared
         await pilot.resize_terminal(60, 8)
         await pilot.pause()
-        assert table.hidden_columns == () and "+" not in lines(table)[0] and "LVE mm²" in lines(table)[0]
+        assert len(table.hidden_columns) == 0 and "+" not in lines(table)[0] and "LVE mm²" in lines(table)[0]

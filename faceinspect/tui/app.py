@@ -132,6 +132,9 @@ class FaceInspectApp(App[None]):
         self.profiles: list[str] = []
         self.setup_error: str | None = None
         self._snapshot_paths: set[Path] = set()  # queued snapshots are not on disk yet
+        # the status bar's widgets, held: a worker's message may still arrive while the app closes
+        self.status = StatusLine("starting…", id="status")
+        self.progress = ProgressBar(total=1.0, show_eta=False, show_percentage=False, id="progress")
         try:
             setup_file = self.session.read()
             self.profiles = setup_file.names() + list(setup_file.broken)  # a broken one shows its error when picked
@@ -158,8 +161,8 @@ class FaceInspectApp(App[None]):
             yield Pickers(self.profiles, id="pickers")
             with Vertical(id="views"):
                 with Horizontal(id="status-bar"):
-                    yield StatusLine("starting…", id="status")
-                    yield ProgressBar(total=1.0, show_eta=False, show_percentage=False, id="progress")
+                    yield self.status
+                    yield self.progress
                 with TabbedContent(id="tabs", initial=VIEWS[0].id):
                     for view in VIEWS:
                         with TabPane(view.title, id=view.id):
@@ -209,7 +212,7 @@ class FaceInspectApp(App[None]):
             self.action_tab("compare")
         if self.setup_error:
             self.notify(self.setup_error, title="setup", severity="error", timeout=15)
-            self.query_one(StatusLine).say("no setup loaded")
+            self.status.say("no setup loaded")
             return
         if self.start_profile and self.start_profile in self.profiles:
             self.query_one(Pickers).show_profile(self.start_profile)
@@ -288,7 +291,7 @@ class FaceInspectApp(App[None]):
 
     def on_work_failed(self, message: WorkFailed) -> None:
         """Failures of workers and of the render thread's jobs (snapshots, face images)."""
-        self.query_one(StatusLine).say(f"{message.what} failed")
+        self.status.say(f"{message.what} failed")
         self.notify(message.error, title=message.what, severity="error", timeout=10)
 
     def snapshot(self, result: RunResult, frame: int) -> None:
@@ -328,10 +331,9 @@ class FaceInspectApp(App[None]):
 
     # -- messages from workers ------------------------------------------------------------------
     def on_run_progress(self, message: RunProgress) -> None:
-        self.query_one(StatusLine).say(message.text)
-        bar = self.query_one("#progress", ProgressBar)
-        bar.display = True
-        bar.update(progress=message.fraction)
+        self.status.say(message.text)
+        self.progress.display = True
+        self.progress.update(progress=message.fraction)
 
     def profile_failed(self, profile: str | None, error: str) -> None:
         """The previous profile's numbers must not stay on screen (nor be exported under the
@@ -347,7 +349,7 @@ class FaceInspectApp(App[None]):
         self.query_one(CompareView).forget_study()
         self.refresh_compare()
         self.sub_title = f"{profile or 'default profile'}: not loaded"
-        self.query_one(StatusLine).say(f"profile {profile or '(default)'} failed: pick another")
+        self.status.say(f"profile {profile or '(default)'} failed: pick another")
         self.notify(error, title="profile", severity="error", timeout=15)
 
     async def on_scene_loaded(self, message: SceneLoaded) -> None:
@@ -379,9 +381,9 @@ class FaceInspectApp(App[None]):
         result = message.result
         self.result = result
         self.frame = min(self.frame, result.n_frames - 1)
-        self.query_one("#progress", ProgressBar).display = False  # its place goes to the status: the mean in sight
+        self.progress.display = False  # its place goes to the status: the mean in sight
         mean, _ = result.mean_variance
-        self.query_one(StatusLine).show_result(result.variant.label, mean, message.cached)  # times are in Compare
+        self.status.show_result(result.variant.label, mean, message.cached)  # times are in Compare
         self.refresh_views()
         if not message.cached:
             self.call_after_refresh(settle_heap)
@@ -389,12 +391,12 @@ class FaceInspectApp(App[None]):
     def on_study_progress(self, message: StudyProgress) -> None:
         """The count in the status line (in sight in every view) and in Compare, whose table
         gets each variant's row as it finishes."""
-        self.query_one(StatusLine).show_study(message.done, message.total)
+        self.status.show_study(message.done, message.total)
         self.query_one(CompareView).show_study_progress(message.done, message.total, message.row)
         self.refresh_compare()
 
     def on_study_finished(self, message: StudyFinished) -> None:
-        self.query_one(StatusLine).study_done()
+        self.status.study_done()
         self.query_one(CompareView).show_study(message.rows)
         self.notify(f"study: {len(message.rows)} variants in {message.seconds:.1f} s", title="study")
         self.refresh_compare()
