@@ -202,3 +202,4 @@ def test_doctor_says_what_the_terminal_advertises_and_how_to_get_truecolor(monke
     tmux_without_rgb = terminal_report({"TERM": "tmux-256color", "COLORTERM": "truecolor", "TMUX": "/tmp/x"}, tmux_rgb=False)
     assert any("maps every colour to 256 itself" in line for line in tmux_without_rgb)
     assert terminal_report({"TERM": "xterm", "TEXTUAL_COLOR_SYSTEM": "truecolor"})[1].startswith("colours: truecolor")
+    assert terminal_report({"TERM": "xterm"})[1].startswith("colours: standard (16: ")

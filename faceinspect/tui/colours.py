@@ -138,5 +138,9 @@ def terminal_report(environ: Mapping[str, str] | None = None, tmux_rgb: bool | N
             lines.append("  but this tmux does not know its terminal takes RGB and maps every colour to 256 itself: "
                          "add  set -as terminal-features ',*:RGB'  to ~/.tmux.conf and restart the tmux server")
         return lines
-    lines.append(f"colours: {system} (the Face view's half-blocks are dithered to the xterm palette)")
+    if system == "256":
+        lines.append("colours: 256 (the Face view's half-blocks are dithered to the xterm palette)")
+    else:
+        lines.append(f"colours: {system} (16: the Face view's half-blocks get the nearest of the theme's colours; "
+                     "a TERM ending in -256color gives 256)")
     return lines + list(TRUECOLOR_HOWTO)
