@@ -9,6 +9,7 @@ from PIL import Image
 from rich.color import ColorSystem, ColorType
 from scipy.ndimage import gaussian_filter
 from textual.app import App, ComposeResult
+from textual.color import Color as TextualColor
 from textual.geometry import Size
 
 from faceinspect.tui.colours import PALETTE, dither_xterm256, nearest_rows
@@ -167,3 +168,11 @@ async def test_the_widget_dithers_when_the_terminal_advertises_256_colours(monke
         styles = [s.style for y in range(3) for s in widget.render_line(y)]
         colours = {(style.color.type, style.color.number) for style in styles if style and style.color}
         assert all(kind == ColorType.EIGHT_BIT for kind, _ in colours) and len(colours) > 1, colours
+        # and so they leave the app: its line filters (Textual's ANSI one) keep the palette entries
+        sent = []
+        for y in range(3):
+            segments = list(widget.render_line(y))
+            for line_filter in app.get_line_filters():
+                segments = line_filter.apply(segments, TextualColor(0, 0, 0))
+            sent += [s.style for s in segments]
+        assert {(style.color.type, style.color.number) for style in sent if style and style.color} == colours
