@@ -349,6 +349,7 @@ class FaceInspectApp(App[None]):
         self.query_one(CompareView).forget_study()
         self.refresh_compare()
         self.sub_title = f"{profile or 'default profile'}: not loaded"
+        self.progress.display = False
         self.status.say(f"profile {profile or '(default)'} failed: pick another")
         self.notify(error, title="profile", severity="error", timeout=15)
 
