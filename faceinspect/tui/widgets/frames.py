@@ -15,9 +15,11 @@ from textual.widgets import Input, Label, Select, Sparkline, Static
 
 from faceinspect.engine.run import RunResult
 from faceinspect.metrics.signals import SIGNALS
+from faceinspect.reports.tables import ScreenColumn
 from faceinspect.tui.widgets.text_table import TextTable
 
-LIP_COLUMNS = ("vertex", "min", "max", "mean", "err mm")
+LIP_COLUMNS = (ScreenColumn("vertex"), ScreenColumn("min", 4), ScreenColumn("max", 3), ScreenColumn("mean", 1),
+               ScreenColumn("err mm", 2, short="err"))
 ROUGHNESS = "roughness"
 TRUTH_ROUGHNESS = "truth_roughness"
 
