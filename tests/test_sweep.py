@@ -352,11 +352,12 @@ async def test_sweep_compare_sorts_by_a_header_click_and_filters_by_the_value_un
         await pilot.pause(0.1)
         shown = [float(table.get_row_at(i)[index]) for i in range(table.row_count)]
         assert len(shown) == 12 and shown == sorted(shown)
-        table.cursor_coordinate = Coordinate(0, [str(c.key.value) for c in columns].index("algorithm"))
-        first = table.get_row_at(0)[2]
+        algorithm = [str(c.key.value) for c in columns].index("algorithm")
+        table.cursor_coordinate = Coordinate(0, algorithm)
+        first = table.get_row_at(0)[algorithm]
         await pilot.press("f")
         await pilot.pause(0.1)
-        assert table.row_count == 6 and all(table.get_row_at(i)[2] == first for i in range(6))
+        assert table.row_count == 6 and all(table.get_row_at(i)[algorithm] == first for i in range(6))
         await pilot.press("escape")
         await pilot.pause(0.1)
         assert table.row_count == 12
