@@ -87,12 +87,23 @@ def test_a_z_up_export_is_turned_so_the_front_view_shows_the_face(tmp_path):
     assert any("turned to face +z" in n for n in turned.notices)
 
 
+# The default mask's mouth corners sit above the slit's end (they come from the vermilion
+# groups' x extremes); on the head without its groups the corners come from the slit itself.
+# Looked at (close-ups of the default head's commissure): the inner corner where the dark slit
+# ends, the corner at the centre of the commissure's fan of triangles.
+SLIT_CORNERS = {"mouth corner, +x": (24.9, 660.9, 141.9), "mouth corner, -x": (-24.9, 660.9, 141.9),
+                "inner mouth corner, +x": (22.1, 661.5, 145.9), "inner mouth corner, -x": (-22.1, 661.5, 145.9)}
+REFERENCE_FOUND = REFERENCE_LIPS.copy()
+for _name, _where in SLIT_CORNERS.items():
+    REFERENCE_FOUND[LIP_NAMES.index(_name)] = _where
+
+
 def landmark_distances(head, shapes, offset) -> np.ndarray:
     found = head_landmarks(head, shapes, None)
-    return np.linalg.norm(head.vertices[found.lips] - offset - REFERENCE_LIPS, axis=1)
+    return np.linalg.norm(head.vertices[found.lips] - offset - REFERENCE_FOUND, axis=1)
 
 
-def test_landmarks_found_on_the_glb_fall_within_2_mm_of_the_default_masks(heads):
+def test_landmarks_found_on_the_glb_fall_within_2_mm_of_the_default_masks_and_the_slits_ends(heads):
     folder, glb, _, _ = heads
     head, shapes = resolve_head(profile(folder, f"name=me\nmeshpath={glb.name}\n"))
     assert head_landmarks(head, shapes, None).source == "the head's ARKit shapes"
@@ -131,7 +142,7 @@ def test_mask_command_uses_only_the_profiles_head(heads, tmp_path, candide_path)
     meta = json.loads(out.with_suffix(".json").read_text())
     head, _ = resolve_head(profile(folder, f"name=me\nmeshpath={glb.name}\n"))
     lips = head.vertices[meta["head_vertex"][:18]] - TRANSLATION_M * 1000
-    assert np.linalg.norm(lips - REFERENCE_LIPS, axis=1).max() <= 2.0
+    assert np.linalg.norm(lips - REFERENCE_FOUND, axis=1).max() <= 2.0
     setup.write_text(f"name=me\nmeshpath={glb}\ncontrolpath={out}\n")
     assert load_scene(setup).registration.source.startswith("identity")
 

@@ -121,7 +121,9 @@ def build_parser() -> argparse.ArgumentParser:
     marks = sub.add_parser("landmarks", help="render a profile's head front and side with the mask's landmarks named")
     marks.add_argument("--setup", type=Path, help="setup file (default: the embedded setups/setup.txt)")
     marks.add_argument("--profile", help="profile name in the setup file")
-    marks.add_argument("--out", type=Path, required=True, help="PNG to write")
+    marks.add_argument("--out", type=Path, help="PNG to write")
+    marks.add_argument("--write-json", type=Path, metavar="FILE",
+                       help="write the landmarks (name -> head file vertex) as a landmarks= file to correct")
     marks.add_argument("--size", default="900x900", help="WxH pixels of each view (default 900x900)")
 
     # the study forks its workers from the CLI: rich's progress thread holds no state they use
@@ -330,7 +332,7 @@ def cmd_register(args) -> int:
 def cmd_mask(args) -> int:
     from faceinspect import paths
     from faceinspect.engine.heads import resolve_head
-    from faceinspect.engine.masks import mask_for_head
+    from faceinspect.engine.masks import landmark_warnings, mask_for_head
     from faceinspect.errors import InputError
     from faceinspect.geometry.mask import MaskOptions
     from faceinspect.io.setup import read_setup
@@ -342,6 +344,7 @@ def cmd_mask(args) -> int:
     head, shapes = resolve_head(profile)
     _print_notices(head.notices)
     mask, landmarks = mask_for_head(head, shapes, profile, MaskOptions(spacing=args.spacing))
+    _print_notices(landmark_warnings(head, shapes, landmarks))
     write_wfm(args.out, mask.wireframe)
     mask.write_sidecar(args.out.with_suffix(".json"))
     print(f"mask on {head.path.name if head.path else profile.name}: {len(mask.wireframe.vertices)} vertices, "
@@ -352,8 +355,9 @@ def cmd_mask(args) -> int:
 def cmd_landmarks(args) -> int:
     from faceinspect import paths
     from faceinspect.engine.heads import resolve_head
-    from faceinspect.engine.masks import head_landmarks
+    from faceinspect.engine.masks import head_landmarks, landmark_warnings, landmarks_json
     from faceinspect.errors import InputError
+    from faceinspect.io.atomic import write_text_atomic
     from faceinspect.io.setup import read_setup
     from faceinspect.render.backend import RenderUnavailable
     from faceinspect.render.landmarks import render_landmarks
@@ -362,13 +366,23 @@ def cmd_landmarks(args) -> int:
     head, shapes = resolve_head(profile)
     _print_notices(head.notices)
     landmarks = head_landmarks(head, shapes, profile)
-    size = _size(args.size)
-    try:
-        render_landmarks(head, landmarks, args.out, size)
-    except RenderUnavailable as exc:
-        raise InputError(None, None, str(exc)) from None
+    if args.out is None and args.write_json is None:
+        raise InputError(None, None, "landmarks: expected --out PNG, --write-json FILE or both")
+    _print_notices(landmark_warnings(head, shapes, landmarks))
+    if shapes is None:
+        print("this head has no ARKit shapes: no ground truth (LVE) on it; everything else works")
+    written = []
+    if args.write_json is not None:
+        write_text_atomic(args.write_json, landmarks_json(head, landmarks))
+        written.append(str(args.write_json))
+    if args.out is not None:
+        try:
+            render_landmarks(head, landmarks, args.out, _size(args.size))
+        except RenderUnavailable as exc:
+            raise InputError(None, None, str(exc)) from None
+        written.append(str(args.out))
     print(f"{len(landmarks.named())} landmarks from {landmarks.source} on {head.path.name if head.path else profile.name}; "
-          f"wrote {args.out}")
+          f"wrote {' and '.join(written)}")
     return 0
 
 

@@ -4,6 +4,7 @@ profile's control mesh is ignored, even the default mask made for another head."
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -11,9 +12,12 @@ from faceinspect.errors import InputError
 from faceinspect.geometry.landmarks import (
     LANDMARK_NAMES,
     FaceLandmarks,
+    LandmarkShapes,
     MissingLandmarks,
+    check_landmarks,
     find_landmarks,
     landmarks_from_mapping,
+    slit_from_shapes,
 )
 from faceinspect.geometry.mask import ControlMask, MaskOptions, build_default_mask
 from faceinspect.io.blendshapes import Blendshapes
@@ -22,9 +26,13 @@ from faceinspect.io.mesh import HeadMesh
 from faceinspect.io.setup import Profile
 
 
-def head_landmarks(head: HeadMesh, shapes: Blendshapes | None, profile: Profile | None) -> FaceLandmarks:
-    """The landmarks file when the profile gives one, else those found from the shapes; a
-    file naming only some landmarks corrects those found (when the head has ARKit shapes)."""
+def head_landmarks(head: HeadMesh, arkit: Blendshapes | None, profile: Profile | None) -> FaceLandmarks:
+    """The landmarks file when the profile gives one, else those found from the shapes (ARKit,
+    or the VRoid/VRM mouth and blink presets standing in); a file naming only some landmarks
+    corrects those found."""
+    shapes: LandmarkShapes | None = LandmarkShapes(arkit, head.shapes)
+    if arkit is None and head.shapes is None:
+        shapes = None
     value = profile.path_value("landmarks", "landmarks file") if profile is not None else None
     where = head.path if head.path is not None else (profile.path if profile else None)
     if isinstance(value, Path):
@@ -57,6 +65,24 @@ def head_landmarks(head: HeadMesh, shapes: Blendshapes | None, profile: Profile 
         raise InputError(where, profile.line_of("meshpath") if profile and where == profile.path else None,
                          f"the control mask needs landmarks this head lacks: {exc} "
                          "(give landmarks=FILE.json; the README lists the names)") from None
+
+
+def landmark_warnings(head: HeadMesh, arkit: Blendshapes | None, landmarks: FaceLandmarks) -> list[str]:
+    """The checks the landmarks fail, one line each (``geometry.landmarks.check_landmarks``);
+    the mouth corners are checked against the slit when the shapes find one."""
+    slit = None
+    if arkit is not None or head.shapes is not None:
+        try:
+            slit = slit_from_shapes(head.vertices, head.faces, LandmarkShapes(arkit, head.shapes))
+        except MissingLandmarks:
+            slit = None
+    return [str(w) for w in check_landmarks(head.vertices, landmarks, slit)]
+
+
+def landmarks_json(head: HeadMesh, landmarks: FaceLandmarks) -> str:
+    """The landmarks as a ``landmarks=`` file: name -> vertex number in the head file."""
+    to_file = (lambda v: v) if head.file_vertex is None else (lambda v: int(head.file_vertex[v]))
+    return json.dumps({name: to_file(v) for name, v in landmarks.named().items()}, indent=1) + "\n"
 
 
 def _file_vertex_count(head: HeadMesh) -> int:

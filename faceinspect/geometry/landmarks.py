@@ -18,9 +18,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from faceinspect.geometry.topology import vertex_normals
+from faceinspect.geometry.topology import mean_edge_length, vertex_adjacency, vertex_normals
 
 # (CANDIDE-3 index, role, lip, contour, signed fraction of the half mouth width).
 # +x is CANDIDE's (and the head's) positive x side. Fractions are CANDIDE-3's own rest layout.
@@ -49,6 +50,8 @@ LIP_NAMES = tuple(r[1] for r in CANDIDE_LIP_ROLES)
 EYE_PARTS = ("inner corner", "upper lid", "outer corner", "lower lid")
 EYE_NAMES = tuple(f"eye {side}, {part}" for side in ("+x", "-x") for part in EYE_PARTS)
 LANDMARK_NAMES = LIP_NAMES + EYE_NAMES + ("nose tip", "chin")
+CORNER_ROLE = {1.0: LIP_NAMES.index("mouth corner, +x"), -1.0: LIP_NAMES.index("mouth corner, -x")}
+INNER_CORNER_ROLE = {1.0: LIP_NAMES.index("inner mouth corner, +x"), -1.0: LIP_NAMES.index("inner mouth corner, -x")}
 FRONTAL_COS = 0.15  # minimum z of a vertex normal to count as facing the camera
 JAW_FRACTION = 0.3  # of the largest jawOpen move: beyond it a vertex is lower jaw
 # (shape, fraction of its largest move on that lip) that the vermilion moves beyond
@@ -58,6 +61,53 @@ MOUTH_SHAPES = ("mouthFunnel", "mouthPucker", "mouthRollUpper", "mouthRollLower"
 SLIT_DX_MM = 0.6  # x neighbourhood in which a slit-edge vertex is the lowest
 CORNER_FRACTION = 0.6  # beyond this fraction of the half width the slit slopes up to the corner
 PROFILE_STEP_MM = 1.0  # how far behind the lip's front the surface must step to end the vermilion
+SLIT_GAP_MM = 2.0  # lips closer than this across the slit count as touching (at least 1.5 edges)
+SLIT_DETOUR = 3.0  # across the slit the surface path is this many times the straight line or more
+
+
+# ARKit shape -> the presets that stand in for it where it is absent or moves nothing: VRoid's
+# own morph names, then VRM 1.0 expression names (VRM 0.x presets: A, U, O, Blink_L, Blink_R).
+PRESET_STAND_INS = {
+    "jawOpen": ("Fcl_MTH_A", "aa", "A"),
+    "mouthPucker": ("Fcl_MTH_U", "ou", "U"),
+    "mouthFunnel": ("Fcl_MTH_O", "oh", "O"),
+    "mouthRollUpper": ("Fcl_MTH_U", "ou", "U"),
+    "mouthRollLower": ("Fcl_MTH_O", "oh", "O"),
+    "eyeBlinkLeft": ("Fcl_EYE_Close_L", "blinkLeft", "Blink_L"),
+    "eyeBlinkRight": ("Fcl_EYE_Close_R", "blinkRight", "Blink_R"),
+}
+STILL_SHAPE_MM = 1e-3  # a shape that moves no vertex further than this is absent
+
+
+class LandmarkShapes:
+    """The shapes the landmarks are found from: the ARKit ones, and where one is absent or
+    moves nothing (a jaw driven by a bone), the mouth and blink preset standing in for it from
+    the head's other morph targets (``PRESET_STAND_INS``). ``stand_ins`` records which."""
+
+    def __init__(self, arkit, others=None) -> None:
+        self.arkit, self.others = arkit, others
+        self.stand_ins: dict[str, str] = {}
+
+    @staticmethod
+    def _moving(shapes, name: str) -> np.ndarray | None:
+        if shapes is None:
+            return None
+        try:
+            delta = shapes.delta(name)
+        except KeyError:
+            return None
+        return delta if np.abs(delta).max(initial=0.0) > STILL_SHAPE_MM else None
+
+    def delta(self, name: str) -> np.ndarray:
+        found = self._moving(self.arkit, name)
+        if found is not None:
+            return found
+        for preset in PRESET_STAND_INS.get(name, ()):
+            found = self._moving(self.others, preset)
+            if found is not None:
+                self.stand_ins[name] = preset
+                return found
+        raise KeyError(name)
 
 
 class MissingLandmarks(ValueError):
@@ -131,6 +181,94 @@ def slit_edge(members: np.ndarray, vertices: np.ndarray, dx: float = SLIT_DX_MM)
     x, y = vertices[members, 0], vertices[members, 1]
     near = np.abs(x[:, None] - x[None, :]) < dx
     return members[y <= np.where(near, y[None, :], np.inf).min(axis=1)]
+
+
+@dataclass(frozen=True)
+class MouthSlit:
+    """Pairs of vertices facing each other across the mouth slit: ``upper[k]`` on the upper
+    lip's side, ``lower[k]`` on the lower jaw's (docs/algorithms.md, eq. L1)."""
+
+    upper: np.ndarray
+    lower: np.ndarray
+
+    def ends(self, vertices: np.ndarray, side: float) -> int:
+        """Index of the pair whose midpoint lies furthest to ``side`` (+1 or -1) in x."""
+        middle = 0.5 * (vertices[self.upper, 0] + vertices[self.lower, 0])
+        return int(np.argmax(side * middle))
+
+
+def mouth_slit(vertices: np.ndarray, faces: np.ndarray, upper_side: np.ndarray, lower_side: np.ndarray,
+               gap: float | None = None, detour: float = SLIT_DETOUR) -> MouthSlit:
+    """Pairs across the mouth slit, open or closed (docs/algorithms.md, eq. L1).
+
+    Parameters
+    ----------
+    vertices, faces : the head.
+    upper_side, lower_side : vertices around the mouth that stay with the upper face and go with
+        the lower jaw (jawOpen).
+    gap : largest distance in space of a pair (mm); default ``max(SLIT_GAP_MM, 1.5 x`` the mean
+        edge length around the mouth).
+    detour : least ratio of the pair's surface path (mesh edges) to its straight line.
+
+    Returns
+    -------
+    MouthSlit
+        Every pair ``(u, l)``, ``u`` in ``upper_side`` and ``l`` in ``lower_side``, with
+        ``|u - l| <= gap`` and ``geodesic(u, l) >= detour |u - l|``: lips that touch in space but
+        are far apart on the surface, because the path goes round the mouth corner (a closed slit
+        joined by a mouth bag) or does not exist (an open slit, ``inf``).
+    """
+    around = np.concatenate([upper_side, lower_side])
+    if gap is None:
+        near_faces = faces[np.isin(faces, around).any(axis=1)]
+        gap = max(SLIT_GAP_MM, 1.5 * mean_edge_length(vertices, near_faces)) if len(near_faces) else SLIT_GAP_MM
+    tree = cKDTree(vertices[lower_side])
+    hits = tree.query_ball_point(vertices[upper_side], gap)
+    counts = np.fromiter((len(h) for h in hits), int, len(hits))
+    if counts.sum() == 0:
+        return MouthSlit(np.zeros(0, int), np.zeros(0, int))
+    upper = np.repeat(upper_side, counts)
+    lower = lower_side[np.concatenate([np.asarray(h, int) for h in hits])]
+    straight = np.linalg.norm(vertices[upper] - vertices[lower], axis=1)
+    sources, row = np.unique(upper, return_inverse=True)
+    graph = vertex_adjacency(len(vertices), faces, vertices)
+    surface = dijkstra(graph, directed=False, indices=sources, limit=detour * gap + 1e-9)[row, lower]
+    keep = surface >= detour * np.maximum(straight, 1e-9)
+    return MouthSlit(upper[keep], lower[keep])
+
+
+def slit_corners(vertices: np.ndarray, faces: np.ndarray, slit: MouthSlit, visible: np.ndarray,
+                 side: float) -> tuple[int, int]:
+    """Mouth corner and inner mouth corner on one side (docs/algorithms.md, eq. L2).
+
+    The slit's end on ``side`` is its pair furthest out in x among those whose upper vertex is
+    in ``visible`` (seen from the front). The inner corner is that pair's upper vertex: where the
+    upper lip meets the lower at the end of the opening. The corner is the vertex furthest out
+    in x on the shortest surface path between the pair: that path goes round the commissure,
+    where the two lips join; of the path, only what is seen from the front counts. On an open
+    slit (no path) the corner is the end pair's vertex furthest out.
+    """
+    seen = np.isin(slit.upper, visible)
+    if not seen.any():
+        raise MissingLandmarks("the mouth slit seen from the front (no pair of lip vertices meets across it)")
+    shown = MouthSlit(slit.upper[seen], slit.lower[seen])
+    end = shown.ends(vertices, side)
+    inner, other = int(shown.upper[end]), int(shown.lower[end])
+    graph = vertex_adjacency(len(vertices), faces, vertices)
+    _, predecessors = dijkstra(graph, directed=False, indices=[inner], return_predecessors=True)
+    previous = predecessors[0]
+    path = [other]
+    while path[-1] != inner and previous[path[-1]] >= 0:
+        path.append(int(previous[path[-1]]))
+    if path[-1] != inner:
+        path = [inner, other]
+    on_path = visible_from_front(vertices, faces, np.asarray(path, int))
+    if len(on_path) == 0:
+        on_path = np.asarray([inner, other])
+    corner = int(on_path[np.argmax(side * vertices[on_path, 0])])
+    if corner == inner:  # the path turns no further out than the inner corner: take the lower lip's end
+        corner = other
+    return corner, inner
 
 
 def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray,
@@ -214,7 +352,19 @@ def _norms(shapes, name: str) -> np.ndarray:
     try:
         return np.linalg.norm(shapes.delta(name), axis=1)
     except KeyError:
-        raise MissingLandmarks(f"the ARKit shape {name} (needed to find the lips)") from None
+        stand_ins = "/".join(PRESET_STAND_INS.get(name, ()))
+        raise MissingLandmarks(f"the ARKit shape {name}{f' or {stand_ins}' if stand_ins else ''} "
+                               "(needed to find the lips)") from None
+
+
+def lower_jaw_side(shapes, candidates: np.ndarray) -> np.ndarray:
+    """Which ``candidates`` go with the lower jaw: jawOpen moves them more than ``JAW_FRACTION``
+    of its largest move; the open-mouth preset standing in for it also lifts the upper lip, so
+    there only the downward part of the move counts."""
+    jaw = _norms(shapes, "jawOpen")
+    if isinstance(shapes, LandmarkShapes) and "jawOpen" in shapes.stand_ins:
+        jaw = -shapes.delta("jawOpen")[:, 1]
+    return jaw[candidates] > JAW_FRACTION * jaw.max()
 
 
 def _strong(candidates: np.ndarray, rules, shapes) -> np.ndarray:
@@ -235,13 +385,41 @@ def vermilion_from_shapes(vertices: np.ndarray, faces: np.ndarray, shapes):
         amount = _norms(shapes, name)
         mouth |= amount > 0.05 * amount.max()
     candidates = visible_from_front(vertices, faces, np.flatnonzero(mouth & (normals[:, 2] > FRONTAL_COS)))
-    jaw = _norms(shapes, "jawOpen")
-    lower_jaw = jaw[candidates] > JAW_FRACTION * jaw.max()
-    upper = _strong(candidates[~lower_jaw], UPPER_VERMILION, shapes)
-    lower = _strong(candidates[lower_jaw], LOWER_VERMILION, shapes)
+    lower_jaw = lower_jaw_side(shapes, candidates)
+    upper = _strong(candidates[~lower_jaw], UPPER_VERMILION, shapes) if (~lower_jaw).any() else lower_jaw[:0]
+    lower = _strong(candidates[lower_jaw], LOWER_VERMILION, shapes) if lower_jaw.any() else lower_jaw[:0]
     if len(upper) < 5 or len(lower) < 3:
         raise MissingLandmarks("the lips: mouthRoll*/mouthPucker/mouthFunnel move too few visible vertices")
     return upper, lower, (candidates[~lower_jaw], candidates[lower_jaw])
+
+
+def slit_from_shapes(vertices: np.ndarray, faces: np.ndarray, shapes) -> MouthSlit:
+    """The mouth slit between the vertices the mouth shapes move, split by jawOpen."""
+    mouth = np.zeros(len(vertices), bool)
+    for name in (*MOUTH_SHAPES, "jawOpen"):
+        amount = _norms(shapes, name)
+        mouth |= amount > 0.05 * amount.max()
+    lower_jaw = lower_jaw_side(shapes, np.arange(len(vertices)))
+    return mouth_slit(vertices, faces, np.flatnonzero(mouth & ~lower_jaw), np.flatnonzero(mouth & lower_jaw))
+
+
+def corners_on_slit(vertices: np.ndarray, faces: np.ndarray, lips: np.ndarray, slit: MouthSlit) -> np.ndarray:
+    """``lips`` with the mouth corners and inner mouth corners taken from the slit (eq. L2)."""
+    # The slit lies between the lips: pairs above the upper lip or below the lower one are
+    # folds of the cheeks that jawOpen stretches.
+    top = vertices[lips[LIP_NAMES.index("upper lip, outer, middle")], 1]
+    bottom = vertices[lips[LIP_NAMES.index("lower lip, outer, middle")], 1]
+    y_upper, y_lower = vertices[slit.upper, 1], vertices[slit.lower, 1]
+    between = (y_upper <= top) & (y_upper >= bottom) & (y_lower <= top) & (y_lower >= bottom)
+    slit = MouthSlit(slit.upper[between], slit.lower[between])
+    normals = vertex_normals(vertices, faces)
+    around = np.unique(np.concatenate([slit.upper, slit.lower]))
+    visible = visible_from_front(vertices, faces, around[normals[around, 2] > FRONTAL_COS])
+    out = lips.copy()
+    for side, corner_role, inner_role in ((1.0, CORNER_ROLE[1.0], INNER_CORNER_ROLE[1.0]),
+                                          (-1.0, CORNER_ROLE[-1.0], INNER_CORNER_ROLE[-1.0])):
+        out[corner_role], out[inner_role] = slit_corners(vertices, faces, slit, visible, side)
+    return out
 
 
 def find_landmarks(vertices: np.ndarray, faces: np.ndarray, shapes, groups: dict | None = None) -> FaceLandmarks:
@@ -260,17 +438,25 @@ def find_landmarks(vertices: np.ndarray, faces: np.ndarray, shapes, groups: dict
         upper, lower, surfaces = vermilion_from_shapes(vertices, faces, shapes)
         source = "the head's ARKit shapes"
     lips = lip_landmarks(vertices, upper, lower, surfaces)
+    if surfaces is not None:
+        # The vermilion estimated from the shapes spills onto the cheek at its lateral ends: the
+        # corners are where the lips meet across the slit.
+        lips = corners_on_slit(vertices, faces, lips, slit_from_shapes(vertices, faces, shapes))
     centre_x = 0.5 * float(vertices[lips[2], 0] + vertices[lips[5], 0])  # between the mouth corners
     eyes = []
     for name in ("eyeBlinkLeft", "eyeBlinkRight"):
         try:
             eyes.append(eye_landmarks(vertices, shapes.delta(name), centre_x))
         except KeyError:
-            raise MissingLandmarks(f"the ARKit shape {name} (needed to find the eyelids)") from None
+            raise MissingLandmarks(f"the ARKit shape {name} or {'/'.join(PRESET_STAND_INS[name])} "
+                                   "(needed to find the eyelids)") from None
     if vertices[eyes[0][1], 0] < vertices[eyes[1][1], 0]:
         eyes.reverse()  # +x eye first, whatever the exporter called left
     face = visible_from_front(vertices, faces, np.flatnonzero(normals[:, 2] > FRONTAL_COS))
     nose_tip, chin = nose_tip_and_chin(vertices, face, vertices[lips[1], 1], centre_x)
+    if isinstance(shapes, LandmarkShapes) and shapes.stand_ins:
+        used = ", ".join(f"{preset} for {name}" for name, preset in sorted(shapes.stand_ins.items()))
+        source = f"{source} ({used})"
     return FaceLandmarks(lips, (eyes[0], eyes[1]), nose_tip, chin, upper, lower, source)
 
 
@@ -288,3 +474,88 @@ def landmarks_from_mapping(mapping: dict[str, int], n_vertices: int, source: str
     roles = np.array([r[2] for r in CANDIDE_LIP_ROLES])
     return FaceLandmarks(lips, (eye("+x"), eye("-x")), int(mapping["nose tip"]), int(mapping["chin"]),
                          lips[roles != "lower"], lips[roles == "lower"], source)
+
+
+MIRROR_MM = 3.0  # largest distance of a +x landmark from the mirror image of its -x twin
+ON_SLIT_MM = 2.0  # largest distance of an inner mouth corner from the slit's lips
+CORNER_REACH_MM = 5.0  # largest distance of a mouth corner from them: it is round the commissure
+REMEDY = "correct it with landmarks=FILE.json (faceinspect landmarks --write-json FILE writes the found ones to start from)"
+
+
+@dataclass(frozen=True)
+class LandmarkWarning:
+    """A landmark that failed a check: which, what is wrong, and the remedy."""
+
+    landmark: str
+    problem: str
+
+    def __str__(self) -> str:
+        return f"landmark '{self.landmark}': {self.problem}; {REMEDY}"
+
+
+def mirror_pairs() -> list[tuple[str, str]]:
+    """Every (+x, -x) pair of landmark names."""
+    return [(name, name.replace("+x", "-x")) for name in LANDMARK_NAMES if "+x" in name]
+
+
+def midline_x(vertices: np.ndarray, named: dict[str, int]) -> float:
+    """The head's mid-plane x: the mean x of its midline landmarks (eq. L3)."""
+    middle = [named[n] for n in ("upper lip, outer, middle", "lower lip, outer, middle", "nose tip", "chin")]
+    return float(vertices[middle, 0].mean())
+
+
+def check_landmarks(vertices: np.ndarray, landmarks: FaceLandmarks,
+                    slit: MouthSlit | None = None) -> list[LandmarkWarning]:
+    """Every check of docs/algorithms.md eq. L3 that the landmarks fail.
+
+    Parameters
+    ----------
+    vertices : the head's vertices (mm, +y up, facing +z).
+    landmarks : the landmarks to check.
+    slit : the mouth slit, when known: then the mouth corners must lie on it.
+
+    Returns
+    -------
+    list of LandmarkWarning
+        Mirror twins further than ``MIRROR_MM`` from each other's mirror image in the mid-plane;
+        outer lip contours not outside the inner ones; eyelids not on the eye opening (upper lid
+        above the lower, between the eye's corners); mouth corners further than ``ON_SLIT_MM``
+        from the slit.
+    """
+    named = landmarks.named()
+    p = {name: vertices[v] for name, v in named.items()}
+    warnings = []
+    centre = midline_x(vertices, named)
+    for plus, minus in mirror_pairs():
+        image = p[minus] * np.array([-1.0, 1.0, 1.0]) + np.array([2.0 * centre, 0.0, 0.0])
+        off = float(np.linalg.norm(p[plus] - image))
+        if off > MIRROR_MM:
+            for name, twin in ((plus, minus), (minus, plus)):
+                warnings.append(LandmarkWarning(name, f"{off:.1f} mm from the mirror image of '{twin}' in the head's "
+                                                      f"mid-plane (tolerance {MIRROR_MM:g} mm): one of the two is misplaced"))
+    for where in ("middle", "+x", "-x"):
+        if p[f"upper lip, outer, {where}"][1] <= p[f"upper lip, inner, {where}"][1]:
+            warnings.append(LandmarkWarning(f"upper lip, outer, {where}", f"not above 'upper lip, inner, {where}': "
+                                                                          "the outer contour must be outside the inner"))
+        if p[f"lower lip, outer, {where}"][1] >= p[f"lower lip, inner, {where}"][1]:
+            warnings.append(LandmarkWarning(f"lower lip, outer, {where}", f"not below 'lower lip, inner, {where}': "
+                                                                          "the outer contour must be outside the inner"))
+    for side, sign in (("+x", 1.0), ("-x", -1.0)):
+        eye = {part: p[f"eye {side}, {part}"] for part in EYE_PARTS}
+        if eye["upper lid"][1] <= eye["lower lid"][1]:
+            warnings.append(LandmarkWarning(f"eye {side}, upper lid", f"not above 'eye {side}, lower lid': "
+                                                                      "the lids must be on the eye opening"))
+        for lid in ("upper lid", "lower lid"):
+            x = sign * (eye[lid][0] - centre)
+            if not sign * (eye["inner corner"][0] - centre) < x < sign * (eye["outer corner"][0] - centre):
+                warnings.append(LandmarkWarning(f"eye {side}, {lid}", "not between the eye's inner and outer corners: "
+                                                                      "the lids must be on the eye opening"))
+    if slit is not None and len(slit.upper):
+        lips = vertices[np.concatenate([slit.upper, slit.lower])]
+        for name, tolerance in (("mouth corner, +x", CORNER_REACH_MM), ("mouth corner, -x", CORNER_REACH_MM),
+                                ("inner mouth corner, +x", ON_SLIT_MM), ("inner mouth corner, -x", ON_SLIT_MM)):
+            off = float(np.linalg.norm(lips - p[name], axis=1).min())
+            if off > tolerance:
+                warnings.append(LandmarkWarning(name, f"{off:.1f} mm from the mouth slit (tolerance {tolerance:g} mm): "
+                                                      "a mouth corner is where the lips meet at the end of the opening"))
+    return warnings

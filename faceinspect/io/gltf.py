@@ -6,8 +6,11 @@ face shapes as morph targets named in ``mesh.extras.targetNames``. This reader r
 triangle primitive the default scene instances, placed by its node's world transform, with its
 morph targets as dense position deltas, in the file's units (glTF's are metres).
 
-A primitive of a skinned node keeps its bind-pose positions: the glTF specification has the
-skin, not the node, place it.
+A primitive of a skinned node is placed by its skin, not its node, as the glTF specification
+has it: at rest, a joint's world transform times its inverse bind matrix (the same for every
+joint of a mesh in its bind pose) takes the mesh's positions to the world. Quantised exports
+(KHR_mesh_quantization, as glTF-Transform writes VRoid avatars) fold their dequantisation into
+those matrices.
 """
 
 from __future__ import annotations
@@ -142,6 +145,23 @@ def _triangles(indices: np.ndarray, mode: int) -> np.ndarray:
     return np.stack([np.full(len(k), indices[0]), indices[k], indices[k + 1]], axis=1)
 
 
+def _skin_placement(gltf, blobs, path: Path, skin_index: int, node_world: dict[int, np.ndarray]) -> np.ndarray:
+    """Bind space to world of a skinned mesh: its first joint's world transform times that
+    joint's inverse bind matrix (identity when the skin gives none)."""
+    if not 0 <= skin_index < len(gltf.skins):
+        raise InputError(path, None, f"expected a skin index below {len(gltf.skins)}, got {skin_index}")
+    skin = gltf.skins[skin_index]
+    if not skin.joints or skin.joints[0] not in node_world:
+        return np.eye(4)  # no joint in the scene to place it: its positions as they are
+    inverse_bind = np.eye(4)
+    if skin.inverseBindMatrices is not None:
+        matrices = _accessor(gltf, blobs, path, skin.inverseBindMatrices)
+        if matrices.shape[1] != 16 or len(matrices) == 0:
+            raise InputError(path, None, f"skin {skin_index}: expected MAT4 inverse bind matrices")
+        inverse_bind = matrices[0].reshape(4, 4).T  # column-major in the file
+    return node_world[skin.joints[0]] @ inverse_bind
+
+
 def read_gltf(path: str | Path) -> list[GltfPrimitive]:
     """Every triangle primitive of the file's default scene (all nodes when it has no scene)."""
     import pygltflib
@@ -167,6 +187,7 @@ def read_gltf(path: str | Path) -> list[GltfPrimitive]:
     else:
         roots = [i for i in range(len(gltf.nodes)) if i not in children]
     placed: list[tuple[int, np.ndarray]] = []
+    node_world: dict[int, np.ndarray] = {}
     stack = [(r, np.eye(4)) for r in reversed(roots)]
     seen: set[int] = set()
     while stack:
@@ -176,9 +197,12 @@ def read_gltf(path: str | Path) -> list[GltfPrimitive]:
         seen.add(node_index)
         node = gltf.nodes[node_index]
         world = parent @ _node_matrix(node)
+        node_world[node_index] = world
         if node.mesh is not None:
-            placed.append((node_index, np.eye(4) if node.skin is not None else world))
+            placed.append((node_index, world))
         stack.extend((c, world) for c in reversed(node.children or []))
+    placed = [(i, _skin_placement(gltf, blobs, path, gltf.nodes[i].skin, node_world) if gltf.nodes[i].skin is not None
+               else world) for i, world in placed]
 
     primitives: list[GltfPrimitive] = []
     for node_index, world in placed:

@@ -1,0 +1,115 @@
+"""Landmarks on real third-party avatars (tests/data/README.md: origin and licence of each):
+mouth corners from the slit itself, the checks that say when a landmark is wrong, the
+``--write-json`` correction file, and the VRoid presets standing in for absent ARKit shapes.
+The hand-checked positions were read off close-up pictures of each head (the commissure under
+jawOpen and at rest, ``faceinspect landmarks --out``), in the head's own millimetres."""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+from gltf_heads import write_glb
+
+from faceinspect import paths
+from faceinspect.cli.main import main
+from faceinspect.engine.heads import resolve_head
+from faceinspect.engine.masks import head_landmarks, landmark_warnings
+from faceinspect.geometry.landmarks import LANDMARK_NAMES, landmarks_from_mapping
+from faceinspect.io.gltf import read_gltf
+from faceinspect.io.setup import parse_setup
+
+DATA = Path(__file__).parent / "data"
+RPM = DATA / "rpm_brunette.glb"
+VROID = DATA / "vroid_head.glb"
+# Looked at: the ends of the opening under jawOpen and of the dark slit at rest.
+HAND_CHECKED = {
+    RPM: {"mouth corner, +x": (25.1, 1564.7, 126.7), "mouth corner, -x": (-25.1, 1564.7, 126.7),
+          "inner mouth corner, +x": (23.7, 1564.7, 128.2), "inner mouth corner, -x": (-23.6, 1564.7, 128.1)},
+    VROID: {"mouth corner, +x": (15.7, 1511.9, 85.6), "mouth corner, -x": (-15.7, 1511.9, 85.6),
+            "inner mouth corner, +x": (13.6, 1512.5, 87.4), "inner mouth corner, -x": (-13.1, 1511.9, 86.5)},
+}
+
+
+def load(path: Path, folder: Path):
+    profile = parse_setup(f"name=a\nmeshpath={path}\n", folder / "setup.txt").profile()
+    return resolve_head(profile)
+
+
+@pytest.mark.parametrize("avatar", [RPM, VROID], ids=["ready-player-me", "vroid"])
+def test_mouth_corners_are_within_2_mm_of_the_hand_checked_ends_of_the_slit(avatar, tmp_path):
+    head, shapes = load(avatar, tmp_path)
+    named = head_landmarks(head, shapes, None).named()
+    for name, where in HAND_CHECKED[avatar].items():
+        off = np.linalg.norm(head.vertices[named[name]] - np.asarray(where))
+        assert off <= 2.0, (name, round(float(off), 2))
+
+
+def test_the_ready_player_me_head_passes_every_check_and_a_wrong_corner_is_caught(tmp_path):
+    head, shapes = load(RPM, tmp_path)
+    found = head_landmarks(head, shapes, None)
+    assert landmark_warnings(head, shapes, found) == []
+    named = found.named()
+    wrong = landmarks_from_mapping({**named, "mouth corner, +x": named["chin"]}, head.n_vertices, "test")
+    warnings = landmark_warnings(head, shapes, wrong)
+    assert any(w.startswith("landmark 'mouth corner, +x': ") and "mirror image" in w for w in warnings)
+    assert any(w.startswith("landmark 'mouth corner, +x': ") and "from the mouth slit" in w for w in warnings)
+    assert all("landmarks=FILE.json" in w for w in warnings)
+    lids = landmarks_from_mapping({**named, "eye +x, upper lid": named["eye +x, lower lid"],
+                                   "eye +x, lower lid": named["eye +x, upper lid"]}, head.n_vertices, "test")
+    assert any(w.startswith("landmark 'eye +x, upper lid': not above") for w in landmark_warnings(head, shapes, lids))
+
+
+def test_misplaced_vroid_eye_corners_are_named_by_the_mirror_check(tmp_path):
+    # The blink of this anime face moves its lashes far past the eyes: the inner corners land
+    # off their mirror images, and the check says so.
+    head, shapes = load(VROID, tmp_path)
+    warnings = landmark_warnings(head, shapes, head_landmarks(head, shapes, None))
+    assert any(w.startswith("landmark 'eye +x, inner corner': ") for w in warnings)
+
+
+def test_write_json_gives_a_landmarks_file_that_reads_back_the_same(tmp_path, capsys):
+    setup = tmp_path / "me.txt"
+    setup.write_text(f"name=me\nmeshpath={RPM}\n")
+    out = tmp_path / "marks.json"
+    assert main(["landmarks", "--setup", str(setup), "--write-json", str(out)]) == 0
+    written = json.loads(out.read_text())
+    assert list(written) == list(LANDMARK_NAMES)
+    head, shapes = load(RPM, tmp_path)
+    found = head_landmarks(head, shapes, None).named()
+    setup.write_text(f"name=me\nmeshpath={RPM}\nlandmarks={out}\n")
+    profile = parse_setup(setup.read_text(), setup).profile()
+    assert head_landmarks(head, shapes, profile).named() == found
+    assert sorted(written.values()) != sorted(found.values())  # file numbers, not the merged head's
+
+
+def test_vroid_presets_stand_in_for_absent_arkit_shapes(tmp_path, capsys):
+    prim = read_gltf(VROID)[0]
+    keep = [k for k, n in enumerate(prim.target_names) if n.startswith("Fcl_")]
+    path = write_glb(tmp_path / "fcl_only.glb", [{"name": "Face", "vertices": prim.vertices, "faces": prim.faces,
+                                                  "target_names": [prim.target_names[k] for k in keep],
+                                                  "deltas": prim.target_deltas[keep]}])
+    head, shapes = load(path, tmp_path)
+    assert shapes is None  # no ARKit names: no ground truth
+    found = head_landmarks(head, shapes, None)
+    assert "Fcl_MTH_A for jawOpen" in found.source and "Fcl_EYE_Close_L" in found.source
+    vertices = head.vertices
+    for name, where in HAND_CHECKED[VROID].items():
+        assert np.linalg.norm(vertices[found.named()[name]] - np.asarray(where)) <= 2.0, name
+    setup = tmp_path / "v.txt"
+    setup.write_text(f"name=v\nmeshpath={path}\n")
+    assert main(["landmarks", "--setup", str(setup), "--write-json", str(tmp_path / "v.json")]) == 0
+    assert capsys.readouterr().out.count("no ground truth") == 1
+
+
+def test_the_default_heads_landmarks_stay_within_1_mm_of_the_default_masks():
+    meta = json.loads(paths.DEFAULT_MASK.with_suffix(".json").read_text())
+    head, shapes = resolve_head(None)
+    named = head_landmarks(head, shapes, None).named()
+    reference = dict(zip(meta["names"], meta["head_vertex"], strict=False))
+    for name in LANDMARK_NAMES:
+        if name in reference:
+            assert np.linalg.norm(head.vertices[named[name]] - head.vertices[reference[name]]) <= 1.0, name
