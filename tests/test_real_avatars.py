@@ -17,7 +17,8 @@ from gltf_heads import write_glb
 from faceinspect import paths
 from faceinspect.cli.main import main
 from faceinspect.engine.heads import resolve_head
-from faceinspect.engine.masks import head_landmarks, landmark_warnings
+from faceinspect.engine.masks import head_landmarks
+from faceinspect.engine.masks import landmark_warnings as checked
 from faceinspect.geometry.landmarks import LANDMARK_NAMES, landmarks_from_mapping
 from faceinspect.io.gltf import read_gltf
 from faceinspect.io.setup import parse_setup
@@ -32,6 +33,10 @@ HAND_CHECKED = {
     VROID: {"mouth corner, +x": (15.7, 1511.9, 85.6), "mouth corner, -x": (-15.7, 1511.9, 85.6),
             "inner mouth corner, +x": (13.6, 1512.5, 87.4), "inner mouth corner, -x": (-13.1, 1511.9, 86.5)},
 }
+
+
+def landmark_warnings(head, shapes, landmarks) -> list[str]:
+    return [str(w) for w in checked(head, shapes, landmarks)]
 
 
 def load(path: Path, folder: Path):

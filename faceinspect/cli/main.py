@@ -344,7 +344,7 @@ def cmd_mask(args) -> int:
     head, shapes = resolve_head(profile)
     _print_notices(head.notices)
     mask, landmarks = mask_for_head(head, shapes, profile, MaskOptions(spacing=args.spacing))
-    _print_notices(landmark_warnings(head, shapes, landmarks))
+    _print_notices([str(w) for w in landmark_warnings(head, shapes, landmarks)])
     write_wfm(args.out, mask.wireframe)
     mask.write_sidecar(args.out.with_suffix(".json"))
     print(f"mask on {head.path.name if head.path else profile.name}: {len(mask.wireframe.vertices)} vertices, "
@@ -368,7 +368,7 @@ def cmd_landmarks(args) -> int:
     landmarks = head_landmarks(head, shapes, profile)
     if args.out is None and args.write_json is None:
         raise InputError(None, None, "landmarks: expected --out PNG, --write-json FILE or both")
-    _print_notices(landmark_warnings(head, shapes, landmarks))
+    _print_notices([str(w) for w in landmark_warnings(head, shapes, landmarks)])
     if shapes is None:
         print("this head has no ARKit shapes: no ground truth (LVE) on it; everything else works")
     written = []

@@ -13,6 +13,7 @@ from faceinspect.engine.masks import mask_for_head
 from faceinspect.engine.profiles import check_parameters
 from faceinspect.engine.scene import Registration, Scene, jaw_regions
 from faceinspect.errors import InputError
+from faceinspect.geometry.landmarks import LANDMARK_NAMES, FaceLandmarks, landmarks_from_mapping
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
 from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
@@ -123,8 +124,11 @@ def load_scene(
     setup: SetupFile | Path | str | None = None,
     profile_name: str | None = None,
     control_override: Path | str | None = None,
+    landmarks_override: Path | None = None,
 ) -> Scene:
-    """Load a setup profile (the default profile of the default setup when nothing is given)."""
+    """Load a setup profile (the default profile of the default setup when nothing is given).
+    ``landmarks_override``: a landmarks file that replaces the profile's ``landmarks=``; the
+    mask is then generated on them, on any head (the Landmarks view's corrections)."""
     if setup is None:
         setup = paths.DEFAULT_SETUP
     if not isinstance(setup, SetupFile):
@@ -135,9 +139,10 @@ def load_scene(
 
     value = profile.path_value("controlpath", "control mesh") if control_override is None else Path(control_override)
     own_head = head.path is None or head.path.resolve() != paths.DEFAULT_HEAD.resolve()
-    if own_head and value in (None, "default", "mask"):
+    landmarks = None
+    if (own_head or landmarks_override is not None) and value in (None, "default", "mask"):
         # The embedded mask belongs to the embedded head: a head of one's own gets its own mask.
-        mask, _ = mask_for_head(head, shapes, profile)
+        mask, landmarks = mask_for_head(head, shapes, profile, landmarks_file=landmarks_override)
         control, meta = mask.wireframe, mask.sidecar()
     else:
         control_path = value if isinstance(value, Path) else paths.DEFAULT_MASK  # None or a built-in name
@@ -177,7 +182,15 @@ def load_scene(
         rings=int(profile.get("rings", 2)), reach=float(profile.get("reach", 3.0)),
         warnings=[*head.notices, *animation.warnings, *([label_warning] if label_warning else [])],
         label_tiers=tiers, label_tier=(profile.get("labeltier") or (tiers[0] if tiers else None)),
+        landmarks=landmarks if landmarks is not None else _default_landmarks(head),
     )
+
+
+def _default_landmarks(head: HeadMesh) -> FaceLandmarks | None:
+    named = default_head_landmarks(head)
+    if not named or set(LANDMARK_NAMES) - set(named):
+        return None
+    return landmarks_from_mapping(named, head.n_vertices, "the default mask")
 
 
 def _load_animation(profile: Profile, shapes: Blendshapes | None, control: Wireframe) -> Animation:

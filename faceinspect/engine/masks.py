@@ -13,7 +13,9 @@ from faceinspect.geometry.landmarks import (
     LANDMARK_NAMES,
     FaceLandmarks,
     LandmarkShapes,
+    LandmarkWarning,
     MissingLandmarks,
+    MouthSlit,
     check_landmarks,
     find_landmarks,
     landmarks_from_mapping,
@@ -26,14 +28,16 @@ from faceinspect.io.mesh import HeadMesh
 from faceinspect.io.setup import Profile
 
 
-def head_landmarks(head: HeadMesh, arkit: Blendshapes | None, profile: Profile | None) -> FaceLandmarks:
-    """The landmarks file when the profile gives one, else those found from the shapes (ARKit,
-    or the VRoid/VRM mouth and blink presets standing in); a file naming only some landmarks
-    corrects those found."""
+def head_landmarks(head: HeadMesh, arkit: Blendshapes | None, profile: Profile | None,
+                   override: Path | None = None) -> FaceLandmarks:
+    """The landmarks file (``override``, else the profile's ``landmarks=``) when there is one,
+    else those found from the shapes (ARKit, or the VRoid/VRM mouth and blink presets standing
+    in); a file naming only some landmarks corrects those found."""
     shapes: LandmarkShapes | None = LandmarkShapes(arkit, head.shapes)
     if arkit is None and head.shapes is None:
         shapes = None
-    value = profile.path_value("landmarks", "landmarks file") if profile is not None else None
+    value = override if override is not None else (
+        profile.path_value("landmarks", "landmarks file") if profile is not None else None)
     where = head.path if head.path is not None else (profile.path if profile else None)
     if isinstance(value, Path):
         given = read_landmarks(value)
@@ -67,22 +71,35 @@ def head_landmarks(head: HeadMesh, arkit: Blendshapes | None, profile: Profile |
                          "(give landmarks=FILE.json; the README lists the names)") from None
 
 
-def landmark_warnings(head: HeadMesh, arkit: Blendshapes | None, landmarks: FaceLandmarks) -> list[str]:
-    """The checks the landmarks fail, one line each (``geometry.landmarks.check_landmarks``);
-    the mouth corners are checked against the slit when the shapes find one."""
-    slit = None
-    if arkit is not None or head.shapes is not None:
-        try:
-            slit = slit_from_shapes(head.vertices, head.faces, LandmarkShapes(arkit, head.shapes))
-        except MissingLandmarks:
-            slit = None
-    return [str(w) for w in check_landmarks(head.vertices, landmarks, slit)]
+def head_slit(head: HeadMesh, arkit: Blendshapes | None) -> MouthSlit | None:
+    """The head's mouth slit from its shapes (``geometry.landmarks.mouth_slit``), if they find one."""
+    if arkit is None and head.shapes is None:
+        return None
+    try:
+        return slit_from_shapes(head.vertices, head.faces, LandmarkShapes(arkit, head.shapes))
+    except MissingLandmarks:
+        return None
+
+
+def landmark_warnings(head: HeadMesh, arkit: Blendshapes | None, landmarks: FaceLandmarks,
+                      slit: MouthSlit | None = None) -> list[LandmarkWarning]:
+    """The checks the landmarks fail (``geometry.landmarks.check_landmarks``); the mouth corners
+    are checked against the slit (``slit``, else the one the shapes find)."""
+    return check_landmarks(head.vertices, landmarks, slit if slit is not None else head_slit(head, arkit))
+
+
+def landmarks_file_for(profile: Profile | None, setup_path: Path) -> Path:
+    """Where corrected landmarks go: the profile's ``landmarks=`` file, else
+    ``<profile>.landmarks.json`` beside the setup file."""
+    value = profile.path_value("landmarks", "landmarks file") if profile is not None else None
+    if isinstance(value, Path):
+        return value
+    return setup_path.parent / f"{profile.name if profile is not None else 'default'}.landmarks.json"
 
 
 def landmarks_json(head: HeadMesh, landmarks: FaceLandmarks) -> str:
     """The landmarks as a ``landmarks=`` file: name -> vertex number in the head file."""
-    to_file = (lambda v: v) if head.file_vertex is None else (lambda v: int(head.file_vertex[v]))
-    return json.dumps({name: to_file(v) for name, v in landmarks.named().items()}, indent=1) + "\n"
+    return json.dumps({name: head.to_file_vertex(v) for name, v in landmarks.named().items()}, indent=1) + "\n"
 
 
 def _file_vertex_count(head: HeadMesh) -> int:
@@ -90,6 +107,7 @@ def _file_vertex_count(head: HeadMesh) -> int:
 
 
 def mask_for_head(head: HeadMesh, shapes: Blendshapes | None, profile: Profile | None,
-                  options: MaskOptions = MaskOptions()) -> tuple[ControlMask, FaceLandmarks]:
-    landmarks = head_landmarks(head, shapes, profile)
+                  options: MaskOptions = MaskOptions(), landmarks_file: Path | None = None,
+                  ) -> tuple[ControlMask, FaceLandmarks]:
+    landmarks = head_landmarks(head, shapes, profile, landmarks_file)
     return build_default_mask(head, shapes, options, landmarks), landmarks

@@ -12,6 +12,7 @@ import numpy as np
 from faceinspect.algorithms.context import BindContext
 from faceinspect.engine.accessories import AccessoryRig, rig_accessory
 from faceinspect.geometry.geodesic import edge_geodesics
+from faceinspect.geometry.landmarks import FaceLandmarks
 from faceinspect.geometry.registration import Similarity
 from faceinspect.io.animation import Animation
 from faceinspect.io.blendshapes import Blendshapes
@@ -58,6 +59,7 @@ class Scene:
     profile: Profile | None = None
     rings: int = 2
     reach: float = 3.0  # geodesic reachability factor (docs/algorithms.md#discontinuities)
+    landmarks: FaceLandmarks | None = None  # those the control mask was built on, when known
     # what loading repaired, assumed or clipped (the head's notices, then the animation's and the
     # labels' warnings), one line each: stderr in the CLI, notifications in the TUI
     warnings: list[str] = field(default_factory=list)

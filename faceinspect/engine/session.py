@@ -35,13 +35,14 @@ class Session:
         self.setup = read_setup(self.setup_path, lenient=True)
         return self.setup
 
-    def load(self, profile: str | None = None, control: Path | None = None) -> Scene:
-        """Load a profile's scene (the setup's default when None). Results of another scene are
-        dropped: they describe a different head or animation."""
+    def load(self, profile: str | None = None, control: Path | None = None, landmarks: Path | None = None) -> Scene:
+        """Load a profile's scene (the setup's default when None); ``landmarks``: a landmarks
+        file to generate the mask on. Results of another scene, or of the same profile on
+        another mask, are dropped: they describe a different head, animation or mask."""
         setup = self.setup or self.read()
-        scene = load_scene(setup, profile, control)
+        scene = load_scene(setup, profile, control, landmarks)
         with self._lock:
-            if self.scene is None or scene.name != self.scene.name:
+            if self.scene is None or scene.name != self.scene.name or landmarks is not None:
                 self.results.clear()
                 self.pinned.clear()
             self.scene, self.engine = scene, Engine(scene, threads=interactive_threads())

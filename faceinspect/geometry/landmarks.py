@@ -559,3 +559,28 @@ def check_landmarks(vertices: np.ndarray, landmarks: FaceLandmarks,
                 warnings.append(LandmarkWarning(name, f"{off:.1f} mm from the mouth slit (tolerance {tolerance:g} mm): "
                                                       "a mouth corner is where the lips meet at the end of the opening"))
     return warnings
+
+
+def step_on_surface(vertices: np.ndarray, faces: np.ndarray, vertex: int, direction: np.ndarray) -> int:
+    """The neighbour of ``vertex`` (over a mesh edge) that lies most along ``direction``
+    (eq. L4), or ``vertex`` itself when no neighbour lies within 60 degrees of it.
+
+    Parameters
+    ----------
+    vertices, faces : the head.
+    vertex : the landmark's vertex.
+    direction : (3,) the arrow key's direction on screen, in the head's coordinates (the front
+        view's right is +x, its up +y).
+    """
+    graph = vertex_adjacency(len(vertices), faces)
+    neighbours = graph.indices[graph.indptr[vertex] : graph.indptr[vertex + 1]]
+    if len(neighbours) == 0:
+        return vertex
+    offsets = vertices[neighbours] - vertices[vertex]
+    unit = np.asarray(direction, float) / np.linalg.norm(direction)
+    # on screen only the components across the view count: drop the depth along the view axis
+    across = offsets - np.outer(offsets @ np.array([0.0, 0.0, 1.0]), [0.0, 0.0, 1.0])
+    lengths = np.linalg.norm(across, axis=1)
+    cosine = np.where(lengths > 1e-9, across @ unit / np.maximum(lengths, 1e-9), -1.0)
+    best = int(np.argmax(cosine))
+    return int(neighbours[best]) if cosine[best] >= 0.5 else vertex

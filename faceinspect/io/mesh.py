@@ -54,6 +54,10 @@ class HeadMesh:
     notices: tuple[str, ...] = ()  # one-line remarks on what loading detected or repaired
     file_vertex: np.ndarray | None = None  # (n,) vertex in the file of each vertex, when repair renumbered them
 
+    def to_file_vertex(self, vertex: int) -> int:
+        """The number in the head file of head vertex ``vertex`` (what ``landmarks=`` files hold)."""
+        return int(vertex) if self.file_vertex is None else int(self.file_vertex[vertex])
+
     def from_file_vertex(self, index: int) -> int | None:
         """This head's vertex for a vertex number of the file (None when repair dropped it)."""
         if self.file_vertex is None:

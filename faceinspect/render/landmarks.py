@@ -60,7 +60,8 @@ def render_landmarks(head: HeadMesh, landmarks: FaceLandmarks, path: Path, size=
     text = font(max(12, size[1] // 50))
     line = int(text.size * 1.3) if hasattr(text, "size") else 16
     legend_lines = [f"landmarks from {landmarks.source}", ""] + [
-        f"{i:2d}  {name}  (vertex {v})" for i, (name, v) in enumerate(named.items(), start=1)
+        # numbered as in the head file, as a landmarks= file wants them (repair may renumber)
+        f"{i:2d}  {name}  (vertex {head.to_file_vertex(v)})" for i, (name, v) in enumerate(named.items(), start=1)
     ]
     probe = ImageDraw.Draw(Image.new("RGB", (1, 1)))
     legend_w = int(max(probe.textlength(t, font=text) for t in legend_lines)) + 24
@@ -74,3 +75,47 @@ def render_landmarks(head: HeadMesh, landmarks: FaceLandmarks, path: Path, size=
     for i, t in enumerate(legend_lines):
         draw.text((left, 12 + i * line), t, fill=(0, 0, 0) if i else (60, 60, 60), font=text)
     save_png(np.asarray(out), path)
+
+
+SELECTED = (250, 210, 0)
+FAILED = (240, 120, 0)
+
+
+def landmark_group(name: str) -> tuple[str, ...]:
+    """The landmarks framed with ``name`` in a close-up: its eye's, or the lips'."""
+    from faceinspect.geometry.landmarks import EYE_PARTS, LANDMARK_NAMES
+
+    if name.startswith("eye "):
+        side = name.split(",")[0]
+        return tuple(f"{side}, {part}" for part in EYE_PARTS)
+    if name in LIP_NAMES:
+        return LIP_NAMES
+    return LANDMARK_NAMES
+
+
+def landmark_closeup(head: HeadMesh, named: dict[str, int], selected: str, failed: set[str],
+                     size: tuple[int, int]) -> np.ndarray:
+    """The head from the front framed on ``selected``'s group (its eye, the lips, or the whole
+    face), every landmark of the group marked: ``selected`` large and yellow, those in
+    ``failed`` orange, the others red. RGB ``(h, w, 3)``."""
+    group = landmark_group(selected)
+    vertices = head.vertices
+    framing = face_framing(vertices[[named[n] for n in group]], 0.0, margin=0.9 if len(group) < len(named) else 1.2)
+    parts = tuple(Part(a.vertices, a.faces, PART_COLORS.get(a.kind, (0.9, 0.9, 0.9))) for a in head.accessories)
+    color, rendered = render_mesh(vertices, head.faces, framing, size, parts=parts, with_depth=True)
+    image = Image.fromarray(color)
+    draw = ImageDraw.Draw(image)
+    r = max(2, size[0] // 60)
+    order = sorted(group, key=lambda n: n == selected)  # the selected mark drawn last, on top
+    pixels, depth = project_points(vertices[[named[n] for n in order]], framing, size)
+    for name, (u, v), d in zip(order, pixels, depth, strict=True):
+        col, row = round(u), round(v)
+        if not (0 <= col < size[0] and 0 <= row < size[1]):
+            continue
+        hidden = rendered[row, col] > 0 and d > rendered[row, col] + HIDDEN_MM
+        radius = 2 * r if name == selected else r
+        fill = SELECTED if name == selected else FAILED if name in failed else MARK
+        if hidden and name != selected:
+            continue
+        draw.ellipse([u - radius, v - radius, u + radius, v + radius], fill=fill, outline=(255, 255, 255))
+    return np.asarray(image)

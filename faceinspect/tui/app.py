@@ -33,11 +33,12 @@ from faceinspect.tui.messages import (
     StudyProgress,
     WorkFailed,
 )
-from faceinspect.tui.views import COMPARE, FACE, FRAMES, SYLLABLES, VIEWS
+from faceinspect.tui.views import COMPARE, FACE, FRAMES, LANDMARKS, SYLLABLES, VIEWS
 from faceinspect.tui.widgets.compare import CompareView
 from faceinspect.tui.widgets.dialogs import ExportScreen, HelpScreen
 from faceinspect.tui.widgets.face import FacePanel, FaceView
 from faceinspect.tui.widgets.frames import FramesView
+from faceinspect.tui.widgets.landmarks import LandmarksView
 from faceinspect.tui.widgets.pairdiff import PairDiff
 from faceinspect.tui.widgets.pickers import Pickers
 from faceinspect.tui.widgets.syllables import SyllablesView
@@ -178,6 +179,8 @@ class FaceInspectApp(App[None]):
             yield PairDiff(id="pair-diff")
         elif view == FACE.id:
             yield FaceView(id="face-view")
+        elif view == LANDMARKS.id:
+            yield LandmarksView(id="landmarks-view")
 
     def help_rows(self) -> list[tuple[str, str]]:
         """The help screen's lines, from the bindings: the keys of a group share a line; quit and
@@ -229,6 +232,17 @@ class FaceInspectApp(App[None]):
         except Exception as exc:  # shown by on_worker_state_changed; the app stays usable
             raise ProfileLoadFailed(profile, message_of(exc)) from exc
         assert scene is not None
+        self.post_message(SceneLoaded(scene))
+        self._run(variant)
+
+    @work(thread=True, exclusive=True, group="run", exit_on_error=False)
+    def regenerate_mask(self, profile: str, landmarks: Path, variant: Variant) -> None:
+        """The mask generated on the corrected landmarks, then ``variant`` run on it."""
+        self.post_message(RunProgress(0.0, f"generating the mask on {landmarks.name}…"))
+        try:
+            scene = self.session.load(profile, self.control, landmarks=landmarks)
+        except Exception as exc:
+            raise ProfileLoadFailed(profile, message_of(exc)) from exc
         self.post_message(SceneLoaded(scene))
         self._run(variant)
 
@@ -410,12 +424,15 @@ class FaceInspectApp(App[None]):
         self.query_one(SyllablesView).show(self.result, scene.perceptual, report, scene.label_tiers, scene.label_tier)
         self.refresh_compare()
         self.refresh_face()
+        self.refresh_landmarks()
 
     def refresh_frame(self, view: str | None = None) -> None:
-        """The current frame in ``view`` (default: the visible one), if it shows frames."""
+        """The current frame in ``view`` (default: the visible one), if it shows frames; the
+        Landmarks view, which shows no frame, if it is ``view``."""
+        view = view or self.query_one(TabbedContent).active or FRAMES.id
+        self.refresh_landmarks(view)
         if self.result is None:
             return
-        view = view or self.query_one(TabbedContent).active or FRAMES.id
         if view == FRAMES.id:
             self.query_one(FramesView).show(self.result, self.frame, self.syllable_at(self.frame))
         self.refresh_face(view)
@@ -446,6 +463,24 @@ class FaceInspectApp(App[None]):
         filled, self._filled_view = self._filled_view, None
         if filled != self.query_one(TabbedContent).active:  # shown by a click on its tab
             self.refresh_frame()
+        if self.query_one(TabbedContent).active == LANDMARKS.id:
+            self.query_one(LandmarksView).focus()  # its arrows move the landmark
+
+    def refresh_landmarks(self, view: str | None = None) -> None:
+        """The Landmarks view, if it is ``view`` (default: the visible one)."""
+        if self.session.scene is None or (view or self.query_one(TabbedContent).active) != LANDMARKS.id:
+            return
+        from faceinspect.engine.masks import landmarks_file_for
+
+        scene = self.scene
+        self.query_one(LandmarksView).show(scene, landmarks_file_for(scene.profile, self.session.setup_path),
+                                           self.query_one(FaceView).images.submit)
+
+    def on_landmarks_view_regenerate(self, message: LandmarksView.Regenerate) -> None:
+        if self.session.scene is None:
+            return
+        variant = self.result.variant if self.result is not None else self.session.profile_variant()
+        self.regenerate_mask(self.scene.name, message.path, variant)
 
     def refresh_compare(self) -> None:
         self.query_one(CompareView).show(self.session.results, self.session.pinned, self.session.scene)

@@ -16,5 +16,7 @@ FRAMES = View("frames", "Frames", "1", "frames view: the lip vertices of the cur
 SYLLABLES = View("syllables", "Syllables", "2", "syllables view: roughness per label, agreement")
 COMPARE = View("compare", "Compare", "3", "compare view: every variant run in the session")
 FACE = View("face", "Face", "4", "face view: the rendered head")
+LANDMARKS = View("landmarks", "Landmarks", "5",
+                 "landmarks view: [ ] pick, arrows move, w writes the landmarks= file, m regenerates the mask")
 
-VIEWS: tuple[View, ...] = (FRAMES, SYLLABLES, COMPARE, FACE)
+VIEWS: tuple[View, ...] = (FRAMES, SYLLABLES, COMPARE, FACE, LANDMARKS)
