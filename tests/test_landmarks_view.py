@@ -61,3 +61,70 @@ def test_move_a_landmark_write_the_file_and_regenerate_the_mask_in_tmux_at_80x24
         assert after != before  # the mask made on the moved corner, the variant run again
     finally:
         term.close()
+
+
+@pytest.mark.tui
+def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark_and_regenerates(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    from test_serve import CHROMIUM, FLAGS, REPO, changed_fraction, free_port, listening, need, shot, wait_until
+
+    from faceinspect.engine.heads import resolve_head
+    from faceinspect.engine.masks import head_landmarks
+    from faceinspect.engine.processes import end_process
+    from faceinspect.io.setup import parse_setup
+
+    need(Path(CHROMIUM).exists(), "chromium")
+    playwright = pytest.importorskip("playwright.sync_api")
+    setup = tmp_path / "me.txt"
+    setup.write_text(f"name=me\nmeshpath={AVATAR}\n")
+    head, shapes = resolve_head(parse_setup(setup.read_text(), setup).profile())
+    found = head.to_file_vertex(head_landmarks(head, shapes, None).named()["mouth corner, +x"])
+    port = free_port()
+    env = {k: v for k, v in os.environ.items() if k not in ("COLUMNS", "LINES")} | {"PYTHONPATH": str(REPO)}
+    with (tmp_path / "serve.log").open("wb") as log:
+        process = subprocess.Popen([sys.executable, "-m", "faceinspect", "serve", "--port", str(port), "--setup", "me.txt"],
+                                   cwd=tmp_path, env=env, stdout=log, stderr=subprocess.STDOUT)
+        try:
+            wait_until(lambda: True if listening(port) else None, 30, "faceinspect serve did not start listening")
+            with playwright.sync_playwright() as p:
+                browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+                try:
+                    context = browser.new_context(accept_downloads=True, viewport={"width": 1100, "height": 700})
+                    page = context.new_page()
+                    page.goto(f"http://127.0.0.1:{port}/")
+                    start = shot(page)
+                    wait_until(lambda: True if changed_fraction(shot(page), start) > 0.2 else None, 60, "no app screen")
+                    page.mouse.click(550, 350)
+                    page.wait_for_timeout(2000)
+                    download = None
+                    for _ in range(18):  # the avatar loads first: until then the view has nothing to move
+                        page.keyboard.press("5")
+                        for key in ("]", "]", "ArrowDown", "ArrowDown", "ArrowDown"):
+                            page.keyboard.press(key)
+                        try:
+                            with page.expect_download(timeout=10000) as info:
+                                page.keyboard.press("w")
+                            download = info.value
+                            break
+                        except playwright.TimeoutError:
+                            continue
+                    assert download is not None, "no landmarks file download arrived"
+                    target = tmp_path / "downloaded.json"
+                    download.save_as(target)
+                    written = json.loads(target.read_text())
+                    assert written == json.loads((tmp_path / "me.landmarks.json").read_text())
+                    assert written["mouth corner, +x"] != found  # moved
+                    before = shot(page)
+                    page.keyboard.press("m")
+                    # the mask regenerated and the variant run again: the status bar and the
+                    # header (control vertices) redrawn
+                    wait_until(lambda: True if changed_fraction(shot(page)[:80], before[:80]) > 0.002 else None, 120,
+                               "m did not regenerate the mask")
+                    context.close()
+                finally:
+                    browser.close()
+        finally:
+            end_process(process, timeout=15)
