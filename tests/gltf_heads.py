@@ -21,9 +21,11 @@ def default_head_and_units():
     return head, shapes.names, deltas
 
 
-def write_glb(path: Path, parts: list[dict], node_translation=(0.0, 0.0, 0.0), node_rotation=(0.0, 0.0, 0.0, 1.0)) -> Path:
+def write_glb(path: Path, parts: list[dict], node_translation=(0.0, 0.0, 0.0), node_rotation=(0.0, 0.0, 0.0, 1.0),
+              extensions: dict | None = None) -> Path:
     """``parts``: dicts with name, vertices (n, 3) metres, faces (m, 3), optional target_names
-    and deltas (k, n, 3); every part is a mesh under one parent node carrying the transform."""
+    and deltas (k, n, 3); every part is a mesh (its index in ``parts``) under one parent node
+    carrying the transform (node ``len(parts)``); ``extensions``: the file's (a VRM's)."""
     blob = bytearray()
     views, accessors, meshes, nodes = [], [], [], []
 
@@ -58,6 +60,7 @@ def write_glb(path: Path, parts: list[dict], node_translation=(0.0, 0.0, 0.0), n
     gltf = pygltflib.GLTF2(
         scene=0, scenes=[pygltflib.Scene(nodes=[len(nodes) - 1])], nodes=nodes, meshes=meshes,
         accessors=accessors, bufferViews=views, buffers=[pygltflib.Buffer(byteLength=len(blob))],
+        extensions=extensions or {}, extensionsUsed=list(extensions or {}),
     )
     gltf.set_binary_blob(bytes(blob))
     gltf.save_binary(str(path))

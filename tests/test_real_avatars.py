@@ -118,3 +118,39 @@ def test_the_default_heads_landmarks_stay_within_1_mm_of_the_default_masks():
     for name in LANDMARK_NAMES:
         if name in reference:
             assert np.linalg.norm(head.vertices[named[name]] - head.vertices[reference[name]]) <= 1.0, name
+
+
+@pytest.mark.parametrize("name", ["modifier_shapekey_vrm0.vrm", "modifier_shapekey_vrm1.vrm"])
+def test_vrm_presets_are_read_as_the_files_bind_them(name):
+    # VRM 0.x binds {mesh, index, weight 0-100} in blendShapeMaster; VRM 1.0 {node, index,
+    # weight 0-1} in VRMC_vrm.expressions: both files (the VRM Blender add-on's) bind 'aa' to
+    # their one target 'A'
+    (prim,) = read_gltf(DATA / name)
+    assert prim.target_names == ("A", "aa")
+    np.testing.assert_allclose(prim.target_deltas[1], prim.target_deltas[0])
+    assert np.abs(prim.target_deltas[0]).max() > 0.5
+
+
+def test_a_vrm_face_is_found_from_its_aa_and_blink_presets(tmp_path):
+    # The VRoid face with its targets renamed so that only the VRM 1.0 expressions say which
+    # opens the mouth (aa), rounds it (ou, oh) and closes both eyes (blink), as VRoid Studio's VRM
+    # export binds them.
+    prim = read_gltf(VROID)[0]
+    keep = [k for k, n in enumerate(prim.target_names) if n.startswith("Fcl_")]
+    names = [prim.target_names[k] for k in keep]
+    binds = {"aa": "Fcl_MTH_A", "ih": "Fcl_MTH_I", "ou": "Fcl_MTH_U", "ee": "Fcl_MTH_E", "oh": "Fcl_MTH_O",
+             "blink": "Fcl_EYE_Close"}
+    expressions = {"preset": {preset: {"morphTargetBinds": [{"node": 0, "index": names.index(target), "weight": 1.0}]}
+                              for preset, target in binds.items()}}
+    path = write_glb(tmp_path / "face.vrm", [{"name": "Face", "vertices": prim.vertices, "faces": prim.faces,
+                                              "target_names": [f"morph{k}" for k in range(len(keep))],
+                                              "deltas": prim.target_deltas[keep]}],
+                     extensions={"VRMC_vrm": {"specVersion": "1.0", "expressions": expressions}})
+    head, shapes = load(path, tmp_path)
+    assert shapes is None
+    found = head_landmarks(head, shapes, None)
+    assert "aa for jawOpen" in found.source and "blink (+x half) for eyeBlinkLeft" in found.source, found.source
+    for name, where in HAND_CHECKED[VROID].items():
+        assert np.linalg.norm(head.vertices[found.named()[name]] - np.asarray(where)) <= 2.0, name
+    plus, minus = found.eyes
+    assert head.vertices[plus[1], 0] > 0 > head.vertices[minus[1], 0]  # one upper lid on each side

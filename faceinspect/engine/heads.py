@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect import paths
+from faceinspect.geometry.landmarks import LandmarkShapes
 from faceinspect.geometry.orientation import face_rotation
 from faceinspect.geometry.repair import repair_head
 from faceinspect.io.blendshapes import Blendshapes, load_blendshapes
@@ -101,8 +102,9 @@ def resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None]
         head = replace(head, accessories=tuple(a for a in head.accessories if a.kind not in kinds) + tuple(extra))
 
     head, shapes = _repaired(head, shapes, keep_all_pieces=get("meshindex") is not None)
-    if not default_head and shapes is not None:
-        found = shapes
+    if not default_head and (shapes is not None or head.shapes is not None):
+        # the VRoid/VRM mouth and blink presets stand in for absent ARKit shapes here too
+        found = LandmarkShapes(shapes, head.shapes, head.vertices)
         rotation = face_rotation(head.vertices, lambda name: _delta_or_none(found, name))
         if rotation is not None and not np.allclose(rotation, np.eye(3)):
             head, shapes = _turn(head, shapes, rotation, np.zeros(3))
@@ -129,7 +131,7 @@ def resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None]
     return head, shapes
 
 
-def _delta_or_none(shapes: Blendshapes, name: str) -> np.ndarray | None:
+def _delta_or_none(shapes: LandmarkShapes, name: str) -> np.ndarray | None:
     try:
         return shapes.delta(name)
     except KeyError:

@@ -33,7 +33,7 @@ def head_landmarks(head: HeadMesh, arkit: Blendshapes | None, profile: Profile |
     """The landmarks file (``override``, else the profile's ``landmarks=``) when there is one,
     else those found from the shapes (ARKit, or the VRoid/VRM mouth and blink presets standing
     in); a file naming only some landmarks corrects those found."""
-    shapes: LandmarkShapes | None = LandmarkShapes(arkit, head.shapes)
+    shapes: LandmarkShapes | None = LandmarkShapes(arkit, head.shapes, head.vertices)
     if arkit is None and head.shapes is None:
         shapes = None
     value = override if override is not None else (
@@ -76,7 +76,7 @@ def head_slit(head: HeadMesh, arkit: Blendshapes | None) -> MouthSlit | None:
     if arkit is None and head.shapes is None:
         return None
     try:
-        return slit_from_shapes(head.vertices, head.faces, LandmarkShapes(arkit, head.shapes))
+        return slit_from_shapes(head.vertices, head.faces, LandmarkShapes(arkit, head.shapes, head.vertices))
     except MissingLandmarks:
         return None
 

@@ -66,26 +66,29 @@ SLIT_DETOUR = 3.0  # across the slit the surface path is this many times the str
 
 
 # ARKit shape -> the presets that stand in for it where it is absent or moves nothing: VRoid's
-# own morph names, then VRM 1.0 expression names (VRM 0.x presets: A, U, O, Blink_L, Blink_R).
+# own morph names, then the VRM presets (io.gltf names VRM 0.x's and 1.0's by VRM 1.0's names).
 PRESET_STAND_INS = {
-    "jawOpen": ("Fcl_MTH_A", "aa", "A"),
-    "mouthPucker": ("Fcl_MTH_U", "ou", "U"),
-    "mouthFunnel": ("Fcl_MTH_O", "oh", "O"),
-    "mouthRollUpper": ("Fcl_MTH_U", "ou", "U"),
-    "mouthRollLower": ("Fcl_MTH_O", "oh", "O"),
-    "eyeBlinkLeft": ("Fcl_EYE_Close_L", "blinkLeft", "Blink_L"),
-    "eyeBlinkRight": ("Fcl_EYE_Close_R", "blinkRight", "Blink_R"),
+    "jawOpen": ("Fcl_MTH_A", "aa"),
+    "mouthPucker": ("Fcl_MTH_U", "ou"),
+    "mouthFunnel": ("Fcl_MTH_O", "oh"),
+    "mouthRollUpper": ("Fcl_MTH_U", "ou"),
+    "mouthRollLower": ("Fcl_MTH_O", "oh"),
+    "eyeBlinkLeft": ("Fcl_EYE_Close_L", "blinkLeft"),
+    "eyeBlinkRight": ("Fcl_EYE_Close_R", "blinkRight"),
 }
+BOTH_EYES = ("Fcl_EYE_Close", "blink")  # close both eyes: one eye's blink is its side's half
+BLINK_SIDE = {"eyeBlinkLeft": 1.0, "eyeBlinkRight": -1.0}  # ARKit's left eye is the head's +x
 STILL_SHAPE_MM = 1e-3  # a shape that moves no vertex further than this is absent
 
 
 class LandmarkShapes:
     """The shapes the landmarks are found from: the ARKit ones, and where one is absent or
     moves nothing (a jaw driven by a bone), the mouth and blink preset standing in for it from
-    the head's other morph targets (``PRESET_STAND_INS``). ``stand_ins`` records which."""
+    the head's other morph targets (``PRESET_STAND_INS``; a both-eyes blink split at the head's
+    middle). ``stand_ins`` records which."""
 
-    def __init__(self, arkit, others=None) -> None:
-        self.arkit, self.others = arkit, others
+    def __init__(self, arkit, others=None, vertices: np.ndarray | None = None) -> None:
+        self.arkit, self.others, self.vertices = arkit, others, vertices
         self.stand_ins: dict[str, str] = {}
 
     @staticmethod
@@ -107,7 +110,19 @@ class LandmarkShapes:
             if found is not None:
                 self.stand_ins[name] = preset
                 return found
+        for preset in BOTH_EYES if name in BLINK_SIDE and self.vertices is not None else ():
+            both = self._moving(self.others, preset)
+            if both is not None:
+                self.stand_ins[name] = f"{preset} ({'+x' if BLINK_SIDE[name] > 0 else '-x'} half)"
+                return np.where((BLINK_SIDE[name] * self._x_from_middle(both) > 0)[:, None], both, 0.0)
         raise KeyError(name)
+
+    def _x_from_middle(self, moved: np.ndarray) -> np.ndarray:
+        """x of each vertex from the middle of what ``moved`` moves (the face's midline)."""
+        assert self.vertices is not None
+        x = self.vertices[:, 0]
+        eyes = x[np.linalg.norm(moved, axis=1) > 0.2 * np.linalg.norm(moved, axis=1).max()]
+        return x - 0.5 * (eyes.min() + eyes.max())
 
 
 class MissingLandmarks(ValueError):

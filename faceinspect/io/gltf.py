@@ -145,6 +145,64 @@ def _triangles(indices: np.ndarray, mode: int) -> np.ndarray:
     return np.stack([np.full(len(k), indices[0]), indices[k], indices[k + 1]], axis=1)
 
 
+# VRM 0.x preset names -> VRM 1.0's, which name the presets here
+VRM0_PRESETS = {"a": "aa", "i": "ih", "u": "ou", "e": "ee", "o": "oh", "blink": "blink", "blink_l": "blinkLeft",
+                "blink_r": "blinkRight"}
+VRM_PRESETS = tuple(VRM0_PRESETS.values())
+
+
+def vrm_presets(gltf, path: Path) -> dict[int, dict[str, list[tuple[int, float]]]]:
+    """The VRM mouth and blink presets as morph targets: mesh -> preset -> [(target, weight)].
+
+    VRM 0.x (``extensions.VRM.blendShapeMaster.blendShapeGroups``): each group's ``presetName``
+    (``a i u e o blink blink_l blink_r``) binds ``{mesh, index, weight}`` with weights 0-100;
+    VRM 1.0 (``extensions.VRMC_vrm.expressions.preset``, ``aa ih ou ee oh blink blinkLeft
+    blinkRight``) binds ``{node, index, weight}`` with weights 0-1, by node rather than mesh.
+    Both as the files VRoid Studio, UniVRM and the VRM Blender add-on write them."""
+    extensions = gltf.extensions if isinstance(gltf.extensions, dict) else {}
+    found: dict[int, dict[str, list[tuple[int, float]]]] = {}
+
+    def bind(mesh, preset: str, index, weight) -> None:
+        if isinstance(mesh, int) and isinstance(index, int) and isinstance(weight, (int, float)) and weight:
+            found.setdefault(mesh, {}).setdefault(preset, []).append((index, float(weight)))
+
+    old = extensions.get("VRM")
+    groups = old.get("blendShapeMaster", {}).get("blendShapeGroups", []) if isinstance(old, dict) else []
+    for group in groups if isinstance(groups, list) else []:
+        preset = VRM0_PRESETS.get(str(group.get("presetName", "")).lower()) if isinstance(group, dict) else None
+        if preset is None:
+            continue
+        for b in group.get("binds", []):
+            if isinstance(b, dict):
+                bind(b.get("mesh"), preset, b.get("index"), (b.get("weight") or 0) / 100.0)
+    new = extensions.get("VRMC_vrm")
+    expressions = new.get("expressions", {}).get("preset", {}) if isinstance(new, dict) else {}
+    for preset, expression in expressions.items() if isinstance(expressions, dict) else ():
+        if preset not in VRM_PRESETS or not isinstance(expression, dict):
+            continue
+        for b in expression.get("morphTargetBinds", []):
+            node = b.get("node") if isinstance(b, dict) else None
+            if isinstance(node, int) and 0 <= node < len(gltf.nodes) and gltf.nodes[node].mesh is not None:
+                bind(gltf.nodes[node].mesh, preset, b.get("index"), b.get("weight", 1.0))
+    return found
+
+
+def _with_presets(names: list[str], deltas: np.ndarray, presets: dict[str, list[tuple[int, float]]]):
+    """The primitive's targets and, after them, each VRM preset its file binds to them (the
+    weighted sum of its targets), named by the preset, unless a target already has that name."""
+    extra_names, extra = [], []
+    for preset, binds in presets.items():
+        if preset in names:
+            continue
+        valid = [(i, w) for i, w in binds if 0 <= i < len(deltas)]
+        if valid:
+            extra_names.append(preset)
+            extra.append(sum(w * deltas[i] for i, w in valid))
+    if not extra:
+        return names, deltas
+    return names + extra_names, np.concatenate([deltas, np.stack(extra)])
+
+
 def _skin_placement(gltf, blobs, path: Path, skin_index: int, node_world: dict[int, np.ndarray]) -> np.ndarray:
     """Bind space to world of a skinned mesh: its first joint's world transform times that
     joint's inverse bind matrix (identity when the skin gives none)."""
@@ -168,9 +226,11 @@ def read_gltf(path: str | Path) -> list[GltfPrimitive]:
 
     path = Path(path)
     if not path.is_file():
-        raise InputError(path, None, "file not found (expected a glTF 2.0 .gltf or .glb)")
+        raise InputError(path, None, "file not found (expected a glTF 2.0 .gltf or .glb, or a VRM .vrm)")
     try:
-        gltf = pygltflib.GLTF2().load(str(path))
+        reader = pygltflib.GLTF2()
+        # a VRM is a GLB by another name; pygltflib picks binary or JSON by the suffix
+        gltf = reader.load_binary(str(path)) if path.suffix.lower() == ".vrm" else reader.load(str(path))
     except Exception as exc:  # pygltflib raises what json/struct raise on malformed files
         raise InputError(path, None, f"cannot read as glTF 2.0 ({type(exc).__name__}: {exc})") from None
     if gltf is None:
@@ -204,6 +264,7 @@ def read_gltf(path: str | Path) -> list[GltfPrimitive]:
     placed = [(i, _skin_placement(gltf, blobs, path, gltf.nodes[i].skin, node_world) if gltf.nodes[i].skin is not None
                else world) for i, world in placed]
 
+    presets = vrm_presets(gltf, path)
     primitives: list[GltfPrimitive] = []
     for node_index, world in placed:
         node = gltf.nodes[node_index]
@@ -232,6 +293,7 @@ def read_gltf(path: str | Path) -> list[GltfPrimitive]:
                 position = target.get("POSITION") if isinstance(target, dict) else getattr(target, "POSITION", None)
                 if position is not None:
                     deltas[k] = _accessor(gltf, blobs, path, position)[:, :3]
+            names, deltas = _with_presets(names, deltas, presets.get(node.mesh, {}))
             linear = world[:3, :3]
             vertices = local @ linear.T + world[:3, 3]
             if np.linalg.det(linear) < 0:  # a mirroring node turns the winding inside out

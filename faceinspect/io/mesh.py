@@ -158,6 +158,7 @@ def _read_trimesh_head(path: Path, options: HeadOptions) -> HeadMesh:
 READERS: dict[str, Callable[[Path, HeadOptions], HeadMesh]] = {
     ".glb": _read_gltf_head,
     ".gltf": _read_gltf_head,
+    ".vrm": _read_gltf_head,
 }
 
 
