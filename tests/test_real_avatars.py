@@ -154,3 +154,32 @@ def test_a_vrm_face_is_found_from_its_aa_and_blink_presets(tmp_path):
         assert np.linalg.norm(head.vertices[found.named()[name]] - np.asarray(where)) <= 2.0, name
     plus, minus = found.eyes
     assert head.vertices[plus[1], 0] > 0 > head.vertices[minus[1], 0]  # one upper lid on each side
+
+
+def test_a_skinned_quantised_mesh_is_placed_by_its_skin_not_its_node(tmp_path):
+    # As glTF-Transform writes VRoid avatars (KHR_mesh_quantization): int16 normalised positions,
+    # whose dequantisation is folded into the inverse bind matrices; the skinned node's own
+    # transform must be ignored.
+    import pygltflib
+
+    positions = np.array([[0, 0, 0], [32767, 0, 0], [0, 32767, 0]], np.int16)
+    faces = np.array([0, 1, 2], np.uint16)
+    inverse_bind = np.diag([0.5, 0.5, 0.5, 1.0]).astype(np.float32)  # column-major: a scale reads the same
+    blob = positions.tobytes() + b"\0\0" + faces.tobytes() + b"\0\0" + inverse_bind.T.tobytes()
+    views = [pygltflib.BufferView(buffer=0, byteOffset=0, byteLength=18),
+             pygltflib.BufferView(buffer=0, byteOffset=20, byteLength=6),
+             pygltflib.BufferView(buffer=0, byteOffset=28, byteLength=64)]
+    accessors = [pygltflib.Accessor(bufferView=0, componentType=pygltflib.SHORT, normalized=True, count=3, type="VEC3"),
+                 pygltflib.Accessor(bufferView=1, componentType=pygltflib.UNSIGNED_SHORT, count=3, type="SCALAR"),
+                 pygltflib.Accessor(bufferView=2, componentType=pygltflib.FLOAT, count=1, type="MAT4")]
+    mesh = pygltflib.Mesh(name="Face", primitives=[pygltflib.Primitive(attributes=pygltflib.Attributes(POSITION=0), indices=1)])
+    nodes = [pygltflib.Node(name="Face", mesh=0, skin=0, translation=[5.0, 0.0, 0.0]),
+             pygltflib.Node(name="Head", translation=[0.0, 1.0, 0.0]),
+             pygltflib.Node(name="Root", children=[0, 1])]
+    gltf = pygltflib.GLTF2(scene=0, scenes=[pygltflib.Scene(nodes=[2])], nodes=nodes, meshes=[mesh],
+                           skins=[pygltflib.Skin(joints=[1], inverseBindMatrices=2)], accessors=accessors,
+                           bufferViews=views, buffers=[pygltflib.Buffer(byteLength=len(blob))])
+    gltf.set_binary_blob(blob)
+    gltf.save_binary(str(tmp_path / "skinned.glb"))
+    (prim,) = read_gltf(tmp_path / "skinned.glb")
+    np.testing.assert_allclose(prim.vertices, [[0, 1, 0], [0.5, 1, 0], [0, 1.5, 0]], atol=1e-4)
