@@ -183,3 +183,20 @@ def test_a_skinned_quantised_mesh_is_placed_by_its_skin_not_its_node(tmp_path):
     gltf.save_binary(str(tmp_path / "skinned.glb"))
     (prim,) = read_gltf(tmp_path / "skinned.glb")
     np.testing.assert_allclose(prim.vertices, [[0, 1, 0], [0.5, 1, 0], [0, 1.5, 0]], atol=1e-4)
+
+
+def test_a_failed_check_is_among_the_scenes_warnings_once(tmp_path):
+    # the CLI prints a scene's warnings and the inspector notifies them, each once, on loading
+    from faceinspect.engine.loading import load_scene
+
+    head, shapes = load(RPM, tmp_path)
+    named = head_landmarks(head, shapes, None).named()
+    marks = tmp_path / "wrong.json"
+    marks.write_text(json.dumps({"mouth corner, +x": head.to_file_vertex(named["chin"])}))
+    setup = tmp_path / "s.txt"
+    setup.write_text(f"name=a\nmeshpath={RPM}\nlandmarks={marks}\n")
+    warnings = load_scene(setup).warnings
+    corner = [w for w in warnings if w.startswith("landmark 'mouth corner, +x': ") and "mirror image" in w]
+    assert len(corner) == 1, warnings
+    setup.write_text(f"name=a\nmeshpath={RPM}\n")
+    assert not [w for w in load_scene(setup).warnings if w.startswith("landmark ")]

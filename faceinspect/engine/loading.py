@@ -9,7 +9,7 @@ import numpy as np
 
 from faceinspect import paths
 from faceinspect.engine.heads import resolve_head
-from faceinspect.engine.masks import mask_for_head
+from faceinspect.engine.masks import landmark_warnings, mask_for_head
 from faceinspect.engine.profiles import check_parameters
 from faceinspect.engine.scene import Registration, Scene, jaw_regions
 from faceinspect.errors import InputError
@@ -140,10 +140,12 @@ def load_scene(
     value = profile.path_value("controlpath", "control mesh") if control_override is None else Path(control_override)
     own_head = head.path is None or head.path.resolve() != paths.DEFAULT_HEAD.resolve()
     landmarks = None
+    checks: list[str] = []
     if (own_head or landmarks_override is not None) and value in (None, "default", "mask"):
         # The embedded mask belongs to the embedded head: a head of one's own gets its own mask.
         mask, landmarks = mask_for_head(head, shapes, profile, landmarks_file=landmarks_override)
         control, meta = mask.wireframe, mask.sidecar()
+        checks = [str(w) for w in landmark_warnings(head, shapes, landmarks)]
     else:
         control_path = value if isinstance(value, Path) else paths.DEFAULT_MASK  # None or a built-in name
         control = read_wfm(control_path)
@@ -180,7 +182,7 @@ def load_scene(
         control_region=control_region, head_region=head_region, lip_control=lips,
         animation=animation, labels=labels, perceptual=perceptual, profile=profile,
         rings=int(profile.get("rings", 2)), reach=float(profile.get("reach", 3.0)),
-        warnings=[*head.notices, *animation.warnings, *([label_warning] if label_warning else [])],
+        warnings=[*head.notices, *checks, *animation.warnings, *([label_warning] if label_warning else [])],
         label_tiers=tiers, label_tier=(profile.get("labeltier") or (tiers[0] if tiers else None)),
         landmarks=landmarks if landmarks is not None else _default_landmarks(head),
     )
