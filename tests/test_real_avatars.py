@@ -182,7 +182,7 @@ def test_a_skinned_quantised_mesh_is_placed_by_its_skin_not_its_node(tmp_path):
     gltf.set_binary_blob(blob)
     gltf.save_binary(str(tmp_path / "skinned.glb"))
     (prim,) = read_gltf(tmp_path / "skinned.glb")
-    np.testing.assert_allclose(prim.vertices, [[0, 1, 0], [0.5, 1, 0], [0, 1.5, 0]], atol=1e-4)
+    np.testing.assert_allclose(prim.vertices, np.array([[0, 1, 0], [0.5, 1, 0], [0, 1.5, 0]], float), atol=1e-4)
 
 
 def test_a_failed_check_is_among_the_scenes_warnings_once(tmp_path):
