@@ -68,6 +68,7 @@ def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark_and_regenerat
     import os
     import subprocess
     import sys
+    import time
 
     from test_serve import CHROMIUM, FLAGS, REPO, changed_fraction, free_port, listening, need, shot, wait_until
 
@@ -117,12 +118,22 @@ def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark_and_regenerat
                     written = json.loads(target.read_text())
                     assert written == json.loads((tmp_path / "me.landmarks.json").read_text())
                     assert written["mouth corner, +x"] != found  # moved
-                    before = shot(page)
+
+                    def exported() -> str:
+                        """The current variant's first export file, as the browser downloads it."""
+                        with page.expect_download(timeout=20000) as info:
+                            page.keyboard.press("e")
+                            page.wait_for_timeout(1000)
+                            page.keyboard.press("Enter")
+                        saved = tmp_path / f"export-{time.monotonic_ns()}"
+                        info.value.save_as(saved)
+                        return saved.read_text()
+
+                    before = exported()
                     page.keyboard.press("m")
-                    # the mask regenerated and the variant run again: the status bar and the
-                    # header (control vertices) redrawn
-                    wait_until(lambda: True if changed_fraction(shot(page)[:80], before[:80]) > 0.002 else None, 120,
-                               "m did not regenerate the mask")
+                    # the mask regenerated on the moved corner and the variant run again: its
+                    # numbers, exported once the run is done, are not those of the found mask
+                    wait_until(lambda: True if exported() != before else None, 180, "m gave no new numbers")
                     context.close()
                 finally:
                     browser.close()
