@@ -89,6 +89,12 @@ def test_write_json_gives_a_landmarks_file_that_reads_back_the_same(tmp_path, ca
     profile = parse_setup(setup.read_text(), setup).profile()
     assert head_landmarks(head, shapes, profile).named() == found
     assert sorted(written.values()) != sorted(found.values())  # file numbers, not the merged head's
+    # the file written unchanged gives the very mask the found landmarks give
+    from faceinspect.engine.loading import load_scene
+
+    with_file = load_scene(setup)
+    setup.write_text(f"name=me\nmeshpath={RPM}\n")
+    np.testing.assert_array_equal(with_file.control.vertices, load_scene(setup).control.vertices)
 
 
 def test_vroid_presets_stand_in_for_absent_arkit_shapes(tmp_path, capsys):

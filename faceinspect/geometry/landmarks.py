@@ -431,9 +431,8 @@ def corners_on_slit(vertices: np.ndarray, faces: np.ndarray, lips: np.ndarray, s
     around = np.unique(np.concatenate([slit.upper, slit.lower]))
     visible = visible_from_front(vertices, faces, around[normals[around, 2] > FRONTAL_COS])
     out = lips.copy()
-    for side, corner_role, inner_role in ((1.0, CORNER_ROLE[1.0], INNER_CORNER_ROLE[1.0]),
-                                          (-1.0, CORNER_ROLE[-1.0], INNER_CORNER_ROLE[-1.0])):
-        out[corner_role], out[inner_role] = slit_corners(vertices, faces, slit, visible, side)
+    for side in (1.0, -1.0):
+        out[CORNER_ROLE[side]], out[INNER_CORNER_ROLE[side]] = slit_corners(vertices, faces, slit, visible, side)
     return out
 
 
@@ -534,8 +533,8 @@ def check_landmarks(vertices: np.ndarray, landmarks: FaceLandmarks,
     list of LandmarkWarning
         Mirror twins further than ``MIRROR_MM`` from each other's mirror image in the mid-plane;
         outer lip contours not outside the inner ones; eyelids not on the eye opening (upper lid
-        above the lower, between the eye's corners); mouth corners further than ``ON_SLIT_MM``
-        from the slit.
+        above the lower, between the eye's corners); inner mouth corners further than
+        ``ON_SLIT_MM`` from the slit's vertices, mouth corners further than ``CORNER_REACH_MM``.
     """
     named = landmarks.named()
     p = {name: vertices[v] for name, v in named.items()}
