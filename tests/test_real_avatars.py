@@ -68,12 +68,15 @@ def test_the_ready_player_me_head_passes_every_check_and_a_wrong_corner_is_caugh
     assert any(w.startswith("landmark 'eye +x, upper lid': not above") for w in landmark_warnings(head, shapes, lids))
 
 
-def test_misplaced_vroid_eye_corners_are_named_by_the_mirror_check(tmp_path):
-    # The blink of this anime face moves its lashes far past the eyes: the inner corners land
-    # off their mirror images, and the check says so.
+def test_what_is_misplaced_on_the_vroid_face_is_named_by_the_checks(tmp_path):
+    # This anime face's blink moves the skin down to the bridge of the nose: the eyes' inner
+    # corners land off their mirror images. Its lips are a line with no vermilion: the upper
+    # lip's inner middle falls on the vertex of its inner -x landmark. The checks say both.
     head, shapes = load(VROID, tmp_path)
     warnings = landmark_warnings(head, shapes, head_landmarks(head, shapes, None))
-    assert any(w.startswith("landmark 'eye +x, inner corner': ") for w in warnings)
+    assert any(w.startswith("landmark 'eye +x, inner corner': ") and "mirror image" in w for w in warnings)
+    assert any(w.startswith("landmark 'upper lip, inner, middle': on the same vertex as 'upper lip, inner, -x'")
+               for w in warnings), warnings
 
 
 def test_write_json_gives_a_landmarks_file_that_reads_back_the_same(tmp_path, capsys):

@@ -531,7 +531,7 @@ def check_landmarks(vertices: np.ndarray, landmarks: FaceLandmarks,
     Returns
     -------
     list of LandmarkWarning
-        Mirror twins further than ``MIRROR_MM`` from each other's mirror image in the mid-plane;
+        Landmarks sharing a vertex; mirror twins further than ``MIRROR_MM`` from each other's mirror image in the mid-plane;
         outer lip contours not outside the inner ones; eyelids not on the eye opening (upper lid
         above the lower, between the eye's corners); inner mouth corners further than
         ``ON_SLIT_MM`` from the slit's vertices, mouth corners further than ``CORNER_REACH_MM``.
@@ -539,6 +539,12 @@ def check_landmarks(vertices: np.ndarray, landmarks: FaceLandmarks,
     named = landmarks.named()
     p = {name: vertices[v] for name, v in named.items()}
     warnings = []
+    first_on: dict[int, str] = {}
+    for name, vertex in named.items():
+        if vertex in first_on:  # the mask needs a control point per landmark, each on its own vertex
+            warnings.append(LandmarkWarning(name, f"on the same vertex as '{first_on[vertex]}': "
+                                                  "every landmark needs a vertex of its own"))
+        first_on.setdefault(vertex, name)
     centre = midline_x(vertices, named)
     for plus, minus in mirror_pairs():
         image = p[minus] * np.array([-1.0, 1.0, 1.0]) + np.array([2.0 * centre, 0.0, 0.0])
