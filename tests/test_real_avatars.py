@@ -26,10 +26,20 @@ from faceinspect.io.setup import parse_setup
 DATA = Path(__file__).parent / "data"
 RPM = DATA / "rpm_brunette.glb"
 VROID = DATA / "vroid_head.glb"
-# Looked at: the ends of the opening under jawOpen and of the dark slit at rest.
+# Looked at: the corners where the opening ends under jawOpen and the dark slit ends at rest;
+# on the Ready Player Me head every lip landmark (the lips close-up of 'faceinspect landmarks':
+# outer contours on the borders of the lips' bulge, inner ones on the slit). The VRoid face's
+# lips are a line without a vermilion: only its corners are landmarks one can check there.
 HAND_CHECKED = {
     RPM: {"mouth corner, +x": (25.1, 1564.7, 126.7), "mouth corner, -x": (-25.1, 1564.7, 126.7),
-          "inner mouth corner, +x": (23.7, 1564.7, 128.2), "inner mouth corner, -x": (-23.6, 1564.7, 128.1)},
+          "inner mouth corner, +x": (23.7, 1564.7, 128.2), "inner mouth corner, -x": (-23.6, 1564.7, 128.1),
+          "upper lip, outer, middle": (0.0, 1574.0, 145.4), "lower lip, outer, middle": (0.0, 1553.7, 142.5),
+          "upper lip, outer, cupid's bow +x": (5.8, 1575.0, 144.6), "upper lip, outer, cupid's bow -x": (-5.9, 1575.0, 144.6),
+          "upper lip, outer, +x": (13.8, 1573.3, 141.6), "upper lip, outer, -x": (-13.8, 1573.3, 141.6),
+          "upper lip, inner, +x": (11.8, 1563.9, 137.8), "upper lip, inner, -x": (-11.8, 1563.9, 137.8),
+          "upper lip, inner, middle": (0.0, 1564.3, 142.0), "lower lip, inner, middle": (0.0, 1564.1, 140.8),
+          "lower lip, inner, +x": (9.5, 1564.3, 138.8), "lower lip, inner, -x": (-9.4, 1564.4, 138.8),
+          "lower lip, outer, +x": (12.6, 1555.7, 139.8), "lower lip, outer, -x": (-12.5, 1555.6, 139.8)},
     VROID: {"mouth corner, +x": (15.7, 1511.9, 85.6), "mouth corner, -x": (-15.7, 1511.9, 85.6),
             "inner mouth corner, +x": (13.6, 1512.5, 87.4), "inner mouth corner, -x": (-13.1, 1511.9, 86.5)},
 }
@@ -45,7 +55,7 @@ def load(path: Path, folder: Path):
 
 
 @pytest.mark.parametrize("avatar", [RPM, VROID], ids=["ready-player-me", "vroid"])
-def test_mouth_corners_are_within_2_mm_of_the_hand_checked_ends_of_the_slit(avatar, tmp_path):
+def test_lip_landmarks_are_within_2_mm_of_the_hand_checked_positions(avatar, tmp_path):
     head, shapes = load(avatar, tmp_path)
     named = head_landmarks(head, shapes, None).named()
     for name, where in HAND_CHECKED[avatar].items():
