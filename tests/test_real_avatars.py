@@ -219,3 +219,27 @@ def test_a_failed_check_is_among_the_scenes_warnings_once(tmp_path):
     assert len(corner) == 1, warnings
     setup.write_text(f"name=a\nmeshpath={RPM}\n")
     assert not [w for w in load_scene(setup).warnings if w.startswith("landmark ")]
+
+
+def test_seen_from_the_front_matches_a_vertex_by_vertex_reference(tmp_path):
+    # every triangle against one vertex at a time: the vectorised query must hide the same ones
+    from faceinspect.geometry.landmarks import visible_from_front
+
+    head, _ = load(RPM, tmp_path)
+    v, f = head.vertices, head.faces
+    candidates = np.arange(0, head.n_vertices, 3)
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+    reference = []
+    for k in candidates:
+        p = v[k]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            l1 = ((p[0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[1] - a[:, 1])) / det
+            l2 = ((b[:, 0] - a[:, 0]) * (p[1] - a[:, 1]) - (p[0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / det
+        inside = (np.abs(det) > 1e-12) & (l1 >= 0) & (l2 >= 0) & (l1 + l2 <= 1)
+        z = a[:, 2] + l1 * (b[:, 2] - a[:, 2]) + l2 * (c[:, 2] - a[:, 2])
+        if not np.any(inside & (z > p[2] + 1.0)):
+            reference.append(k)
+    seen = visible_from_front(v, f, candidates)
+    assert 0 < len(seen) < len(candidates)  # the back of the head and the mouth are hidden
+    np.testing.assert_array_equal(seen, reference)

@@ -146,26 +146,29 @@ class FaceLandmarks:
 
 def visible_from_front(vertices: np.ndarray, faces: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     """Candidates not hidden behind the head's own surface when seen along -z (the mouth
-    cavity, the inside of the lips): no triangle covers the vertex's x-y in front of it."""
+    cavity, the inside of the lips): no triangle covers the vertex's x-y more than 1 mm in
+    front of it. Every (candidate, nearby triangle) pair is tested at once."""
+    candidates = np.asarray(candidates, int)
+    if len(candidates) == 0:
+        return candidates
     corners = vertices[faces]
     centre = corners[:, :, :2].mean(axis=1)
-    reach = np.linalg.norm(corners[:, :, :2] - centre[:, None, :], axis=2).max()
-    tree = cKDTree(centre)
-    visible = []
-    for v, near in zip(candidates, tree.query_ball_point(vertices[candidates, :2], reach), strict=True):
-        tri = corners[near]
-        a, b, c = tri[:, 0, :2], tri[:, 1, :2], tri[:, 2, :2]
-        p = vertices[v, :2]
-        det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
-        ok = np.abs(det) > 1e-12
-        safe = np.where(ok, det, 1.0)
-        l1 = ((p[0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[1] - a[:, 1])) / safe
-        l2 = ((b[:, 0] - a[:, 0]) * (p[1] - a[:, 1]) - (p[0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / safe
-        inside = ok & (l1 >= 0) & (l2 >= 0) & (l1 + l2 <= 1)
-        z = tri[:, 0, 2] + l1 * (tri[:, 1, 2] - tri[:, 0, 2]) + l2 * (tri[:, 2, 2] - tri[:, 0, 2])
-        if not np.any(inside & (z > vertices[v, 2] + 1.0)):
-            visible.append(v)
-    return np.asarray(visible, int)
+    reach = np.linalg.norm(corners[:, :, :2] - centre[:, None, :], axis=2).max(axis=1)  # each triangle's own
+    near = cKDTree(vertices[candidates, :2]).query_ball_point(centre, reach)
+    counts = np.fromiter((len(n) for n in near), int, len(near))
+    owner = np.concatenate([np.asarray(n, int) for n in near]) if counts.sum() else np.zeros(0, int)
+    tri = corners[np.repeat(np.arange(len(faces)), counts)]
+    a, b, c = tri[:, 0, :2], tri[:, 1, :2], tri[:, 2, :2]
+    p = vertices[candidates[owner], :2]
+    det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+    ok = np.abs(det) > 1e-12
+    safe = np.where(ok, det, 1.0)
+    l1 = ((p[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1])) / safe
+    l2 = ((b[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1]) - (p[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / safe
+    inside = ok & (l1 >= 0) & (l2 >= 0) & (l1 + l2 <= 1)
+    z = tri[:, 0, 2] + l1 * (tri[:, 1, 2] - tri[:, 0, 2]) + l2 * (tri[:, 2, 2] - tri[:, 0, 2])
+    covered = np.bincount(owner[inside & (z > vertices[candidates[owner], 2] + 1.0)], minlength=len(candidates))
+    return candidates[covered == 0]
 
 
 def _column(members: np.ndarray, x: np.ndarray, target: float, half_width: float) -> np.ndarray:
