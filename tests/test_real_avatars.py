@@ -78,13 +78,21 @@ def test_the_ready_player_me_head_passes_every_check_and_a_wrong_corner_is_caugh
     assert any(w.startswith("landmark 'eye +x, upper lid': not above") for w in landmark_warnings(head, shapes, lids))
 
 
-def test_what_is_misplaced_on_the_vroid_face_is_named_by_the_checks(tmp_path):
-    # This anime face's blink moves the skin down to the bridge of the nose: the eyes' inner
-    # corners land off their mirror images. Its lips are a line with no vermilion: the upper
-    # lip's inner middle falls on the vertex of its inner -x landmark. The checks say both.
+def test_the_vroid_eyes_are_on_their_openings_and_its_misplaced_lip_is_named(tmp_path):
+    # This anime face leaves its eyes open in the mesh, and its blink moves the skin down to the
+    # bridge of the nose: the eye corners are the openings' ends (looked at), not the ends of
+    # the moving skin, which put both inner corners at the nose. Its lips are a line without a
+    # vermilion: the upper lip's inner middle falls on its inner -x landmark's vertex, which the
+    # checks name.
     head, shapes = load(VROID, tmp_path)
-    warnings = landmark_warnings(head, shapes, head_landmarks(head, shapes, None))
-    assert any(w.startswith("landmark 'eye +x, inner corner': ") and "mirror image" in w for w in warnings)
+    found = head_landmarks(head, shapes, None)
+    named = found.named()
+    for name, where in {"eye +x, inner corner": (24.0, 1575.5, 75.7), "eye +x, outer corner": (66.5, 1582.3, 56.3),
+                        "eye +x, upper lid": (44.5, 1589.7, 71.1), "eye +x, lower lid": (46.3, 1565.4, 68.0),
+                        "eye -x, inner corner": (-24.0, 1575.5, 75.7), "eye -x, outer corner": (-66.5, 1582.3, 56.3)}.items():
+        assert np.linalg.norm(head.vertices[named[name]] - np.asarray(where)) <= 2.0, name
+    warnings = landmark_warnings(head, shapes, found)
+    assert not [w for w in warnings if w.startswith("landmark 'eye ")], warnings
     assert any(w.startswith("landmark 'upper lip, inner, middle': on the same vertex as 'upper lip, inner, -x'")
                for w in warnings), warnings
 

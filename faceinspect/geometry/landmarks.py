@@ -18,10 +18,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse.csgraph import dijkstra
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
-from faceinspect.geometry.topology import mean_edge_length, vertex_adjacency, vertex_normals
+from faceinspect.geometry.topology import mean_edge_length, unique_edges, vertex_adjacency, vertex_normals
 
 # (CANDIDE-3 index, role, lip, contour, signed fraction of the half mouth width).
 # +x is CANDIDE's (and the head's) positive x side. Fractions are CANDIDE-3's own rest layout.
@@ -335,17 +336,41 @@ def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray,
     return np.asarray(chosen)
 
 
-def eye_landmarks(vertices: np.ndarray, blink: np.ndarray, centre_x: float = 0.0) -> np.ndarray:
+def opening_around(faces: np.ndarray, vertex: int) -> np.ndarray:
+    """The vertices of the hole in the mesh (a loop of edges with one triangle each) that
+    ``vertex`` lies on: an eye opening a head leaves open; empty when it lies on none."""
+    edges, corner_edges = unique_edges(faces)
+    border = edges[np.bincount(corner_edges.ravel(), minlength=len(edges)) == 1]
+    if not np.isin(vertex, border).any():
+        return np.zeros(0, int)
+    n = int(faces.max()) + 1
+    graph = sp.coo_matrix((np.ones(len(border)), (border[:, 0], border[:, 1])), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    loop = np.unique(border)
+    return loop[label[loop] == label[vertex]]
+
+
+def eye_landmarks(vertices: np.ndarray, blink: np.ndarray, centre_x: float = 0.0,
+                  faces: np.ndarray | None = None) -> np.ndarray:
     """Inner corner, upper lid, outer corner, lower lid of one eye, from its blink deltas
-    (``centre_x``: the face's midline)."""
+    (``centre_x``: the face's midline). The upper lid is the vertex the blink moves most, the
+    lower lid the still vertex nearest where it closes. Where the upper lid lies on an eye
+    opening the head leaves open (given ``faces``), the corners are the opening's ends and
+    the lower lid is on it; otherwise the corners are the ends of the moving lid's row."""
     amount = np.linalg.norm(blink, axis=1)
     upper = int(np.argmax(amount))
     closed_at = vertices[upper] + blink[upper]
-    still = np.flatnonzero(amount < 0.25 * amount[upper])
-    lower = int(still[np.argmin(np.linalg.norm(vertices[still] - closed_at, axis=1))])
-    mid_y = 0.5 * (vertices[upper, 1] + vertices[lower, 1])
     x = vertices[:, 0] - centre_x
     side = np.sign(x[upper])
+    opening = opening_around(faces, upper) if faces is not None else np.zeros(0, int)
+    still = np.flatnonzero(amount < 0.25 * amount[upper])
+    if len(opening):
+        on_it = np.intersect1d(still, opening)
+        still = on_it if len(on_it) else still
+    lower = int(still[np.argmin(np.linalg.norm(vertices[still] - closed_at, axis=1))])
+    if len(opening):
+        return np.array([opening[np.argmin(side * x[opening])], upper, opening[np.argmax(side * x[opening])], lower])
+    mid_y = 0.5 * (vertices[upper, 1] + vertices[lower, 1])
     lid = np.flatnonzero((amount > 0.2 * amount[upper]) & (np.abs(vertices[:, 1] - mid_y) < 3.0) & (side * x > 0))
     inner = lid[np.argmin(side * x[lid])]
     outer = lid[np.argmax(side * x[lid])]
@@ -463,7 +488,7 @@ def find_landmarks(vertices: np.ndarray, faces: np.ndarray, shapes, groups: dict
     eyes = []
     for name in ("eyeBlinkLeft", "eyeBlinkRight"):
         try:
-            eyes.append(eye_landmarks(vertices, shapes.delta(name), centre_x))
+            eyes.append(eye_landmarks(vertices, shapes.delta(name), centre_x, faces))
         except KeyError:
             raise MissingLandmarks(f"the ARKit shape {name} or {'/'.join(PRESET_STAND_INS[name])} "
                                    "(needed to find the eyelids)") from None
