@@ -251,3 +251,8 @@ def test_seen_from_the_front_matches_a_vertex_by_vertex_reference(tmp_path):
     seen = visible_from_front(v, f, candidates)
     assert 0 < len(seen) < len(candidates)  # the back of the head and the mouth are hidden
     np.testing.assert_array_equal(seen, reference)
+
+
+def test_landmarks_without_an_output_is_a_one_line_error(capsys):
+    assert main(["landmarks"]) == 2
+    assert "expected --out PNG, --write-json FILE or both" in capsys.readouterr().err
