@@ -22,13 +22,14 @@ import threading
 import time
 
 from faceinspect.engine.processes import end_process
-from faceinspect.tui.views import COMPARE, FACE, FRAMES, SYLLABLES, VIEWS
+from faceinspect.tui.views import COMPARE, FACE, FRAMES, LANDMARKS, SYLLABLES, VIEWS
 
 TARGET_MS = 100.0
 RIGHT, HOME = b"\x1b[C", b"\x1b[H"
 SIZE = (100, 32)  # columns, rows
 # what each view draws and no other does, at frame 0: the answer to its key
-VIEW_ANSWERS = {FRAMES.id: rb"err mm", SYLLABLES.id: rb"video%", COMPARE.id: rb"MVE", FACE.id: rb"frame 0  "}
+VIEW_ANSWERS = {FRAMES.id: rb"err mm", SYLLABLES.id: rb"video%", COMPARE.id: rb"MVE", FACE.id: rb"frame 0  ",
+                LANDMARKS.id: rb"arrows move"}
 
 
 class TerminalOutput:
