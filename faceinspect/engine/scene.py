@@ -12,7 +12,7 @@ import numpy as np
 from faceinspect.algorithms.context import BindContext
 from faceinspect.engine.accessories import AccessoryRig, rig_accessory
 from faceinspect.geometry.geodesic import edge_geodesics
-from faceinspect.geometry.landmarks import FaceLandmarks
+from faceinspect.geometry.landmarks import FaceLandmarks, MouthSlit
 from faceinspect.geometry.registration import Similarity
 from faceinspect.io.animation import Animation
 from faceinspect.io.blendshapes import Blendshapes
@@ -86,6 +86,14 @@ class Scene:
     def control_points(self) -> np.ndarray:
         """Control vertices at rest: their projected head vertices (docs/algorithms.md#control-points-and-projection)."""
         return self.head.vertices[self.projection]
+
+    @cached_property
+    def mouth_slit(self) -> MouthSlit | None:
+        """The mouth slit the landmarks' checks hold the corners to (``engine.masks.head_slit``);
+        about 0.1 s, so a worker asks for it before the inspector shows the scene."""
+        from faceinspect.engine.masks import head_slit
+
+        return head_slit(self.head, self.blendshapes)
 
     @cached_property
     def element_vertices(self) -> np.ndarray:

@@ -232,6 +232,7 @@ class FaceInspectApp(App[None]):
         except Exception as exc:  # shown by on_worker_state_changed; the app stays usable
             raise ProfileLoadFailed(profile, message_of(exc)) from exc
         assert scene is not None
+        _ = scene.mouth_slit  # for the Landmarks view's checks, off the UI thread
         self.post_message(SceneLoaded(scene))
         self._run(variant)
 
@@ -243,6 +244,7 @@ class FaceInspectApp(App[None]):
             scene = self.session.load(profile, self.control, landmarks=landmarks)
         except Exception as exc:
             raise ProfileLoadFailed(profile, message_of(exc)) from exc
+        _ = scene.mouth_slit  # for the Landmarks view's checks, off the UI thread
         self.post_message(SceneLoaded(scene))
         self._run(variant)
 

@@ -19,7 +19,7 @@ from textual.containers import Horizontal, Vertical
 from textual.message import Message
 from textual.widgets import Static
 
-from faceinspect.engine.masks import head_slit, landmark_warnings, landmarks_json
+from faceinspect.engine.masks import landmark_warnings, landmarks_json
 from faceinspect.engine.scene import Scene
 from faceinspect.geometry.landmarks import (
     LANDMARK_NAMES,
@@ -101,7 +101,7 @@ class LandmarksView(Vertical, can_focus=True):
             return
         self.named = scene.landmarks.named()
         self._source = scene.landmarks.source
-        self._slit = head_slit(scene.head, scene.blendshapes)
+        self._slit = scene.mouth_slit
         self.selected = min(self.selected, len(LANDMARK_NAMES) - 1)
         self._changed()
 
