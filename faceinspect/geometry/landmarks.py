@@ -18,9 +18,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
-from faceinspect.geometry.topology import vertex_normals
+from faceinspect.geometry.topology import mean_edge_length, unique_edges, vertex_adjacency, vertex_normals
 
 # (CANDIDE-3 index, role, lip, contour, signed fraction of the half mouth width).
 # +x is CANDIDE's (and the head's) positive x side. Fractions are CANDIDE-3's own rest layout.
@@ -49,6 +51,8 @@ LIP_NAMES = tuple(r[1] for r in CANDIDE_LIP_ROLES)
 EYE_PARTS = ("inner corner", "upper lid", "outer corner", "lower lid")
 EYE_NAMES = tuple(f"eye {side}, {part}" for side in ("+x", "-x") for part in EYE_PARTS)
 LANDMARK_NAMES = LIP_NAMES + EYE_NAMES + ("nose tip", "chin")
+CORNER_ROLE = {1.0: LIP_NAMES.index("mouth corner, +x"), -1.0: LIP_NAMES.index("mouth corner, -x")}
+INNER_CORNER_ROLE = {1.0: LIP_NAMES.index("inner mouth corner, +x"), -1.0: LIP_NAMES.index("inner mouth corner, -x")}
 FRONTAL_COS = 0.15  # minimum z of a vertex normal to count as facing the camera
 JAW_FRACTION = 0.3  # of the largest jawOpen move: beyond it a vertex is lower jaw
 # (shape, fraction of its largest move on that lip) that the vermilion moves beyond
@@ -58,6 +62,68 @@ MOUTH_SHAPES = ("mouthFunnel", "mouthPucker", "mouthRollUpper", "mouthRollLower"
 SLIT_DX_MM = 0.6  # x neighbourhood in which a slit-edge vertex is the lowest
 CORNER_FRACTION = 0.6  # beyond this fraction of the half width the slit slopes up to the corner
 PROFILE_STEP_MM = 1.0  # how far behind the lip's front the surface must step to end the vermilion
+SLIT_GAP_MM = 2.0  # lips closer than this across the slit count as touching (at least 1.5 edges)
+SLIT_DETOUR = 3.0  # across the slit the surface path is this many times the straight line or more
+
+
+# ARKit shape -> the presets that stand in for it where it is absent or moves nothing: VRoid's
+# own morph names, then the VRM presets (io.gltf names VRM 0.x's and 1.0's by VRM 1.0's names).
+PRESET_STAND_INS = {
+    "jawOpen": ("Fcl_MTH_A", "aa"),
+    "mouthPucker": ("Fcl_MTH_U", "ou"),
+    "mouthFunnel": ("Fcl_MTH_O", "oh"),
+    "mouthRollUpper": ("Fcl_MTH_U", "ou"),
+    "mouthRollLower": ("Fcl_MTH_O", "oh"),
+    "eyeBlinkLeft": ("Fcl_EYE_Close_L", "blinkLeft"),
+    "eyeBlinkRight": ("Fcl_EYE_Close_R", "blinkRight"),
+}
+BOTH_EYES = ("Fcl_EYE_Close", "blink")  # close both eyes: one eye's blink is its side's half
+BLINK_SIDE = {"eyeBlinkLeft": 1.0, "eyeBlinkRight": -1.0}  # ARKit's left eye is the head's +x
+STILL_SHAPE_MM = 1e-3  # a shape that moves no vertex further than this is absent
+
+
+class LandmarkShapes:
+    """The shapes the landmarks are found from: the ARKit ones, and where one is absent or
+    moves nothing (a jaw driven by a bone), the mouth and blink preset standing in for it from
+    the head's other morph targets (``PRESET_STAND_INS``; a both-eyes blink split at the head's
+    middle). ``stand_ins`` records which."""
+
+    def __init__(self, arkit, others=None, vertices: np.ndarray | None = None) -> None:
+        self.arkit, self.others, self.vertices = arkit, others, vertices
+        self.stand_ins: dict[str, str] = {}
+
+    @staticmethod
+    def _moving(shapes, name: str) -> np.ndarray | None:
+        if shapes is None:
+            return None
+        try:
+            delta = shapes.delta(name)
+        except KeyError:
+            return None
+        return delta if np.abs(delta).max(initial=0.0) > STILL_SHAPE_MM else None
+
+    def delta(self, name: str) -> np.ndarray:
+        found = self._moving(self.arkit, name)
+        if found is not None:
+            return found
+        for preset in PRESET_STAND_INS.get(name, ()):
+            found = self._moving(self.others, preset)
+            if found is not None:
+                self.stand_ins[name] = preset
+                return found
+        for preset in BOTH_EYES if name in BLINK_SIDE and self.vertices is not None else ():
+            both = self._moving(self.others, preset)
+            if both is not None:
+                self.stand_ins[name] = f"{preset} ({'+x' if BLINK_SIDE[name] > 0 else '-x'} half)"
+                return np.where((BLINK_SIDE[name] * self._x_from_middle(both) > 0)[:, None], both, 0.0)
+        raise KeyError(name)
+
+    def _x_from_middle(self, moved: np.ndarray) -> np.ndarray:
+        """x of each vertex from the middle of what ``moved`` moves (the face's midline)."""
+        assert self.vertices is not None
+        x = self.vertices[:, 0]
+        eyes = x[np.linalg.norm(moved, axis=1) > 0.2 * np.linalg.norm(moved, axis=1).max()]
+        return x - 0.5 * (eyes.min() + eyes.max())
 
 
 class MissingLandmarks(ValueError):
@@ -81,26 +147,29 @@ class FaceLandmarks:
 
 def visible_from_front(vertices: np.ndarray, faces: np.ndarray, candidates: np.ndarray) -> np.ndarray:
     """Candidates not hidden behind the head's own surface when seen along -z (the mouth
-    cavity, the inside of the lips): no triangle covers the vertex's x-y in front of it."""
+    cavity, the inside of the lips): no triangle covers the vertex's x-y more than 1 mm in
+    front of it. Every (candidate, nearby triangle) pair is tested at once."""
+    candidates = np.asarray(candidates, int)
+    if len(candidates) == 0:
+        return candidates
     corners = vertices[faces]
     centre = corners[:, :, :2].mean(axis=1)
-    reach = np.linalg.norm(corners[:, :, :2] - centre[:, None, :], axis=2).max()
-    tree = cKDTree(centre)
-    visible = []
-    for v, near in zip(candidates, tree.query_ball_point(vertices[candidates, :2], reach), strict=True):
-        tri = corners[near]
-        a, b, c = tri[:, 0, :2], tri[:, 1, :2], tri[:, 2, :2]
-        p = vertices[v, :2]
-        det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
-        ok = np.abs(det) > 1e-12
-        safe = np.where(ok, det, 1.0)
-        l1 = ((p[0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[1] - a[:, 1])) / safe
-        l2 = ((b[:, 0] - a[:, 0]) * (p[1] - a[:, 1]) - (p[0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / safe
-        inside = ok & (l1 >= 0) & (l2 >= 0) & (l1 + l2 <= 1)
-        z = tri[:, 0, 2] + l1 * (tri[:, 1, 2] - tri[:, 0, 2]) + l2 * (tri[:, 2, 2] - tri[:, 0, 2])
-        if not np.any(inside & (z > vertices[v, 2] + 1.0)):
-            visible.append(v)
-    return np.asarray(visible, int)
+    reach = np.linalg.norm(corners[:, :, :2] - centre[:, None, :], axis=2).max(axis=1)  # each triangle's own
+    near = cKDTree(vertices[candidates, :2]).query_ball_point(centre, reach)
+    counts = np.fromiter((len(n) for n in near), int, len(near))
+    owner = np.concatenate([np.asarray(n, int) for n in near]) if counts.sum() else np.zeros(0, int)
+    tri = corners[np.repeat(np.arange(len(faces)), counts)]
+    a, b, c = tri[:, 0, :2], tri[:, 1, :2], tri[:, 2, :2]
+    p = vertices[candidates[owner], :2]
+    det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+    ok = np.abs(det) > 1e-12
+    safe = np.where(ok, det, 1.0)
+    l1 = ((p[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1])) / safe
+    l2 = ((b[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1]) - (p[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])) / safe
+    inside = ok & (l1 >= 0) & (l2 >= 0) & (l1 + l2 <= 1)
+    z = tri[:, 0, 2] + l1 * (tri[:, 1, 2] - tri[:, 0, 2]) + l2 * (tri[:, 2, 2] - tri[:, 0, 2])
+    covered = np.bincount(owner[inside & (z > vertices[candidates[owner], 2] + 1.0)], minlength=len(candidates))
+    return candidates[covered == 0]
 
 
 def _column(members: np.ndarray, x: np.ndarray, target: float, half_width: float) -> np.ndarray:
@@ -131,6 +200,94 @@ def slit_edge(members: np.ndarray, vertices: np.ndarray, dx: float = SLIT_DX_MM)
     x, y = vertices[members, 0], vertices[members, 1]
     near = np.abs(x[:, None] - x[None, :]) < dx
     return members[y <= np.where(near, y[None, :], np.inf).min(axis=1)]
+
+
+@dataclass(frozen=True)
+class MouthSlit:
+    """Pairs of vertices facing each other across the mouth slit: ``upper[k]`` on the upper
+    lip's side, ``lower[k]`` on the lower jaw's (docs/algorithms.md, eq. L1)."""
+
+    upper: np.ndarray
+    lower: np.ndarray
+
+    def ends(self, vertices: np.ndarray, side: float) -> int:
+        """Index of the pair whose midpoint lies furthest to ``side`` (+1 or -1) in x."""
+        middle = 0.5 * (vertices[self.upper, 0] + vertices[self.lower, 0])
+        return int(np.argmax(side * middle))
+
+
+def mouth_slit(vertices: np.ndarray, faces: np.ndarray, upper_side: np.ndarray, lower_side: np.ndarray,
+               gap: float | None = None, detour: float = SLIT_DETOUR) -> MouthSlit:
+    """Pairs across the mouth slit, open or closed (docs/algorithms.md, eq. L1).
+
+    Parameters
+    ----------
+    vertices, faces : the head.
+    upper_side, lower_side : vertices around the mouth that stay with the upper face and go with
+        the lower jaw (jawOpen).
+    gap : largest distance in space of a pair (mm); default ``max(SLIT_GAP_MM, 1.5 x`` the mean
+        edge length around the mouth).
+    detour : least ratio of the pair's surface path (mesh edges) to its straight line.
+
+    Returns
+    -------
+    MouthSlit
+        Every pair ``(u, l)``, ``u`` in ``upper_side`` and ``l`` in ``lower_side``, with
+        ``|u - l| <= gap`` and ``geodesic(u, l) >= detour |u - l|``: lips that touch in space but
+        are far apart on the surface, because the path goes round the mouth corner (a closed slit
+        joined by a mouth bag) or does not exist (an open slit, ``inf``).
+    """
+    around = np.concatenate([upper_side, lower_side])
+    if gap is None:
+        near_faces = faces[np.isin(faces, around).any(axis=1)]
+        gap = max(SLIT_GAP_MM, 1.5 * mean_edge_length(vertices, near_faces)) if len(near_faces) else SLIT_GAP_MM
+    tree = cKDTree(vertices[lower_side])
+    hits = tree.query_ball_point(vertices[upper_side], gap)
+    counts = np.fromiter((len(h) for h in hits), int, len(hits))
+    if counts.sum() == 0:
+        return MouthSlit(np.zeros(0, int), np.zeros(0, int))
+    upper = np.repeat(upper_side, counts)
+    lower = lower_side[np.concatenate([np.asarray(h, int) for h in hits])]
+    straight = np.linalg.norm(vertices[upper] - vertices[lower], axis=1)
+    sources, row = np.unique(upper, return_inverse=True)
+    graph = vertex_adjacency(len(vertices), faces, vertices)
+    surface = dijkstra(graph, directed=False, indices=sources, limit=detour * gap + 1e-9)[row, lower]
+    keep = surface >= detour * np.maximum(straight, 1e-9)
+    return MouthSlit(upper[keep], lower[keep])
+
+
+def slit_corners(vertices: np.ndarray, faces: np.ndarray, slit: MouthSlit, visible: np.ndarray,
+                 side: float) -> tuple[int, int]:
+    """Mouth corner and inner mouth corner on one side (docs/algorithms.md, eq. L2).
+
+    The slit's end on ``side`` is its pair furthest out in x among those whose upper vertex is
+    in ``visible`` (seen from the front). The inner corner is that pair's upper vertex: where the
+    upper lip meets the lower at the end of the opening. The corner is the vertex furthest out
+    in x on the shortest surface path between the pair: that path goes round the commissure,
+    where the two lips join; of the path, only what is seen from the front counts. On an open
+    slit (no path) the corner is the end pair's vertex furthest out.
+    """
+    seen = np.isin(slit.upper, visible)
+    if not seen.any():
+        raise MissingLandmarks("the mouth slit seen from the front (no pair of lip vertices meets across it)")
+    shown = MouthSlit(slit.upper[seen], slit.lower[seen])
+    end = shown.ends(vertices, side)
+    inner, other = int(shown.upper[end]), int(shown.lower[end])
+    graph = vertex_adjacency(len(vertices), faces, vertices)
+    _, predecessors = dijkstra(graph, directed=False, indices=[inner], return_predecessors=True)
+    previous = predecessors[0]
+    path = [other]
+    while path[-1] != inner and previous[path[-1]] >= 0:
+        path.append(int(previous[path[-1]]))
+    if path[-1] != inner:
+        path = [inner, other]
+    on_path = visible_from_front(vertices, faces, np.asarray(path, int))
+    if len(on_path) == 0:
+        on_path = np.asarray([inner, other])
+    corner = int(on_path[np.argmax(side * vertices[on_path, 0])])
+    if corner == inner:  # the path turns no further out than the inner corner: take the lower lip's end
+        corner = other
+    return corner, inner
 
 
 def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray,
@@ -179,17 +336,41 @@ def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray,
     return np.asarray(chosen)
 
 
-def eye_landmarks(vertices: np.ndarray, blink: np.ndarray, centre_x: float = 0.0) -> np.ndarray:
+def opening_around(faces: np.ndarray, vertex: int) -> np.ndarray:
+    """The vertices of the hole in the mesh (a loop of edges with one triangle each) that
+    ``vertex`` lies on: an eye opening a head leaves open; empty when it lies on none."""
+    edges, corner_edges = unique_edges(faces)
+    border = edges[np.bincount(corner_edges.ravel(), minlength=len(edges)) == 1]
+    if not np.isin(vertex, border).any():
+        return np.zeros(0, int)
+    n = int(faces.max()) + 1
+    graph = sp.coo_matrix((np.ones(len(border)), (border[:, 0], border[:, 1])), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    loop = np.unique(border)
+    return loop[label[loop] == label[vertex]]
+
+
+def eye_landmarks(vertices: np.ndarray, blink: np.ndarray, centre_x: float = 0.0,
+                  faces: np.ndarray | None = None) -> np.ndarray:
     """Inner corner, upper lid, outer corner, lower lid of one eye, from its blink deltas
-    (``centre_x``: the face's midline)."""
+    (``centre_x``: the face's midline). The upper lid is the vertex the blink moves most, the
+    lower lid the still vertex nearest where it closes. Where the upper lid lies on an eye
+    opening the head leaves open (given ``faces``), the corners are the opening's ends and
+    the lower lid is on it; otherwise the corners are the ends of the moving lid's row."""
     amount = np.linalg.norm(blink, axis=1)
     upper = int(np.argmax(amount))
     closed_at = vertices[upper] + blink[upper]
-    still = np.flatnonzero(amount < 0.25 * amount[upper])
-    lower = int(still[np.argmin(np.linalg.norm(vertices[still] - closed_at, axis=1))])
-    mid_y = 0.5 * (vertices[upper, 1] + vertices[lower, 1])
     x = vertices[:, 0] - centre_x
     side = np.sign(x[upper])
+    opening = opening_around(faces, upper) if faces is not None else np.zeros(0, int)
+    still = np.flatnonzero(amount < 0.25 * amount[upper])
+    if len(opening):
+        on_it = np.intersect1d(still, opening)
+        still = on_it if len(on_it) else still
+    lower = int(still[np.argmin(np.linalg.norm(vertices[still] - closed_at, axis=1))])
+    if len(opening):
+        return np.array([opening[np.argmin(side * x[opening])], upper, opening[np.argmax(side * x[opening])], lower])
+    mid_y = 0.5 * (vertices[upper, 1] + vertices[lower, 1])
     lid = np.flatnonzero((amount > 0.2 * amount[upper]) & (np.abs(vertices[:, 1] - mid_y) < 3.0) & (side * x > 0))
     inner = lid[np.argmin(side * x[lid])]
     outer = lid[np.argmax(side * x[lid])]
@@ -214,7 +395,19 @@ def _norms(shapes, name: str) -> np.ndarray:
     try:
         return np.linalg.norm(shapes.delta(name), axis=1)
     except KeyError:
-        raise MissingLandmarks(f"the ARKit shape {name} (needed to find the lips)") from None
+        stand_ins = "/".join(PRESET_STAND_INS.get(name, ()))
+        raise MissingLandmarks(f"the ARKit shape {name}{f' or {stand_ins}' if stand_ins else ''} "
+                               "(needed to find the lips)") from None
+
+
+def lower_jaw_side(shapes, candidates: np.ndarray) -> np.ndarray:
+    """Which ``candidates`` go with the lower jaw: jawOpen moves them more than ``JAW_FRACTION``
+    of its largest move; the open-mouth preset standing in for it also lifts the upper lip, so
+    there only the downward part of the move counts."""
+    jaw = _norms(shapes, "jawOpen")
+    if isinstance(shapes, LandmarkShapes) and "jawOpen" in shapes.stand_ins:
+        jaw = -shapes.delta("jawOpen")[:, 1]
+    return jaw[candidates] > JAW_FRACTION * jaw.max()
 
 
 def _strong(candidates: np.ndarray, rules, shapes) -> np.ndarray:
@@ -235,13 +428,40 @@ def vermilion_from_shapes(vertices: np.ndarray, faces: np.ndarray, shapes):
         amount = _norms(shapes, name)
         mouth |= amount > 0.05 * amount.max()
     candidates = visible_from_front(vertices, faces, np.flatnonzero(mouth & (normals[:, 2] > FRONTAL_COS)))
-    jaw = _norms(shapes, "jawOpen")
-    lower_jaw = jaw[candidates] > JAW_FRACTION * jaw.max()
-    upper = _strong(candidates[~lower_jaw], UPPER_VERMILION, shapes)
-    lower = _strong(candidates[lower_jaw], LOWER_VERMILION, shapes)
+    lower_jaw = lower_jaw_side(shapes, candidates)
+    upper = _strong(candidates[~lower_jaw], UPPER_VERMILION, shapes) if (~lower_jaw).any() else lower_jaw[:0]
+    lower = _strong(candidates[lower_jaw], LOWER_VERMILION, shapes) if lower_jaw.any() else lower_jaw[:0]
     if len(upper) < 5 or len(lower) < 3:
         raise MissingLandmarks("the lips: mouthRoll*/mouthPucker/mouthFunnel move too few visible vertices")
     return upper, lower, (candidates[~lower_jaw], candidates[lower_jaw])
+
+
+def slit_from_shapes(vertices: np.ndarray, faces: np.ndarray, shapes) -> MouthSlit:
+    """The mouth slit between the vertices the mouth shapes move, split by jawOpen."""
+    mouth = np.zeros(len(vertices), bool)
+    for name in (*MOUTH_SHAPES, "jawOpen"):
+        amount = _norms(shapes, name)
+        mouth |= amount > 0.05 * amount.max()
+    lower_jaw = lower_jaw_side(shapes, np.arange(len(vertices)))
+    return mouth_slit(vertices, faces, np.flatnonzero(mouth & ~lower_jaw), np.flatnonzero(mouth & lower_jaw))
+
+
+def corners_on_slit(vertices: np.ndarray, faces: np.ndarray, lips: np.ndarray, slit: MouthSlit) -> np.ndarray:
+    """``lips`` with the mouth corners and inner mouth corners taken from the slit (eq. L2)."""
+    # The slit lies between the lips: pairs above the upper lip or below the lower one are
+    # folds of the cheeks that jawOpen stretches.
+    top = vertices[lips[LIP_NAMES.index("upper lip, outer, middle")], 1]
+    bottom = vertices[lips[LIP_NAMES.index("lower lip, outer, middle")], 1]
+    y_upper, y_lower = vertices[slit.upper, 1], vertices[slit.lower, 1]
+    between = (y_upper <= top) & (y_upper >= bottom) & (y_lower <= top) & (y_lower >= bottom)
+    slit = MouthSlit(slit.upper[between], slit.lower[between])
+    normals = vertex_normals(vertices, faces)
+    around = np.unique(np.concatenate([slit.upper, slit.lower]))
+    visible = visible_from_front(vertices, faces, around[normals[around, 2] > FRONTAL_COS])
+    out = lips.copy()
+    for side in (1.0, -1.0):
+        out[CORNER_ROLE[side]], out[INNER_CORNER_ROLE[side]] = slit_corners(vertices, faces, slit, visible, side)
+    return out
 
 
 def find_landmarks(vertices: np.ndarray, faces: np.ndarray, shapes, groups: dict | None = None) -> FaceLandmarks:
@@ -260,17 +480,25 @@ def find_landmarks(vertices: np.ndarray, faces: np.ndarray, shapes, groups: dict
         upper, lower, surfaces = vermilion_from_shapes(vertices, faces, shapes)
         source = "the head's ARKit shapes"
     lips = lip_landmarks(vertices, upper, lower, surfaces)
+    if surfaces is not None:
+        # The vermilion estimated from the shapes spills onto the cheek at its lateral ends: the
+        # corners are where the lips meet across the slit.
+        lips = corners_on_slit(vertices, faces, lips, slit_from_shapes(vertices, faces, shapes))
     centre_x = 0.5 * float(vertices[lips[2], 0] + vertices[lips[5], 0])  # between the mouth corners
     eyes = []
     for name in ("eyeBlinkLeft", "eyeBlinkRight"):
         try:
-            eyes.append(eye_landmarks(vertices, shapes.delta(name), centre_x))
+            eyes.append(eye_landmarks(vertices, shapes.delta(name), centre_x, faces))
         except KeyError:
-            raise MissingLandmarks(f"the ARKit shape {name} (needed to find the eyelids)") from None
+            raise MissingLandmarks(f"the ARKit shape {name} or {'/'.join(PRESET_STAND_INS[name])} "
+                                   "(needed to find the eyelids)") from None
     if vertices[eyes[0][1], 0] < vertices[eyes[1][1], 0]:
         eyes.reverse()  # +x eye first, whatever the exporter called left
     face = visible_from_front(vertices, faces, np.flatnonzero(normals[:, 2] > FRONTAL_COS))
     nose_tip, chin = nose_tip_and_chin(vertices, face, vertices[lips[1], 1], centre_x)
+    if isinstance(shapes, LandmarkShapes) and shapes.stand_ins:
+        used = ", ".join(f"{preset} for {name}" for name, preset in sorted(shapes.stand_ins.items()))
+        source = f"{source} ({used})"
     return FaceLandmarks(lips, (eyes[0], eyes[1]), nose_tip, chin, upper, lower, source)
 
 
@@ -288,3 +516,119 @@ def landmarks_from_mapping(mapping: dict[str, int], n_vertices: int, source: str
     roles = np.array([r[2] for r in CANDIDE_LIP_ROLES])
     return FaceLandmarks(lips, (eye("+x"), eye("-x")), int(mapping["nose tip"]), int(mapping["chin"]),
                          lips[roles != "lower"], lips[roles == "lower"], source)
+
+
+MIRROR_MM = 3.0  # largest distance of a +x landmark from the mirror image of its -x twin
+ON_SLIT_MM = 2.0  # largest distance of an inner mouth corner from the slit's lips
+CORNER_REACH_MM = 5.0  # largest distance of a mouth corner from them: it is round the commissure
+REMEDY = "correct it with landmarks=FILE.json (faceinspect landmarks --write-json FILE writes the found ones to start from)"
+
+
+@dataclass(frozen=True)
+class LandmarkWarning:
+    """A landmark that failed a check: which, what is wrong, and the remedy."""
+
+    landmark: str
+    problem: str
+
+    def __str__(self) -> str:
+        return f"landmark '{self.landmark}': {self.problem}; {REMEDY}"
+
+
+def mirror_pairs() -> list[tuple[str, str]]:
+    """Every (+x, -x) pair of landmark names."""
+    return [(name, name.replace("+x", "-x")) for name in LANDMARK_NAMES if "+x" in name]
+
+
+def midline_x(vertices: np.ndarray, named: dict[str, int]) -> float:
+    """The head's mid-plane x: the mean x of its midline landmarks (eq. L3)."""
+    middle = [named[n] for n in ("upper lip, outer, middle", "lower lip, outer, middle", "nose tip", "chin")]
+    return float(vertices[middle, 0].mean())
+
+
+def check_landmarks(vertices: np.ndarray, landmarks: FaceLandmarks,
+                    slit: MouthSlit | None = None) -> list[LandmarkWarning]:
+    """Every check of docs/algorithms.md eq. L3 that the landmarks fail.
+
+    Parameters
+    ----------
+    vertices : the head's vertices (mm, +y up, facing +z).
+    landmarks : the landmarks to check.
+    slit : the mouth slit, when known: then the mouth corners must lie on it.
+
+    Returns
+    -------
+    list of LandmarkWarning
+        Landmarks sharing a vertex; mirror twins further than ``MIRROR_MM`` from each other's mirror image in the mid-plane;
+        outer lip contours not outside the inner ones; eyelids not on the eye opening (upper lid
+        above the lower, between the eye's corners); inner mouth corners further than
+        ``ON_SLIT_MM`` from the slit's vertices, mouth corners further than ``CORNER_REACH_MM``.
+    """
+    named = landmarks.named()
+    p = {name: vertices[v] for name, v in named.items()}
+    warnings = []
+    first_on: dict[int, str] = {}
+    for name, vertex in named.items():
+        if vertex in first_on:  # the mask needs a control point per landmark, each on its own vertex
+            warnings.append(LandmarkWarning(name, f"on the same vertex as '{first_on[vertex]}': "
+                                                  "every landmark needs a vertex of its own"))
+        first_on.setdefault(vertex, name)
+    centre = midline_x(vertices, named)
+    for plus, minus in mirror_pairs():
+        image = p[minus] * np.array([-1.0, 1.0, 1.0]) + np.array([2.0 * centre, 0.0, 0.0])
+        off = float(np.linalg.norm(p[plus] - image))
+        if off > MIRROR_MM:
+            for name, twin in ((plus, minus), (minus, plus)):
+                warnings.append(LandmarkWarning(name, f"{off:.1f} mm from the mirror image of '{twin}' in the head's "
+                                                      f"mid-plane (tolerance {MIRROR_MM:g} mm): one of the two is misplaced"))
+    for where in ("middle", "+x", "-x"):
+        if p[f"upper lip, outer, {where}"][1] <= p[f"upper lip, inner, {where}"][1]:
+            warnings.append(LandmarkWarning(f"upper lip, outer, {where}", f"not above 'upper lip, inner, {where}': "
+                                                                          "the outer contour must be outside the inner"))
+        if p[f"lower lip, outer, {where}"][1] >= p[f"lower lip, inner, {where}"][1]:
+            warnings.append(LandmarkWarning(f"lower lip, outer, {where}", f"not below 'lower lip, inner, {where}': "
+                                                                          "the outer contour must be outside the inner"))
+    for side, sign in (("+x", 1.0), ("-x", -1.0)):
+        eye = {part: p[f"eye {side}, {part}"] for part in EYE_PARTS}
+        if eye["upper lid"][1] <= eye["lower lid"][1]:
+            warnings.append(LandmarkWarning(f"eye {side}, upper lid", f"not above 'eye {side}, lower lid': "
+                                                                      "the lids must be on the eye opening"))
+        for lid in ("upper lid", "lower lid"):
+            x = sign * (eye[lid][0] - centre)
+            if not sign * (eye["inner corner"][0] - centre) < x < sign * (eye["outer corner"][0] - centre):
+                warnings.append(LandmarkWarning(f"eye {side}, {lid}", "not between the eye's inner and outer corners: "
+                                                                      "the lids must be on the eye opening"))
+    if slit is not None and len(slit.upper):
+        lips = vertices[np.concatenate([slit.upper, slit.lower])]
+        for name, tolerance in (("mouth corner, +x", CORNER_REACH_MM), ("mouth corner, -x", CORNER_REACH_MM),
+                                ("inner mouth corner, +x", ON_SLIT_MM), ("inner mouth corner, -x", ON_SLIT_MM)):
+            off = float(np.linalg.norm(lips - p[name], axis=1).min())
+            if off > tolerance:
+                warnings.append(LandmarkWarning(name, f"{off:.1f} mm from the mouth slit (tolerance {tolerance:g} mm): "
+                                                      "a mouth corner is where the lips meet at the end of the opening"))
+    return warnings
+
+
+def step_on_surface(vertices: np.ndarray, faces: np.ndarray, vertex: int, direction: np.ndarray) -> int:
+    """The neighbour of ``vertex`` (over a mesh edge) that lies most along ``direction``
+    (eq. L4), or ``vertex`` itself when no neighbour lies within 60 degrees of it.
+
+    Parameters
+    ----------
+    vertices, faces : the head.
+    vertex : the landmark's vertex.
+    direction : (3,) the arrow key's direction on screen, in the head's coordinates (the front
+        view's right is +x, its up +y).
+    """
+    graph = vertex_adjacency(len(vertices), faces)
+    neighbours = graph.indices[graph.indptr[vertex] : graph.indptr[vertex + 1]]
+    if len(neighbours) == 0:
+        return vertex
+    offsets = vertices[neighbours] - vertices[vertex]
+    unit = np.asarray(direction, float) / np.linalg.norm(direction)
+    # on screen only the components across the view count: drop the depth along the view axis
+    across = offsets - np.outer(offsets @ np.array([0.0, 0.0, 1.0]), [0.0, 0.0, 1.0])
+    lengths = np.linalg.norm(across, axis=1)
+    cosine = np.where(lengths > 1e-9, across @ unit / np.maximum(lengths, 1e-9), -1.0)
+    best = int(np.argmax(cosine))
+    return int(neighbours[best]) if cosine[best] >= 0.5 else vertex
