@@ -31,6 +31,20 @@ def candide_path() -> Path:
 
 
 @pytest.fixture(scope="session")
+def blender_extra():
+    """Skips a test that needs bpy where the ``blender`` extra is not installed; CI, on the Python
+    its wheels exist for, must have it."""
+    import sys
+
+    from faceinspect.io.blender import blender_installed
+
+    if not blender_installed():
+        if os.environ.get("CI") and sys.version_info[:2] == (3, 11):
+            pytest.fail("bpy not installed: CI must install the blender extra (pip install '.[blender]')")
+        pytest.skip("needs the blender extra (bpy 5.0.1, CPython 3.11 only): pip install '.[blender]'")
+
+
+@pytest.fixture(scope="session")
 def default_scene():
     from faceinspect.engine.scene import load_scene
 

@@ -10,12 +10,14 @@ import scipy.sparse as sp
 
 from faceinspect.algorithms import REGISTRY, parameters_of
 from faceinspect.algorithms.base import Algorithm, LinearBinding, Parameter
-from faceinspect.algorithms.reference import REFERENCE_ALGORITHMS
+from faceinspect.algorithms.reference import EXTERNAL_REFERENCES, REFERENCE_ALGORITHMS
 
 
 def test_every_registered_algorithm_has_a_loop_reference():
-    assert set(REGISTRY) == set(REFERENCE_ALGORITHMS), (
-        "registered without a loop reference: " + ", ".join(sorted(set(REGISTRY) - set(REFERENCE_ALGORITHMS)))
+    """Or, for Blender's modifiers, Blender itself run directly (tests/test_blender.py)."""
+    ours = set(REGISTRY) - set(EXTERNAL_REFERENCES)
+    assert ours == set(REFERENCE_ALGORITHMS), (
+        "registered without a loop reference: " + ", ".join(sorted(ours - set(REFERENCE_ALGORITHMS)))
         + "; referenced but not registered: " + ", ".join(sorted(set(REFERENCE_ALGORITHMS) - set(REGISTRY))))
 
 

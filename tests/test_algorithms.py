@@ -9,7 +9,7 @@ from scipy.spatial import Delaunay
 
 from faceinspect.algorithms import REGISTRY, get_algorithm
 from faceinspect.algorithms.context import BindContext
-from faceinspect.algorithms.reference import REFERENCE_ALGORITHMS, reference_deform
+from faceinspect.algorithms.reference import EXTERNAL_REFERENCES, REFERENCE_ALGORITHMS, reference_deform
 from faceinspect.algorithms.weights import associate
 from faceinspect.io.setup import Radius
 
@@ -44,7 +44,11 @@ def bind(ctx, algorithm, system, radius, **params):
 
 
 def combinations():
+    """Every registered algorithm with its weightings, but Blender's (in float32, checked against
+    Blender itself by tests/test_blender.py)."""
     for algorithm, cls in REGISTRY.items():
+        if algorithm in EXTERNAL_REFERENCES:
+            continue
         for system, radius in (WEIGHTINGS if cls.weightable else WEIGHTINGS[:1]):
             yield algorithm, system, radius
 

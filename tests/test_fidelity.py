@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from test_algorithms import bind, defaults, small_scene
 
-from faceinspect.algorithms import REGISTRY, get_algorithm, parameters_of
+from faceinspect.algorithms import get_algorithm, parameters_of
 from faceinspect.algorithms.base import Parameter
 from faceinspect.algorithms.context import BindContext
-from faceinspect.algorithms.reference import reference_deform
+from faceinspect.algorithms.reference import REFERENCE_ALGORITHMS, reference_deform
 from faceinspect.algorithms.weights import associate
 from faceinspect.engine.variant import Variant
 from faceinspect.io.setup import Radius
@@ -90,7 +90,7 @@ def with_stray_point(discontinuity="geodesic") -> tuple[BindContext, int]:
                    control_region=np.append(ctx.control_region, ctx.head_region[stray_head])), ctx.n_control
 
 
-@pytest.mark.parametrize("algorithm", sorted(REGISTRY))
+@pytest.mark.parametrize("algorithm", sorted(REFERENCE_ALGORITHMS))  # Blender's: tests/test_blender.py
 def test_a_control_point_of_no_triangle_drives_nothing(algorithm):
     ctx, stray = with_stray_point()
     pairs = associate(ctx, "none", None)

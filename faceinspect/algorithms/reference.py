@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from faceinspect.algorithms.blender import BLENDER_ALGORITHMS
 from faceinspect.algorithms.context import TIE, BindContext
 from faceinspect.io.setup import Radius
 
@@ -493,6 +494,10 @@ def reference_deform(algorithm, ctx: BindContext, system="none", radius=None, pa
             out[v] = _linear_one(algorithm, ctx, v, system, radius, values, disp)
     return out
 
+
+# Algorithms whose reference is the program they come from rather than a loop here: Blender's
+# modifiers, checked against bpy run directly (tests/test_blender.py, tests/blender_oracle.py).
+EXTERNAL_REFERENCES = tuple(cls.name for cls in BLENDER_ALGORITHMS)
 
 REFERENCE_ALGORITHMS = (
     "barycentrics1", "barycentrics2", "renato1", "renato2", "renato3", "geometric", "surfaceoriented",

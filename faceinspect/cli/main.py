@@ -392,10 +392,13 @@ def algorithms_table():
     from rich import box
     from rich.table import Table
 
-    from faceinspect.algorithms import REGISTRY, parameters_of
+    from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY, parameters_of
+    from faceinspect.algorithms.blender import BLENDER_ALGORITHMS
 
     rows = [(name, cls.title, "yes" if cls.weightable else "no",
              "\n".join(f"{p.name}={p.default}" for p in parameters_of(name))) for name, cls in REGISTRY.items()]
+    rows += [(cls.name, cls.title, "no", f"needs the '{NEEDS_EXTRA[cls.name]}' extra")
+             for cls in BLENDER_ALGORITHMS if cls.name in NEEDS_EXTRA]
     table = Table(title="algorithms", box=box.SIMPLE_HEAD, pad_edge=False)
     table.add_column("name", overflow="fold")
     table.add_column("title", overflow="fold", max_width=20)  # the parameters need the room more
@@ -409,9 +412,12 @@ def algorithms_table():
 def cmd_algorithms(args) -> int:
     from rich.console import Console
 
-    from faceinspect.algorithms import WEIGHT_SYSTEMS
+    from faceinspect.algorithms import NEEDS_EXTRA, WEIGHT_SYSTEMS
+    from faceinspect.io.blender import INSTALL
 
     Console().print(algorithms_table())
+    if NEEDS_EXTRA:
+        print(f"not installed: {', '.join(NEEDS_EXTRA)}; to add them: {INSTALL}")
     print("weight systems: " + ", ".join(WEIGHT_SYSTEMS))
     return 0
 

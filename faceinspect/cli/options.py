@@ -24,13 +24,13 @@ def check_variant_options(args: argparse.Namespace) -> None:
     """Names and values given on the command line for a variant: algorithm, weight system,
     radius, discontinuity and ``--param NAME=VALUE`` (checked against the algorithm when it is
     given, since a profile may choose another)."""
-    from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
+    from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of, unknown_algorithm
     from faceinspect.algorithms.context import DISCONTINUITIES
     from faceinspect.io.setup import Radius
 
     algorithm = getattr(args, "algorithm", None)
     if algorithm is not None and algorithm not in REGISTRY:
-        raise InputError(None, None, f"--algorithm: {unknown_name('algorithm', algorithm, REGISTRY)}")
+        raise InputError(None, None, f"--algorithm: {unknown_algorithm(algorithm)}")
     weights = getattr(args, "weights", None)
     if weights is not None and weights not in WEIGHT_SYSTEMS:
         raise InputError(None, None, f"--weights: {unknown_name('weight system', weights, WEIGHT_SYSTEMS)}")

@@ -10,6 +10,8 @@
   "bad value(s) in fds_to_keep". So :func:`prepare_processes` must run *before* the UI takes
   over the terminal; afterwards the server and tracker are already running and nothing needs
   a stderr descriptor again.
+- A process that has imported bpy (Blender's peers, a .blend or .fbx head) counts as threaded:
+  Blender runs its own task threads, which Python's thread count does not see.
 - Elsewhere (Windows) spawn is the only method.
 """
 
@@ -68,6 +70,8 @@ def process_context(threaded: bool | None = None) -> BaseContext:
     if os.name != "posix":
         return multiprocessing.get_context("spawn")
     threaded = threading.active_count() > 1 if threaded is None else threaded
+    # Blender's task threads are not Python's: a process that has loaded bpy is threaded too
+    threaded = threaded or "bpy" in sys.modules
     if not threaded:
         return multiprocessing.get_context("fork")
     if not has_fork_server():

@@ -3,7 +3,7 @@ profile's file and line when the bad value came from it."""
 
 from __future__ import annotations
 
-from faceinspect.algorithms import REGISTRY, parameters_of
+from faceinspect.algorithms import REGISTRY, parameters_of, unknown_algorithm
 from faceinspect.algorithms.base import Parameter
 from faceinspect.engine.variant import Variant
 from faceinspect.errors import InputError, unknown_name
@@ -51,7 +51,7 @@ def variant_from_profile(
     chosen = algorithm or get("interpolation") or "barycentrics2"
     if chosen not in REGISTRY:
         return _fail(profile, "interpolation" if algorithm is None else None,
-                     unknown_name("algorithm", chosen, REGISTRY))
+                     unknown_algorithm(chosen))
     declared = {p.name for p in parameters_of(chosen)}
     merged = {k: v for k, v in check_parameters(profile).items() if k in declared}
     merged.update(params or {})

@@ -6,7 +6,7 @@ import re
 from dataclasses import dataclass, field
 from typing import Any
 
-from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
+from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, check_algorithm, parameters_of
 from faceinspect.algorithms.context import DISCONTINUITIES
 from faceinspect.errors import check_name
 from faceinspect.io.setup import Radius
@@ -32,7 +32,7 @@ class Variant:
     def create(cls, algorithm="barycentrics2", weights="none", radius=None, params=None,
                discontinuity="geodesic", letter=None) -> Variant:
         """Validated construction: unknown names and bad parameter values raise ValueError."""
-        check_name("algorithm", algorithm, REGISTRY)
+        check_algorithm(algorithm)
         check_name("weight system", weights, WEIGHT_SYSTEMS)
         check_name("discontinuity", discontinuity, DISCONTINUITIES)
         if isinstance(radius, str):

@@ -1,0 +1,103 @@
+"""Blender as a Python module (bpy, the optional ``blender`` extra): the one place that imports it,
+serialises every use of it, and moves meshes between numpy arrays and Blender's data.
+
+Blender keeps global state (one current file, one main database) and is not thread-safe, so
+every use of bpy in faceinspect goes through :func:`blender`, which holds one re-entrant lock
+for the process; each user makes its own objects in its own scene and removes them when done.
+bpy is imported on first use, never when faceinspect is imported (it takes about two seconds).
+
+Coordinates go in and out as they are: Blender's scene units only change how lengths are
+shown and what importers scale, never what a modifier computes from object coordinates, and
+every object made here has the identity transform.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+import numpy as np
+
+from faceinspect.errors import FaceinspectError
+
+EXTRA = "blender"
+INSTALL = "pip install 'faceinspect[blender]' (bpy 5.0.1, which exists for CPython 3.11 only)"
+_LOCK = threading.RLock()
+_emptied = False
+
+
+class BlenderUnavailable(FaceinspectError):
+    """bpy is not installed, or does not import here."""
+
+
+def blender_installed() -> bool:
+    """Whether bpy is installed, without importing it."""
+    return importlib.util.find_spec("bpy") is not None
+
+
+def needs_blender(what: str) -> str:
+    """The one wording of what to do when ``what`` needs the extra."""
+    return f"{what} needs Blender as a Python module: {INSTALL}"
+
+
+@contextmanager
+def blender(what: str) -> Iterator[Any]:
+    """bpy, held by this thread until the block ends; :class:`BlenderUnavailable` naming
+    ``what`` when it cannot be imported."""
+    global _emptied
+    with _LOCK:
+        try:
+            import bpy
+        except ImportError as exc:
+            raise BlenderUnavailable(needs_blender(what) + f" ({exc})") from None
+        if not _emptied:  # bpy starts with the factory scene (a cube, a camera, a light)
+            bpy.ops.wm.read_factory_settings(use_empty=True)
+            _emptied = True
+        yield bpy
+
+
+def new_mesh(bpy: Any, name: str, vertices: np.ndarray, faces: np.ndarray) -> Any:
+    """A Blender mesh of ``vertices (n, 3)`` and triangles ``faces (m, 3)``, in this order."""
+    faces = np.asarray(faces, np.int32)
+    mesh = bpy.data.meshes.new(name)
+    mesh.vertices.add(len(vertices))
+    mesh.vertices.foreach_set("co", np.asarray(vertices, np.float32).ravel())
+    mesh.loops.add(faces.size)
+    mesh.loops.foreach_set("vertex_index", faces.ravel())
+    mesh.polygons.add(len(faces))
+    mesh.polygons.foreach_set("loop_start", np.arange(0, faces.size, 3, dtype=np.int32))
+    mesh.update()
+    return mesh
+
+
+def positions(vertices: Any) -> np.ndarray:
+    """``(n, 3)`` float64 of a Blender vertex or shape-key point collection's ``co``."""
+    out = np.empty(len(vertices) * 3, np.float32)
+    vertices.foreach_get("co", out)
+    return out.reshape(-1, 3).astype(float)
+
+
+def set_positions(vertices: Any, values: np.ndarray) -> None:
+    vertices.foreach_set("co", np.ascontiguousarray(values, np.float32).ravel())
+
+
+def triangles(mesh: Any) -> np.ndarray:
+    """``(m, 3)`` vertex indices of the mesh's triangulation (quads and n-gons as Blender splits them)."""
+    mesh.calc_loop_triangles()
+    out = np.empty(len(mesh.loop_triangles) * 3, np.int32)
+    mesh.loop_triangles.foreach_get("vertices", out)
+    return out.reshape(-1, 3).astype(np.int64)
+
+
+def remove_scene(bpy: Any, scene: Any) -> None:
+    """Remove ``scene`` with every object it holds and their meshes."""
+    meshes = [o.data for o in scene.objects if o.type == "MESH"]
+    for obj in list(scene.objects):
+        bpy.data.objects.remove(obj, do_unlink=True)
+    for mesh in meshes:
+        if mesh.users == 0:
+            bpy.data.meshes.remove(mesh)
+    bpy.data.scenes.remove(scene)

@@ -1,0 +1,154 @@
+"""Blender's Surface Deform and Laplacian Deform as peers (docs/algorithms.md#blenders-deformers):
+what faceinspect computes is what Blender computes, checked against bpy run directly
+(tests/blender_oracle.py, in its own process); and without the extra they are listed as
+needing it."""
+
+from __future__ import annotations
+
+import gc
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_algorithms import small_scene
+
+from faceinspect.algorithms import REGISTRY, get_algorithm
+from faceinspect.algorithms.weights import associate
+from faceinspect.engine.run import Engine
+from faceinspect.engine.variant import Variant
+
+HERE = Path(__file__).parent
+REPO = HERE.parent
+PEERS = ("blender_surfacedeform", "blender_laplacian")
+ORACLE_FRAMES = [16, 100, 250]
+
+
+needs_bpy = pytest.mark.usefixtures("blender_extra")
+
+
+def bind(ctx, name, **params):
+    values = {p.name: p.default for p in REGISTRY[name].parameters}
+    values.update(params)
+    return get_algorithm(name).bind(ctx, associate(ctx, "none", None), values)
+
+
+def oracle(tmp_path: Path, scene, frames: list[int], cases: list[str]) -> dict[str, np.ndarray]:
+    """bpy run directly on the scene's head and control mesh as faceinspect loaded them."""
+    source, target = tmp_path / "in.npz", tmp_path / "out.npz"
+    np.savez(source, head_vertices=scene.head.vertices, head_faces=scene.head.faces, nape=scene.head.nape,
+             control_points=scene.control_points, control_faces=scene.control.faces, control_head=scene.projection,
+             displacements=scene.control_displacements(np.asarray(frames)), cases="\n".join(cases))
+    subprocess.run([sys.executable, str(HERE / "blender_oracle.py"), str(source), str(target)], check=True,
+                   capture_output=True, timeout=300)
+    return dict(np.load(target))
+
+
+@needs_bpy
+def test_surface_deform_is_what_blender_computes_on_the_default_head(default_scene, default_engine, tmp_path):
+    expected = oracle(tmp_path, default_scene, ORACLE_FRAMES, ["SURFACE_DEFORM 4.0 1.0", "SURFACE_DEFORM 9.0 0.5"])
+    control = default_scene.control_displacements(np.asarray(ORACLE_FRAMES))
+    for case, params in (("case0", {}), ("case1", {"falloff": 9.0, "strength": 0.5})):
+        ours = default_engine.binding(Variant.create("blender_surfacedeform", params=params)).deform(control)
+        assert np.abs(expected[case]).max() > 1.0  # the frames move the head by millimetres
+        np.testing.assert_allclose(ours, expected[case], atol=1e-5)
+    # the parameters reach the modifier: half the strength, another result
+    assert np.abs(expected["case0"] - expected["case1"]).max() > 0.1
+
+
+@needs_bpy
+def test_laplacian_deform_is_what_blender_computes_on_the_default_head(default_scene, default_engine, tmp_path):
+    frames = ORACLE_FRAMES[:2]
+    expected = oracle(tmp_path, default_scene, frames, ["LAPLACIAN 0 0"])["case0"]
+    ours = default_engine.binding(Variant.create("blender_laplacian")).deform(
+        default_scene.control_displacements(np.asarray(frames)))
+    assert np.abs(expected).max() > 1.0
+    np.testing.assert_allclose(ours, expected, atol=1e-5)
+
+
+@needs_bpy
+@pytest.mark.parametrize("name", PEERS)
+def test_a_translation_of_the_control_mesh_is_reproduced(name):
+    ctx = replace(small_scene("none"), movable=np.ones(169, bool))  # nothing held: the whole head follows
+    shift = np.array([0.3, -1.2, 0.7])
+    out = bind(ctx, name).deform(np.broadcast_to(shift, (2, ctx.n_control, 3)).copy())
+    np.testing.assert_allclose(out, np.broadcast_to(shift, out.shape), atol=1e-5)  # Blender's float32
+
+
+@needs_bpy
+def test_laplacian_deform_holds_the_nape_and_follows_the_control_points():
+    ctx = small_scene("none")
+    motion = np.zeros((1, ctx.n_control, 3))
+    motion[0, :, 0] = 0.1
+    motion[0, :, 2] = 0.2 * np.arange(ctx.n_control) / ctx.n_control
+    held = np.flatnonzero(~ctx.movable)
+    anchored = bind(ctx, "blender_laplacian").deform(motion)[0]
+    free = bind(replace(ctx, movable=np.ones(ctx.n_head, bool)), "blender_laplacian").deform(motion)[0]
+    # the nape's anchors hold it (in the least-squares sense: Blender's anchors are soft)
+    assert np.linalg.norm(anchored[held], axis=1).max() < 0.4 * np.linalg.norm(free[held], axis=1).min()
+    drivers = ctx.movable[ctx.control_head]
+    residual = np.linalg.norm(anchored[ctx.control_head[drivers]] - motion[0, drivers], axis=1)
+    size = np.linalg.norm(motion[0, drivers], axis=1)
+    assert residual.mean() < 0.1 * size.mean() and residual.max() < 0.4 * size.max()
+
+
+@needs_bpy
+@pytest.mark.parametrize("name", PEERS)
+def test_a_control_point_of_no_triangle_drives_nothing(name):
+    from test_fidelity import with_stray_point
+
+    ctx, stray = with_stray_point()
+    binding = bind(ctx, name)
+    still = np.zeros((1, ctx.n_control, 3))
+    moved = still.copy()
+    moved[0, stray] = [3.0, -1.0, 2.0]
+    assert np.array_equal(binding.deform(moved), binding.deform(still))
+
+
+@needs_bpy
+def test_runs_on_threads_match_and_each_binding_keeps_its_own_scene_until_dropped(default_scene):
+    import bpy
+
+    variant = Variant.create("blender_surfacedeform")
+    before = len(bpy.data.scenes)
+    one, two = Engine(default_scene, chunk=64), Engine(default_scene, chunk=64, threads=2)
+    results = [one.run(variant), two.run(variant)]
+    assert len(bpy.data.scenes) == before + 2  # one per bound variant, per engine
+    np.testing.assert_array_equal(results[0].summary, results[1].summary)
+    assert results[0].errors["lve_mm"].mean() > 0
+    del one, two
+    gc.collect()
+    assert len(bpy.data.scenes) == before
+
+
+def test_without_the_extra_the_peers_are_listed_as_needing_it_and_picking_one_says_how_to_install(tmp_path):
+    hide = "import sys; sys.modules['bpy'] = None; from faceinspect.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    listed = subprocess.run([sys.executable, "-c", hide, "algorithms"], capture_output=True, text=True, cwd=REPO,
+                            timeout=120, env={**os.environ, "COLUMNS": "250"})
+    assert listed.returncode == 0, listed.stderr
+    for name in PEERS:
+        assert name in listed.stdout
+    assert "needs the 'blender' extra" in listed.stdout and "pip install 'faceinspect[blender]'" in listed.stdout
+    picked = subprocess.run([sys.executable, "-c", hide, "run", "--algorithm", "blender_laplacian",
+                             "--export", str(tmp_path)], capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert picked.returncode == 2
+    assert "algorithm 'blender_laplacian' needs Blender as a Python module: pip install 'faceinspect[blender]'" in picked.stderr
+    assert "Traceback" not in picked.stderr
+
+
+def test_bpy_is_not_imported_with_faceinspect():
+    code = ("import sys; import faceinspect.cli.main, faceinspect.engine.study, faceinspect.algorithms, "
+            "faceinspect.io.mesh; print('bpy' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=120, check=True)
+    assert out.stdout.strip() == "False"
+
+
+@needs_bpy
+def test_a_process_that_loaded_bpy_starts_its_workers_without_forking_itself():
+    code = ("import bpy; from faceinspect.engine.processes import process_context; "
+            "print(process_context(threaded=False).get_start_method())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=120, check=True)
+    assert out.stdout.strip().splitlines()[-1] in ("forkserver", "spawn")
