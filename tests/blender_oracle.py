@@ -5,8 +5,10 @@ IN holds the head (``head_vertices``, ``head_faces``, ``nape``), the control mes
 (``control_points``, ``control_faces``, ``control_head``: each control point's head vertex),
 ``displacements (F, c, 3)`` and ``cases``, lines of ``modifier falloff strength``. OUT holds,
 per case, ``case<i>`` ``(F, n, 3)``: the evaluated head minus the head at rest, as Blender
-holds both. Written the plain way a Blender script is (from_pydata, one vertex at a time,
-the context's depsgraph, to_mesh), not the way faceinspect does it.
+holds both. Written the plain way a Blender script is (from_pydata, one vertex or empty at a
+time, the context's depsgraph, to_mesh), not the way faceinspect does it. Laplacian Deform's
+anchors are the head vertices of the control points (of some control triangle, off the nape),
+each moved by a Hook modifier to an empty, and the nape.
 """
 
 import sys
@@ -53,6 +55,15 @@ def run_case(data, modifier, falloff, strength):
             anchors = sorted({int(data["control_head"][j]) for j in points} | set(np.flatnonzero(data["nape"]).tolist()))
             group = head.vertex_groups.new(name="anchors")
             group.add(anchors, 1.0, "REPLACE")
+            hooks = []  # the anchors of the control points, each moved by a hook to an empty
+            for j in points:
+                empty = bpy.data.objects.new(f"control {j}", None)
+                bpy.context.scene.collection.objects.link(empty)
+                hook = head.modifiers.new(f"hook {j}", "HOOK")
+                hook.object = empty
+                hook.falloff_type = "NONE"
+                hook.vertex_indices_set([int(data["control_head"][j])])
+                hooks.append(empty)
             deform = head.modifiers.new("deform", "LAPLACIANDEFORM")
             deform.vertex_group = "anchors"
             bpy.ops.object.laplaciandeform_bind(modifier="deform")
@@ -64,10 +75,8 @@ def run_case(data, modifier, falloff, strength):
                 vertex.co = tuple(control_points[j] + displacement[j])
             control.data.update()
         else:
-            for j in points:
-                h = int(data["control_head"][j])
-                head.data.vertices[h].co = tuple(data["head_vertices"][h] + displacement[j])
-            head.data.update()
+            for j, empty in zip(points, hooks):
+                empty.location = tuple(displacement[j])
         frames.append(evaluated(head) - rest)
     return np.array(frames)
 

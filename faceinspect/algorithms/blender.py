@@ -6,7 +6,7 @@ Both run in Blender itself, through bpy (the optional ``blender`` extra): the re
 Blender computes for the head and control mesh as faceinspect loaded them, in head units (mm).
 Binding makes one Blender scene for the variant with the head as a mesh object, binds the
 modifier with Blender's own bind operator, and keeps the scene for the binding's lifetime.
-Each frame writes the positions that drive the modifier with ``foreach_set``, evaluates the
+Each frame writes the control positions that drive the modifier with ``foreach_set``, evaluates the
 scene's dependency graph and reads the evaluated head with ``foreach_get``; the displacement is
 the evaluated head minus the head as Blender holds it at rest (float32, as Blender stores it).
 
@@ -16,7 +16,8 @@ the evaluated head minus the head as Blender holds it at rest (float32, as Blend
   moves the target's vertices.
 - Laplacian Deform: the anchors (the modifier's vertex group) are the head vertices of the
   control points (those of some control triangle) and the nape, which faceinspect never
-  moves; a frame moves the control points' anchors to the control positions. Blender solves
+  moves; a frame moves each control point's anchor by a Hook modifier, its empty placed at
+  the control displacement. Blender solves
   the anchors in the least-squares sense, so they follow the control points closely but not
   exactly (the control residual column shows by how much). Iterations: the modifier's default.
 
@@ -110,22 +111,35 @@ class LaplacianRig(BlenderRig):
 
     def __init__(self, bpy: Any, ctx: BindContext):
         super().__init__(bpy, ctx)
-        self.points, self.handles = handles(ctx)
-        anchors = np.union1d(self.handles, np.flatnonzero(~ctx.movable))
+        self.points, handle_vertices = handles(ctx)
         group = self.head.vertex_groups.new(name=ANCHORS)
-        group.add(anchors.tolist(), 1.0, "REPLACE")
+        group.add(np.union1d(handle_vertices, np.flatnonzero(~ctx.movable)).tolist(), 1.0, "REPLACE")
+        # Each control point moves its anchor through a Hook modifier (an empty at the origin
+        # moves its vertex by its location), as an animator rigs the anchors. Moving the
+        # head's own vertices instead would make Blender rebuild the whole Laplacian system on
+        # every frame (about 30 times slower), for the same result.
+        self.hooks = bpy.data.collections.new(f"{self.scene.name}-hooks")
+        self.scene.collection.children.link(self.hooks)
+        self.empties = []
+        for k, vertex in enumerate(handle_vertices):  # once per control point, at bind time
+            empty = bpy.data.objects.new(f"hook{k:05d}", None)
+            self.hooks.objects.link(empty)
+            hook = self.head.modifiers.new(empty.name, "HOOK")
+            hook.object, hook.falloff_type = empty, "NONE"
+            hook.vertex_indices_set([int(vertex)])
+            self.empties.append(empty)
+        if [o.name for o in self.hooks.objects] != [e.name for e in self.empties]:
+            raise FaceinspectError("Blender listed the hooks' empties out of order")  # foreach_set relies on it
         modifier = self.head.modifiers.new("LaplacianDeform", "LAPLACIANDEFORM")
         modifier.vertex_group = ANCHORS
         self.bind(bpy, modifier, bpy.ops.object.laplaciandeform_bind)
         if not modifier.is_bind:
             raise FaceinspectError("Blender's Laplacian Deform could not bind the head to its anchors")
-        self.frame = ctx.head_vertices.copy()
 
     def write(self, displacements: np.ndarray) -> None:
-        # only the anchors' input positions count: the modifier solves the rest from the bind
-        self.frame[self.handles] = self.ctx.head_vertices[self.handles] + displacements[self.points]
-        set_positions(self.head.data.vertices, self.frame)
-        self.head.data.update()
+        self.hooks.objects.foreach_set("location", np.ascontiguousarray(displacements[self.points], np.float32).ravel())
+        for empty in self.empties:  # foreach_set does not tell the dependency graph
+            empty.update_tag(refresh={"OBJECT"})
 
 
 class BlenderBinding(Binding):

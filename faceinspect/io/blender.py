@@ -93,11 +93,14 @@ def triangles(mesh: Any) -> np.ndarray:
 
 
 def remove_scene(bpy: Any, scene: Any) -> None:
-    """Remove ``scene`` with every object it holds and their meshes."""
+    """Remove ``scene`` with every object and collection it holds and their meshes."""
     meshes = [o.data for o in scene.objects if o.type == "MESH"]
+    collections = list(scene.collection.children_recursive)
     for obj in list(scene.objects):
         bpy.data.objects.remove(obj, do_unlink=True)
     for mesh in meshes:
         if mesh.users == 0:
             bpy.data.meshes.remove(mesh)
+    for collection in collections:
+        bpy.data.collections.remove(collection)
     bpy.data.scenes.remove(scene)
