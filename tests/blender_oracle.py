@@ -75,7 +75,7 @@ def run_case(data, modifier, falloff, strength):
                 vertex.co = tuple(control_points[j] + displacement[j])
             control.data.update()
         else:
-            for j, empty in zip(points, hooks):
+            for j, empty in zip(points, hooks, strict=True):
                 empty.location = tuple(displacement[j])
         frames.append(evaluated(head) - rest)
     return np.array(frames)
