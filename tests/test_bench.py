@@ -69,11 +69,10 @@ def test_subdivided_head_keeps_the_mask_and_the_ground_truth(default_scene):
 
 
 def test_switch_seconds_cover_every_study_variant(default_scene):
-    from faceinspect.bench import switch_seconds
-    from faceinspect.engine.study import read_study
+    from faceinspect.bench import own_study, switch_seconds
 
     rows = switch_seconds(default_scene)
-    assert [r["letter"] for r in rows] == [s.letter for s in read_study()]
+    assert [r["letter"] for r in rows] == [s.letter for s in own_study()]  # Blender's: blender_side_by_side
     assert all(r["seconds"] > 0 for r in rows)
 def test_face_render_timing_covers_every_mode(default_engine):
     import os
@@ -88,3 +87,13 @@ def test_face_render_timing_covers_every_mode(default_engine):
     row = face_render_ms(default_engine, Variant.create(), [0, 16])
     assert row["size"] == "320x320" and row["frames"] == 2
     assert all(row[f"{m}_ms"] > 0 for m in ("plain", "heatmap", "overlay"))
+
+
+def test_the_blender_figures_are_skipped_with_the_reason_without_the_extra(default_scene, monkeypatch):
+    from faceinspect.algorithms import NEEDS_EXTRA
+    from faceinspect.bench import blender_side_by_side
+
+    monkeypatch.setitem(NEEDS_EXTRA, "blender_surfacedeform", "blender")
+    assert blender_side_by_side(default_scene) == {
+        "skipped": "algorithm 'blender_surfacedeform' needs Blender as a Python module: pip install 'faceinspect[blender]' "
+                   "(bpy 5.0.1, which exists for CPython 3.11 only)"}

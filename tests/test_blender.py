@@ -5,6 +5,7 @@ needing it."""
 
 from __future__ import annotations
 
+import csv
 import gc
 import os
 import subprocess
@@ -152,3 +153,44 @@ def test_a_process_that_loaded_bpy_starts_its_workers_without_forking_itself():
             "print(process_context(threaded=False).get_start_method())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=120, check=True)
     assert out.stdout.strip().splitlines()[-1] in ("forkserver", "spawn")
+
+
+@needs_bpy
+def test_the_bench_times_surface_deform_beside_our_fastest_linear_variant_and_planar_bones(default_scene):
+    from faceinspect.bench import blender_side_by_side
+
+    peers = blender_side_by_side(default_scene, frames=12)
+    assert peers["frames"] == 12 and peers["vertices"] == default_scene.head.n_vertices
+    assert peers["planarbones"]["letter"] == "J"
+    assert peers["fastest_linear"]["variant"] not in PEERS
+    assert peers["surfacedeform_vs_linear"] == pytest.approx(peers["surfacedeform_ms"] / peers["fastest_linear"]["ms"])
+    assert peers["surfacedeform_vs_planarbones"] == pytest.approx(peers["surfacedeform_ms"] / peers["planarbones"]["ms"])
+
+
+STUDY_BU = "name=B\ninterpolation=barycentrics2\n\nname=U\nvariant=Surface Deform\ninterpolation=blender_surfacedeform\n"
+
+
+@needs_bpy
+def test_the_study_runs_blenders_rows_with_ground_truth_errors(tmp_path, capsys):
+    from faceinspect.cli.main import main
+
+    study = tmp_path / "study.txt"
+    study.write_text(STUDY_BU)
+    out = tmp_path / "study.csv"
+    assert main(["study", "--variants", str(study), "--workers", "2", "--csv", str(out)]) == 0
+    assert "not run" not in capsys.readouterr().out
+    rows = {r["letter"]: r for r in csv.DictReader(out.open())}
+    assert set(rows) == {"B", "U"} and rows["U"]["algorithm"] == "blender_surfacedeform"
+    assert float(rows["U"]["lve"]) > 0 and float(rows["U"]["lve"]) != float(rows["B"]["lve"])
+
+
+def test_without_the_extra_the_study_says_which_rows_it_leaves_out(tmp_path):
+    study = tmp_path / "study.txt"
+    study.write_text(STUDY_BU)
+    hide = "import sys; sys.modules['bpy'] = None; from faceinspect.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    done = subprocess.run([sys.executable, "-c", hide, "study", "--variants", str(study), "--workers", "1"],
+                          capture_output=True, text=True, cwd=REPO, timeout=300, env={**os.environ, "COLUMNS": "250"})
+    assert done.returncode == 0, done.stderr
+    assert "thesis study: 1 variants" in done.stdout
+    assert ("U (Surface Deform) not run: algorithm 'blender_surfacedeform' needs Blender as a Python module: "
+            "pip install 'faceinspect[blender]'") in done.stdout

@@ -183,6 +183,7 @@ def test_live_link_take_as_the_app_writes_it(take_folder):
     read = read_animation(take_folder / "take.csv", NAMES)
     assert read.kind == "blendshapes" and read.n_frames == anim.n_frames and read.warnings == []
     np.testing.assert_allclose(read.times, np.arange(anim.n_frames) / FPS, atol=1e-12)
+    assert read.weights is not None  # (numpy 1.26's stubs, which the blender extra brings, take no None)
     np.testing.assert_array_equal(read.weights, anim.weights)  # the head's order, exactly
 
 

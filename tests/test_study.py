@@ -6,6 +6,7 @@ import pytest
 from faceinspect import paths
 from faceinspect.cli.main import main
 from faceinspect.engine.study import read_study, run_study
+from faceinspect.io.blender import blender_installed
 
 REQUIRED = ["letter", "variant", "algorithm", "weights", "radius", "mean_roughness", "variance", "lve", "mve",
             "aperture_ratio", "seconds", "thesis_mean", "thesis_variance"]
@@ -15,7 +16,10 @@ def test_study_file_is_table_e1():
     variants = read_study()
     thesis = list(csv.DictReader(paths.THESIS_TABLE_E1.open()))
     assert [v.letter for v in variants][:18] == [r["letter"] for r in thesis] == list("ABCDEFGHIJKLMNOPQR")
-    assert [(v.letter, v.variant.algorithm) for v in variants[18:]] == [("S", "harmonic"), ("T", "biharmonic")]
+    beyond = [("S", "harmonic"), ("T", "biharmonic")]
+    if blender_installed():  # Blender's peers (tests/test_blender.py runs them)
+        beyond += [("U", "blender_surfacedeform"), ("V", "blender_laplacian")]
+    assert [(v.letter, v.variant.algorithm) for v in variants[18:]] == beyond
     for v, r in zip(variants[:18], thesis, strict=True):
         assert v.variant.algorithm == r["algorithm"] and v.variant.weights == r["weights"]
     radii = {v.letter: str(v.variant.radius) for v in variants}
@@ -33,17 +37,19 @@ def test_study_in_process_matches_single_runs(default_engine):
     assert rows[0].agreement["animation"]["difficult"] == 13
 
 
-def test_cli_study_runs_all_20_in_parallel(tmp_path, capsys):
+def test_cli_study_runs_all_in_parallel(tmp_path, capsys):
+    """The thesis' 18, S and T, and Blender's U and V where the extra is installed."""
     out = tmp_path / "study.csv"
+    count = 22 if blender_installed() else 20
     assert main(["study", "--workers", "2", "--csv", str(out)]) == 0
     printed = capsys.readouterr().out
-    assert "thesis study: 20 variants" in printed
+    assert f"thesis study: {count} variants" in printed
     rows = list(csv.DictReader(out.open()))
-    assert len(rows) == 20 and set(REQUIRED) <= set(rows[0])
+    assert len(rows) == count and set(REQUIRED) <= set(rows[0])
     means = [float(r["mean_roughness"]) for r in rows]
-    assert all(np.isfinite(means)) and len(set(means)) == 20  # finite and distinct
+    assert all(np.isfinite(means)) and len(set(means)) == count  # finite and distinct
     for column in ("variance", "lve", "mve", "aperture_ratio"):
         assert all(np.isfinite(float(r[column])) for r in rows)
     for column in ("thesis_mean", "thesis_variance"):  # S and T are beyond the thesis
-        assert all(np.isfinite(float(r[column])) for r in rows[:18]) and rows[18][column] == rows[19][column] == ""
-    assert [r["letter"] for r in rows[18:]] == ["S", "T"]
+        assert all(np.isfinite(float(r[column])) for r in rows[:18]) and {r[column] for r in rows[18:]} == {""}
+    assert [r["letter"] for r in rows[18:]] == ["S", "T", "U", "V"][: count - 18]

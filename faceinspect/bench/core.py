@@ -23,10 +23,11 @@ import scipy.sparse as sp
 from faceinspect.algorithms import get_algorithm
 from faceinspect.algorithms.reference import reference_deform
 from faceinspect.algorithms.weights import associate
+from faceinspect.bench.peers import blender_side_by_side, own_study
 from faceinspect.engine.processes import interactive_threads
 from faceinspect.engine.run import Engine
 from faceinspect.engine.scene import Scene, load_scene
-from faceinspect.engine.study import read_study, run_study
+from faceinspect.engine.study import run_study
 from faceinspect.engine.variant import Variant
 from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.io.blendshapes import Blendshapes
@@ -101,7 +102,7 @@ def deform_and_roughness_ms(engine: Engine, variant: Variant) -> tuple[float, fl
 
 
 def switch_seconds(scene: Scene) -> list[dict]:
-    """Bind + run of every study variant with the scene loaded and everything the variants
+    """Bind + run of every study variant (but Blender's) with the scene loaded and everything the variants
     share (bind context, lip regions, ground truth) already computed: what switching variant in
     the inspector waits for (its engine measures a run's chunks on several threads)."""
     engine = Engine(scene, threads=interactive_threads())
@@ -115,7 +116,7 @@ def switch_seconds(scene: Scene) -> list[dict]:
         engine.truth_roughness,
     )
     out = []
-    for study in read_study():
+    for study in own_study():
         start = time.perf_counter()
         engine.run(study.variant)  # first run of this variant: binds it
         out.append({"letter": study.letter, "variant": study.variant.label, "seconds": time.perf_counter() - start})
@@ -225,8 +226,8 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     report: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
                                 "platform": platform.platform(), "processor": platform.processor() or platform.machine()}}
     # 1. the study, cold: its workers load the scene themselves
-    progress("study (every variant of setups/study.txt, cold)…")
-    rows, wall = run_study(workers=None)
+    progress("study (every variant of setups/study.txt but Blender's, cold)…")
+    rows, wall = run_study(variants=own_study(), workers=None)
     report["study_seconds"] = wall
     report["study_variants"] = len(rows)
 
@@ -250,11 +251,14 @@ def run_bench(quick: bool = False, progress=print) -> dict:
     report["switch_seconds_max"] = max(row["seconds"] for row in switches)
 
     per_variant: list[dict[str, Any]] = []
-    for study in read_study():
+    for study in own_study():
         bind_s, ms = deform_and_roughness_ms(engine, study.variant)
         per_variant.append({"letter": study.letter, "variant": study.variant.label, "bind_s": bind_s, "per_frame_ms": ms})
     report["variants"] = per_variant
     report["per_frame_ms"] = statistics.median(v["per_frame_ms"] for v in per_variant)
+
+    progress("Blender's Surface Deform and Laplacian Deform against ours, same head and frames…")
+    report["blender"] = blender_side_by_side(scene, 100 if quick else None)
 
     progress("roughness against trimesh…")
     frame = engine.deformed(Variant.create(), slice(16, 17))[0]

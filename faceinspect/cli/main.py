@@ -428,7 +428,7 @@ def cmd_study(args) -> int:
     from rich.table import Table
 
     from faceinspect import paths
-    from faceinspect.engine.study import read_study, run_study
+    from faceinspect.engine.study import run_study, study_plan
     from faceinspect.errors import InputError
     from faceinspect.io.atomic import write_text_atomic
     from faceinspect.reports.exports import format_csv
@@ -436,7 +436,7 @@ def cmd_study(args) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise InputError(None, None, f"--workers: expected at least 1, got {args.workers}")
-    variants = read_study(args.variants)
+    variants, left_out = study_plan(args.variants)
     console = Console()
     if not console.is_terminal:
         console = Console(width=140)  # a pipe or file gets the whole table
@@ -460,6 +460,8 @@ def cmd_study(args) -> int:
 
         rho = spearmanr([r.mean for r in rows], theirs).statistic
         console.print(f"rank correlation of mean roughness with the thesis' (Spearman): {rho:.3f}")
+    for line in left_out:
+        console.print(line, soft_wrap=True, markup=False)
     if args.csv:
         from faceinspect.reports.tables import study_frame_records, study_label_records
         from faceinspect.reports.validity import study_sidecars
@@ -703,6 +705,7 @@ def _interactive_bench(quick: bool, progress) -> dict:
 def cmd_bench(args) -> int:
     from rich.console import Console
     from rich.table import Table
+    from rich.text import Text
 
     from faceinspect.bench import run_bench
     from faceinspect.io.atomic import write_text_atomic
@@ -728,6 +731,17 @@ def cmd_bench(args) -> int:
     table.add_row("roughness per frame, whole head", f"{r['whole_head_ms']:.2f} ms",
                   f"trimesh {r['trimesh_whole_head_ms']:.2f} ms; lip regions only {r['lip_regions_ms']:.2f} ms")
     table.add_row("bind context (geodesics, closest)", f"{report['bind_context_s']:.3f} s", "shared by all variants")
+    peers = report["blender"]
+    if "skipped" in peers:
+        table.add_row("Blender's Surface Deform per frame", "skipped", Text(peers["skipped"]))  # [blender] is no markup
+    else:
+        linear, planar = peers["fastest_linear"], peers["planarbones"]
+        table.add_row("Blender's Surface Deform per frame", f"{peers['surfacedeform_ms']:.3f} ms",
+                      f"{peers['surfacedeform_vs_linear']:.1f}x our fastest linear ({linear['letter']} {linear['variant']}, "
+                      f"{linear['ms']:.3f} ms), {peers['surfacedeform_vs_planarbones']:.1f}x Planar Bones ({planar['letter']}, "
+                      f"{planar['ms']:.3f} ms); whole head, {peers['frames']} frames")
+        table.add_row("Blender's Laplacian Deform per frame", f"{peers['laplacian_ms']:.3f} ms",
+                      f"{peers['laplacian_vs_linear']:.1f}x our fastest linear")
     for v in report["variants"]:
         table.add_row(f"  {v['letter']} {v['variant']}", f"bind {v['bind_s']:.3f} s", f"{v['per_frame_ms']:.3f} ms/frame")
     for s_ in report["reference"]:

@@ -82,6 +82,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from rich.text import Text
 
     from faceinspect import paths
+    from faceinspect.algorithms import unknown_algorithm
     from faceinspect.engine.sweep import CellFailed, expand_grid, run_cells
     from faceinspect.errors import InputError
     from faceinspect.io.setup import read_setup
@@ -93,6 +94,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise InputError(None, None, "--workers and --scheduler: give one (a cluster has its own workers)")
     setup = read_setup(args.setup or paths.DEFAULT_SETUP)
     grid = expand_grid(sweep_blocks(args), setup, args.control)
+    if not grid.cells and grid.not_installed:
+        raise InputError(args.file, None, "the grid has no cell to run: " + unknown_algorithm(grid.not_installed[0]))
     if not grid.cells:
         raise InputError(args.file, None, f"the grid has no cell to run ({grid.points} combinations, "
                          f"{grid.not_applicable} not applicable)")
@@ -109,6 +112,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if grid.not_applicable:
         notes.append(f"{grid.not_applicable} skipped (weights on an algorithm that takes none)")
     console.print("sweep: " + ", ".join(notes))
+    for name in grid.not_installed:
+        console.print(f"skipped every cell of {unknown_algorithm(name)}", soft_wrap=True, markup=False)
     if skipped:
         console.print(f"skipping {skipped} cells finished earlier in {args.out}")
 

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect import paths
+from faceinspect.algorithms import NEEDS_EXTRA, unknown_algorithm
 from faceinspect.engine.loading import load_scene
 from faceinspect.engine.processes import process_context
 from faceinspect.engine.profiles import variant_from_profile
@@ -54,13 +55,24 @@ class StudyRow:
     labels: list[dict] = field(default_factory=list)
 
 
-def read_study(path: Path | str | None = None) -> list[StudyVariant]:
+def study_plan(path: Path | str | None = None) -> tuple[list[StudyVariant], list[str]]:
+    """The study's variants this installation can run, and one line for each it cannot (an
+    algorithm whose optional extra is not installed: Blender's rows U and V without bpy)."""
     setup = read_setup(path or paths.STUDY_SETUP)
-    out = []
+    out, left_out = [], []
     for profile in setup.profiles:
+        algorithm = profile.get("interpolation")
+        if algorithm in NEEDS_EXTRA:
+            left_out.append(f"{profile.name} ({profile.get('variant', algorithm)}) not run: {unknown_algorithm(algorithm)}")
+            continue
         v = variant_from_profile(profile)
         out.append(StudyVariant(profile.name, str(profile.get("variant", v.label)), v))
-    return out
+    return out, left_out
+
+
+def read_study(path: Path | str | None = None) -> list[StudyVariant]:
+    """The study's variants this installation can run (``study_plan`` says which it cannot)."""
+    return study_plan(path)[0]
 
 
 @functools.cache

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from faceinspect.algorithms import REGISTRY
+from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.scene import load_scene
@@ -65,6 +65,7 @@ class Grid:
     cells: list[Cell]  # distinct cells, in grid order
     points: int  # combinations of the cross product, before sharing identical cells
     not_applicable: int  # weights on an algorithm that takes none: skipped
+    not_installed: tuple[str, ...] = ()  # algorithms whose optional extra is absent: their points skipped
 
 
 # -- grid expansion --------------------------------------------------------------------------
@@ -91,6 +92,7 @@ def expand_grid(blocks: list[SweepBlock], setup: SetupFile, control: str | Path 
     setup_text = str(Path(setup.path).resolve())
     cells: dict[str, Cell] = {}
     points = skipped = 0
+    not_installed: dict[str, None] = {}
     checked: set[str] = set()
     for block in blocks:
         params = {
@@ -108,8 +110,11 @@ def expand_grid(blocks: list[SweepBlock], setup: SetupFile, control: str | Path 
             for algorithm, weights, radius, discontinuity, *values in itertools.product(
                     _axis(block, "algorithms"), _axis(block, "weights"), _axis(block, "radii"),
                     _axis(block, "discontinuity"), *(params[n] for n in names)):
-                points += 1
                 chosen = algorithm or profile.get("interpolation") or "barycentrics2"
+                if chosen in NEEDS_EXTRA:
+                    not_installed[chosen] = None
+                    continue
+                points += 1
                 if chosen in REGISTRY and not REGISTRY[chosen].weightable and weights not in (None, "none"):
                     skipped += 1  # e.g. barycentrics1 crossed with distance weights
                     continue
@@ -124,7 +129,7 @@ def expand_grid(blocks: list[SweepBlock], setup: SetupFile, control: str | Path 
                     raise block.error(_key_named(exc.expected, names), exc.expected) from None
                 cell = Cell(setup_text, profile.name, control_text, variant)
                 cells.setdefault(cell.key, cell)
-    return Grid(list(cells.values()), points, skipped)
+    return Grid(list(cells.values()), points, skipped, tuple(not_installed))
 
 
 def _key_named(message: str, params: list[str]) -> str | None:

@@ -17,11 +17,13 @@ import importlib.util
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from faceinspect.errors import FaceinspectError
+from faceinspect.errors import FaceinspectError, InputError
+from faceinspect.io.gltf import GltfPrimitive
 
 EXTRA = "blender"
 INSTALL = "pip install 'faceinspect[blender]' (bpy 5.0.1, which exists for CPython 3.11 only)"
@@ -104,3 +106,79 @@ def remove_scene(bpy: Any, scene: Any) -> None:
     for collection in collections:
         bpy.data.collections.remove(collection)
     bpy.data.scenes.remove(scene)
+
+
+# Blender is Z-up with the front view looking along +Y; glTF (and the heads faceinspect reads)
+# Y-up: Blender's glTF exporter writes (x, y, z) as (x, z, -y), and so does this.
+Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+
+
+def mesh_primitives(objects: Any, metres_per_unit: float) -> list[GltfPrimitive]:
+    """Every mesh object of ``objects`` as the scene places it (its world transform, turned to
+    Y-up as a glTF export of it would be, in metres), with its shape keys as deltas from the
+    key each is relative to; its own mesh, before modifiers."""
+    primitives: list[GltfPrimitive] = []
+    for obj in objects:
+        if obj.type != "MESH" or len(obj.data.vertices) == 0:
+            continue
+        mesh = obj.data
+        faces = triangles(mesh)
+        if not len(faces):
+            continue
+        world = np.array(obj.matrix_world, float)
+        linear = Z_UP_TO_Y_UP @ world[:3, :3] * metres_per_unit
+        offset = Z_UP_TO_Y_UP @ world[:3, 3] * metres_per_unit
+        names: list[str] = []
+        deltas = []
+        keys = mesh.shape_keys
+        if keys is not None:
+            for block in keys.key_blocks:
+                if block == keys.reference_key:
+                    continue
+                names.append(block.name)
+                deltas.append(positions(block.data) - positions(block.relative_key.data))
+        if np.linalg.det(linear) < 0:  # a mirroring transform turns the winding inside out
+            faces = faces[:, ::-1]
+        primitives.append(GltfPrimitive(
+            index=len(primitives), mesh_name=mesh.name, node_name=obj.name,
+            vertices=positions(mesh.vertices) @ linear.T + offset, faces=faces, target_names=tuple(names),
+            target_deltas=(np.array(deltas) if deltas else np.zeros((0, len(mesh.vertices), 3))) @ linear.T,
+        ))
+    return primitives
+
+
+@contextmanager
+def imported(what: str) -> Iterator[tuple[Any, Any]]:
+    """bpy and a scene of its own to read a file into; everything the block adds to Blender's
+    data is removed when it ends."""
+    with blender(what) as bpy:
+        before = set(bpy.data.user_map())
+        scene = bpy.data.scenes.new("faceinspect-import")
+        try:
+            yield bpy, scene
+        finally:
+            added = [i for i in bpy.data.user_map() if i not in before]
+            bpy.data.batch_remove(added)
+
+
+def read_scene_file(path: Path, kind: str, load: Any) -> list[GltfPrimitive]:
+    """The mesh primitives ``load(bpy, scene, path)`` reads (it returns the objects and the
+    metres per unit), or the one-line error a bad file gets."""
+    if not path.is_file():
+        raise InputError(path, None, f"file not found (expected a {kind} file)")
+    try:
+        with imported(f"a {kind} head") as (bpy, scene):
+            try:
+                objects, metres = load(bpy, scene, path)
+            except (RuntimeError, OSError, ValueError) as exc:  # what bpy raises on a file it cannot read
+                reason = " ".join(str(exc).split()) or type(exc).__name__
+                raise InputError(path, None, f"Blender cannot read it as a {kind} file ({reason})") from None
+            primitives = mesh_primitives(objects, metres)
+    except BlenderUnavailable as exc:
+        raise InputError(path, None, str(exc)) from None
+    if not primitives:
+        raise InputError(path, None, "expected a mesh with triangles, found none in the file")
+    for p in primitives:
+        if not (np.all(np.isfinite(p.vertices)) and np.all(np.isfinite(p.target_deltas))):
+            raise InputError(path, None, f"mesh {p.mesh_name or p.index}: expected finite coordinates (found NaN or infinity)")
+    return primitives

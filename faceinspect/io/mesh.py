@@ -1,7 +1,9 @@
 """Head meshes, one reader per format registered in ``READERS``: glTF 2.0 (``io.gltf``, with
-its morph targets and eyes/teeth primitives) and anything else trimesh reads, triangulated,
-vertex order kept. Heads come out in millimetres: glTF's metres are detected and scaled, and a
-profile's ``scale=`` (head units → mm) overrides any detection.
+its morph targets and eyes/teeth primitives), Blender's ``.blend`` (``io.blend``) and FBX
+(``io.fbx``), both read by Blender itself with their shape keys, and anything else trimesh
+reads, triangulated, vertex order kept. Heads come out in millimetres: the scene formats'
+metres are detected and scaled, and a profile's ``scale=`` (head units → mm) overrides any
+detection.
 
 A head may carry a JSON sidecar (same stem, ``.json``) with ``nape``: the indices of vertices that
 never move (back of head, neck), ``units``, and ``groups``: named vertex sets (the default head's
@@ -20,6 +22,7 @@ import scipy.sparse as sp
 from faceinspect.errors import InputError
 from faceinspect.io.blendshapes import Blendshapes
 from faceinspect.io.checks import check_path
+from faceinspect.io.gltf import GltfPrimitive
 from faceinspect.io.validate import (
     read_json_object,
     validate_head_sidecar,
@@ -123,9 +126,28 @@ def detected_mm_per_unit(vertices: np.ndarray) -> tuple[float, str]:
 
 
 def _read_gltf_head(path: Path, options: HeadOptions) -> HeadMesh:
-    from faceinspect.io.gltf import choose_head, read_gltf
+    from faceinspect.io.gltf import read_gltf
 
-    primitives = read_gltf(path)
+    return _scene_head(path, options, read_gltf(path))
+
+
+def _read_blend_head(path: Path, options: HeadOptions) -> HeadMesh:
+    from faceinspect.io.blend import read_blend
+
+    return _scene_head(path, options, read_blend(path))
+
+
+def _read_fbx_head(path: Path, options: HeadOptions) -> HeadMesh:
+    from faceinspect.io.fbx import read_fbx
+
+    return _scene_head(path, options, read_fbx(path))
+
+
+def _scene_head(path: Path, options: HeadOptions, primitives: list[GltfPrimitive]) -> HeadMesh:
+    """The head among a scene's primitives (in metres, Y-up), with its morph targets, and the
+    eyes and teeth kept for rendering."""
+    from faceinspect.io.gltf import choose_head
+
     head = choose_head(primitives, path, options.submesh, options.name)
     notices = []
     if options.scale is not None:
@@ -134,7 +156,7 @@ def _read_gltf_head(path: Path, options: HeadOptions) -> HeadMesh:
         factor, unit = detected_mm_per_unit(head.vertices)
         if unit != "m":
             notices.append(f"{path.name}: the head is {np.ptp(head.vertices[:, 1]):.3g} units tall, read as {unit} "
-                           "rather than glTF's metres (scale= overrides)")
+                           "rather than metres (scale= overrides)")
     accessories = tuple(
         Accessory(kind, p.vertices * factor, p.faces, _shapes(p.target_names, p.target_deltas * factor),
                   p.mesh_name or p.node_name)
@@ -159,6 +181,8 @@ READERS: dict[str, Callable[[Path, HeadOptions], HeadMesh]] = {
     ".glb": _read_gltf_head,
     ".gltf": _read_gltf_head,
     ".vrm": _read_gltf_head,
+    ".blend": _read_blend_head,  # through bpy (the blender extra)
+    ".fbx": _read_fbx_head,  # through bpy's FBX importer (the blender extra)
 }
 
 

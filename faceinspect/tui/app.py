@@ -276,11 +276,13 @@ class FaceInspectApp(App[None]):
 
     @work(thread=True, exclusive=True, group="study", exit_on_error=False)
     def run_study(self) -> None:
-        from faceinspect.engine.study import read_study, run_study
+        from faceinspect.engine.study import run_study, study_plan
 
         worker = get_current_worker()
         try:
-            variants = read_study()
+            variants, left_out = study_plan()
+            if left_out:
+                self.call_from_thread(self.notify, "\n".join(left_out), severity="warning", timeout=10)
             rows, seconds = run_study(self.session.setup_path, self.scene.name, self.control, variants,
                                       progress=lambda i, n, row: self.report_study(i, n, row),
                                       cancelled=lambda: worker.is_cancelled)  # quitting ends the pool
