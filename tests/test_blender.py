@@ -1,4 +1,4 @@
-"""Blender's Surface Deform and Laplacian Deform as peers (docs/algorithms.md#blenders-deformers):
+"""Blender's Surface Deform and Laplacian Deform as peers (docs/algorithms.md, "Blender's deformers"):
 what faceinspect computes is what Blender computes, checked against bpy run directly
 (tests/blender_oracle.py, in its own process); and without the extra they are listed as
 needing it."""
@@ -171,14 +171,15 @@ STUDY_BU = "name=B\ninterpolation=barycentrics2\n\nname=U\nvariant=Surface Defor
 
 
 @needs_bpy
-def test_the_study_runs_blenders_rows_with_ground_truth_errors(tmp_path, capsys):
-    from faceinspect.cli.main import main
-
+def test_the_study_runs_blenders_rows_with_ground_truth_errors(tmp_path):
     study = tmp_path / "study.txt"
     study.write_text(STUDY_BU)
     out = tmp_path / "study.csv"
-    assert main(["study", "--variants", str(study), "--workers", "2", "--csv", str(out)]) == 0
-    assert "not run" not in capsys.readouterr().out
+    # its own process, as a user runs it: this one has loaded bpy, so it would not fork its workers
+    done = subprocess.run([sys.executable, "-m", "faceinspect", "study", "--variants", str(study), "--workers", "2",
+                           "--csv", str(out)], capture_output=True, text=True, cwd=REPO, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "not run" not in done.stdout
     rows = {r["letter"]: r for r in csv.DictReader(out.open())}
     assert set(rows) == {"B", "U"} and rows["U"]["algorithm"] == "blender_surfacedeform"
     assert float(rows["U"]["lve"]) > 0 and float(rows["U"]["lve"]) != float(rows["B"]["lve"])
@@ -194,3 +195,25 @@ def test_without_the_extra_the_study_says_which_rows_it_leaves_out(tmp_path):
     assert "thesis study: 1 variants" in done.stdout
     assert ("U (Surface Deform) not run: algorithm 'blender_surfacedeform' needs Blender as a Python module: "
             "pip install 'faceinspect[blender]'") in done.stdout
+
+
+@needs_bpy
+def test_a_dask_worker_runs_blenders_peers_as_this_process_does(default_engine, tmp_path, capsys):
+    import pyarrow.parquet as pq
+    from test_sweep import Cluster
+
+    from faceinspect.cli.main import main
+
+    cluster = Cluster(1)
+    try:
+        assert main(["sweep", "--algorithms", "blender_surfacedeform", "--param", "falloff=4,8", "--scheduler",
+                     cluster.address, "--out", str(tmp_path / "dask")]) == 0
+    finally:
+        cluster.close()
+    assert f"running 2 cells on Dask cluster {cluster.address}" in capsys.readouterr().out
+    rows = {r["params"]: r for r in pq.read_table(tmp_path / "dask" / "sweep.parquet").to_pylist()}
+    for falloff in (4.0, 8.0):
+        local = default_engine.run(Variant.create("blender_surfacedeform", params={"falloff": falloff}))
+        row = next(r for p, r in rows.items() if f'"falloff": {falloff}' in p)
+        assert row["mean_roughness"] == pytest.approx(local.mean_variance[0], rel=1e-12)
+        assert row["lve_mm"] == pytest.approx(local.errors["lve_mm"].mean(), rel=1e-12)

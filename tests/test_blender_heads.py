@@ -1,4 +1,4 @@
-"""Heads from Blender's own files (docs/formats.md#blender-and-fbx-heads): a .blend and an .fbx
+"""Heads from Blender's own files (docs/formats.md, "Blender and FBX heads"): a .blend and an .fbx
 written by Blender (tests/blender_heads.py, run with bpy in its own process) from the default
 head, its 52 ARKit shape keys, eyes and teeth, read back with their shape keys and giving the
 same numbers as the same head as a GLB."""

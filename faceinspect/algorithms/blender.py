@@ -1,4 +1,4 @@
-"""Blender's own deformers as peers (docs/algorithms.md#blenders-deformers): ``blender_surfacedeform``
+"""Blender's own deformers as peers (docs/algorithms.md, "Blender's deformers"): ``blender_surfacedeform``
 (the Surface Deform modifier, the tool a technical animator reaches for to drive a dense mesh
 from a sparse one) and ``blender_laplacian`` (the Laplacian Deform modifier). Not in the thesis.
 

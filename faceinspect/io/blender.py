@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from faceinspect.errors import FaceinspectError, InputError
-from faceinspect.io.gltf import GltfPrimitive
+from faceinspect.io.gltf import GltfPrimitive, checked_primitives
 
 EXTRA = "blender"
 INSTALL = "pip install 'faceinspect[blender]' (bpy 5.0.1, which exists for CPython 3.11 only)"
@@ -176,9 +176,4 @@ def read_scene_file(path: Path, kind: str, load: Any) -> list[GltfPrimitive]:
             primitives = mesh_primitives(objects, metres)
     except BlenderUnavailable as exc:
         raise InputError(path, None, str(exc)) from None
-    if not primitives:
-        raise InputError(path, None, "expected a mesh with triangles, found none in the file")
-    for p in primitives:
-        if not (np.all(np.isfinite(p.vertices)) and np.all(np.isfinite(p.target_deltas))):
-            raise InputError(path, None, f"mesh {p.mesh_name or p.index}: expected finite coordinates (found NaN or infinity)")
-    return primitives
+    return checked_primitives(primitives, path)

@@ -302,6 +302,11 @@ def read_gltf(path: str | Path) -> list[GltfPrimitive]:
                 index=len(primitives), mesh_name=mesh.name or "", node_name=node.name or "",
                 vertices=vertices, faces=faces, target_names=tuple(names), target_deltas=deltas @ linear.T,
             ))
+    return checked_primitives(primitives, path)
+
+
+def checked_primitives(primitives: list[GltfPrimitive], path: Path) -> list[GltfPrimitive]:
+    """``primitives`` when there is one and all are finite; the one-line error otherwise."""
     if not primitives:
         raise InputError(path, None, "expected a mesh with triangles, found none in the scene")
     for p in primitives:
