@@ -30,6 +30,16 @@ def candide_path() -> Path:
     return CANDIDE
 
 
+@pytest.fixture(scope="session", autouse=True)
+def prepared_processes():
+    """The fork server started while stderr is a real descriptor, as the inspector does: once a
+    test has loaded bpy, this process no longer forks its pools (engine.processes), and a later
+    test that starts one under capsys would otherwise find no descriptor to hand over."""
+    from faceinspect.engine.processes import prepare_processes
+
+    prepare_processes()
+
+
 @pytest.fixture(scope="session")
 def blender_extra():
     """Skips a test that needs bpy where the ``blender`` extra is not installed; CI, on the Python

@@ -217,3 +217,32 @@ def test_a_dask_worker_runs_blenders_peers_as_this_process_does(default_engine, 
         row = next(r for p, r in rows.items() if f'"falloff": {falloff}' in p)
         assert row["mean_roughness"] == pytest.approx(local.mean_variance[0], rel=1e-12)
         assert row["lve_mm"] == pytest.approx(local.errors["lve_mm"].mean(), rel=1e-12)
+
+
+WORKER_SCRIPT = """
+import multiprocessing
+
+from faceinspect.io.blender import blender
+
+
+def version(_):
+    with blender("a worker") as bpy:
+        return bpy.app.version_string
+
+
+if __name__ == "__main__":
+    import bpy  # the parent loads Blender, which puts its script folders on sys.path
+
+    for method in ("forkserver", "spawn"):
+        with multiprocessing.get_context(method).Pool(1) as pool:
+            print(method, pool.map(version, [0])[0])
+"""
+
+
+@needs_bpy
+def test_workers_of_a_process_that_loaded_bpy_load_bpy_too(tmp_path):
+    script = tmp_path / "workers.py"
+    script.write_text(WORKER_SCRIPT)
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=REPO, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["forkserver", "5.0.1", "spawn", "5.0.1"]

@@ -14,6 +14,7 @@ every object made here has the identity transform.
 from __future__ import annotations
 
 import importlib.util
+import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -51,6 +52,8 @@ def blender(what: str) -> Iterator[Any]:
     ``what`` when it cannot be imported."""
     global _emptied
     with _LOCK:
+        if "bpy" not in sys.modules:
+            _drop_inherited_script_folders()
         try:
             import bpy
         except ImportError as exc:
@@ -59,6 +62,17 @@ def blender(what: str) -> Iterator[Any]:
             bpy.ops.wm.read_factory_settings(use_empty=True)
             _emptied = True
         yield bpy
+
+
+def _drop_inherited_script_folders() -> None:
+    """Loading bpy puts Blender's script folders on ``sys.path``; a worker process inherits its
+    parent's ``sys.path``, and in it ``scripts/modules/bpy`` (the pure-Python half that the
+    compiled bpy wraps) would shadow bpy itself ("No module named '_bpy'"). bpy puts them back."""
+    def blenders(entry: str) -> bool:
+        parts = [part.lower() for part in Path(entry).parts]
+        return "scripts" in parts and bool({"bpy", "blender"} & set(parts[: parts.index("scripts")]))
+
+    sys.path[:] = [entry for entry in sys.path if not blenders(entry)]
 
 
 def new_mesh(bpy: Any, name: str, vertices: np.ndarray, faces: np.ndarray) -> Any:
