@@ -246,3 +246,20 @@ def test_workers_of_a_process_that_loaded_bpy_load_bpy_too(tmp_path):
     done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, cwd=REPO, timeout=300)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["forkserver", "5.0.1", "spawn", "5.0.1"]
+
+
+@needs_bpy
+@pytest.mark.tui
+@pytest.mark.asyncio
+async def test_the_inspector_picks_surface_deform_and_shows_its_parameters(default_app):
+    from textual.widgets import Select
+    from tui_helpers import run_algorithm, until
+
+    app = default_app
+    async with app.run_test(size=(100, 32)) as pilot:
+        options = [str(value) for _, value in app.query_one("#algorithm", Select)._options]
+        assert set(PEERS) <= set(options)  # the picker is the registry
+        _, result = await run_algorithm(pilot, "blender_surfacedeform")  # bound and run on a worker thread
+        assert result.variant.algorithm == "blender_surfacedeform" and result.errors["lve_mm"].mean() > 0
+        assert app.query_one("#weights", Select).disabled  # Blender knows no weight systems
+        await until(pilot, lambda: {"param-falloff", "param-strength"} <= {w.id for w in app.query(".param")})
