@@ -43,3 +43,11 @@ def test_stages_import_only_stages_below_them():
             bits = name.split(".")
             if bits[0] == "faceinspect" and len(bits) > 1 and bits[1] in ORDER:
                 assert ORDER.index(bits[1]) <= level, f"{'/'.join(parts)} imports {name}"
+
+
+def test_bpy_only_in_io_blender():
+    """Blender is imported in one place, on first use, under its lock (faceinspect/io/blender.py);
+    tests/test_blender.py checks that importing faceinspect does not import it."""
+    for parts, names in modules():
+        if parts != ("io", "blender.py"):
+            assert "bpy" not in {n.split(".")[0] for n in names}, f"{'/'.join(parts)} imports bpy"
