@@ -92,8 +92,10 @@ def test_face_render_timing_covers_every_mode(default_engine):
 def test_the_blender_figures_are_skipped_with_the_reason_without_the_extra(default_scene, monkeypatch):
     from faceinspect.algorithms import NEEDS_EXTRA
     from faceinspect.bench import blender_side_by_side
+    from faceinspect.cli.main import blender_rows
 
     monkeypatch.setitem(NEEDS_EXTRA, "blender_surfacedeform", "blender")
+    assert str(blender_rows(blender_side_by_side(default_scene))[0][2]).endswith("CPython 3.11 only)")
     assert blender_side_by_side(default_scene) == {
         "skipped": "algorithm 'blender_surfacedeform' needs Blender as a Python module: pip install 'faceinspect[blender]' "
                    "(bpy 5.0.1, which exists for CPython 3.11 only)"}

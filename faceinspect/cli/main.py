@@ -9,8 +9,12 @@ import json
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from rich.text import Text
 
 EXIT_INPUT = 2  # bad input or usage
 EXIT_INTERNAL = 70  # a bug: please report
@@ -702,10 +706,26 @@ def _interactive_bench(quick: bool, progress) -> dict:
     return out
 
 
+def blender_rows(peers: dict) -> list[tuple[str, str, Text]]:
+    """The bench table's rows for Blender's deformers beside ours (``bench.peers``)."""
+    from rich.text import Text  # plain text: the install hint's [blender] is no markup
+
+    if "skipped" in peers:
+        return [("Blender's Surface Deform per frame", "skipped", Text(peers["skipped"]))]
+    linear, planar = peers["fastest_linear"], peers["planarbones"]
+    return [
+        ("Blender's Surface Deform per frame", f"{peers['surfacedeform_ms']:.3f} ms",
+         Text(f"{peers['surfacedeform_vs_linear']:.0f}x our fastest linear ({linear['letter']} {linear['variant']}, "
+              f"{linear['ms']:.3f} ms), {peers['surfacedeform_vs_planarbones']:.1f}x Planar Bones ({planar['letter']}, "
+              f"{planar['ms']:.3f} ms); whole head, {peers['frames']} frames")),
+        ("Blender's Laplacian Deform per frame", f"{peers['laplacian_ms']:.3f} ms",
+         Text(f"{peers['laplacian_vs_linear']:.0f}x our fastest linear")),
+    ]
+
+
 def cmd_bench(args) -> int:
     from rich.console import Console
     from rich.table import Table
-    from rich.text import Text
 
     from faceinspect.bench import run_bench
     from faceinspect.io.atomic import write_text_atomic
@@ -731,17 +751,8 @@ def cmd_bench(args) -> int:
     table.add_row("roughness per frame, whole head", f"{r['whole_head_ms']:.2f} ms",
                   f"trimesh {r['trimesh_whole_head_ms']:.2f} ms; lip regions only {r['lip_regions_ms']:.2f} ms")
     table.add_row("bind context (geodesics, closest)", f"{report['bind_context_s']:.3f} s", "shared by all variants")
-    peers = report["blender"]
-    if "skipped" in peers:
-        table.add_row("Blender's Surface Deform per frame", "skipped", Text(peers["skipped"]))  # [blender] is no markup
-    else:
-        linear, planar = peers["fastest_linear"], peers["planarbones"]
-        table.add_row("Blender's Surface Deform per frame", f"{peers['surfacedeform_ms']:.3f} ms",
-                      f"{peers['surfacedeform_vs_linear']:.1f}x our fastest linear ({linear['letter']} {linear['variant']}, "
-                      f"{linear['ms']:.3f} ms), {peers['surfacedeform_vs_planarbones']:.1f}x Planar Bones ({planar['letter']}, "
-                      f"{planar['ms']:.3f} ms); whole head, {peers['frames']} frames")
-        table.add_row("Blender's Laplacian Deform per frame", f"{peers['laplacian_ms']:.3f} ms",
-                      f"{peers['laplacian_vs_linear']:.1f}x our fastest linear")
+    for row in blender_rows(report["blender"]):
+        table.add_row(*row)
     for v in report["variants"]:
         table.add_row(f"  {v['letter']} {v['variant']}", f"bind {v['bind_s']:.3f} s", f"{v['per_frame_ms']:.3f} ms/frame")
     for s_ in report["reference"]:
