@@ -47,7 +47,7 @@ def parameter_column(text: str) -> str:
 
 @pytest.mark.parametrize("width", [80, 60, 44])
 def test_algorithms_wraps_and_never_cuts(width):
-    from faceinspect.algorithms import REGISTRY, parameters_of
+    from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY, parameters_of
 
     out = io.StringIO()
     Console(file=out, width=width).print(algorithms_table())
@@ -56,7 +56,8 @@ def test_algorithms_wraps_and_never_cuts(width):
     assert max(len(line) for line in text.splitlines()) <= width
     column = parameter_column(text)
     expected = "".join(f"{p.name}={p.default}" for name in REGISTRY for p in parameters_of(name))
-    assert column == expected  # every parameter, whole and in order, folded at worst
+    expected += "".join(f"needs the '{extra}' extra" for extra in NEEDS_EXTRA.values())  # listed without it
+    assert column.replace(" ", "") == expected.replace(" ", "")  # every parameter, whole and in order, folded at worst
 
 
 def test_algorithms_piped_lists_every_parameter(capsys):
