@@ -6,8 +6,8 @@ Both run in Blender itself, through bpy (the optional ``blender`` extra): the re
 Blender computes for the head and control mesh as faceinspect loaded them, in head units (mm).
 Binding makes one Blender scene for the variant with the head as a mesh object, binds the
 modifier with Blender's own bind operator, and keeps the scene for the binding's lifetime.
-Each frame writes the control positions that drive the modifier with ``foreach_set``, evaluates the
-scene's dependency graph and reads the evaluated head with ``foreach_get``; the displacement is
+Each frame writes the control positions that drive the modifier with ``foreach_set``, evaluates
+the scene's dependency graph and reads the evaluated head with ``foreach_get``; the displacement is
 the evaluated head minus the head as Blender holds it at rest (float32, as Blender stores it).
 
 - Surface Deform: the control mesh (its projected control points and control triangles) is
@@ -17,9 +17,9 @@ the evaluated head minus the head as Blender holds it at rest (float32, as Blend
 - Laplacian Deform: the anchors (the modifier's vertex group) are the head vertices of the
   control points (those of some control triangle) and the nape, which faceinspect never
   moves; a frame moves each control point's anchor by a Hook modifier, its empty placed at
-  the control displacement. Blender solves
-  the anchors in the least-squares sense, so they follow the control points closely but not
-  exactly (the control residual column shows by how much). Iterations: the modifier's default.
+  the control displacement. Blender solves the anchors in the least-squares sense, so they
+  follow the control points closely but not exactly (the control residual column shows by how
+  much). Iterations: the modifier's default.
 
 Discontinuity and the weight systems do not apply: Blender knows neither.
 """
