@@ -72,7 +72,7 @@ def test_an_export_records_its_variant_and_keeps_the_thesis_files_as_they_were(t
 def test_the_documented_record_is_what_an_export_writes(tmp_path):
     from test_format_docs import DOCS, block
 
-    documented = json.loads(block(DOCS, "{\n"))
+    documented = json.loads(block(DOCS, "{\n  \"profile\""))
     out = tmp_path / "e"
     assert main(["run", "--weights", "distance", "--radius", "30", "--export", str(out)]) == 0
     written = json.loads((out / "variant.json").read_text(encoding="utf-8"))
