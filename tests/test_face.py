@@ -55,7 +55,7 @@ async def shown(pilot, frame, **mode):
 
 
 @pytest.mark.asyncio
-async def test_face_view_steps_toggles_and_caches(session):
+async def test_face_view_steps_toggles_and_caches(session, monkeypatch):
     app = FaceInspectApp(session=session)
     async with app.run_test(size=(80, 24)) as pilot:
         await until(pilot, lambda: app.result is not None)
@@ -87,12 +87,26 @@ async def test_face_view_steps_toggles_and_caches(session):
         keys = face(app).showing()
         assert all(k[2] == 0 and not k[3].overlay for k in keys)
         assert np.array_equal(image_of(app, 0), first)
+        images, n_frames = face(app).images, app.result.n_frames
+        ahead: list[int] = []  # how far ahead of the frame on show each render asked for with no one waiting was
+        request = images.request
+
+        def recording(engine, variant, frame, mode, done=None):
+            if done is None:
+                ahead.append((frame - app.frame) % n_frames)
+            return request(engine, variant, frame, mode, done)
+
+        monkeypatch.setattr(images, "request", recording)
         await pilot.press("space")  # playback renders the next frames ahead
-        await pilot.pause(0.5)
+        await until(pilot, lambda: len(ahead) >= 8, timeout=60)
+        assert f"frame {app.frame} ▶  " in str(app.query_one("#face-info").render())
         await pilot.press("space")
-        stopped, images = app.frame, face(app).images
-        await until(pilot, lambda: any(stopped < key[2] <= stopped + 4 * app.play_step
-                                       for key in list(images._cache)), timeout=60)
+        assert set(ahead) <= {k * app.play_step for k in range(1, 5)}
+        stopped = app.frame
+        # paused: the frames ahead are no longer worth the render thread's time, the frame on show is
+        await shown(pilot, stopped)
+        assert {key[2] for key in images._wanted} == {stopped}
+        assert "▶" not in str(app.query_one("#face-info").render())
 
 
 @pytest.mark.asyncio

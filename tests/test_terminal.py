@@ -69,6 +69,37 @@ def test_face_view_in_tmux_at_80x24(tmux):
     assert "segments.csv of the" in dialog  # the dialog text is whole at 80 columns
 
 
+def face_frame(screen: str, playing: bool = False) -> int | None:
+    """The frame the Face view's numbers are at ('frame 42  barycentrics2 …'; 'frame 42 ▶  …'
+    while playing), if it is ``playing`` or not as asked."""
+    found = re.search(r"\bframe (\d+)( ▶)?  ", screen)
+    return None if found is None or bool(found.group(2)) != playing else int(found.group(1))
+
+
+@pytest.mark.parametrize("tmux", [(80, 24)], indirect=True)
+def test_after_a_pause_the_face_view_shows_the_frame_it_paused_on(tmux):
+    tmux.wait_for(lambda s: "mean 0." in s)
+    tmux.press("4")
+    tmux.wait_for(lambda s: "ground truth" in s and s.count("▀") > 200 and "rendering" not in s)
+    tmux.press("space")
+    tmux.wait_for(lambda s: (face_frame(s, playing=True) or 0) >= 40)  # played a while, rendering ahead
+    tmux.press("space")
+    paused = face_frame(tmux.wait_for(lambda s: face_frame(s) is not None, timeout=30))
+    assert paused is not None
+    # the numbers stop at once; the pictures of that frame follow, whether they were queued
+    # ahead while playing or not
+    tmux.wait_for(lambda s: "rendering" not in s and face_frame(s) == paused, timeout=60)
+    time.sleep(0.5)  # the pictures were set with their captions: let the terminal draw them
+    after_pause = image_rows(tmux.screen_ansi())
+    assert face_frame(tmux.screen()) == paused
+    tmux.press("right")
+    tmux.wait_for(lambda s: face_frame(s) == paused + 1 and "rendering" not in s)
+    tmux.press("left")  # back: the frame's pictures from the cache
+    tmux.wait_for(lambda s: face_frame(s) == paused and "rendering" not in s)
+    time.sleep(0.5)
+    assert image_rows(tmux.screen_ansi()) == after_pause
+
+
 def test_sigterm_during_the_study_ends_the_app_and_every_process_it_started(tmux):
     import os
     import signal

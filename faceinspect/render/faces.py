@@ -54,13 +54,16 @@ def render_face(engine: Engine, variant: Variant | None, frame: int, mode: FaceM
 
 class FaceImages:
     """Cache and render queue of face images. ``request`` answers from the cache at once or
-    queues a render whose result reaches ``done(key, picture_or_error)`` on the render thread."""
+    queues a render whose result reaches ``done(key, picture_or_error)`` on the render thread;
+    a key is rendered once however often it is asked for, and every caller's ``done`` hears of it."""
 
     def __init__(self, capacity: int = 600) -> None:
         self.capacity = capacity
         self.thread = RenderThread()
         self._cache: OrderedDict[FaceKey, FacePicture] = OrderedDict()
-        self._queued: set[FaceKey] = set()
+        # renders queued or under way: a later request of the same key (the frame playback
+        # rendered ahead, then paused on) waits on the same render rather than on none
+        self._pending: dict[FaceKey, Future] = {}
         self._wanted: set[FaceKey] = set()
         self._lock = threading.Lock()
 
@@ -79,15 +82,15 @@ class FaceImages:
     def request(self, engine: Engine, variant: Variant | None, frame: int, mode: FaceMode,
                 done: Callable[[FaceKey, FacePicture | BaseException], None] | None = None) -> FacePicture | None:
         key = face_key(engine, variant, frame, mode)
-        picture = self.cached(key)
-        if picture is not None:
-            return picture
         with self._lock:
+            picture = self._cache.get(key)
+            if picture is not None:
+                self._cache.move_to_end(key)
+                return picture
             self._wanted.add(key)
-            if key in self._queued:
-                return None
-            self._queued.add(key)
-        future = self.thread.submit(self._render, key, engine, variant, frame, mode)
+            future = self._pending.get(key)
+            if future is None:  # submitted under the lock: a request sees a render or a picture
+                future = self._pending[key] = self.thread.submit(self._render, key, engine, variant, frame, mode)
         if done is not None:
             future.add_done_callback(lambda f: self._deliver(f, key, done))
         return None
@@ -104,16 +107,19 @@ class FaceImages:
 
     def _render(self, key, engine, variant, frame, mode) -> FacePicture | None:
         with self._lock:
-            self._queued.discard(key)
-            if key in self._cache:
-                return self._cache[key]
             if key not in self._wanted:
+                del self._pending[key]
                 return None  # the user has moved on
-        picture = render_face(engine, variant, frame, mode)
-        with self._lock:
-            self._cache[key] = picture
-            while len(self._cache) > self.capacity:
-                self._cache.popitem(last=False)
+        picture = None
+        try:
+            picture = render_face(engine, variant, frame, mode)
+        finally:  # a failed render is tried again when asked again
+            with self._lock:
+                del self._pending[key]
+                if picture is not None:
+                    self._cache[key] = picture
+                    while len(self._cache) > self.capacity:
+                        self._cache.popitem(last=False)
         return picture
 
     def submit(self, job: Callable, *args, **kwargs) -> Future:

@@ -542,6 +542,7 @@ class FaceInspectApp(App[None]):
         if self.playing is not None:
             self.playing.stop()
             self.playing = None
+            self.refresh_frame()  # the Face view drops the frames it rendered ahead and says it stopped
             return
         fps = self.scene.animation.fps or 25.0
         step = self.play_step = max(1, round(fps * PLAY_INTERVAL))

@@ -123,6 +123,7 @@ class FaceView(Vertical):
         self.engine: Engine | None = None
         self.panels: list[FacePanel] = []
         self.frame = 0
+        self.playing = False
         self._shown: list[FaceKey | None] = [None, None]  # key each image widget shows
         self._current: list[FaceKey | None] = [None, None]  # key each image widget should show
         self._info_text = ""
@@ -162,7 +163,7 @@ class FaceView(Vertical):
         if engine is not self.engine:
             self.images.clear()
             self.engine = engine
-        self.panels, self.frame = panels[:2], frame
+        self.panels, self.frame, self.playing = panels[:2], frame, bool(ahead)
         wanted = []
         for i in range(2):
             box = self.query_one(f"#face-panel-{i}")
@@ -240,7 +241,7 @@ class FaceView(Vertical):
             if "aperture_ratio" in r.errors:
                 text += f"  aperture {r.errors['aperture_ratio'][self.frame]:.2f}"
             parts.append(text)
-        return f"frame {self.frame}  " + "  |  ".join(parts)
+        return f"frame {self.frame}{' ▶' if self.playing else ''}  " + "  |  ".join(parts)
 
     def _caption(self, i: int, picture: FacePicture | None) -> None:
         panel = self.panels[i]
