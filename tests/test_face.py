@@ -225,3 +225,38 @@ def test_a_new_picture_repaints_without_laying_out_the_screen(monkeypatch, termi
     asked.clear()
     widget.refresh(layout=True)
     assert asked == [True]
+
+
+@pytest.mark.asyncio
+async def test_a_study_row_pins_and_shows_in_the_face_view_without_running_again(session, default_scene, default_engine):
+    from faceinspect.engine.study import read_study, row_from_result
+    from faceinspect.tui.messages import StudyFinished
+
+    study = next(s for s in read_study() if s.letter == "H")
+    run = default_engine.run(study.variant)  # what a study worker hands back (run_study(keep_results=True))
+    row = row_from_result(study, run, default_scene)
+    row.result = run
+    app = FaceInspectApp(session=session)
+    runs: list = []
+    async with app.run_test(size=(120, 40)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        first = app.result
+        original = app.session.run
+        app.session.run = lambda variant, **kw: runs.append(variant) or original(variant, **kw)
+        app.post_message(StudyFinished([row], 1.0))
+        await pilot.press("3")
+        table = app.query_one("#compare-table", TextTable)
+        await until(pilot, lambda: table.row_count == 2 and app.focused is table)
+        letter = table.columns.index("#")
+        table.cursor_row = next(i for i in range(2) if table.get_row(i)[letter] == "H")
+        await pilot.press("enter")  # the study row pins: it is a finished run
+        assert app.session.pinned == {study.variant.key}
+        await pilot.press("p")  # and the variant on show
+        diff = app.query_one("#diff-title")
+        await until(pilot, lambda: app.query_one("#pair-diff").display)
+        assert str(diff.render()) == f"pin 1 − pin 2: pin 1 = {first.variant.label}, pin 2 = {study.variant.label}"
+        await pilot.press("4")
+        await shown(pilot, 0)
+        assert [p.title for p in face(app).panels] == [f"pin 1: {first.variant.label}", f"pin 2: {study.variant.label}"]
+        assert [key[1] for key in face(app).showing()] == [first.variant.key, study.variant.key]
+        assert runs == []  # nothing ran again

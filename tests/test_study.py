@@ -53,3 +53,15 @@ def test_cli_study_runs_all_in_parallel(tmp_path, capsys):
     for column in ("thesis_mean", "thesis_variance"):  # S and T are beyond the thesis
         assert all(np.isfinite(float(r[column])) for r in rows[:18]) and {r[column] for r in rows[18:]} == {""}
     assert [r["letter"] for r in rows[18:]] == ["S", "T", "U", "V"][: count - 18]
+
+
+def test_a_study_can_hand_back_its_whole_runs_from_its_worker_processes(default_engine):
+    variants = [v for v in read_study() if v.letter in "BH"]
+    rows, _ = run_study(variants=variants, workers=2, keep_results=True)
+    for row, study in zip(rows, variants, strict=True):
+        assert row.result is not None and row.result.variant == study.variant
+        alone = default_engine.run(study.variant)  # the same run in this process
+        assert np.allclose(row.result.per_lip, alone.per_lip) and np.allclose(row.result.summary, alone.summary)
+        assert row.mean == pytest.approx(row.result.mean_variance[0])
+    plain, _ = run_study(variants=variants[:1], workers=1)
+    assert plain[0].result is None  # only when asked for: the CLI's study needs the numbers alone

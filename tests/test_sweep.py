@@ -319,7 +319,7 @@ def test_the_inspector_opens_a_sweep_in_compare_in_a_real_terminal(local_sweep):
         screen = wait_screen(session, "local=1 n=1")
         assert "12 of 12 cells" in screen
         subprocess.run([*TMUX, "send-keys", "-t", session, "p", "Down", "p"], check=True)
-        screen = wait_screen(session, "A − B: A =")
+        screen = wait_screen(session, "pin 1 − pin 2: pin 1 =")
         a, b = rows[0], rows[1]
         expected = f"{a['mean_roughness'] - b['mean_roughness']:+.4g}"
         assert any("mean_roughness" in line and line.rstrip().endswith(expected) for line in screen.splitlines()), screen

@@ -35,6 +35,16 @@ def test_the_study_runs_from_a_real_terminal(tmux):
     assert compare_letters(screen) == letters, screen
 
 
+def test_the_arrow_keys_move_the_frames_table_right_after_start(tmux):
+    tmux.wait_for(lambda s: "mean 0." in s and "lip vertex 0:" in s)  # the sparkline of the highlighted row
+    tmux.press("Down", "Down")  # no Tab, no click first: the view's table has the keys
+    tmux.wait_for(lambda s: "lip vertex 2:" in s, timeout=30)
+    tmux.press("2", "Right")  # Syllables: its table has them, and → scrolls it rather than stepping frames
+    tmux.press("1")
+    screen = tmux.wait_for(lambda s: "frame 0/" in s and "lip vertex 2:" in s, timeout=30)
+    assert "frame 0/491" in screen
+
+
 def image_rows(ansi: str) -> list[str]:
     """Lines of the pane that hold the Face view's half-block picture."""
     return [line for line in ansi.splitlines() if line.count("▀") > 10]

@@ -258,14 +258,12 @@ async def test_play_pause_and_goto(default_app):
         stopped = app.frame
         await pilot.pause(0.3)
         assert app.frame == stopped
-        await pilot.press("g")
-        goto = app.query_one("#goto", Input)
-        goto.value = "200"
-        await pilot.press("enter")
-        assert app.frame == 200
-        goto.value = "99999"
+        goto = app.query_one("#goto", Input)  # the Frames view's own go-to field
         goto.focus()
-        await pilot.press("enter")
+        await pilot.press(*"200", "enter")
+        assert app.frame == 200 and app.focused is app.query_one("#lips")
+        goto.focus()
+        await pilot.press(*"99999", "enter")
         assert app.frame == 200 and any("frame" in m for m in seen)
 
 

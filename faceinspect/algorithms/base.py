@@ -64,6 +64,9 @@ DENSE_FILL = 0.25  # a linear map with more non-zeros than this fraction is mult
 LOCAL = Parameter("local", float, 2.0, "exponent of the Distance weights w = 1/(1+d^local) (eq. 2.5)", minimum=0.0)
 PLANAR_N = Parameter("n", float, 1.0, "exponent of the Planar Bones weights (eq. 2.16)", minimum=0.0)
 COMMON_PARAMETERS = (LOCAL, PLANAR_N)
+# The common parameter each weight system reads: under another system, or with no weights, it
+# changes nothing.
+WEIGHT_SYSTEM_PARAMETER = {"distance": LOCAL.name, "planarbones": PLANAR_N.name}
 
 
 # Parameter values by name, each already converted to its Parameter.kind by Parameter.validate:

@@ -53,6 +53,7 @@ class StudyRow:
     # truth's own, the errors and the signals; per label, the same averaged, and its perceptual scores
     frames: dict[str, np.ndarray] = field(default_factory=dict)
     labels: list[dict] = field(default_factory=list)
+    result: RunResult | None = None  # the run itself, when asked for (``run_study(keep_results=True)``)
 
 
 def study_plan(path: Path | str | None = None) -> tuple[list[StudyVariant], list[str]]:
@@ -135,9 +136,16 @@ def _init_worker(setup, profile, control):
     _WORKER["engine"] = Engine(scene)
 
 
-def _run_in_worker(study: StudyVariant, threshold: str) -> StudyRow:
-    engine = _WORKER["engine"]
-    return row_from_result(study, engine.run(study.variant), engine.scene, threshold)
+def _study_row(engine: Engine, study: StudyVariant, threshold: str, keep_result: bool) -> StudyRow:
+    result = engine.run(study.variant)
+    row = row_from_result(study, result, engine.scene, threshold)
+    if keep_result:
+        row.result = result
+    return row
+
+
+def _run_in_worker(study: StudyVariant, threshold: str, keep_result: bool) -> StudyRow:
+    return _study_row(_WORKER["engine"], study, threshold, keep_result)
 
 
 def run_study(
@@ -150,13 +158,16 @@ def run_study(
     threshold: str = "mean",
     executor: Executor | None = None,
     cancelled: Callable[[], bool] | None = None,
+    keep_results: bool = False,
 ) -> tuple[list[StudyRow], float]:
     """Rows in study order and the wall time. ``workers=1`` runs in this process; otherwise a
     process pool (or the given ``executor``, e.g. a Dask client's) whose workers each load the
     scene once; :func:`faceinspect.engine.processes.process_context` decides the pool's start
     method. ``cancelled`` is
     asked after each variant; when it says so the variants not started are dropped, the pool
-    is shut down and :class:`faceinspect.engine.run.Cancelled` is raised."""
+    is shut down and :class:`faceinspect.engine.run.Cancelled` is raised. ``keep_results``: each
+    row also holds its whole run (``StudyRow.result``, a few hundred kB), for a caller that shows
+    the variants frame by frame rather than running them again."""
     variants = read_study() if variants is None else variants
     workers = workers or min(len(variants), os.cpu_count() or 1)
     start = time.perf_counter()
@@ -165,7 +176,7 @@ def run_study(
         scene = load_scene(_lenient(setup or paths.DEFAULT_SETUP), profile, control)
         engine = Engine(scene)
         for i, study in enumerate(variants):
-            rows[study.letter] = row_from_result(study, engine.run(study.variant), scene, threshold)
+            rows[study.letter] = _study_row(engine, study, threshold, keep_results)
             if progress:
                 progress(i + 1, len(variants), rows[study.letter])
             if cancelled is not None and cancelled():
@@ -175,7 +186,7 @@ def run_study(
                                                initializer=_init_worker,
                                                initargs=(setup or paths.DEFAULT_SETUP, profile, control))
         try:
-            futures = {pool.submit(_run_in_worker, s, threshold): s for s in variants}
+            futures = {pool.submit(_run_in_worker, s, threshold, keep_results): s for s in variants}
             for i, future in enumerate(as_completed(futures)):
                 row = future.result()
                 rows[row.letter] = row

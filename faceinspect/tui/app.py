@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import gc
 from collections.abc import Iterator
+from itertools import takewhile
 from pathlib import Path
 from typing import ClassVar
 
@@ -36,11 +37,11 @@ from faceinspect.tui.messages import (
 )
 from faceinspect.tui.views import COMPARE, FACE, FRAMES, LANDMARKS, SYLLABLES, VIEWS
 from faceinspect.tui.widgets.compare import CompareView
-from faceinspect.tui.widgets.dialogs import ExportScreen, HelpScreen
+from faceinspect.tui.widgets.dialogs import ExportScreen, GotoScreen, HelpScreen
 from faceinspect.tui.widgets.face import FacePanel, FaceView
 from faceinspect.tui.widgets.frames import FramesView
 from faceinspect.tui.widgets.landmarks import LandmarksView
-from faceinspect.tui.widgets.pairdiff import PairDiff
+from faceinspect.tui.widgets.pairdiff import PIN_NAMES, PairDiff
 from faceinspect.tui.widgets.pickers import Pickers
 from faceinspect.tui.widgets.status import StatusLine
 from faceinspect.tui.widgets.syllables import SyllablesView
@@ -103,7 +104,9 @@ class FaceInspectApp(App[None]):
         Binding("right", "step(1)", "next", show=False, key_display="→", group=STEP),
         Binding("home", "first", "first", show=False, key_display="Home", group=ENDS),
         Binding("end", "last", "last", show=False, key_display="End", group=ENDS),
-        Binding("g", "goto", "go to frame", show=False, tooltip="go to a frame"),
+        Binding("g", "goto", "go to frame", show=False, tooltip="go to a frame (in any view)"),
+        Binding("escape", "focus_view", "back to the view", show=False,
+                tooltip="leave a field, its applied value back (Enter or Tab applies it), for the view's keys"),
         Binding("e", "export", "export",
                 tooltip="export the current variant (dataMetrics.txt, resultados.txt, syllables.csv, segments.csv)"),
         Binding("n", "snapshot", "snapshot", tooltip="snapshot of the current frame (PNG)"),
@@ -136,6 +139,7 @@ class FaceInspectApp(App[None]):
         # the status bar's widgets, held: a worker's message may still arrive while the app closes
         self.status = StatusLine("starting…", id="status")
         self.progress = ProgressBar(total=1.0, show_eta=False, show_percentage=False, id="progress")
+        self._study_scene: str | None = None  # the scene the Compare view's study rows are of
         try:
             setup_file = self.session.read()
             self.profiles = setup_file.names() + list(setup_file.broken)  # a broken one shows its error when picked
@@ -285,7 +289,8 @@ class FaceInspectApp(App[None]):
                 self.call_from_thread(self.notify, "\n".join(left_out), severity="warning", timeout=10)
             rows, seconds = run_study(self.session.setup_path, self.scene.name, self.control, variants,
                                       progress=lambda i, n, row: self.report_study(i, n, row),
-                                      cancelled=lambda: worker.is_cancelled)  # quitting ends the pool
+                                      cancelled=lambda: worker.is_cancelled,  # quitting ends the pool
+                                      keep_results=True)  # a study row is a run: pinned and drawn as it is
         except Cancelled:
             return
         self.post_message(StudyFinished(rows, seconds))
@@ -379,6 +384,9 @@ class FaceInspectApp(App[None]):
         self.sub_title = (
             f"{scene.name}: {scene.head.n_vertices} head vertices, {len(scene.control.vertices)} control, {scene.n_frames} frames"
         )
+        if scene.name != self._study_scene:  # the study's rows are another profile's numbers
+            self.query_one(CompareView).forget_study()
+            self._study_scene = None
         pickers = self.query_one(Pickers)
         if scene.name in self.profiles:
             pickers.show_profile(scene.name)
@@ -414,11 +422,34 @@ class FaceInspectApp(App[None]):
         """The count in the status line (in sight in every view) and in Compare, whose table
         gets each variant's row as it finishes."""
         self.status.show_study(message.done, message.total)
-        self.query_one(CompareView).show_study_progress(message.done, message.total, message.row)
+        row = message.row if message.row is None or self.adopt_study_runs([message.row]) else None
+        self.query_one(CompareView).show_study_progress(message.done, message.total, row)
         self.refresh_compare()
+
+    def adopt_study_runs(self, rows: list) -> bool:
+        """The study's runs join the session's (one already run here stays as it is), so that a
+        study row pins and shows in the Face view without running it again; False if they are
+        of another profile than the one loaded (it changed while the study ran)."""
+        scene = self.session.scene
+        for row in rows:
+            run = row.result
+            if run is None:  # adopted as it arrived
+                continue
+            if scene is None or run.scene_name != scene.name:
+                return False
+            if self.session.cached(run.variant) is None:
+                self.session.add(run.relabelled(scene.labels))  # the tier on show, if another was picked
+            row.result = None  # the session holds it
+            self._study_scene = scene.name
+        return True
 
     def on_study_finished(self, message: StudyFinished) -> None:
         self.status.study_done()
+        scene = self.session.scene
+        if not self.adopt_study_runs(message.rows) or scene is None or self._study_scene != scene.name:
+            self.notify("the study ran on a profile no longer loaded: its rows are dropped", title="study",
+                        severity="warning")
+            return
         self.query_one(CompareView).show_study(message.rows)
         self.notify(f"study: {len(message.rows)} variants in {message.seconds:.1f} s", title="study")
         self.refresh_compare()
@@ -456,14 +487,14 @@ class FaceInspectApp(App[None]):
         """Two pinned variants side by side; else the current variant beside the ground truth."""
         pinned = self.pinned_results()
         if len(pinned) == 2:
-            return [FacePanel(f"{name}: {r.variant.label}", r.variant, r) for name, r in zip("AB", pinned, strict=True)]
+            return [FacePanel(f"{name}: {r.variant.label}", r.variant, r) for name, r in zip(PIN_NAMES, pinned, strict=True)]
         panels = [FacePanel(result.variant.label, result.variant, result)]
         if self.scene.has_ground_truth:
             panels.append(FacePanel("ground truth", None, None))
         return panels
 
     def pinned_results(self) -> list[RunResult]:
-        """Pinned runs in the order they were run (A first)."""
+        """Pinned runs in the order they were run (pin 1 first)."""
         return [r for k, r in self.session.results.items() if k in self.session.pinned]
 
     def refresh_face(self, view: str | None = None) -> None:
@@ -478,8 +509,7 @@ class FaceInspectApp(App[None]):
         filled, self._filled_view = self._filled_view, None
         if filled != self.query_one(TabbedContent).active:  # shown by a click on its tab
             self.refresh_frame()
-        if self.query_one(TabbedContent).active == LANDMARKS.id:
-            self.query_one(LandmarksView).focus()  # its arrows move the landmark
+        self.action_focus_view()
 
     def refresh_landmarks(self, view: str | None = None) -> None:
         """The Landmarks view, if it is ``view`` (default: the visible one)."""
@@ -496,6 +526,18 @@ class FaceInspectApp(App[None]):
             return
         variant = self.result.variant if self.result is not None else self.session.profile_variant()
         self.regenerate_mask(self.scene.name, message.path, variant)
+
+    def action_focus_view(self) -> None:
+        """The visible view takes the keys: the view itself if it takes them (Landmarks: its
+        arrows move the landmark), else its table, so that ↑/↓ move its cursor at once; a view
+        with neither (Face) leaves them to the app. Esc comes here from any field."""
+        pane = self.query_one(TabbedContent).active_pane
+        if pane is None or self.screen is not pane.screen:
+            return
+        views = [w for w in pane.children if w.focusable]
+        tables = [t for t in pane.query("TextTable, DataTable")
+                  if t.focusable and all(node.display for node in takewhile(lambda n: n is not pane, t.ancestors_with_self))]
+        self.screen.set_focus((views + tables)[0] if views or tables else None)
 
     def refresh_compare(self) -> None:
         self.query_one(CompareView).show(self.session.results, self.session.pinned, self.session.scene)
@@ -533,8 +575,16 @@ class FaceInspectApp(App[None]):
             self.refresh_frame()
 
     def action_goto(self) -> None:
-        self.action_tab(FRAMES.id)
-        self.query_one(FramesView).ask_frame()
+        """Ask for a frame in a prompt over the view, which stays."""
+        if self.result is None:
+            return
+
+        def chosen(frame: int | None) -> None:
+            if frame is not None and self.result is not None:
+                self.frame = frame
+                self.refresh_frame()
+
+        self.push_screen(GotoScreen(self.result.n_frames, self.frame), chosen)
 
     def action_play(self) -> None:
         if self.result is None:
@@ -555,6 +605,7 @@ class FaceInspectApp(App[None]):
             self.refresh_frame(name)
             self._filled_view = name
         tabs.active = name
+        self.action_focus_view()  # now, not when TabActivated arrives: the next key is the view's
 
     def action_face(self, what: str) -> None:
         self.query_one(FaceView).toggle(what)
@@ -590,9 +641,10 @@ class FaceInspectApp(App[None]):
             self.toggle_pin(self.result.variant)
 
     def toggle_pin(self, variant: Variant) -> None:
-        """Pin or unpin a variant run in this session (a study row alone has no frames to show)."""
-        if self.session.cached(variant) is None:
-            self.notify(f"pick {variant.label} in the pickers to run it, then pin it", title=COMPARE.id, severity="warning")
+        """Pin or unpin a variant run in this session (the study's runs among them)."""
+        if self.session.cached(variant) is None:  # a study row of another scene
+            self.notify(f"{variant.label} has no run on this profile: pick it in the pickers to run it",
+                        title=COMPARE.id, severity="warning")
             return
         pinned = self.session.toggle_pin(variant)
         self.notify(f"{'pinned' if pinned else 'unpinned'} {variant.label}", title=COMPARE.id)

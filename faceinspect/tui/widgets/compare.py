@@ -1,10 +1,15 @@
-"""Compare view: every variant run in the session side by side, sortable by any column. The
-columns are the study row's (``faceinspect.reports.tables``), after a pin marker."""
+"""Compare view: every variant run in the session side by side, sortable by any column (a click
+on its title, or ``s`` and ``r`` from the keyboard; the sorted column's title carries ▲ or ▼).
+The columns are the study row's (``faceinspect.reports.tables``), after a pin marker."""
 
 from __future__ import annotations
 
+import dataclasses
+from typing import ClassVar
+
 from textual import on
 from textual.app import ComposeResult
+from textual.binding import Binding, BindingType
 from textual.containers import Vertical
 from textual.message import Message
 from textual.widgets import Label, ProgressBar
@@ -18,11 +23,27 @@ from faceinspect.tui.widgets.text_table import TextTable
 
 PIN = "★"
 COLUMNS = (ScreenColumn("pin", short=PIN), *[c.screen for c in SCREEN_COLUMNS])
+ASCENDING, DESCENDING = "▲", "▼"
+
+
+def sorted_columns(columns: tuple[ScreenColumn, ...], column: int | None, reverse: bool) -> tuple[ScreenColumn, ...]:
+    """``columns`` with the sorted one's titles marked ▲ (ascending) or ▼ (descending)."""
+    if column is None:
+        return columns
+    mark = f" {DESCENDING if reverse else ASCENDING}"
+    spec = columns[column]
+    marked = dataclasses.replace(spec, title=spec.title + mark, short=None if spec.short is None else spec.short + mark)
+    return (*columns[:column], marked, *columns[column + 1:])
 
 
 class CompareView(Vertical):
     """Owns the study's rows (once it ran), the rows on show and the sort order the user picked.
     Enter (or a click) on a row posts ``PinToggled`` with its variant."""
+
+    BINDINGS: ClassVar[list[BindingType]] = [
+        Binding("s", "sort_next", "sort", tooltip="sort by the next column"),
+        Binding("r", "sort_reverse", "reverse", tooltip="reverse the sort"),
+    ]
 
     class PinToggled(Message):
         def __init__(self, variant: Variant) -> None:
@@ -45,8 +66,8 @@ class CompareView(Vertical):
         return self._letters
 
     def compose(self) -> ComposeResult:
-        yield Label("variants run in this session (click a header to sort, Enter on a row pins it; S runs the study)",
-                    id="compare-help")
+        yield Label("variants run in this session and the study's (S runs it); Enter on a row pins it; "
+                    "s/r or a click on a title sorts", id="compare-help")
         yield ProgressBar(total=18, show_eta=False, id="study-progress")
         yield TextTable(id="compare-table")
 
@@ -74,8 +95,8 @@ class CompareView(Vertical):
         if self.sort_column is not None:
             column = self.sort_column
             cells = sorted(cells, key=lambda item: self._sort_key(item[1][column]), reverse=self.reverse)
-        self.query_one("#compare-table", TextTable).set_rows(COLUMNS, [row for _, row in cells],
-                                                             keys=[key for key, _ in cells])
+        self.query_one("#compare-table", TextTable).set_rows(sorted_columns(COLUMNS, self.sort_column, self.reverse),
+                                                             [row for _, row in cells], keys=[key for key, _ in cells])
 
     def show_study_progress(self, done: int, total: int, row: StudyRow | None = None) -> None:
         """The bar, and the row of the variant that has just finished (shown from the next
@@ -104,9 +125,24 @@ class CompareView(Vertical):
     @on(TextTable.HeaderSelected, "#compare-table")
     def _header_selected(self, event: TextTable.HeaderSelected) -> None:
         event.stop()
-        self.reverse = not self.reverse if self.sort_column == event.column else False
-        self.sort_column = event.column
+        self.sort_by(event.column)
+
+    def sort_by(self, column: int) -> None:
+        """Sort by ``column``; again by the same column, the other way round."""
+        self.reverse = not self.reverse if self.sort_column == column else False
+        self.sort_column = column
         self._fill()
+
+    def action_sort_next(self) -> None:
+        """The next column to the right (after the last, back to the first)."""
+        self.sort_by(1 if self.sort_column is None else self.sort_column % (len(COLUMNS) - 1) + 1)
+
+    def action_sort_reverse(self) -> None:
+        if self.sort_column is None:  # in run order so far: the first column, descending
+            self.sort_column, self.reverse = 1, True
+            self._fill()
+        else:
+            self.sort_by(self.sort_column)
 
     @on(TextTable.RowSelected, "#compare-table")
     def _row_selected(self, event: TextTable.RowSelected) -> None:

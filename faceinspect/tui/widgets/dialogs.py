@@ -10,6 +10,8 @@ from textual.containers import Vertical
 from textual.screen import ModalScreen
 from textual.widgets import Button, Input, Label, Static
 
+from faceinspect.tui.widgets.frames import frame_from_text
+
 
 class HelpScreen(ModalScreen[None]):
     BINDINGS: ClassVar[list[BindingType]] = [Binding("escape,q,question_mark", "app.pop_screen", "close")]
@@ -23,7 +25,9 @@ class HelpScreen(ModalScreen[None]):
         with Vertical(id="help-box"):
             yield Label("faceinspect — keys", id="help-title")
             yield Static(lines + "\n\n  Pickers re-run the variant in the background; results are cached.\n"
-                         "  Enter in an input applies it. Esc closes this help.", id="help-lines")
+                         "  A field applies on Enter or when you leave it (Tab, a click); until then its title\n"
+                         "  says 'Enter applies'. Esc puts its applied value back. Esc closes this help.",
+                         id="help-lines")
 
 
 class ExportScreen(ModalScreen[str | None]):
@@ -45,6 +49,36 @@ class ExportScreen(ModalScreen[str | None]):
 
     def on_button_pressed(self, event: Button.Pressed) -> None:
         self.dismiss(self.query_one("#export-path", Input).value.strip() or None)
+
+    def action_cancel(self) -> None:
+        self.dismiss(None)
+
+
+class GotoScreen(ModalScreen[int | None]):
+    """Asks for a frame over the current view (which stays); Esc cancels."""
+
+    BINDINGS: ClassVar[list[BindingType]] = [Binding("escape", "cancel", "cancel")]
+
+    def __init__(self, n_frames: int, frame: int) -> None:
+        super().__init__()
+        self.n_frames, self.frame = n_frames, frame
+
+    def compose(self) -> ComposeResult:
+        with Vertical(id="goto-box"):
+            yield Label(f"go to frame (0–{self.n_frames - 1}; now {self.frame}), Enter:", id="goto-text")
+            yield Input(placeholder=str(self.frame), id="goto-frame", type="integer")
+
+    def on_input_submitted(self, event: Input.Submitted) -> None:
+        event.stop()
+        if not event.value.strip():
+            self.dismiss(None)
+            return
+        try:
+            frame = frame_from_text(event.value, self.n_frames)
+        except ValueError as exc:
+            self.notify(str(exc), severity="error", title="frame")
+            return
+        self.dismiss(frame)
 
     def action_cancel(self) -> None:
         self.dismiss(None)

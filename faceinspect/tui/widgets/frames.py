@@ -48,6 +48,17 @@ class LipTable(TextTable):
     ]
 
 
+def frame_from_text(text: str, n_frames: int) -> int:
+    """The frame a user typed; ValueError saying what was expected."""
+    try:
+        frame = int(text.strip())
+    except ValueError:
+        raise ValueError(f"frame: expected a whole number, got {text!r}") from None
+    if not 0 <= frame < n_frames:
+        raise ValueError(f"frame: expected 0..{n_frames - 1}, got {frame}")
+    return frame
+
+
 class Marker(Static):
     """A caret under a sparkline at the current frame."""
 
@@ -91,24 +102,24 @@ class FramesView(Vertical):
     def on_mount(self) -> None:
         self.query_one(LipTable).set_rows(LIP_COLUMNS, [])
 
-    def ask_frame(self) -> None:
-        self.query_one("#goto", Input).focus()
-
     @on(Input.Submitted, "#goto")
     def _goto_submitted(self, event: Input.Submitted) -> None:
         event.stop()
         if self.result is None or not event.value.strip():
             return
         try:
-            frame = int(event.value)
-        except ValueError:
-            self.notify(f"frame: expected a whole number, got {event.value!r}", severity="error")
+            frame = frame_from_text(event.value, self.result.n_frames)
+        except ValueError as exc:
+            self.notify(str(exc), severity="error")
             return
-        if not 0 <= frame < self.result.n_frames:
-            self.notify(f"frame: expected 0..{self.result.n_frames - 1}, got {frame}", severity="error")
-            return
+        event.input.value = ""
         self.post_message(self.FramePicked(frame))
         self.query_one(LipTable).focus()
+
+    @on(Input.Blurred, "#goto")
+    def _goto_left(self, event: Input.Blurred) -> None:
+        event.stop()
+        event.input.value = ""  # a frame typed and not gone to is no state to keep on screen
 
     @on(TextTable.CursorMoved, "#lips")
     def _row_highlighted(self, event: TextTable.CursorMoved) -> None:

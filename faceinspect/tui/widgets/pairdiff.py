@@ -1,5 +1,6 @@
-"""Two pinned variants compared: per label A − B of roughness, LVE and aperture, and a
-sparkline of the per-frame difference of lip roughness. Hidden unless exactly two are pinned."""
+"""Two pinned variants compared: per label pin 1 − pin 2 of roughness, LVE and aperture, and a
+sparkline of the per-frame difference of lip roughness. Hidden unless exactly two are pinned.
+They are "pin 1" and "pin 2" (in the order they were run), never A and B, which are study letters."""
 
 from __future__ import annotations
 
@@ -14,6 +15,8 @@ from faceinspect.tui.widgets.text_table import TextTable
 
 COLUMNS = (ScreenColumn("syl", min_width=8), ScreenColumn("Δ rough", 1), ScreenColumn("Δ LVE mm²", 2, short="Δ LVE"),
            ScreenColumn("Δ aper", 3))
+PIN_NAMES = ("pin 1", "pin 2")
+DIFFERENCE = f"{PIN_NAMES[0]} − {PIN_NAMES[1]}"
 
 
 def _difference(a: RunResult, b: RunResult, column: str) -> np.ndarray | None:
@@ -25,7 +28,7 @@ class PairDiff(Vertical):
     def compose(self) -> ComposeResult:
         yield Label("", id="diff-title")
         yield TextTable(id="diff-table")
-        yield Label("per-frame lip roughness, A − B", classes="spark-title")
+        yield Label(f"per-frame lip roughness, {DIFFERENCE}", classes="spark-title")
         yield Sparkline([], id="spark-diff", summary_function=max)
 
     def on_mount(self) -> None:
@@ -38,7 +41,8 @@ class PairDiff(Vertical):
             return
         a, b = pair
         self.display = True
-        self.query_one("#diff-title", Label).update(f"A − B: A = {a.variant.label}, B = {b.variant.label}")
+        self.query_one("#diff-title", Label).update(
+            f"{DIFFERENCE}: {PIN_NAMES[0]} = {a.variant.label}, {PIN_NAMES[1]} = {b.variant.label}")
         rough = a.syllables.mean_roughness - b.syllables.mean_roughness
         lve, aperture = _difference(a, b, "lve_mm2"), _difference(a, b, "aperture_ratio")
         self.query_one("#diff-table", TextTable).set_rows(COLUMNS, [

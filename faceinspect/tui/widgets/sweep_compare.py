@@ -1,6 +1,7 @@
 """Compare view of a sweep (``faceinspect --sweep DIR``): every cell of ``DIR/sweep.parquet``,
-sortable by a header click, filtered by column values, and with two cells pinned their
-difference, overall and per label (from ``DIR/labels.parquet``)."""
+sortable by a header click or ``s`` on a column (the sorted column's title carries ▲ or ▼),
+filtered by column values, and with two cells pinned their difference, overall and per label
+(from ``DIR/labels.parquet``)."""
 
 from __future__ import annotations
 
@@ -10,15 +11,19 @@ from pathlib import Path
 from typing import Any, ClassVar
 
 from rich.cells import cell_len
+from rich.text import Text
 from textual import events
 from textual.app import ComposeResult
 from textual.binding import Binding
 from textual.containers import Vertical
 from textual.widgets import DataTable, Input, Label
+from textual.widgets.data_table import ColumnKey
 
 from faceinspect.metrics.signals import SIGNAL_NAMES, SIGNALS
 from faceinspect.reports.sweep_tables import read_sweep_labels, read_sweep_table
 from faceinspect.reports.tables import ALWAYS, SIGNAL_PRIORITY, ScreenColumn
+from faceinspect.tui.widgets.compare import ASCENDING, DESCENDING
+from faceinspect.tui.widgets.pairdiff import DIFFERENCE, PIN_NAMES
 from faceinspect.tui.widgets.text_table import fit_columns, hidden_marker, shorten
 
 # the table's columns (a cell's field, or the pin), as they give way in a narrow terminal
@@ -106,6 +111,7 @@ class SweepCompareView(Vertical):
     """
     BINDINGS: ClassVar[list[Binding | tuple[str, str] | tuple[str, str, str]]] = [
         Binding("p", "pin", "pin cell"),
+        Binding("s", "sort_here", "sort by column"),
         Binding("f", "filter_here", "filter by value"),
         Binding("slash", "edit_filter", "filter"),
         Binding("escape", "clear_filter", "all cells", show=False),
@@ -134,7 +140,7 @@ class SweepCompareView(Vertical):
         table = self.query_one("#sweep-table", DataTable)
         self._fit_to_width(None)
         diff = self.query_one("#sweep-diff", DataTable)
-        for name, width in (("what", 26), ("A", 11), ("B", 11), ("A − B", 11)):
+        for name, width in (("what", 26), (PIN_NAMES[0], 11), (PIN_NAMES[1], 11), ("difference", 11)):
             diff.add_column(name, key=name, width=width)
         self.show()
         table.focus()
@@ -185,21 +191,40 @@ class SweepCompareView(Vertical):
             table.add_row(*self._cells({**row, "pin": "★" if row["cell"] in self.pinned else ""}), key=row["cell"])
         if self.sort_column:
             table.sort(self.sort_column, key=sort_key, reverse=self.reverse)
-        where = " where " + " ".join(f"{c}={v}" for c, v in self.terms) if self.terms else ""
+        self._mark_sorted_column()
+        where = f" where {self.filter_text()}" if self.terms else ""
         hidden = f" ·{hidden_marker(len(self._fit.hidden))}" if self._fit.hidden else ""
         self.query_one("#sweep-help", Label).update(
-            f"{len(shown)} of {len(self.rows)} cells{where}{hidden} · click a header to sort · f filter by the value "
+            f"{len(shown)} of {len(self.rows)} cells{where}{hidden} · s or a click on a title sorts · f filter by the value "
             f"under the cursor · p pin · sweep {self.folder}")
         self.show_diff()
+
+    def _mark_sorted_column(self) -> None:
+        """The sorted column's title starts with ▲ or ▼ (first, so that a narrow column keeps it)."""
+        table = self.query_one("#sweep-table", DataTable)
+        for c in self._fit.order:
+            column = table.columns.get(ColumnKey(COLUMNS[c]))
+            if column is not None:
+                mark = f"{DESCENDING if self.reverse else ASCENDING} " if COLUMNS[c] == self.sort_column else ""
+                column.label = Text(mark + self._fit.titles[c])
+        table.refresh()
 
     def on_data_table_header_selected(self, event: DataTable.HeaderSelected) -> None:
         if event.data_table.id != "sweep-table":
             return
         event.stop()
-        column = str(event.column_key.value)
+        self.sort_by(str(event.column_key.value))
+
+    def sort_by(self, column: str) -> None:
+        """Sort by ``column``; again by the same column, the other way round."""
         self.reverse = not self.reverse if self.sort_column == column else False
         self.sort_column = column
-        event.data_table.sort(column, key=sort_key, reverse=self.reverse)
+        self.show()
+
+    def action_sort_here(self) -> None:
+        here = self._cursor()
+        if here is not None:
+            self.sort_by(here[1])
 
     def _cursor(self) -> tuple[str, str] | None:
         table = self.query_one("#sweep-table", DataTable)
@@ -218,7 +243,7 @@ class SweepCompareView(Vertical):
         if column in ("params",) or " " in value:
             value = value.split(" ")[0]
         self.terms = [t for t in self.terms if t[0] != column] + [(column, value)]
-        self.query_one("#sweep-filter", Input).value = " ".join(f"{c}={v}" for c, v in self.terms)
+        self.query_one("#sweep-filter", Input).value = self.filter_text()
         self.show()
 
     def action_edit_filter(self) -> None:
@@ -237,10 +262,27 @@ class SweepCompareView(Vertical):
         try:
             self.terms = parse_filter(event.value)
         except ValueError as exc:
-            self.app.notify(str(exc), title="filter", severity="error")
+            # refused: red until edited, the cells on show still the old filter's (and said so)
+            event.input.add_class("-invalid")
+            self.app.notify(f"{exc}; still showing {self.filter_text() or 'all cells'}", title="filter", severity="error")
             return
         self.show()
         self.query_one("#sweep-table", DataTable).focus()
+
+    def filter_text(self) -> str:
+        """The filter applied, as typed."""
+        return " ".join(f"{c}={v}" for c, v in self.terms)
+
+    def on_input_changed(self, event: Input.Changed) -> None:
+        if event.input.id == "sweep-filter":
+            event.stop()
+            event.input.remove_class("-invalid")
+
+    def on_input_blurred(self, event: Input.Blurred) -> None:
+        """Left without applying it: the field shows the filter applied again, not a refused one."""
+        if event.input.id == "sweep-filter":
+            event.stop()
+            event.input.value = self.filter_text()
 
     # -- pin and diff -----------------------------------------------------------------------------
     def action_pin(self) -> None:
@@ -269,7 +311,7 @@ class SweepCompareView(Vertical):
             title.update("pin two cells (p) to see their difference")
             return
         a, b = (self.by_key[k] for k in self.pinned)
-        title.update(f"A − B: A = {self.describe(a)}; B = {self.describe(b)}")
+        title.update(f"{DIFFERENCE}: {PIN_NAMES[0]} = {self.describe(a)}; {PIN_NAMES[1]} = {self.describe(b)}")
 
         def add(what: str, x, y) -> None:
             delta = None if x is None or y is None else x - y
