@@ -228,7 +228,8 @@ def test_a_new_picture_repaints_without_laying_out_the_screen(monkeypatch, termi
 
 
 @pytest.mark.asyncio
-async def test_a_study_row_pins_and_shows_in_the_face_view_without_running_again(session, default_scene, default_engine):
+async def test_a_study_row_pins_and_shows_in_the_face_view_without_running_again(session, default_scene, default_engine,
+                                                                                   monkeypatch):
     from faceinspect.engine.study import read_study, row_from_result
     from faceinspect.tui.messages import StudyFinished
 
@@ -241,8 +242,14 @@ async def test_a_study_row_pins_and_shows_in_the_face_view_without_running_again
     async with app.run_test(size=(120, 40)) as pilot:
         await until(pilot, lambda: app.result is not None)
         first = app.result
+        assert first is not None
         original = app.session.run
-        app.session.run = lambda variant, **kw: runs.append(variant) or original(variant, **kw)
+
+        def counting(variant, **kw):
+            runs.append(variant)
+            return original(variant, **kw)
+
+        monkeypatch.setattr(app.session, "run", counting)
         app.post_message(StudyFinished([row], 1.0))
         await pilot.press("3")
         table = app.query_one("#compare-table", TextTable)

@@ -39,9 +39,9 @@ async def test_the_views_table_has_the_keys_from_the_start_and_after_each_switch
         assert lips.cursor_row == 2
         for view, table in ((SYLLABLES, "#syllable-table"), (COMPARE, "#compare-table"), (FRAMES, "#lips")):
             await pilot.press(view.key)
-            await until(pilot, lambda table=table: app.focused is app.query_one(table))
+            assert app.focused is app.query_one(table)  # focused with the switch, before the next key
         await pilot.press(FACE.key)
-        await until(pilot, lambda: app.focused is None)  # no table: the keys are the app's (←/→ step frames)
+        assert app.focused is None  # no table: the keys are the app's (←/→ step frames)
         await pilot.press("right")
         assert app.frame == 1
 
