@@ -368,3 +368,36 @@ def test_the_bench_sweeps_200_distinct_cells():
 
     cells = bench_cells(SWEEP_CELLS)
     assert len(cells) == 200 and len({c.key for c in cells}) == 200
+
+
+@pytest.mark.asyncio
+async def test_sweep_compare_sorts_from_the_keyboard_and_a_refused_filter_is_not_left_on_show(local_sweep):
+    from textual.widgets import DataTable, Input
+    from tui_helpers import recorded
+
+    from faceinspect.tui.app import FaceInspectApp
+
+    out, _ = local_sweep
+    app = FaceInspectApp(sweep=out)
+    seen = recorded(app)
+    async with app.run_test(size=(160, 40)) as pilot:
+        table = app.query_one("#sweep-table", DataTable)
+        await pilot.pause(0.2)
+        keys = [str(c.key.value) for c in table.columns.values()]
+        index = keys.index("mean_roughness")
+        table.cursor_coordinate = Coordinate(0, index)
+        await pilot.press("s")  # by the column under the cursor, ascending
+        labels = lambda: [str(c.label) for c in table.columns.values()]  # noqa: E731
+        shown = lambda: [float(table.get_row_at(i)[index]) for i in range(table.row_count)]  # noqa: E731
+        assert labels()[index] == "mean_roughness ▲" and shown() == sorted(shown())
+        await pilot.press("s")  # again: descending
+        assert labels()[index] == "mean_roughness ▼" and shown() == sorted(shown(), reverse=True)
+        assert sum("▲" in t or "▼" in t for t in labels()) == 1
+        field = app.query_one("#sweep-filter", Input)
+        await pilot.press("slash", *"radius=20", "enter")
+        assert table.row_count == 4
+        await pilot.press("slash", "end", *" bogus", "enter")  # refused: red, the old filter's cells and the text to mend
+        assert field.has_class("-invalid") and table.row_count == 4
+        assert any("still showing radius=20" in m for m in seen)
+        await pilot.press("tab")  # left unapplied: the applied filter is what the field shows
+        assert field.value == "radius=20" and not field.has_class("-invalid") and table.row_count == 4
