@@ -2,7 +2,7 @@
 scrolling both ways; Enter or a click selects a row, a click on the header picks a column.
 
 For the views' tables, rebuilt on every frame step or run and shown whole (lip vertices,
-labels, variants, A − B). Textual's DataTable renders each cell through Rich the first time it
+labels, variants, pin 1 − pin 2). Textual's DataTable renders each cell through Rich the first time it
 is drawn, about 0.2 ms a cell, which made the first sight of a 27-row table the slowest
 keystroke of the inspector; here each row is laid out once, when it is set (or the table's
 width changes), and drawing it costs a crop.
