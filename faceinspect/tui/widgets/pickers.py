@@ -10,6 +10,7 @@ weights, ``local`` and ``n`` outside their weight system) are disabled."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 from textual import on
@@ -31,28 +32,26 @@ from faceinspect.io.setup import Radius
 RADIUS_TITLE = "radius (mm or N%)"
 
 
-def valid_radius(text: str) -> bool:
-    try:
-        Radius.parse(text)
-    except ValueError:
-        return False
-    return True
+def accepted_by(parse: Callable[[str], object]) -> Callable[[str], bool]:
+    """Whether ``parse`` takes a text without a ValueError (a field's validator)."""
 
-
-def parameter_validator(parameter: Parameter) -> Function:
     def valid(text: str) -> bool:
         try:
-            parameter.validate(text)
+            parse(text)
         except ValueError:
             return False
         return True
 
+    return valid
+
+
+def parameter_validator(parameter: Parameter) -> Function:
     expected = {float: "a number", int: "an integer"}.get(parameter.kind, "a value")
     if parameter.minimum is not None:
         expected += f" ≥ {parameter.minimum:g}"
     if parameter.maximum is not None:
         expected += f" ≤ {parameter.maximum:g}"
-    return Function(valid, expected)
+    return Function(accepted_by(parameter.validate), expected)
 
 
 class Pickers(VerticalScroll):
@@ -96,7 +95,8 @@ class Pickers(VerticalScroll):
         yield self._title("discontinuity", "discontinuity")
         yield Select([(d, d) for d in DISCONTINUITIES], allow_blank=False, id="discontinuity", value="geodesic", compact=True)
         yield self._title("radius", RADIUS_TITLE)
-        yield Input(placeholder="e.g. 10 or 50%", id="radius", validators=[Function(valid_radius, "a number, optionally with %")],
+        yield Input(placeholder="e.g. 10 or 50%", id="radius",
+                    validators=[Function(accepted_by(Radius.parse), "a number, optionally with %")],
                     valid_empty=True, validate_on=["submitted"], disabled=True, compact=True)
         yield Label("parameters", id="params-title")
         yield VerticalScroll(id="params")
