@@ -147,8 +147,9 @@ async def test_tui_snapshot_key_renders_the_current_frame(tmp_path, monkeypatch)
         await until(pilot, lambda: app.result is not None)
         await pilot.press("right", "right")
         await pilot.press("n")
-        await until(pilot, lambda: any((tmp_path / "faceinspect-snapshots").glob("*.png")), timeout=30)
-        files = list((tmp_path / "faceinspect-snapshots").glob("*.png"))
+        # not the hidden temporary file the atomic write renames into place
+        await until(pilot, lambda: any((tmp_path / "faceinspect-snapshots").glob("[!.]*.png")), timeout=30)
+        files = list((tmp_path / "faceinspect-snapshots").glob("[!.]*.png"))
         assert files[0].name.endswith("f0002.png")
         await until(pilot, lambda: any("wrote" in n.message for n in app._notifications), timeout=10)
 
