@@ -352,7 +352,7 @@ async def test_sweep_compare_sorts_by_a_header_click_and_filters_by_the_value_un
         await pilot.pause(0.1)
         shown = [float(table.get_row_at(i)[index]) for i in range(table.row_count)]
         assert len(shown) == 12 and shown == sorted(shown)
-        algorithm = [str(c.key.value) for c in columns].index("algorithm")
+        algorithm = [str(c.key.value) for c in table.columns.values()].index("algorithm")  # as the columns are now
         table.cursor_coordinate = Coordinate(0, algorithm)
         first = table.get_row_at(0)[algorithm]
         await pilot.press("f")
@@ -389,9 +389,9 @@ async def test_sweep_compare_sorts_from_the_keyboard_and_a_refused_filter_is_not
         await pilot.press("s")  # by the column under the cursor, ascending
         labels = lambda: [str(c.label) for c in table.columns.values()]  # noqa: E731
         shown = lambda: [float(table.get_row_at(i)[index]) for i in range(table.row_count)]  # noqa: E731
-        assert labels()[index] == "mean_roughness ▲" and shown() == sorted(shown())
+        assert labels()[index].startswith("▲ ") and shown() == sorted(shown())  # the mark first: a narrow title keeps it
         await pilot.press("s")  # again: descending
-        assert labels()[index] == "mean_roughness ▼" and shown() == sorted(shown(), reverse=True)
+        assert labels()[index].startswith("▼ ") and shown() == sorted(shown(), reverse=True)
         assert sum("▲" in t or "▼" in t for t in labels()) == 1
         field = app.query_one("#sweep-filter", Input)
         await pilot.press("slash", *"radius=20", "enter")

@@ -185,12 +185,14 @@ class SweepCompareView(Vertical):
 
     def show(self) -> None:
         table = self.query_one("#sweep-table", DataTable)
+        cursor = table.cursor_coordinate
         table.clear()
         shown = self.shown_rows()
         for row in shown:
             table.add_row(*self._cells({**row, "pin": "★" if row["cell"] in self.pinned else ""}), key=row["cell"])
         if self.sort_column:
             table.sort(self.sort_column, key=sort_key, reverse=self.reverse)
+        table.move_cursor(row=cursor.row, column=cursor.column, animate=False)  # the cell it was on, if still there
         self._mark_sorted_column()
         where = f" where {self.filter_text()}" if self.terms else ""
         hidden = f" ·{hidden_marker(len(self._fit.hidden))}" if self._fit.hidden else ""
