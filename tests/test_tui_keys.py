@@ -184,3 +184,15 @@ async def test_compare_sorts_from_the_keyboard_and_marks_the_sorted_column(defau
         assert means() == sorted(means())
         await pilot.press("r")
         assert table.columns[column] == "mean ▼" and means() == sorted(means(), reverse=True)
+
+
+@pytest.mark.asyncio
+async def test_an_algorithms_own_parameter_named_like_a_weight_one_stays_editable(default_app):
+    from tui_helpers import run_algorithm
+
+    app = default_app
+    async with app.run_test(size=(100, 32)) as pilot:
+        await run_algorithm(pilot, "pointdistance_all")  # not weightable: its 'local' is its own
+        local = app.query_one("#param-local", Input)
+        assert not local.disabled and title(app, "param-local") == "local"
+        assert "local" in app.query_one("#pickers").values()["params"]

@@ -245,7 +245,7 @@ class Pickers(VerticalScroll):
         self.query_one("#weights", Select).disabled = not weightable
         weights = self.query_one("#weights", Select).value if weightable else "none"
         self.query_one("#radius", Input).disabled = weights == "none"
-        for parameter in COMMON_PARAMETERS:
+        for parameter in COMMON_PARAMETERS if weightable else ():  # otherwise a ``local`` is the algorithm's own
             for field in self.query(f"#param-{parameter.name}"):
                 field.disabled = WEIGHT_SYSTEM_PARAMETER.get(str(weights)) != parameter.name
         self._mark_pending()
@@ -277,8 +277,8 @@ class Pickers(VerticalScroll):
         for widget in self.query(".param"):
             assert isinstance(widget, (Input, Select)) and widget.id is not None
             name = widget.id.removeprefix("param-")
-            if name in WEIGHT_SYSTEM_PARAMETER.values() and WEIGHT_SYSTEM_PARAMETER.get(str(weights)) != name:
-                continue  # this weight system does not read it
+            if widget.disabled:
+                continue  # a weight system's parameter that the chosen weights do not read
             params[name] = widget.value
         discontinuity = self.query_one("#discontinuity", Select).value
         return {"algorithm": algorithm, "weights": weights, "radius": radius, "params": params,
