@@ -6,6 +6,7 @@ from faceinspect.engine.scene import load_scene
 from faceinspect.engine.variant import Variant
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
 from faceinspect.io.syllables import THESIS_SYLLABLES
+from faceinspect.metrics.truth import TRUTH_ROUGHNESS
 
 
 def test_default_profile_runs_every_frame(default_scene, default_result):
@@ -43,7 +44,7 @@ def test_ground_truth_errors_are_reported(default_result):
     assert 0 < errors["mve_mm"].mean() < errors["lve_mm"].mean()
     assert 0.3 < errors["aperture_ratio"].mean() < 1.5
     assert default_result.per_lip_error.shape == (default_result.n_frames, 18)
-    assert set(default_result.syllables.extra) == set(errors) | {"control_residual"} | set(default_result.signals)
+    assert set(default_result.syllables.extra) == set(errors) | {"control_residual", TRUTH_ROUGHNESS} | set(default_result.signals)
 
 
 def test_ground_truth_is_the_blendshape_motion(default_scene):

@@ -235,6 +235,7 @@ def cmd_run(args) -> int:
     from faceinspect.engine.profiles import variant_from_profile
     from faceinspect.engine.run import Engine
     from faceinspect.reports.exports import EXPORT_FILES, export_run
+    from faceinspect.reports.tables import OVER_SMOOTHED_FLAG
 
     console = Console(stderr=False)
     _, scene = _load(args)
@@ -264,6 +265,9 @@ def cmd_run(args) -> int:
         "roughness",
         f"mean {mean:.6g}, " + (f"variance {var:.6g} over labels" if labels.has_variance else "no variance (one label)"),
     )
+    if result.truth_mean is not None:
+        flag = f"; {OVER_SMOOTHED_FLAG} (below the truth by more than the tolerance)" if result.over_smoothed() else ""
+        table.add_row("true motion", f"roughness {result.truth_mean:.6g}, variant − truth {mean - result.truth_mean:+.6g}{flag}")
     for name, values in result.errors.items():
         table.add_row(name, f"{values.mean():.6g} (mean over frames)")
     table.add_row("control residual", f"{result.control_residual.max():.3g} (max)")

@@ -29,6 +29,7 @@ from faceinspect.metrics.agreement import agreement_for
 from faceinspect.metrics.errors import GroundTruthProbe
 from faceinspect.metrics.lips import LipRegions
 from faceinspect.metrics.signals import LipPanel, SignalInput, measure_signals
+from faceinspect.metrics.truth import OVER_SMOOTHED_TOLERANCE, TRUTH_ROUGHNESS, over_smoothed
 
 Progress = Callable[[float, str], object]  # (fraction done, message); its result is ignored
 T = TypeVar("T")
@@ -56,6 +57,8 @@ class RunResult:
     signals: dict[str, np.ndarray] = field(default_factory=dict)
     truth_roughness: np.ndarray | None = None
     seconds: dict[str, float] = field(default_factory=dict)
+    # the truth's own roughness per lip vertex (F, L, 3) min, max, mean (None without ground truth)
+    truth_per_lip: np.ndarray | None = None
 
     @property
     def n_frames(self) -> int:
@@ -66,9 +69,30 @@ class RunResult:
         return variant_summary(self.syllables)
 
     def per_frame_series(self) -> dict[str, np.ndarray]:
-        """The per-frame series the label tables average: summary roughness, errors, residual."""
-        return {"roughness": self.summary[:, 2], **self.errors, "control_residual": self.control_residual,
-                **self.signals}
+        """The per-frame series the label tables average: summary roughness, errors, residual,
+        the truth's own roughness (with ground truth) and the panel signals."""
+        return frame_series(self.summary, self.errors, self.control_residual, self.truth_roughness, self.signals)
+
+    @property
+    def truth_mean(self) -> float | None:
+        """The truth's roughness aggregated as the variant's mean is (table E.1: the mean over
+        labels with frames of the per-label mean); None without ground truth."""
+        truth = self.syllables.extra.get(TRUTH_ROUGHNESS)
+        if truth is None:
+            return None
+        values = truth[self.syllables.n_frames > 0]
+        return float(values.mean()) if len(values) else None
+
+    @property
+    def mean_minus_truth(self) -> float | None:
+        """The variant's mean minus the truth's, both as table E.1 aggregates them (docs/metrics.md)."""
+        truth = self.truth_mean
+        return None if truth is None else self.mean_variance[0] - truth
+
+    def over_smoothed(self, tolerance: float = OVER_SMOOTHED_TOLERANCE) -> bool | None:
+        """Smoother than the truth beyond ``tolerance`` (docs/metrics.md, eq. T.2); None without ground truth."""
+        truth = self.truth_mean
+        return None if truth is None else over_smoothed(self.mean_variance[0], truth, tolerance)
 
     def agreement(self, perceptual: PerceptualTable | None, threshold: str = "mean") -> dict | None:
         """Agreement of the per-label roughness with ``perceptual`` (docs/metrics.md#agreement-with-perceptual-scores);
@@ -78,6 +102,16 @@ class RunResult:
     def relabelled(self, labels: list) -> RunResult:
         """The same run with its label tables computed over other labels (no re-run needed)."""
         return dataclasses.replace(self, syllables=per_syllable(labels, self.times, self.per_frame_series()))
+
+
+def frame_series(summary: np.ndarray, errors: dict[str, np.ndarray], residual: np.ndarray,
+                 truth_roughness: np.ndarray | None, signals: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Per-frame series by name, in the label tables' column order (the difference from the
+    truth is the panel signal ``roughness_minus_truth``)."""
+    series = {"roughness": summary[:, 2], **errors, "control_residual": residual}
+    if truth_roughness is not None:
+        series[TRUTH_ROUGHNESS] = truth_roughness
+    return {**series, **signals}
 
 
 class Engine:
@@ -115,23 +149,11 @@ class Engine:
         return LipPanel.build(s.head.vertices, s.head.faces[self.regions.faces], s.head_region_for_mask,
                               teeth_pieces(s.accessory_rigs))
 
-    @cached_property
+    @property
     def truth_roughness(self) -> np.ndarray | None:
-        """(F,) the ground truth's own summary mean roughness on the lip region (the same for
-        every variant: computed once per engine, chunk by chunk)."""
-        s = self.scene
-        if not s.has_ground_truth:
-            return None
-        needed = self.roughness.vertices_needed
-        rest = s.head.vertices[needed]
-        out = np.zeros(s.n_frames)
-        for start in range(0, s.n_frames, self.chunk):
-            frames = slice(start, min(s.n_frames, start + self.chunk))
-            truth = s.true_displacements_at(needed, frames)
-            assert truth is not None  # has_ground_truth
-            _, summary = self.regions.statistics(self.roughness(rest[None] + truth))
-            out[frames] = summary[:, 2]
-        return out
+        """(F,) the ground truth's own summary mean roughness on the lip region (``truth_statistics``)."""
+        stats = self.truth_statistics
+        return None if stats is None else stats[1][:, 2]
 
     @cached_property
     def _true_positions_all(self) -> np.ndarray | None:
@@ -159,6 +181,23 @@ class Engine:
         if cached is not None:
             return cached[frames]
         return self.true_positions(frames)[:, self.measured_vertices]
+
+    @cached_property
+    def truth_statistics(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The ground truth's own lip roughness, per lip vertex ``(F, L, 3)`` and per frame
+        ``(F, 3)``: Wu's roughness on the true mesh, the same regions and operator as a
+        variant's. A property of the scene: computed once, for every variant; None without
+        ground truth."""
+        s = self.scene
+        if not s.has_ground_truth:
+            return None
+        rows = np.searchsorted(self.measured_vertices, self.roughness.vertices_needed)
+        n = s.n_frames
+        per_lip, summary = np.zeros((n, len(s.lip_control), 3)), np.zeros((n, 3))
+        for start in range(0, n, self.chunk):
+            frames = slice(start, min(n, start + self.chunk))
+            per_lip[frames], summary[frames] = self.regions.statistics(self.roughness(self.true_measured(frames)[:, rows]))
+        return per_lip, summary
 
     @cached_property
     def all_control_displacements(self) -> np.ndarray:
@@ -251,6 +290,7 @@ class Engine:
         control_all = self.all_control_displacements  # the engine's caches every chunk reads,
         if probe is not None:  # filled here once rather than by whichever thread comes first
             _ = self._true_measured_all
+        truth = self.truth_statistics  # once per scene, before the chunks' threads start
 
         def measure_chunk(frames: slice) -> tuple[float, float]:
             if cancelled is not None and cancelled():
@@ -283,14 +323,14 @@ class Engine:
         truth_roughness = self.truth_roughness
         signals = measure_signals(SignalInput(self.panel, panel_positions, s.times, summary[:, 2], truth_roughness))
         seconds["signals"] = time.perf_counter() - t3
-        table = per_syllable(s.labels, s.times, {"roughness": summary[:, 2], **errors, "control_residual": residual,
-                                                 **signals})
+        table = per_syllable(s.labels, s.times, frame_series(summary, errors, residual, truth_roughness, signals))
         total = time.perf_counter() - t0
         return RunResult(
             variant=variant, scene_name=s.name, times=s.times, lip_labels=s.lip_control,
             per_lip=per_lip, summary=summary, control_residual=residual, errors=errors,
             per_lip_error=per_lip_error, syllables=table, signals=signals, truth_roughness=truth_roughness,
             seconds={"bind": t_bind, **seconds, "total": total},
+            truth_per_lip=None if truth is None else truth[0],
         )
 
 

@@ -23,6 +23,7 @@ from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.variant import Variant
 from faceinspect.io.setup import SetupFile, read_setup
+from faceinspect.metrics.truth import over_smoothed
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,16 @@ class StudyRow:
     frames: dict[str, np.ndarray] = field(default_factory=dict)
     labels: list[dict] = field(default_factory=list)
     result: RunResult | None = None  # the run itself, when asked for (``run_study(keep_results=True)``)
+    truth_mean: float | None = None  # the ground truth's own roughness, aggregated as ``mean`` (None without it)
+
+    @property
+    def mean_minus_truth(self) -> float | None:
+        return None if self.truth_mean is None else self.mean - self.truth_mean
+
+    @property
+    def over_smoothed(self) -> bool | None:
+        """Smoother than the truth beyond the tolerance (docs/metrics.md, eq. T.2); None without ground truth."""
+        return None if self.truth_mean is None else over_smoothed(self.mean, self.truth_mean)
 
 
 def study_plan(path: Path | str | None = None) -> tuple[list[StudyVariant], list[str]]:
@@ -119,6 +130,7 @@ def row_from_result(study: StudyVariant, result: RunResult, scene: Scene, thresh
         thesis_mean=thesis[0] if thesis else None, thesis_variance=thesis[1] if thesis else None,
         signals={name: float(values.mean()) for name, values in result.signals.items()},
         frames=frame_series(result), labels=label_records(result, scene),
+        truth_mean=result.truth_mean,
     )
 
 

@@ -34,6 +34,7 @@ from faceinspect.errors import InputError
 from faceinspect.io.setup import PATH_KEYS, SetupFile
 from faceinspect.io.sweep import SweepBlock
 from faceinspect.metrics.signals import SIGNAL_NAMES
+from faceinspect.metrics.truth import MEAN_MINUS_TRUTH, OVER_SMOOTHED, TRUTH_ROUGHNESS
 from faceinspect.metrics.validity import rank_correlation
 
 ERROR_NAMES = ("lve_mm2", "lve_mm", "mve_mm", "aperture_ratio")
@@ -191,6 +192,10 @@ def outcome_of(cell: Cell, result: RunResult, seconds: float) -> dict[str, Any]:
         values = result.errors.get(name)
         row[name] = None if values is None or not len(values) else _finite(values.mean())
     row["control_residual"] = _finite(result.control_residual.max())
+    truth = result.truth_mean
+    row[TRUTH_ROUGHNESS] = None if truth is None else _finite(truth)
+    row[MEAN_MINUS_TRUTH] = None if truth is None else _finite(mean - truth)
+    row[OVER_SMOOTHED] = result.over_smoothed()
     lve = result.errors.get("lve_mm2")
     rank = None if lve is None else rank_correlation(result.summary[:, 2], lve)
     row["frame_rank_lve"] = None if rank is None else rank[0]  # per-frame Spearman, roughness vs LVE

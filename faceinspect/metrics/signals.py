@@ -23,6 +23,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_distance
+from faceinspect.metrics.truth import ROUGHNESS_MINUS_TRUTH
 
 SLIT_BAND = 0.25  # closure is measured on the lip vertices within this fraction of the mouth's width of its middle
 SLIT_CANDIDATES = 6  # triangles of the other lip each slit vertex is measured against (nearest at rest)
@@ -383,7 +384,7 @@ SIGNALS: tuple[Signal, ...] = (
     Signal("lip_stretch", "str", "", "mean over lip edges of their stretch against the rest pose", _stretch, ""),
     Signal("lip_compression", "cmp", "", "mean over lip edges of their compression against the rest pose",
            _compression, ""),
-    Signal("roughness_minus_truth", "Δρ", "", "summary roughness minus the truth's own on the same lip region",
+    Signal(ROUGHNESS_MINUS_TRUTH, "Δρ", "", "summary roughness minus the truth's own on the same lip region",
            _roughness_minus_truth, "no ground truth", truth_free=False),
 )
 SIGNAL_NAMES: tuple[str, ...] = tuple(s.name for s in SIGNALS)

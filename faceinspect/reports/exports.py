@@ -110,6 +110,13 @@ def segment_rows(result: RunResult) -> list[dict]:
     return rows
 
 
+def _csv_value(value: object) -> object:
+    """Floats as C++ streams print them, yes/no flags as 1 and 0."""
+    if isinstance(value, bool):
+        return int(value)
+    return cpp_stream_number(value) if isinstance(value, float) else value
+
+
 def format_csv(rows: list[dict]) -> str:
     if not rows:
         return ""
@@ -120,7 +127,7 @@ def format_csv(rows: list[dict]) -> str:
     writer = csv.DictWriter(out, columns, lineterminator="\n")
     writer.writeheader()
     for row in rows:
-        writer.writerow({k: (cpp_stream_number(v) if isinstance(v, float) else v) for k, v in row.items()})
+        writer.writerow({k: _csv_value(v) for k, v in row.items()})
     return out.getvalue()
 
 

@@ -24,22 +24,25 @@ from faceinspect.engine.sweep import ERROR_NAMES, Cell
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import atomic_output, write_text_atomic
 from faceinspect.metrics.signals import SIGNAL_NAMES
+from faceinspect.metrics.truth import MEAN_MINUS_TRUTH, OVER_SMOOTHED, TRUTH_ROUGHNESS
 from faceinspect.reports.exports import format_csv
 from faceinspect.reports.validity import ERROR_TITLES, data_from_sweep_rows, validity_markdown, validity_report
 
 TEXT: pa.DataType = pa.string()
 NUMBER: pa.DataType = pa.float64()
 COUNT: pa.DataType = pa.int32()
+FLAG: pa.DataType = pa.bool_()
 SWEEP_SCHEMA = pa.schema(
     [("profile", TEXT), ("algorithm", TEXT), ("weights", TEXT), ("radius", TEXT), ("params", TEXT),
      ("discontinuity", TEXT), ("mean_roughness", NUMBER), ("variance", NUMBER)]
     + [(name, NUMBER) for name in ERROR_NAMES]
-    + [("control_residual", NUMBER), ("frame_rank_lve", NUMBER)] + [(name, NUMBER) for name in SIGNAL_NAMES]
+    + [("control_residual", NUMBER), (TRUTH_ROUGHNESS, NUMBER), (MEAN_MINUS_TRUTH, NUMBER), (OVER_SMOOTHED, FLAG),
+       ("frame_rank_lve", NUMBER)] + [(name, NUMBER) for name in SIGNAL_NAMES]
     + [("seconds", NUMBER), ("worker", TEXT), ("cell", TEXT)]
 )
 LABEL_SCHEMA = pa.schema(
     [("cell", TEXT), ("label_index", COUNT), ("label", TEXT), ("n_frames", COUNT), ("mean_roughness", NUMBER)]
-    + [(name, NUMBER) for name in ERROR_NAMES] + [("control_residual", NUMBER)] + [(name, NUMBER) for name in SIGNAL_NAMES]
+    + [(name, NUMBER) for name in (*ERROR_NAMES, "control_residual", TRUTH_ROUGHNESS, *SIGNAL_NAMES)]
 )
 SWEEP_COLUMNS = tuple(SWEEP_SCHEMA.names)
 TABLE_FILES = ("sweep.parquet", "sweep.csv", "labels.parquet", "validity.json", "validity.md")

@@ -9,8 +9,11 @@ from dataclasses import dataclass
 
 from faceinspect.engine.study import StudyRow
 from faceinspect.metrics.signals import SIGNALS
+from faceinspect.metrics.truth import MEAN_MINUS_TRUTH, OVER_SMOOTHED, TRUTH_ROUGHNESS
 
 SIGNAL_PRIORITY = 8  # the panel's columns go first when the screen is narrow
+TRUTH_PRIORITY = 4  # the truth's roughness beside the mean (as the thesis' mean); its difference and flag one later
+OVER_SMOOTHED_FLAG = "over-smoothed"  # the word a flagged variant shows on screen
 
 ALWAYS = 0  # the priority of a column that is never hidden (a row's name)
 
@@ -38,7 +41,8 @@ class StudyColumn:
     ``name`` is the CSV header; ``header`` the short title on screen (``None``: the column is in
     the CSV only); ``format`` formats the value on screen (the CSV keeps full precision);
     ``source`` reads the value from a row, ``None`` where it does not apply (an empty cell);
-    ``priority``, ``short`` and ``min_width`` are its ``ScreenColumn``'s."""
+    ``priority``, ``short`` and ``min_width`` are its ``ScreenColumn``'s;
+    ``flag``, for a yes/no column, is the word shown on screen for yes (the CSV has 1 or 0)."""
 
     name: str
     header: str | None
@@ -49,17 +53,21 @@ class StudyColumn:
     short: str | None = None
     min_width: int | None = None
     absent: str = ""  # shown on screen where the value cannot exist on this head (e.g. "no teeth")
+    flag: str | None = None
 
     @property
     def screen(self) -> ScreenColumn:
         return ScreenColumn(self.header or self.name, self.priority, self.short, self.min_width)
 
     def value(self, row: StudyRow) -> object:
-        return self.source(row)
+        value = self.source(row)
+        return int(value) if isinstance(value, bool) else value
 
     def cell(self, row: StudyRow) -> str:
         """The value formatted for the screen; an empty string where there is none."""
         value = self.source(row)
+        if self.flag is not None:
+            return self.flag if value else (self.absent if value is None else "")
         return self.absent if value is None or value == "" else self.format.format(value)
 
 
@@ -84,6 +92,9 @@ STUDY_COLUMNS: tuple[StudyColumn, ...] = (
     StudyColumn("radius", None, "{}", lambda r: None if r.variant.radius is None else str(r.variant.radius)),
     StudyColumn("mean_roughness", "mean", "{:.4f}", lambda r: r.mean, priority=1),
     StudyColumn("variance", "var", "{:.1e}", lambda r: r.variance, priority=2),
+    StudyColumn(TRUTH_ROUGHNESS, "truth", "{:.4f}", lambda r: r.truth_mean, priority=TRUTH_PRIORITY),
+    StudyColumn(MEAN_MINUS_TRUTH, "Δtruth", "{:+.4f}", lambda r: r.mean_minus_truth, priority=TRUTH_PRIORITY + 1, short="Δtr"),
+    StudyColumn(OVER_SMOOTHED, "smooth", "{}", lambda r: r.over_smoothed, flag=OVER_SMOOTHED_FLAG, priority=TRUTH_PRIORITY + 1),
     StudyColumn("lve", "LVE mm²", "{:.1f}", _error("lve_mm2"), priority=3, short="LVE"),
     StudyColumn("lve_mm", None, "{:.2f}", _error("lve_mm")),
     StudyColumn("mve", "MVE", "{:.2f}", _error("mve_mm"), priority=6),

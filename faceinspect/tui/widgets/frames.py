@@ -15,13 +15,14 @@ from textual.widgets import Input, Label, Select, Sparkline, Static
 
 from faceinspect.engine.run import RunResult
 from faceinspect.metrics.signals import SIGNALS
+from faceinspect.metrics.truth import TRUTH_ROUGHNESS
 from faceinspect.reports.tables import ScreenColumn
 from faceinspect.tui.widgets.text_table import TextTable
 
+# truth, Δ: the true motion's mean roughness in the vertex's region, and mean − it
 LIP_COLUMNS = (ScreenColumn("vertex"), ScreenColumn("min", 4), ScreenColumn("max", 3), ScreenColumn("mean", 1),
-               ScreenColumn("err mm", 2, short="err"))
+               ScreenColumn("truth", 3, short="true"), ScreenColumn("Δ", 5), ScreenColumn("err mm", 2, short="err"))
 ROUGHNESS = "roughness"
-TRUTH_ROUGHNESS = "truth_roughness"
 
 
 def frame_series(result: RunResult) -> dict[str, tuple[str, np.ndarray]]:
@@ -142,13 +143,21 @@ class FramesView(Vertical):
     def _rows(result: RunResult, frame: int) -> list[tuple]:
         """The table's rows at ``frame``: one per lip vertex, then the summary."""
         errors = result.per_lip_error[frame] if result.per_lip_error is not None else None
+        truth = result.truth_per_lip[frame, :, 2] if result.truth_per_lip is not None else None
+
+        def beside_truth(mean: float, true: float | None) -> tuple[str, str]:
+            return ("–", "–") if true is None else (f"{true:.5f}", f"{mean - true:+.5f}")
+
         rows: list[tuple] = []
         for i, label in enumerate(result.lip_labels):
             lo, hi, mean = result.per_lip[frame, i]
             rows.append((str(int(label)), f"{lo:.5f}", f"{hi:.5f}", f"{mean:.5f}",
+                         *beside_truth(mean, None if truth is None else float(truth[i])),
                          f"{errors[i]:.2f}" if errors is not None else "–"))
         lo, hi, mean = result.summary[frame]
-        rows.append((Text("all", style="bold"), f"{lo:.5f}", f"{hi:.5f}", Text(f"{mean:.5f}", style="bold"), ""))
+        true_all = None if result.truth_roughness is None else float(result.truth_roughness[frame])
+        rows.append((Text("all", style="bold"), f"{lo:.5f}", f"{hi:.5f}", Text(f"{mean:.5f}", style="bold"),
+                     *beside_truth(mean, true_all), ""))
         return rows
 
     def show_series(self, result: RunResult) -> None:

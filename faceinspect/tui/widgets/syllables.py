@@ -13,12 +13,15 @@ from textual.widgets import Label, Select, Sparkline, Static
 from faceinspect.engine.run import RunResult
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.agreement import DIFFICULT_BELOW_PCT
-from faceinspect.reports.tables import ScreenColumn
+from faceinspect.metrics.truth import OVER_SMOOTHED_TOLERANCE, TRUTH_ROUGHNESS, over_smoothed
+from faceinspect.reports.tables import OVER_SMOOTHED_FLAG, ScreenColumn
 from faceinspect.tui.widgets.text_table import TextTable
 
 COLUMNS = (ScreenColumn("label", min_width=8), ScreenColumn("segs", 7, short="seg"), ScreenColumn("frames", 6, short="fr"),
-           ScreenColumn("rough", 1), ScreenColumn("LVE mm²", 2, short="LVE"), ScreenColumn("anim%", 4, short="an%"),
-           ScreenColumn("video%", 4, short="vid%"), ScreenColumn("hard", 3), ScreenColumn("pred", 2))
+           ScreenColumn("rough", 1), ScreenColumn("truth", 3, short="true"), ScreenColumn("Δ", 5),
+           ScreenColumn("LVE mm²", 2, short="LVE"), ScreenColumn("anim%", 4, short="an%"),
+           ScreenColumn("video%", 4, short="vid%"), ScreenColumn("hard", 3), ScreenColumn("pred", 2),
+           ScreenColumn("smooth", 5, short="sm"))
 
 
 class SyllablesView(Vertical):
@@ -75,6 +78,8 @@ class SyllablesView(Vertical):
         self.show_tiers(tiers, tier)
         t = result.syllables
         lve = t.extra.get("lve_mm2")
+        truth = t.extra.get(TRUTH_ROUGHNESS)
+        smoother = None if truth is None else over_smoothed(t.mean_roughness, truth) & (t.n_frames > 0)
         predicted = set(report["predicted_difficult"]) if report else set()
         rows = []
         for i, name in enumerate(t.syllables):
@@ -88,16 +93,23 @@ class SyllablesView(Vertical):
             segments = str(int(t.n_segments[i])) if len(t.n_segments) else "–"
             rows.append((
                 name, segments, str(int(t.n_frames[i])), f"{t.mean_roughness[i]:.5f}",
+                "–" if truth is None else f"{truth[i]:.5f}",
+                "–" if truth is None else f"{t.mean_roughness[i] - truth[i]:+.5f}",
                 "–" if lve is None else f"{lve[i]:.1f}",
                 "–" if anim is None else f"{anim:.0f}", "–" if real is None else f"{real:.0f}", hard, pred,
+                OVER_SMOOTHED_FLAG if smoother is not None and smoother[i] else "",
             ))
         self.query_one("#syllable-table", TextTable).set_rows(COLUMNS, rows)
         self.query_one("#spark-syllables", Sparkline).data = list(t.mean_roughness)
         mean, var = result.mean_variance
         spread = f"variance {var:.3g}" if t.has_variance else "no variance (one label)"
         n_segments = int(t.n_segments.sum()) if len(t.n_segments) else len(t.syllables)
+        beside = ""
+        if result.truth_mean is not None:
+            beside = (f" (true motion {result.truth_mean:.5f}; {OVER_SMOOTHED_FLAG}: below it by more than "
+                      f"{OVER_SMOOTHED_TOLERANCE:.0%} in {int(smoother.sum()) if smoother is not None else 0} labels)")
         self.query_one("#label-summary", Static).update(
-            f"{len(t.syllables)} labels in {n_segments} segments; mean {mean:.5f}, {spread}; "
+            f"{len(t.syllables)} labels in {n_segments} segments; mean {mean:.5f}{beside}, {spread}; "
             f"{t.frames_outside} frames outside every segment")
         if report:
             a, v = report["animation"], report["real_video"]
