@@ -56,11 +56,12 @@ def assert_same_numbers(rows, reference):
 
 
 # -- grid ----------------------------------------------------------------------------------------
-def test_identical_cells_share_a_run_and_weights_skip_algorithms_without_them():
+def test_identical_cells_share_a_run_and_an_algorithm_without_weights_runs_once():
     setup = read_setup(paths.DEFAULT_SETUP)
     grid = expand_grid([block(algorithms="barycentrics2,barycentrics1", weights="none,distance", radii="10,30")], setup)
-    # barycentrics2: none (the radii collapse) + distance x 2 radii; barycentrics1: none only
-    assert grid.points == 8 and grid.not_applicable == 2 and len(grid.cells) == 4
+    # barycentrics2: none (the radii collapse) + distance x 2 radii; barycentrics1: once, without weights
+    assert grid.points == 8 and len(grid.cells) == 4 and grid.shared == 4
+    assert grid.left_out == {"a radius applies only with weights": 2, "barycentrics1 takes no weights or radius": 4}
     assert [(c.variant.algorithm, c.variant.weights, str(c.variant.radius)) for c in grid.cells] == [
         ("barycentrics2", "none", "None"), ("barycentrics2", "distance", "10"), ("barycentrics2", "distance", "30"),
         ("barycentrics1", "none", "None")]
@@ -70,10 +71,56 @@ def test_identical_cells_share_a_run_and_weights_skip_algorithms_without_them():
     assert defaults.points == 3 and len(defaults.cells) == 2  # local=2 is the default: one run
 
 
-def test_a_parameter_the_algorithm_does_not_declare_is_an_error_before_anything_runs(tmp_path):
+def test_sweeps_run_what_was_asked_and_leave_out_what_does_not_apply():
+    setup = read_setup(paths.DEFAULT_SETUP)
+    # the issue's grid: harmonic takes no weights, and used to be skipped at every one of its points
+    grid = expand_grid([block(algorithms="barycentrics2,geometric,renato3,harmonic", weights="distance,planarbones",
+                              radii="10,30,60%")], setup)
+    assert grid.points == 24 and len(grid.cells) == 3 * 6 + 1
+    assert [c.variant.label for c in grid.cells][-1] == "harmonic"
+    assert grid.left_out == {"harmonic takes no weights or radius": 6}
+    assert grid.notes() == ["24 grid points, 19 distinct cells (5 grid points share a run with an identical cell)",
+                            "harmonic takes no weights or radius: left out of 6 grid points"]
+    # a weight system's exponents only with their weights; an algorithm's parameter only for it
+    grid = expand_grid([block(algorithms="barycentrics2,harmonic", weights="none,distance,planarbones", radii="10,30",
+                              local="1,3", n="1,2")], setup)
+    # barycentrics2: none once, distance 2 radii x 2 local, planarbones 2 radii x 2 n; harmonic once
+    assert grid.points == 2 * 3 * 2 * 2 * 2 and len(grid.cells) == 1 + 4 + 4 + 1
+    assert grid.left_out == {"a radius applies only with weights": 8, "local applies only with distance weights": 16,
+                             "n applies only with planarbones weights": 16, "local is not a parameter of harmonic": 24,
+                             "n is not a parameter of harmonic": 24, "harmonic takes no weights or radius": 24}
+    labels = [c.variant.label for c in grid.cells]
+    assert labels[0] == "barycentrics2" and "barycentrics2 + planarbones r=10 (n=2.0)" in labels
+    assert not any("local" in label and "planarbones" in label for label in labels)
+    # rbf: epsilon changes nothing for the thin-plate spline without smoothing; support only for Wendland C2
+    grid = expand_grid([block(algorithms="rbf", kernel="thin_plate_spline,gaussian,wendland_c2", epsilon="0.05,0.1",
+                              support="30,60")], setup)
+    assert grid.points == 12 and len(grid.cells) == 1 + 2 + 2
+    assert grid.left_out == {"epsilon applies only with a gaussian, (inverse) multiquadric or inverse quadratic kernel, "
+                             "or thin_plate_spline with smoothing > 0": 8, "support applies only with kernel wendland_c2": 8}
+
+
+def test_the_sweep_prints_its_grid_and_skipped_means_already_done(tmp_path, capsys):
+    args = ["sweep", "--algorithms", "barycentrics2,harmonic", "--weights", "distance", "--radii", "10,30",
+            "--out", str(tmp_path / "out"), "--workers", "1"]
+    assert main(args) == 0
+    printed = " ".join(capsys.readouterr().out.split())  # rich wraps lines at the terminal's width
+    assert "sweep: 4 grid points, 3 distinct cells (1 grid point shares a run with an identical cell)" in printed
+    assert "harmonic takes no weights or radius: left out of 2 grid points" in printed
+    assert "running 3 cells" in printed and "skipping" not in printed
+    rows = pq.read_table(tmp_path / "out" / "sweep.parquet").to_pylist()
+    assert [r["algorithm"] for r in rows] == ["barycentrics2", "barycentrics2", "harmonic"]
+    assert main(args) == 0
+    printed = " ".join(capsys.readouterr().out.split())
+    assert "skipping 3 cells already done" in printed and "running 0 cells" in printed
+
+
+def test_a_parameter_no_algorithm_of_the_block_declares_is_an_error_before_anything_runs(tmp_path):
     setup = read_setup(paths.DEFAULT_SETUP)
     with pytest.raises(InputError, match="barycentrics2 has no parameter 'alpha'"):
-        expand_grid([block(algorithms="renato2,barycentrics2", alpha="1,2")], setup)
+        expand_grid([block(algorithms="barycentrics2,geometric", alpha="1,2")], setup)
+    grid = expand_grid([block(algorithms="renato2,barycentrics2", alpha="1,2")], setup)  # renato2's alpha
+    assert len(grid.cells) == 3 and grid.left_out == {"alpha is not a parameter of barycentrics2": 2}
     sweep = tmp_path / "grid.txt"
     sweep.write_text("# a grid\nalgorithms=rbf\nradii=10\n\nalgorithm=barycentrics2\nkernel=gaussian\n")
     with pytest.raises(InputError) as info:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar
 
 import numpy as np
@@ -28,6 +28,14 @@ class Parameter:
     choices: tuple = ()
     minimum: float | None = None
     maximum: float | None = None
+    # Whether the parameter changes the result, given a variant's weight system and every
+    # parameter's value (``{"weights": ..., name: value}``); None: always. A variant leaves out a
+    # parameter that does not apply, so variants that differ only by it are one run.
+    applies: Callable[[Mapping[str, Any]], bool] | None = None
+    applies_when: str = ""  # when it applies, in words ("with distance weights")
+
+    def applies_to(self, values: Mapping[str, Any]) -> bool:
+        return self.applies is None or self.applies(values)
 
     def validate(self, value):
         """``value`` converted to the parameter's kind and checked; ValueError (naming the
@@ -60,10 +68,13 @@ class Parameter:
 FRAME_BLOCK = 8  # frames a frame-based binding evaluates at once
 DENSE_FILL = 0.25  # a linear map with more non-zeros than this fraction is multiplied dense
 
-# Parameters every variant has (the weight systems' own knobs).
+# Parameters every weightable variant has (the weight systems' own knobs), each applying only
+# with its weight system; Point Distance's ``local`` (its own eq. 2.5 weights) always applies.
 LOCAL = Parameter("local", float, 2.0, "exponent of the Distance weights w = 1/(1+d^local) (eq. 2.5)", minimum=0.0)
-PLANAR_N = Parameter("n", float, 1.0, "exponent of the Planar Bones weights (eq. 2.16)", minimum=0.0)
-COMMON_PARAMETERS = (LOCAL, PLANAR_N)
+PLANAR_N = Parameter("n", float, 1.0, "exponent of the Planar Bones weights (eq. 2.16)", minimum=0.0,
+                     applies=lambda v: v["weights"] == "planarbones", applies_when="with planarbones weights")
+COMMON_PARAMETERS = (replace(LOCAL, applies=lambda v: v["weights"] == "distance", applies_when="with distance weights"),
+                     PLANAR_N)
 # The common parameter each weight system reads: under another system, or with no weights, it
 # changes nothing.
 WEIGHT_SYSTEM_PARAMETER = {"distance": LOCAL.name, "planarbones": PLANAR_N.name}

@@ -43,7 +43,9 @@ from faceinspect.geometry.triangles import plane_barycentrics
 
 RA, RB, RC = 0, 1, 2
 NORMALIZE = Parameter("normalize", int, 1, "1: eq. 2.15 with weights normalised to sum 1; 0: as printed, unnormalised",
-                      minimum=0, maximum=1)
+                      minimum=0, maximum=1,
+                      # without weights each vertex has its one closest element at weight 1: nothing to normalise
+                      applies=lambda v: v["weights"] != "none", applies_when="with weights")
 
 
 def _unit(v):

@@ -21,11 +21,17 @@ from faceinspect.algorithms.weights import Pairs
 
 SCIPY_KERNELS = ("gaussian", "multiquadric", "inverse_multiquadric", "inverse_quadratic", "thin_plate_spline")
 KERNEL = Parameter("kernel", str, "thin_plate_spline", "radial basis function", choices=(*SCIPY_KERNELS, "wendland_c2"))
+SHAPED_KERNELS = ("gaussian", "multiquadric", "inverse_multiquadric", "inverse_quadratic")
 EPSILON = Parameter(
-    "epsilon", float, 0.05, "shape parameter of gaussian and (inverse) multiquadric kernels, 1/head units", minimum=1e-9
+    "epsilon", float, 0.05, "shape parameter of gaussian and (inverse) multiquadric kernels, 1/head units", minimum=1e-9,
+    # the thin-plate spline with its linear polynomial is scale-invariant: epsilon only rescales the
+    # smoothing (scipy's RBFInterpolator documentation), so it changes nothing at smoothing 0
+    applies=lambda v: v["kernel"] in SHAPED_KERNELS or (v["kernel"] == "thin_plate_spline" and v["smoothing"] > 0),
+    applies_when="with a gaussian, (inverse) multiquadric or inverse quadratic kernel, or thin_plate_spline with smoothing > 0",
 )
 SMOOTHING = Parameter("smoothing", float, 0.0, "0 interpolates the control points exactly", minimum=0.0)
-SUPPORT = Parameter("support", float, 60.0, "Wendland C2 support radius R, head units (mm)", minimum=1e-9)
+SUPPORT = Parameter("support", float, 60.0, "Wendland C2 support radius R, head units (mm)", minimum=1e-9,
+                    applies=lambda v: v["kernel"] == "wendland_c2", applies_when="with kernel wendland_c2")
 
 
 def wendland_c2(r: np.ndarray, support: float) -> np.ndarray:

@@ -96,26 +96,20 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     grid = expand_grid(sweep_blocks(args), setup, args.control)
     if not grid.cells and grid.not_installed:
         raise InputError(args.file, None, "the grid has no cell to run: " + unknown_algorithm(grid.not_installed[0]))
-    if not grid.cells:
-        raise InputError(args.file, None, f"the grid has no cell to run ({grid.points} combinations, "
-                         f"{grid.not_applicable} not applicable)")
     console = Console()
     store = SweepStore(args.out)
     store.claim(grid.cells[0].setup, grid.cells[0].control)
     finished = store.load()
     todo = [c for c in grid.cells if c.key not in finished]
-    skipped = len(grid.cells) - len(todo)
-    shared = grid.points - grid.not_applicable - len(grid.cells)
-    notes = [f"{grid.points} grid points", f"{len(grid.cells)} distinct cells"]
-    if shared:
-        notes.append(f"{shared} shared a run with an identical cell")
-    if grid.not_applicable:
-        notes.append(f"{grid.not_applicable} skipped (weights on an algorithm that takes none)")
-    console.print("sweep: " + ", ".join(notes))
+    done = len(grid.cells) - len(todo)
+    first, *left_out = grid.notes()
+    console.print("sweep: " + first)
+    for note in left_out:
+        console.print("  " + note)
     for name in grid.not_installed:
         console.print(f"skipped every cell of {unknown_algorithm(name)}", soft_wrap=True, markup=False)
-    if skipped:
-        console.print(f"skipping {skipped} cells finished earlier in {args.out}")
+    if done:
+        console.print(f"skipping {done} cells finished earlier in {args.out}")
 
     workers = args.workers or min(max(len(todo), 1), os.cpu_count() or 1)
     where = f"Dask cluster {args.scheduler}" if args.scheduler else (

@@ -19,13 +19,13 @@ import threading
 import time
 from collections.abc import Generator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY
+from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY, parameters_of
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.scene import load_scene
@@ -65,8 +65,27 @@ class Cell:
 class Grid:
     cells: list[Cell]  # distinct cells, in grid order
     points: int  # combinations of the cross product, before sharing identical cells
-    not_applicable: int  # weights on an algorithm that takes none: skipped
+    # what does not apply, left out of some grid points (their cells then coincide with others'):
+    # "harmonic takes no weights", "local applies only with distance weights" -> grid points
+    left_out: dict[str, int] = field(default_factory=dict)
     not_installed: tuple[str, ...] = ()  # algorithms whose optional extra is absent: their points skipped
+
+    @property
+    def shared(self) -> int:
+        """Grid points that run as another point's cell (what was left out, defaults, repeats)."""
+        return self.points - len(self.cells)
+
+    def notes(self) -> list[str]:
+        """The grid in words, for the line printed before a sweep runs."""
+        shares = "1 grid point shares" if self.shared == 1 else f"{self.shared} grid points share"
+        lines = [f"{_count(self.points, 'grid point')}, {_count(len(self.cells), 'distinct cell')}"
+                 + (f" ({shares} a run with an identical cell)" if self.shared else "")]
+        lines += [f"{reason}: left out of {_count(n, 'grid point')}" for reason, n in self.left_out.items()]
+        return lines
+
+
+def _count(n: int, thing: str) -> str:
+    return f"{n} {thing}" + ("" if n == 1 else "s")
 
 
 # -- grid expansion --------------------------------------------------------------------------
@@ -88,11 +107,16 @@ def _check_profile_files(setup: SetupFile, name: str, control: str | None) -> No
 def expand_grid(blocks: list[SweepBlock], setup: SetupFile, control: str | Path | None = None) -> Grid:
     """Every combination of every block, as distinct cells. Names and values are checked
     against the setup and the algorithm registry (``parameters_of``, through ``Variant``)
-    before anything runs; a parameter the chosen algorithm does not declare is an error."""
+    before anything runs. What does not apply to a grid point is left out of its cell (and
+    counted in ``Grid.left_out``): weights and radius for an algorithm that takes none, a radius
+    without weights, a parameter of another algorithm of the block, a parameter whose
+    ``Parameter.applies`` says no (``local`` without distance weights). A parameter that no
+    algorithm of its block declares is an error."""
     control_text = None if control is None else str(Path(control).resolve())
     setup_text = str(Path(setup.path).resolve())
     cells: dict[str, Cell] = {}
-    points = skipped = 0
+    points = 0
+    left_out: dict[str, int] = {}
     not_installed: dict[str, None] = {}
     checked: set[str] = set()
     for block in blocks:
@@ -100,6 +124,7 @@ def expand_grid(blocks: list[SweepBlock], setup: SetupFile, control: str | Path 
             k: v for k, v in block.values.items() if k not in ("profiles", "algorithms", "weights", "radii", "discontinuity")
         }
         names = list(params)
+        declared_in_block = {p.name for a in _axis(block, "algorithms") if a in REGISTRY for p in parameters_of(a)}
         for profile_name in _axis(block, "profiles"):
             try:
                 profile = setup.profile(profile_name)
@@ -116,21 +141,46 @@ def expand_grid(blocks: list[SweepBlock], setup: SetupFile, control: str | Path 
                     not_installed[chosen] = None
                     continue
                 points += 1
-                if chosen in REGISTRY and not REGISTRY[chosen].weightable and weights not in (None, "none"):
-                    skipped += 1  # e.g. barycentrics1 crossed with distance weights
-                    continue
+                given = dict(zip(names, values, strict=True))
+                reasons = []
+                if chosen in REGISTRY:
+                    # a parameter of another algorithm of the block does not apply to this one; a
+                    # name no algorithm of the block declares stays, and is refused as unknown
+                    own = {p.name for p in parameters_of(chosen)}
+                    for name in [n for n in given if n not in own and n in declared_in_block]:
+                        del given[name]
+                        reasons.append(f"{name} is not a parameter of {chosen}")
                 if chosen in REGISTRY and not REGISTRY[chosen].weightable:
+                    # runs once per its other parameters, whatever weights and radii are swept
+                    if weights not in (None, "none") or radius is not None:
+                        reasons.append(f"{chosen} takes no weights or radius")
                     weights, radius = "none", None
                 try:
-                    variant = variant_from_profile(profile, algorithm, weights, radius, dict(zip(names, values, strict=True)),
-                                                   discontinuity)
+                    variant = variant_from_profile(profile, algorithm, weights, radius, given, discontinuity)
                 except InputError as exc:
                     if exc.path is not None:  # the profile's own line is the better pointer
                         raise
                     raise block.error(_key_named(exc.expected, names), exc.expected) from None
+                reasons += _not_applying(variant, radius, given)
+                for reason in reasons:
+                    left_out[reason] = left_out.get(reason, 0) + 1
                 cell = Cell(setup_text, profile.name, control_text, variant)
                 cells.setdefault(cell.key, cell)
-    return Grid(list(cells.values()), points, skipped, tuple(not_installed))
+    return Grid(list(cells.values()), points, left_out, tuple(not_installed))
+
+
+def _not_applying(variant: Variant, radius: str | None, given: dict[str, str | None]) -> list[str]:
+    """Why a grid point's radius or parameters were left out of its variant, one reason each."""
+    reasons = []
+    if radius is not None and variant.radius is None and variant.weights == "none" and REGISTRY[variant.algorithm].weightable:
+        reasons.append("a radius applies only with weights")
+    declared = {p.name: p for p in parameters_of(variant.algorithm)}
+    setting = {"weights": variant.weights, **variant.param_values()}
+    for name in given:
+        parameter = declared[name]  # variant_from_profile refused undeclared names
+        if not parameter.applies_to(setting):
+            reasons.append(f"{name} applies only {parameter.applies_when}")
+    return reasons
 
 
 def _key_named(message: str, params: list[str]) -> str | None:

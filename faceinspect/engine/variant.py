@@ -31,7 +31,10 @@ class Variant:
     @classmethod
     def create(cls, algorithm="barycentrics2", weights="none", radius=None, params=None,
                discontinuity="geodesic", letter=None) -> Variant:
-        """Validated construction: unknown names and bad parameter values raise ValueError."""
+        """Validated construction: unknown names and bad parameter values raise ValueError. A
+        parameter equal to its default, or one that does not apply to this setting
+        (``Parameter.applies``, e.g. ``local`` without distance weights), is left out, as a
+        radius without weights is: variants that compute the same thing have one key."""
         check_algorithm(algorithm)
         check_name("weight system", weights, WEIGHT_SYSTEMS)
         check_name("discontinuity", discontinuity, DISCONTINUITIES)
@@ -51,6 +54,8 @@ class Variant:
             value = declared[name].validate(value)
             if value != declared[name].default:  # defaults are implied: equal variants, equal keys
                 values[name] = value
+        setting = {"weights": weights, **{p.name: p.default for p in declared.values()}, **values}
+        values = {name: value for name, value in values.items() if declared[name].applies_to(setting)}
         return cls(algorithm, weights, radius if weights != "none" else None, tuple(sorted(values.items())),
                    discontinuity, letter)
 

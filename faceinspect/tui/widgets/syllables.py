@@ -106,8 +106,9 @@ class SyllablesView(Vertical):
         n_segments = int(t.n_segments.sum()) if len(t.n_segments) else len(t.syllables)
         beside = ""
         if result.truth_mean is not None:
-            beside = (f" (true motion {result.truth_mean:.5f}; {OVER_SMOOTHED_FLAG}: below it by more than "
-                      f"{OVER_SMOOTHED_TOLERANCE:.0%} in {int(smoother.sum()) if smoother is not None else 0} labels)")
+            flagged = int(smoother.sum()) if smoother is not None else 0
+            beside = (f" (true motion {result.truth_mean:.5f}; {flagged} labels {OVER_SMOOTHED_FLAG}: "
+                      f"over {OVER_SMOOTHED_TOLERANCE:.0%} below it)")
         self.query_one("#label-summary", Static).update(
             f"{len(t.syllables)} labels in {n_segments} segments; mean {mean:.5f}{beside}, {spread}; "
             f"{t.frames_outside} frames outside every segment")
