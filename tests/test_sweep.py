@@ -112,7 +112,7 @@ def test_the_sweep_prints_its_grid_and_skipped_means_already_done(tmp_path, caps
     assert [r["algorithm"] for r in rows] == ["barycentrics2", "barycentrics2", "harmonic"]
     assert main(args) == 0
     printed = " ".join(capsys.readouterr().out.split())
-    assert "skipping 3 cells already done" in printed and "running 0 cells" in printed
+    assert "skipping 3 cells finished earlier" in printed and "running 0 cells" in printed
 
 
 def test_a_parameter_no_algorithm_of_the_block_declares_is_an_error_before_anything_runs(tmp_path):
