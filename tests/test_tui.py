@@ -415,3 +415,33 @@ async def test_the_frames_sparkline_shows_the_signal_picked(default_app):
         assert app.frame == 2 and list(spark.data or []) == list(app.result.signals["lip_closure_mm"])
         picker.value = "truth_roughness"
         await until(pilot, lambda: list(spark.data or []) == list(app.result.truth_roughness))
+
+
+@pytest.mark.asyncio
+async def test_the_true_motion_is_beside_the_variant_in_every_view(default_app, default_engine):
+    from faceinspect.engine.variant import Variant
+    from faceinspect.reports.tables import OVER_SMOOTHED_FLAG
+
+    app = default_app
+    smooth = default_engine.run(Variant.create("barycentrics2", "distance", "30"))  # study variant D
+    app.session.add(smooth)
+    async with app.run_test(size=(120, 40)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        result = app.result
+        truth = result.truth_per_lip[0, :, 2]
+        rows = lip_rows(app)
+        assert [row[4] for row in rows[:-1]] == [f"{t:.5f}" for t in truth]
+        assert [row[5] for row in rows[:-1]] == [f"{m - t:+.5f}" for m, t in zip(result.per_lip[0, :, 2], truth, strict=True)]
+        assert rows[-1][4] == f"{result.truth_roughness[0]:.5f}"
+        await pilot.press(SYLLABLES.key)
+        table = app.query_one("#syllable-table", TextTable)
+        pa = table.get_row(0)
+        columns = list(table.columns)
+        assert pa[columns.index("truth")] == f"{result.syllables.extra['truth_roughness'][0]:.5f}"
+        assert "true motion 0.11476" in str(app.query_one("#label-summary").render())
+        await pilot.press(COMPARE.key)
+        compare = app.query_one("#compare-table", TextTable)
+        await until(pilot, lambda: compare.row_count == 2)
+        flags = {compare.get_row(i)[compare.columns.index("variant")]: compare.get_row(i)[compare.columns.index("smooth")]
+                 for i in range(2)}
+        assert flags == {"barycentrics2": "", smooth.variant.label: OVER_SMOOTHED_FLAG}

@@ -97,7 +97,7 @@ class SyllablesView(Vertical):
                 "–" if truth is None else f"{t.mean_roughness[i] - truth[i]:+.5f}",
                 "–" if lve is None else f"{lve[i]:.1f}",
                 "–" if anim is None else f"{anim:.0f}", "–" if real is None else f"{real:.0f}", hard, pred,
-                OVER_SMOOTHED_FLAG if smoother is not None and smoother[i] else "",
+                "over" if smoother is not None and smoother[i] else "",  # "smooth: over", short for over-smoothed
             ))
         self.query_one("#syllable-table", TextTable).set_rows(COLUMNS, rows)
         self.query_one("#spark-syllables", Sparkline).data = list(t.mean_roughness)
