@@ -103,7 +103,7 @@ def deform_and_roughness_ms(engine: Engine, variant: Variant) -> tuple[float, fl
 
 def switch_seconds(scene: Scene) -> list[dict]:
     """Bind + run of every study variant (but Blender's) with the scene loaded and everything the variants
-    share (bind context, lip regions, ground truth) already computed: what switching variant in
+    share (bind context, lip regions, ground truth and its roughness) already computed: what switching variant in
     the inspector waits for (its engine measures a run's chunks on several threads)."""
     engine = Engine(scene, threads=interactive_threads())
     shared = (
