@@ -27,9 +27,10 @@ from faceinspect.tui.views import COMPARE, FACE, FRAMES, LANDMARKS, SYLLABLES, V
 TARGET_MS = 100.0
 RIGHT, HOME = b"\x1b[C", b"\x1b[H"
 SIZE = (100, 32)  # columns, rows
-# what each view draws and no other does, at frame 0: the answer to its key
-VIEW_ANSWERS = {FRAMES.id: rb"err mm", SYLLABLES.id: rb"video%", COMPARE.id: rb"MVE", FACE.id: rb"frame 0  ",
-                LANDMARKS.id: rb"arrows move"}
+# what each view draws and no other does, at frame 0: the answer to its key (a line every width
+# shows, not a column a narrow table may leave out of sight)
+VIEW_ANSWERS = {FRAMES.id: rb"err mm", SYLLABLES.id: rb"labels in \d+ segments", COMPARE.id: rb"variants run in this session",
+                FACE.id: rb"frame 0  ", LANDMARKS.id: rb"arrows move"}
 
 
 class TerminalOutput:
