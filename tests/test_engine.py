@@ -44,7 +44,8 @@ def test_ground_truth_errors_are_reported(default_result):
     assert 0 < errors["mve_mm"].mean() < errors["lve_mm"].mean()
     assert 0.3 < errors["aperture_ratio"].mean() < 1.5
     assert default_result.per_lip_error.shape == (default_result.n_frames, 18)
-    assert set(default_result.syllables.extra) == set(errors) | {"control_residual", TRUTH_ROUGHNESS} | set(default_result.signals)
+    expected = set(errors) | {"control_residual", TRUTH_ROUGHNESS} | set(default_result.signals)
+    assert set(default_result.syllables.extra) == expected
 
 
 def test_ground_truth_is_the_blendshape_motion(default_scene):

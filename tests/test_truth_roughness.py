@@ -13,11 +13,11 @@ from faceinspect.engine.sweep import Cell, outcome_of
 from faceinspect.engine.variant import Variant
 from faceinspect.metrics.roughness import triangle_roughness
 from faceinspect.metrics.truth import (
+    MEAN_MINUS_TRUTH,
     OVER_SMOOTHED,
     OVER_SMOOTHED_TOLERANCE,
     ROUGHNESS_MINUS_TRUTH,
     TRUTH_ROUGHNESS,
-    MEAN_MINUS_TRUTH,
     TRUTH_SERIES,
     over_smoothed,
     relative_to_truth,
