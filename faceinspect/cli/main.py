@@ -447,7 +447,7 @@ def cmd_study(args) -> int:
     variants, left_out = study_plan(args.variants)
     console = Console()
     if not console.is_terminal:
-        console = Console(width=160)  # a pipe or file gets the whole table
+        console = Console(width=320)  # a pipe or file gets the whole table (with the panel signals, about 260 columns)
     with Progress(console=console, transient=True, auto_refresh=False) as bar:  # no refresh thread: the pool may fork
         task = bar.add_task("study", total=len(variants))
         bar.refresh()
