@@ -48,17 +48,20 @@ async def test_frames_syllables_compare_with_the_study_and_face_at_80x24(default
     app = default_app
     async with app.run_test(size=SIZE) as pilot:
         await until(pilot, lambda: app.result is not None)
-        assert status(app).startswith("barycentrics2: mean 0.11810")  # the default_app's run is cached
+        # the default_app's run is cached; the name is whole once the finished run's progress bar
+        # has left the status line its room (the next layout after the result)
+        await until(pilot, lambda: status(app).startswith("barycentrics2: mean 0.11810"))
         lips = app.query_one("#lips", TextTable)
-        assert app.query_one("#tabs").active == FRAMES.id and lips.hidden_columns == ()
-        assert all(title in header(lips) for title in ("vertex", "min", "max", "mean", "err mm"))
+        # the truth's columns beside the mean: the lowest priorities (min, Δ) give way, and say so
+        assert app.query_one("#tabs").active == FRAMES.id and set(lips.hidden_columns) == {"min", "Δ"} and says_hidden(lips)
+        assert all(f" {title} " in header(lips) + " " for title in ("vertex", "max", "mean", "true", "err"))
 
         await pilot.press(SYLLABLES.key)
         await pilot.pause()
         table = app.query_one("#syllable-table", TextTable)
         for title in ("label", "rough", "LVE", "an%", "vid%", "hard", "pred"):
             assert f" {title} " in header(table) + " ", (title, header(table))
-        assert set(table.hidden_columns) <= {"segs", "frames"} and says_hidden(table)
+        assert set(table.hidden_columns) <= {"segs", "frames", "truth", "Δ", "smooth"} and says_hidden(table)
         pa = table.render_line(1).text  # the row of "pa" as drawn: the numbers whole
         assert "pa" in pa and f"{default_result.syllables.mean_roughness[0]:.5f}" in pa and "yes" in pa
 
@@ -157,13 +160,16 @@ def test_syllables_compare_and_the_study_in_tmux_at_80x24(tmp_path):
         screen = term.wait_for(lambda s: " label " in s and " pred " in s)
         header = next(line for line in screen.splitlines() if " label " in line)
         assert all(f" {title} " in header for title in ("rough", "LVE", "an%", "vid%", "hard", "pred")), screen
-        assert re.search(r"\+\d →", header), screen
+        assert re.search(r"\+\d+ →", header), screen
         term.press("S")  # the study, in the background: its count in the status line, its rows as they finish
         screen = term.wait_for(lambda s: re.search(r"mean 0\.\d{5}.* · study [1-9]\d*/20", s) is not None, timeout=180)
         term.press(COMPARE.key)
-        screen = term.wait_for(lambda s: re.search(r"│\s+[A-T]\s{2}\S", s) is not None and " · study " in s, timeout=180)
+        # (a notice of the variants left out, where the Blender extra is absent, covers the table's
+        # top for its 10 s)
+        screen = term.wait_for(lambda s: re.search(r"│\s+[A-T]\s{2}\S", s) is not None and " · study " in s
+                               and " variant " in s, timeout=180)
         header = next(line for line in screen.splitlines() if " variant " in line)
-        assert all(f" {title} " in header for title in ("mean", "var", "LVE")) and re.search(r"\+\d →", header), screen
+        assert all(f" {title} " in header for title in ("mean", "var", "LVE")) and re.search(r"\+\d+ →", header), screen
     finally:
         term.close()
 

@@ -55,6 +55,24 @@ async def shown(pilot, frame, **mode):
 
 
 @pytest.mark.asyncio
+async def test_a_pause_before_the_last_ticks_renders_are_asked_for_wants_only_the_frame_on_show(session):
+    """A playback tick asks for its frames ahead after the next refresh; a pause on the same
+    frame before that refresh must leave only that frame wanted (the tick's request came after
+    the pause's and put its frames ahead back in the render queue)."""
+    app = FaceInspectApp(session=session)
+    async with app.run_test(size=(80, 24)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        await pilot.press("4")
+        await shown(pilot, 0)
+        view = face(app)
+        view.show(app.engine, view.panels, 0, ahead=2)  # a tick, then a pause before any refresh
+        view.show(app.engine, view.panels, 0, ahead=0)
+        await pilot.pause()
+        await pilot.pause()
+        assert {key[2] for key in view.images._wanted} == {0}
+
+
+@pytest.mark.asyncio
 async def test_face_view_steps_toggles_and_caches(session, monkeypatch):
     app = FaceInspectApp(session=session)
     async with app.run_test(size=(80, 24)) as pilot:

@@ -53,7 +53,9 @@ def test_tier_picker_in_a_real_terminal(tmp_path, tmux):
     setup = tmp_path / "setup.txt"
     setup.write_text("name=take\nanimation=take.csv\nlabels=take.TextGrid\ninterpolation=barycentrics2\nweights=none\n")
     command = f"cd {REPO} && PYTHONPATH={REPO} {sys.executable} -m faceinspect tui --setup {setup}"
-    subprocess.run(["tmux", "new-session", "-d", "-s", tmux, "-x", "110", "-y", "34", command], check=True)
+    # 130 columns: the word tier's labels whole beside the truth's columns (at 110 the fit sat on
+    # the edge where a label is cut in the middle, depending on the scroll bar at the layout)
+    subprocess.run(["tmux", "new-session", "-d", "-s", tmux, "-x", "130", "-y", "34", command], check=True)
     wait_for(tmux, "barycentrics2: mean")
     keys(tmux, "2")
     shown = wait_for(tmux, "3 labels in 5 segments", "mí")

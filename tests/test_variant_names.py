@@ -31,9 +31,9 @@ def test_every_study_variant_has_a_name_of_its_own():
 def test_the_name_holds_every_part_of_the_variant():
     assert Variant.create().file_name("default") == "default-barycentrics2"
     assert Variant.create("barycentrics2", "distance", "30").file_name("default") == "default-barycentrics2-distance-r30"
-    v = Variant.create("planarbones", "planarbones", "50%", {"local": 3}, "mask")
-    assert v.file_name("my head") == "my_head-planarbones-planarbones-r50pct-local=3.0-disc=mask"
-    assert v.file_name() == "planarbones-planarbones-r50pct-local=3.0-disc=mask"
+    v = Variant.create("planarbones", "planarbones", "50%", {"n": 3}, "mask")
+    assert v.file_name("my head") == "my_head-planarbones-planarbones-r50pct-n=3.0-disc=mask"
+    assert v.file_name() == "planarbones-planarbones-r50pct-n=3.0-disc=mask"
     assert Variant.create(discontinuity="none").file_name() == "barycentrics2-disc=none"
     assert Variant.create("barycentrics2", "distance", "30").file_name("a/b%c") == "a_b_c-barycentrics2-distance-r30"
 

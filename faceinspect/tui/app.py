@@ -14,6 +14,7 @@ from textual import on, work
 from textual.app import App, ComposeResult
 from textual.binding import Binding, BindingType
 from textual.containers import Horizontal, Vertical
+from textual.notifications import SeverityLevel
 from textual.timer import Timer
 from textual.widget import Widget
 from textual.widgets import Footer, Header, ProgressBar, TabbedContent, TabPane
@@ -224,6 +225,13 @@ class FaceInspectApp(App[None]):
         if self.start_profile and self.start_profile in self.profiles:
             self.query_one(Pickers).show_profile(self.start_profile)
         self.load_profile(self.start_profile)
+
+    def notify(self, message: str, *, title: str = "", severity: SeverityLevel = "information",
+               timeout: float | None = None, markup: bool = False) -> None:
+        """Textual's notify, with the message as plain text by default: the app's messages carry
+        paths, file contents and install lines such as ``pip install 'faceinspect[blender]'``,
+        whose brackets Rich would take for markup and drop."""
+        super().notify(message, title=title, severity=severity, timeout=timeout, markup=markup)
 
     def on_unmount(self) -> None:
         gc.unfreeze()  # the process goes on without the inspector (tests, a caller of run_tui)

@@ -195,6 +195,8 @@ class FaceView(Vertical):
         asked for others since."""
         if engine is not self.engine or frame != self.frame or mode != self.mode:
             return
+        if not self.playing:
+            ahead = 0  # paused on this frame since the tick that asked (its frames ahead are no longer wanted)
         for i, panel in enumerate(self.panels):
             picture = self.images.request(engine, panel.variant, frame, mode, self._done)
             if picture is not None:  # rendered ahead since

@@ -18,7 +18,7 @@ from faceinspect.reports.tables import OVER_SMOOTHED_FLAG, ScreenColumn
 from faceinspect.tui.widgets.text_table import TextTable
 
 COLUMNS = (ScreenColumn("label", min_width=8), ScreenColumn("segs", 7, short="seg"), ScreenColumn("frames", 6, short="fr"),
-           ScreenColumn("rough", 1), ScreenColumn("truth", 3, short="true"), ScreenColumn("Δ", 5),
+           ScreenColumn("rough", 1), ScreenColumn("truth", 5, short="true"), ScreenColumn("Δ", 5),
            ScreenColumn("LVE mm²", 2, short="LVE"), ScreenColumn("anim%", 4, short="an%"),
            ScreenColumn("video%", 4, short="vid%"), ScreenColumn("hard", 3), ScreenColumn("pred", 2),
            ScreenColumn("smooth", 5, short="sm"))
