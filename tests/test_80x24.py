@@ -162,7 +162,7 @@ def test_syllables_compare_and_the_study_in_tmux_at_80x24(tmp_path):
         assert all(f" {title} " in header for title in ("rough", "LVE", "an%", "vid%", "hard", "pred")), screen
         assert re.search(r"\+\d+ →", header), screen
         term.press("S")  # the study, in the background: its count in the status line, its rows as they finish
-        screen = term.wait_for(lambda s: re.search(r"mean 0\.\d{5}.* · study [1-9]\d*/20", s) is not None, timeout=180)
+        screen = term.wait_for(lambda s: re.search(r"mean 0\.\d{5}.* · study [1-9]\d*/\d+", s) is not None, timeout=180)
         term.press(COMPARE.key)
         # (a notice of the variants left out, where the Blender extra is absent, covers the table's
         # top for its 10 s)

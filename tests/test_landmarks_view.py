@@ -122,8 +122,11 @@ def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark_and_regenerat
                     def exported() -> str:
                         """The current variant's first export file, as the browser downloads it."""
                         with page.expect_download(timeout=20000) as info:
+                            behind = shot(page)
                             page.keyboard.press("e")
-                            page.wait_for_timeout(1000)
+                            # Enter once the dialog is drawn (a fixed second was too short on a loaded machine)
+                            wait_until(lambda: True if changed_fraction(shot(page), behind) > 0.01 else None, 30,
+                                       "e opened no export dialog")
                             page.keyboard.press("Enter")
                         saved = tmp_path / f"export-{time.monotonic_ns()}"
                         info.value.save_as(saved)
