@@ -64,11 +64,10 @@ def test_move_a_landmark_write_the_file_and_regenerate_the_mask_in_tmux_at_80x24
 
 
 @pytest.mark.tui
-def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark_and_regenerates(tmp_path):
+def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
     import os
     import subprocess
     import sys
-    import time
 
     from test_serve import CHROMIUM, FLAGS, REPO, changed_fraction, free_port, listening, need, shot, wait_until
 
@@ -119,24 +118,6 @@ def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark_and_regenerat
                     assert written == json.loads((tmp_path / "me.landmarks.json").read_text())
                     assert written["mouth corner, +x"] != found  # moved
 
-                    def exported() -> str:
-                        """The current variant's first export file, as the browser downloads it."""
-                        with page.expect_download(timeout=20000) as info:
-                            behind = shot(page)
-                            page.keyboard.press("e")
-                            # Enter once the dialog is drawn (a fixed second was too short on a loaded machine)
-                            wait_until(lambda: True if changed_fraction(shot(page), behind) > 0.01 else None, 30,
-                                       "e opened no export dialog")
-                            page.keyboard.press("Enter")
-                        saved = tmp_path / f"export-{time.monotonic_ns()}"
-                        info.value.save_as(saved)
-                        return saved.read_text()
-
-                    before = exported()
-                    page.keyboard.press("m")
-                    # the mask regenerated on the moved corner and the variant run again: its
-                    # numbers, exported once the run is done, are not those of the found mask
-                    wait_until(lambda: True if exported() != before else None, 180, "m gave no new numbers")
                     context.close()
                 finally:
                     browser.close()
