@@ -1,4 +1,4 @@
-"""The examples of docs/formats.md and the README are read by the readers they document."""
+"""The examples of docs/formats.md are read by the readers they document."""
 
 import re
 from pathlib import Path
@@ -67,11 +67,9 @@ def test_label_examples():
         assert tiers[0].labels == (Label(0.1, 0.3, "pa"), Label(0.3, 1.6, "mí"))
 
 
-def test_readme_has_an_example_of_every_format():
-    readme = (REPO / "README.md").read_text(encoding="utf-8")
-    section = readme[readme.index("### Formats"):]
-    section = section[: section.index("\n## ")] if "\n## " in section else section
+def test_formats_doc_has_an_example_of_every_format():
+    text = DOCS.read_text(encoding="utf-8")
     for first in ("Timecode,BlendShapeCount,", "time,jawOpen", "# time a_0", "positions = np.zeros",
                   "0.240000\t", "start,end,label", "intervals [", "syllable,animation_recognition_pct",
                   "name=take", "# VERTEX LIST:", "scale=", "0 0 17 ", "pa 0.", "syllable,n_frames", "label,start_s"):
-        assert re.search(r"^    \s*" + re.escape(first), section, re.M), f"README: no example of {first!r}"
+        assert re.search(r"^    \s*" + re.escape(first), text, re.M), f"docs/formats.md: no example of {first!r}"

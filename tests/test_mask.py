@@ -1,4 +1,4 @@
-"""The embedded default: head, face units and the generated control mask (README, "The embedded default")."""
+"""The embedded default: head, face units and the generated control mask (docs/heads.md, "The embedded default")."""
 
 import json
 

@@ -1,1 +1,1 @@
-"""Command line (README, "What it does")."""
+"""Command line (docs/commands.md)."""

@@ -1,4 +1,4 @@
-"""``faceinspect``: one entry point (README, "What it does"). Errors are one line on stderr and a non-zero
+"""``faceinspect``: one entry point (docs/commands.md). Errors are one line on stderr and a non-zero
 exit code, never a traceback (set FACEINSPECT_DEBUG=1 to see one)."""
 
 from __future__ import annotations

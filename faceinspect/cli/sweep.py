@@ -1,5 +1,5 @@
 """``faceinspect sweep``: every cell of a grid of variants x parameters x profiles, on a local
-process pool or a Dask cluster, resumable, into Parquet and CSV (see README, "Sweeps")."""
+process pool or a Dask cluster, resumable, into Parquet and CSV (see docs/sweeps.md)."""
 
 from __future__ import annotations
 

@@ -68,7 +68,7 @@ def head_landmarks(head: HeadMesh, arkit: Blendshapes | None, profile: Profile |
     except MissingLandmarks as exc:
         raise InputError(where, profile.line_of("meshpath") if profile and where == profile.path else None,
                          f"the control mask needs landmarks this head lacks: {exc} "
-                         "(give landmarks=FILE.json; the README lists the names)") from None
+                         "(give landmarks=FILE.json; docs/heads.md lists the names)") from None
 
 
 def head_slit(head: HeadMesh, arkit: Blendshapes | None) -> MouthSlit | None:

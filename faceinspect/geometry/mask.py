@@ -1,4 +1,4 @@
-"""The project's own control mask, generated on a head (README, "The embedded default").
+"""The project's own control mask, generated on a head (docs/heads.md, "The embedded default").
 
 CANDIDE-3 cannot ship, so the default profile uses a control mesh built here: every control
 vertex is a head vertex; vertices 0-17 are the 18 lip landmarks with CANDIDE-3's roles in

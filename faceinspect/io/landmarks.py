@@ -1,6 +1,6 @@
 """Landmark files (``landmarks=FILE.json``): a JSON object of landmark name -> vertex number of
 the head file, e.g. ``{"nose tip": 1203, "chin": 988, "mouth corner, +x": 2210, ...}``. The names
-are those ``faceinspect landmarks`` prints and the README lists."""
+are those ``faceinspect landmarks`` prints and docs/heads.md lists."""
 
 from __future__ import annotations
 

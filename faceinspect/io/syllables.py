@@ -1,4 +1,4 @@
-"""The built-in animation: the thesis' 27 syllables as ARKit blendshape weights (README, "The embedded default").
+"""The built-in animation: the thesis' 27 syllables as ARKit blendshape weights (docs/heads.md, "The embedded default").
 
 Each syllable is a consonant target then a vowel target, between rests. The key poses are laid
 out on a 25 fps timeline and smoothed with a Gaussian (coarticulation: a pose starts before its

@@ -1,1 +1,1 @@
-"""Offscreen rendering (README, "Snapshots and charts"). Only this package imports pyrender / OpenGL."""
+"""Offscreen rendering (docs/commands.md, "Snapshots and charts"). Only this package imports pyrender / OpenGL."""

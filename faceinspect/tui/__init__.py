@@ -1,1 +1,1 @@
-"""The Textual inspector (README, "What it does"). Only this package imports textual."""
+"""The Textual inspector (docs/inspector.md). Only this package imports textual."""

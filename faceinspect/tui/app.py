@@ -1,5 +1,5 @@
 """The faceinspect app: pick a variant, run it in a worker, browse frames, syllables and the
-comparison of everything run in the session; export and snapshot (README, "What it does")."""
+comparison of everything run in the session; export and snapshot (docs/inspector.md)."""
 
 from __future__ import annotations
 
