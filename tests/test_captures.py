@@ -14,7 +14,8 @@ from faceinspect import paths
 from faceinspect.cli.main import main
 from faceinspect.io.arkit import ARKIT_NAMES
 from faceinspect.io.blendshapes import load_blendshapes
-from faceinspect.io.labels import Label, read_labels
+from faceinspect.io.label_files import read_labels
+from faceinspect.io.labels import Label
 from faceinspect.io.livelinkface import parse_live_link_csv
 from faceinspect.io.syllables import syllable_animation
 from faceinspect.io.textgrid import parse_textgrid, read_textgrid

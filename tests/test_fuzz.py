@@ -36,7 +36,8 @@ from faceinspect.io.arkit_csv import parse_arkit_csv
 from faceinspect.io.atomic import read_text
 from faceinspect.io.blendshapes import load_blendshapes
 from faceinspect.io.checks import MAX_COORDINATE, MAX_TIME_S, MAX_WEIGHT
-from faceinspect.io.labels import Label, format_labels, parse_labels, read_labels
+from faceinspect.io.label_files import read_labels
+from faceinspect.io.labels import Label, format_labels, parse_labels
 from faceinspect.io.mesh import load_head, load_mesh_arrays
 from faceinspect.io.perceptual import read_perceptual, read_syllable_roughness
 from faceinspect.io.registration import (

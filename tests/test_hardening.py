@@ -19,7 +19,7 @@ from faceinspect.cli.main import main
 from faceinspect.errors import InputError
 from faceinspect.io.animation import parse_fau, read_npz_animation
 from faceinspect.io.blendshapes import load_blendshapes
-from faceinspect.io.labels import read_labels
+from faceinspect.io.label_files import read_labels
 from faceinspect.io.mesh import load_head, load_mesh_arrays
 from faceinspect.io.perceptual import read_perceptual, read_syllable_roughness
 from faceinspect.io.setup import read_setup

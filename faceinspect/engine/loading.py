@@ -20,7 +20,8 @@ from faceinspect.geometry.registration import Similarity, fit_shape, fit_similar
 from faceinspect.io.animation import Animation, read_animation
 from faceinspect.io.blendshapes import Blendshapes
 from faceinspect.io.checks import check_fps
-from faceinspect.io.labels import Label, clip_labels, is_textgrid, read_labels
+from faceinspect.io.label_files import is_textgrid, read_labels
+from faceinspect.io.labels import Label, clip_labels
 from faceinspect.io.mesh import HeadMesh
 from faceinspect.io.perceptual import PerceptualTable, read_perceptual
 from faceinspect.io.registration import read_registration

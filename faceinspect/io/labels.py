@@ -1,8 +1,7 @@
-"""Labels: segments of the animation's time line, each with a text (a syllable, a word, a phone).
-
-Read from an Audacity label track (``start<TAB>end<TAB>label``, seconds; here), a Praat TextGrid
-(``io/textgrid.py``) or a plain ``start,end,label`` CSV (``io/label_csv.py``), chosen by the file
-name's ending.
+"""Labels: segments of the animation's time line, each with a text (a syllable, a word, a phone),
+and the Audacity label track (``start<TAB>end<TAB>label``, seconds). The other label formats,
+``io/textgrid.py`` and ``io/label_csv.py``, build on this module; ``io/label_files.py`` chooses
+among them by the file name's ending.
 """
 
 from __future__ import annotations
@@ -13,7 +12,6 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
-from faceinspect.io.atomic import read_text
 
 
 @dataclass(frozen=True)
@@ -45,28 +43,6 @@ def parse_labels(text: str, path: str | Path = "<labels>") -> list[Label]:
     if not labels:
         raise InputError(path, None, "expected at least one label line")
     return labels
-
-
-def is_textgrid(path: str | Path) -> bool:
-    return Path(path).suffix.lower() == ".textgrid"
-
-
-def read_labels(path: str | Path, tier: str | None = None) -> list[Label]:
-    """The labels of a label file; ``tier`` picks a TextGrid's tier (default: the first interval
-    tier) and is an error for other formats."""
-    path = Path(path)
-    if is_textgrid(path):
-        from faceinspect.io.textgrid import read_textgrid, tier_labels
-
-        return tier_labels(read_textgrid(path), path, tier)
-    if tier is not None:
-        raise InputError(path, None, f"labeltier={tier} applies to Praat TextGrids only")
-    text = read_text(path, "label file")
-    if path.suffix.lower() == ".csv":
-        from faceinspect.io.label_csv import parse_label_csv
-
-        return parse_label_csv(text, path)
-    return parse_labels(text, path)
 
 
 def format_labels(labels: list[Label]) -> str:
