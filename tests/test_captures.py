@@ -175,7 +175,7 @@ def take_folder(tmp_path_factory):
 
 # -- Live Link Face ------------------------------------------------------------------------------
 def test_live_link_take_as_the_app_writes_it(take_folder):
-    from faceinspect.io.animation import read_animation
+    from faceinspect.io.animation_files import read_animation
 
     anim = take()
     text = (take_folder / "take.csv").read_bytes().decode()

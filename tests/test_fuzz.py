@@ -25,12 +25,8 @@ from test_captures import ROTATIONS as LLF_ROTATIONS
 from test_captures import textgrid_text
 
 from faceinspect.errors import InputError
-from faceinspect.io.animation import (
-    parse_fau,
-    parse_live_link_csv,
-    read_animation,
-    read_npz_animation,
-)
+from faceinspect.io.animation import parse_fau, read_npz_animation
+from faceinspect.io.animation_files import read_animation
 from faceinspect.io.arkit import ARKIT_NAMES
 from faceinspect.io.arkit_csv import parse_arkit_csv
 from faceinspect.io.atomic import read_text
@@ -38,6 +34,7 @@ from faceinspect.io.blendshapes import load_blendshapes
 from faceinspect.io.checks import MAX_COORDINATE, MAX_TIME_S, MAX_WEIGHT
 from faceinspect.io.label_files import read_labels
 from faceinspect.io.labels import Label, format_labels, parse_labels
+from faceinspect.io.livelinkface import parse_live_link_csv
 from faceinspect.io.mesh import load_head, load_mesh_arrays
 from faceinspect.io.perceptual import read_perceptual, read_syllable_roughness
 from faceinspect.io.registration import (

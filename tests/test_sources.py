@@ -9,9 +9,11 @@ from hypothesis import strategies as st
 
 from faceinspect import paths
 from faceinspect.errors import InputError
-from faceinspect.io.animation import parse_fau, parse_live_link_csv, read_animation, read_npz_animation
+from faceinspect.io.animation import parse_fau, read_npz_animation
+from faceinspect.io.animation_files import read_animation
 from faceinspect.io.blendshapes import load_blendshapes
 from faceinspect.io.labels import Label, format_labels, frames_of, parse_labels
+from faceinspect.io.livelinkface import parse_live_link_csv
 from faceinspect.io.perceptual import read_perceptual
 from faceinspect.io.registration import SavedRegistration, format_registration, parse_registration
 from faceinspect.io.syllables import THESIS_SYLLABLES, syllable_animation

@@ -17,7 +17,8 @@ from faceinspect.geometry.landmarks import LANDMARK_NAMES, FaceLandmarks, landma
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
 from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
-from faceinspect.io.animation import Animation, read_animation
+from faceinspect.io.animation import Animation
+from faceinspect.io.animation_files import read_animation
 from faceinspect.io.blendshapes import Blendshapes
 from faceinspect.io.checks import check_fps
 from faceinspect.io.label_files import is_textgrid, read_labels

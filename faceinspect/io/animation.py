@@ -2,7 +2,8 @@
 every table and export.
 
 - ``blendshapes``: per-frame blendshape weights (the built-in syllables, a Live Link Face take
-  ``io/livelinkface.py``, any ARKit-named CSV ``io/arkit_csv.py``);
+  ``io/livelinkface.py``, any ARKit-named CSV ``io/arkit_csv.py``: format modules that build on
+  this one; ``io/animation_files.py`` chooses among every format);
   the true dense motion is known when the head has those blendshapes (ground truth).
 - ``au``: per-frame CANDIDE animation-unit values (``.fau``: ``time a_0 ... a_n`` per line, or a
   CSV with AU names as headers); drives a CANDIDE control mesh directly.
@@ -18,7 +19,6 @@ from typing import Literal
 import numpy as np
 
 from faceinspect.errors import InputError
-from faceinspect.io.atomic import read_text
 from faceinspect.io.checks import (
     MAX_COORDINATE,
     MAX_TIME_S,
@@ -150,44 +150,3 @@ def read_npz_animation(path: str | Path, n_control: int | None = None) -> Animat
     else:
         times = np.arange(len(arr)) / (fps or 25.0)
     return Animation("positions", times, positions=arr, displacements=key == "displacements", path=path, fps=fps)
-
-
-def _text_formats():
-    """The text animation formats, each recognised by its first line, in the order tried; the
-    CANDIDE AU track (``.fau`` or a ``time,<AU names>`` CSV) is the fallback."""
-    from faceinspect.io.arkit_csv import is_arkit_csv_header, parse_arkit_csv
-    from faceinspect.io.livelinkface import DEFAULT_FPS, is_live_link_header, parse_live_link_csv
-
-    return (
-        (is_live_link_header, lambda text, path, names, au, fps: parse_live_link_csv(text, path, names, fps or DEFAULT_FPS)),
-        (is_arkit_csv_header, lambda text, path, names, au, fps: parse_arkit_csv(text, path, names, fps)),
-    )
-
-
-def read_animation(path: str | Path, blendshape_names=(), au_names=None, n_control=None, fps=None) -> Animation:
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix == ".npz":
-        return read_npz_animation(path, n_control)
-    text = read_text(path, "animation file").lstrip("\ufeff")
-    first = text.splitlines()[0] if text.strip() else ""
-    for recognises, parse in _text_formats():
-        if recognises(first):
-            return parse(text, path, tuple(blendshape_names), au_names, fps)
-    if not au_names and first.split(",", 1)[0].strip().lower() in ("time", "frame"):
-        # No animation units to drive: a named CSV can only be blendshapes, so its reader
-        # names the column it does not know (a misspelt ARKit name, say).
-        from faceinspect.io.arkit_csv import parse_arkit_csv
-
-        return parse_arkit_csv(text, path, tuple(blendshape_names), fps)
-    return parse_fau(text, path, au_names)
-
-
-def __getattr__(name: str):
-    """``parse_live_link_csv`` lives in ``io/livelinkface.py`` (one module per format); it is
-    still importable from here, lazily, since that module builds on ``Animation``."""
-    if name == "parse_live_link_csv":
-        from faceinspect.io.livelinkface import parse_live_link_csv
-
-        return parse_live_link_csv
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
