@@ -7,6 +7,7 @@ head (``HeadMesh.notices``), which the CLI prints."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import replace
 from pathlib import Path
 
@@ -20,6 +21,7 @@ from faceinspect.io.blendshapes import Blendshapes, load_blendshapes
 from faceinspect.io.checks import MAX_COORDINATE, check_finite_array
 from faceinspect.io.mesh import Accessory, HeadMesh, load_head, load_mesh_arrays
 from faceinspect.io.setup import Profile
+from faceinspect.io.shapeset import read_shape_set
 from faceinspect.io.wfm import GlobalMotion
 
 STILL_MM = 1e-3  # a vertex no face unit moves further than this never moves (nape)
@@ -79,7 +81,10 @@ def resolve_head(profile: Profile | None) -> tuple[HeadMesh, Blendshapes | None]
     if shapes_value == "default" or (shapes_value is None and default_head):
         shapes = load_blendshapes(paths.DEFAULT_BLENDSHAPES, head.n_vertices)
     elif isinstance(shapes_value, Path):
-        shapes = load_blendshapes(shapes_value, head.n_vertices)
+        # a folder is an OBJ shape set; os.path.isdir is False, not OSError, for a name too long,
+        # which the .npz reader then reports
+        read = read_shape_set if os.path.isdir(shapes_value) else load_blendshapes
+        shapes = read(shapes_value, head.n_vertices)
         if scale is not None:  # a shape set is in the head file's units
             shapes = shapes.transformed(np.eye(3), float(scale))
     elif head.shapes is not None:

@@ -1,9 +1,9 @@
 """Blendshape sets, stored as sparse deltas: the default head's 52 ARKit Face Units (``.npz``),
-a head file's own ARKit-named morph targets (glTF), or an OBJ shape set (``io.shapeset``)."""
+a head file's own ARKit-named morph targets (glTF), or an OBJ shape set (``io.shapeset``, which
+builds on this module)."""
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -92,13 +92,10 @@ class Blendshapes:
 
 
 def load_blendshapes(path: str | Path, n_vertices: int | None = None) -> Blendshapes:
-    """A blendshape ``.npz`` (or a folder holding an OBJ shape set, ``io.shapeset``): ``names`` (shapes,) strings, ``unit``
-    and ``vertex`` (k,) integer indices, ``delta`` (k, 3) displacements, ``n_vertices`` the head's vertex count."""
+    """A blendshape ``.npz``: ``names`` (shapes,) strings, ``unit`` and ``vertex`` (k,) integer
+    indices, ``delta`` (k, 3) displacements, ``n_vertices`` the head's vertex count. (A folder
+    holding an OBJ shape set is ``io.shapeset``'s.)"""
     path = Path(path)
-    if os.path.isdir(path):  # False, not OSError, for a name too long: read_npz then says so
-        from faceinspect.io.shapeset import read_shape_set
-
-        return read_shape_set(path, n_vertices)
     data = read_npz(path, "blendshape .npz")
     missing = [k for k in ("names", "unit", "vertex", "delta", "n_vertices") if k not in data]
     if missing:
