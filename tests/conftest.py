@@ -56,7 +56,7 @@ def blender_extra():
 
 @pytest.fixture(scope="session")
 def default_scene():
-    from faceinspect.engine.scene import load_scene
+    from faceinspect.engine.loading import load_scene
 
     return load_scene()
 
@@ -100,6 +100,6 @@ def fresh_default_app(default_scene, default_engine):
 
 @pytest.fixture(scope="session")
 def candide_scene(candide_path):
-    from faceinspect.engine.scene import load_scene
+    from faceinspect.engine.loading import load_scene
 
     return load_scene(control_override=candide_path)

@@ -206,8 +206,8 @@ def test_header_names_match_in_any_case():
 
 
 def test_camel_case_csv_gives_the_same_per_frame_roughness_as_the_live_link_take(take_folder):
+    from faceinspect.engine.loading import load_scene
     from faceinspect.engine.run import Engine
-    from faceinspect.engine.scene import load_scene
     from faceinspect.engine.variant import Variant
 
     results = []

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
+from faceinspect.engine.loading import load_scene
 from faceinspect.engine.run import Cancelled, Engine
-from faceinspect.engine.scene import load_scene
 from faceinspect.engine.variant import Variant
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
 from faceinspect.io.syllables import THESIS_SYLLABLES

@@ -117,7 +117,7 @@ def test_register_writes_a_reusable_registration(tmp_path, candide_path):
     assert main(["register", "--control", str(candide_path), "--out", str(reg)]) == 0
     setup = tmp_path / "setup.txt"
     setup.write_text(f"name=c\nmeshpath=default\ncontrolpath={candide_path}\nregistration=reg.txt\n")
-    from faceinspect.engine.scene import load_scene
+    from faceinspect.engine.loading import load_scene
 
     fitted = load_scene(control_override=candide_path)
     loaded = load_scene(setup)

@@ -21,8 +21,8 @@ ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 
 
 def test_extreme_but_valid_numbers_give_finite_tables(tmp_path, default_result):
+    from faceinspect.engine.loading import load_scene
     from faceinspect.engine.run import Engine
-    from faceinspect.engine.scene import load_scene
     from faceinspect.engine.variant import Variant
     from faceinspect.reports.exports import export_run
 

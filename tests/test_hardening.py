@@ -140,7 +140,7 @@ def test_good_npz_files_still_read(tmp_path):
 
 # 2. Numbers ---------------------------------------------------------------------------------------
 def test_setup_fps_out_of_range_and_far_placement_are_errors_on_their_line(tmp_path, default_scene):
-    from faceinspect.engine.scene import load_scene
+    from faceinspect.engine.loading import load_scene
 
     for body, line in (("fps=1e-320", 2), ("position=0 0 1e308", 2), ("fps=1e9", 2)):
         setup = tmp_path / "s.txt"
@@ -286,7 +286,7 @@ def _tiny_profile(tmp_path: Path, faces: str, head: str = "v 0 0 0\nv 1 0 0\nv 0
 
 
 def test_a_control_mesh_without_triangles_is_an_input_error(tmp_path):
-    from faceinspect.engine.scene import load_scene
+    from faceinspect.engine.loading import load_scene
 
     setup = _tiny_profile(tmp_path, "0\n")
     with pytest.raises(InputError, match="triangle") as info:
@@ -296,7 +296,7 @@ def test_a_control_mesh_without_triangles_is_an_input_error(tmp_path):
 
 
 def test_a_head_with_fewer_vertices_than_the_control_mesh_is_an_input_error(tmp_path):
-    from faceinspect.engine.scene import load_scene
+    from faceinspect.engine.loading import load_scene
 
     (tmp_path / "one.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
     np.savez(tmp_path / "a.npz", displacements=np.zeros((3, 111, 3)), fps=25.0)
@@ -323,7 +323,7 @@ def test_head_sidecars_of_the_wrong_type_are_input_errors(tmp_path, sidecar):
                                      '{"lip_vertices": [1e38]}', '{"head_vertex": [0, 1]}', '{"head_vertex": ["a", "b", "c"]}',
                                      '{"names": [1, 2, 3]}'])
 def test_control_sidecars_of_the_wrong_type_are_input_errors(tmp_path, sidecar):
-    from faceinspect.engine.scene import load_scene
+    from faceinspect.engine.loading import load_scene
 
     setup = _tiny_profile(tmp_path, "1\n0 1 2\n")
     (tmp_path / "c.json").write_text(sidecar)

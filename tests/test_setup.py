@@ -5,8 +5,8 @@ import pytest
 
 from faceinspect import paths
 from faceinspect.algorithms import REGISTRY, parameters_of
+from faceinspect.engine.loading import load_scene
 from faceinspect.engine.profiles import check_parameters, variant_from_profile
-from faceinspect.engine.scene import load_scene
 from faceinspect.errors import InputError
 from faceinspect.io.setup import Radius, parse_setup, read_setup
 

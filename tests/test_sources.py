@@ -53,6 +53,7 @@ def test_live_link_face_csv():
     anim = parse_live_link_csv(LLF, "take.csv", NAMES, fps=60.0)
     assert anim.kind == "blendshapes" and anim.n_frames == 2
     np.testing.assert_allclose(anim.times, [0, 1.5 / 60])
+    assert anim.weights is not None
     assert anim.weights[0, NAMES.index("jawOpen")] == 0.5
     assert anim.weights[1, NAMES.index("eyeBlinkLeft")] == 0.2
 

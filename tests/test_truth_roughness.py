@@ -110,7 +110,7 @@ def test_a_sweep_cell_carries_the_truth_per_cell_and_per_label(smooth_result):
 
 
 def test_without_ground_truth_there_is_no_truth(tmp_path):
-    from faceinspect.engine.scene import load_scene
+    from faceinspect.engine.loading import load_scene
 
     motion = np.zeros((6, 111, 3))
     motion[:, 3, 1] = np.linspace(0, 2, 6)  # one control point moves: no blendshapes, no truth

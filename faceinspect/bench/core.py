@@ -24,9 +24,10 @@ from faceinspect.algorithms import get_algorithm
 from faceinspect.algorithms.reference import reference_deform
 from faceinspect.algorithms.weights import associate
 from faceinspect.bench.peers import blender_side_by_side, own_study
+from faceinspect.engine.loading import load_scene
 from faceinspect.engine.processes import interactive_threads
 from faceinspect.engine.run import Engine
-from faceinspect.engine.scene import Scene, load_scene
+from faceinspect.engine.scene import Scene
 from faceinspect.engine.study import run_study
 from faceinspect.engine.variant import Variant
 from faceinspect.geometry.projection import project_one_to_one

@@ -212,7 +212,7 @@ def _params(pairs: list[str]) -> dict:
 
 def _load(args):
     from faceinspect import paths
-    from faceinspect.engine.scene import load_scene
+    from faceinspect.engine.loading import load_scene
     from faceinspect.io.setup import read_setup
 
     setup = read_setup(args.setup or paths.DEFAULT_SETUP)
@@ -688,8 +688,8 @@ def cmd_doctor(args) -> int:
 
 def _interactive_bench(quick: bool, progress) -> dict:
     """The inspector's figures (render and tui sit above bench, so they are measured here)."""
+    from faceinspect.engine.loading import load_scene
     from faceinspect.engine.run import Engine
-    from faceinspect.engine.scene import load_scene
     from faceinspect.engine.variant import Variant
     from faceinspect.render.backend import RenderUnavailable
     from faceinspect.render.timing import face_render_ms

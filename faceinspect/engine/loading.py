@@ -262,3 +262,16 @@ def load_perceptual(profile: Profile, labels: list[Label]) -> PerceptualTable | 
         if value == "thesis" or all(label.text in table.syllables for label in labels):
             return table
     return None
+
+
+def relabel(scene: Scene, tier: str) -> list[Label]:
+    """Take the scene's labels from another interval tier of its profile's TextGrid."""
+    if tier not in scene.label_tiers:
+        raise ValueError(f"no interval tier {tier!r} (tiers: {', '.join(scene.label_tiers)})")
+    assert scene.profile is not None  # label tiers come from a profile's TextGrid
+    scene.labels, warning, _ = load_labels(scene.profile, scene.animation, tier)
+    scene.label_tier = tier
+    scene.perceptual = load_perceptual(scene.profile, scene.labels)
+    if warning:
+        scene.warnings.append(warning)
+    return scene.labels

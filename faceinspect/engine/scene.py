@@ -67,20 +67,6 @@ class Scene:
     label_tier: str | None = None  # the tier the labels come from
     _contexts: dict = field(default_factory=dict, repr=False)
 
-    def relabel(self, tier: str) -> list[Label]:
-        """Take the labels from another interval tier of the profile's TextGrid."""
-        from faceinspect.engine.loading import load_labels, load_perceptual
-
-        if tier not in self.label_tiers:
-            raise ValueError(f"no interval tier {tier!r} (tiers: {', '.join(self.label_tiers)})")
-        assert self.profile is not None  # label tiers come from a profile's TextGrid
-        self.labels, warning, _ = load_labels(self.profile, self.animation, tier)
-        self.label_tier = tier
-        self.perceptual = load_perceptual(self.profile, self.labels)
-        if warning:
-            self.warnings.append(warning)
-        return self.labels
-
     # -- geometry ------------------------------------------------------------------------------
     @property
     def control_points(self) -> np.ndarray:
@@ -200,14 +186,3 @@ class Scene:
         if not self.has_ground_truth or self.blendshapes is None:
             return None
         return self.blendshapes.displacements(self._weights(frames))
-
-
-
-
-def __getattr__(name: str):
-    # ``load_scene`` and friends moved to ``engine.loading``; old imports keep working.
-    if name in ("load_scene", "register", "fit_candide", "default_head_landmarks"):
-        from faceinspect.engine import loading
-
-        return getattr(loading, name)
-    raise AttributeError(name)

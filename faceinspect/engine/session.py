@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from faceinspect import paths
-from faceinspect.engine.loading import load_scene
+from faceinspect.engine.loading import load_scene, relabel
 from faceinspect.engine.processes import interactive_threads
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, Progress, RunResult
@@ -77,7 +77,7 @@ class Session:
 
     def relabel(self, tier: str) -> None:
         """Label tables from another TextGrid tier, for the scene and every cached result."""
-        labels = self._loaded()[0].relabel(tier)
+        labels = relabel(self._loaded()[0], tier)
         with self._lock:
             self.results = {key: result.relabelled(labels) for key, result in self.results.items()}
 

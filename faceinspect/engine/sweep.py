@@ -26,9 +26,9 @@ from typing import Any
 import numpy as np
 
 from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY, parameters_of
+from faceinspect.engine.loading import load_scene
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
-from faceinspect.engine.scene import load_scene
 from faceinspect.engine.variant import Variant
 from faceinspect.errors import InputError
 from faceinspect.io.setup import PATH_KEYS, SetupFile
