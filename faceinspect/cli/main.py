@@ -13,6 +13,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from faceinspect.cli.options import check_options, parse_size
+
 if TYPE_CHECKING:
     from rich.text import Text
 
@@ -49,18 +51,6 @@ def _add_render_options(p: argparse.ArgumentParser, default_size: str = "800x800
 def counted(n: int, noun: str) -> str:
     """``1 label``, ``2 labels``."""
     return f"{n} {noun}{'' if n == 1 else 's'}"
-
-
-def _size(text: str) -> tuple[int, int]:
-    from faceinspect.errors import InputError
-
-    try:
-        w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise InputError(None, None, f"--size: expected WxH such as 800x800, got {text!r}") from None
-    if not (16 <= w <= 8192 and 16 <= h <= 8192):
-        raise InputError(None, None, f"--size: expected 16 to 8192 pixels a side, got {text!r}")
-    return w, h
 
 
 def letter_span(letters: list[str]) -> str:
@@ -385,7 +375,7 @@ def cmd_landmarks(args) -> int:
         written.append(str(args.write_json))
     if args.out is not None:
         try:
-            render_landmarks(head, landmarks, args.out, _size(args.size))
+            render_landmarks(head, landmarks, args.out, parse_size(args.size))
         except RenderUnavailable as exc:
             raise InputError(None, None, str(exc)) from None
         written.append(str(args.out))
@@ -488,7 +478,8 @@ def cmd_validity(args) -> int:
     from faceinspect.errors import InputError
     from faceinspect.metrics.validity import PERMUTATIONS, SEED
     from faceinspect.render.charts import validity_scatters
-    from faceinspect.reports.validity import read_study_tables, read_sweep_data, validity_report, write_report
+    from faceinspect.reports.sweep_tables import read_sweep_data
+    from faceinspect.reports.validity import read_study_tables, validity_report, write_report
 
     permutations = PERMUTATIONS if args.permutations is None else args.permutations
     if permutations < 99:
@@ -566,7 +557,7 @@ def cmd_snapshot(args) -> int:
     _check_frame(args, engine.scene)
     chosen = None if args.ground_truth else variant
     start = time.perf_counter()
-    info = render_frame(engine, chosen, args.frame, args.out, _size(args.size), args.view, args.heatmap,
+    info = render_frame(engine, chosen, args.frame, args.out, parse_size(args.size), args.view, args.heatmap,
                         args.control_overlay)
     seconds = time.perf_counter() - start
     what = "ground truth" if chosen is None else variant.label
@@ -614,7 +605,7 @@ def cmd_strip(args) -> int:
     panels = resolve_variants(args.variants, scene)
     if scene.has_ground_truth:
         panels = [(GROUND_TRUTH, None), *panels]
-    measured = render_strip(engine, panels, args.frame, args.out, _size(args.size), args.view, args.heatmap,
+    measured = render_strip(engine, panels, args.frame, args.out, parse_size(args.size), args.view, args.heatmap,
                             args.control_overlay)
     for m in measured:
         lve = f", LVE {m['lve_mm']:.2f} mm" if "lve_mm" in m else ""
@@ -883,8 +874,6 @@ def main(argv: list[str] | None = None) -> int:
     from faceinspect.errors import FaceinspectError
 
     try:
-        from faceinspect.cli.options import check_options
-
         check_options(args)
         return _quietly(COMMANDS[args.command], args)
     except FaceinspectError as exc:

@@ -59,6 +59,17 @@ def check_variant_options(args: argparse.Namespace) -> None:
                 raise InputError(None, None, f"--param {name.strip()}: expected a finite number, got {value.strip()!r}")
 
 
+def parse_size(text: str) -> tuple[int, int]:
+    """``--size WxH``: width and height in pixels, 16 to 8192 each."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise InputError(None, None, f"--size: expected WxH such as 800x800, got {text!r}") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise InputError(None, None, f"--size: expected 16 to 8192 pixels a side, got {text!r}")
+    return w, h
+
+
 def check_options(args: argparse.Namespace) -> None:
     """Every option of ``args.command`` that can be checked without loading anything."""
     command = args.command
@@ -73,9 +84,7 @@ def check_options(args: argparse.Namespace) -> None:
     if frame is not None and frame < 0:
         raise InputError(None, None, f"--frame: expected a frame number 0 or more, got {frame}")
     if command in ("snapshot", "strip"):
-        from faceinspect.cli.main import _size
-
-        _size(args.size)
+        parse_size(args.size)
     if command == "run":
         from faceinspect.reports.exports import export_folder
 

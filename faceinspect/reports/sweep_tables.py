@@ -26,7 +26,13 @@ from faceinspect.io.atomic import atomic_output, write_text_atomic
 from faceinspect.metrics.signals import SIGNAL_NAMES
 from faceinspect.metrics.truth import MEAN_MINUS_TRUTH, OVER_SMOOTHED, TRUTH_ROUGHNESS
 from faceinspect.reports.exports import format_csv
-from faceinspect.reports.validity import ERROR_TITLES, data_from_sweep_rows, validity_markdown, validity_report
+from faceinspect.reports.validity import (
+    ERROR_TITLES,
+    ValidityData,
+    data_from_sweep_rows,
+    validity_markdown,
+    validity_report,
+)
 
 TEXT: pa.DataType = pa.string()
 NUMBER: pa.DataType = pa.float64()
@@ -183,6 +189,11 @@ def read_sweep_labels(folder: Path | str) -> list[dict[str, Any]]:
         return pq.read_table(path).to_pylist()
     except (OSError, pa.ArrowInvalid) as exc:
         raise InputError(path, None, f"expected a sweep's labels written by faceinspect ({exc})") from None
+
+
+def read_sweep_data(folder: Path | str) -> ValidityData:
+    """A sweep folder's cells and labels, as ``faceinspect validity --sweep DIR`` tests them."""
+    return data_from_sweep_rows(read_sweep_table(folder), read_sweep_labels(folder), str(folder))
 
 
 # -- does roughness predict the truth? ----------------------------------------------------------

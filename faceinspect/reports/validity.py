@@ -122,13 +122,6 @@ def read_study_tables(path: Path | str) -> ValidityData:
     return data
 
 
-def read_sweep_data(folder: Path | str) -> ValidityData:
-    from faceinspect.reports.sweep_tables import read_sweep_labels, read_sweep_table
-
-    rows = read_sweep_table(folder)
-    return data_from_sweep_rows(rows, read_sweep_labels(folder), str(folder))
-
-
 def data_from_sweep_rows(rows: list[dict[str, Any]], labels: list[dict[str, Any]], source: str) -> ValidityData:
     path = Path(source)
     names = [r["cell"] for r in rows]
