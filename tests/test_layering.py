@@ -1,5 +1,8 @@
 """Data flows one way (docs/architecture.md#import-direction): only faceinspect/tui imports textual, only
-faceinspect/render imports pyrender, and the io layer imports nothing above it."""
+faceinspect/render imports pyrender, the io layer imports nothing above it, and no module imports,
+even inside a function, a module that imports it back."""
+
+from __future__ import annotations
 
 import ast
 from pathlib import Path
@@ -51,3 +54,92 @@ def test_bpy_only_in_io_blender():
     for parts, names in modules():
         if parts != ("io", "blender.py"):
             assert "bpy" not in {n.split(".")[0] for n in names}, f"{'/'.join(parts)} imports bpy"
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def module_graph() -> dict[str, dict[str, int]]:
+    """Each module of the package -> the package's modules it imports (anywhere in it: at the
+    top, inside a function, under TYPE_CHECKING), with the line of the first such import.
+    ``from package import name`` counts as importing ``package.name`` when that is a module."""
+    paths = {module_name(path): path for path in PACKAGE.rglob("*.py")}
+    graph: dict[str, dict[str, int]] = {}
+    for name, path in paths.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        edges: dict[str, int] = {}
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                targets = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:  # relative: from the package, one level up per extra dot
+                    anchor = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    base = ".".join([*anchor, *([base] if base else [])])
+                targets = [f"{base}.{a.name}" if f"{base}.{a.name}" in paths else base for a in node.names]
+            else:
+                continue
+            for target in targets:
+                if target in paths and target != name:
+                    edges.setdefault(target, node.lineno)
+        graph[name] = edges
+    return graph
+
+
+def cycles(graph: dict[str, dict[str, int]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm), each
+    sorted: every module of one imports, directly or not, every other."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(module: str) -> None:
+        index[module] = low[module] = len(index)
+        stack.append(module)
+        on_stack.add(module)
+        for target in graph.get(module, {}):
+            if target not in index:
+                visit(target)
+                low[module] = min(low[module], low[target])
+            elif target in on_stack:
+                low[module] = min(low[module], index[target])
+        if low[module] == index[module]:
+            component = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                component.append(member)
+                if member == module:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for module in graph:
+        if module not in index:
+            visit(module)
+    return found
+
+
+def test_no_import_cycles_even_inside_functions():
+    graph = module_graph()
+    report = []
+    for component in cycles(graph):
+        report.append(" <-> ".join(component) + ": " + ", ".join(
+            f"{a}:{graph[a][b]} imports {b}" for a in component for b in graph[a] if b in component))
+    assert not report, "\n".join(report)
+
+
+def test_the_cycle_finder_finds_cycles_and_only_cycles():
+    graph = {"a": {"b": 1}, "b": {"c": 1}, "c": {"a": 9}, "d": {"a": 1}, "e": {"f": 1}, "f": {"e": 2}}
+    assert sorted(cycles(graph)) == [["a", "b", "c"], ["e", "f"]]
+    assert cycles({"a": {"b": 1}, "b": {}}) == []
+
+
+def test_the_graph_counts_imports_inside_functions():
+    graph = module_graph()
+    # cli/main.py imports the engine's loader only inside its commands, to start quickly
+    assert "faceinspect.engine.loading" in graph["faceinspect.cli.main"]
