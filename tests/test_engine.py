@@ -63,6 +63,16 @@ def test_bindings_are_cached_and_variants_differ(default_engine, default_result)
     assert not np.allclose(weighted.summary, default_result.summary)
 
 
+def test_forget_drops_one_variants_bindings_only(default_scene):
+    engine = Engine(default_scene)
+    kept, dropped = Variant.create("barycentrics2"), Variant.create("barycentrics2", "distance", 10.0)
+    kept_binding, dropped_binding = engine.binding(kept), engine.binding(dropped)
+    context = default_scene.bind_context()
+    engine.forget(dropped)
+    assert engine.binding(kept) is kept_binding and default_scene.bind_context() is context
+    assert engine.binding(dropped) is not dropped_binding  # bound again
+
+
 def test_progress_is_reported_and_runs_can_be_cancelled(default_engine):
     seen = []
     default_engine.run(Variant.create(), progress=lambda f, m: seen.append(f))

@@ -228,6 +228,13 @@ class Engine:
             self._bindings[key] = get_algorithm(variant.algorithm).bind(ctx, pairs, params)
         return self._bindings[key]
 
+    def forget(self, variant: Variant) -> None:
+        """Drop what this engine keeps of ``variant`` (its bindings), keeping what every variant
+        shares (the scene, its bind contexts): a sweep visits each variant once, and its memory
+        would otherwise grow with the number of cells."""
+        self._bindings.pop(variant.key, None)
+        self._restricted.pop(variant.key, None)
+
     def _measuring_binding(self, variant: Variant) -> Binding:
         key = variant.key
         if key not in self._restricted:

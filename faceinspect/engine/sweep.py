@@ -270,10 +270,7 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     start = time.perf_counter()
     engine = engine_for(cell)
     result = engine.run(cell.variant)
-    # A sweep visits each variant once: keep the scene, drop the variant's bindings (memory
-    # would otherwise grow with the number of cells).
-    engine._bindings.pop(cell.variant.key, None)
-    engine._restricted.pop(cell.variant.key, None)
+    engine.forget(cell.variant)  # a sweep visits each variant once
     return outcome_of(cell, result, time.perf_counter() - start)
 
 
