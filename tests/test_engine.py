@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -71,6 +73,13 @@ def test_forget_drops_one_variants_bindings_only(default_scene):
     engine.forget(dropped)
     assert engine.binding(kept) is kept_binding and default_scene.bind_context() is context
     assert engine.binding(dropped) is not dropped_binding  # bound again
+
+
+def test_a_scene_made_from_another_builds_its_own_bind_contexts(default_scene):
+    """dataclasses.replace with another head (as the bench's subdivided heads) must not reuse
+    the contexts bound on the original head."""
+    context = default_scene.bind_context()
+    assert dataclasses.replace(default_scene).bind_context() is not context
 
 
 def test_progress_is_reported_and_runs_can_be_cancelled(default_engine):

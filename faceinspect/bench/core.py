@@ -177,8 +177,7 @@ def subdivided_scene(scene: Scene, times: int) -> Scene:
     shapes = np.stack([attributes[f"s{i}"] for i in range(len(dense))]).reshape(len(dense), -1)
     matrix = sp.csr_matrix(np.where(np.abs(shapes) > 1e-9, shapes, 0.0))
     head = HeadMesh(vertices, faces, attributes["nape"] > 0.999, None, scene.head.units, {})
-    return replace(scene, head=head, blendshapes=Blendshapes(blendshapes.names, matrix), _contexts={},
-                   head_region=None)
+    return replace(scene, head=head, blendshapes=Blendshapes(blendshapes.names, matrix), head_region=None)
 
 
 def scaling_point(times: int, chunk: int, variants: list[Variant]) -> dict:

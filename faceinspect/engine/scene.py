@@ -65,7 +65,9 @@ class Scene:
     warnings: list[str] = field(default_factory=list)
     label_tiers: tuple[str, ...] = ()  # interval tiers of a TextGrid label file
     label_tier: str | None = None  # the tier the labels come from
-    _contexts: dict = field(default_factory=dict, repr=False)
+    # bind contexts per discontinuity, built on first use; not an argument, so that a scene made
+    # from another (dataclasses.replace, e.g. with another head) starts with none of its contexts
+    _contexts: dict = field(default_factory=dict, init=False, repr=False)
 
     # -- geometry ------------------------------------------------------------------------------
     @property
