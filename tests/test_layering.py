@@ -5,6 +5,9 @@ even inside a function, a module that imports it back."""
 from __future__ import annotations
 
 import ast
+import importlib.metadata
+import re
+import tomllib
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "faceinspect"
@@ -143,3 +146,42 @@ def test_the_graph_counts_imports_inside_functions():
     graph = module_graph()
     # cli/main.py imports the engine's loader only inside its commands, to start quickly
     assert "faceinspect.engine.loading" in graph["faceinspect.cli.main"]
+
+
+REPO = PACKAGE.parent
+PRIVATE_ENGINE = re.compile(r"\bengine\._[a-z]")
+PRIVATE_TEXTUAL_IMAGE = re.compile(r"\btextual_image\._|\bfrom textual_image(?:\.\w+)* import _")
+# the private parts of textual-image the Face view needs (pyproject.toml says which and why)
+TEXTUAL_IMAGE_PINNED_FOR = {"faceinspect/tui/widgets/face.py", "tests/test_face.py"}
+
+
+def python_files() -> list[Path]:
+    return [*PACKAGE.rglob("*.py"), *(REPO / "tests").glob("*.py"), *(REPO / "scripts").glob("*.py")]
+
+
+def test_no_private_reach_into_the_engine():
+    """Outside the Engine's own module nothing touches an engine's private attributes, not even
+    the rest of ``faceinspect/engine``: what a caller needs is a method (``Engine.forget``)."""
+    reaches = []
+    for path in python_files():
+        relative = path.relative_to(REPO).as_posix()
+        if relative in ("faceinspect/engine/run.py", "tests/test_layering.py"):
+            continue
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+            if PRIVATE_ENGINE.search(line):
+                reaches.append(f"{relative}:{number}: {line.strip()}")
+    assert not reaches, "\n".join(reaches)
+
+
+def test_textual_images_private_parts_only_where_the_pin_says():
+    reaching = set()
+    for path in python_files():
+        relative = path.relative_to(REPO).as_posix()
+        if relative != "tests/test_layering.py" and PRIVATE_TEXTUAL_IMAGE.search(path.read_text(encoding="utf-8")):
+            reaching.add(relative)
+    unpinned = sorted(reaching - TEXTUAL_IMAGE_PINNED_FOR)
+    assert not unpinned, f"textual-image's private API used in {unpinned}"
+    if reaching:
+        dependencies = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))["project"]["dependencies"]
+        assert "textual-image==0.12.0" in dependencies, "a private API is used only with the exact version pinned"
+        assert importlib.metadata.version("textual-image") == "0.12.0"
