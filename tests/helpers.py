@@ -15,3 +15,9 @@ def grid_mesh(n: int = 11, size: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
             a = i * n + j
             faces += [[a, a + 1, a + n + 1], [a, a + n + 1, a + n]]
     return vertices, np.array(faces)
+
+
+def audacity_track(labels) -> str:
+    """Labels as Audacity writes them (six decimals, tabs), for round trips through the reader;
+    faceinspect itself never writes this format."""
+    return "".join(f"{label.start:.6f}\t{label.end:.6f}\t{label.text}\n" for label in labels)

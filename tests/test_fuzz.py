@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import audacity_track
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -33,7 +34,7 @@ from faceinspect.io.atomic import read_text
 from faceinspect.io.blendshapes import load_blendshapes
 from faceinspect.io.checks import MAX_COORDINATE, MAX_TIME_S, MAX_WEIGHT
 from faceinspect.io.label_files import read_labels
-from faceinspect.io.labels import Label, format_labels, parse_labels
+from faceinspect.io.labels import Label, parse_labels
 from faceinspect.io.livelinkface import parse_live_link_csv
 from faceinspect.io.mesh import load_head, load_mesh_arrays
 from faceinspect.io.perceptual import read_perceptual, read_syllable_roughness
@@ -580,7 +581,7 @@ FINITE = st.floats(-1e4, 1e4, allow_nan=False)
 )
 def test_labels_round_trip(items):
     labels = [Label(round(s, 6), round(s + d, 6), t.strip()) for s, d, t in items]
-    back = parse_labels(format_labels(labels), "l.txt")
+    back = parse_labels(audacity_track(labels), "l.txt")
     assert len(back) == len(labels)
     assert all(
         abs(a.start - b.start) < 1e-6 and abs(a.end - b.end) < 1e-6 and a.text == b.text

@@ -4,6 +4,7 @@ import contextlib
 
 import numpy as np
 import pytest
+from helpers import audacity_track
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -12,7 +13,7 @@ from faceinspect.errors import InputError
 from faceinspect.io.animation import parse_fau, read_npz_animation
 from faceinspect.io.animation_files import read_animation
 from faceinspect.io.blendshapes import load_blendshapes
-from faceinspect.io.labels import Label, format_labels, frames_of, parse_labels
+from faceinspect.io.labels import Label, frame_ranges, parse_labels
 from faceinspect.io.livelinkface import parse_live_link_csv
 from faceinspect.io.perceptual import read_perceptual
 from faceinspect.io.registration import SavedRegistration, format_registration, parse_registration
@@ -33,7 +34,7 @@ def test_syllable_generator_follows_the_thesis_order_at_25_fps():
     assert anim.weights.shape == (anim.n_frames, 52)
     assert anim.weights.min() >= 0 and anim.weights.max() <= 1
     jaw = anim.weights[:, NAMES.index("jawOpen")]
-    frames = frames_of(anim.labels, anim.times)
+    frames = [np.arange(lo, hi) for lo, hi in frame_ranges(anim.labels, anim.times)]
     # "pa" opens the jaw far more than "pi"; "pu" puckers; rests between syllables
     assert jaw[frames[0]].max() > 2 * jaw[frames[1]].max()
     assert anim.weights[frames[2], NAMES.index("mouthPucker")].max() > 0.4
@@ -110,14 +111,13 @@ def test_npz_animation(tmp_path):
 def test_audacity_labels_round_trip_and_errors():
     labels = parse_labels("0.000000\t0.480000\tpa\n0.48\t0.96\tpi\n")
     assert labels == [Label(0, 0.48, "pa"), Label(0.48, 0.96, "pi")]
-    assert parse_labels(format_labels(labels)) == labels
+    assert parse_labels(audacity_track(labels)) == labels
     with pytest.raises(InputError) as info:
         parse_labels("0\t1\tpa\n2\t1\tpi\n", "l.txt")
     assert info.value.line == 2
     with pytest.raises(InputError):
         parse_labels("0\tpa\n", "l.txt")
-    frames = frames_of(labels, np.arange(25) * 0.04)
-    assert frames[0].tolist() == list(range(12)) and frames[1].tolist() == list(range(12, 24))
+    assert frame_ranges(labels, np.arange(25) * 0.04).tolist() == [[0, 12], [12, 24]]
 
 
 def test_perceptual_table_is_the_thesis_appendix_c(tmp_path):

@@ -48,7 +48,6 @@ class StudyRow:
     agreement: dict | None = None
     thesis_mean: float | None = None
     thesis_variance: float | None = None
-    extra: dict = field(default_factory=dict)
     signals: dict[str, float] = field(default_factory=dict)  # mean over frames of each panel signal the head allows
     # what ``faceinspect validity`` reads beside the variant's means: per frame, roughness, the
     # truth's own, the errors and the signals; per label, the same averaged, and its perceptual scores

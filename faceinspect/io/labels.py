@@ -45,10 +45,6 @@ def parse_labels(text: str, path: str | Path = "<labels>") -> list[Label]:
     return labels
 
 
-def format_labels(labels: list[Label]) -> str:
-    return "".join(f"{label.start:.6f}\t{label.end:.6f}\t{label.text}\n" for label in labels)
-
-
 TIME_TOLERANCE = 1e-9  # seconds: a frame time printed and re-read is still in its segment
 
 
@@ -60,11 +56,6 @@ def frame_ranges(labels: list[Label], times: np.ndarray) -> np.ndarray:
     lo = np.searchsorted(times, starts, side="left")
     hi = np.maximum(np.searchsorted(times, ends, side="left"), lo)
     return np.stack([lo, hi], axis=1).reshape(-1, 2)
-
-
-def frames_of(labels: list[Label], times: np.ndarray) -> list[np.ndarray]:
-    """Frame indices inside each label (``start <= t < end``)."""
-    return [np.arange(lo, hi) for lo, hi in frame_ranges(labels, times)]
 
 
 def clip_labels(labels: list[Label], start: float, end: float) -> tuple[list[Label], str | None]:

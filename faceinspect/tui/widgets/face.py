@@ -14,6 +14,7 @@ from textual.containers import Horizontal, Vertical
 from textual.geometry import Size
 from textual.message import Message
 from textual.widgets import Label, Static
+
 # private, and so pinned in pyproject.toml: textual-image has no public API for the cell size
 # it measured (tests/test_layering.py checks that the pin goes with this import)
 from textual_image._terminal import get_cell_size
