@@ -21,3 +21,17 @@ def audacity_track(labels) -> str:
     """Labels as Audacity writes them (six decimals, tabs), for round trips through the reader;
     faceinspect itself never writes this format."""
     return "".join(f"{label.start:.6f}\t{label.end:.6f}\t{label.text}\n" for label in labels)
+
+
+def assert_a_prefix(parsed, full, last_column: int | None) -> None:
+    """A truncated take that reads without error is the full take's first frames, equal to
+    them but for the last frame's ``last_column`` (the weight of the file's last column, None
+    when that column is not read), whose number the cut may have shortened."""
+    n = parsed.n_frames
+    assert 0 < n <= full.n_frames
+    np.testing.assert_array_equal(parsed.times, full.times[:n])
+    np.testing.assert_array_equal(parsed.weights[: n - 1], full.weights[: n - 1])
+    same = parsed.weights[n - 1] == full.weights[n - 1]
+    if last_column is not None:
+        same[last_column] = True
+    assert same.all(), f"frame {n - 1} read as other weights"

@@ -3,12 +3,12 @@ tools that make them do: Live Link Face CSVs (the app's header, sub-frame timeco
 camelCase CSVs, Praat TextGrids in both text formats and both encodings, Audacity and CSV labels.
 """
 
-import contextlib
 import csv
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import assert_a_prefix
 
 from faceinspect import paths
 from faceinspect.cli.main import main
@@ -472,15 +472,23 @@ def test_a_truncated_textgrid_is_an_error_never_fewer_labels(short):
         assert parsed == full, f"cut at {cut} read as fewer labels"
 
 
-def test_truncated_takes_fail_cleanly():
+def test_a_truncated_take_is_an_error_or_its_first_frames():
     from faceinspect.errors import InputError
     from faceinspect.io.arkit_csv import parse_arkit_csv
 
     anim = take()
-    for text, parse in ((live_link_text(anim)[:8000], parse_live_link_csv), (camel_csv_text(anim)[:8000], parse_arkit_csv)):
+    read = 0
+    for text, parse, last in ((live_link_text(anim)[:8000], parse_live_link_csv, None),  # ends with a rotation
+                              (camel_csv_text(anim)[:8000], parse_arkit_csv, NAMES.index(ARKIT_NAMES[-1]))):
+        full = parse(text[: text.rindex("\n") + 1], "t.csv", NAMES)
         for cut in range(0, len(text), 5):
-            with contextlib.suppress(InputError):
-                parse(text[:cut], "t.csv", NAMES)
+            try:
+                parsed = parse(text[:cut], "t.csv", NAMES)
+            except InputError:
+                continue
+            assert_a_prefix(parsed, full, last)
+            read += 1
+    assert read > 0  # some cuts fall between rows
 
 
 def test_a_truncated_textgrid_through_the_cli(take_folder, tmp_path, capsys):

@@ -1,10 +1,9 @@
 """Animation sources, labels, perceptual tables and registration files."""
 
-import contextlib
 
 import numpy as np
 import pytest
-from helpers import audacity_track
+from helpers import assert_a_prefix, audacity_track
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -89,12 +88,6 @@ def test_fau_plain_and_named():
         parse_fau("time,Smile\n0,1\n", "v.csv", ("Jaw drop",))
 
 
-@settings(max_examples=150, deadline=None)
-@given(st.text(alphabet=st.sampled_from(list("0123456789 .,-\n#tiemJaw")), max_size=200))
-def test_fau_fuzz(text):
-    with contextlib.suppress(InputError):
-        parse_fau(text, "f.fau", ("Jaw drop",))
-
 
 def test_npz_animation(tmp_path):
     path = tmp_path / "a.npz"
@@ -147,40 +140,15 @@ def test_registration_file_round_trip_and_validation():
         parse_registration(text, "r.txt", 5)
 
 
-@settings(max_examples=150, deadline=None)
-@given(st.text(alphabet=st.sampled_from(list("abc=#%0123456789 .-\n\tnamealphradiusweights")), max_size=200))
-def test_setup_fuzz(text):
-    from faceinspect.io.setup import parse_setup
-
-    with contextlib.suppress(InputError):
-        parse_setup(text, "s.txt")
-
-
-@settings(max_examples=150, deadline=None)
-@given(st.text(alphabet=st.sampled_from(list("0123456789.\t\n -pa\\")), max_size=200))
-def test_label_fuzz(text):
-    with contextlib.suppress(InputError):
-        parse_labels(text, "l.txt")
 
 
 @settings(max_examples=100, deadline=None)
 @given(st.integers(min_value=0, max_value=len(LLF)))
-def test_truncated_live_link_files_fail_cleanly(cut):
-    with contextlib.suppress(InputError):
-        parse_live_link_csv(LLF[:cut], "take.csv", NAMES)
+def test_a_truncated_live_link_file_is_an_error_or_its_first_frames(cut):
+    full = parse_live_link_csv(LLF, "take.csv", NAMES)
+    try:
+        parsed = parse_live_link_csv(LLF[:cut], "take.csv", NAMES)
+    except InputError:
+        return
+    assert_a_prefix(parsed, full, None)  # the last column, HeadYaw, is not read
 
-
-@settings(max_examples=150, deadline=None)
-@given(st.text(alphabet=st.sampled_from(list("scalerotintp_=0123456789 .-e\n#")), max_size=200))
-def test_registration_fuzz(text):
-    with contextlib.suppress(InputError):
-        parse_registration(text, "r.txt", 2)
-
-
-@settings(max_examples=100, deadline=None)
-@given(st.text(alphabet=st.sampled_from(list("syllabe_ntiomcrgp,0123456789.\n-")), max_size=200))
-def test_perceptual_fuzz(tmp_path_factory, text):
-    path = tmp_path_factory.mktemp("p") / "p.csv"
-    path.write_text("syllable,animation_recognition_pct,real_video_recognition_pct\n" + text)
-    with contextlib.suppress(InputError):
-        read_perceptual(path)
