@@ -59,16 +59,16 @@ def test_bpy_only_in_io_blender():
             assert "bpy" not in {n.split(".")[0] for n in names}, f"{'/'.join(parts)} imports bpy"
 
 
-def module_name(path: Path) -> str:
-    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+def module_name(path: Path, package: Path) -> str:
+    parts = list(path.relative_to(package.parent).with_suffix("").parts)
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def module_graph() -> dict[str, dict[str, int]]:
+def module_graph(package_root: Path = PACKAGE) -> dict[str, dict[str, int]]:
     """Each module of the package -> the package's modules it imports (anywhere in it: at the
     top, inside a function, under TYPE_CHECKING), with the line of the first such import.
     ``from package import name`` counts as importing ``package.name`` when that is a module."""
-    paths = {module_name(path): path for path in PACKAGE.rglob("*.py")}
+    paths = {module_name(path, package_root): path for path in package_root.rglob("*.py")}
     graph: dict[str, dict[str, int]] = {}
     for name, path in paths.items():
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
@@ -142,11 +142,18 @@ def test_the_cycle_finder_finds_cycles_and_only_cycles():
     assert cycles({"a": {"b": 1}, "b": {}}) == []
 
 
-def test_the_graph_counts_imports_inside_functions():
-    graph = module_graph()
-    # cli/main.py imports the engine's loader only inside its commands, to start quickly
-    assert "faceinspect.engine.loading" in graph["faceinspect.cli.main"]
-
+def test_the_graph_counts_imports_inside_functions_and_relative_ones(tmp_path):
+    package = tmp_path / "pkg"
+    (package / "sub").mkdir(parents=True)
+    (package / "__init__.py").write_text("")
+    (package / "sub" / "__init__.py").write_text("")
+    (package / "sub" / "a.py").write_text("def f():\n    from pkg.sub import b\n")
+    (package / "sub" / "b.py").write_text("from . import a\nfrom ..c import x\n")
+    (package / "c.py").write_text("x = 1\n")
+    graph = module_graph(package)
+    assert graph["pkg.sub.a"] == {"pkg.sub.b": 2}
+    assert graph["pkg.sub.b"] == {"pkg.sub.a": 1, "pkg.c": 2}
+    assert cycles(graph) == [["pkg.sub.a", "pkg.sub.b"]]
 
 REPO = PACKAGE.parent
 PRIVATE_ENGINE = re.compile(r"\bengine\._[a-z]")
