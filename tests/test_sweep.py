@@ -236,8 +236,15 @@ def test_ctrl_c_keeps_finished_cells_and_the_rerun_skips_them(local_sweep, tmp_p
     _, reference = local_sweep
     out = tmp_path / "interrupted"
     command = [sys.executable, "-m", "faceinspect", "sweep", *GRID, "--workers", "2", "--out", str(out)]
-    proc = subprocess.Popen(command, env=env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
+    # A child keeps an ignored SIGINT (a non-interactive shell's `cmd &`, nohup: how CI may start
+    # us), and Python then never raises KeyboardInterrupt; a terminal's Ctrl+C reaches a sweep
+    # whose SIGINT is at its default, so it is started that way.
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(command, env=env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                start_new_session=True)
+    finally:
+        signal.signal(signal.SIGINT, inherited)
     deadline = time.monotonic() + 120
     while not list((out / "parts").glob("cells-*.parquet")) and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
