@@ -103,8 +103,8 @@ def label_records(result: RunResult, scene: Scene) -> list[dict]:
             continue
         record: dict = {"label": label, "n_frames": int(table.n_frames[i]), "mean_roughness": float(table.mean_roughness[i])}
         record.update({name: float(values[i]) for name, values in table.extra.items()})
-        if scene.perceptual is not None and label in scene.perceptual.syllables:
-            record["animation_recognition_pct"], record["real_video_recognition_pct"] = scene.perceptual.lookup(label)
+        if scene.perceptual is not None:
+            record.update(scene.perceptual.scores(label))
         records.append(record)
     return records
 

@@ -29,8 +29,10 @@ from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY, parameters_of
 from faceinspect.engine.loading import load_scene
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
+from faceinspect.engine.study import frame_series
 from faceinspect.engine.variant import Variant
 from faceinspect.errors import InputError
+from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.io.setup import PATH_KEYS, SetupFile
 from faceinspect.io.sweep import SweepBlock
 from faceinspect.metrics.signals import SIGNAL_NAMES
@@ -228,8 +230,11 @@ def _finite(value: float) -> float | None:
     return float(value) if np.isfinite(value) else None
 
 
-def outcome_of(cell: Cell, result: RunResult, seconds: float) -> dict[str, Any]:
-    """A cell's table row and its per-label rows, as plain values (cheap to send back)."""
+def outcome_of(cell: Cell, result: RunResult, seconds: float,
+               perceptual: PerceptualTable | None = None) -> dict[str, Any]:
+    """A cell's table row, its per-label rows (with the label's perceptual scores, where
+    ``perceptual`` has them) and its per-frame series (float32: what ``faceinspect validity``'s
+    frames level reads), as plain values and arrays (cheap to send back)."""
     v = cell.variant
     mean, var = result.mean_variance
     row: dict[str, Any] = {
@@ -261,8 +266,11 @@ def outcome_of(cell: Cell, result: RunResult, seconds: float) -> dict[str, Any]:
                                  "n_frames": int(table.n_frames[i]), "mean_roughness": float(table.mean_roughness[i])}
         for name, values in table.extra.items():
             entry[name] = _finite(values[i])
+        if perceptual is not None:
+            entry.update(perceptual.scores(label))
         labels.append(entry)
-    return {"cell": cell.key, "row": row, "labels": labels}
+    frames = {name: np.asarray(values, np.float32) for name, values in frame_series(result).items()}
+    return {"cell": cell.key, "row": row, "labels": labels, "frames": frames}
 
 
 def run_cell(cell: Cell) -> dict[str, Any]:
@@ -271,7 +279,7 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     engine = engine_for(cell)
     result = engine.run(cell.variant)
     engine.forget(cell.variant)  # a sweep visits each variant once
-    return outcome_of(cell, result, time.perf_counter() - start)
+    return outcome_of(cell, result, time.perf_counter() - start, engine.scene.perceptual)
 
 
 def _ignore_sigint() -> None:

@@ -13,6 +13,7 @@ from faceinspect.io.atomic import read_text
 from faceinspect.io.checks import csv_rows, parse_number
 
 COLUMNS = ("syllable", "animation_recognition_pct", "real_video_recognition_pct")
+SCORE_COLUMNS = COLUMNS[1:]  # the scores' names wherever a label row carries them
 
 
 @dataclass(frozen=True)
@@ -24,6 +25,12 @@ class PerceptualTable:
     def lookup(self, syllable: str) -> tuple[float, float]:
         i = self.syllables.index(syllable)
         return float(self.animation[i]), float(self.real_video[i])
+
+    def scores(self, syllable: str) -> dict[str, float]:
+        """The label's scores by column name, or nothing when the table does not score it."""
+        if syllable not in self.syllables:
+            return {}
+        return dict(zip(SCORE_COLUMNS, self.lookup(syllable), strict=True))
 
 
 def read_perceptual(path: str | Path) -> PerceptualTable:

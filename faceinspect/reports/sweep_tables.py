@@ -17,12 +17,15 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from faceinspect.engine.sweep import ERROR_NAMES, Cell
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import atomic_output, write_text_atomic
+from faceinspect.io.perceptual import SCORE_COLUMNS
 from faceinspect.metrics.signals import SIGNAL_NAMES
 from faceinspect.metrics.truth import MEAN_MINUS_TRUTH, OVER_SMOOTHED, TRUTH_ROUGHNESS
 from faceinspect.reports.exports import format_csv
@@ -48,14 +51,60 @@ SWEEP_SCHEMA = pa.schema(
 )
 LABEL_SCHEMA = pa.schema(
     [("cell", TEXT), ("label_index", COUNT), ("label", TEXT), ("n_frames", COUNT), ("mean_roughness", NUMBER)]
-    + [(name, NUMBER) for name in (*ERROR_NAMES, "control_residual", TRUTH_ROUGHNESS, *SIGNAL_NAMES)]
+    + [(name, NUMBER) for name in (*ERROR_NAMES, "control_residual", TRUTH_ROUGHNESS, *SIGNAL_NAMES, *SCORE_COLUMNS)]
 )
+# per cell and frame, the run's per-frame series (``engine.study.frame_series``): float32 keeps
+# about 7 significant digits, far finer than frame-to-frame differences, at half the size; the
+# cell's key is dictionary-encoded, stored once per part rather than once per frame
+SERIES: pa.DataType = pa.float32()
+FRAME_SERIES = ("time_s", "roughness", *ERROR_NAMES, "control_residual", TRUTH_ROUGHNESS, *SIGNAL_NAMES)
+FRAME_SCHEMA = pa.schema([("cell", pa.dictionary(pa.int32(), pa.string())), ("frame", COUNT)]
+                         + [(name, SERIES) for name in FRAME_SERIES])
 SWEEP_COLUMNS = tuple(SWEEP_SCHEMA.names)
-TABLE_FILES = ("sweep.parquet", "sweep.csv", "labels.parquet", "validity.json", "validity.md")
+TABLE_FILES = ("sweep.parquet", "sweep.csv", "labels.parquet", "frames.parquet", "validity.json", "validity.md")
+Series = dict[str, np.ndarray]  # a cell's per-frame series by name
 
 
 def _table(rows: list[dict[str, Any]], schema: pa.Schema) -> pa.Table:
     return pa.Table.from_pylist([{name: row.get(name) for name in schema.names} for row in rows], schema=schema)
+
+
+def frames_table(frames: list[tuple[str, Series]]) -> pa.Table:
+    """(cell, series) pairs as one table of ``FRAME_SCHEMA``; a series a cell lacks (no
+    teeth, no ground truth) and a NaN frame are null."""
+    lengths = [len(next(iter(series.values()), ())) for _, series in frames]
+    keys = [key for key, _ in frames]
+    columns: dict[str, pa.Array] = {
+        "cell": pa.DictionaryArray.from_arrays(pa.array(np.repeat(np.arange(len(keys)), lengths), pa.int32()),
+                                               pa.array(keys, TEXT)),
+        "frame": pa.array(np.concatenate([np.arange(n, dtype=np.int32) for n in lengths] or [np.zeros(0, np.int32)])),
+    }
+    for name in FRAME_SERIES:
+        values = np.concatenate([np.asarray(series[name], np.float32) if name in series else np.full(n, np.nan, np.float32)
+                                 for (_, series), n in zip(frames, lengths, strict=True)] or [np.zeros(0, np.float32)])
+        columns[name] = pa.array(values, SERIES, mask=np.isnan(values))
+    return pa.Table.from_pydict(columns, schema=FRAME_SCHEMA)
+
+
+def series_by_cell(table: pa.Table) -> dict[str, Series]:
+    """The inverse of ``frames_table``: each cell's series in frame order, without the series
+    that are null at every frame (what the cell did not measure)."""
+    if not table.num_rows:
+        return {}
+    cells = table.unify_dictionaries().column("cell").combine_chunks()
+    encoded = cells if isinstance(cells, pa.DictionaryArray) else pc.dictionary_encode(cells)
+    assert isinstance(encoded, pa.DictionaryArray)
+    keys, codes = encoded.dictionary.to_pylist(), encoded.indices.to_numpy()
+    frame = table.column("frame").to_numpy()
+    order = np.lexsort((frame, codes))
+    starts = np.flatnonzero(np.r_[True, np.diff(codes[order]) != 0])
+    columns = {name: table.column(name).to_numpy(zero_copy_only=False)[order] for name in FRAME_SERIES
+               if name in table.column_names}
+    out: dict[str, Series] = {}
+    for first, end in zip(starts, [*starts[1:], len(order)], strict=True):
+        out[keys[codes[order[first]]]] = {name: values[first:end] for name, values in columns.items()
+                                               if not np.isnan(values[first:end]).all()}
+    return out
 
 
 def write_parquet_atomic(path: Path, table: pa.Table) -> None:
@@ -74,6 +123,7 @@ class SweepStore:
         self.last_flush = time.monotonic()
         self.rows: dict[str, dict[str, Any]] = {}
         self.labels: dict[str, list[dict[str, Any]]] = {}
+        self.frames: dict[str, Series] = {}
 
     # -- the scene the cells belong to ------------------------------------------------------
     def claim(self, setup: str, control: str | None) -> None:
@@ -93,16 +143,22 @@ class SweepStore:
 
     # -- reading ------------------------------------------------------------------------------
     def load(self) -> dict[str, dict[str, Any]]:
-        """Finished cells (key -> row) from every complete part; later parts win."""
+        """Finished cells (key -> row) from every complete part; later parts win. A part
+        without its frames (a sweep of an earlier version) is not complete: its cells run again."""
         self.rows.clear()
         self.labels.clear()
+        self.frames.clear()
         if not self.parts.is_dir():
             return self.rows
         for cells_part in sorted(self.parts.glob("cells-*.parquet")):
             labels_part = cells_part.with_name("labels-" + cells_part.name[len("cells-"):])
+            frames_part = cells_part.with_name("frames-" + cells_part.name[len("cells-"):])
+            if not frames_part.is_file():
+                continue
             try:
                 rows = pq.read_table(cells_part).to_pylist()
                 labels = pq.read_table(labels_part).to_pylist() if labels_part.is_file() else []
+                frames = series_by_cell(pq.read_table(frames_part))
             except (OSError, pa.ArrowInvalid) as exc:
                 raise InputError(cells_part, None, f"expected a sweep part written by faceinspect ({exc})") from None
             by_cell: dict[str, list[dict[str, Any]]] = {}
@@ -111,6 +167,7 @@ class SweepStore:
             for row in rows:
                 self.rows[row["cell"]] = row
                 self.labels[row["cell"]] = by_cell.get(row["cell"], [])
+                self.frames[row["cell"]] = frames.get(row["cell"], {})
         return self.rows
 
     # -- writing ------------------------------------------------------------------------------
@@ -127,6 +184,7 @@ class SweepStore:
         for outcome in self.pending:
             self.rows[outcome["cell"]] = outcome["row"]
             self.labels[outcome["cell"]] = outcome["labels"]
+            self.frames[outcome["cell"]] = outcome["frames"]
         self.pending = []
         self.last_flush = time.monotonic()
 
@@ -134,25 +192,29 @@ class SweepStore:
         stem = f"{time.time_ns():020d}-{os.getpid()}"
         labels = [entry for o in outcomes for entry in o["labels"]]
         labels_path = self.parts / f"labels-{stem}.parquet"
+        frames_path = self.parts / f"frames-{stem}.parquet"
         cells_path = self.parts / f"cells-{stem}.parquet"
         write_parquet_atomic(labels_path, _table(labels, LABEL_SCHEMA))
+        write_parquet_atomic(frames_path, frames_table([(o["cell"], o["frames"]) for o in outcomes]))
         write_parquet_atomic(cells_path, _table([o["row"] for o in outcomes], SWEEP_SCHEMA))
-        return [labels_path, cells_path]
+        return [labels_path, frames_path, cells_path]
 
     def compact(self) -> None:
-        """Replace every part by one pair holding all finished cells."""
+        """Replace every part by one set (labels, frames, cells) holding all finished cells."""
         old = sorted(self.parts.glob("*.parquet"))
-        if len(old) <= 2:
+        if len(old) <= 3:
             return
-        outcomes = [{"cell": k, "row": row, "labels": self.labels.get(k, [])} for k, row in self.rows.items()]
+        outcomes = [{"cell": k, "row": row, "labels": self.labels.get(k, []), "frames": self.frames.get(k, {})}
+                    for k, row in self.rows.items()]
         kept = self._write_part(outcomes)
         for path in old:
             if path not in kept:
                 path.unlink(missing_ok=True)
 
     def write_tables(self, cells: list[Cell]) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-        """``sweep.parquet``, ``sweep.csv``, ``labels.parquet`` and ``validity.json`` for the
-        finished cells of ``cells``, in their order. Returns the rows and the validity report."""
+        """``sweep.parquet``, ``sweep.csv``, ``labels.parquet``, ``frames.parquet`` and
+        ``validity.json`` for the finished cells of ``cells``, in their order. Returns the rows
+        and the validity report."""
         self.flush()
         rows = [self.rows[c.key] for c in cells if c.key in self.rows]
         labels = [entry for c in cells if c.key in self.rows for entry in self.labels.get(c.key, [])]
@@ -160,7 +222,9 @@ class SweepStore:
         write_text_atomic(self.folder / "sweep.csv", format_csv([{k: row.get(k) for k in SWEEP_COLUMNS} for row in rows])
                           or ",".join(SWEEP_COLUMNS) + "\n")
         write_parquet_atomic(self.folder / "labels.parquet", _table(labels, LABEL_SCHEMA))
-        report = validity(rows, labels, str(self.folder))
+        frames = {c.key: self.frames.get(c.key, {}) for c in cells if c.key in self.rows}
+        write_parquet_atomic(self.folder / "frames.parquet", frames_table(list(frames.items())))
+        report = validity(rows, labels, str(self.folder), frames)
         write_text_atomic(self.folder / "validity.json", json.dumps(report, indent=2, allow_nan=False) + "\n")
         write_text_atomic(self.folder / "validity.md", validity_markdown(report))
         self.compact()
@@ -192,27 +256,39 @@ def read_sweep_labels(folder: Path | str) -> list[dict[str, Any]]:
 
 
 def read_sweep_data(folder: Path | str) -> ValidityData:
-    """A sweep folder's cells and labels, as ``faceinspect validity --sweep DIR`` tests them."""
-    return data_from_sweep_rows(read_sweep_table(folder), read_sweep_labels(folder), str(folder))
+    """A sweep folder's cells, labels and per-frame series, as ``faceinspect validity --sweep DIR`` tests them."""
+    return data_from_sweep_rows(read_sweep_table(folder), read_sweep_labels(folder), str(folder),
+                                read_sweep_frames(folder))
+
+
+def read_sweep_frames(folder: Path | str) -> dict[str, Series]:
+    """Each cell's per-frame series from ``DIR/frames.parquet``; nothing for a sweep written
+    before sweeps kept them (its validity report then has no frames level)."""
+    path = Path(folder) / "frames.parquet"
+    if not path.is_file():
+        return {}
+    try:
+        return series_by_cell(pq.read_table(path))
+    except (OSError, pa.ArrowInvalid, KeyError) as exc:
+        raise InputError(path, None, f"expected a sweep's frames written by faceinspect ({exc})") from None
 
 
 # -- does roughness predict the truth? ----------------------------------------------------------
-def validity(rows: list[dict[str, Any]], labels: list[dict[str, Any]] | None = None, source: str = "sweep") -> dict[str, Any]:
+def validity(rows: list[dict[str, Any]], labels: list[dict[str, Any]] | None = None, source: str = "sweep",
+             frames: dict[str, Series] | None = None) -> dict[str, Any]:
     """``faceinspect validity``'s report over the cells (docs/metrics.md#validity): every signal
-    against every error, pooled and within algorithm families, with permutation p-values;
-    with several profiles also per profile (heads and control meshes differ in scale). A sweep
-    keeps no per-frame series, so its ``frames`` level is empty."""
+    against every error, pooled and within algorithm families, with permutation p-values, and
+    over frames and labels; with several profiles the variants level per profile too (heads and
+    control meshes differ in scale)."""
     if not rows:
         return {"variants": 0, "signals": {}, "frames": {}, "labels": {}, "profiles": {}}
-    report = validity_report(data_from_sweep_rows(rows, labels or [], source))
+    report = validity_report(data_from_sweep_rows(rows, labels or [], source, frames))
     report["profiles"] = {}
     profiles = list(dict.fromkeys(r["profile"] for r in rows))
     if len(profiles) > 1:
         for profile in profiles:
             mine = [r for r in rows if r["profile"] == profile]
-            keys = {r["cell"] for r in mine}
-            report["profiles"][profile] = validity_report(
-                data_from_sweep_rows(mine, [e for e in labels or [] if e["cell"] in keys], source))["signals"]
+            report["profiles"][profile] = validity_report(data_from_sweep_rows(mine, [], source))["signals"]
     return report
 
 

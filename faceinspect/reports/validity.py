@@ -22,6 +22,7 @@ import numpy as np
 
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import read_text, write_text_atomic
+from faceinspect.io.perceptual import SCORE_COLUMNS
 from faceinspect.metrics.signals import SIGNALS
 from faceinspect.metrics.validity import (
     ALPHA,
@@ -41,7 +42,7 @@ ERRORS: tuple[str, ...] = ("lve_mm2", "lve_mm", "mve_mm", "aperture_error")
 ERROR_TITLES = {"lve_mm2": "LVE (mm²)", "lve_mm": "LVE (mm)", "mve_mm": "MVE (mm)", "aperture_error": "|1 − aperture|"}
 STUDY_ERROR_COLUMNS = {"lve_mm2": "lve", "lve_mm": "lve_mm", "mve_mm": "mve", "aperture_ratio": "aperture_ratio"}
 SWEEP_ERROR_COLUMNS = {"lve_mm2": "lve_mm2", "lve_mm": "lve_mm", "mve_mm": "mve_mm", "aperture_ratio": "aperture_ratio"}
-SCORES = ("animation_recognition_pct", "real_video_recognition_pct")
+SCORES = SCORE_COLUMNS
 RHO = "\N{GREEK SMALL LETTER RHO}"
 
 
@@ -122,7 +123,11 @@ def read_study_tables(path: Path | str) -> ValidityData:
     return data
 
 
-def data_from_sweep_rows(rows: list[dict[str, Any]], labels: list[dict[str, Any]], source: str) -> ValidityData:
+def data_from_sweep_rows(rows: list[dict[str, Any]], labels: list[dict[str, Any]], source: str,
+                         frames: dict[str, dict[str, np.ndarray]] | None = None) -> ValidityData:
+    """The cells of a sweep table, with their label rows (``labels.parquet``) and per-frame
+    series (``frames.parquet``) where given. A null in a label row is a value the label does
+    not have (no perceptual score, no ground truth), left out as the study's tables leave it."""
     path = Path(source)
     names = [r["cell"] for r in rows]
     values = {s: _numbers(rows, column, path) for s, column in VALIDITY_SIGNALS.items()}
@@ -132,8 +137,9 @@ def data_from_sweep_rows(rows: list[dict[str, Any]], labels: list[dict[str, Any]
     data = ValidityData(source, names, families, _with_errors(values, raw))
     for entry in labels:
         data.labels.setdefault(entry["cell"], []).append(
-            {k: (math.nan if v is None else float(v)) for k, v in entry.items()
-             if k not in ("cell", "label", "label_index") and not isinstance(v, str)})
+            {k: float(v) for k, v in entry.items()
+             if k not in ("cell", "label", "label_index") and v is not None and not isinstance(v, str)})
+    data.frames = {name: frames[name] for name in names if frames and frames.get(name)}
     return data
 
 
@@ -223,8 +229,7 @@ def label_level(data: ValidityData, seed: int, permutations: int) -> dict[str, A
     chosen = {n: data.labels[n] for i, n in enumerate(data.names) if i in keep and data.labels.get(n)}
     if not chosen or not any(SCORES[0] in row for rows in chosen.values() for row in rows):
         return out
-    candidates = {**{s: FRAME_COLUMN.get(s, "mean_roughness" if s == "roughness" else s) for s in VALIDITY_SIGNALS},
-                  **{e: e for e in ERRORS}}
+    candidates = {**VALIDITY_SIGNALS, **{e: e for e in ERRORS}}  # a label row has the variant's columns
     tests = significant = 0
     for name, column in candidates.items():
         entry: dict[str, Any] = {}
