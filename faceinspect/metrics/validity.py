@@ -11,6 +11,7 @@ against the other, which keeps each series' own autocorrelation. Everything is s
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -62,11 +63,25 @@ def _pearson_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.divide((b * a).sum(axis=-1), denominator, out=np.zeros(b.shape[:-1]), where=denominator > 0)
 
 
-def _permutations(n: int, rng: np.random.Generator, count: int) -> np.ndarray:
-    """(k, n) index permutations: all of them for small ``n``, else ``count`` random ones."""
-    if n <= EXACT_UP_TO:
-        return np.array(list(itertools.permutations(range(n))))
-    return _random_orders(n, rng, count)
+def _permuted_correlations(a: np.ndarray, b: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """``_pearson_rows(a, b[order])`` for index permutations ``order``: a permutation keeps
+    ``b``'s mean and spread, so each r is one dot product of the centred series."""
+    a, b = a - a.mean(), b - b.mean()
+    denominator = np.sqrt((a * a).sum() * (b * b).sum())
+    if denominator == 0:
+        return np.zeros(len(order))
+    return b[order] @ a / denominator
+
+
+@functools.lru_cache(maxsize=64)
+def _permutations(n: int, seed: int, count: int) -> np.ndarray:
+    """(k, n) index permutations: all of them for small ``n``, else ``count`` random ones from a
+    generator seeded with ``seed``. They depend on nothing else, so a report's many tests of the
+    same size share one read-only array."""
+    orders = (np.array(list(itertools.permutations(range(n)))) if n <= EXACT_UP_TO
+              else _random_orders(n, np.random.default_rng(seed), count))
+    orders.flags.writeable = False
+    return orders
 
 
 def _random_orders(n: int, rng: np.random.Generator, count: int) -> np.ndarray:
@@ -89,8 +104,8 @@ def permutation_spearman(x, y, seed: int = SEED, permutations: int = PERMUTATION
         return Test(None, None, n)
     rx, ry = rankdata(x), rankdata(y)
     rho = float(_pearson_rows(rx, ry[None])[0])
-    order = _permutations(n, np.random.default_rng(seed), permutations)
-    null = _pearson_rows(rx, ry[order])
+    order = _permutations(n, seed, permutations)
+    null = _permuted_correlations(rx, ry, order)
     hits = int((np.abs(null) >= abs(rho) - 1e-12).sum())
     p = hits / len(order) if n <= EXACT_UP_TO else (1 + hits) / (1 + len(order))
     return Test(rho, p, n)
@@ -120,7 +135,7 @@ def within_groups(x, y, groups, seed: int = SEED, permutations: int = PERMUTATIO
         weight = len(idx) / total
         observed += weight * float(_pearson_rows(rx, ry[None])[0])
         order = _random_orders(len(idx), rng, permutations)
-        null += weight * _pearson_rows(rx, ry[order])
+        null += weight * _permuted_correlations(rx, ry, order)
     hits = int((np.abs(null) >= abs(observed) - 1e-12).sum())
     return Test(observed, (1 + hits) / (1 + permutations), total)
 
@@ -162,9 +177,20 @@ def circular_shift_test(x, y, control=None, seed: int = SEED, permutations: int 
     if len(shifts) > permutations:
         shifts = np.random.default_rng(seed).choice(shifts, permutations, replace=False)
     # y moves together with its own control: what the opening leaves of y, shifted against what it leaves of x
-    null = _pearson_rows(a, np.stack([np.roll(b, s) for s in shifts]))
+    null = _circular_correlations(a, b)[shifts]
     hits = int((np.abs(null) >= abs(rho) - 1e-12).sum())
     return Test(rho, (1 + hits) / (1 + len(shifts)), n)
+
+
+def _circular_correlations(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Pearson's r of ``a`` with ``np.roll(b, s)`` for every shift ``s`` at once: a shift keeps
+    ``b``'s mean and spread, so r is the circular cross-correlation of the centred series
+    (``sum_i a_i b_(i-s)``, by FFT) over the product of their norms."""
+    a, b = a - a.mean(), b - b.mean()
+    denominator = np.sqrt((a * a).sum() * (b * b).sum())
+    if denominator == 0:
+        return np.zeros(len(a))
+    return np.fft.irfft(np.fft.rfft(a) * np.conj(np.fft.rfft(b)), len(a)) / denominator
 
 
 def distinct_items(values: np.ndarray, digits: int = 9) -> tuple[np.ndarray, list[list[int]]]:
