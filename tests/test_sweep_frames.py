@@ -3,6 +3,7 @@ series (``frames.parquet``) and its labels with the perceptual scores (``labels.
 report has the frames and labels levels a study's has (docs/metrics.md#validity)."""
 
 import json
+import re
 
 import numpy as np
 import pyarrow as pa
@@ -88,3 +89,18 @@ def test_resuming_keeps_the_frames_and_reruns_a_part_without_them(sweep, capsys)
     assert "running 3 cells" in " ".join(capsys.readouterr().out.split())
     assert series_by_cell(pq.read_table(sweep / "frames.parquet")).keys() == series_by_cell(before).keys()
     assert json.loads((sweep / "validity.json").read_text())["frames"]["roughness"]["lve_mm2"]["variants"] == 3
+
+
+def test_skipped_means_only_already_done_an_algorithm_not_installed_is_not_run(tmp_path, capsys):
+    from faceinspect.algorithms import NEEDS_EXTRA
+
+    if "blender_surfacedeform" not in NEEDS_EXTRA:
+        pytest.skip("Blender is installed here: its algorithms run")
+    args = ["sweep", "--algorithms", "harmonic,blender_surfacedeform", "--out", str(tmp_path / "out"), "--workers", "1"]
+    assert main(args) == 0
+    printed = " ".join(capsys.readouterr().out.split())
+    assert "not run, not installed: algorithm 'blender_surfacedeform' needs Blender" in printed
+    assert not re.search(r"\bskip", printed) and "running 1 cells" in printed  # (the folder's name has test_skipped)
+    assert main(args) == 0
+    printed = " ".join(capsys.readouterr().out.split())
+    assert "skipping 1 cells finished earlier" in printed and len(re.findall(r"\bskip", printed)) == 1

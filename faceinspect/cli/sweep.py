@@ -107,7 +107,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     for note in left_out:
         console.print("  " + note)
     for name in grid.not_installed:
-        console.print(f"skipped every cell of {unknown_algorithm(name)}", soft_wrap=True, markup=False)
+        console.print(f"not run, not installed: {unknown_algorithm(name)}", soft_wrap=True, markup=False)
     if done:
         console.print(f"skipping {done} cells finished earlier in {args.out}")
 

@@ -70,7 +70,7 @@ class Grid:
     # what does not apply, left out of some grid points (their cells then coincide with others'):
     # "harmonic takes no weights", "local applies only with distance weights" -> grid points
     left_out: dict[str, int] = field(default_factory=dict)
-    not_installed: tuple[str, ...] = ()  # algorithms whose optional extra is absent: their points skipped
+    not_installed: tuple[str, ...] = ()  # algorithms whose optional extra is absent: their points not run
 
     @property
     def shared(self) -> int:
