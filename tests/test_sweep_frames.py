@@ -73,6 +73,9 @@ def test_the_sweeps_report_has_all_three_levels_and_validity_sweep_says_the_same
     assert labels["tests"] > 0 and "animation_recognition_pct" in labels["signals"]["roughness"]
     text = (sweep / "validity.md").read_text()
     assert "## Frames" in text and "## Labels" in text
+    row = next(line for line in text.splitlines() if line.startswith("| roughness | animation recognition % |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]  # variants, median rho, significant each way
+    assert int(cells[2]) == 3 and -1 <= float(cells[3]) <= 1 and int(cells[4]) + int(cells[5]) <= 3
     assert main(["validity", "--sweep", str(sweep), "--out", str(tmp_path / "v")]) == 0
     again = json.loads((tmp_path / "v" / "validity.json").read_text())
     assert again["frames"] == report["frames"] and again["labels"] == report["labels"]  # read back from the tables

@@ -43,6 +43,7 @@ ERROR_TITLES = {"lve_mm2": "LVE (mm²)", "lve_mm": "LVE (mm)", "mve_mm": "MVE (m
 STUDY_ERROR_COLUMNS = {"lve_mm2": "lve", "lve_mm": "lve_mm", "mve_mm": "mve", "aperture_ratio": "aperture_ratio"}
 SWEEP_ERROR_COLUMNS = {"lve_mm2": "lve_mm2", "lve_mm": "lve_mm", "mve_mm": "mve_mm", "aperture_ratio": "aperture_ratio"}
 SCORES = SCORE_COLUMNS
+SCORE_TITLES = {SCORE_COLUMNS[0]: "animation recognition %", SCORE_COLUMNS[1]: "real video recognition %"}
 RHO = "\N{GREEK SMALL LETTER RHO}"
 
 
@@ -199,21 +200,28 @@ def frame_level(data: ValidityData, seed: int) -> dict[str, Any]:
                 if y is None:
                     continue
                 per_variant[name] = circular_shift_test(series[column], y, series.get("truth_roughness"), seed).as_dict()
-            rhos = [v["rho"] for v in per_variant.values() if v["rho"] is not None]
-            if not rhos:
+            summary = summary_over_variants(per_variant)
+            if summary is None:
                 continue
             out_signal[error] = {
                 "control": "truth_roughness" if all("truth_roughness" in s for s in series_of.values()) else None,
-                "median_rho": float(np.median(rhos)), "variants": len(rhos),
-                "significant_positive": sum(1 for v in per_variant.values() if (v["p_value"] or 1) < ALPHA
-                                            and (v["rho"] or 0) > 0),
-                "significant_negative": sum(1 for v in per_variant.values() if (v["p_value"] or 1) < ALPHA
-                                            and (v["rho"] or 0) < 0),
-                "per_variant": per_variant,
+                **summary, "per_variant": per_variant,
             }
         if out_signal:
             out[signal] = out_signal
     return out
+
+
+def summary_over_variants(per_variant: dict[str, dict[str, Any]]) -> dict[str, Any] | None:
+    """One test per variant, summed up: how many could be computed, their median rho, and how
+    many are significant each way; None when none could be computed."""
+    tests = [v for v in per_variant.values() if v["rho"] is not None]
+    if not tests:
+        return None
+    significant = [v["rho"] for v in tests if v["p_value"] < ALPHA]
+    return {"median_rho": float(np.median([v["rho"] for v in tests])), "variants": len(tests),
+            "significant_positive": sum(1 for rho in significant if rho > 0),
+            "significant_negative": sum(1 for rho in significant if rho < 0)}
 
 
 def error_series(series: dict[str, np.ndarray], error: str) -> np.ndarray | None:
@@ -308,21 +316,29 @@ def validity_markdown(report: dict[str, Any]) -> str:
                          f"{' | '.join(_cell(within))} | {entry['verdict']} |")
         lines.append("")
     if report["frames"]:
-        lines += ["## Frames (inside each variant, the truth's own roughness taken out)", "",
-                  f"| signal | error | variants | median partial {RHO} | p < 0.05, {RHO} > 0 | p < 0.05, {RHO} < 0 |",
-                  "| --- | --- | --- | --- | --- | --- |"]
-        for signal, by_error in report["frames"].items():
-            for error, entry in by_error.items():
-                title = ERROR_TITLES[error].replace("|", "\\|")  # a bar inside a Markdown table cell
-                lines.append(f"| {signal} | {title} | {entry['variants']} | {entry['median_rho']:+.2f} | "
-                             f"{entry['significant_positive']} | {entry['significant_negative']} |")
-        lines.append("")
+        lines += ["## Frames (inside each variant, the truth's own roughness taken out)", ""]
+        lines += _summary_table("error", "median partial " + RHO, [
+            (signal, ERROR_TITLES[error], entry) for signal, by_error in report["frames"].items()
+            for error, entry in by_error.items()])
     labels = report["labels"]
     if labels:
         lines += ["## Labels (against the perceptual scores)", "",
                   f"{labels['tests']} tests (signal or error × score × variant), {labels['significant']} at p < {ALPHA}; "
                   f"chance alone gives about {labels['expected_by_chance']:.1f}.", ""]
+        summaries = [(name, SCORE_TITLES[score], summary_over_variants(per_variant))
+                     for name, by_score in labels["signals"].items() for score, per_variant in by_score.items()]
+        lines += _summary_table("score", "median " + RHO, [(n, t, s) for n, t, s in summaries if s is not None])
     return "\n".join(lines) + "\n"
+
+
+def _summary_table(against: str, median: str, rows: list[tuple[str, str, dict[str, Any]]]) -> list[str]:
+    """A level's tests summed over variants (``summary_over_variants``), a row per pair."""
+    lines = [f"| signal | {against} | variants | {median} | p < {ALPHA}, {RHO} > 0 | p < {ALPHA}, {RHO} < 0 |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for name, title, entry in rows:
+        lines.append(f"| {name} | {title.replace('|', chr(92) + '|')} | {entry['variants']} | "  # a bar inside a cell
+                     f"{entry['median_rho']:+.2f} | {entry['significant_positive']} | {entry['significant_negative']} |")
+    return [*lines, ""]
 
 
 def pairs_by_strength(report: dict[str, Any]) -> list[tuple[str, str, float]]:
