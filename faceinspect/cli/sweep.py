@@ -26,7 +26,7 @@ def add_sweep_parser(sub: Any) -> None:
     p.add_argument("--file", type=Path, metavar="SWEEP.txt",
                    help="sweep file: key=value blocks whose values may be comma lists; the options fill what a block leaves out")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
-                   help="folder for sweep.parquet, sweep.csv, labels.parquet, validity.json (re-running resumes)")
+                   help="folder for sweep.parquet, sweep.csv, labels.parquet, frames.parquet, validity.json (re-running resumes)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: one per core; 1 runs in this process)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on the Dask cluster of this scheduler instead")
 
@@ -143,7 +143,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     rows, report = store.write_tables(grid.cells)
     out = args.out
     console.print(f"{len(rows)} of {len(grid.cells)} cells in {out / 'sweep.parquet'}, {out / 'sweep.csv'}, "
-                  f"{out / 'labels.parquet'}; {out / 'validity.json'}")
+                  f"{out / 'labels.parquet'}, {out / 'frames.parquet'}; {out / 'validity.json'}")
     console.print("does roughness rank the cells by the true error? (Spearman across cells)")
     for line in validity_lines(report):
         console.print("  " + line)

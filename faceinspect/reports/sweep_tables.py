@@ -1,12 +1,13 @@
 """A sweep's output folder: resumable parts, the tables, and ``validity.json``.
 
-``DIR/parts/`` holds what has finished, in pairs of Parquet files (``labels-X`` written before
-``cells-X``, each atomically): a cell counts as finished once its ``cells`` part exists, so an
-interrupted sweep loses at most the cells it had not written yet. At the end the parts become
-``DIR/sweep.parquet`` and ``DIR/sweep.csv`` (one row per cell, in grid order),
-``DIR/labels.parquet`` (one row per cell and label) and ``DIR/validity.json``, and are
-compacted into one pair. ``DIR/manifest.json`` records the setup and control mesh the cells
-were run with, so cells of another scene are never mixed in.
+``DIR/parts/`` holds what has finished, in sets of Parquet files (``labels-X`` and ``frames-X``
+written before ``cells-X``, each atomically): a cell counts as finished once its ``cells`` part
+exists, so an interrupted sweep loses at most the cells it had not written yet. At the end the
+parts become ``DIR/sweep.parquet`` and ``DIR/sweep.csv`` (one row per cell, in grid order),
+``DIR/labels.parquet`` (one row per cell and label), ``DIR/frames.parquet`` (one row per cell
+and frame) and ``DIR/validity.json``, and are compacted into one set. ``DIR/manifest.json``
+records the setup and control mesh the cells were run with, so cells of another scene are
+never mixed in.
 """
 
 from __future__ import annotations
