@@ -103,8 +103,8 @@ def series_by_cell(table: pa.Table) -> dict[str, Series]:
                if name in table.column_names}
     out: dict[str, Series] = {}
     for first, end in zip(starts, [*starts[1:], len(order)], strict=True):
-        out[keys[codes[order[first]]]] = {name: values[first:end] for name, values in columns.items()
-                                               if not np.isnan(values[first:end]).all()}
+        series = {name: values[first:end] for name, values in columns.items()}
+        out[keys[codes[order[first]]]] = {name: v for name, v in series.items() if not np.isnan(v).all()}
     return out
 
 
