@@ -15,6 +15,7 @@ from faceinspect.engine.study import frame_series
 from faceinspect.engine.variant import Variant
 from faceinspect.io.perceptual import SCORE_COLUMNS
 from faceinspect.reports.sweep_tables import FRAME_SCHEMA, FRAME_SERIES, frames_table, series_by_cell
+from faceinspect.reports.validity import read_sweep_data
 
 GRID = ["sweep", "--algorithms", "barycentrics2,harmonic", "--weights", "distance", "--radii", "10,30", "--workers", "1"]
 
@@ -76,6 +77,7 @@ def test_the_sweeps_report_has_all_three_levels_and_validity_sweep_says_the_same
     row = next(line for line in text.splitlines() if line.startswith("| roughness | animation recognition % |"))
     cells = [c.strip() for c in row.strip("|").split("|")]  # variants, median rho, significant each way
     assert int(cells[2]) == 3 and -1 <= float(cells[3]) <= 1 and int(cells[4]) + int(cells[5]) <= 3
+    assert read_sweep_data(sweep).titles == ["distance 10", "distance 30", "harmonic"]  # the plots' point names
     assert main(["validity", "--sweep", str(sweep), "--out", str(tmp_path / "v")]) == 0
     again = json.loads((tmp_path / "v" / "validity.json").read_text())
     assert again["frames"] == report["frames"] and again["labels"] == report["labels"]  # read back from the tables

@@ -118,8 +118,8 @@ def validity_scatters(report, data, out: Path) -> list[Path]:
             mine = np.asarray(data.families)[keep] == family
             ax.scatter(x[mine], y[mine], color=colours[family], label=family, s=36)
         if len(keep) <= 40:
-            for i, name in enumerate(np.asarray(data.names)[keep]):
-                ax.annotate(str(name)[:12], (x[i], y[i]), fontsize=7, xytext=(3, 3), textcoords="offset points")
+            for i, name in enumerate(np.asarray(data.titles or data.names)[keep]):
+                ax.annotate(str(name)[:16], (x[i], y[i]), fontsize=7, xytext=(3, 3), textcoords="offset points")
         pooled, within = entry["pooled"], entry["within_families"]
         within_text = "–" if within["rho"] is None else f"{within['rho']:+.2f} (p {within['p_value']:.2g}, n {within['n']})"
         ax.set_title(f"{title}: {signal} vs {ERROR_TITLES[error]}\n"

@@ -64,6 +64,7 @@ class ValidityData:
     values: dict[str, np.ndarray]  # signal or error name -> (V,) (NaN where absent)
     frames: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # variant name -> series
     labels: dict[str, list[dict[str, float]]] = field(default_factory=dict)  # variant name -> label rows
+    titles: list[str] | None = None  # a short title per variant for plots, where its name is long (a cell's key)
 
 
 def _number(text: object) -> float:
@@ -136,6 +137,8 @@ def data_from_sweep_rows(rows: list[dict[str, Any]], labels: list[dict[str, Any]
     families = [f"{r['profile']}/{r['algorithm']}" if len({x['profile'] for x in rows}) > 1 else r["algorithm"]
                 for r in rows]
     data = ValidityData(source, names, families, _with_errors(values, raw))
+    # the family is the plot's colour: what tells a family's cells apart is their weights and radius
+    data.titles = [" ".join(v for v in (r["weights"], r["radius"]) if v and v != "none") or r["algorithm"] for r in rows]
     for entry in labels:
         data.labels.setdefault(entry["cell"], []).append(
             {k: float(v) for k, v in entry.items()
