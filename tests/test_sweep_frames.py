@@ -70,6 +70,7 @@ def test_the_sweeps_report_has_all_three_levels_and_validity_sweep_says_the_same
     frames = report["frames"]["roughness"]["lve_mm2"]
     assert frames["variants"] == 3 and frames["control"] == "truth_roughness" and -1 <= frames["median_rho"] <= 1
     assert set(frames["per_variant"]) == {r["cell"] for r in pq.read_table(sweep / "sweep.parquet").to_pylist()}
+    assert report["absent_levels"] == {}
     labels = report["labels"]
     assert labels["tests"] > 0 and "animation_recognition_pct" in labels["signals"]["roughness"]
     text = (sweep / "validity.md").read_text()
@@ -109,3 +110,15 @@ def test_skipped_means_only_already_done_an_algorithm_not_installed_is_not_run(t
     assert main(args) == 0
     printed = " ".join(capsys.readouterr().out.split())
     assert "skipping 1 cells finished earlier" in printed and len(re.findall(r"\bskip", printed)) == 1
+
+
+def test_a_level_left_empty_says_why():
+    from faceinspect.reports.validity import ValidityData, validity_markdown, validity_report
+
+    lve = np.arange(6.0)
+    data = ValidityData("means only", [f"v{i}" for i in range(6)], ["a"] * 3 + ["b"] * 3,
+                        {"lve_mm2": lve, "lve_mm": lve, "mve_mm": lve, "aperture_error": lve, "roughness": lve[::-1]})
+    report = validity_report(data, permutations=99)
+    assert report["frames"] == {} and report["labels"] == {} and set(report["absent_levels"]) == {"frames", "labels"}
+    text = validity_markdown(report)
+    assert "- frames level: not measured (no per-frame series" in text and "- labels level: not measured" in text

@@ -45,6 +45,11 @@ SWEEP_ERROR_COLUMNS = {"lve_mm2": "lve_mm2", "lve_mm": "lve_mm", "mve_mm": "mve_
 SCORES = SCORE_COLUMNS
 SCORE_TITLES = {SCORE_COLUMNS[0]: "animation recognition %", SCORE_COLUMNS[1]: "real video recognition %"}
 RHO = "\N{GREEK SMALL LETTER RHO}"
+ABSENT_LEVELS = {
+    "frames": "no per-frame series with ground truth: a study's FILE.frames.csv or a sweep's frames.parquet, "
+              "which sweeps before this version did not write",
+    "labels": "no labels with perceptual scores (the profile's perceptual table scores none of them)",
+}
 
 
 def study_sidecars(csv_path: Path | str) -> tuple[Path, Path]:
@@ -273,7 +278,7 @@ def validity_report(data: ValidityData, seed: int = SEED, permutations: int = PE
     """The whole report as plain values (``validity.json``)."""
     distinct, groups = _duplicates(data)
     absent = {s.name: s.absent for s in SIGNALS if s.name not in data.values or not np.isfinite(data.values[s.name]).any()}
-    return {
+    report = {
         "about": "Spearman rank correlations of each signal with each ground-truth error. signals.<signal>.<error>: "
                  "pooled over the distinct variants and within each algorithm family ({rho, p_value, n}; p from "
                  "permutations, exact up to 8 items), within_families: the families' rhos weighted by size, permuted "
@@ -288,6 +293,9 @@ def validity_report(data: ValidityData, seed: int = SEED, permutations: int = PE
         "frames": frame_level(data, seed),
         "labels": label_level(data, seed, permutations),
     }
+    # a level left empty says why, so an empty table is never read as "no evidence"
+    report["absent_levels"] = {level: reason for level, reason in ABSENT_LEVELS.items() if not report[level]}
+    return report
 
 
 # -- writing -------------------------------------------------------------------------------------
@@ -304,7 +312,9 @@ def validity_markdown(report: dict[str, Any]) -> str:
              f"seed {report['seed']}); *within*: the families' {RHO} weighted by size, permuted inside families.", ""]
     for signal, reason in report["absent_signals"].items():
         lines.append(f"- {signal}: not measured ({reason or 'not in this table'})")
-    if report["absent_signals"]:
+    for level, reason in report.get("absent_levels", {}).items():
+        lines.append(f"- {level} level: not measured ({reason})")
+    if report["absent_signals"] or report.get("absent_levels"):
         lines.append("")
     for error in ERRORS:
         body = [(signal, by_error[error]) for signal, by_error in report["signals"].items() if error in by_error]
