@@ -73,6 +73,16 @@ def _permuted_correlations(a: np.ndarray, b: np.ndarray, order: np.ndarray) -> n
     return b[order] @ a / denominator
 
 
+@functools.lru_cache(maxsize=2)
+def _permuted_ranks(ranks: bytes, seed: int, count: int) -> np.ndarray:
+    """The centred ``ranks`` (float64 bytes) under every order of ``_permutations``: what the
+    tests of several signals against one series (a label's score) share."""
+    b = np.frombuffer(ranks)
+    permuted = (b - b.mean())[_permutations(len(b), seed, count)]
+    permuted.flags.writeable = False
+    return permuted
+
+
 @functools.lru_cache(maxsize=64)
 def _permutations(n: int, seed: int, count: int) -> np.ndarray:
     """(k, n) index permutations: all of them for small ``n``, else ``count`` random ones from a
@@ -104,10 +114,10 @@ def permutation_spearman(x, y, seed: int = SEED, permutations: int = PERMUTATION
         return Test(None, None, n)
     rx, ry = rankdata(x), rankdata(y)
     rho = float(_pearson_rows(rx, ry[None])[0])
-    order = _permutations(n, seed, permutations)
-    null = _permuted_correlations(rx, ry, order)
+    a, b = rx - rx.mean(), ry - ry.mean()
+    null = _permuted_ranks(ry.tobytes(), seed, permutations) @ a / np.sqrt((a * a).sum() * (b * b).sum())
     hits = int((np.abs(null) >= abs(rho) - 1e-12).sum())
-    p = hits / len(order) if n <= EXACT_UP_TO else (1 + hits) / (1 + len(order))
+    p = hits / len(null) if n <= EXACT_UP_TO else (1 + hits) / (1 + len(null))
     return Test(rho, p, n)
 
 

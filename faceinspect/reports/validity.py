@@ -247,22 +247,22 @@ def label_level(data: ValidityData, seed: int, permutations: int) -> dict[str, A
         return out
     candidates = {**VALIDITY_SIGNALS, **{e: e for e in ERRORS}}  # a label row has the variant's columns
     tests = significant = 0
-    for name, column in candidates.items():
-        entry: dict[str, Any] = {}
+    found: dict[tuple[str, str], dict[str, Any]] = {}
+    # variant and score outermost: the candidates' tests against one score share its permuted ranks
+    for variant, rows in chosen.items():
         for score in SCORES:
-            per_variant = {}
-            for variant, rows in chosen.items():
-                scored = [r for r in rows if math.isfinite(r.get(score, math.nan))]
+            scored = [r for r in rows if math.isfinite(r.get(score, math.nan))]
+            for name, column in candidates.items():
                 x = np.array([_label_value(r, column) for r in scored])
                 if not len(x) or not np.isfinite(x).any():
                     continue
                 test = permutation_spearman(x, [r[score] for r in scored], seed, permutations)
-                per_variant[variant] = test.as_dict()
+                found.setdefault((name, score), {})[variant] = test.as_dict()
                 if test.p_value is not None:
                     tests += 1
                     significant += test.significant
-            if per_variant:
-                entry[score] = per_variant
+    for name in candidates:
+        entry = {score: found[name, score] for score in SCORES if (name, score) in found}
         if entry:
             out[name] = entry
     return {"tests": tests, "significant": significant, "expected_by_chance": ALPHA * tests, "signals": out}
