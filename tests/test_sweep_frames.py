@@ -14,8 +14,7 @@ from faceinspect.cli.main import main
 from faceinspect.engine.study import frame_series
 from faceinspect.engine.variant import Variant
 from faceinspect.io.perceptual import SCORE_COLUMNS
-from faceinspect.reports.sweep_tables import FRAME_SCHEMA, FRAME_SERIES, frames_table, series_by_cell
-from faceinspect.reports.validity import read_sweep_data
+from faceinspect.reports.sweep_tables import FRAME_SCHEMA, FRAME_SERIES, frames_table, read_sweep_data, series_by_cell
 
 GRID = ["sweep", "--algorithms", "barycentrics2,harmonic", "--weights", "distance", "--radii", "10,30", "--workers", "1"]
 
