@@ -160,7 +160,7 @@ class SweepStore:
                 rows = pq.read_table(cells_part).to_pylist()
                 labels = pq.read_table(labels_part).to_pylist() if labels_part.is_file() else []
                 frames = series_by_cell(pq.read_table(frames_part))
-            except (OSError, pa.ArrowInvalid) as exc:
+            except (OSError, pa.ArrowInvalid, KeyError) as exc:  # KeyError: a frames part without its columns
                 raise InputError(cells_part, None, f"expected a sweep part written by faceinspect ({exc})") from None
             by_cell: dict[str, list[dict[str, Any]]] = {}
             for entry in labels:
