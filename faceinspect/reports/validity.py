@@ -22,6 +22,7 @@ import numpy as np
 
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import read_text, write_text_atomic
+from faceinspect.io.perceptual import SCORE_COLUMNS
 from faceinspect.metrics.signals import SIGNALS
 from faceinspect.metrics.validity import (
     ALPHA,
@@ -41,8 +42,14 @@ ERRORS: tuple[str, ...] = ("lve_mm2", "lve_mm", "mve_mm", "aperture_error")
 ERROR_TITLES = {"lve_mm2": "LVE (mm²)", "lve_mm": "LVE (mm)", "mve_mm": "MVE (mm)", "aperture_error": "|1 − aperture|"}
 STUDY_ERROR_COLUMNS = {"lve_mm2": "lve", "lve_mm": "lve_mm", "mve_mm": "mve", "aperture_ratio": "aperture_ratio"}
 SWEEP_ERROR_COLUMNS = {"lve_mm2": "lve_mm2", "lve_mm": "lve_mm", "mve_mm": "mve_mm", "aperture_ratio": "aperture_ratio"}
-SCORES = ("animation_recognition_pct", "real_video_recognition_pct")
+SCORES = SCORE_COLUMNS
+SCORE_TITLES = {SCORE_COLUMNS[0]: "animation recognition %", SCORE_COLUMNS[1]: "real video recognition %"}
 RHO = "\N{GREEK SMALL LETTER RHO}"
+ABSENT_LEVELS = {
+    "frames": "no per-frame series with ground truth: a study's FILE.frames.csv or a sweep's frames.parquet, "
+              "which sweeps before this version did not write",
+    "labels": "no labels with perceptual scores (the profile's perceptual table scores none of them)",
+}
 
 
 def study_sidecars(csv_path: Path | str) -> tuple[Path, Path]:
@@ -62,6 +69,7 @@ class ValidityData:
     values: dict[str, np.ndarray]  # signal or error name -> (V,) (NaN where absent)
     frames: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)  # variant name -> series
     labels: dict[str, list[dict[str, float]]] = field(default_factory=dict)  # variant name -> label rows
+    titles: list[str] | None = None  # a short title per variant for plots, where its name is long (a cell's key)
 
 
 def _number(text: object) -> float:
@@ -122,7 +130,11 @@ def read_study_tables(path: Path | str) -> ValidityData:
     return data
 
 
-def data_from_sweep_rows(rows: list[dict[str, Any]], labels: list[dict[str, Any]], source: str) -> ValidityData:
+def data_from_sweep_rows(rows: list[dict[str, Any]], labels: list[dict[str, Any]], source: str,
+                         frames: dict[str, dict[str, np.ndarray]] | None = None) -> ValidityData:
+    """The cells of a sweep table, with their label rows (``labels.parquet``) and per-frame
+    series (``frames.parquet``) where given. A null in a label row is a value the label does
+    not have (no perceptual score, no ground truth), left out as the study's tables leave it."""
     path = Path(source)
     names = [r["cell"] for r in rows]
     values = {s: _numbers(rows, column, path) for s, column in VALIDITY_SIGNALS.items()}
@@ -130,10 +142,13 @@ def data_from_sweep_rows(rows: list[dict[str, Any]], labels: list[dict[str, Any]
     families = [f"{r['profile']}/{r['algorithm']}" if len({x['profile'] for x in rows}) > 1 else r["algorithm"]
                 for r in rows]
     data = ValidityData(source, names, families, _with_errors(values, raw))
+    # the family is the plot's colour: what tells a family's cells apart is their weights and radius
+    data.titles = [" ".join(v for v in (r["weights"], r["radius"]) if v and v != "none") or r["algorithm"] for r in rows]
     for entry in labels:
         data.labels.setdefault(entry["cell"], []).append(
-            {k: (math.nan if v is None else float(v)) for k, v in entry.items()
-             if k not in ("cell", "label", "label_index") and not isinstance(v, str)})
+            {k: float(v) for k, v in entry.items()
+             if k not in ("cell", "label", "label_index") and v is not None and not isinstance(v, str)})
+    data.frames = {name: frames[name] for name in names if frames and frames.get(name)}
     return data
 
 
@@ -193,21 +208,28 @@ def frame_level(data: ValidityData, seed: int) -> dict[str, Any]:
                 if y is None:
                     continue
                 per_variant[name] = circular_shift_test(series[column], y, series.get("truth_roughness"), seed).as_dict()
-            rhos = [v["rho"] for v in per_variant.values() if v["rho"] is not None]
-            if not rhos:
+            summary = summary_over_variants(per_variant)
+            if summary is None:
                 continue
             out_signal[error] = {
                 "control": "truth_roughness" if all("truth_roughness" in s for s in series_of.values()) else None,
-                "median_rho": float(np.median(rhos)), "variants": len(rhos),
-                "significant_positive": sum(1 for v in per_variant.values() if (v["p_value"] or 1) < ALPHA
-                                            and (v["rho"] or 0) > 0),
-                "significant_negative": sum(1 for v in per_variant.values() if (v["p_value"] or 1) < ALPHA
-                                            and (v["rho"] or 0) < 0),
-                "per_variant": per_variant,
+                **summary, "per_variant": per_variant,
             }
         if out_signal:
             out[signal] = out_signal
     return out
+
+
+def summary_over_variants(per_variant: dict[str, dict[str, Any]]) -> dict[str, Any] | None:
+    """One test per variant, summed up: how many could be computed, their median rho, and how
+    many are significant each way; None when none could be computed."""
+    tests = [v for v in per_variant.values() if v["rho"] is not None]
+    if not tests:
+        return None
+    significant = [v["rho"] for v in tests if v["p_value"] < ALPHA]
+    return {"median_rho": float(np.median([v["rho"] for v in tests])), "variants": len(tests),
+            "significant_positive": sum(1 for rho in significant if rho > 0),
+            "significant_negative": sum(1 for rho in significant if rho < 0)}
 
 
 def error_series(series: dict[str, np.ndarray], error: str) -> np.ndarray | None:
@@ -223,25 +245,24 @@ def label_level(data: ValidityData, seed: int, permutations: int) -> dict[str, A
     chosen = {n: data.labels[n] for i, n in enumerate(data.names) if i in keep and data.labels.get(n)}
     if not chosen or not any(SCORES[0] in row for rows in chosen.values() for row in rows):
         return out
-    candidates = {**{s: FRAME_COLUMN.get(s, "mean_roughness" if s == "roughness" else s) for s in VALIDITY_SIGNALS},
-                  **{e: e for e in ERRORS}}
+    candidates = {**VALIDITY_SIGNALS, **{e: e for e in ERRORS}}  # a label row has the variant's columns
     tests = significant = 0
-    for name, column in candidates.items():
-        entry: dict[str, Any] = {}
+    found: dict[tuple[str, str], dict[str, Any]] = {}
+    # variant and score outermost: the candidates' tests against one score share its permuted ranks
+    for variant, rows in chosen.items():
         for score in SCORES:
-            per_variant = {}
-            for variant, rows in chosen.items():
-                scored = [r for r in rows if math.isfinite(r.get(score, math.nan))]
+            scored = [r for r in rows if math.isfinite(r.get(score, math.nan))]
+            for name, column in candidates.items():
                 x = np.array([_label_value(r, column) for r in scored])
                 if not len(x) or not np.isfinite(x).any():
                     continue
                 test = permutation_spearman(x, [r[score] for r in scored], seed, permutations)
-                per_variant[variant] = test.as_dict()
+                found.setdefault((name, score), {})[variant] = test.as_dict()
                 if test.p_value is not None:
                     tests += 1
                     significant += test.significant
-            if per_variant:
-                entry[score] = per_variant
+    for name in candidates:
+        entry = {score: found[name, score] for score in SCORES if (name, score) in found}
         if entry:
             out[name] = entry
     return {"tests": tests, "significant": significant, "expected_by_chance": ALPHA * tests, "signals": out}
@@ -257,7 +278,7 @@ def validity_report(data: ValidityData, seed: int = SEED, permutations: int = PE
     """The whole report as plain values (``validity.json``)."""
     distinct, groups = _duplicates(data)
     absent = {s.name: s.absent for s in SIGNALS if s.name not in data.values or not np.isfinite(data.values[s.name]).any()}
-    return {
+    report = {
         "about": "Spearman rank correlations of each signal with each ground-truth error. signals.<signal>.<error>: "
                  "pooled over the distinct variants and within each algorithm family ({rho, p_value, n}; p from "
                  "permutations, exact up to 8 items), within_families: the families' rhos weighted by size, permuted "
@@ -272,6 +293,9 @@ def validity_report(data: ValidityData, seed: int = SEED, permutations: int = PE
         "frames": frame_level(data, seed),
         "labels": label_level(data, seed, permutations),
     }
+    # a level left empty says why, so an empty table is never read as "no evidence"
+    report["absent_levels"] = {level: reason for level, reason in ABSENT_LEVELS.items() if not report[level]}
+    return report
 
 
 # -- writing -------------------------------------------------------------------------------------
@@ -288,7 +312,9 @@ def validity_markdown(report: dict[str, Any]) -> str:
              f"seed {report['seed']}); *within*: the families' {RHO} weighted by size, permuted inside families.", ""]
     for signal, reason in report["absent_signals"].items():
         lines.append(f"- {signal}: not measured ({reason or 'not in this table'})")
-    if report["absent_signals"]:
+    for level, reason in report.get("absent_levels", {}).items():
+        lines.append(f"- {level} level: not measured ({reason})")
+    if report["absent_signals"] or report.get("absent_levels"):
         lines.append("")
     for error in ERRORS:
         body = [(signal, by_error[error]) for signal, by_error in report["signals"].items() if error in by_error]
@@ -303,21 +329,29 @@ def validity_markdown(report: dict[str, Any]) -> str:
                          f"{' | '.join(_cell(within))} | {entry['verdict']} |")
         lines.append("")
     if report["frames"]:
-        lines += ["## Frames (inside each variant, the truth's own roughness taken out)", "",
-                  f"| signal | error | variants | median partial {RHO} | p < 0.05, {RHO} > 0 | p < 0.05, {RHO} < 0 |",
-                  "| --- | --- | --- | --- | --- | --- |"]
-        for signal, by_error in report["frames"].items():
-            for error, entry in by_error.items():
-                title = ERROR_TITLES[error].replace("|", "\\|")  # a bar inside a Markdown table cell
-                lines.append(f"| {signal} | {title} | {entry['variants']} | {entry['median_rho']:+.2f} | "
-                             f"{entry['significant_positive']} | {entry['significant_negative']} |")
-        lines.append("")
+        lines += ["## Frames (inside each variant, the truth's own roughness taken out)", ""]
+        lines += _summary_table("error", "median partial " + RHO, [
+            (signal, ERROR_TITLES[error], entry) for signal, by_error in report["frames"].items()
+            for error, entry in by_error.items()])
     labels = report["labels"]
     if labels:
         lines += ["## Labels (against the perceptual scores)", "",
                   f"{labels['tests']} tests (signal or error × score × variant), {labels['significant']} at p < {ALPHA}; "
                   f"chance alone gives about {labels['expected_by_chance']:.1f}.", ""]
+        summaries = [(name, SCORE_TITLES[score], summary_over_variants(per_variant))
+                     for name, by_score in labels["signals"].items() for score, per_variant in by_score.items()]
+        lines += _summary_table("score", "median " + RHO, [(n, t, s) for n, t, s in summaries if s is not None])
     return "\n".join(lines) + "\n"
+
+
+def _summary_table(against: str, median: str, rows: list[tuple[str, str, dict[str, Any]]]) -> list[str]:
+    """A level's tests summed over variants (``summary_over_variants``), a row per pair."""
+    lines = [f"| signal | {against} | variants | {median} | p < {ALPHA}, {RHO} > 0 | p < {ALPHA}, {RHO} < 0 |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for name, title, entry in rows:
+        lines.append(f"| {name} | {title.replace('|', chr(92) + '|')} | {entry['variants']} | "  # a bar inside a cell
+                     f"{entry['median_rho']:+.2f} | {entry['significant_positive']} | {entry['significant_negative']} |")
+    return [*lines, ""]
 
 
 def pairs_by_strength(report: dict[str, Any]) -> list[tuple[str, str, float]]:
