@@ -99,3 +99,26 @@ def test_the_blender_figures_are_skipped_with_the_reason_without_the_extra(defau
     assert blender_side_by_side(default_scene) == {
         "skipped": "algorithm 'blender_surfacedeform' needs Blender as a Python module: pip install 'faceinspect[blender]' "
                    "(bpy 5.0.1, which exists for CPython 3.11 only)"}
+
+
+def test_each_target_says_whether_the_run_met_it():
+    from faceinspect.bench import check_targets
+
+    report = {"study_seconds": 2.5, "switch_seconds_max": 0.41, "speedup_vs_reference": 150.0,
+              "face_render": {"plain_ms": 60.0, "target_ms": 50.0}, "keystrokes": {"unavailable": "no pty"},
+              "bench_seconds": 170.0}
+    rows = {row["figure"]: row for row in check_targets(report)}
+    assert rows["study_seconds"]["met"] and rows["study_seconds"]["target"] == "<= 3 s"
+    assert not rows["switch_seconds_max"]["met"]  # 0.41 > 0.4
+    assert rows["speedup_vs_reference"]["met"] and rows["speedup_vs_reference"]["target"] == ">= 100 x"
+    assert not rows["face_render.plain_ms"]["met"] and rows["face_render.plain_ms"]["target"] == "<= 50 ms"
+    assert "per_frame_ms" not in rows and "keystrokes.frames_step_ms" not in rows  # not measured: no verdict
+    assert rows["bench_seconds"]["met"] and "bench_seconds" not in {r["figure"] for r in check_targets(report, full=True)}
+
+
+def test_the_first_ever_compile_is_measured_apart_from_the_cached_load():
+    from faceinspect.bench.core import jit_seconds
+
+    jit = jit_seconds()
+    assert jit["first_ever_s"] > 0 and jit["cached_s"] > 0
+    assert jit["compile_s"] == jit["first_ever_s"] - jit["cached_s"]

@@ -65,3 +65,28 @@ def test_a_study_can_hand_back_its_whole_runs_from_its_worker_processes(default_
         assert row.mean == pytest.approx(row.result.mean_variance[0])
     plain, _ = run_study(variants=variants[:1], workers=1)
     assert plain[0].result is None  # only when asked for: the CLI's study needs the numbers alone
+
+
+def test_a_forked_study_loads_its_scene_once_before_the_workers(tmp_path, monkeypatch):
+    """Where the pool forks, the scene is loaded in the study's process and inherited: no
+    worker loads it again (each one did, on the same cores as the others' runs)."""
+    import os
+
+    import faceinspect.engine.study as study
+    from faceinspect.engine.processes import process_context
+
+    assert process_context().get_start_method() == "fork"  # pytest's main thread alone: the CLI's case
+    loads = tmp_path / "loads"
+    load = study.load_scene
+
+    def counted(*args, **kwargs):
+        with loads.open("a") as handle:
+            handle.write(f"{os.getpid()}\n")
+        return load(*args, **kwargs)
+
+    monkeypatch.setattr(study, "load_scene", counted)
+    variants = [v for v in read_study() if v.letter in "BK"]
+    rows, _ = run_study(variants=variants, workers=2)
+    assert loads.read_text().split() == [str(os.getpid())]
+    assert [r.letter for r in rows] == ["B", "K"] and all(np.isfinite(r.mean) for r in rows)
+    assert "engine" not in study._WORKER  # the next study may be another scene

@@ -116,6 +116,14 @@ def corner_blend(corner_rows, corner_of, row_of, l0, l1, length, out):  # pragma
                 out[f, row, k] += sa * corner_rows[f, c, 0, k] + sb * corner_rows[f, c, 1, k]
 
 
+def compile_kernels() -> None:
+    """Have ``corner_blend`` compiled (or loaded from numba's cache) now, on a one-pair input: a
+    process about to fork workers calls it once, so they inherit the machine code."""
+    rows = np.zeros((1, 1, 2, 3))
+    corner_blend(rows, np.zeros(1, np.int64), np.zeros(1, np.int64), np.ones(1), np.ones(1), np.ones(1),
+                 np.zeros((1, 1, 3)))
+
+
 class PlanarBones(Algorithm):
     name = "planarbones"
     title = "Planar Bones"

@@ -4,6 +4,7 @@ in those modules; this names what callers use."""
 
 from faceinspect.bench.core import (
     brute_force_projection,
+    check_targets,
     deform_and_roughness_ms,
     reference_speedup,
     run_bench,
@@ -16,6 +17,7 @@ from faceinspect.bench.peers import blender_side_by_side, own_study
 __all__ = [
     "blender_side_by_side",
     "brute_force_projection",
+    "check_targets",
     "deform_and_roughness_ms",
     "own_study",
     "reference_speedup",

@@ -1,7 +1,6 @@
 """``faceinspect bench``: every stage of the engine timed against its baseline, on the default
-profile and on the default head subdivided once and twice (README, "Performance"). Timings come from this
-machine and this run; nothing here is a target check (the README's Performance section
-states the targets and the figures measured)."""
+profile and on the default head subdivided (docs/performance.md). Timings come from this machine
+and this run; each figure with a target says whether this run met it (``TARGETS``)."""
 
 from __future__ import annotations
 
@@ -12,9 +11,11 @@ import resource
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import partial
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -28,7 +29,6 @@ from faceinspect.engine.loading import load_scene
 from faceinspect.engine.processes import interactive_threads
 from faceinspect.engine.run import Engine
 from faceinspect.engine.scene import Scene
-from faceinspect.engine.study import run_study
 from faceinspect.engine.variant import Variant
 from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.io.blendshapes import Blendshapes
@@ -106,22 +106,12 @@ def switch_seconds(scene: Scene) -> list[dict]:
     """Bind + run of every study variant (but Blender's) with the scene loaded and everything the variants
     share (bind context, lip regions, ground truth and its roughness) already computed: what switching variant in
     the inspector waits for (its engine measures a run's chunks on several threads)."""
-    engine = Engine(scene, threads=interactive_threads())
-    shared = (
-        scene.bind_context().closest,
-        engine.measured_vertices,
-        engine.probe,
-        engine.true_measured(slice(0, 1)),
-        engine.all_control_displacements,
-        engine.panel,  # the panel signals' rest geometry and the truth's roughness: once per scene
-        engine.truth_roughness,
-    )
+    engine = Engine(scene, threads=interactive_threads()).prepare_shared()
     out = []
     for study in own_study():
         start = time.perf_counter()
         engine.run(study.variant)  # first run of this variant: binds it
         out.append({"letter": study.letter, "variant": study.variant.label, "seconds": time.perf_counter() - start})
-    del shared
     return out
 
 
@@ -222,14 +212,96 @@ SPEEDUP_VARIANTS = [Variant.create("barycentrics2", "distance", "10"), Variant.c
                     Variant.create("geometric")]
 
 
-def run_bench(quick: bool = False, progress=print) -> dict:
+@dataclass(frozen=True)
+class Target:
+    """A figure of the bench report that has a target, and the target."""
+
+    figure: str  # key of the report (a dotted path into it)
+    bound: float | None  # None: the figure's own dict states it, as target_ms
+    at_most: bool  # True: the figure must be <= bound; False: >= bound
+    unit: str
+    what: str
+
+    def check(self, report: dict) -> dict | None:
+        value: Any = report
+        holder: dict = report
+        for key in self.figure.split("."):
+            if not isinstance(value, dict) or key not in value:
+                return None  # not measured in this run (unavailable, or not asked for)
+            holder, value = value, value[key]
+        bound = holder["target_ms"] if self.bound is None else self.bound
+        met = value <= bound if self.at_most else value >= bound
+        return {"figure": self.figure, "what": self.what, "value": float(value), "unit": self.unit,
+                "target": f"{'<=' if self.at_most else '>='} {bound:g} {self.unit}", "met": bool(met)}
+
+
+TARGETS = (
+    Target("study_seconds", 3.0, True, "s", "the study, cold, from the CLI (imports included)"),
+    Target("switch_seconds_max", 0.4, True, "s", "switch variant (bind + run of the slowest), scene loaded"),
+    Target("per_frame_ms", 2.0, True, "ms", "deform + roughness per frame, median over variants"),
+    Target("speedup_vs_reference", 100.0, False, "x", "vectorised vs loop reference, median"),
+    Target("face_render.plain_ms", None, True, "ms", "Face view render per frame"),
+    Target("keystrokes.frames_step_ms", None, True, "ms", "cached keystroke, frame step"),
+    Target("bench_seconds", 180.0, True, "s", "this bench, all of it, without --full"),
+)
+
+
+def check_targets(report: dict, full: bool = False) -> list[dict]:
+    """Each target measured in ``report``, with its value and whether it was met."""
+    out = [t.check(report) for t in TARGETS if not (full and t.figure == "bench_seconds")]
+    return [row for row in out if row is not None]
+
+
+def cli_study_seconds() -> dict:
+    """``faceinspect study`` as a user starts it: a new interpreter, imports, the scene and
+    every variant this installation runs, to the printed table (the wall time of the process)."""
+    with tempfile.TemporaryDirectory() as folder:
+        table = Path(folder) / "study.csv"
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "faceinspect", "study", "--csv", str(table)], check=True,
+                       capture_output=True, text=True)
+        wall = time.perf_counter() - start
+        variants = table.read_text().count("\n") - 1
+    imports = subprocess.run([sys.executable, "-X", "importtime", "-c", "import faceinspect.engine.study"],
+                             capture_output=True, text=True, check=True).stderr.strip().splitlines()
+    return {"seconds": wall, "variants": variants,
+            "imports_s": int(imports[-1].split("|")[1]) / 1e6}  # the cumulative microseconds of its last line
+
+
+JIT_CODE = "import time; t = time.perf_counter(); {imports}; compile_kernels(); print(time.perf_counter() - t)"
+
+
+def jit_seconds() -> dict:
+    """The compiled kernels' cost in a new process: with an empty cache (a first-ever run:
+    numba compiles, and caches), then again with that cache (what every later process pays)."""
+    code = JIT_CODE.format(imports="from faceinspect.algorithms.planarbones import compile_kernels")
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+
+        def once() -> float:
+            out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+            return float(out.stdout.strip().splitlines()[-1])
+
+        first = once()
+        cached = once()
+    return {"first_ever_s": first, "cached_s": cached, "compile_s": first - cached}
+
+
+def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
+    """The figures; ``quick``: fewer frames, vertices and variants in the slow baselines;
+    ``full``: also the 200-cell sweep on every executor and the head subdivided twice."""
     report: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
-                                "platform": platform.platform(), "processor": platform.processor() or platform.machine()}}
-    # 1. the study, cold: its workers load the scene themselves
-    progress("study (every variant of setups/study.txt but Blender's, cold)…")
-    rows, wall = run_study(variants=own_study(), workers=None)
-    report["study_seconds"] = wall
-    report["study_variants"] = len(rows)
+                                "platform": platform.platform(), "processor": platform.processor() or platform.machine(),
+                                "load_average": os.getloadavg()},
+                    "mode": "full" if full else "quick" if quick else "default"}
+    progress("compiled kernels: first-ever compile and cached load, each in a new process…")
+    report["jit"] = jit_seconds()
+    # 1. the study, cold, as the CLI runs it
+    progress("study, cold, from the CLI (every variant this installation runs)…")
+    cold = cli_study_seconds()
+    report["study_seconds"] = cold["seconds"]
+    report["study_variants"] = cold["variants"]
+    report["study_imports_s"] = cold["imports_s"]
 
     progress("scene and projection…")
     load_s, scene = timed(load_scene)
@@ -280,10 +352,14 @@ def run_bench(quick: bool = False, progress=print) -> dict:
 
     gc.collect()
     report["peak_memory_mb"] = peak_memory_mb()
-    progress("scaling: the head subdivided once and twice (separate processes)…")
-    report["scaling"] = [run_scaling_subprocess(t, 32 if t == 2 else 128, quick) for t in (0, 1, 2)]
+    subdivisions = (0, 1, 2) if full else (0, 1)
+    progress(f"scaling: the head subdivided up to {subdivisions[-1]} times (separate processes)…")
+    report["scaling"] = [run_scaling_subprocess(t, 32 if t == 2 else 128, quick) for t in subdivisions]
 
-    from faceinspect.bench.sweep import sweep_figure
+    if quick or full:
+        from faceinspect.bench.sweep import sweep_figure
 
-    report["sweep"] = sweep_figure(quick, progress)
+        report["sweep"] = sweep_figure(quick, progress)
+    else:
+        report["sweep"] = {"skipped": "the sweep runs with --full (200 cells on each executor) or --quick (40)"}
     return report

@@ -171,6 +171,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="time every stage against its baseline, with scaling to subdivided heads")
     bench.add_argument("--quick", action="store_true", help="fewer variants and vertices in the slow baselines")
+    bench.add_argument("--full", action="store_true",
+                       help="also the 200-cell sweep on every executor and the head subdivided twice (tens of minutes)")
     bench.add_argument("--json", type=Path, help="write the figures as JSON")
 
     doctor = sub.add_parser("doctor", help="check the terminal's colours and offscreen rendering, and render a test image")
@@ -719,25 +721,35 @@ def blender_rows(peers: dict) -> list[tuple[str, str, Text]]:
 
 
 def cmd_bench(args) -> int:
+    import time
+
     from rich.console import Console
     from rich.table import Table
 
-    from faceinspect.bench import run_bench
-    from faceinspect.io.atomic import write_text_atomic
+    from faceinspect.bench import check_targets, run_bench
+    from faceinspect.errors import InputError
 
+    if args.quick and args.full:
+        raise InputError(None, None, "--quick and --full: choose one")
     console = Console()
-    report = run_bench(quick=args.quick, progress=lambda m: console.print(f"[dim]{m}[/dim]"))
+    started = time.perf_counter()
+    report = run_bench(quick=args.quick, full=args.full, progress=lambda m: console.print(f"[dim]{m}[/dim]"))
     report.update(_interactive_bench(args.quick, lambda m: console.print(f"[dim]{m}[/dim]")))
+    report["bench_seconds"] = time.perf_counter() - started
+    report["targets"] = check_targets(report, args.full)
     table = Table(title="faceinspect bench", show_header=True)
     for c in ("figure", "value", "baseline / note"):
         table.add_column(c)
-    table.add_row(f"study ({report['study_variants']} variants, cold)", f"{report['study_seconds']:.2f} s", "target < 10 s")
+    for target in report["targets"]:
+        verdict = "met" if target["met"] else "[bold red]NOT met[/bold red]"
+        table.add_row(target["what"], f"{target['value']:.3g} {target['unit']}", f"target {target['target']}: {verdict}")
     slowest = max(report["switch_seconds"], key=report["switch_seconds"].get)
-    table.add_row(
-        "switch variant (bind + run), worst", f"{report['switch_seconds_max']:.2f} s", f"variant {slowest}; target <= 0.4 s"
-    )
-    table.add_row("deform + roughness per frame", f"{report['per_frame_ms']:.3f} ms", "median over variants; target < 2 ms")
-    table.add_row("vectorised vs loop reference", f"{report['speedup_vs_reference']:.0f}x", "median; target >= 100x")
+    table.add_row("  slowest switch", slowest, ", ".join(f"{k} {v:.2f}" for k, v in report["switch_seconds"].items()) + " s")
+    table.add_row("  study: its imports alone", f"{report['study_imports_s']:.2f} s",
+                  f"{report['study_variants']} variants; python -X importtime -c 'import faceinspect.engine.study'")
+    jit = report["jit"]
+    table.add_row("compiled kernels, first-ever run (empty cache)", f"{jit['first_ever_s']:.2f} s",
+                  f"numba compiles and caches once; each later process loads them in {jit['cached_s']:.2f} s")
     p = report["projection"]
     table.add_row(
         "projection (kd-tree)", f"{p['kdtree_ms']:.2f} ms", f"brute force {p['brute_force_ms']:.2f} ms ({p['speedup']:.1f}x)"
@@ -783,6 +795,9 @@ def cmd_bench(args) -> int:
         table.add_row("cached keystroke (frame step)", "unavailable", keys["unavailable"])
     table.add_row("peak memory (this process)", f"{report['peak_memory_mb']:.0f} MB", "")
     sweep = report["sweep"]
+    if "skipped" in sweep:
+        table.add_row("sweep", "skipped", sweep["skipped"])
+        return _write_bench(console, table, report, args.json)
     one = sweep["in_process"]
     table.add_row(f"sweep of {sweep['cells']} cells, one process", f"{one['cells_per_s']:.2f} cells/s",
                   f"{one['per_cell_s']:.3f} s per cell (scene loaded once, {one['scene_load_s']:.1f} s)")
@@ -790,10 +805,16 @@ def cmd_bench(args) -> int:
         row = sweep[key]
         table.add_row(f"  {title}", f"{row['cells_per_s']:.2f} cells/s",
                       f"overhead {row['per_cell_overhead_s']:.3f} worker-s per cell; wall {row['wall_s']:.1f} s")
+    return _write_bench(console, table, report, args.json)
+
+
+def _write_bench(console, table, report: dict, json_path: Path | None) -> int:
+    from faceinspect.io.atomic import write_text_atomic
+
     console.print(table)
-    if args.json:
-        write_text_atomic(args.json, json.dumps(report, indent=2) + "\n")
-        console.print(f"wrote {args.json}")
+    if json_path:
+        write_text_atomic(json_path, json.dumps(report, indent=2) + "\n")
+        console.print(f"wrote {json_path}")
     return 0
 
 

@@ -126,6 +126,15 @@ class Engine:
         self._bindings: dict[tuple, Binding] = {}
         self._restricted: dict[tuple, Binding] = {}
 
+    def prepare_shared(self) -> Engine:
+        """Compute now what every variant's run shares (bind context and closest elements, lip
+        regions, ground truth and its roughness, the panel's rest geometry, every frame's
+        control displacements): what a variant switch then need not wait for, and what a
+        study's forked workers inherit instead of each computing it."""
+        _ = (self.scene.bind_context().closest, self.measured_vertices, self.probe, self.true_measured(slice(0, 1)),
+             self.all_control_displacements, self.panel, self.truth_roughness)
+        return self
+
     @cached_property
     def regions(self) -> LipRegions:
         s = self.scene

@@ -143,8 +143,20 @@ def _lenient(setup):
 
 
 def _init_worker(setup, profile, control):
+    if "engine" in _WORKER:  # forked from run_study's process, which loaded the scene: inherited
+        return
     scene = load_scene(_lenient(setup), profile, control)
     _WORKER["engine"] = Engine(scene)
+
+
+def _load_before_fork(setup, profile, control) -> None:
+    """The scene, what its variants share and the compiled kernels, once in this process
+    before the pool forks: every worker inherits them (copy-on-write) rather than loading and
+    computing them again, once per worker, on the same cores."""
+    from faceinspect.algorithms.planarbones import compile_kernels
+
+    _WORKER["engine"] = Engine(load_scene(_lenient(setup), profile, control)).prepare_shared()
+    compile_kernels()
 
 
 def _study_row(engine: Engine, study: StudyVariant, threshold: str, keep_result: bool) -> StudyRow:
@@ -193,7 +205,10 @@ def run_study(
             if cancelled is not None and cancelled():
                 raise Cancelled()
     else:
-        pool = executor or ProcessPoolExecutor(workers, mp_context=process_context(),
+        context = process_context()
+        if executor is None and context.get_start_method() == "fork":
+            _load_before_fork(setup or paths.DEFAULT_SETUP, profile, control)
+        pool = executor or ProcessPoolExecutor(workers, mp_context=context,
                                                initializer=_init_worker,
                                                initargs=(setup or paths.DEFAULT_SETUP, profile, control))
         try:
@@ -208,5 +223,6 @@ def run_study(
         finally:
             if executor is None:
                 pool.shutdown(cancel_futures=True)  # after a cancel or an error: the rest never start
+            _WORKER.pop("engine", None)  # this process' copy: the next study may be another scene
     return [rows[s.letter] for s in variants], time.perf_counter() - start
 
