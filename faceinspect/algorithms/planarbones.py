@@ -22,7 +22,8 @@ element within the radius keeps its closest element at weight 1).
 
 from __future__ import annotations
 
-import numba
+import functools
+
 import numpy as np
 import scipy.sparse as sp
 import trimesh
@@ -85,8 +86,7 @@ def classify(lam_closest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return kind, feature
 
 
-@numba.njit(cache=True, nogil=True)
-def corner_blend(corner_rows, corner_of, row_of, l0, l1, length, out):  # pragma: no cover (compiled)
+def corner_blend(corner_rows, corner_of, row_of, l0, l1, length, out):
     """Corner-region pairs (eq. 2.12-2.14) added into ``out`` ``(F, rows, 3)``: for pair p of
     corner c, ``out[f, row_p] += (w D)_p / d (L_0 r_0 + L_1 r_1)`` with ``r_i = corner_rows[f, c, i]``
     and ``d^2 = L_0^2 |r_0|^2 + L_1^2 |r_1|^2 + 2 L_0 L_1 (r_0 . r_1)`` (``|r_i| = 1`` but in a frame
@@ -94,7 +94,8 @@ def corner_blend(corner_rows, corner_of, row_of, l0, l1, length, out):  # pragma
     ``u = 0``: nothing added.
 
     numba, because in numpy the same algebra costs as much as the vectors it avoids (each step
-    is a pass over (frames x pairs) arrays); compiled it is one pass (docs/performance.md)."""
+    is a pass over (frames x pairs) arrays); compiled it is one pass (docs/performance.md). Run
+    through :func:`compiled_corner_blend`."""
     n_frames, n_corners = corner_rows.shape[0], corner_rows.shape[1]
     dots = np.empty((n_corners, 3))
     for f in range(n_frames):
@@ -116,11 +117,21 @@ def corner_blend(corner_rows, corner_of, row_of, l0, l1, length, out):  # pragma
                 out[f, row, k] += sa * corner_rows[f, c, 0, k] + sb * corner_rows[f, c, 1, k]
 
 
+@functools.cache
+def compiled_corner_blend():
+    """``corner_blend`` compiled by numba (``cache=True``: compiled once per machine, then loaded
+    from numba's cache), imported only when a Planar Bones binding first runs: numba's import
+    costs about 0.4 s, which every other command would pay."""
+    import numba
+
+    return numba.njit(cache=True, nogil=True)(corner_blend)
+
+
 def compile_kernels() -> None:
     """Have ``corner_blend`` compiled (or loaded from numba's cache) now, on a one-pair input: a
     process about to fork workers calls it once, so they inherit the machine code."""
     rows = np.zeros((1, 1, 2, 3))
-    corner_blend(rows, np.zeros(1, np.int64), np.zeros(1, np.int64), np.ones(1), np.ones(1), np.ones(1),
+    compiled_corner_blend()(rows, np.zeros(1, np.int64), np.zeros(1, np.int64), np.ones(1), np.ones(1), np.ones(1),
                  np.zeros((1, 1, 3)))
 
 
@@ -218,7 +229,7 @@ class PlanarBones(Algorithm):
                 table = feats.reshape(f, ctx.n_elements, per, 3)
                 corner_rows = np.ascontiguousarray(table[:, :, 3 + 3 * 4 :].reshape(f, n_corners, 3, 3)[:, :, :2])
                 out = np.zeros((f, len(rows), 3))
-                corner_blend(corner_rows, corner_of, row_of, l0, l1, length, out)
+                compiled_corner_blend()(corner_rows, corner_of, row_of, l0, l1, length, out)
                 return out
 
             return evaluate
