@@ -115,10 +115,3 @@ def test_each_target_says_whether_the_run_met_it():
     assert "per_frame_ms" not in rows and "keystrokes.frames_step_ms" not in rows  # not measured: no verdict
     assert rows["bench_seconds"]["met"] and "bench_seconds" not in {r["figure"] for r in check_targets(report, full=True)}
 
-
-def test_the_first_ever_compile_is_measured_apart_from_the_cached_load():
-    from faceinspect.bench.core import jit_seconds
-
-    jit = jit_seconds()
-    assert jit["first_ever_s"] > 0 and jit["cached_s"] > 0
-    assert jit["compile_s"] == jit["first_ever_s"] - jit["cached_s"]

@@ -22,8 +22,6 @@ element within the radius keeps its closest element at weight 1).
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import scipy.sparse as sp
 import trimesh
@@ -84,55 +82,6 @@ def classify(lam_closest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     corner = np.argmax(lam_closest, axis=1)
     feature = np.where(kind == RB, edge, np.where(kind == RC, corner, 0))
     return kind, feature
-
-
-def corner_blend(corner_rows, corner_of, row_of, l0, l1, length, out):
-    """Corner-region pairs (eq. 2.12-2.14) added into ``out`` ``(F, rows, 3)``: for pair p of
-    corner c, ``out[f, row_p] += (w D)_p / d (L_0 r_0 + L_1 r_1)`` with ``r_i = corner_rows[f, c, i]``
-    and ``d^2 = L_0^2 |r_0|^2 + L_1^2 |r_1|^2 + 2 L_0 L_1 (r_0 . r_1)`` (``|r_i| = 1`` but in a frame
-    that fell back to RA): per pair and frame two scalars, no 3-vector kept. ``d = 0`` means
-    ``u = 0``: nothing added.
-
-    numba, because in numpy the same algebra costs as much as the vectors it avoids (each step
-    is a pass over (frames x pairs) arrays); compiled it is one pass (docs/performance.md). Run
-    through :func:`compiled_corner_blend`."""
-    n_frames, n_corners = corner_rows.shape[0], corner_rows.shape[1]
-    dots = np.empty((n_corners, 3))
-    for f in range(n_frames):
-        for c in range(n_corners):
-            r0, r1 = corner_rows[f, c, 0], corner_rows[f, c, 1]
-            dots[c, 0] = r0[0] * r0[0] + r0[1] * r0[1] + r0[2] * r0[2]
-            dots[c, 1] = r1[0] * r1[0] + r1[1] * r1[1] + r1[2] * r1[2]
-            dots[c, 2] = r0[0] * r1[0] + r0[1] * r1[1] + r0[2] * r1[2]
-        for p in range(len(corner_of)):
-            c = corner_of[p]
-            a, b = l0[p], l1[p]
-            d2 = a * a * dots[c, 0] + b * b * dots[c, 1] + 2.0 * a * b * dots[c, 2]
-            if d2 <= 0.0:
-                continue
-            scale = length[p] / np.sqrt(d2)
-            sa, sb = scale * a, scale * b
-            row = row_of[p]
-            for k in range(3):
-                out[f, row, k] += sa * corner_rows[f, c, 0, k] + sb * corner_rows[f, c, 1, k]
-
-
-@functools.cache
-def compiled_corner_blend():
-    """``corner_blend`` compiled by numba (``cache=True``: compiled once per machine, then loaded
-    from numba's cache), imported only when a Planar Bones binding first runs: numba's import
-    costs about 0.4 s, which every other command would pay."""
-    import numba
-
-    return numba.njit(cache=True, nogil=True)(corner_blend)
-
-
-def compile_kernels() -> None:
-    """Have ``corner_blend`` compiled (or loaded from numba's cache) now, on a one-pair input: a
-    process about to fork workers calls it once, so they inherit the machine code."""
-    rows = np.zeros((1, 1, 2, 3))
-    compiled_corner_blend()(rows, np.zeros(1, np.int64), np.zeros(1, np.int64), np.ones(1), np.ones(1), np.ones(1),
-                 np.zeros((1, 1, 3)))
 
 
 class PlanarBones(Algorithm):
@@ -208,29 +157,39 @@ class PlanarBones(Algorithm):
         ``P - S`` lies along ``n``, the corner frame's third row, so the first two local
         coordinates of P and of its projection S are the same: the in-plane term is the vector
         ``u = L_0 r_0 + L_1 r_1`` scaled to length D (the rest distance of S to the corner).
-        Per frame and pair that is ``corner_blend``: the length from three dot products, the
-        contribution two scalars times the corner's two rows, summed into the pair's head row."""
-        frame_id = 3 * pairs.element[corner] + (slot[corner] - 4)  # (element, corner i)
-        n_corners = 3 * ctx.n_elements
+        Per frame that is three steps over all pairs at once: ``u`` by a fixed sparse product
+        with the corner frames' rows, its length rescaled pair by pair, and the blended sum per
+        head row by a second fixed sparse product."""
+        e = pairs.element[corner]
+        frame_id = 3 * e + (slot[corner] - 4)  # (element, corner i)
+        n_frames_id = 3 * ctx.n_elements
         weighted_distance = pairs.weight[corner] * corner_distance[corner]  # w D
         weight = np.bincount(pairs.vertex[corner], np.abs(pairs.weight[corner]), minlength=ctx.n_head)
+        q = len(corner)
+        # u_p = L_0 r_0[c_p] + L_1 r_1[c_p], the r_0 rows first then the r_1 rows
+        in_plane_direction = sp.csr_matrix(
+            (in_plane[corner, :2].ravel(), (np.arange(q).repeat(2), (frame_id[:, None] + n_frames_id * np.arange(2)).ravel())),
+            shape=(q, 2 * n_frames_id))
 
         def make(rows):
             position = -np.ones(ctx.n_head, int)
             position[rows] = np.arange(len(rows))
             keep = np.flatnonzero(position[pairs.vertex[corner]] >= 0)
-            row_of = position[pairs.vertex[corner][keep]]
-            corner_of = frame_id[keep]
-            l0, l1 = in_plane[corner[keep], 0].copy(), in_plane[corner[keep], 1].copy()
+            direction = in_plane_direction[keep]
             length = weighted_distance[keep]
+            blend = sp.csr_matrix((np.ones(len(keep)), (position[pairs.vertex[corner][keep]], np.arange(len(keep)))),
+                                  shape=(len(rows), len(keep)))
 
             def evaluate(feats):
                 f = len(feats)
                 table = feats.reshape(f, ctx.n_elements, per, 3)
-                corner_rows = np.ascontiguousarray(table[:, :, 3 + 3 * 4 :].reshape(f, n_corners, 3, 3)[:, :, :2])
-                out = np.zeros((f, len(rows), 3))
-                compiled_corner_blend()(corner_rows, corner_of, row_of, l0, l1, length, out)
-                return out
+                corner_rows = table[:, :, 3 + 3 * 4 :].reshape(f, ctx.n_elements, 3, 3, 3)  # (F, k, corner, row, 3)
+                r01 = corner_rows[:, :, :, :2].transpose(3, 1, 2, 0, 4).reshape(2 * n_frames_id, f * 3)
+                u = (direction @ r01).reshape(-1, f, 3)  # (q, F, 3)
+                d = np.sqrt(np.einsum("qfk,qfk->qf", u, u))
+                scale = np.divide(length[:, None], d, out=np.zeros_like(d), where=d > 0)  # d = 0: u = 0
+                u *= scale[..., None]
+                return (blend @ u.reshape(len(length), f * 3)).reshape(len(rows), f, 3).transpose(1, 0, 2)
 
             return evaluate
 

@@ -268,25 +268,6 @@ def cli_study_seconds() -> dict:
             "imports_s": int(imports[-1].split("|")[1]) / 1e6}  # the cumulative microseconds of its last line
 
 
-JIT_CODE = "import time; t = time.perf_counter(); {imports}; compile_kernels(); print(time.perf_counter() - t)"
-
-
-def jit_seconds() -> dict:
-    """The compiled kernels' cost in a new process: with an empty cache (a first-ever run:
-    numba compiles, and caches), then again with that cache (what every later process pays)."""
-    code = JIT_CODE.format(imports="from faceinspect.algorithms.planarbones import compile_kernels")
-    with tempfile.TemporaryDirectory() as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-
-        def once() -> float:
-            out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-            return float(out.stdout.strip().splitlines()[-1])
-
-        first = once()
-        cached = once()
-    return {"first_ever_s": first, "cached_s": cached, "compile_s": first - cached}
-
-
 def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
     """The figures; ``quick``: fewer frames, vertices and variants in the slow baselines;
     ``full``: also the 200-cell sweep on every executor and the head subdivided twice."""
@@ -294,8 +275,6 @@ def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
                                 "platform": platform.platform(), "processor": platform.processor() or platform.machine(),
                                 "load_average": os.getloadavg()},
                     "mode": "full" if full else "quick" if quick else "default"}
-    progress("compiled kernels: first-ever compile and cached load, each in a new process…")
-    report["jit"] = jit_seconds()
     # 1. the study, cold, as the CLI runs it
     progress("study, cold, from the CLI (every variant this installation runs)…")
     cold = cli_study_seconds()

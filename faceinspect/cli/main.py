@@ -747,9 +747,6 @@ def cmd_bench(args) -> int:
     table.add_row("  slowest switch", slowest, ", ".join(f"{k} {v:.2f}" for k, v in report["switch_seconds"].items()) + " s")
     table.add_row("  study: its imports alone", f"{report['study_imports_s']:.2f} s",
                   f"{report['study_variants']} variants; python -X importtime -c 'import faceinspect.engine.study'")
-    jit = report["jit"]
-    table.add_row("compiled kernels, first-ever run (empty cache)", f"{jit['first_ever_s']:.2f} s",
-                  f"numba compiles and caches once; each later process loads them in {jit['cached_s']:.2f} s")
     p = report["projection"]
     table.add_row(
         "projection (kd-tree)", f"{p['kdtree_ms']:.2f} ms", f"brute force {p['brute_force_ms']:.2f} ms ({p['speedup']:.1f}x)"

@@ -150,13 +150,10 @@ def _init_worker(setup, profile, control):
 
 
 def _load_before_fork(setup, profile, control) -> None:
-    """The scene, what its variants share and the compiled kernels, once in this process
-    before the pool forks: every worker inherits them (copy-on-write) rather than loading and
-    computing them again, once per worker, on the same cores."""
-    from faceinspect.algorithms.planarbones import compile_kernels
-
+    """The scene and what its variants share, once in this process before the pool forks:
+    every worker inherits them (copy-on-write) rather than loading and computing them again,
+    once per worker, on the same cores."""
     _WORKER["engine"] = Engine(load_scene(_lenient(setup), profile, control)).prepare_shared()
-    compile_kernels()
 
 
 def _study_row(engine: Engine, study: StudyVariant, threshold: str, keep_result: bool) -> StudyRow:
