@@ -268,14 +268,37 @@ def cli_study_seconds() -> dict:
             "imports_s": int(imports[-1].split("|")[1]) / 1e6}  # the cumulative microseconds of its last line
 
 
+class StageClock:
+    """``progress`` that also records how long each announced stage took, until the next."""
+
+    def __init__(self, progress):
+        self.progress, self.seconds = progress, {}
+        self._stage: str | None = None
+        self._start = time.perf_counter()
+
+    def __call__(self, message: str) -> None:
+        self.stop()
+        self._stage, self._start = message.rstrip("…"), time.perf_counter()
+        self.progress(message)
+
+    def stop(self) -> dict[str, float]:
+        if self._stage is not None:
+            self.seconds[self._stage] = self.seconds.get(self._stage, 0.0) + time.perf_counter() - self._start
+            self._stage = None
+        return self.seconds
+
+
 def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
-    """The figures; ``quick``: fewer frames, vertices and variants in the slow baselines;
-    ``full``: also the 200-cell sweep on every executor and the head subdivided twice."""
+    """The figures; ``quick``: fewer frames in the Blender comparison and a 40-cell sweep;
+    ``full``: the loop reference and scaling at full size (500 vertices x 2 frames, every
+    scaling variant, the head subdivided twice) and the 200-cell sweep on every executor. By
+    default the slow baselines run at the quick size and there is no sweep."""
     report: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
                                 "platform": platform.platform(), "processor": platform.processor() or platform.machine(),
-                                "load_average": os.getloadavg()},
+                                "load_average_before": os.getloadavg()},
                     "mode": "full" if full else "quick" if quick else "default"}
-    # 1. the study, cold, as the CLI runs it
+    progress = StageClock(progress)
+    small = not full  # the slow baselines' size
     progress("study, cold, from the CLI (every variant this installation runs)…")
     cold = cli_study_seconds()
     report["study_seconds"] = cold["seconds"]
@@ -325,7 +348,7 @@ def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
                            "max_difference": float(np.abs(ours - theirs).max())}
 
     progress("vectorised against the loop reference…")
-    speedups = [reference_speedup(scene, v, 150 if quick else 500, [16] if quick else [16, 100]) for v in SPEEDUP_VARIANTS]
+    speedups = [reference_speedup(scene, v, 150 if small else 500, [16] if small else [16, 100]) for v in SPEEDUP_VARIANTS]
     report["reference"] = speedups
     report["speedup_vs_reference"] = statistics.median(s["speedup"] for s in speedups)
 
@@ -333,7 +356,7 @@ def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
     report["peak_memory_mb"] = peak_memory_mb()
     subdivisions = (0, 1, 2) if full else (0, 1)
     progress(f"scaling: the head subdivided up to {subdivisions[-1]} times (separate processes)…")
-    report["scaling"] = [run_scaling_subprocess(t, 32 if t == 2 else 128, quick) for t in subdivisions]
+    report["scaling"] = [run_scaling_subprocess(t, 32 if t == 2 else 128, small) for t in subdivisions]
 
     if quick or full:
         from faceinspect.bench.sweep import sweep_figure
@@ -341,4 +364,6 @@ def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
         report["sweep"] = sweep_figure(quick, progress)
     else:
         report["sweep"] = {"skipped": "the sweep runs with --full (200 cells on each executor) or --quick (40)"}
+    report["stage_seconds"] = progress.stop()
+    report["machine"]["load_average_after"] = os.getloadavg()
     return report

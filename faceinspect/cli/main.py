@@ -170,9 +170,11 @@ def build_parser() -> argparse.ArgumentParser:
                        help="processes for the study behind 'variants' (default: one per core)")
 
     bench = sub.add_parser("bench", help="time every stage against its baseline, with scaling to subdivided heads")
-    bench.add_argument("--quick", action="store_true", help="fewer variants and vertices in the slow baselines")
+    bench.add_argument("--quick", action="store_true",
+                       help="fewer frames for Blender, the Face view and keystrokes, and a 40-cell sweep")
     bench.add_argument("--full", action="store_true",
-                       help="also the 200-cell sweep on every executor and the head subdivided twice (tens of minutes)")
+                       help="the loop reference and scaling at full size (the head subdivided twice) and the "
+                            "200-cell sweep on every executor (tens of minutes)")
     bench.add_argument("--json", type=Path, help="write the figures as JSON")
 
     doctor = sub.add_parser("doctor", help="check the terminal's colours and offscreen rendering, and render a test image")
