@@ -115,3 +115,22 @@ def test_each_target_says_whether_the_run_met_it():
     assert "per_frame_ms" not in rows and "keystrokes.frames_step_ms" not in rows  # not measured: no verdict
     assert rows["bench_seconds"]["met"] and "bench_seconds" not in {r["figure"] for r in check_targets(report, full=True)}
 
+
+
+def test_quick_and_full_are_refused_together(capsys):
+    from faceinspect.cli.main import main
+
+    assert main(["bench", "--quick", "--full"]) == 2
+    assert "--quick and --full" in capsys.readouterr().err
+
+
+def test_the_stage_clock_records_each_announced_stage_until_the_next():
+    from faceinspect.bench.core import StageClock
+
+    said: list[str] = []
+    clock = StageClock(said.append)
+    clock("study…")
+    clock("scene…")
+    seconds = clock.stop()
+    assert said == ["study…", "scene…"] and list(seconds) == ["study", "scene"]
+    assert clock.stop() == seconds  # stopped: nothing more is added
