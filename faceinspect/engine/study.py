@@ -202,12 +202,13 @@ def run_study(
             if cancelled is not None and cancelled():
                 raise Cancelled()
     else:
-        context = process_context()
-        if executor is None and context.get_start_method() == "fork":
-            _load_before_fork(setup or paths.DEFAULT_SETUP, profile, control)
-        pool = executor or ProcessPoolExecutor(workers, mp_context=context,
-                                               initializer=_init_worker,
-                                               initargs=(setup or paths.DEFAULT_SETUP, profile, control))
+        pool = executor
+        if pool is None:
+            context = process_context()
+            if context.get_start_method() == "fork":
+                _load_before_fork(setup or paths.DEFAULT_SETUP, profile, control)
+            pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
+                                       initargs=(setup or paths.DEFAULT_SETUP, profile, control))
         try:
             futures = {pool.submit(_run_in_worker, s, threshold, keep_results): s for s in variants}
             for i, future in enumerate(as_completed(futures)):
