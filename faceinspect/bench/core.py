@@ -315,7 +315,7 @@ def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
     report["projection"] = {"kdtree_ms": kd_s * 1000, "brute_force_ms": brute_s * 1000, "speedup": brute_s / kd_s,
                             "same_vertices": int((kd == brute).sum()), "control_points": len(points)}
 
-    progress("bind and per-frame deform + roughness, every study variant…")
+    progress("bind context (geodesics, closest elements)…")
     engine = Engine(scene)
     ctx_s, _ = timed(lambda: scene.bind_context().closest)
     report["bind_context_s"] = ctx_s
@@ -324,6 +324,7 @@ def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
     report["switch_seconds"] = {row["letter"]: row["seconds"] for row in switches}
     report["switch_seconds_max"] = max(row["seconds"] for row in switches)
 
+    progress("bind and per-frame deform + roughness, every study variant…")
     per_variant: list[dict[str, Any]] = []
     for study in own_study():
         bind_s, ms = deform_and_roughness_ms(engine, study.variant)
