@@ -70,12 +70,13 @@ def test_a_study_can_hand_back_its_whole_runs_from_its_worker_processes(default_
 def test_a_forked_study_loads_its_scene_once_before_the_workers(tmp_path, monkeypatch):
     """Where the pool forks, the scene is loaded in the study's process and inherited: no
     worker loads it again (each one did, on the same cores as the others' runs)."""
+    import multiprocessing
     import os
 
     import faceinspect.engine.study as study
-    from faceinspect.engine.processes import process_context
 
-    assert process_context().get_start_method() == "fork"  # pytest's main thread alone: the CLI's case
+    # the CLI's case, whatever threads earlier tests left behind (they would make it the fork server's)
+    monkeypatch.setattr(study, "process_context", lambda: multiprocessing.get_context("fork"))
     loads = tmp_path / "loads"
     load = study.load_scene
 
