@@ -143,8 +143,17 @@ def _lenient(setup):
 
 
 def _init_worker(setup, profile, control):
+    if "engine" in _WORKER:  # forked from run_study's process, which loaded the scene: inherited
+        return
     scene = load_scene(_lenient(setup), profile, control)
     _WORKER["engine"] = Engine(scene)
+
+
+def _load_before_fork(setup, profile, control) -> None:
+    """The scene and what its variants share, once in this process before the pool forks:
+    every worker inherits them (copy-on-write) rather than loading and computing them again,
+    once per worker, on the same cores."""
+    _WORKER["engine"] = Engine(load_scene(_lenient(setup), profile, control)).prepare_shared()
 
 
 def _study_row(engine: Engine, study: StudyVariant, threshold: str, keep_result: bool) -> StudyRow:
@@ -193,9 +202,13 @@ def run_study(
             if cancelled is not None and cancelled():
                 raise Cancelled()
     else:
-        pool = executor or ProcessPoolExecutor(workers, mp_context=process_context(),
-                                               initializer=_init_worker,
-                                               initargs=(setup or paths.DEFAULT_SETUP, profile, control))
+        pool = executor
+        if pool is None:
+            context = process_context()
+            if context.get_start_method() == "fork":
+                _load_before_fork(setup or paths.DEFAULT_SETUP, profile, control)
+            pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
+                                       initargs=(setup or paths.DEFAULT_SETUP, profile, control))
         try:
             futures = {pool.submit(_run_in_worker, s, threshold, keep_results): s for s in variants}
             for i, future in enumerate(as_completed(futures)):
@@ -208,5 +221,6 @@ def run_study(
         finally:
             if executor is None:
                 pool.shutdown(cancel_futures=True)  # after a cancel or an error: the rest never start
+            _WORKER.pop("engine", None)  # this process' copy: the next study may be another scene
     return [rows[s.letter] for s in variants], time.perf_counter() - start
 
