@@ -352,14 +352,15 @@ def screen_of(session: str) -> str:
     return subprocess.run([*TMUX, "capture-pane", "-p", "-t", session], capture_output=True, text=True).stdout
 
 
-def wait_screen(session: str, text: str, timeout: float = 60.0) -> str:
+def wait_screen(session: str, text: str, timeout: float = 60.0, gone: bool = False) -> str:
+    """The screen once ``text`` is on it (or, with ``gone``, once it is not)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         screen = screen_of(session)
-        if text in screen:
+        if (text in screen) != gone:
             return screen
         time.sleep(0.2)
-    raise AssertionError(f"{text!r} never appeared; screen:\n{screen_of(session)}")
+    raise AssertionError(f"{text!r} never {'left' if gone else 'appeared'}; screen:\n{screen_of(session)}")
 
 
 def test_the_inspector_opens_a_sweep_in_compare_in_a_real_terminal(local_sweep):
@@ -378,7 +379,10 @@ def test_the_inspector_opens_a_sweep_in_compare_in_a_real_terminal(local_sweep):
         expected = f"{a['mean_roughness'] - b['mean_roughness']:+.4g}"
         assert any("mean_roughness" in line and line.rstrip().endswith(expected) for line in screen.splitlines()), screen
         subprocess.run([*TMUX, "send-keys", "-t", session, "/"], check=True)
-        time.sleep(1.0)  # the filter input takes the focus before the text arrives
+        # Textual hands a key to the widget focused when the key arrives, and the focus moves only
+        # once the table has taken the "/": text typed ahead of that goes to the table. The table's
+        # own keys leave the footer when the filter input has the focus.
+        wait_screen(session, "f filter by value", gone=True)
         subprocess.run([*TMUX, "send-keys", "-t", session, "radius=20", "Enter"], check=True)
         screen = wait_screen(session, "4 of 12 cells where radius=20")
         table_lines = [line for line in screen.splitlines()  # the cells' rows, right of the pickers
