@@ -64,12 +64,77 @@ def test_move_a_landmark_write_the_file_and_regenerate_the_mask_in_tmux_at_80x24
 
 
 @pytest.mark.tui
+@pytest.mark.asyncio
+async def test_an_export_asked_for_while_the_new_masks_run_goes_holds_its_numbers(tmp_path, monkeypatch):
+    """After m the found mask's numbers are no longer current: e + Enter while the new mask's
+    run is still going (held here until the export was asked for) exports that run once it
+    finishes, never the numbers of the mask just replaced."""
+    import threading
+
+    from textual.widgets import Input
+    from tui_helpers import until
+
+    from faceinspect.reports.exports import export_run
+    from faceinspect.tui.app import FaceInspectApp
+    from faceinspect.tui.widgets.dialogs import ExportScreen
+    from faceinspect.tui.widgets.landmarks import LandmarksView
+
+    (tmp_path / "me.txt").write_text(f"name=me\nmeshpath={AVATAR}\n")
+    app = FaceInspectApp(tmp_path / "me.txt")
+    released = threading.Event()
+    async with app.run_test(size=(100, 32)) as pilot:
+        try:
+            await until(pilot, lambda: app.result is not None, timeout=180)
+            found = app.result
+            assert found is not None
+            await pilot.press("5")
+            view = app.query_one(LandmarksView)
+            await until(pilot, lambda: bool(view.named))
+            await pilot.press("right_square_bracket", "right_square_bracket", "down", "down", "down")
+            run = app.session.run
+
+            def held(*args, **kwargs):  # the new mask's run starts only once the export was asked for
+                released.wait(120)
+                return run(*args, **kwargs)
+
+            monkeypatch.setattr(app.session, "run", held)
+            await pilot.press("m", "e")
+            await until(pilot, lambda: isinstance(app.screen, ExportScreen))
+            app.screen.query_one("#export-path", Input).value = str(tmp_path / "export")
+            await pilot.press("enter")
+            await until(pilot, lambda: not isinstance(app.screen, ExportScreen))
+            released.set()
+            await until(pilot, lambda: (tmp_path / "export" / "variant.json").exists(), timeout=180)
+            new = app.result
+            assert new is not None and new is not found
+            exported = (tmp_path / "export" / "dataMetrics.txt").read_text()
+            assert exported == (export_run(new, tmp_path / "new") / "dataMetrics.txt").read_text()
+            assert exported != (export_run(found, tmp_path / "found") / "dataMetrics.txt").read_text()
+            assert not list(tmp_path.glob("export-*"))  # one export, of the new mask's run
+        finally:
+            released.set()
+
+
+def app_screen(image: np.ndarray, start: np.ndarray) -> bool:
+    from test_serve import changed_fraction, distinct_colours
+
+    return changed_fraction(image, start) > 0.2 and distinct_colours(image) > 40
+
+
+def skin_drawn(image: np.ndarray) -> bool:
+    """The Landmarks view's picture of the avatar's head is on screen (tens of thousands of skin-toned pixels)."""
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    return int(((r > 150) & (g > 110) & (b > 90) & (r - b > 25)).sum()) > 50000
+
+
+@pytest.mark.tui
 def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
     import os
     import subprocess
     import sys
+    import time
 
-    from test_serve import CHROMIUM, FLAGS, REPO, changed_fraction, free_port, listening, need, shot, wait_until
+    from test_serve import CHROMIUM, FLAGS, REPO, free_port, listening, need, shot, wait_until
 
     from faceinspect.engine.heads import resolve_head
     from faceinspect.engine.masks import head_landmarks
@@ -96,27 +161,29 @@ def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
                     page = context.new_page()
                     page.goto(f"http://127.0.0.1:{port}/")
                     start = shot(page)
-                    wait_until(lambda: True if changed_fraction(shot(page), start) > 0.2 else None, 60, "no app screen")
-                    page.mouse.click(550, 350)
-                    page.wait_for_timeout(2000)
-                    download = None
-                    for _ in range(18):  # the avatar loads first: until then the view has nothing to move
-                        page.keyboard.press("5")
-                        for key in ("]", "]", "ArrowDown", "ArrowDown", "ArrowDown"):
-                            page.keyboard.press(key)
-                        try:
-                            with page.expect_download(timeout=10000) as info:
-                                page.keyboard.press("w")
-                            download = info.value
-                            break
-                        except playwright.TimeoutError:
-                            continue
-                    assert download is not None, "no landmarks file download arrived"
-                    target = tmp_path / "downloaded.json"
-                    download.save_as(target)
-                    written = json.loads(target.read_text())
-                    assert written == json.loads((tmp_path / "me.landmarks.json").read_text())
-                    assert written["mouth corner, +x"] != found  # moved
+                    # the app's own screen, many colours (a key sent to the black terminal before
+                    # the app draws is not the app's)
+                    wait_until(lambda: True if app_screen(shot(page), start) else None, 120, "no app screen")
+                    page.keyboard.press("5")
+
+                    # the view fills once the avatar's scene is loaded (before its first run
+                    # finishes): its picture of the head drawn, the keys are the view's
+                    wait_until(lambda: True if skin_drawn(shot(page)) else None, 180, "the Landmarks view showed no head")
+
+                    def written() -> dict:
+                        """The landmarks file ``w`` writes, as the browser downloads it."""
+                        with page.expect_download(timeout=60000) as info:
+                            page.keyboard.press("w")
+                        target = tmp_path / f"landmarks-{time.monotonic_ns()}.json"
+                        info.value.save_as(target)
+                        return json.loads(target.read_text())
+
+                    assert written()["mouth corner, +x"] == found
+                    for key in ("]", "]", "ArrowDown", "ArrowDown", "ArrowDown"):
+                        page.keyboard.press(key)
+                    moved = written()
+                    assert moved == json.loads((tmp_path / "me.landmarks.json").read_text())
+                    assert moved["mouth corner, +x"] != found
 
                     context.close()
                 finally:

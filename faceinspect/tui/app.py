@@ -130,6 +130,14 @@ class FaceInspectApp(App[None]):
         self.start_profile = profile
         self.control = control
         self.result: RunResult | None = None
+        # The scene the app was told of (SceneLoaded): the one its views and keys act on. A
+        # worker sets the session's scene before that message arrives, mid-load.
+        self.shown_scene: Scene | None = None
+        self._request = 0  # the latest run request: a scene or result of an older one is stale
+        # The variant whose run becomes the current result, while no result is current (a new
+        # profile or mask: the previous numbers describe another head or mask and are not exported).
+        self._awaited: Variant | None = None
+        self._queued_export: tuple[int, str] | None = None  # (request, folder): exported when that run finishes
         self.frame = 0
         self.playing: Timer | None = None
         self.play_step = 1
@@ -224,7 +232,7 @@ class FaceInspectApp(App[None]):
             return
         if self.start_profile and self.start_profile in self.profiles:
             self.query_one(Pickers).show_profile(self.start_profile)
-        self.load_profile(self.start_profile)
+        self.load_profile(self.start_profile, self.next_request())
 
     def notify(self, message: str, *, title: str = "", severity: SeverityLevel = "information",
                timeout: float | None = None, markup: bool = False) -> None:
@@ -237,8 +245,13 @@ class FaceInspectApp(App[None]):
         gc.unfreeze()  # the process goes on without the inspector (tests, a caller of run_tui)
 
     # -- workers (their errors all go to on_worker_state_changed) --------------------------------
+    def next_request(self) -> int:
+        """A new run request (on the UI thread): the scenes and results of older ones are stale."""
+        self._request += 1
+        return self._request
+
     @work(thread=True, exclusive=True, group="run", exit_on_error=False)
-    def load_profile(self, profile: str | None) -> None:
+    def load_profile(self, profile: str | None, request: int) -> None:
         self.post_message(RunProgress(0.0, f"loading profile {profile or '(default)'}…"))
         try:
             if self._preloaded:
@@ -250,11 +263,11 @@ class FaceInspectApp(App[None]):
             raise ProfileLoadFailed(profile, message_of(exc)) from exc
         assert scene is not None
         _ = scene.mouth_slit  # for the Landmarks view's checks, off the UI thread
-        self.post_message(SceneLoaded(scene))
-        self._run(variant)
+        self.post_message(SceneLoaded(scene, variant, request))
+        self._run(variant, request)
 
     @work(thread=True, exclusive=True, group="run", exit_on_error=False)
-    def regenerate_mask(self, profile: str, landmarks: Path, variant: Variant) -> None:
+    def regenerate_mask(self, profile: str, landmarks: Path, variant: Variant, request: int) -> None:
         """The mask generated on the corrected landmarks, then ``variant`` run on it."""
         self.post_message(RunProgress(0.0, f"generating the mask on {landmarks.name}…"))
         try:
@@ -262,14 +275,14 @@ class FaceInspectApp(App[None]):
         except Exception as exc:
             raise ProfileLoadFailed(profile, message_of(exc)) from exc
         _ = scene.mouth_slit  # for the Landmarks view's checks, off the UI thread
-        self.post_message(SceneLoaded(scene))
-        self._run(variant)
+        self.post_message(SceneLoaded(scene, variant, request))
+        self._run(variant, request)
 
     @work(thread=True, exclusive=True, group="run", exit_on_error=False)
-    def run_variant(self, values: dict) -> None:
-        self._run(self.session.profile_variant(**values))
+    def run_variant(self, values: dict, request: int) -> None:
+        self._run(self.session.profile_variant(**values), request)
 
-    def _run(self, variant: Variant) -> None:
+    def _run(self, variant: Variant, request: int) -> None:
         worker = get_current_worker()
         cached = self.session.cached(variant) is not None
         try:
@@ -278,7 +291,7 @@ class FaceInspectApp(App[None]):
         except Cancelled:
             return
         if not worker.is_cancelled:
-            self.post_message(RunFinished(result, cached))
+            self.post_message(RunFinished(result, cached, request))
 
     def report_progress(self, fraction: float, text: str) -> None:  # on a worker thread
         self.post_message(RunProgress(fraction, text))
@@ -317,6 +330,8 @@ class FaceInspectApp(App[None]):
         if event.state != WorkerState.ERROR or event.worker.error is None:
             return
         error = event.worker.error
+        if event.worker.group == "run":
+            self.drop_awaited_run("its run failed")
         if isinstance(error, ProfileLoadFailed):
             self.profile_failed(error.profile, error.error)
         else:
@@ -373,7 +388,8 @@ class FaceInspectApp(App[None]):
         """The previous profile's numbers must not stay on screen (nor be exported under the
         new profile's name): the session forgets its scene and the views are emptied."""
         self.session.forget_scene()
-        self.result = None
+        self.result = self.shown_scene = None
+        self.drop_awaited_run("the profile failed to load")
         if self.playing is not None:
             self.playing.stop()
             self.playing = None
@@ -387,8 +403,21 @@ class FaceInspectApp(App[None]):
         self.status.say(f"profile {profile or '(default)'} failed: pick another")
         self.notify(error, title="profile", severity="error", timeout=15)
 
+    def drop_awaited_run(self, why: str) -> None:
+        """No run is awaited any more; an export that waited for it is dropped, and said so."""
+        self._awaited = None
+        if self._queued_export is not None:
+            self._queued_export = None
+            self.notify(f"the export waiting for the run was dropped: {why}; press e again", title="export",
+                        severity="warning", timeout=10)
+
     async def on_scene_loaded(self, message: SceneLoaded) -> None:
-        scene = message.scene
+        if message.request != self._request:
+            return  # a newer request superseded the worker that loaded it
+        scene = self.shown_scene = message.scene
+        # the numbers on show describe the previous head or mask: until this scene's run
+        # finishes nothing is current (an export waits for that run, rather than taking them)
+        self.result, self._awaited = None, message.variant
         self.sub_title = (
             f"{scene.name}: {scene.head.n_vertices} head vertices, {len(scene.control.vertices)} control, {scene.n_frames} frames"
         )
@@ -398,9 +427,10 @@ class FaceInspectApp(App[None]):
         pickers = self.query_one(Pickers)
         if scene.name in self.profiles:
             pickers.show_profile(scene.name)
-        await pickers.show_variant(self.session.profile_variant())
+        await pickers.show_variant(message.variant)  # the variant being run (after m, the one picked)
         for warning in scene.warnings:
             self.notify(warning, title="input", severity="warning", timeout=10)
+        self.refresh_landmarks()  # correctable now, before the run finishes
 
     def on_syllables_view_tier_picked(self, message: SyllablesView.TierPicked) -> None:
         """Another TextGrid tier: the label tables of every cached run are recomputed, no re-run."""
@@ -416,8 +446,18 @@ class FaceInspectApp(App[None]):
         self.refresh_views()
 
     def on_run_finished(self, message: RunFinished) -> None:
+        if message.request != self._request:
+            return  # superseded: its worker was cancelled after it had posted this
         result = message.result
-        self.result = result
+        self.result, self._awaited = result, None
+        queued, self._queued_export = self._queued_export, None
+        if queued is not None:
+            request, folder = queued
+            if request == message.request:
+                self.export(result, folder)
+            else:
+                self.notify("the export waiting for the run was dropped: another variant was picked since; press e again",
+                            title="export", severity="warning", timeout=10)
         self.frame = min(self.frame, result.n_frames - 1)
         self.progress.display = False  # its place goes to the status: the mean in sight
         mean, _ = result.mean_variance
@@ -521,19 +561,24 @@ class FaceInspectApp(App[None]):
 
     def refresh_landmarks(self, view: str | None = None) -> None:
         """The Landmarks view, if it is ``view`` (default: the visible one)."""
-        if self.session.scene is None or (view or self.query_one(TabbedContent).active) != LANDMARKS.id:
+        scene = self.shown_scene
+        if scene is None or (view or self.query_one(TabbedContent).active) != LANDMARKS.id:
             return
         from faceinspect.engine.masks import landmarks_file_for
 
-        scene = self.scene
         self.query_one(LandmarksView).show(scene, landmarks_file_for(scene.profile, self.session.setup_path),
                                            self.query_one(FaceView).images.submit)
 
     def on_landmarks_view_regenerate(self, message: LandmarksView.Regenerate) -> None:
-        if self.session.scene is None:
+        """From now on the found mask's numbers are not current: an export waits for the new
+        mask's run (the worker's SceneLoaded could come after the next key)."""
+        scene = self.shown_scene
+        if scene is None:
             return
-        variant = self.result.variant if self.result is not None else self.session.profile_variant()
-        self.regenerate_mask(self.scene.name, message.path, variant)
+        variant = self.result.variant if self.result is not None else self._awaited or self.session.profile_variant()
+        request = self.next_request()
+        self.result, self._awaited = None, variant
+        self.regenerate_mask(scene.name, message.path, variant, request)
 
     def action_focus_view(self) -> None:
         """The visible view takes the keys: the view itself if it takes them (Landmarks: its
@@ -553,11 +598,13 @@ class FaceInspectApp(App[None]):
 
     # -- events of the views --------------------------------------------------------------------
     def on_pickers_profile_picked(self, message: Pickers.ProfilePicked) -> None:
-        self.load_profile(message.profile)
+        self.load_profile(message.profile, self.next_request())
 
     def on_pickers_variant_picked(self, message: Pickers.VariantPicked) -> None:
         if self.session.scene is not None:
-            self.run_variant(message.values)
+            if self.result is None:
+                self._awaited = None  # another variant than the one awaited: its name is known only in the worker
+            self.run_variant(message.values, self.next_request())
 
     def on_compare_view_pin_toggled(self, message: CompareView.PinToggled) -> None:
         self.toggle_pin(message.variant)
@@ -626,17 +673,34 @@ class FaceInspectApp(App[None]):
         self.push_screen(HelpScreen(self.help_rows()))
 
     def action_export(self) -> None:
-        result = self.result
-        if result is None:
+        """Export the current result; while a new profile's or mask's run is going (no result
+        is current), its result once it finishes."""
+        result, awaited, scene = self.result, self._awaited, self.shown_scene
+        if result is not None:
+            variant, scene_name = result.variant, result.scene_name
+        elif awaited is not None and scene is not None:
+            variant, scene_name = awaited, scene.name
+        else:
             self.notify("nothing to export yet: the run is still going", severity="warning")
             return
-        default = f"faceinspect-export/{result.variant.file_name(result.scene_name)}"
+        request = self._request
+        default = f"faceinspect-export/{variant.file_name(scene_name)}"
 
         def chosen(folder: str | None) -> None:
-            if folder:
+            if not folder:
+                return
+            if result is not None:
                 self.export(result, folder)
+            elif self.result is not None and request == self._request:  # it finished while the dialog was open
+                self.export(self.result, folder)
+            elif request == self._request:
+                self._queued_export = (request, folder)
+                self.notify(f"{variant.label}: exported to {folder} when its run finishes", title="export")
+            else:
+                self.notify("not exported: another variant or mask was asked for while the dialog was open; "
+                            "press e again", title="export", severity="warning", timeout=10)
 
-        self.push_screen(ExportScreen(default), chosen)
+        self.push_screen(ExportScreen(default, waiting=result is None), chosen)
 
     def action_snapshot(self) -> None:
         if self.result is None:

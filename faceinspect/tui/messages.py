@@ -7,11 +7,14 @@ from textual.message import Message
 from faceinspect.engine.run import RunResult
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.study import StudyRow
+from faceinspect.engine.variant import Variant
 
 
 class SceneLoaded(Message):
-    def __init__(self, scene: Scene) -> None:
-        self.scene = scene
+    """``variant``: the one the worker runs next on it; ``request``: the run request it answers."""
+
+    def __init__(self, scene: Scene, variant: Variant, request: int) -> None:
+        self.scene, self.variant, self.request = scene, variant, request
         super().__init__()
 
 
@@ -22,8 +25,10 @@ class RunProgress(Message):
 
 
 class RunFinished(Message):
-    def __init__(self, result: RunResult, cached: bool) -> None:
-        self.result, self.cached = result, cached
+    """``request``: the run request it answers (a newer one makes it stale)."""
+
+    def __init__(self, result: RunResult, cached: bool, request: int) -> None:
+        self.result, self.cached, self.request = result, cached, request
         super().__init__()
 
 

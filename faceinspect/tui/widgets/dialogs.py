@@ -33,14 +33,16 @@ class HelpScreen(ModalScreen[None]):
 class ExportScreen(ModalScreen[str | None]):
     BINDINGS: ClassVar[list[BindingType]] = [Binding("escape", "cancel", "cancel")]
 
-    def __init__(self, default: str) -> None:
+    def __init__(self, default: str, waiting: bool = False) -> None:
+        """``waiting``: the current variant's run is still going; its files are written when it finishes."""
         super().__init__()
-        self.default = default
+        self.default, self.waiting = default, waiting
 
     def compose(self) -> ComposeResult:
         with Vertical(id="export-box"):
+            when = " (its run is still going: they are written when it finishes)" if self.waiting else ""
             yield Static("export dataMetrics.txt, resultados.txt, syllables.csv and segments.csv of the "
-                         "current variant, and variant.json naming it, to this folder:", id="export-text")
+                         f"current variant, and variant.json naming it, to this folder{when}:", id="export-text")
             yield Input(self.default, id="export-path")
             yield Button("export", variant="primary", id="export-go")
 
