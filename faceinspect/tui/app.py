@@ -14,6 +14,8 @@ from textual import on, work
 from textual.app import App, ComposeResult
 from textual.binding import Binding, BindingType
 from textual.containers import Horizontal, Vertical
+from textual.driver import Driver
+from textual.drivers.web_driver import WebDriver
 from textual.notifications import SeverityLevel
 from textual.timer import Timer
 from textual.widget import Widget
@@ -37,6 +39,7 @@ from faceinspect.tui.messages import (
     WorkFailed,
 )
 from faceinspect.tui.views import COMPARE, FACE, FRAMES, LANDMARKS, SYLLABLES, VIEWS
+from faceinspect.tui.web_driver import SerialWebDriver
 from faceinspect.tui.widgets.compare import CompareView
 from faceinspect.tui.widgets.dialogs import ExportScreen, GotoScreen, HelpScreen
 from faceinspect.tui.widgets.face import FacePanel, FaceView
@@ -118,6 +121,11 @@ class FaceInspectApp(App[None]):
         Binding("c", "face('overlay')", "control mesh", show=False, group=FACE_MODES),
         Binding("v", "face('view')", "face view", show=False, group=FACE_MODES),
     ]
+
+    def get_driver_class(self) -> type[Driver]:
+        driver = super().get_driver_class()
+        # served by textual-serve: the stock web driver can interleave a download with the screen
+        return SerialWebDriver if driver is WebDriver else driver
 
     def __init__(self, setup: Path | None = None, profile: str | None = None, control: Path | None = None,
                  session: Session | None = None, sweep: Path | None = None):
