@@ -205,7 +205,8 @@ def test_a_skinned_quantised_mesh_is_placed_by_its_skin_not_its_node(tmp_path):
              pygltflib.Node(name="Root", children=[0, 1])]
     gltf = pygltflib.GLTF2(scene=0, scenes=[pygltflib.Scene(nodes=[2])], nodes=nodes, meshes=[mesh],
                            skins=[pygltflib.Skin(joints=[1], inverseBindMatrices=2)], accessors=accessors,
-                           bufferViews=views, buffers=[pygltflib.Buffer(byteLength=len(blob))])
+                           bufferViews=views, buffers=[pygltflib.Buffer(byteLength=len(blob))],
+                           extensionsUsed=["KHR_mesh_quantization"], extensionsRequired=["KHR_mesh_quantization"])
     gltf.set_binary_blob(blob)
     gltf.save_binary(str(tmp_path / "skinned.glb"))
     (prim,) = read_gltf(tmp_path / "skinned.glb")

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
+from faceinspect.io.gltf_checks import COMPONENT_SIZE, GltfDocument, field, shown
 
 # componentType -> numpy dtype; accessor type -> components
 COMPONENT: dict[int, type[np.integer] | type[np.floating]] = {
@@ -31,7 +32,7 @@ COMPONENT: dict[int, type[np.integer] | type[np.floating]] = {
     5125: np.uint32,
     5126: np.float32,
 }
-WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
+WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}  # MAT2/MAT3 are never read
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 # Geometry compression this reader cannot decode: such a file needs re-exporting without it.
 UNSUPPORTED_EXTENSIONS = ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression")
@@ -62,75 +63,42 @@ class GltfPrimitive:
         return None
 
 
-def _buffers(gltf, path: Path) -> list[bytes]:
-    blobs = []
-    for i, buffer in enumerate(gltf.buffers):
-        try:
-            data = gltf.get_data_from_buffer_uri(buffer.uri)
-        except OSError as exc:
-            raise InputError(path, None, f"buffer {i}: cannot read {buffer.uri!r} ({exc})") from None
-        if data is None:
-            raise InputError(path, None, f"buffer {i}: expected its data (uri {buffer.uri!r} not found)")
-        blobs.append(bytes(data))
-    return blobs
-
-
-def _view_array(gltf, blobs, path: Path, view_index: int, offset: int, dtype, width: int, count: int) -> np.ndarray:
-    view = gltf.bufferViews[view_index]
-    blob = blobs[view.buffer]
+def _view_array(doc: GltfDocument, view_index: int, offset: int, dtype, width: int, count: int,
+                element: int, strided: bool = True) -> np.ndarray:
+    """``count`` rows of ``width`` components from a buffer view the document's checks passed."""
+    view = doc.gltf.bufferViews[view_index]
+    blob = doc.blobs[view.buffer]
     itemsize = np.dtype(dtype).itemsize
-    stride = view.byteStride or itemsize * width
-    start = (view.byteOffset or 0) + (offset or 0)
-    end = start + stride * (count - 1) + itemsize * width if count else start
-    if end > len(blob) or end > (view.byteOffset or 0) + view.byteLength:
-        raise InputError(path, None, f"bufferView {view_index}: expected {end - start} bytes, the buffer is shorter")
-    raw = np.frombuffer(blob, np.uint8, end - start, start)
-    if stride == itemsize * width:
-        return np.frombuffer(raw.tobytes(), dtype).reshape(count, width)
+    stride = (view.byteStride if strided else None) or element
+    start = (view.byteOffset or 0) + offset
+    raw = np.frombuffer(blob, np.uint8, stride * (count - 1) + element, start)
     rows = np.lib.stride_tricks.as_strided(raw, (count, itemsize * width), (stride, 1))
-    return np.frombuffer(rows.copy().tobytes(), dtype).reshape(count, width)
+    return np.frombuffer(np.ascontiguousarray(rows).tobytes(), np.dtype(dtype).newbyteorder("<")).reshape(count, width)
 
 
-def _accessor(gltf, blobs, path: Path, index: int) -> np.ndarray:
+def _accessor(doc: GltfDocument, index: int, where: str) -> np.ndarray:
     """An accessor as float or int rows ``(count, width)``, sparse substitution applied."""
-    if index is None or not 0 <= index < len(gltf.accessors):
-        raise InputError(path, None, f"expected an accessor index below {len(gltf.accessors)}, got {index}")
-    acc = gltf.accessors[index]
-    dtype, width = COMPONENT.get(acc.componentType), WIDTH.get(acc.type)
-    if dtype is None or width is None:
-        raise InputError(path, None, f"accessor {index}: unsupported componentType {acc.componentType} / type {acc.type}")
+    acc = doc.gltf.accessors[index]
+    dtype, width = COMPONENT[acc.componentType], WIDTH[acc.type]
+    element = doc.element_size(acc)
     if acc.bufferView is None:
         data = np.zeros((acc.count, width), dtype)
     else:
-        data = _view_array(gltf, blobs, path, acc.bufferView, acc.byteOffset, dtype, width, acc.count).copy()
-    if acc.sparse is not None and acc.sparse.count:
-        s = acc.sparse
-        idx = _view_array(gltf, blobs, path, s.indices.bufferView, s.indices.byteOffset,
-                          COMPONENT[s.indices.componentType], 1, s.count)[:, 0].astype(np.int64)
-        vals = _view_array(gltf, blobs, path, s.values.bufferView, s.values.byteOffset, dtype, width, s.count)
-        if idx.max() >= acc.count:
-            raise InputError(path, None, f"accessor {index}: sparse index beyond its {acc.count} elements")
-        data[idx] = vals
+        data = _view_array(doc, acc.bufferView, acc.byteOffset or 0, dtype, width, acc.count, element).copy()
+    sparse = acc.sparse
+    if sparse is not None:
+        indices, values = field(sparse, "indices"), field(sparse, "values")
+        size = COMPONENT_SIZE[field(indices, "componentType")]
+        idx = _view_array(doc, field(indices, "bufferView"), field(indices, "byteOffset") or 0,
+                          COMPONENT[field(indices, "componentType")], 1, field(sparse, "count"), size, False)[:, 0]
+        idx = idx.astype(np.int64)
+        if np.any(np.diff(idx) <= 0) or idx[-1] >= acc.count:
+            raise doc.fail(f"{where}.sparse.indices", f"expected increasing element numbers below {acc.count}")
+        data[idx] = _view_array(doc, field(values, "bufferView"), field(values, "byteOffset") or 0, dtype, width,
+                                len(idx), element, False)
     if acc.normalized and np.issubdtype(dtype, np.integer):
         return np.maximum(data / float(np.iinfo(np.dtype(dtype)).max), -1.0)
     return data.astype(float) if np.issubdtype(dtype, np.floating) else data.astype(np.int64)
-
-
-def _node_matrix(node) -> np.ndarray:
-    if node.matrix is not None and len(node.matrix) == 16:
-        return np.asarray(node.matrix, float).reshape(4, 4).T  # column-major in the file
-    t = np.asarray(node.translation if node.translation is not None else (0, 0, 0), float)
-    x, y, z, w = node.rotation if node.rotation is not None else (0.0, 0.0, 0.0, 1.0)
-    s = np.asarray(node.scale if node.scale is not None else (1, 1, 1), float)
-    rotation = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-    matrix = np.eye(4)
-    matrix[:3, :3] = rotation * s[None, :]
-    matrix[:3, 3] = t
-    return matrix
 
 
 def _triangles(indices: np.ndarray, mode: int) -> np.ndarray:
@@ -162,25 +130,28 @@ def vrm_presets(gltf, path: Path) -> dict[int, dict[str, list[tuple[int, float]]
     extensions = gltf.extensions if isinstance(gltf.extensions, dict) else {}
     found: dict[int, dict[str, list[tuple[int, float]]]] = {}
 
-    def bind(mesh, preset: str, index, weight) -> None:
+    def bind(mesh, preset: str, index, weight, full: float = 1.0) -> None:
         if isinstance(mesh, int) and isinstance(index, int) and isinstance(weight, (int, float)) and weight:
-            found.setdefault(mesh, {}).setdefault(preset, []).append((index, float(weight)))
+            found.setdefault(mesh, {}).setdefault(preset, []).append((index, float(weight) / full))
 
-    old = extensions.get("VRM")
-    groups = old.get("blendShapeMaster", {}).get("blendShapeGroups", []) if isinstance(old, dict) else []
-    for group in groups if isinstance(groups, list) else []:
+    def member(value, key: str, default):
+        """``value[key]`` of the default's type, else the default: VRM extensions are read
+        as far as they are well formed and otherwise ignored."""
+        got = value.get(key, default) if isinstance(value, dict) else default
+        return got if isinstance(got, type(default)) else default
+
+    for group in member(member(member(extensions, "VRM", {}), "blendShapeMaster", {}), "blendShapeGroups", []):
         preset = VRM0_PRESETS.get(str(group.get("presetName", "")).lower()) if isinstance(group, dict) else None
         if preset is None:
             continue
-        for b in group.get("binds", []):
+        for b in member(group, "binds", []):
             if isinstance(b, dict):
-                bind(b.get("mesh"), preset, b.get("index"), (b.get("weight") or 0) / 100.0)
-    new = extensions.get("VRMC_vrm")
-    expressions = new.get("expressions", {}).get("preset", {}) if isinstance(new, dict) else {}
-    for preset, expression in expressions.items() if isinstance(expressions, dict) else ():
-        if preset not in VRM_PRESETS or not isinstance(expression, dict):
+                bind(b.get("mesh"), preset, b.get("index"), b.get("weight"), 100.0)
+    expressions = member(member(member(extensions, "VRMC_vrm", {}), "expressions", {}), "preset", {})
+    for preset, expression in expressions.items():
+        if preset not in VRM_PRESETS:
             continue
-        for b in expression.get("morphTargetBinds", []):
+        for b in member(expression, "morphTargetBinds", []):
             node = b.get("node") if isinstance(b, dict) else None
             if isinstance(node, int) and 0 <= node < len(gltf.nodes) and gltf.nodes[node].mesh is not None:
                 bind(gltf.nodes[node].mesh, preset, b.get("index"), b.get("weight", 1.0))
@@ -203,25 +174,80 @@ def _with_presets(names: list[str], deltas: np.ndarray, presets: dict[str, list[
     return names + extra_names, np.concatenate([deltas, np.stack(extra)])
 
 
-def _skin_placement(gltf, blobs, path: Path, skin_index: int, node_world: dict[int, np.ndarray]) -> np.ndarray:
+def _skin_placement(doc: GltfDocument, skin_index: int, node_world: dict[int, np.ndarray]) -> np.ndarray:
     """Bind space to world of a skinned mesh: its first joint's world transform times that
     joint's inverse bind matrix (identity when the skin gives none)."""
-    if not 0 <= skin_index < len(gltf.skins):
-        raise InputError(path, None, f"expected a skin index below {len(gltf.skins)}, got {skin_index}")
-    skin = gltf.skins[skin_index]
-    if not skin.joints or skin.joints[0] not in node_world:
+    skin = doc.gltf.skins[skin_index]
+    if skin.joints[0] not in node_world:
         return np.eye(4)  # no joint in the scene to place it: its positions as they are
     inverse_bind = np.eye(4)
     if skin.inverseBindMatrices is not None:
-        matrices = _accessor(gltf, blobs, path, skin.inverseBindMatrices)
-        if matrices.shape[1] != 16 or len(matrices) == 0:
-            raise InputError(path, None, f"skin {skin_index}: expected MAT4 inverse bind matrices")
-        inverse_bind = matrices[0].reshape(4, 4).T  # column-major in the file
+        where = f"skins[{skin_index}].inverseBindMatrices"
+        inverse_bind = _accessor(doc, skin.inverseBindMatrices, where)[0].reshape(4, 4).T  # column-major in the file
+        if not (np.all(np.isfinite(inverse_bind)) and abs(np.linalg.det(inverse_bind[:3, :3])) > 0):
+            raise doc.fail(where, "expected a finite, invertible first matrix")
     return node_world[skin.joints[0]] @ inverse_bind
 
 
+def _placed_nodes(doc: GltfDocument) -> list[tuple[int, np.ndarray]]:
+    """Each node of the default scene (every root when there is none) that has a mesh, with
+    its world transform (its skin's when it has one)."""
+    gltf = doc.gltf
+    children = {c for n in gltf.nodes for c in (n.children or [])}
+    if gltf.scenes:
+        roots = list(gltf.scenes[gltf.scene or 0].nodes or [])
+    else:
+        roots = [i for i in range(len(gltf.nodes)) if i not in children]
+    placed: list[tuple[int, np.ndarray]] = []
+    node_world: dict[int, np.ndarray] = {}
+    stack = [(r, np.eye(4)) for r in reversed(roots)]
+    while stack:
+        node_index, parent = stack.pop()
+        if node_index in node_world:
+            raise doc.fail(f"nodes[{node_index}]", "expected a node tree (this node is reached twice)")
+        node = gltf.nodes[node_index]
+        world = parent @ doc.node_matrix(node, f"nodes[{node_index}]")
+        node_world[node_index] = world
+        if node.mesh is not None:
+            placed.append((node_index, world))
+        stack.extend((c, world) for c in reversed(node.children or []))
+    return [(i, _skin_placement(doc, gltf.nodes[i].skin, node_world) if gltf.nodes[i].skin is not None else world)
+            for i, world in placed]
+
+
+def _primitive_geometry(doc: GltfDocument, prim, where: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Local positions, triangles and dense morph deltas of one checked triangle primitive."""
+    mode = TRIANGLES if prim.mode is None else prim.mode
+    position = field(prim.attributes, "POSITION")
+    if mode not in (TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN) or position is None:
+        return None
+    local = _accessor(doc, position, f"{where}.attributes.POSITION")[:, :3]
+    if not np.all(np.isfinite(local)):
+        raise doc.fail(f"{where}.attributes.POSITION", "expected finite coordinates (found NaN or infinity)")
+    size = float(np.linalg.norm(np.ptp(local, axis=0)))
+    if not size > 0:
+        raise doc.fail(f"{where}.attributes.POSITION", "expected a surface, every vertex is at one point")
+    n = len(local)
+    order = np.arange(n) if prim.indices is None else _accessor(doc, prim.indices, f"{where}.indices")[:, 0]
+    faces = _triangles(np.asarray(order, np.int64), mode)
+    if faces.max() >= n:
+        raise doc.fail(f"{where}.indices", f"vertex number {faces.max()} beyond the {n} vertices of POSITION")
+    deltas = np.zeros((len(prim.targets or []), n, 3))
+    for k, target in enumerate(prim.targets or []):
+        if field(target, "POSITION") is None:
+            continue
+        name = f"{where}.targets[{k}].POSITION"
+        deltas[k] = _accessor(doc, field(target, "POSITION"), name)[:, :3]
+        largest = float(np.max(np.linalg.norm(deltas[k], axis=1)))
+        if not largest <= size:  # NaN too
+            raise doc.fail(name, f"expected vertex moves no larger than the mesh itself ({size:.3g} across), "
+                                 f"got {largest:.3g}")
+    return local, faces, deltas
+
+
 def read_gltf(path: str | Path) -> list[GltfPrimitive]:
-    """Every triangle primitive of the file's default scene (all nodes when it has no scene)."""
+    """Every triangle primitive of the file's default scene (all nodes when it has no scene),
+    after ``gltf_checks`` has checked the whole document."""
     import pygltflib
 
     path = Path(path)
@@ -232,74 +258,37 @@ def read_gltf(path: str | Path) -> list[GltfPrimitive]:
         # a VRM is a GLB by another name; pygltflib picks binary or JSON by the suffix
         gltf = reader.load_binary(str(path)) if path.suffix.lower() == ".vrm" else reader.load(str(path))
     except Exception as exc:  # pygltflib raises what json/struct raise on malformed files
-        raise InputError(path, None, f"cannot read as glTF 2.0 ({type(exc).__name__}: {exc})") from None
+        raise InputError(path, None, f"cannot read as glTF 2.0 ({type(exc).__name__}: {shown(str(exc))})") from None
     if gltf is None:
         raise InputError(path, None, "cannot read as glTF 2.0 (not a .gltf or .glb file)")
-    compressed = [e for e in (gltf.extensionsRequired or []) if e in UNSUPPORTED_EXTENSIONS]
+    doc = GltfDocument(gltf, path)
+    compressed = [e for e in doc.array("extensionsRequired") if e in UNSUPPORTED_EXTENSIONS]
     if compressed:
         raise InputError(path, None, f"the geometry is compressed with {', '.join(compressed)}, which faceinspect does not "
                                      "decode: export it again without compression (in Blender: glTF export, Compression off)")
-    blobs = _buffers(gltf, path)
-
-    children = {c for n in gltf.nodes for c in (n.children or [])}
-    if gltf.scenes:
-        roots = list(gltf.scenes[gltf.scene or 0].nodes or [])
-    else:
-        roots = [i for i in range(len(gltf.nodes)) if i not in children]
-    placed: list[tuple[int, np.ndarray]] = []
-    node_world: dict[int, np.ndarray] = {}
-    stack = [(r, np.eye(4)) for r in reversed(roots)]
-    seen: set[int] = set()
-    while stack:
-        node_index, parent = stack.pop()
-        if node_index in seen or not 0 <= node_index < len(gltf.nodes):
-            raise InputError(path, None, f"node {node_index}: expected a node tree (a node is reached twice or missing)")
-        seen.add(node_index)
-        node = gltf.nodes[node_index]
-        world = parent @ _node_matrix(node)
-        node_world[node_index] = world
-        if node.mesh is not None:
-            placed.append((node_index, world))
-        stack.extend((c, world) for c in reversed(node.children or []))
-    placed = [(i, _skin_placement(gltf, blobs, path, gltf.nodes[i].skin, node_world) if gltf.nodes[i].skin is not None
-               else world) for i, world in placed]
+    doc.check()
 
     presets = vrm_presets(gltf, path)
     primitives: list[GltfPrimitive] = []
-    for node_index, world in placed:
+    for node_index, world in _placed_nodes(doc):
         node = gltf.nodes[node_index]
         mesh = gltf.meshes[node.mesh]
         extras = mesh.extras if isinstance(mesh.extras, dict) else {}
-        for prim in mesh.primitives:
-            mode = TRIANGLES if prim.mode is None else prim.mode
-            if mode not in (TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN) or prim.attributes.POSITION is None:
+        for k, prim in enumerate(mesh.primitives):
+            geometry = _primitive_geometry(doc, prim, f"meshes[{node.mesh}].primitives[{k}]")
+            if geometry is None:
                 continue
-            local = _accessor(gltf, blobs, path, prim.attributes.POSITION)[:, :3]
-            n = len(local)
-            order = np.arange(n) if prim.indices is None else _accessor(gltf, blobs, path, prim.indices)[:, 0]
-            faces = _triangles(np.asarray(order, np.int64), mode)
-            if len(faces) == 0:
-                continue
-            if faces.max() >= n:
-                raise InputError(
-                    path, None, f"mesh {mesh.name or node.mesh}: triangle index {faces.max()} beyond its {n} vertices"
-                )
-            targets = prim.targets or []
-            names = [str(t) for t in extras.get("targetNames", [])]
-            if len(names) != len(targets):
-                names = [f"target{i}" for i in range(len(targets))]
-            deltas = np.zeros((len(targets), n, 3))
-            for k, target in enumerate(targets):
-                position = target.get("POSITION") if isinstance(target, dict) else getattr(target, "POSITION", None)
-                if position is not None:
-                    deltas[k] = _accessor(gltf, blobs, path, position)[:, :3]
+            local, faces, deltas = geometry
+            names = list(extras.get("targetNames", []))
+            if len(names) != len(deltas):
+                names = [f"target{i}" for i in range(len(deltas))]
             names, deltas = _with_presets(names, deltas, presets.get(node.mesh, {}))
             linear = world[:3, :3]
             vertices = local @ linear.T + world[:3, 3]
             if np.linalg.det(linear) < 0:  # a mirroring node turns the winding inside out
                 faces = faces[:, ::-1]
             primitives.append(GltfPrimitive(
-                index=len(primitives), mesh_name=mesh.name or "", node_name=node.name or "",
+                index=len(primitives), mesh_name=str(mesh.name or ""), node_name=str(node.name or ""),
                 vertices=vertices, faces=faces, target_names=tuple(names), target_deltas=deltas @ linear.T,
             ))
     return checked_primitives(primitives, path)
