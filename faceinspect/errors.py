@@ -2,8 +2,18 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from pathlib import Path
+
+# Line breaks and other control characters, as an input's text may carry them into a message.
+_CONTROL = re.compile("[\x00-\x1f\x7f\x85\u2028\u2029]")
+
+
+def one_line(text: str) -> str:
+    """``text`` with its line breaks and control characters escaped (``\\n``, ``\\x00``), so
+    a message quoting an input's text stays one line."""
+    return _CONTROL.sub(lambda m: repr(m.group())[1:-1], text)
 
 
 class FaceinspectError(Exception):
@@ -16,8 +26,8 @@ class InputError(FaceinspectError):
     def __init__(self, path: str | Path | None, line: int | None, expected: str):
         self.path = None if path is None else Path(path)
         self.line = line
-        self.expected = expected
-        where = "" if path is None else str(path)
+        self.expected = expected = one_line(expected)
+        where = "" if path is None else one_line(str(path))
         if line is not None:
             where += f":{line}"
         super().__init__(f"{where}: {expected}" if where else expected)

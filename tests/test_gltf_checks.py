@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from gltf_heads import write_glb
-from gltf_mutations import join_glb, split_glb
+from mutations import join_glb, split_glb
 
 from faceinspect.errors import InputError
 from faceinspect.io.mesh import load_head

@@ -155,6 +155,12 @@ def _shown(text: str) -> str:
     return repr(text if len(text) <= 40 else text[:40] + "...")
 
 
+def shown(value: object) -> str:
+    """A value from an input as an error quotes it: its repr, at most 60 characters."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
 def _range(low, high) -> str:
     if low is None:
         return f"at most {high:g}"

@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
-from faceinspect.io.gltf_checks import COMPONENT_SIZE, GltfDocument, field, shown
+from faceinspect.io.checks import shown
+from faceinspect.io.gltf_checks import COMPONENT_SIZE, GltfDocument, field
 
 # componentType -> numpy dtype; accessor type -> components
 COMPONENT: dict[int, type[np.integer] | type[np.floating]] = {
@@ -262,7 +263,7 @@ def read_gltf(path: str | Path) -> list[GltfPrimitive]:
     if gltf is None:
         raise InputError(path, None, "cannot read as glTF 2.0 (not a .gltf or .glb file)")
     doc = GltfDocument(gltf, path)
-    compressed = [e for e in doc.array("extensionsRequired") if e in UNSUPPORTED_EXTENSIONS]
+    compressed = [e for e in doc.array("extensionsRequired", of_objects=False) if e in UNSUPPORTED_EXTENSIONS]
     if compressed:
         raise InputError(path, None, f"the geometry is compressed with {', '.join(compressed)}, which faceinspect does not "
                                      "decode: export it again without compression (in Blender: glTF export, Compression off)")

@@ -20,7 +20,7 @@ from urllib.parse import unquote
 import numpy as np
 
 from faceinspect.errors import InputError
-from faceinspect.io.checks import MAX_COORDINATE
+from faceinspect.io.checks import MAX_COORDINATE, shown
 
 BYTE, UNSIGNED_BYTE, SHORT, UNSIGNED_SHORT, UNSIGNED_INT, FLOAT = 5120, 5121, 5122, 5123, 5125, 5126
 COMPONENT_SIZE = {BYTE: 1, UNSIGNED_BYTE: 1, SHORT: 2, UNSIGNED_SHORT: 2, UNSIGNED_INT: 4, FLOAT: 4}
@@ -39,12 +39,6 @@ MAX_ZERO_ELEMENTS = 2**22
 # vertices (about 800 MB).
 MAX_TARGET_VERTICES = 2**25
 MAX_SCALE = 1e6
-
-
-def shown(value: Any) -> str:
-    """``value`` as the error quotes it: one line, at most 60 characters."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def field(obj: Any, name: str) -> Any:
@@ -67,12 +61,20 @@ class GltfDocument:
     def fail(self, where: str, message: str) -> InputError:
         return InputError(self.path, None, f"{where}: {message}")
 
-    def array(self, name: str) -> list:
+    def array(self, name: str, of_objects: bool = True) -> list:
         value = field(self.gltf, name)
         if value is None:
             return []
         if not isinstance(value, list):
             raise self.fail(name, f"expected a list, got {shown(value)}")
+        for i, item in enumerate(value if of_objects else ()):
+            self.object(item, f"{name}[{i}]")
+        return value
+
+    def object(self, value: Any, where: str) -> Any:
+        """``value`` when it is a JSON object (pygltflib's class for it, or the dict)."""
+        if value is None or isinstance(value, (bool, int, float, str, list)):
+            raise self.fail(where, f"expected an object {{...}}, got {shown(value)}")
         return value
 
     def integer(self, value: Any, where: str, low: int = 0, high: int | None = None) -> int:
@@ -211,9 +213,9 @@ class GltfDocument:
 
     def _check_sparse(self, sparse: Any, where: str, count: int, element: int, size: int) -> None:
         n = self.integer(field(sparse, "count"), f"{where}.count", 1, count)
-        indices, values = field(sparse, "indices"), field(sparse, "values")
-        if indices is None or values is None:
-            raise self.fail(where, "expected both indices and values")
+        self.object(sparse, where)
+        indices = self.object(field(sparse, "indices"), f"{where}.indices")
+        values = self.object(field(sparse, "values"), f"{where}.values")
         component = field(indices, "componentType")
         if component not in INDEX_COMPONENTS or isinstance(component, bool):
             raise self.fail(f"{where}.indices.componentType", f"expected one of {list(INDEX_COMPONENTS)}, got "
@@ -314,13 +316,12 @@ class GltfDocument:
             if names is not None and (not isinstance(names, list) or not all(isinstance(n, str) for n in names)):
                 raise self.fail(f"{where}.extras.targetNames", f"expected a list of strings, got {shown(names)}")
             for k, primitive in enumerate(primitives):
-                self._check_primitive(primitive, f"{where}.primitives[{k}]")
+                self._check_primitive(self.object(primitive, f"{where}.primitives[{k}]"), f"{where}.primitives[{k}]")
 
     def _check_primitive(self, primitive: Any, where: str) -> None:
         mode = field(primitive, "mode")
         mode = 4 if mode is None else self.integer(mode, f"{where}.mode", 0, 6)
-        attributes = field(primitive, "attributes")
-        position = field(attributes, "POSITION") if attributes is not None else None
+        position = field(self.object(field(primitive, "attributes"), f"{where}.attributes"), "POSITION")
         if position is None:
             return
         accessor = self.use(position, f"{where}.attributes.POSITION", ("VEC3",), POSITION_COMPONENTS[self.quantized])
@@ -343,8 +344,7 @@ class GltfDocument:
             raise self.fail(f"{where}.targets", f"expected at most {MAX_TARGET_VERTICES} target vertices in all, got "
                                                 f"{len(targets)} x {n}")
         for t, target in enumerate(targets):
-            if not isinstance(target, dict) and not hasattr(target, "POSITION"):
-                raise self.fail(f"{where}.targets[{t}]", f"expected an object of attributes, got {shown(target)}")
+            self.object(target, f"{where}.targets[{t}]")
             target_position = field(target, "POSITION")
             if target_position is None:
                 continue

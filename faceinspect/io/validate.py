@@ -48,13 +48,37 @@ def validate_mesh_arrays(vertices, faces, path: str | Path | None, what: str = "
     return vertices.astype(float), faces
 
 
+MAX_JSON_DEPTH = 32  # levels of nesting; faceinspect's JSON files have two or three
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def parse_json(text: str, path: Path, what: str):
+    """``text`` as strict JSON (no NaN or Infinity, at most MAX_JSON_DEPTH levels deep); an
+    InputError naming the line otherwise."""
+    try:
+        data = json.loads(text, parse_constant=_no_constant)
+    except RecursionError:
+        raise InputError(path, None, f"expected the {what} as JSON nested at most {MAX_JSON_DEPTH} levels deep") from None
+    except ValueError as exc:  # JSONDecodeError, NaN/Infinity, integers of more than 4300 digits
+        line = getattr(exc, "lineno", None)
+        reason = getattr(exc, "msg", None) or (exc.args[0] if exc.args else str(exc))
+        raise InputError(path, line, f"expected the {what} as JSON ({str(reason)!r:.80})") from None
+    level = [(data, 1)]
+    while level:
+        value, depth = level.pop()
+        if depth > MAX_JSON_DEPTH:
+            raise InputError(path, None, f"expected the {what} as JSON nested at most {MAX_JSON_DEPTH} levels deep")
+        children = value.values() if isinstance(value, dict) else value if isinstance(value, list) else ()
+        level.extend((child, depth + 1) for child in children)
+    return data
+
+
 def read_json_object(path: Path, what: str) -> dict:
     """A JSON file whose top level is an object; an InputError otherwise."""
-    text = read_text(path, what)
-    try:
-        meta = json.loads(text)
-    except (ValueError, RecursionError) as exc:
-        raise InputError(path, None, f"expected the {what} as JSON ({exc})") from None
+    meta = parse_json(read_text(path, what), path, what)
     if not isinstance(meta, dict):
         raise InputError(path, None, f"expected the {what} to be a JSON object {{...}}, got {type(meta).__name__}")
     return meta

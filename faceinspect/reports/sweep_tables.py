@@ -27,6 +27,7 @@ from faceinspect.engine.sweep import ERROR_NAMES, Cell
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import atomic_output, write_text_atomic
 from faceinspect.io.perceptual import SCORE_COLUMNS
+from faceinspect.io.validate import read_json_object
 from faceinspect.metrics.signals import SIGNAL_NAMES
 from faceinspect.metrics.truth import MEAN_MINUS_TRUTH, OVER_SMOOTHED, TRUTH_ROUGHNESS
 from faceinspect.reports.exports import format_csv
@@ -132,10 +133,7 @@ class SweepStore:
         manifest = self.folder / "manifest.json"
         mine = {"setup": setup, "control": control}
         if manifest.is_file():
-            try:
-                theirs = json.loads(manifest.read_text())
-            except ValueError as exc:
-                raise InputError(manifest, None, f"expected the sweep's manifest (JSON): {exc}") from None
+            theirs = read_json_object(manifest, "sweep's manifest")
             if {k: theirs.get(k) for k in mine} != mine:
                 raise InputError(manifest, None, f"this folder holds a sweep of setup {theirs.get('setup')} with control "
                                  f"{theirs.get('control') or 'from the profiles'}; use another --out for {setup}")

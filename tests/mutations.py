@@ -115,3 +115,25 @@ def mutate_glb(seed: bytes, rng: random.Random) -> bytes:
         return join_glb(doc, bytes(damaged[: len(blob)]))
     cut = rng.randrange(len(seed))
     return seed[:cut] if rng.random() < 0.5 else seed[:cut] + bytes([rng.randrange(256)]) + seed[cut + 1 :]
+
+
+# Text an outside fuzzer puts into a JSON file: deep nesting, numbers beyond any float or int
+# parser's comfort, JSON's non-standard constants, control characters.
+ODD_JSON_TEXT = (
+    "[" * 100_000, "{\"a\":" * 50_000, "1" + "0" * 5000, "1e999", "-1e999", "NaN", "Infinity", "-Infinity",
+    "\"\\u0000\"", "\"\\ud800\"", "\"a\nb\"", "\ufeff", "null", "true", "{}", "[]", "\"" , "}", "]", ",", ":",
+)
+
+
+def mutate_json_text(text: str, rng: random.Random) -> str:
+    """A damaged copy of the JSON ``text``: its document damaged, or odd text spliced in, or cut."""
+    kind = rng.random()
+    if kind < 0.5:
+        try:
+            return json.dumps(mutate_document(json.loads(text), rng), indent=rng.choice((None, 1)))
+        except ValueError:
+            pass
+    if kind < 0.85:
+        at = rng.randrange(len(text) + 1)
+        return text[:at] + rng.choice(ODD_JSON_TEXT) + text[at + rng.choice((0, 0, 1, 5)) :]
+    return text[: rng.randrange(len(text) + 1)]
