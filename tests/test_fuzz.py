@@ -736,3 +736,60 @@ def test_fau_and_npz_readers_agree_with_their_inputs(tmp_path):
     fau = parse_fau(text, "a.fau")
     assert fau.weights is not None
     np.testing.assert_allclose(fau.weights[:, 0], [0.1, 0.2, 0.3])
+
+
+# -- GLB heads and landmark files (issue 27): mutations as an outside campaign makes them ---------
+# At least 2,000 each (FACEINSPECT_FUZZ_EXAMPLES may lower it while developing).
+CAMPAIGN = settings(FUZZ, max_examples=min(FUZZ_EXAMPLES, 2000))
+
+
+@pytest.fixture(scope="module")
+def glb_seeds(tmp_path_factory) -> dict[str, bytes]:
+    """The small test head, and two real VRMs (0.x and 1.0, as the VRM Blender add-on writes them)."""
+    from test_gltf_checks import small_head
+
+    folder = tmp_path_factory.mktemp("glb-seeds")
+    data = Path(__file__).parent / "data"
+    return {"head.glb": small_head(folder / "head.glb").read_bytes(),
+            "vrm0.vrm": (data / "modifier_shapekey_vrm0.vrm").read_bytes(),
+            "vrm1.vrm": (data / "modifier_shapekey_vrm1.vrm").read_bytes()}
+
+
+@pytest.mark.slow
+@CAMPAIGN
+@given(st.sampled_from(["head.glb", "vrm0.vrm", "vrm1.vrm"]), st.randoms(use_true_random=False))
+def test_fuzz_glb(glb_seeds, name, rng):
+    from mutations import mutate_glb
+
+    head = _rejects_cleanly(load_head, _file(name, mutate_glb(glb_seeds[name], rng)), name=name)
+    _outcome(head)
+    if head is not None:
+        assert _finite(head.vertices) and np.abs(head.vertices).max() <= MAX_COORDINATE
+        if head.shapes is not None:
+            assert _finite(head.shapes.matrix.data)
+
+
+@pytest.fixture(scope="module")
+def default_head_and_marks():
+    from faceinspect import paths
+    from faceinspect.engine.masks import head_landmarks, landmarks_json
+
+    head = load_head(paths.DEFAULT_HEAD)
+    shapes = load_blendshapes(paths.DEFAULT_BLENDSHAPES, head.n_vertices)
+    return head, shapes, landmarks_json(head, head_landmarks(head, shapes, None))
+
+
+@pytest.mark.slow
+@CAMPAIGN
+@given(st.randoms(use_true_random=False))
+def test_fuzz_landmarks_json(default_head_and_marks, rng):
+    from mutations import mutate_json_text
+
+    from faceinspect.engine.masks import head_landmarks
+
+    head, shapes, seed = default_head_and_marks
+    path = _file("marks.json", mutate_json_text(seed, rng).encode("utf-8", "surrogatepass"))
+    marks = _rejects_cleanly(head_landmarks, head, shapes, None, path, name="marks.json")
+    _outcome(marks)
+    if marks is not None:
+        assert all(0 <= v < head.n_vertices for v in marks.named().values())
