@@ -430,6 +430,7 @@ def cmd_study(args) -> int:
     from rich.table import Table
 
     from faceinspect import paths
+    from faceinspect.engine.processes import capped_workers
     from faceinspect.engine.study import run_study, study_plan
     from faceinspect.errors import InputError
     from faceinspect.io.atomic import write_text_atomic
@@ -440,6 +441,9 @@ def cmd_study(args) -> int:
         raise InputError(None, None, f"--workers: expected at least 1, got {args.workers}")
     variants, left_out = study_plan(args.variants)
     console = Console()
+    _, capped = capped_workers(args.workers, len(variants))
+    if capped:
+        console.print(f"note: {capped}")
     if not console.is_terminal:
         console = Console(width=320)  # a pipe or file gets the whole table (with the panel signals, about 260 columns)
     with Progress(console=console, transient=True, auto_refresh=False) as bar:  # no refresh thread: the pool may fork

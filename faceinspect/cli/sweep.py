@@ -83,6 +83,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     from faceinspect import paths
     from faceinspect.algorithms import unknown_algorithm
+    from faceinspect.engine.processes import capped_workers
     from faceinspect.engine.sweep import CellFailed, expand_grid, run_cells
     from faceinspect.errors import InputError
     from faceinspect.io.setup import read_setup
@@ -111,7 +112,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if done:
         console.print(f"skipping {done} cells finished earlier in {args.out}")
 
-    workers = args.workers or min(max(len(todo), 1), os.cpu_count() or 1)
+    workers, capped = capped_workers(args.workers, len(todo))
+    if capped:
+        console.print(f"note: {capped}")
     where = f"Dask cluster {args.scheduler}" if args.scheduler else (
         "this process" if workers <= 1 else f"{workers} local processes")
 

@@ -35,6 +35,17 @@ def interactive_threads() -> int:
     return max(1, min(4, os.cpu_count() or 1))
 
 
+def capped_workers(requested: int | None, tasks: int) -> tuple[int, str | None]:
+    """Worker processes for ``tasks`` tasks: ``requested`` (default: all), at most one per core
+    and per task, as more only compete for the same cores and memory; with a note when the
+    request was cut."""
+    cap = max(1, min(tasks, os.cpu_count() or 1))
+    if requested is None or requested <= cap:
+        return (cap if requested is None else requested), None
+    return cap, (f"--workers {requested}: using {cap} (at most one per core, {os.cpu_count() or 1}, "
+                 f"and per task, {tasks})")
+
+
 def has_fork_server() -> bool:
     return os.name == "posix" and "forkserver" in multiprocessing.get_all_start_methods()
 

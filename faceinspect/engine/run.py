@@ -23,6 +23,7 @@ from faceinspect.algorithms.weights import associate
 from faceinspect.engine.accessories import teeth_pieces
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.variant import Variant
+from faceinspect.errors import FaceinspectError
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.aggregate import SyllableTable, per_syllable, variant_summary
 from faceinspect.metrics.agreement import agreement_for
@@ -38,6 +39,21 @@ TRUTH_CACHE_BYTES = 128 << 20  # true positions of a whole run kept for every va
 
 class Cancelled(Exception):
     """A run stopped because its caller asked (a newer run superseded it)."""
+
+
+class NonFiniteRun(FaceinspectError):
+    """A variant computed NaN or infinity (an algorithm's parameters beyond what its arithmetic
+    holds, e.g. rbf ``epsilon=1e308``): it is refused at the first chunk where it happens, so no
+    table, ranking or export ever holds the number."""
+
+
+def check_finite_chunk(label: str, frames: slice, values: dict[str, np.ndarray]) -> None:
+    """NonFiniteRun naming the quantity and the first frame of ``frames`` where it is not finite."""
+    for name, array in values.items():
+        bad = ~np.isfinite(array.reshape(len(array), -1)).all(axis=1)
+        if bad.any():
+            raise NonFiniteRun(f"variant {label}: {name} is not finite from frame {frames.start + int(np.argmax(bad))} "
+                               "(NaN or infinity); check the algorithm's parameters")
 
 
 @dataclass
@@ -327,6 +343,9 @@ class Engine:
                     errors[name][frames] = values
                 assert per_lip_error is not None  # allocated with the probe
                 per_lip_error[frames] = lip_error
+            check_finite_chunk(variant.label, frames, {
+                "the deformed head": positions, "roughness": summary[frames], "control residual": residual[frames],
+                **{name: values[frames] for name, values in errors.items()}})
             return t2 - t1, time.perf_counter() - t2
 
         chunks = [slice(start, min(n, start + self.chunk)) for start in range(0, n, self.chunk)]

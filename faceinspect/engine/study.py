@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import csv
 import functools
-import os
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
@@ -17,7 +16,7 @@ import numpy as np
 from faceinspect import paths
 from faceinspect.algorithms import NEEDS_EXTRA, unknown_algorithm
 from faceinspect.engine.loading import load_scene
-from faceinspect.engine.processes import process_context
+from faceinspect.engine.processes import capped_workers, process_context
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene
@@ -189,7 +188,7 @@ def run_study(
     row also holds its whole run (``StudyRow.result``, a few hundred kB), for a caller that shows
     the variants frame by frame rather than running them again."""
     variants = read_study() if variants is None else variants
-    workers = workers or min(len(variants), os.cpu_count() or 1)
+    workers, _ = capped_workers(workers, len(variants))
     start = time.perf_counter()
     rows: dict[str, StudyRow] = {}
     if workers <= 1 and executor is None:

@@ -1,0 +1,52 @@
+"""Counts a user types and numbers a variant computes (issue 27): workers are capped at the cores
+and tasks, and a variant whose numbers are not finite is refused at its first chunk of frames,
+so no study table or ranking ever holds a NaN."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from faceinspect import paths
+from faceinspect.engine.loading import load_scene
+from faceinspect.engine.processes import capped_workers
+from faceinspect.engine.run import Engine, NonFiniteRun
+from faceinspect.engine.study import read_study, run_study
+
+HUGE_EPSILON = "name=X\nvariant=rbf, epsilon beyond its arithmetic\ninterpolation=rbf\nkernel=multiquadric\nepsilon=1e308\n"
+
+
+def test_workers_are_capped_at_the_cores_and_the_tasks_with_a_note():
+    cores = os.cpu_count() or 1
+    assert capped_workers(None, 100) == (min(100, cores), None)
+    assert capped_workers(1, 100) == (1, None)
+    workers, note = capped_workers(1000, 3)
+    assert workers == min(3, cores) and note is not None and "--workers 1000: using" in note
+
+
+def test_a_variant_of_non_finite_numbers_is_refused_at_its_first_chunk(tmp_path):
+    # was: study wrote nan into lve, lve_mm, mve, aperture_ratio and control_residual, exit 0
+    study_file = tmp_path / "study.txt"
+    study_file.write_text(HUGE_EPSILON)
+    (variant,) = read_study(study_file)
+    engine = Engine(load_scene(paths.DEFAULT_SETUP), chunk=32)
+    assert engine.scene.n_frames > 2 * engine.chunk
+    done: list[float] = []
+    with pytest.raises(NonFiniteRun, match=r"epsilon=1e\+308.*not finite from frame 0"):
+        engine.run(variant.variant, progress=lambda fraction, _: done.append(fraction))
+    assert done == [0.0]  # refused before any chunk was reported done
+    with pytest.raises(NonFiniteRun):
+        run_study(variants=[variant], workers=1)
+
+
+def test_the_study_cli_refuses_it_with_one_line_and_writes_no_csv(tmp_path):
+    study_file = tmp_path / "study.txt"
+    study_file.write_text(HUGE_EPSILON)
+    done = subprocess.run([sys.executable, "-m", "faceinspect", "study", "--variants", str(study_file), "--workers", "1000",
+                           "--csv", str(tmp_path / "study.csv")], capture_output=True, text=True, timeout=600)
+    assert done.returncode != 0 and not (tmp_path / "study.csv").exists()
+    assert "not finite" in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert f"--workers 1000: using 1 (at most one per core, {os.cpu_count()}, and per task, 1)" in done.stdout
