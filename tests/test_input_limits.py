@@ -50,3 +50,32 @@ def test_the_study_cli_refuses_it_with_one_line_and_writes_no_csv(tmp_path):
     assert done.returncode != 0 and not (tmp_path / "study.csv").exists()
     assert "not finite" in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
     assert f"--workers 1000: using 1 (at most one per core, {os.cpu_count()}, and per task, 1)" in done.stdout
+
+
+def _sweep_cli(tmp_path, *options: str, without_dask: bool = False) -> subprocess.CompletedProcess:
+    hide = "import sys; sys.modules['distributed'] = None; " if without_dask else "import sys; "
+    code = hide + "from faceinspect.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    return subprocess.run([sys.executable, "-c", code, "sweep", "--out", str(tmp_path / "sweep"), "--algorithms",
+                           "barycentrics1", *options], capture_output=True, text=True, timeout=300)
+
+
+def test_a_malformed_scheduler_address_is_refused_where_the_option_is_read(tmp_path):
+    # was: a clear error, then a traceback from distributed's Client.__del__ twenty seconds later
+    done = _sweep_cli(tmp_path, "--scheduler", "nonsense")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "--scheduler: expected a Dask scheduler address tcp://HOST:PORT" in done.stderr
+
+
+def test_without_dask_the_scheduler_says_how_to_install_it(tmp_path):
+    # was: ModuleNotFoundError, exit 70
+    done = _sweep_cli(tmp_path, "--scheduler", "tcp://127.0.0.1:1", without_dask=True)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "pip install 'faceinspect[dask]'" in done.stderr
+
+
+def test_a_closed_port_says_what_it_waited_for():
+    from faceinspect.engine.sweep import dask_client
+    from faceinspect.errors import InputError
+
+    with pytest.raises(InputError, match=r"no Dask scheduler answered at tcp://127\.0\.0\.1:1 within 0\.5 s"):
+        dask_client("tcp://127.0.0.1:1", timeout=0.5)

@@ -12,6 +12,26 @@ EXIT_INTERRUPTED = 130
 EXIT_CELLS_FAILED = 1
 
 
+SCHEDULER_SCHEMES = ("tcp", "tls")
+
+
+def scheduler_address(text: str) -> str:
+    """``--scheduler``: a Dask scheduler's address, ``tcp://HOST:PORT`` (or ``tls://``); checked
+    here, as Dask's own Client left a traceback behind for a malformed one."""
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(text)
+        port = parts.port
+    except ValueError:
+        port = None
+        parts = urlsplit("")
+    if parts.scheme not in SCHEDULER_SCHEMES or not parts.hostname or port is None or not 0 < port < 65536:
+        raise argparse.ArgumentTypeError(f"expected a Dask scheduler address tcp://HOST:PORT (as 'dask scheduler' "
+                                         f"prints it), got {text!r}")
+    return text
+
+
 def add_sweep_parser(sub: Any) -> None:
     p = sub.add_parser("sweep", help="run a grid of variants x parameters x profiles (locally or on a Dask cluster) into Parquet")
     p.add_argument("--setup", type=Path, help="setup file (default: the embedded setups/setup.txt)")
@@ -28,7 +48,8 @@ def add_sweep_parser(sub: Any) -> None:
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="folder for sweep.parquet, sweep.csv, labels.parquet, frames.parquet, validity.json (re-running resumes)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: one per core; 1 runs in this process)")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on the Dask cluster of this scheduler instead")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", type=scheduler_address,
+                   help="run on the Dask cluster of this scheduler instead")
 
 
 def options_block(args: argparse.Namespace):
@@ -127,7 +148,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     failures: list[CellFailed] = []
     interrupted = False
-    outcomes = run_cells(todo, workers, args.scheduler, start_method="fork" if os.name == "posix" else None)
+    client = None
+    if args.scheduler:
+        from faceinspect.engine.sweep import CONNECT_TIMEOUT_S, dask_client
+
+        console.print(f"connecting to the Dask scheduler at {args.scheduler} (waiting up to {CONNECT_TIMEOUT_S:g} s "
+                      "for it to answer)")
+        client = dask_client(args.scheduler)
+    outcomes = run_cells(todo, workers, client, start_method="fork" if os.name == "posix" else None)
     try:
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), Rate(),
                       TextColumn("ETA"), TimeRemainingColumn(), TimeElapsedColumn(), console=console) as bar:
@@ -143,6 +171,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     finally:
         outcomes.close()
         store.flush()
+        if client is not None:
+            client.close()
     rows, report = store.write_tables(grid.cells)
     out = args.out
     console.print(f"{len(rows)} of {len(grid.cells)} cells in {out / 'sweep.parquet'}, {out / 'sweep.csv'}, "

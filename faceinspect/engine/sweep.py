@@ -334,16 +334,21 @@ def run_on_pool(
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def dask_client(scheduler: str, timeout: float = 10.0):
+CONNECT_TIMEOUT_S = 10.0
+
+
+def dask_client(scheduler: str, timeout: float = CONNECT_TIMEOUT_S):
     """A client of the scheduler at ``scheduler`` (``tcp://host:port``), or a clear error."""
     try:
         from distributed import Client
     except ImportError:
-        raise InputError(None, None, "--scheduler needs Dask: pip install 'faceinspect[dask]'") from None
+        raise InputError(None, None, "--scheduler needs Dask, which is not installed: "
+                                     "pip install 'faceinspect[dask]'") from None
     try:
         return Client(scheduler, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(None, None, f"--scheduler: cannot reach a Dask scheduler at {scheduler} ({exc})") from None
+        raise InputError(None, None, f"--scheduler: no Dask scheduler answered at {scheduler} within {timeout:g} s "
+                                     f"(is 'dask scheduler' running there?) ({exc})") from None
 
 
 def _task_key(cell: Cell) -> str:
@@ -353,10 +358,9 @@ def _task_key(cell: Cell) -> str:
 
 
 def _run_on_dask(cells: list[Cell], scheduler: str | Any) -> Generator[dict[str, Any] | CellFailed, None, None]:
-    from distributed import as_completed
-
     own = isinstance(scheduler, str)
     client: Any = dask_client(scheduler) if isinstance(scheduler, str) else scheduler
+    from distributed import as_completed  # after the client: without Dask, dask_client says how to install it
     futures = []
     try:
         by_key = {}
