@@ -79,3 +79,30 @@ def test_a_closed_port_says_what_it_waited_for():
 
     with pytest.raises(InputError, match=r"no Dask scheduler answered at tcp://127\.0\.0\.1:1 within 0\.5 s"):
         dask_client("tcp://127.0.0.1:1", timeout=0.5)
+
+
+def test_rings_beyond_the_head_are_an_error_on_the_profile_line(tmp_path):
+    # was: rings=1000000000 ran for months (about 9 ms a ring)
+    from faceinspect.errors import InputError
+
+    setup = tmp_path / "s.txt"
+    setup.write_text("name=t\ndefault=1\nrings=1000000000\n")
+    with pytest.raises(InputError, match=r"s\.txt:3: rings: expected at most \d+ on this head") as caught:
+        load_scene(setup)
+    across = int(str(caught.value).split("at most ")[1].split()[0])
+    setup.write_text(f"name=t\ndefault=1\nrings={across}\n")
+    assert load_scene(setup).rings == across
+
+
+@pytest.mark.parametrize(("line", "expected"), [
+    ("scale=1e-300", r"scale=1e-300 makes the head 0 mm across; expected 1 to"),  # was an internal error
+    ("lipvertices=99999999999999999999999 3", r"s\.txt:3: lipvertices: expected"),  # was an overflow
+    ("rings=99999999999999999999999", r"s\.txt:3: rings: expected"),
+])
+def test_typed_counts_and_scales_beyond_their_bounds_are_errors(tmp_path, line, expected):
+    from faceinspect.errors import InputError
+
+    setup = tmp_path / "s.txt"
+    setup.write_text(f"name=t\ndefault=1\n{line}\n")
+    with pytest.raises(InputError, match=expected):
+        load_scene(setup)

@@ -17,6 +17,7 @@ from faceinspect.geometry.landmarks import LANDMARK_NAMES, FaceLandmarks, landma
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
 from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
+from faceinspect.geometry.topology import rings_across
 from faceinspect.io.animation import Animation
 from faceinspect.io.animation_files import read_animation
 from faceinspect.io.blendshapes import Blendshapes
@@ -174,6 +175,12 @@ def load_scene(
         projection = project_one_to_one(registered, head.vertices, ~head.nape, control_region, head_region, opening,
                                         coincide_at=control.vertices)
     lips = _lip_vertices(control, meta, profile)
+    rings = int(profile.get("rings", 2))
+    if rings > 2:  # the default is always within reach; only a typed count is measured against the head
+        across = rings_across(head.n_vertices, head.faces, projection[lips])
+        if rings > across:
+            raise profile.error("rings", f"expected at most {across} on this head (its lip regions cover every vertex "
+                                         f"they can reach at {across} rings), got {rings}")
 
     animation = _load_animation(profile, shapes, control)
     labels, label_warning, tiers = load_labels(profile, animation, profile.get("labeltier"))
@@ -183,7 +190,7 @@ def load_scene(
         registration=registration, registered=registered, projection=projection,
         control_region=control_region, head_region=head_region, lip_control=lips,
         animation=animation, labels=labels, perceptual=perceptual, profile=profile,
-        rings=int(profile.get("rings", 2)), reach=float(profile.get("reach", 3.0)),
+        rings=rings, reach=float(profile.get("reach", 3.0)),
         warnings=[*head.notices, *checks, *animation.warnings, *([label_warning] if label_warning else [])],
         label_tiers=tiers, label_tier=(profile.get("labeltier") or (tiers[0] if tiers else None)),
         landmarks=landmarks if landmarks is not None else _default_landmarks(head),

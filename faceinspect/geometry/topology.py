@@ -112,6 +112,15 @@ def faces_within_rings(n_vertices: int, faces: np.ndarray, seeds: np.ndarray, ri
     return [np.sort(face_sel.indices[face_sel.indptr[i] : face_sel.indptr[i + 1]]) for i in range(len(seeds))]
 
 
+def rings_across(n_vertices: int, faces: np.ndarray, seeds: np.ndarray) -> int:
+    """Rings (as :func:`faces_within_rings` counts them) beyond which no seed's region grows:
+    one more than the most edges from a seed to any vertex it reaches."""
+    from scipy.sparse.csgraph import shortest_path
+
+    hops = shortest_path(vertex_adjacency(n_vertices, faces), unweighted=True, indices=np.unique(seeds))
+    return int(hops[np.isfinite(hops)].max()) + 1
+
+
 def mean_edge_length(vertices: np.ndarray, faces: np.ndarray) -> float:
     edges, _ = unique_edges(faces)
     return float(np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1).mean())

@@ -21,7 +21,7 @@ import scipy.sparse as sp
 
 from faceinspect.errors import InputError
 from faceinspect.io.blendshapes import Blendshapes
-from faceinspect.io.checks import check_path
+from faceinspect.io.checks import MAX_COORDINATE, check_path
 from faceinspect.io.gltf import GltfPrimitive
 from faceinspect.io.validate import (
     read_json_object,
@@ -30,6 +30,7 @@ from faceinspect.io.validate import (
 )
 
 MM_PER_UNIT = {"m": 1000.0, "cm": 10.0, "mm": 1.0}
+MIN_HEAD_MM = 1.0  # smallest head a typed scale may make: below it the geometry's tolerances swallow it
 PLAUSIBLE_MM = (100.0, 2200.0)  # a head to a whole avatar, tall: how a file's unit is told from its size
 
 
@@ -195,6 +196,11 @@ def load_head(path: str | Path, submesh: int | None = None, name: str | None = N
     check_path(path, "head mesh")
     reader = READERS.get(path.suffix.lower(), _read_trimesh_head)
     head = reader(path, HeadOptions(submesh, name, scale))
+    if scale is not None:  # a typed scale must leave a head of a size the geometry can work with
+        across = float(np.linalg.norm(np.ptp(head.vertices, axis=0))) if len(head.vertices) else 0.0
+        if not MIN_HEAD_MM <= across <= MAX_COORDINATE:
+            raise InputError(path, None, f"scale={scale:g} makes the head {across:.3g} mm across; expected "
+                                         f"{MIN_HEAD_MM:g} to {MAX_COORDINATE:g} mm")
     validate_mesh_arrays(head.vertices, head.faces, path)  # in mm, after any scale
     return head
 

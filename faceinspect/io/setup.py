@@ -140,6 +140,8 @@ def _numbers(text: str, count: int) -> np.ndarray:
     return values
 
 
+MAX_INDEX = 2**31 - 1  # vertex indices and counts beyond any mesh: a typo, and numpy's int64 would overflow
+
 # What each typed key's value must be: the one description, used in every error about it.
 EXPECTED = {
     "position": "three numbers 'x y z'",
@@ -162,14 +164,14 @@ def _convert(key: str, raw: str, base: Path):
         return _numbers(raw, 3)
     if key == "lipvertices":
         values = [int(v) for v in raw.replace(",", " ").split()]
-        if not values or min(values) < 0:
+        if not values or min(values) < 0 or max(values) > MAX_INDEX:
             raise ValueError
         return tuple(values)
     if key == "meshindex":
         return int(raw)
     if key == "rings":
         rings = int(raw)
-        if rings < 1:
+        if not 1 <= rings <= MAX_INDEX:
             raise ValueError
         return rings
     if key == "default":
