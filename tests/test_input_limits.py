@@ -106,3 +106,13 @@ def test_typed_counts_and_scales_beyond_their_bounds_are_errors(tmp_path, line, 
     setup.write_text(f"name=t\ndefault=1\n{line}\n")
     with pytest.raises(InputError, match=expected):
         load_scene(setup)
+
+
+def test_a_sweep_of_over_a_thousand_cells_asks_for_yes_with_its_estimate(tmp_path):
+    # was: a 10,000-cell sweep started on one process with no estimate and no warning
+    epsilons = ",".join(str(i) for i in range(1, 1002))
+    done = _sweep_cli(tmp_path, "--param", f"epsilon={epsilons}", "--algorithms", "rbf", "--param", "kernel=gaussian",
+                      "--workers", "1")
+    assert done.returncode == 2, done.stderr
+    assert "1001 cells, about" in done.stderr and "run again with --yes" in done.stderr
+    assert not (tmp_path / "sweep" / "sweep.parquet").exists()

@@ -13,6 +13,10 @@ EXIT_CELLS_FAILED = 1
 
 
 SCHEDULER_SCHEMES = ("tcp", "tls")
+# A sweep beyond either needs --yes: a typo in a comma list should not start days of work.
+CONFIRM_CELLS = 1000
+CONFIRM_MINUTES = 10
+FASTEST_CELL_S = 0.5  # a cell on the default head takes 0.5-5 s: below this many, one is not timed
 
 
 def scheduler_address(text: str) -> str:
@@ -30,6 +34,26 @@ def scheduler_address(text: str) -> str:
         raise argparse.ArgumentTypeError(f"expected a Dask scheduler address tcp://HOST:PORT (as 'dask scheduler' "
                                          f"prints it), got {text!r}")
     return text
+
+
+def _confirmed_size(todo: list, workers: int, where: str, console: Any) -> None:
+    """Time the first cell (scene loading included, so the estimate errs long); an InputError
+    with the estimate when the sweep is over CONFIRM_CELLS cells or CONFIRM_MINUTES minutes."""
+    import time
+
+    from faceinspect.engine.sweep import run_cell
+    from faceinspect.errors import InputError
+
+    if len(todo) <= CONFIRM_CELLS and len(todo) * FASTEST_CELL_S / workers < CONFIRM_MINUTES * 60:
+        return  # not even at the fastest a cell runs could it pass the limit: no need to time one
+    start = time.perf_counter()
+    run_cell(todo[0])
+    per_cell = time.perf_counter() - start
+    minutes = per_cell * len(todo) / max(workers, 1) / 60
+    if len(todo) > CONFIRM_CELLS or minutes > CONFIRM_MINUTES:
+        raise InputError(None, None, f"{len(todo)} cells, about {minutes:.0f} min on {where} ({per_cell:.2g} s for the "
+                                     f"first): more than {CONFIRM_CELLS} cells or {CONFIRM_MINUTES} min; "
+                                     "run again with --yes to start it")
 
 
 def add_sweep_parser(sub: Any) -> None:
@@ -50,6 +74,8 @@ def add_sweep_parser(sub: Any) -> None:
     p.add_argument("--workers", type=int, default=None, help="local processes (default: one per core; 1 runs in this process)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", type=scheduler_address,
                    help="run on the Dask cluster of this scheduler instead")
+    p.add_argument("--yes", action="store_true",
+                   help=f"run a sweep of more than {CONFIRM_CELLS} cells or {CONFIRM_MINUTES} minutes without asking")
 
 
 def options_block(args: argparse.Namespace):
@@ -138,6 +164,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         console.print(f"note: {capped}")
     where = f"Dask cluster {args.scheduler}" if args.scheduler else (
         "this process" if workers <= 1 else f"{workers} local processes")
+    if not args.yes and len(todo) > 1:
+        _confirmed_size(todo, 1 if args.scheduler else workers, where, console)
 
     console.print(f"running {len(todo)} cells on {where}")
 
