@@ -81,6 +81,7 @@ REPRODUCERS = [
     ("targetNames not a list", {"meshes[0].extras.targetNames": 5}, r"meshes\[0\]\.extras\.targetNames"),
     ("a LINE_STRIP head", {"meshes[0].primitives[0].mode": 3}, r"expected a mesh with triangles"),
     ("POSITION of zeros", {"accessors[0].bufferView": DELETE}, r"attributes\.POSITION: expected a surface"),
+    ("byteOffset false", {"accessors[0].byteOffset": False}, r"accessors\[0\]\.byteOffset"),
 ]
 
 

@@ -48,14 +48,20 @@ def field(obj: Any, name: str) -> Any:
     return getattr(obj, name, None)
 
 
+def given(value: Any, default: Any) -> Any:
+    """``value``, or ``default`` when the property is absent (only then: a ``false`` or ``""``
+    where a number belongs is an error, not a zero)."""
+    return default if value is None else value
+
+
 class GltfDocument:
     """The checks, with the file they report against and the buffers' bytes."""
 
     def __init__(self, gltf: Any, path: Path) -> None:
         self.gltf = gltf
         self.path = path
-        used = list(field(gltf, "extensionsUsed") or []) + list(field(gltf, "extensionsRequired") or [])
-        self.quantized = QUANTIZATION in used
+        used = [field(gltf, name) for name in ("extensionsUsed", "extensionsRequired")]
+        self.quantized = any(isinstance(names, list) and QUANTIZATION in names for names in used)
         self.blobs: list[bytes] = []
 
     def fail(self, where: str, message: str) -> InputError:
@@ -145,7 +151,7 @@ class GltfDocument:
         for i, view in enumerate(self.array("bufferViews")):
             where = f"bufferViews[{i}]"
             buffer = self.index(field(view, "buffer"), f"{where}.buffer", "buffers")
-            offset = self.integer(field(view, "byteOffset") or 0, f"{where}.byteOffset")
+            offset = self.integer(given(field(view, "byteOffset"), 0), f"{where}.byteOffset")
             length = self.integer(field(view, "byteLength"), f"{where}.byteLength", 1)
             available = field(buffers[buffer], "byteLength")
             if offset + length > available:
@@ -180,7 +186,7 @@ class GltfDocument:
                                                    f"{shown(normalized)}")
         count = self.integer(field(accessor, "count"), f"{where}.count", 1)
         size = COMPONENT_SIZE[component]
-        offset = self.integer(field(accessor, "byteOffset") or 0, f"{where}.byteOffset")
+        offset = self.integer(given(field(accessor, "byteOffset"), 0), f"{where}.byteOffset")
         if offset % size:
             raise self.fail(f"{where}.byteOffset", f"expected a multiple of the component size {size}, got {offset}")
         element = self.element_size(accessor)
@@ -204,7 +210,7 @@ class GltfDocument:
         if stride < element:
             raise self.fail(where, f"expected bufferViews[{view_index}].byteStride of at least the element's "
                                    f"{element} bytes, got {stride}")
-        if ((field(view, "byteOffset") or 0) + offset) % size:
+        if ((given(field(view, "byteOffset"), 0)) + offset) % size:
             raise self.fail(where, f"expected its start in the buffer aligned to its component size {size}")
         end = offset + stride * (count - 1) + element
         if end > field(view, "byteLength"):
@@ -224,7 +230,7 @@ class GltfDocument:
                                               (values, element, size)):
             name = f"{where}.{'indices' if part is indices else 'values'}"
             view = self.index(field(part, "bufferView"), f"{name}.bufferView", "bufferViews")
-            offset = self.integer(field(part, "byteOffset") or 0, f"{name}.byteOffset")
+            offset = self.integer(given(field(part, "byteOffset"), 0), f"{name}.byteOffset")
             self.fits(view, offset, n, part_element, part_size, name)
 
     # -- nodes, scenes, skins, meshes ------------------------------------------------------------
@@ -269,7 +275,7 @@ class GltfDocument:
                 self.index(field(node, "mesh"), f"{where}.mesh", "meshes")
             if field(node, "skin") is not None:
                 self.index(field(node, "skin"), f"{where}.skin", "skins")
-            children = field(node, "children") or []
+            children = given(field(node, "children"), [])
             if not isinstance(children, list):
                 raise self.fail(f"{where}.children", f"expected a list of node indices, got {shown(children)}")
             for k, child in enumerate(children):
@@ -277,7 +283,7 @@ class GltfDocument:
             self.node_matrix(node, where)
         scenes = self.array("scenes")
         for i, scene in enumerate(scenes):
-            roots = field(scene, "nodes") or []
+            roots = given(field(scene, "nodes"), [])
             if not isinstance(roots, list):
                 raise self.fail(f"scenes[{i}].nodes", f"expected a list of node indices, got {shown(roots)}")
             for k, root in enumerate(roots):
@@ -337,7 +343,7 @@ class GltfDocument:
             raise self.fail(where, f"expected a multiple of 3 vertices for TRIANGLES, got {count}")
         if mode in (5, 6) and count < 3:
             raise self.fail(where, f"expected at least 3 vertices for a triangle strip or fan, got {count}")
-        targets = field(primitive, "targets") or []
+        targets = given(field(primitive, "targets"), [])
         if not isinstance(targets, list):
             raise self.fail(f"{where}.targets", f"expected a list of morph targets, got {shown(targets)}")
         if len(targets) * n > MAX_TARGET_VERTICES:
@@ -355,6 +361,8 @@ class GltfDocument:
 
     def check(self) -> list[bytes]:
         """Every check on the document; the buffers' bytes."""
+        self.array("extensionsUsed", of_objects=False)
+        self.array("extensionsRequired", of_objects=False)
         self.read_buffers()
         self.check_views()
         self.check_accessors()
