@@ -116,3 +116,12 @@ def test_a_sweep_of_over_a_thousand_cells_asks_for_yes_with_its_estimate(tmp_pat
     assert done.returncode == 2, done.stderr
     assert "1001 cells, about" in done.stderr and "run again with --yes" in done.stderr
     assert not (tmp_path / "sweep" / "sweep.parquet").exists()
+
+
+def test_a_picture_beyond_the_pixel_budget_is_refused_before_any_work():
+    from faceinspect.cli.options import MAX_PICTURE_PIXELS, parse_size
+    from faceinspect.errors import InputError
+
+    assert parse_size("8192x2048") == (8192, 2048) and MAX_PICTURE_PIXELS >= 8192 * 2048
+    with pytest.raises(InputError, match=r"--size: expected at most 16,777,216 pixels"):
+        parse_size("8192x8192")

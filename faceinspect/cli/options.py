@@ -59,14 +59,20 @@ def check_variant_options(args: argparse.Namespace) -> None:
                 raise InputError(None, None, f"--param {name.strip()}: expected a finite number, got {value.strip()!r}")
 
 
+MAX_PICTURE_PIXELS = 4096 * 4096  # a picture's budget: a side may reach 8192 only if the other is smaller
+
+
 def parse_size(text: str) -> tuple[int, int]:
-    """``--size WxH``: width and height in pixels, 16 to 8192 each."""
+    """``--size WxH``: width and height in pixels, 16 to 8192 each, MAX_PICTURE_PIXELS in all."""
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
         raise InputError(None, None, f"--size: expected WxH such as 800x800, got {text!r}") from None
     if not (16 <= w <= 8192 and 16 <= h <= 8192):
         raise InputError(None, None, f"--size: expected 16 to 8192 pixels a side, got {text!r}")
+    if w * h > MAX_PICTURE_PIXELS:
+        raise InputError(None, None, f"--size: expected at most {MAX_PICTURE_PIXELS:,} pixels (4096x4096; about "
+                                     f"70 MB to render), got {text!r} ({w * h:,})")
     return w, h
 
 
