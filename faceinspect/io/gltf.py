@@ -99,7 +99,8 @@ def _accessor(doc: GltfDocument, index: int, where: str) -> np.ndarray:
                                 len(idx), element, False)
     if acc.normalized and np.issubdtype(dtype, np.integer):
         return np.maximum(data / float(np.iinfo(np.dtype(dtype)).max), -1.0)
-    return data.astype(float) if np.issubdtype(dtype, np.floating) else data.astype(np.int64)
+    with np.errstate(invalid="ignore"):  # a signalling NaN in the file: the callers refuse non-finite values
+        return data.astype(float) if np.issubdtype(dtype, np.floating) else data.astype(np.int64)
 
 
 def _triangles(indices: np.ndarray, mode: int) -> np.ndarray:
