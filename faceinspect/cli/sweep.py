@@ -36,7 +36,7 @@ def scheduler_address(text: str) -> str:
     return text
 
 
-def _confirmed_size(todo: list, workers: int, where: str, console: Any) -> None:
+def _confirmed_size(todo: list, workers: int, where: str) -> None:
     """Time the first cell (scene loading included, so the estimate errs long); an InputError
     with the estimate when the sweep is over CONFIRM_CELLS cells or CONFIRM_MINUTES minutes."""
     import time
@@ -165,7 +165,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     where = f"Dask cluster {args.scheduler}" if args.scheduler else (
         "this process" if workers <= 1 else f"{workers} local processes")
     if not args.yes and len(todo) > 1:
-        _confirmed_size(todo, 1 if args.scheduler else workers, where, console)
+        _confirmed_size(todo, 1 if args.scheduler else workers, where)
 
     console.print(f"running {len(todo)} cells on {where}")
 
