@@ -12,6 +12,50 @@ EXIT_INTERRUPTED = 130
 EXIT_CELLS_FAILED = 1
 
 
+SCHEDULER_SCHEMES = ("tcp", "tls")
+# A sweep beyond either needs --yes: a typo in a comma list should not start days of work.
+CONFIRM_CELLS = 1000
+CONFIRM_MINUTES = 10
+FASTEST_CELL_S = 0.5  # a cell on the default head takes 0.5-5 s: below this many, one is not timed
+
+
+def scheduler_address(text: str) -> str:
+    """``--scheduler``: a Dask scheduler's address, ``tcp://HOST:PORT`` (or ``tls://``); checked
+    here, as Dask's own Client left a traceback behind for a malformed one."""
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(text)
+        port = parts.port
+    except ValueError:
+        port = None
+        parts = urlsplit("")
+    if parts.scheme not in SCHEDULER_SCHEMES or not parts.hostname or port is None or not 0 < port < 65536:
+        raise argparse.ArgumentTypeError(f"expected a Dask scheduler address tcp://HOST:PORT (as 'dask scheduler' "
+                                         f"prints it), got {text!r}")
+    return text
+
+
+def _confirmed_size(todo: list, workers: int, where: str) -> None:
+    """Time the first cell (scene loading included, so the estimate errs long); an InputError
+    with the estimate when the sweep is over CONFIRM_CELLS cells or CONFIRM_MINUTES minutes."""
+    import time
+
+    from faceinspect.engine.sweep import run_cell
+    from faceinspect.errors import InputError
+
+    if len(todo) <= CONFIRM_CELLS and len(todo) * FASTEST_CELL_S / workers < CONFIRM_MINUTES * 60:
+        return  # not even at the fastest a cell runs could it pass the limit: no need to time one
+    start = time.perf_counter()
+    run_cell(todo[0])
+    per_cell = time.perf_counter() - start
+    minutes = per_cell * len(todo) / max(workers, 1) / 60
+    if len(todo) > CONFIRM_CELLS or minutes > CONFIRM_MINUTES:
+        raise InputError(None, None, f"{len(todo)} cells, about {minutes:.0f} min on {where} ({per_cell:.2g} s for the "
+                                     f"first): more than {CONFIRM_CELLS} cells or {CONFIRM_MINUTES} min; "
+                                     "run again with --yes to start it")
+
+
 def add_sweep_parser(sub: Any) -> None:
     p = sub.add_parser("sweep", help="run a grid of variants x parameters x profiles (locally or on a Dask cluster) into Parquet")
     p.add_argument("--setup", type=Path, help="setup file (default: the embedded setups/setup.txt)")
@@ -28,7 +72,10 @@ def add_sweep_parser(sub: Any) -> None:
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="folder for sweep.parquet, sweep.csv, labels.parquet, frames.parquet, validity.json (re-running resumes)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: one per core; 1 runs in this process)")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on the Dask cluster of this scheduler instead")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", type=scheduler_address,
+                   help="run on the Dask cluster of this scheduler instead")
+    p.add_argument("--yes", action="store_true",
+                   help=f"run a sweep of more than {CONFIRM_CELLS} cells or {CONFIRM_MINUTES} minutes without asking")
 
 
 def options_block(args: argparse.Namespace):
@@ -83,6 +130,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     from faceinspect import paths
     from faceinspect.algorithms import unknown_algorithm
+    from faceinspect.engine.processes import capped_workers
     from faceinspect.engine.sweep import CellFailed, expand_grid, run_cells
     from faceinspect.errors import InputError
     from faceinspect.io.setup import read_setup
@@ -111,9 +159,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if done:
         console.print(f"skipping {done} cells finished earlier in {args.out}")
 
-    workers = args.workers or min(max(len(todo), 1), os.cpu_count() or 1)
+    workers, capped = capped_workers(args.workers, len(todo))
+    if capped:
+        console.print(f"note: {capped}")
     where = f"Dask cluster {args.scheduler}" if args.scheduler else (
         "this process" if workers <= 1 else f"{workers} local processes")
+    if not args.yes and len(todo) > 1:
+        _confirmed_size(todo, 1 if args.scheduler else workers, where)
 
     console.print(f"running {len(todo)} cells on {where}")
 
@@ -124,7 +176,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
     failures: list[CellFailed] = []
     interrupted = False
-    outcomes = run_cells(todo, workers, args.scheduler, start_method="fork" if os.name == "posix" else None)
+    client = None
+    if args.scheduler:
+        from faceinspect.engine.sweep import CONNECT_TIMEOUT_S, dask_client
+
+        console.print(f"connecting to the Dask scheduler at {args.scheduler} (waiting up to {CONNECT_TIMEOUT_S:g} s "
+                      "for it to answer)")
+        client = dask_client(args.scheduler)
+    outcomes = run_cells(todo, workers, client, start_method="fork" if os.name == "posix" else None)
     try:
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), Rate(),
                       TextColumn("ETA"), TimeRemainingColumn(), TimeElapsedColumn(), console=console) as bar:
@@ -140,6 +199,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     finally:
         outcomes.close()
         store.flush()
+        if client is not None:
+            client.close()
     rows, report = store.write_tables(grid.cells)
     out = args.out
     console.print(f"{len(rows)} of {len(grid.cells)} cells in {out / 'sweep.parquet'}, {out / 'sweep.csv'}, "

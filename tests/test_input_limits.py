@@ -1,0 +1,127 @@
+"""Counts a user types and numbers a variant computes (issue 27): workers are capped at the cores
+and tasks, and a variant whose numbers are not finite is refused at its first chunk of frames,
+so no study table or ranking ever holds a NaN."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from faceinspect import paths
+from faceinspect.engine.loading import load_scene
+from faceinspect.engine.processes import capped_workers
+from faceinspect.engine.run import Engine, NonFiniteRun
+from faceinspect.engine.study import read_study, run_study
+
+HUGE_EPSILON = "name=X\nvariant=rbf, epsilon beyond its arithmetic\ninterpolation=rbf\nkernel=multiquadric\nepsilon=1e308\n"
+
+
+def test_workers_are_capped_at_the_cores_and_the_tasks_with_a_note():
+    cores = os.cpu_count() or 1
+    assert capped_workers(None, 100) == (min(100, cores), None)
+    assert capped_workers(1, 100) == (1, None)
+    workers, note = capped_workers(1000, 3)
+    assert workers == min(3, cores) and note is not None and "--workers 1000: using" in note
+
+
+def test_a_variant_of_non_finite_numbers_is_refused_at_its_first_chunk(tmp_path):
+    # was: study wrote nan into lve, lve_mm, mve, aperture_ratio and control_residual, exit 0
+    study_file = tmp_path / "study.txt"
+    study_file.write_text(HUGE_EPSILON)
+    (variant,) = read_study(study_file)
+    engine = Engine(load_scene(paths.DEFAULT_SETUP), chunk=32)
+    assert engine.scene.n_frames > 2 * engine.chunk
+    done: list[float] = []
+    with pytest.raises(NonFiniteRun, match=r"epsilon=1e\+308.*not finite from frame 0"):
+        engine.run(variant.variant, progress=lambda fraction, _: done.append(fraction))
+    assert done == [0.0]  # refused before any chunk was reported done
+    with pytest.raises(NonFiniteRun):
+        run_study(variants=[variant], workers=1)
+
+
+def test_the_study_cli_refuses_it_with_one_line_and_writes_no_csv(tmp_path):
+    study_file = tmp_path / "study.txt"
+    study_file.write_text(HUGE_EPSILON)
+    done = subprocess.run([sys.executable, "-m", "faceinspect", "study", "--variants", str(study_file), "--workers", "1000",
+                           "--csv", str(tmp_path / "study.csv")], capture_output=True, text=True, timeout=600)
+    assert done.returncode != 0 and not (tmp_path / "study.csv").exists()
+    assert "not finite" in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert f"--workers 1000: using 1 (at most one per core, {os.cpu_count()}, and per task, 1)" in done.stdout
+
+
+def _sweep_cli(tmp_path, *options: str, without_dask: bool = False) -> subprocess.CompletedProcess:
+    hide = "import sys; sys.modules['distributed'] = None; " if without_dask else "import sys; "
+    code = hide + "from faceinspect.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    return subprocess.run([sys.executable, "-c", code, "sweep", "--out", str(tmp_path / "sweep"), "--algorithms",
+                           "barycentrics1", *options], capture_output=True, text=True, timeout=300)
+
+
+def test_a_malformed_scheduler_address_is_refused_where_the_option_is_read(tmp_path):
+    # was: a clear error, then a traceback from distributed's Client.__del__ twenty seconds later
+    done = _sweep_cli(tmp_path, "--scheduler", "nonsense")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "--scheduler: expected a Dask scheduler address tcp://HOST:PORT" in done.stderr
+
+
+def test_without_dask_the_scheduler_says_how_to_install_it(tmp_path):
+    # was: ModuleNotFoundError, exit 70
+    done = _sweep_cli(tmp_path, "--scheduler", "tcp://127.0.0.1:1", without_dask=True)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "pip install 'faceinspect[dask]'" in done.stderr
+
+
+def test_a_closed_port_says_what_it_waited_for():
+    from faceinspect.engine.sweep import dask_client
+    from faceinspect.errors import InputError
+
+    with pytest.raises(InputError, match=r"no Dask scheduler answered at tcp://127\.0\.0\.1:1 within 0\.5 s"):
+        dask_client("tcp://127.0.0.1:1", timeout=0.5)
+
+
+def test_rings_beyond_the_head_are_an_error_on_the_profile_line(tmp_path):
+    # was: rings=1000000000 ran for months (about 9 ms a ring)
+    from faceinspect.errors import InputError
+
+    setup = tmp_path / "s.txt"
+    setup.write_text("name=t\ndefault=1\nrings=1000000000\n")
+    with pytest.raises(InputError, match=r"s\.txt:3: rings: expected at most \d+ on this head") as caught:
+        load_scene(setup)
+    across = int(str(caught.value).split("at most ")[1].split()[0])
+    setup.write_text(f"name=t\ndefault=1\nrings={across}\n")
+    assert load_scene(setup).rings == across
+
+
+@pytest.mark.parametrize(("line", "expected"), [
+    ("scale=1e-300", r"scale=1e-300 makes the head 0 mm across; expected 1 to"),  # was an internal error
+    ("lipvertices=99999999999999999999999 3", r"s\.txt:3: lipvertices: expected"),  # was an overflow
+    ("rings=99999999999999999999999", r"s\.txt:3: rings: expected"),
+])
+def test_typed_counts_and_scales_beyond_their_bounds_are_errors(tmp_path, line, expected):
+    from faceinspect.errors import InputError
+
+    setup = tmp_path / "s.txt"
+    setup.write_text(f"name=t\ndefault=1\n{line}\n")
+    with pytest.raises(InputError, match=expected):
+        load_scene(setup)
+
+
+def test_a_sweep_of_over_a_thousand_cells_asks_for_yes_with_its_estimate(tmp_path):
+    # was: a 10,000-cell sweep started on one process with no estimate and no warning
+    epsilons = ",".join(str(i) for i in range(1, 1002))
+    done = _sweep_cli(tmp_path, "--param", f"epsilon={epsilons}", "--algorithms", "rbf", "--param", "kernel=gaussian",
+                      "--workers", "1")
+    assert done.returncode == 2, done.stderr
+    assert "1001 cells, about" in done.stderr and "run again with --yes" in done.stderr
+    assert not (tmp_path / "sweep" / "sweep.parquet").exists()
+
+
+def test_a_picture_beyond_the_pixel_budget_is_refused_before_any_work():
+    from faceinspect.cli.options import MAX_PICTURE_PIXELS, parse_size
+    from faceinspect.errors import InputError
+
+    assert parse_size("8192x2048") == (8192, 2048) and MAX_PICTURE_PIXELS >= 8192 * 2048
+    with pytest.raises(InputError, match=r"--size: expected at most 16,777,216 pixels"):
+        parse_size("8192x8192")
