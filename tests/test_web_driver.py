@@ -45,8 +45,10 @@ async def test_a_packet_written_while_a_download_chunk_waits_on_the_pipe_comes_a
     received = b""
     while len(received) < len(chunk) + len(screen):
         received += os.read(reader, 1000)  # textual-serve reading slowly
-    download.join(), update.join()
-    os.close(reader), os.close(writer)
+    download.join()
+    update.join()
+    os.close(reader)
+    os.close(writer)
     assert packets(received) == [b"c" * 400_000, b"a screen!"]
 
 
