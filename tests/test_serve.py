@@ -2,8 +2,10 @@
 Chromium driven by Playwright (never a downloaded browser), the app's screen read back as
 screenshots and a snapshot arriving as a real download."""
 
+import contextlib
 import io
 import os
+import re
 import socket
 import subprocess
 import sys
@@ -43,24 +45,39 @@ def listening(port: int) -> bool:
         return s.connect_ex(("127.0.0.1", port)) == 0
 
 
-@pytest.fixture
-def server(tmp_path):
-    need(Path(CHROMIUM).exists(), "chromium")
+PRINTED_URL = re.compile(r"open (http://\S+)")
+
+
+@contextlib.contextmanager
+def serving(folder: Path, *options: str):
+    """``faceinspect serve`` on a free port in ``folder``: (the URL it printed, the process)."""
     port = free_port()
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     env.pop("COLUMNS", None)
     env.pop("LINES", None)
-    log = (tmp_path / "serve.log").open("wb")  # a file, not a pipe nobody reads (a full pipe would block it)
-    process = subprocess.Popen([sys.executable, "-m", "faceinspect", "serve", "--port", str(port)], cwd=tmp_path,
-                               env=env, stdout=log, stderr=subprocess.STDOUT)
-    deadline = time.monotonic() + 30
-    while not listening(port):
-        assert process.poll() is None, (tmp_path / "serve.log").read_text(errors="replace")
-        assert time.monotonic() < deadline, "faceinspect serve did not start listening"
-        time.sleep(0.2)
-    yield f"http://127.0.0.1:{port}/", tmp_path, process
-    end_process(process, timeout=15)
-    log.close()
+    log_path = folder / "serve.log"
+    log = log_path.open("wb")  # a file, not a pipe nobody reads (a full pipe would block it)
+    process = subprocess.Popen([sys.executable, "-m", "faceinspect", "serve", "--port", str(port), *options],
+                               cwd=folder, env=env, stdout=log, stderr=subprocess.STDOUT)
+    try:
+        deadline = time.monotonic() + 30
+        while not (listening(port) and PRINTED_URL.search(log_path.read_text(errors="replace"))):
+            assert process.poll() is None, log_path.read_text(errors="replace")
+            assert time.monotonic() < deadline, "faceinspect serve did not start listening"
+            time.sleep(0.2)
+        match = PRINTED_URL.search(log_path.read_text(errors="replace"))
+        assert match is not None
+        yield match.group(1), process
+    finally:
+        end_process(process, timeout=15)
+        log.close()
+
+
+@pytest.fixture
+def server(tmp_path):
+    need(Path(CHROMIUM).exists(), "chromium")
+    with serving(tmp_path) as (url, process):
+        yield url, tmp_path, process
 
 
 def shot(page) -> np.ndarray:
@@ -178,7 +195,7 @@ def test_the_inspector_in_a_browser(server):
                 page.keyboard.press("Enter")
             assert info.value.suggested_filename == "default-barycentrics2-dataMetrics.txt"
             # nothing was asked of another machine: fonts and scripts all came from the server
-            port = url.split(":")[2].rstrip("/")
+            port = url.split(":")[2].split("/")[0]
             assert requests and all(r.startswith((f"http://127.0.0.1:{port}/", f"ws://127.0.0.1:{port}/")) for r in requests), [
                 r for r in requests if "127.0.0.1" not in r]
             assert page.evaluate("document.fonts.check('16px \"Roboto Mono\"')")

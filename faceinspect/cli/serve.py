@@ -3,8 +3,11 @@ tab runs its own ``faceinspect tui`` process on this machine; ``n`` and ``e`` wr
 here (in the directory the server was started from) and also hand them to the browser as
 downloads.
 
-Three things differ from textual-serve's own server (docs/architecture.md, "Browser mode"):
+What differs from textual-serve's own server (docs/architecture.md, "Browser mode"):
 
+- nobody else drives the inspector: every request carries the token of the printed URL, the
+  Host must be the server's address and the websocket's Origin its own page
+  (``serve_access``), and the static folder is not listed;
 - the page asks nothing of the internet: textual-serve's template links Google's fonts, which
   fail offline; ours declares the Roboto Mono that textual-serve ships in its static folder;
 - the page gives the terminal keyboard focus on load, so keys work before any click;
@@ -27,6 +30,11 @@ from typing import Any
 
 QUIT_GRACE_S = 1.0  # how long a tab's inspector gets to quit at shutdown before it is cut off
 TEMPLATE = "app_index.html"
+NO_TOKEN_WARNING = """
+WARNING: --no-token: the inspector at {where} asks nothing of whoever connects.
+WARNING: any local user, and any web page you open (its script can reach 127.0.0.1), can
+WARNING: drive it and write files in this folder. Use it only on a machine that is yours alone.
+"""
 # a <link> to anything off this machine (textual-serve's template: Google Fonts)
 OFF_MACHINE_LINK = re.compile(r"<link\b[^>]*?\bhref=\"(?:https?:)?//[^\"]*\"[^>]*>\s*", re.S)
 FONT_FACE = """@font-face {{ font-family: "Roboto Mono"; font-style: {style}; font-weight: 100 700;
@@ -57,6 +65,10 @@ def add_serve_parser(sub) -> None:
     serve.add_argument("--setup", help="setup file (default: the embedded setups/setup.txt)")
     serve.add_argument("--profile", help="profile to open first")
     serve.add_argument("--control", help="control mesh .wfm overriding the profile's controlpath")
+    token = serve.add_mutually_exclusive_group()
+    token.add_argument("--token", help="the secret every request must carry (default: a new random one, in the printed URL)")
+    token.add_argument("--no-token", action="store_true",
+                       help="no secret: whoever reaches the port (any local user, any web page's script) drives the inspector")
 
 
 def app_command(args: argparse.Namespace) -> str:
@@ -92,14 +104,54 @@ def local_template(original: str, fonts: list[str]) -> str:
 
 
 def _server_class():
+    import aiohttp_jinja2
+    import jinja2
+    from aiohttp import web
     from textual_serve.server import Server
 
-    class InspectorServer(Server):
-        """textual-serve's server with our page and a prompt shutdown (see the module's doc)."""
+    from faceinspect.cli.serve_access import Access, access_middleware
 
-        def __init__(self, *args: Any, **kwargs: Any) -> None:
+    class InspectorServer(Server):
+        """textual-serve's server with our page, the token, Host and Origin checks, no folder
+        listing, and a prompt shutdown (see the module's doc)."""
+
+        def __init__(self, *args: Any, access: Access, **kwargs: Any) -> None:
             super().__init__(*args, **kwargs)
             self.sessions: set[asyncio.Task] = set()
+            self.access = access
+
+        async def _make_app(self) -> web.Application:
+            """textual-serve's four routes (its handlers), behind :func:`access_middleware`, and
+            its static folder served without an index (textual-serve lists it)."""
+            app = web.Application(middlewares=[access_middleware(self.access, "/ws")])
+            aiohttp_jinja2.setup(app, loader=jinja2.FileSystemLoader(self.templates_path))
+            app.add_routes([
+                web.get("/", self.handle_index, name="index"),
+                web.get("/ws", self.handle_websocket, name="websocket"),
+                web.get("/download/{key}", self.handle_download, name="download"),
+                web.static("/static", self.statics_path, show_index=False, name="static"),
+            ])
+            app.on_startup.append(self.on_startup)
+            app.on_shutdown.append(self.on_shutdown)
+            return app
+
+        @aiohttp_jinja2.template(TEMPLATE)
+        async def handle_index(self, request: web.Request) -> dict[str, Any]:
+            """The page, its links on the address the browser used (textual-serve's go to
+            ``--host``: opened as ``localhost`` or through a tunnel on another port, the page's
+            websocket went elsewhere, without the cookie and from a foreign Origin)."""
+            base = self.public_url if self.access.public_url else f"{request.scheme}://{request.host}"
+            base = base.rstrip("/")
+            size = request.query.get("fontsize", "16")
+            return {"font_size": int(size) if size.isdigit() and 4 <= int(size) <= 64 else 16,
+                    "app_websocket_url": ("wss" if base.startswith("https:") else "ws") + ":" + base.split(":", 1)[1] + "/ws",
+                    "config": {"static": {"url": base + "/static/"}}, "application": {"name": self.title}}
+
+        async def on_startup(self, app) -> None:
+            """The address to open, with its token (textual-serve prints the bare one)."""
+            self.console.print(f"faceinspect serve: open {self.access.url(self.public_url)}", highlight=False,
+                               markup=False, soft_wrap=True)
+            self.console.print("Press Ctrl+C to quit", highlight=False)
 
         async def handle_websocket(self, request):
             task = asyncio.current_task()
@@ -128,6 +180,7 @@ def _server_class():
 
 
 def cmd_serve(args: argparse.Namespace) -> int:
+    from faceinspect.cli.serve_access import Access, new_token
     from faceinspect.engine.processes import PARENT_PID_VARIABLE
     from faceinspect.errors import InputError
 
@@ -139,12 +192,19 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
     shipped = Path(textual_serve.__file__).parent
     fonts = sorted(p.name for p in (shipped / "static" / "fonts").glob("*.ttf"))
+    if args.token is not None and not args.token.strip():
+        raise InputError(None, None, "--token: expected a secret of at least one character (or --no-token)")
+    access = Access.for_server(None if args.no_token else args.token or new_token(), args.host, args.port,
+                               args.public_url)
+    if args.no_token:
+        print(NO_TOKEN_WARNING.format(where=f"{args.host}:{args.port}"), file=sys.stderr, flush=True)
     os.environ[PARENT_PID_VARIABLE] = str(os.getpid())  # the tabs' inspectors inherit it (end_with_server)
     with tempfile.TemporaryDirectory(prefix="faceinspect-serve-") as templates:
         page = local_template((shipped / "templates" / TEMPLATE).read_text(encoding="utf-8"), fonts)
         (Path(templates) / TEMPLATE).write_text(page, encoding="utf-8")
         server = _server_class()(app_command(args), host=args.host, port=args.port, title="faceinspect",
-                                 public_url=args.public_url, statics_path=shipped / "static", templates_path=templates)
+                                 public_url=args.public_url, statics_path=shipped / "static", templates_path=templates,
+                                 access=access)
         server.serve()
     # Served and cleaned up: nothing is left to finalize, and the interpreter's own finalization
     # (modules, the event loop's subprocess transports) took 1.5 s of the 3 s that SIGTERM may

@@ -18,6 +18,7 @@ import errno
 import os
 import shutil
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 
 from faceinspect.errors import InputError
@@ -59,8 +60,8 @@ def _plan(target: Path, names: tuple[str, ...], overwrite: bool) -> Path:
     return target
 
 
-def write_folder_set(target: Path | str, files: dict[str, str], overwrite: bool = False) -> Path:
-    """Write ``files`` (name -> text) as one set at ``target``, or at the first free
+def write_folder_set(target: Path | str, files: Mapping[str, str | bytes], overwrite: bool = False) -> Path:
+    """Write ``files`` (name -> text, or bytes as they are) as one set at ``target``, or at the first free
     ``target-N`` when ``target`` holds something and ``overwrite`` is off; the folder used."""
     names = tuple(files)
     target = plan_folder(target, names, overwrite)
@@ -74,9 +75,9 @@ def write_folder_set(target: Path | str, files: dict[str, str], overwrite: bool 
     except OSError as exc:
         raise output_error(target.parent, exc) from None
     try:
-        for name, text in files.items():
-            with open(staging / name, "w", encoding="utf-8", newline="\n") as handle:
-                handle.write(text)
+        for name, content in files.items():
+            with open(staging / name, "wb") as handle:
+                handle.write(content if isinstance(content, bytes) else content.encode("utf-8"))
                 handle.flush()
                 os.fsync(handle.fileno())
             os.chmod(staging / name, 0o644)
