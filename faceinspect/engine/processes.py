@@ -138,3 +138,15 @@ def end_with_server() -> None:
     value = os.environ.pop(PARENT_PID_VARIABLE, None)
     if value and value.isdigit():
         end_with_parent(int(value))
+
+
+def start_pool_worker(parent: int | None = None) -> None:
+    """What every pool worker does first: leave Ctrl+C to its parent (which stops the pool
+    cleanly), and die with it, also when it is SIGKILLed (:func:`end_with_parent`): an orphaned
+    worker would go on computing cells nobody collects. ``parent``: the pool's owner, for a
+    forked pool; None for a fork server's worker, whose parent (the fork server) ends itself
+    when its owner's pipes close."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    end_with_parent(os.getppid() if parent is None else parent)

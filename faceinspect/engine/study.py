@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import functools
+import os
 import time
 from collections.abc import Callable
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
@@ -16,7 +17,7 @@ import numpy as np
 from faceinspect import paths
 from faceinspect.algorithms import NEEDS_EXTRA, unknown_algorithm
 from faceinspect.engine.loading import load_scene
-from faceinspect.engine.processes import capped_workers, process_context
+from faceinspect.engine.processes import capped_workers, end_with_parent, process_context
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene
@@ -142,6 +143,7 @@ def _lenient(setup):
 
 
 def _init_worker(setup, profile, control):
+    end_with_parent(os.getppid())  # an orphan would go on running variants nobody collects
     if "engine" in _WORKER:  # forked from run_study's process, which loaded the scene: inherited
         return
     scene = load_scene(_lenient(setup), profile, control)

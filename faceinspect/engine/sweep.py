@@ -19,6 +19,7 @@ import threading
 import time
 from collections.abc import Generator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,6 +28,7 @@ import numpy as np
 
 from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY, parameters_of
 from faceinspect.engine.loading import load_scene
+from faceinspect.engine.processes import start_pool_worker
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.study import frame_series
@@ -282,11 +284,6 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     return outcome_of(cell, result, time.perf_counter() - start, engine.scene.perceptual)
 
 
-def _ignore_sigint() -> None:
-    """Pool workers leave Ctrl+C to the parent, which stops the sweep cleanly."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 # -- executors -----------------------------------------------------------------------------------
 class CellFailed(Exception):
     """A cell raised on its worker; the sweep goes on and reports it at the end."""
@@ -318,20 +315,99 @@ def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None,
 def run_on_pool(
     cells: list[Cell], workers: int, start_method: str | None = None
 ) -> Generator[dict[str, Any] | CellFailed, None, None]:
-    """Outcomes from a pool of ``workers`` processes (even one), each loading its scenes itself."""
+    """Outcomes from a pool of ``workers`` processes (even one), each loading its scenes itself.
+
+    A worker that dies (SIGKILL, the out-of-memory killer, a crash in native code) breaks a
+    ``ProcessPoolExecutor`` and fails every cell not yet finished. Those cells are run again on
+    a new pool; only the cells the dead worker was running (each worker marks the cell it runs,
+    :class:`RunningMarks`) count a death, and a cell whose worker died ``RETRIES + 1`` times is
+    reported as failed, so a cell that crashes its worker cannot stop the others."""
     method = start_method or ("fork" if os.name == "posix" and threading.active_count() == 1 else "spawn")
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context(method), initializer=_ignore_sigint)
-    pending: dict[Future, Cell] = {}
+    context = multiprocessing.get_context(method)
+    parent = os.getpid() if method == "fork" else None
+    deaths: dict[str, int] = {}
+    todo = list(cells)
+    with RunningMarks() as marks:
+        while todo:
+            pool = ProcessPoolExecutor(workers, mp_context=context, initializer=start_pool_worker, initargs=(parent,))
+            pending: dict[Future, Cell] = {}
+            broken: list[Cell] = []
+            try:
+                pending = {pool.submit(run_marked_cell, cell, marks.folder): cell for cell in todo}
+                while pending:
+                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        cell = pending.pop(future)
+                        error = future.exception()
+                        if isinstance(error, BrokenProcessPool):
+                            broken.append(cell)
+                        else:
+                            yield CellFailed(cell, error) if error is not None else future.result()
+            finally:
+                pool.shutdown(wait=True, cancel_futures=True)
+            killed = marks.take_dead()
+            todo = []
+            for cell in broken:
+                deaths[cell.key] = deaths.get(cell.key, 0) + (cell.key in killed)
+                if deaths[cell.key] > RETRIES:
+                    yield CellFailed(cell, WorkerDied(f"its worker process died {deaths[cell.key]} times"))
+                else:
+                    todo.append(cell)
+
+
+class WorkerDied(Exception):
+    """The process running a cell ended without an answer (killed, out of memory, crashed)."""
+
+
+class RunningMarks:
+    """A private folder where each pool worker marks the cell it is running: ``<pid>`` holds
+    the cell's key while it runs. After a pool breaks, the marks of processes that died
+    mid-cell name the cells that cost a worker; a worker the broken pool stopped itself
+    (SIGTERM) removes its mark on the way out."""
+
+    def __init__(self) -> None:
+        import tempfile
+
+        self.folder = tempfile.mkdtemp(prefix="faceinspect-running-")
+
+    def __enter__(self) -> RunningMarks:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import shutil
+
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+    def take_dead(self) -> set[str]:
+        """The keys of cells whose worker died while running them; their marks are removed."""
+        keys = set()
+        for mark in Path(self.folder).iterdir():
+            try:
+                keys.add(mark.read_text(encoding="utf-8"))
+                mark.unlink()
+            except OSError:
+                continue
+        return keys
+
+
+def run_marked_cell(cell: Cell, marks: str) -> dict[str, Any]:
+    """:func:`run_cell` with this process' mark set in ``marks`` while it runs."""
+    mark = Path(marks) / str(os.getpid())
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _unmark_and_exit(mark))
+    mark.write_text(cell.key, encoding="utf-8")
     try:
-        pending = {pool.submit(run_cell, cell): cell for cell in cells}
-        while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
-                cell = pending.pop(future)
-                error = future.exception()
-                yield CellFailed(cell, error) if error is not None else future.result()
+        return run_cell(cell)
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        mark.unlink(missing_ok=True)
+
+
+def _unmark_and_exit(mark: Path):
+    def handler(signum: int, frame: object) -> None:
+        mark.unlink(missing_ok=True)
+        os._exit(128 + signum)
+
+    return handler
 
 
 CONNECT_TIMEOUT_S = 10.0
