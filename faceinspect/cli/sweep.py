@@ -148,6 +148,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     store = SweepStore(args.out)
     store.claim(grid.cells[0].setup, grid.cells[0].control)
     finished = store.load()
+    for path, reason in store.dropped:
+        console.print(f"set aside a damaged part, its cells run again: {path}: {reason}", soft_wrap=True, markup=False)
     todo = [c for c in grid.cells if c.key not in finished]
     done = len(grid.cells) - len(todo)
     first, *left_out = grid.notes()
