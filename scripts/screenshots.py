@@ -17,6 +17,7 @@ from __future__ import annotations
 import io
 import os
 import re
+import secrets
 import socket
 import subprocess
 import sys
@@ -187,7 +188,8 @@ def main() -> int:
     ansi = terminal_ansi(["4", "right", "right", "right", "right", "right", "right", "right", "right",
                           "right", "right", "right", "right", "right", "right", "right", "right", "v", "c"])
     port = free_port()
-    server = subprocess.Popen([sys.executable, "-m", "faceinspect", "serve", "--port", str(port)],
+    token = secrets.token_urlsafe(16)
+    server = subprocess.Popen([sys.executable, "-m", "faceinspect", "serve", "--port", str(port), "--token", token],
                               env={**os.environ, "PYTHONPATH": str(REPO)}, cwd=tempfile.mkdtemp())
     try:
         with sync_playwright() as p:
@@ -201,7 +203,7 @@ def main() -> int:
                 save_png(page, docs / f"tui-80x24-{view}.png")
             page = browser.new_page(viewport={"width": 1200, "height": 760})
             wait_for(lambda: _listening(port), timeout=30)
-            page.goto(f"http://127.0.0.1:{port}/")
+            page.goto(f"http://127.0.0.1:{port}/?token={token}")
             page.wait_for_timeout(12000)  # the app loads its profile and runs the default variant
             page.mouse.click(600, 380)
             for key in ["4"] + ["ArrowRight"] * 16 + ["h"]:

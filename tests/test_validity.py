@@ -146,7 +146,9 @@ def test_the_command_reads_a_study_csv_and_writes_its_report(tmp_path):
     assert "teeth_depth_mm" in report["absent_signals"]
     assert (out / "validity.md").read_text().startswith("# Validity")
     assert (out / "validity-strongest.png").stat().st_size > 0 and (out / "validity-weakest.png").is_file()
-    again = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    refused = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2 and "--overwrite replaces it" in refused.stderr  # no silent overwrite
+    again = subprocess.run([*command, "--overwrite"], capture_output=True, text=True, timeout=300)
     assert again.returncode == 0 and json.loads((out / "validity.json").read_text()) == report  # seeded
 
 

@@ -189,6 +189,9 @@ def build_parser() -> argparse.ArgumentParser:
     from faceinspect.cli.sweep import add_sweep_parser
 
     add_sweep_parser(sub)
+    from faceinspect.cli.options import add_overwrite_options
+
+    add_overwrite_options(sub)
     return parser
 
 

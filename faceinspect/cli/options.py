@@ -4,6 +4,7 @@ an export folder that cannot be written is reported at once, not after a whole r
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import numpy as np
 
@@ -76,6 +77,50 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
+# Every file a command writes where an option says: (command, option's attribute). An existing
+# file there is replaced only with --overwrite (a folder of exports: run --export, sweep --out,
+# has its own rule).
+FILE_OUTPUTS: dict[str, tuple[str, ...]] = {
+    "roughness": ("csv",), "agreement": ("json",), "register": ("out",), "mask": ("out",),
+    "landmarks": ("out", "write_json"), "study": ("csv",), "validity": ("out",), "snapshot": ("out",),
+    "strip": ("out",), "chart": ("out",), "doctor": ("out",), "bench": ("json",),
+}
+
+
+def add_overwrite_options(sub: argparse._SubParsersAction) -> None:
+    """``--overwrite`` on every command of FILE_OUTPUTS."""
+    for command in FILE_OUTPUTS:
+        sub.choices[command].add_argument("--overwrite", action="store_true",
+                                          help="replace the output files if they exist (else an existing one is an error)")
+
+
+def written_files(command: str, attribute: str, path: Path) -> list[Path]:
+    """The files an output option names: the file itself and what is written beside it."""
+    if command == "study":
+        from faceinspect.reports.validity import study_sidecars
+
+        return [path, *study_sidecars(path)]
+    if command == "mask":
+        return [path, path.with_suffix(".json")]
+    if command == "validity":
+        return [path / "validity.json", path / "validity.md"]
+    return [path]
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """No silent overwrite: an output file that exists is an error unless ``--overwrite``."""
+    if getattr(args, "overwrite", False):
+        return
+    for attribute in FILE_OUTPUTS.get(args.command, ()):
+        value = getattr(args, attribute, None)
+        if value is None:
+            continue
+        for path in written_files(args.command, attribute, Path(value)):
+            if path.exists() or path.is_symlink():
+                option = "--" + attribute.replace("_", "-")
+                raise InputError(path, None, f"{option}: the file exists; --overwrite replaces it")
+
+
 def check_options(args: argparse.Namespace) -> None:
     """Every option of ``args.command`` that can be checked without loading anything."""
     command = args.command
@@ -83,6 +128,7 @@ def check_options(args: argparse.Namespace) -> None:
         check_threshold(args.threshold)
     if command in ("run", "snapshot", "chart"):
         check_variant_options(args)
+    check_outputs(args)
     workers = getattr(args, "workers", None)
     if workers is not None and workers < 1:
         raise InputError(None, None, f"--workers: expected at least 1, got {workers}")

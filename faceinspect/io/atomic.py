@@ -9,12 +9,12 @@ import tempfile
 from pathlib import Path
 
 from faceinspect.errors import InputError
-from faceinspect.io.checks import check_path
+from faceinspect.io.checks import MAX_TEXT_BYTES, check_path
 
 
 def read_text(path: Path | str, what: str) -> str:
     """The file's text, or an InputError naming it and what was expected."""
-    path = check_path(path, what)
+    path = check_path(path, what, MAX_TEXT_BYTES)
     try:
         # utf-8-sig: editors on Windows start UTF-8 files with a byte-order mark; accept it
         return path.read_text(encoding="utf-8-sig")

@@ -30,6 +30,11 @@ FPS_RANGE = (1e-3, 1e4)
 MAX_TIME_S = 86400.0
 # Blendshape and animation-unit weights (ARKit weights are 0..1; CANDIDE AUs about -1..1).
 MAX_WEIGHT = 1e3
+# Input files: meshes, archives and blendshape sets (a scanned head of millions of triangles is
+# some hundred MiB), and text files (setups, labels, animations, tables: a long take of
+# per-frame blendshape weights is a few MiB). Larger is a wrong file, not input.
+MAX_FILE_BYTES = 2**30
+MAX_TEXT_BYTES = 256 * 2**20
 
 
 def parse_number(text: str, path: str | Path | None, line: int | None, what: str,
@@ -130,9 +135,11 @@ def csv_rows(text: str, path: str | Path) -> list[tuple[int, list[str]]]:
         out.append((reader.line_num, row))
 
 
-def check_path(path: str | Path, what: str) -> Path:
-    """``path`` if it names an existing file; an InputError for a missing, too long or
-    unreadable path (``Path.is_file`` raises on a name too long for the system)."""
+def check_path(path: str | Path, what: str, limit: int = MAX_FILE_BYTES) -> Path:
+    """``path`` if it names an existing regular file of at most ``limit`` bytes; an InputError
+    for a missing, too long or unreadable path (``Path.is_file`` raises on a name too long for
+    the system), a folder, a FIFO, a device or a socket (reading ``/dev/zero`` never ends, a
+    FIFO blocks until someone writes), or a file over the limit."""
     path = Path(path)
     try:
         st = os.stat(path)
@@ -143,7 +150,22 @@ def check_path(path: str | Path, what: str) -> Path:
         raise InputError(_short(path), None, f"cannot open the {what}: {reason}") from None
     if stat.S_ISDIR(st.st_mode):
         raise InputError(path, None, f"expected the {what} to be a file, found a folder")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(path, None, f"expected the {what} to be a regular file, found {_special_kind(st.st_mode)}")
+    if st.st_size > limit:
+        raise InputError(path, None, f"expected the {what} to be at most {limit // 2**20} MiB, "
+                         f"found {st.st_size / 2**20:.0f} MiB")
     return path
+
+
+def _special_kind(mode: int) -> str:
+    if stat.S_ISFIFO(mode):
+        return "a FIFO (named pipe)"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "a special file"
 
 
 def _short(path: Path) -> str:

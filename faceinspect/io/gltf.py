@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from faceinspect.errors import InputError
-from faceinspect.io.checks import shown
+from faceinspect.io.checks import check_path, shown
 from faceinspect.io.gltf_checks import COMPONENT_SIZE, GltfDocument, field
 
 # componentType -> numpy dtype; accessor type -> components
@@ -253,8 +253,9 @@ def read_gltf(path: str | Path) -> list[GltfPrimitive]:
     import pygltflib
 
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise InputError(path, None, "file not found (expected a glTF 2.0 .gltf or .glb, or a VRM .vrm)")
+    check_path(path, "glTF file")
     try:
         reader = pygltflib.GLTF2()
         # a VRM is a GLB by another name; pygltflib picks binary or JSON by the suffix

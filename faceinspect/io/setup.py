@@ -17,6 +17,7 @@ import numpy as np
 
 from faceinspect.errors import InputError
 from faceinspect.io.atomic import read_text
+from faceinspect.io.checks import check_path
 
 # The setup's own keys; algorithm parameters (the legacy ``alpha`` among them) come from the
 # algorithm registry instead.
@@ -97,6 +98,11 @@ class Profile:
                 raise self.error(key, f"cannot open the {what}: {exc.strerror or exc}") from None
             if not found:
                 raise self.error(key, f"{what} not found: {value}" + self._embedded_hint(key))
+            if not value.is_dir():  # a folder is a mesh's own case (Blender); FIFOs, devices, size here
+                try:
+                    check_path(value, what)
+                except InputError as exc:
+                    raise self.error(key, f"{exc.expected}: {value}") from None
             return value
         assert value is None or isinstance(value, str), f"{key} is not a path-valued key"
         return value

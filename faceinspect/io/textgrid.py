@@ -19,7 +19,7 @@ from pathlib import Path
 from praatio.utilities import textgrid_io
 
 from faceinspect.errors import InputError
-from faceinspect.io.checks import MAX_NUMBER_CHARS
+from faceinspect.io.checks import MAX_NUMBER_CHARS, MAX_TEXT_BYTES, check_path
 from faceinspect.io.labels import Label
 
 INTERVAL_TIER = "IntervalTier"
@@ -157,7 +157,7 @@ def parse_textgrid(text: str, path: str | Path = "<TextGrid>") -> list[Tier]:
 
 
 def read_textgrid(path: str | Path) -> list[Tier]:
-    path = Path(path)
+    path = check_path(path, "label file", MAX_TEXT_BYTES)
     try:
         data = path.read_bytes()
     except FileNotFoundError:
