@@ -52,7 +52,8 @@ def assert_rerun_and_finite(out, capsys, part):
     assert (part.with_name("damaged-" + part.name)).exists()
 
 
-@pytest.mark.parametrize("manifest", ["[1, 2]", "\"setup\"", "[" * 100_000 + "]" * 100_000, "{\"setup\": 3}", "\x00\xff"])
+@pytest.mark.parametrize("manifest", ["[1, 2]", "\"setup\"", "[" * 100_000 + "]" * 100_000, "{\"setup\": 3}", "\x00\xff"],
+                         ids=["a-list", "a-string", "nested-deep", "setup-a-number", "not-text"])
 def test_a_damaged_manifest_is_an_error_naming_it(finished, tmp_path, capsys, manifest):
     out = copy_of(finished, tmp_path)
     (out / "manifest.json").write_text(manifest, encoding="utf-8", errors="surrogateescape")
