@@ -95,12 +95,16 @@ def test_the_websocket_takes_only_the_servers_own_page_with_the_token(served):
     assert asyncio.run(websocket(ws, base, {"Cookie": f"faceinspect-token-{port}={token}"})) == "connected"
 
 
-def test_token_sets_the_secret_and_no_token_warns(tmp_path):
+def test_token_sets_the_secret_and_no_token_warns(tmp_path, monkeypatch):
     with serving(tmp_path, "--token", "s3cret-of-mine") as (url, _):
         assert url.endswith("/?token=s3cret-of-mine")
         base, _, _ = parts(url)
         assert asyncio.run(status(base + "/"))[0] == 403
         assert asyncio.run(status(url))[0] == 200
+    monkeypatch.setenv("FACEINSPECT_SERVE_TOKEN", "from-the-environment")  # kept off the command line (ps)
+    with serving(tmp_path) as (url, _):
+        assert url.endswith("/?token=from-the-environment")
+    monkeypatch.delenv("FACEINSPECT_SERVE_TOKEN")
     with serving(tmp_path, "--no-token") as (url, _):
         assert "token" not in url
         assert asyncio.run(status(url))[0] == 200

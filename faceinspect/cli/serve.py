@@ -30,6 +30,7 @@ from typing import Any
 
 QUIT_GRACE_S = 1.0  # how long a tab's inspector gets to quit at shutdown before it is cut off
 TEMPLATE = "app_index.html"
+TOKEN_VARIABLE = "FACEINSPECT_SERVE_TOKEN"  # the token, kept off the command line
 NO_TOKEN_WARNING = """
 WARNING: --no-token: the inspector at {where} asks nothing of whoever connects.
 WARNING: any local user, and any web page you open (its script can reach 127.0.0.1), can
@@ -66,7 +67,8 @@ def add_serve_parser(sub) -> None:
     serve.add_argument("--profile", help="profile to open first")
     serve.add_argument("--control", help="control mesh .wfm overriding the profile's controlpath")
     token = serve.add_mutually_exclusive_group()
-    token.add_argument("--token", help="the secret every request must carry (default: a new random one, in the printed URL)")
+    token.add_argument("--token", help="the secret every request must carry (default: $FACEINSPECT_SERVE_TOKEN, else a new "
+                                       "random one; either way it is in the printed URL)")
     token.add_argument("--no-token", action="store_true",
                        help="no secret: whoever reaches the port (any local user, any web page's script) drives the inspector")
 
@@ -184,6 +186,10 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from faceinspect.engine.processes import PARENT_PID_VARIABLE
     from faceinspect.errors import InputError
 
+    # a token on the command line is visible to every local user (ps); the environment is not
+    token = args.token if args.token is not None else os.environ.get(TOKEN_VARIABLE) or new_token()
+    if not token.strip():
+        raise InputError(None, None, "--token: expected a secret of at least one character (or --no-token)")
     if not 1 <= args.port <= 65535:
         raise InputError(None, None, f"--port: expected 1 to 65535, got {args.port}")
     if not port_free(args.host, args.port):
@@ -192,10 +198,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
     shipped = Path(textual_serve.__file__).parent
     fonts = sorted(p.name for p in (shipped / "static" / "fonts").glob("*.ttf"))
-    if args.token is not None and not args.token.strip():
-        raise InputError(None, None, "--token: expected a secret of at least one character (or --no-token)")
-    access = Access.for_server(None if args.no_token else args.token or new_token(), args.host, args.port,
-                               args.public_url)
+    access = Access.for_server(None if args.no_token else token, args.host, args.port, args.public_url)
     if args.no_token:
         print(NO_TOKEN_WARNING.format(where=f"{args.host}:{args.port}"), file=sys.stderr, flush=True)
     os.environ[PARENT_PID_VARIABLE] = str(os.getpid())  # the tabs' inspectors inherit it (end_with_server)
