@@ -67,12 +67,20 @@ def set_in_flight(folder: Path) -> int | None:
             with open(os.open(name, os.O_RDONLY, dir_fd=fd), "rb") as handle:
                 files[name] = handle.read()
     except FileNotFoundError:
-        if os.fstat(fd).st_nlink == 0:
+        if replaced(fd, folder / "tables"):
             return None  # the set opened was replaced meanwhile, and is being removed
         raise AssertionError(f"a partial set: only {sorted(present)}") from None
     finally:
         os.close(fd)
     return cells_of(files)
+
+
+def replaced(fd: int, tables: Path) -> bool:
+    """Whether the folder open as ``fd`` is no longer the one at ``tables``."""
+    try:
+        return os.stat(tables).st_ino != os.fstat(fd).st_ino
+    except FileNotFoundError:
+        return True
 
 
 def cells_of(files: dict[str, bytes]) -> int:
