@@ -101,13 +101,15 @@ def test_a_kill_during_the_final_writes_leaves_one_whole_set(tmp_path):
     for attempt in range(10):
         folder = tmp_path / f"try-{attempt}"
         child = subprocess.Popen([sys.executable, "-c", WRITER, str(folder)], stdout=subprocess.PIPE, env=env)
-        assert child.stdout is not None
-        assert child.stdout.readline().strip() == b"ready"
-        deadline = time.monotonic() + chance.uniform(0.05, 1.5)
-        while time.monotonic() < deadline:  # a reader at work meanwhile: whole sets only
-            set_in_flight(folder)
-        child.send_signal(signal.SIGKILL)
-        child.wait()
+        try:
+            assert child.stdout is not None
+            assert child.stdout.readline().strip() == b"ready"
+            deadline = time.monotonic() + chance.uniform(0.05, 1.5)
+            while time.monotonic() < deadline:  # a reader at work meanwhile: whole sets only
+                set_in_flight(folder)
+        finally:
+            child.send_signal(signal.SIGKILL)
+            child.wait()
         seen.append(consistent_set(folder))
     assert all(n is not None for n in seen)
 
