@@ -19,17 +19,18 @@ from faceinspect.cli.main import main
 from faceinspect.engine.heads import resolve_head
 from faceinspect.engine.masks import head_landmarks
 from faceinspect.engine.masks import landmark_warnings as checked
-from faceinspect.geometry.landmarks import LANDMARK_NAMES, landmarks_from_mapping
+from faceinspect.geometry.landmarks import LANDMARK_NAMES, LIP_NAMES, landmarks_from_mapping
 from faceinspect.io.gltf import read_gltf
 from faceinspect.io.setup import parse_setup
 
 DATA = Path(__file__).parent / "data"
 RPM = DATA / "rpm_brunette.glb"
 VROID = DATA / "vroid_head.glb"
-# Looked at: the corners where the opening ends under jawOpen and the dark slit ends at rest;
-# on the Ready Player Me head every lip landmark (the lips close-up of 'faceinspect landmarks':
-# outer contours on the borders of the lips' bulge, inner ones on the slit). The VRoid face's
-# lips are a line without a vermilion: only its corners are landmarks one can check there.
+# Looked at (tests/data/README.md says how): the corners where the opening ends under jawOpen and
+# the slit ends at rest, then each lip landmark on the lips close-up and the profile of
+# 'faceinspect landmarks --out': outer contours on the borders of the lips' bulge, inner ones on
+# the slit. Where a found landmark was wrong, the vertex that belongs there was drawn in its
+# place (a landmarks= file) and looked at; its position is the one recorded.
 HAND_CHECKED = {
     RPM: {"mouth corner, +x": (25.1, 1564.7, 126.7), "mouth corner, -x": (-25.1, 1564.7, 126.7),
           "inner mouth corner, +x": (23.7, 1564.7, 128.2), "inner mouth corner, -x": (-23.6, 1564.7, 128.1),
@@ -40,9 +41,35 @@ HAND_CHECKED = {
           "upper lip, inner, middle": (0.0, 1564.3, 142.0), "lower lip, inner, middle": (0.0, 1564.1, 140.8),
           "lower lip, inner, +x": (9.5, 1564.3, 138.8), "lower lip, inner, -x": (-9.4, 1564.4, 138.8),
           "lower lip, outer, +x": (12.6, 1555.7, 139.8), "lower lip, outer, -x": (-12.5, 1555.6, 139.8)},
+    # An anime mouth: an open slit (its boundary loop ends at x = +-15.7) under an upper lip that
+    # curls back into a shaded band, above a lower lip's light bulge; no coloured vermilion. The
+    # upper lip's outer contour is the band's top edge, where the profile turns under (the middle
+    # one level with the cupid's bows); the slit's upper edge has no vertex on the mid-plane (it
+    # runs from x = -2.7 to +2.7), so the upper inner middle is the mid-plane's lowest upper-lip
+    # vertex, 0.6 mm above it.
     VROID: {"mouth corner, +x": (15.7, 1511.9, 85.6), "mouth corner, -x": (-15.7, 1511.9, 85.6),
-            "inner mouth corner, +x": (13.6, 1512.5, 87.4), "inner mouth corner, -x": (-13.1, 1511.9, 86.5)},
+            "inner mouth corner, +x": (13.1, 1511.9, 86.5), "inner mouth corner, -x": (-13.1, 1511.9, 86.5),
+            "upper lip, outer, middle": (0.0, 1515.3, 97.2), "lower lip, outer, middle": (0.0, 1504.6, 90.4),
+            "upper lip, outer, cupid's bow +x": (2.9, 1515.3, 96.7), "upper lip, outer, cupid's bow -x": (-2.9, 1515.3, 96.7),
+            "upper lip, outer, +x": (11.4, 1514.0, 91.2), "upper lip, outer, -x": (-11.4, 1514.0, 91.2),
+            "upper lip, inner, +x": (10.7, 1511.8, 87.3), "upper lip, inner, -x": (-10.7, 1511.8, 87.3),
+            "upper lip, inner, middle": (0.0, 1512.2, 91.2), "lower lip, inner, middle": (0.0, 1511.1, 88.9),
+            "lower lip, inner, +x": (10.7, 1511.4, 87.3), "lower lip, inner, -x": (-10.7, 1511.4, 87.3),
+            "lower lip, outer, +x": (12.1, 1506.7, 87.7), "lower lip, outer, -x": (-12.1, 1506.7, 87.7)},
 }
+# Found lip landmarks that the pictures show in the wrong place, with their measured distance from
+# the hand-checked position: open findings (issue 22), not tolerances.
+MISPLACED = {
+    (VROID, "upper lip, outer, middle"): "found on the philtrum, 11.86 mm from the upper lip's front (above it)",
+    (VROID, "upper lip, outer, +x"): "found by the slit's upper edge, 3.05 mm from the upper lip's contour (below it)",
+    (VROID, "upper lip, outer, -x"): "found by the slit's upper edge, 3.05 mm from the upper lip's contour (below it)",
+    (VROID, "upper lip, inner, middle"): "found on 'upper lip, inner, -x''s vertex, 11.36 mm from the mid-plane",
+}
+
+
+def placed_right(avatar: Path) -> dict[str, tuple[float, float, float]]:
+    """The hand-checked landmarks of ``avatar`` that are found where the pictures show them."""
+    return {name: where for name, where in HAND_CHECKED[avatar].items() if (avatar, name) not in MISPLACED}
 
 
 def landmark_warnings(head, shapes, landmarks) -> list[str]:
@@ -54,13 +81,36 @@ def load(path: Path, folder: Path):
     return resolve_head(profile)
 
 
-@pytest.mark.parametrize("avatar", [RPM, VROID], ids=["ready-player-me", "vroid"])
-def test_lip_landmarks_are_within_2_mm_of_the_hand_checked_positions(avatar, tmp_path):
+@pytest.mark.parametrize(("avatar", "name"), [
+    pytest.param(avatar, name, id=f"{avatar.stem}-{name}",
+                 marks=[pytest.mark.xfail(strict=True, reason=MISPLACED[avatar, name])] if (avatar, name) in MISPLACED else [])
+    for avatar in (RPM, VROID) for name in HAND_CHECKED[avatar]])
+def test_lip_landmarks_are_within_2_mm_of_the_hand_checked_positions(avatar, name, tmp_path):
     head, shapes = load(avatar, tmp_path)
-    named = head_landmarks(head, shapes, None).named()
-    for name, where in HAND_CHECKED[avatar].items():
-        off = np.linalg.norm(head.vertices[named[name]] - np.asarray(where))
-        assert off <= 2.0, (name, round(float(off), 2))
+    off = np.linalg.norm(head.vertices[head_landmarks(head, shapes, None).named()[name]] - np.asarray(HAND_CHECKED[avatar][name]))
+    assert off <= 2.0, round(float(off), 2)
+
+
+def test_every_lip_landmark_is_hand_checked_on_every_avatar():
+    assert all(set(HAND_CHECKED[avatar]) == set(LIP_NAMES) for avatar in (RPM, VROID))
+
+
+@pytest.mark.parametrize("avatar", [RPM, VROID], ids=["ready-player-me", "vroid"])
+def test_a_mouth_corner_moved_8_mm_down_onto_the_cheek_is_reported(avatar, tmp_path):
+    head, shapes = load(avatar, tmp_path)
+    found = head_landmarks(head, shapes, None)
+    named = found.named()
+    # the vertex seen 8 mm below the corner from the front (where issue 22 found RPM's corners)
+    corner = head.vertices[named["mouth corner, +x"]]
+    in_front = head.vertices[:, 2] > corner[2] - 10.0
+    across = np.linalg.norm((head.vertices - (corner - [0.0, 8.0, 0.0]))[:, :2], axis=1)
+    cheek = int(np.argmin(np.where(in_front, across, np.inf)))
+    assert across[cheek] < 1.0 and np.linalg.norm(head.vertices[cheek] - corner) < 9.0
+    wrong = landmarks_from_mapping({**named, "mouth corner, +x": cheek}, head.n_vertices, "test")
+    before = set(landmark_warnings(head, shapes, found))
+    new = [w for w in landmark_warnings(head, shapes, wrong) if w not in before]
+    corner_says = [w for w in new if w.startswith("landmark 'mouth corner, +x': ")]
+    assert any("mirror image" in w for w in corner_says) and any("from the mouth slit" in w for w in corner_says), new
 
 
 def test_the_ready_player_me_head_passes_every_check_and_a_wrong_corner_is_caught(tmp_path):
@@ -129,7 +179,7 @@ def test_vroid_presets_stand_in_for_absent_arkit_shapes(tmp_path, capsys):
     found = head_landmarks(head, shapes, None)
     assert "Fcl_MTH_A for jawOpen" in found.source and "Fcl_EYE_Close_L" in found.source
     vertices = head.vertices
-    for name, where in HAND_CHECKED[VROID].items():
+    for name, where in placed_right(VROID).items():
         assert np.linalg.norm(vertices[found.named()[name]] - np.asarray(where)) <= 2.0, name
     setup = tmp_path / "v.txt"
     setup.write_text(f"name=v\nmeshpath={path}\n")
@@ -177,7 +227,7 @@ def test_a_vrm_face_is_found_from_its_aa_and_blink_presets(tmp_path):
     assert shapes is None
     found = head_landmarks(head, shapes, None)
     assert "aa for jawOpen" in found.source and "blink (+x half) for eyeBlinkLeft" in found.source, found.source
-    for name, where in HAND_CHECKED[VROID].items():
+    for name, where in placed_right(VROID).items():
         assert np.linalg.norm(head.vertices[found.named()[name]] - np.asarray(where)) <= 2.0, name
     plus, minus = found.eyes
     assert head.vertices[plus[1], 0] > 0 > head.vertices[minus[1], 0]  # one upper lid on each side
