@@ -113,6 +113,25 @@ def test_a_mouth_corner_moved_8_mm_down_onto_the_cheek_is_reported(avatar, tmp_p
     assert any("mirror image" in w for w in corner_says) and any("from the mouth slit" in w for w in corner_says), new
 
 
+# Misplaced landmarks that no check reports yet: open findings (issue 22), as MISPLACED.
+INSIDE_CONTOUR = "no check reports it: 3.05 mm inside the contour, it is above the inner one and mirror-symmetric"
+UNREPORTED = {
+    (VROID, "upper lip, outer, middle"): "no check reports it: on the philtrum, on the mid-plane, outside the inner contour",
+    (VROID, "upper lip, outer, +x"): INSIDE_CONTOUR,
+    (VROID, "upper lip, outer, -x"): INSIDE_CONTOUR,
+}
+
+
+@pytest.mark.parametrize(("avatar", "name"), [
+    pytest.param(avatar, name, id=f"{avatar.stem}-{name}",
+                 marks=[pytest.mark.xfail(strict=True, reason=UNREPORTED[avatar, name])] if (avatar, name) in UNREPORTED else [])
+    for avatar, name in MISPLACED])
+def test_a_misplaced_found_landmark_is_reported_by_a_check(avatar, name, tmp_path):
+    head, shapes = load(avatar, tmp_path)
+    warnings = landmark_warnings(head, shapes, head_landmarks(head, shapes, None))
+    assert any(w.startswith(f"landmark '{name}': ") for w in warnings), warnings
+
+
 def test_the_ready_player_me_head_passes_every_check_and_a_wrong_corner_is_caught(tmp_path):
     head, shapes = load(RPM, tmp_path)
     found = head_landmarks(head, shapes, None)
