@@ -81,10 +81,15 @@ def load(path: Path, folder: Path):
     return resolve_head(profile)
 
 
-@pytest.mark.parametrize(("avatar", "name"), [
-    pytest.param(avatar, name, id=f"{avatar.stem}-{name}",
-                 marks=[pytest.mark.xfail(strict=True, reason=MISPLACED[avatar, name])] if (avatar, name) in MISPLACED else [])
-    for avatar in (RPM, VROID) for name in HAND_CHECKED[avatar]])
+def landmark_cases(cases, findings: dict[tuple[Path, str], str]) -> list:
+    """(avatar, landmark name) test cases, those in ``findings`` strict xfails with its reason."""
+    def marks(case):
+        return [pytest.mark.xfail(strict=True, reason=findings[case])] if case in findings else []
+
+    return [pytest.param(*case, id=f"{case[0].stem}-{case[1]}", marks=marks(case)) for case in cases]
+
+
+@pytest.mark.parametrize(("avatar", "name"), landmark_cases([(a, n) for a in (RPM, VROID) for n in HAND_CHECKED[a]], MISPLACED))
 def test_lip_landmarks_are_within_2_mm_of_the_hand_checked_positions(avatar, name, tmp_path):
     head, shapes = load(avatar, tmp_path)
     off = np.linalg.norm(head.vertices[head_landmarks(head, shapes, None).named()[name]] - np.asarray(HAND_CHECKED[avatar][name]))
@@ -122,10 +127,7 @@ UNREPORTED = {
 }
 
 
-@pytest.mark.parametrize(("avatar", "name"), [
-    pytest.param(avatar, name, id=f"{avatar.stem}-{name}",
-                 marks=[pytest.mark.xfail(strict=True, reason=UNREPORTED[avatar, name])] if (avatar, name) in UNREPORTED else [])
-    for avatar, name in MISPLACED])
+@pytest.mark.parametrize(("avatar", "name"), landmark_cases(MISPLACED, UNREPORTED))
 def test_a_misplaced_found_landmark_is_reported_by_a_check(avatar, name, tmp_path):
     head, shapes = load(avatar, tmp_path)
     warnings = landmark_warnings(head, shapes, head_landmarks(head, shapes, None))
