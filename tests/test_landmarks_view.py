@@ -129,16 +129,12 @@ def skin_drawn(image: np.ndarray) -> bool:
 
 @pytest.mark.tui
 def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
-    import os
-    import subprocess
-    import sys
     import time
 
-    from test_serve import CHROMIUM, FLAGS, REPO, free_port, listening, need, shot, wait_until
+    from test_serve import CHROMIUM, FLAGS, need, serving, shot, wait_until
 
     from faceinspect.engine.heads import resolve_head
     from faceinspect.engine.masks import head_landmarks
-    from faceinspect.engine.processes import end_process
     from faceinspect.io.setup import parse_setup
 
     need(Path(CHROMIUM).exists(), "chromium")
@@ -147,46 +143,37 @@ def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
     setup.write_text(f"name=me\nmeshpath={AVATAR}\n")
     head, shapes = resolve_head(parse_setup(setup.read_text(), setup).profile())
     found = head.to_file_vertex(head_landmarks(head, shapes, None).named()["mouth corner, +x"])
-    port = free_port()
-    env = {k: v for k, v in os.environ.items() if k not in ("COLUMNS", "LINES")} | {"PYTHONPATH": str(REPO)}
-    with (tmp_path / "serve.log").open("wb") as log:
-        process = subprocess.Popen([sys.executable, "-m", "faceinspect", "serve", "--port", str(port), "--setup", "me.txt"],
-                                   cwd=tmp_path, env=env, stdout=log, stderr=subprocess.STDOUT)
+    with serving(tmp_path, "--setup", "me.txt") as (url, _), playwright.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
         try:
-            wait_until(lambda: True if listening(port) else None, 30, "faceinspect serve did not start listening")
-            with playwright.sync_playwright() as p:
-                browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
-                try:
-                    context = browser.new_context(accept_downloads=True, viewport={"width": 1100, "height": 700})
-                    page = context.new_page()
-                    page.goto(f"http://127.0.0.1:{port}/")
-                    start = shot(page)
-                    # the app's own screen, many colours (a key sent to the black terminal before
-                    # the app draws is not the app's)
-                    wait_until(lambda: True if app_screen(shot(page), start) else None, 120, "no app screen")
-                    page.keyboard.press("5")
+            context = browser.new_context(accept_downloads=True, viewport={"width": 1100, "height": 700})
+            page = context.new_page()
+            page.goto(url)  # the printed URL, with the server's token
+            start = shot(page)
+            # the app's own screen, many colours (a key sent to the black terminal before
+            # the app draws is not the app's)
+            wait_until(lambda: True if app_screen(shot(page), start) else None, 120, "no app screen")
+            page.keyboard.press("5")
 
-                    # the view fills once the avatar's scene is loaded (before its first run
-                    # finishes): its picture of the head drawn, the keys are the view's
-                    wait_until(lambda: True if skin_drawn(shot(page)) else None, 180, "the Landmarks view showed no head")
+            # the view fills once the avatar's scene is loaded (before its first run
+            # finishes): its picture of the head drawn, the keys are the view's
+            wait_until(lambda: True if skin_drawn(shot(page)) else None, 180, "the Landmarks view showed no head")
 
-                    def written() -> dict:
-                        """The landmarks file ``w`` writes, as the browser downloads it."""
-                        with page.expect_download(timeout=60000) as info:
-                            page.keyboard.press("w")
-                        target = tmp_path / f"landmarks-{time.monotonic_ns()}.json"
-                        info.value.save_as(target)
-                        return json.loads(target.read_text())
+            def written() -> dict:
+                """The landmarks file ``w`` writes, as the browser downloads it."""
+                with page.expect_download(timeout=60000) as info:
+                    page.keyboard.press("w")
+                target = tmp_path / f"landmarks-{time.monotonic_ns()}.json"
+                info.value.save_as(target)
+                return json.loads(target.read_text())
 
-                    assert written()["mouth corner, +x"] == found
-                    for key in ("]", "]", "ArrowDown", "ArrowDown", "ArrowDown"):
-                        page.keyboard.press(key)
-                    moved = written()
-                    assert moved == json.loads((tmp_path / "me.landmarks.json").read_text())
-                    assert moved["mouth corner, +x"] != found
+            assert written()["mouth corner, +x"] == found
+            for key in ("]", "]", "ArrowDown", "ArrowDown", "ArrowDown"):
+                page.keyboard.press(key)
+            moved = written()
+            assert moved == json.loads((tmp_path / "me.landmarks.json").read_text())
+            assert moved["mouth corner, +x"] != found
 
-                    context.close()
-                finally:
-                    browser.close()
+            context.close()
         finally:
-            end_process(process, timeout=15)
+            browser.close()
