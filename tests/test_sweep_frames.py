@@ -121,15 +121,3 @@ def test_a_level_left_empty_says_why():
     assert report["frames"] == {} and report["labels"] == {} and set(report["absent_levels"]) == {"frames", "labels"}
     text = validity_markdown(report)
     assert "- frames level: not measured (no per-frame series" in text and "- labels level: not measured" in text
-
-
-def test_a_frames_part_that_is_not_ours_is_a_one_line_error(tmp_path):
-    from faceinspect.errors import InputError
-    from faceinspect.reports.sweep_tables import SweepStore
-
-    parts = tmp_path / "parts"
-    parts.mkdir()
-    pq.write_table(pa.table({"cell": ["a"]}), parts / "cells-1.parquet")
-    pq.write_table(pa.table({"other": [1.0]}), parts / "frames-1.parquet")
-    with pytest.raises(InputError, match="expected a sweep part written by faceinspect"):
-        SweepStore(tmp_path).load()

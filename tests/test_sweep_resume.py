@@ -101,3 +101,17 @@ def test_a_damaged_labels_part_sets_aside_its_pair(finished, tmp_path, capsys):
     printed = capsys.readouterr().out.replace("\n", "")
     assert "set aside a damaged part" in printed and labels.name in printed and "running 2 cells" in printed
     assert json.loads((out / "validity.json").read_text())["variants"] == 2
+
+
+def test_a_frames_part_that_is_not_ours_sets_aside_its_set(finished, tmp_path, capsys):
+    out = copy_of(finished, tmp_path)
+    part = the_part(out)
+    frames = part.with_name("frames-" + part.name[len("cells-"):])
+    assert frames.exists()
+    pq.write_table(pa.table({"other": [1.0]}), frames)
+    assert main([*GRID, "--out", str(out)]) == 0
+    printed = capsys.readouterr().out.replace("\n", "")
+    assert "set aside a damaged part" in printed and frames.name in printed and "running 2 cells" in printed
+    assert frames.with_name("damaged-" + frames.name).exists()
+    assert len(pq.read_table(out / "frames.parquet")) > 0  # the rerun's series, not the foreign part
+
