@@ -6,7 +6,7 @@ from faceinspect.geometry.geodesic import edge_geodesics
 from faceinspect.geometry.projection import project_one_to_one
 from faceinspect.geometry.registration import Similarity, fit_shape, fit_similarity
 from faceinspect.geometry.topology import faces_within_rings, interior_edge_faces
-from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_distance
+from faceinspect.geometry.triangles import closest_points, degenerate, plane_barycentrics, point_triangle_distance
 
 
 def rotation(ax, angle):
@@ -93,3 +93,28 @@ def test_projection_is_one_to_one_and_separates_coinciding_lip_points():
     opening = np.array([[0, -1.0, 0], [0, -1.0, 0], [0, 0, 0], [0, 0, 0]])
     proj = project_one_to_one(pts, v, None, region, None, opening)
     assert v[proj[0], 1] >= 0.05 - 1e-9 and v[proj[1], 1] < 0.05
+
+
+def test_point_triangle_distance_matches_the_loop_reference_and_broadcasts():
+    from faceinspect.algorithms.reference import point_triangle_distance_one
+
+    rng = np.random.default_rng(3)
+    a, b, c, p = (rng.normal(size=(400, 3)) for _ in range(4))
+    p[:100] = 0.2 * a[:100] + 0.3 * b[:100] + 0.5 * c[:100] + 0.1 * rng.normal(size=(100, 3))  # projections inside
+    b[300:320] = a[300:320]  # degenerate: coincident corners
+    c[320:340] = 2 * b[320:340] - a[320:340]  # degenerate: collinear corners
+    expected = [point_triangle_distance_one(*(tuple(x[i]) for x in (p, a, b, c))) for i in range(len(p))]
+    np.testing.assert_allclose(point_triangle_distance(p, a, b, c), expected, rtol=1e-12, atol=1e-12)
+    # one point against several triangles, and the closest point at that distance
+    grid = point_triangle_distance(p[:5, None], a[None, :7], b[None, :7], c[None, :7])
+    assert grid.shape == (5, 7)
+    assert grid[2, 4] == pytest.approx(point_triangle_distance(p[2:3], a[4:5], b[4:5], c[4:5])[0], rel=1e-13)
+    closest = closest_points(p, a, b, c)
+    np.testing.assert_allclose(np.linalg.norm(p - closest, axis=1), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_a_degenerate_triangle_is_its_edges():
+    a, b, c = np.array([[0.0, 0, 0]]), np.array([[1.0, 0, 0]]), np.array([[2.0, 0, 0]])
+    # the nearest point is on the segment, not a corner (the nearest corner is sqrt(1.25) away)
+    assert point_triangle_distance(np.array([[1.5, 1.0, 0]]), a, b, c)[0] == pytest.approx(1.0)
+    assert degenerate(a, b, c)[0] and not degenerate(a, b, np.array([[0.0, 1, 0]]))[0]

@@ -13,8 +13,14 @@ from faceinspect.metrics.signals import (
     LipPanel,
     SignalInput,
     TeethPiece,
+    behind_distance,
+    depth_behind,
     measure_signals,
+    overlapping_boxes,
+    segments_cross_triangles,
     signal_named,
+    teeth_penetration,
+    triangles_intersect,
 )
 
 
@@ -162,3 +168,75 @@ def test_the_default_head_measures_every_signal(default_result):
     assert default_result.truth_roughness is not None
     table = default_result.syllables
     assert all(s.name in table.extra for s in SIGNALS)
+
+
+def every_edge_crosses(first: np.ndarray, second: np.ndarray) -> np.ndarray:
+    """The intersection test by its definition: any of the six edges through the other triangle."""
+    hit = np.zeros(len(first), bool)
+    for edge_of, other in ((first, second), (second, first)):
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            hit |= segments_cross_triangles(edge_of[:, i], edge_of[:, j], other[:, 0], other[:, 1], other[:, 2])
+    return hit
+
+
+def test_the_plane_tests_before_the_segment_tests_lose_no_crossing():
+    rng = np.random.default_rng(5)
+    first = rng.normal(size=(4000, 3, 3))
+    second = rng.normal(size=(4000, 3, 3))
+    # touching and nearly coplanar pairs: a corner of one on the other's plane, or both in one plane
+    second[:500, 0] = first[:500, 0] + 0.5 * (first[:500, 1] - first[:500, 0]) + 0.2 * (first[:500, 2] - first[:500, 0])
+    second[500:700, :, 2] = first[500:700, :, 2] = 0.0
+    second[700:900, :, 2] = 1e-13 * rng.normal(size=(200, 3))
+    first[700:900, :, 2] = 0.0
+    expected = every_edge_crosses(first, second)
+    assert 300 < expected.sum() < 3700  # both outcomes are well represented
+    np.testing.assert_array_equal(triangles_intersect(first, second), expected)
+
+
+def test_box_overlap_one_axis_at_a_time_is_the_box_overlap():
+    rng = np.random.default_rng(6)
+    lo = rng.uniform(0, 10, size=(7, 30, 3))
+    hi = lo + rng.uniform(0, 3, size=lo.shape)
+    pairs = rng.integers(0, 30, size=(200, 2))
+    expected = np.nonzero(((lo[:, pairs[:, 0]] <= hi[:, pairs[:, 1]]) & (lo[:, pairs[:, 1]] <= hi[:, pairs[:, 0]])).all(axis=2))
+    frame_of, pair_of = overlapping_boxes(lo, hi, pairs)
+    order = np.lexsort((pair_of, frame_of))
+    np.testing.assert_array_equal(frame_of[order], expected[0])
+    np.testing.assert_array_equal(pair_of[order], expected[1])
+
+
+def test_distance_behind_a_square():
+    square = np.array([[[0.0, 0, 0], [1, 0, 0], [1, 1, 0]], [[0.0, 0, 0], [1, 1, 0], [0, 1, 0]]])
+    normals = np.array([[0.0, 0, 1], [0.0, 0, 1]])
+    points = np.array([[0.5, 0.5, 2.0],  # in front: its distance to the square
+                       [0.5, 0.5, -5.0],  # behind it: inside
+                       [3.0, 0.5, -5.0],  # behind the plane, beside the square: 2 to the side
+                       [3.0, 0.5, 4.0]])  # in front and beside: to the square's edge, sqrt(2² + 4²)
+    np.testing.assert_allclose(behind_distance(points, square, normals), [2.0, 0.0, 2.0, np.sqrt(20.0)])
+
+
+def open_tooth():
+    """The tooth box open at the back: an open sheet, as the default head's teeth are."""
+    box = tooth_box()
+    kept = np.flatnonzero(~np.isclose(box.triangles_center[:, 2], -6.0))
+    return trimesh.Trimesh(box.vertices, box.faces[kept], process=False)
+
+
+@pytest.mark.parametrize(("tooth", "clearance"), [(open_tooth, 1.0), (tooth_box, 0.0)])
+def test_the_clearance_skips_only_vertices_that_cannot_be_behind_the_tooth(tooth, clearance):
+    vertices, faces, anchors = lip_in_front_of_a_tooth()
+    panel = LipPanel.build(vertices, faces, None, (TeethPiece(tooth(), anchors),))
+    piece = panel.teeth[0]
+    assert piece.clearance is not None
+    lips = panel.lip_rows
+    # the lip sheet is 1 mm in front of the face; a closed box is behind its own back face too
+    np.testing.assert_allclose(piece.clearance, clearance)
+    rng = np.random.default_rng(7)
+    moved = np.repeat(panel.rest[None], 40, axis=0)
+    moved[:20, lips] += rng.normal(scale=1.5, size=(20, len(lips), 3))
+    moved[20:, lips, 2] -= rng.uniform(0.9, 1.3, size=(20, len(lips)))  # straight back, some just behind the face
+    depth, area = teeth_penetration(moved, panel)
+    every_vertex = depth_behind(moved[:, lips].reshape(-1, 3), piece.mesh).reshape(40, len(lips))
+    assert (every_vertex > 0).sum() > 100  # the motions reach behind the tooth's face
+    np.testing.assert_array_equal(depth, every_vertex.max(axis=1))
+    np.testing.assert_array_equal(area, ((every_vertex > 0) * panel.vertex_area[lips]).sum(axis=1))

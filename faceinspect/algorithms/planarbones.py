@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-import trimesh
 
 from faceinspect.algorithms.base import (
     Algorithm,
@@ -39,7 +38,7 @@ from faceinspect.algorithms.context import INSIDE_EPS, BindContext
 from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
 from faceinspect.algorithms.weights import Pairs
 from faceinspect.geometry.topology import cross3
-from faceinspect.geometry.triangles import plane_barycentrics
+from faceinspect.geometry.triangles import closest_points, plane_barycentrics
 
 RA, RB, RC = 0, 1, 2
 NORMALIZE = Parameter("normalize", int, 1, "1: eq. 2.15 with weights normalised to sum 1; 0: as printed, unnormalised",
@@ -96,7 +95,7 @@ class PlanarBones(Algorithm):
         corners = ctx.element_corners[pairs.element]  # (p, 3, 3)
         p = ctx.head_vertices[pairs.vertex]
         lam = pair_barycentrics(ctx, pairs)
-        closest = trimesh.triangles.closest_point(corners, p)
+        closest = closest_points(p, corners[:, 0], corners[:, 1], corners[:, 2])
         lam_closest = plane_barycentrics(closest, corners[:, 0], corners[:, 1], corners[:, 2])
         kind, feature = classify(np.clip(lam_closest, 0, None))
         kind = np.where((lam >= -INSIDE_EPS).all(axis=1), RA, kind)

@@ -46,10 +46,12 @@ def plane_barycentrics_one(p, a, b, c):
 
 
 def point_triangle_distance_one(p, a, b, c):
-    """Distance from p to triangle abc: inside the face, the plane distance; else the nearest
-    point of the three edges."""
+    """Distance from p to triangle abc: inside the face, the plane distance; else, and on a
+    degenerate triangle (which is its edges), the nearest point of the three edges."""
     lam = plane_barycentrics_one(p, a, b, c)
-    if min(lam) >= 0:
+    e1, e2 = _sub(b, a), _sub(c, a)
+    d11, d12, d22 = _dot(e1, e1), _dot(e1, e2), _dot(e2, e2)
+    if min(lam) >= 0 and d11 * d22 - d12 * d12 > 1e-12 * max(d11 * d22, 1e-300):
         q = tuple(lam[0] * a[i] + lam[1] * b[i] + lam[2] * c[i] for i in range(3))
         return _norm(_sub(p, q))
     best = math.inf

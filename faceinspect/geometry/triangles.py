@@ -3,7 +3,25 @@
 from __future__ import annotations
 
 import numpy as np
-import trimesh
+
+
+def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return np.einsum("...k,...k->...", u, v)
+
+
+def _well_shaped(det: np.ndarray, d11: np.ndarray, d22: np.ndarray) -> np.ndarray:
+    """Whether a triangle whose edge Gram matrix is ``[[d11, d12], [d12, d22]]`` (determinant
+    ``det``) has an area (not a tiny fraction of its edges' product): the barycentrics need it."""
+    return det > 1e-12 * np.maximum(d11 * d22, 1e-300)
+
+
+def degenerate(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """(k,) whether triangle ``abc`` is degenerate (collinear or coincident corners), as
+    ``plane_barycentrics`` judges it."""
+    e1, e2 = b - a, c - a
+    d11, d22 = _dot(e1, e1), _dot(e2, e2)
+    d12 = _dot(e1, e2)
+    return ~_well_shaped(d11 * d22 - d12 * d12, d11, d22)
 
 
 def plane_barycentrics(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -17,8 +35,7 @@ def plane_barycentrics(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarra
     dp1 = np.einsum("ij,ij->i", d, e1)
     dp2 = np.einsum("ij,ij->i", d, e2)
     det = d11 * d22 - d12 * d12
-    scale = np.maximum(d11 * d22, 1e-300)
-    ok = det > 1e-12 * scale
+    ok = _well_shaped(det, d11, d22)
     safe = np.where(ok, det, 1.0)
     l1 = (d22 * dp1 - d12 * dp2) / safe
     l2 = (d11 * dp2 - d12 * dp1) / safe
@@ -31,8 +48,49 @@ def plane_barycentrics(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarra
     return out
 
 
+def _in_face(p, a, b, c):
+    """``p - a``, the edges ``b - a`` and ``c - a``, the plane barycentrics ``l1, l2`` of p's
+    projection (eq. 2.22-2.23) and whether that projection is inside a non-degenerate triangle."""
+    e1, e2, d = b - a, c - a, p - a
+    d11, d12, d22 = _dot(e1, e1), _dot(e1, e2), _dot(e2, e2)
+    dp1, dp2 = _dot(d, e1), _dot(d, e2)
+    det = d11 * d22 - d12 * d12
+    ok = _well_shaped(det, d11, d22)
+    safe = np.where(ok, det, 1.0)
+    l1 = (d22 * dp1 - d12 * dp2) / safe
+    l2 = (d11 * dp2 - d12 * dp1) / safe
+    inside = ok & (l1 >= 0) & (l2 >= 0) & (1.0 - l1 - l2 >= 0)
+    return d, e1, e2, l1, l2, inside
+
+
+def _edge_offsets(p, a, b, c):
+    """``p`` minus the nearest point of each edge ab, bc, ca: three ``(..., 3)`` arrays."""
+    out = []
+    for u, v in ((a, b), (b, c), (c, a)):
+        e, w = v - u, p - u
+        ee = _dot(e, e)
+        along = _dot(w, e)
+        t = np.clip(np.divide(along, ee, out=np.zeros_like(along), where=ee > 0), 0.0, 1.0)
+        out.append(w - t[..., None] * e)
+    return out
+
+
 def point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
-    """Distance from each ``p`` to the closest point of triangle ``abc`` (pairs, ``(k, 3)``),
-    by trimesh's vectorised Voronoi-region closest point."""
-    closest = trimesh.triangles.closest_point(np.stack([a, b, c], axis=1), p)
-    return np.linalg.norm(p - closest, axis=1)
+    """Distance from each ``p`` to the closest point of triangle ``abc``, over matching (or
+    broadcast) leading axes: where the orthogonal projection of ``p`` falls inside the triangle
+    (eq. 2.22-2.23), the distance to it; elsewhere, and on a degenerate triangle (which is its
+    edges), the distance to the nearest point of the three edges."""
+    d, e1, e2, l1, l2, inside = _in_face(p, a, b, c)
+    off = d - l1[..., None] * e1 - l2[..., None] * e2
+    squared = np.minimum.reduce([_dot(o, o) for o in _edge_offsets(p, a, b, c)])
+    return np.sqrt(np.where(inside, _dot(off, off), squared))
+
+
+def closest_points(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """The point of triangle ``abc`` closest to each ``p`` (``(..., 3)``), as
+    ``point_triangle_distance`` finds it."""
+    _, e1, e2, l1, l2, inside = _in_face(p, a, b, c)
+    offsets = _edge_offsets(p, a, b, c)
+    nearest = np.argmin(np.stack([_dot(o, o) for o in offsets]), axis=0)
+    edge_offset = np.choose(nearest[..., None], offsets)
+    return np.where(inside[..., None], a + l1[..., None] * e1 + l2[..., None] * e2, p - edge_offset)

@@ -22,7 +22,8 @@ import scipy.sparse as sp
 import trimesh
 from scipy.spatial import cKDTree
 
-from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_distance
+from faceinspect.geometry.topology import cross3
+from faceinspect.geometry.triangles import degenerate, plane_barycentrics, point_triangle_distance
 from faceinspect.metrics.truth import ROUGHNESS_MINUS_TRUTH
 
 SLIT_BAND = 0.25  # closure is measured on the lip vertices within this fraction of the mouth's width of its middle
@@ -41,6 +42,10 @@ class TeethPiece:
 
     mesh: trimesh.Trimesh
     anchors: np.ndarray  # head vertices
+    # per lip vertex of a panel, its rest distance to the region behind the piece
+    # (``behind_distance``): a lip vertex that moved less than this, relative to the piece,
+    # cannot be behind it (set by ``LipPanel.build``)
+    clearance: np.ndarray | None = None
 
 
 @dataclass
@@ -81,10 +86,31 @@ class LipPanel:
         if region is not None:
             side = np.asarray(region)[vertices]
             slit_points, slit_triangles, crossing = _slit_geometry(rest, faces, rows, side, edges, rest_lengths, width_axis)
-        teeth = tuple(TeethPiece(facing(piece.mesh, rest[rows]), piece.anchors) for piece in teeth)
+        teeth = tuple(_at_rest(facing(piece.mesh, rest[rows]), piece.anchors, rest[rows]) for piece in teeth)
         teeth_rows = tuple(np.searchsorted(vertices, a) for a in anchor_list)
         return cls(vertices, rows, faces, rest, edges, rest_lengths, vertex_area, slit_points, slit_triangles,
                    crossing, tuple(teeth), teeth_rows)
+
+
+def _at_rest(mesh: trimesh.Trimesh, anchors: np.ndarray, lips: np.ndarray) -> TeethPiece:
+    """The piece with each lip vertex's clearance from it at rest (``TeethPiece.clearance``);
+    0 everywhere when the piece has a degenerate triangle, whose region is not a prism."""
+    triangles = mesh.triangles
+    usable = not degenerate(triangles[:, 0], triangles[:, 1], triangles[:, 2]).any()
+    clearance = behind_distance(lips, triangles, mesh.face_normals) if usable else np.zeros(len(lips))
+    return TeethPiece(mesh, anchors, clearance)
+
+
+def behind_distance(points: np.ndarray, triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """(k,) distance from each point to the region behind the triangles ``(t, 3, 3)``: the
+    union of each triangle extruded backwards along its unit normal, what ``depth_behind``
+    calls behind. In front of a triangle's plane that is the distance to the triangle; behind
+    it, the distance of the point's projection on the plane to the triangle."""
+    a, b, c = (triangles[None, :, i] for i in range(3))
+    p = points[:, None]
+    signed = np.einsum("ptk,tk->pt", p - a, normals)
+    projected = np.where(signed[..., None] > 0, p, p - signed[..., None] * normals[None])
+    return point_triangle_distance(projected, a, b, c).min(axis=1)
 
 
 def _ring_reach(n: int, edges: np.ndarray, rings: int) -> sp.csr_matrix:
@@ -153,14 +179,12 @@ def slit_gap(positions: np.ndarray, faces: np.ndarray, points: np.ndarray, trian
     """(F,) smallest distance from a slit vertex to a triangle of the other lip
     (docs/metrics.md#lip-closure): ``min over (v, T) of |v - closest point of T|``."""
     out = np.empty(len(positions))
-    k = triangles.shape[1]
+    corner_rows = faces[triangles]  # (K, candidates, 3)
     for start in range(0, len(positions), FRAME_BLOCK):
         block = positions[start:start + FRAME_BLOCK]
-        f = len(block)
-        p = np.repeat(block[:, points], k, axis=1).reshape(-1, 3)
-        corners = block[:, faces[triangles.ravel()]].reshape(-1, 3, 3)
-        distance = point_triangle_distance(p, corners[:, 0], corners[:, 1], corners[:, 2])
-        out[start:start + f] = distance.reshape(f, -1).min(axis=1)
+        corners = block[:, corner_rows]  # (f, K, candidates, 3, 3)
+        distance = point_triangle_distance(block[:, points, None], corners[..., 0, :], corners[..., 1, :], corners[..., 2, :])
+        out[start:start + len(block)] = distance.reshape(len(block), -1).min(axis=1)
     return out
 
 
@@ -182,14 +206,54 @@ def segments_cross_triangles(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.
     return ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)
 
 
+def plane_sides(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(k, 3)`` signed distances, times the normal's length, of the three ``points[i]`` to
+    the plane of ``triangles[i]`` (both ``(k, 3, 3)``), and ``(k,)`` a margin below which such a
+    value is taken as on the plane (a billionth of the pair's size: far above rounding)."""
+    normal = cross3(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    side = np.einsum("pik,pk->pi", points - triangles[:, :1], normal)
+    size = np.abs(points - triangles[:, :1]).max(axis=(1, 2)) + np.abs(triangles - triangles[:, :1]).max(axis=(1, 2))
+    return side, 1e-9 * size * np.sqrt(np.einsum("pk,pk->p", normal, normal))
+
+
 def triangles_intersect(first: np.ndarray, second: np.ndarray) -> np.ndarray:
     """(k,) whether triangle ``first[i]`` ``(k, 3, 3)`` intersects ``second[i]``: some edge of
-    one passes through the other (two triangles in general position cross exactly then)."""
+    one passes through the other (two triangles in general position cross exactly then).
+
+    An edge can pass through a triangle only if its ends are not both on one side of the
+    triangle's plane, and then each triangle has points on the other's plane: the segment test
+    runs only on the edges whose ends straddle the plane, within a margin (``plane_sides``),
+    of pairs where both triangles do."""
+    first_sides, first_margin = plane_sides(first, second)  # first's corners against second's plane
+    second_sides, second_margin = plane_sides(second, first)
+
+    def spans(side, margin):
+        return (side.min(axis=1) <= margin) & (side.max(axis=1) >= -margin)
+
     hit = np.zeros(len(first), bool)
-    for edge_of, other in ((first, second), (second, first)):
+    both = np.flatnonzero(spans(first_sides, first_margin) & spans(second_sides, second_margin))
+    for edge_of, other, side, margin in ((first, second, first_sides, first_margin),
+                                         (second, first, second_sides, second_margin)):
         for i, j in ((0, 1), (1, 2), (2, 0)):
-            hit |= segments_cross_triangles(edge_of[:, i], edge_of[:, j], other[:, 0], other[:, 1], other[:, 2])
+            ends = side[both][:, [i, j]]
+            test = both[(ends.min(axis=1) <= margin[both]) & (ends.max(axis=1) >= -margin[both])]
+            corners = other[test]
+            hit[test] |= segments_cross_triangles(edge_of[test, i], edge_of[test, j], corners[:, 0], corners[:, 1], corners[:, 2])
     return hit
+
+
+def overlapping_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Frames and pairs (index arrays) where the bounding boxes ``lo``, ``hi`` ``(f, T, 3)`` of
+    both triangles of a pair overlap on every axis: one axis at a time, each on the pairs the
+    previous ones kept, the most selective first (the lips' vertical axis, 1)."""
+    first, second = pairs[:, 0], pairs[:, 1]
+    lo_1, hi_1 = np.ascontiguousarray(lo[..., 1]), np.ascontiguousarray(hi[..., 1])
+    frame_of, pair_of = np.nonzero((lo_1[:, first] <= hi_1[:, second]) & (lo_1[:, second] <= hi_1[:, first]))
+    for axis in (2, 0):
+        a, b = first[pair_of], second[pair_of]
+        keep = (lo[frame_of, a, axis] <= hi[frame_of, b, axis]) & (lo[frame_of, b, axis] <= hi[frame_of, a, axis])
+        frame_of, pair_of = frame_of[keep], pair_of[keep]
+    return frame_of, pair_of
 
 
 def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -> np.ndarray:
@@ -202,18 +266,16 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
         block = positions[start:start + FRAME_BLOCK]
         f = len(block)
         corners = block[:, faces]  # (f, T, 3, 3)
-        lo, hi = corners.min(axis=2), corners.max(axis=2)
         # only pairs whose bounding boxes overlap can intersect: the exact test runs on those
-        overlap = ((lo[:, pairs[:, 0]] <= hi[:, pairs[:, 1]]) & (lo[:, pairs[:, 1]] <= hi[:, pairs[:, 0]])).all(axis=2)
-        frame_of, pair_of = np.nonzero(overlap)
-        hit = np.zeros((f, len(pairs)), bool)
-        hit[frame_of, pair_of] = triangles_intersect(corners[frame_of, pairs[pair_of, 0]], corners[frame_of, pairs[pair_of, 1]])
-        involved = np.zeros((f, len(faces)), bool)
-        frame_index = np.nonzero(hit)
-        involved[frame_index[0], pairs[frame_index[1], 0]] = True
-        involved[frame_index[0], pairs[frame_index[1], 1]] = True
-        area = trimesh.triangles.area(corners.reshape(-1, 3, 3)).reshape(f, len(faces))
-        out[start:start + f] = 0.5 * (area * involved).sum(axis=1)
+        frame_of, pair_of = overlapping_boxes(corners.min(axis=2), corners.max(axis=2), pairs)
+        hit = triangles_intersect(corners[frame_of, pairs[pair_of, 0]], corners[frame_of, pairs[pair_of, 1]])
+        frame_hit = frame_of[hit]
+        involved = np.unique(np.concatenate([frame_hit * len(faces) + pairs[pair_of[hit], 0],
+                                             frame_hit * len(faces) + pairs[pair_of[hit], 1]]))
+        triangle = corners.reshape(-1, 3, 3)[involved]
+        normal = cross3(triangle[:, 1] - triangle[:, 0], triangle[:, 2] - triangle[:, 0])
+        area = 0.5 * np.sqrt(np.einsum("pk,pk->p", normal, normal))
+        out[start:start + f] = 0.5 * np.bincount(involved // len(faces), area, minlength=f)
     return out
 
 
@@ -267,10 +329,18 @@ def teeth_penetration(positions: np.ndarray, panel: LipPanel) -> tuple[np.ndarra
     f = len(positions)
     rows = panel.lip_rows
     depth = np.zeros((f, len(rows)))
+    rest = panel.rest[rows]
     for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
         shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (F, 3)
         local = positions[:, rows] - shift[:, None, :]
-        depth = np.maximum(depth, depth_behind(local.reshape(-1, 3), piece.mesh).reshape(f, len(rows)))
+        # only a vertex that moved, relative to the piece, at least its clearance can be behind it
+        # (the margin, a billionth of the piece's size, is far above rounding)
+        clearance = np.zeros(len(rows)) if piece.clearance is None else piece.clearance
+        margin = 1e-9 * float(np.linalg.norm(np.ptp(piece.mesh.bounds, axis=0)))
+        moved = np.linalg.norm(local - rest[None], axis=2)
+        frame_of, vertex_of = np.nonzero(moved >= clearance[None] - margin)
+        piece_depth = depth_behind(local[frame_of, vertex_of], piece.mesh)
+        depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], piece_depth)
     return depth.max(axis=1), ((depth > 0) * panel.vertex_area[rows]).sum(axis=1)
 
 
