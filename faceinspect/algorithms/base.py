@@ -65,7 +65,7 @@ class Parameter:
         return value
 
 
-FRAME_BLOCK = 8  # frames a frame-based binding evaluates at once
+FRAME_BLOCK = 16  # frames a frame-based binding evaluates at once
 DENSE_FILL = 0.25  # a linear map with more non-zeros than this fraction is multiplied dense
 
 # Parameters every weightable variant has (the weight systems' own knobs), each applying only

@@ -183,12 +183,15 @@ class PlanarBones(Algorithm):
                 f = len(feats)
                 table = feats.reshape(f, ctx.n_elements, per, 3)
                 corner_rows = table[:, :, 3 + 3 * 4 :].reshape(f, ctx.n_elements, 3, 3, 3)  # (F, k, corner, row, 3)
-                r01 = corner_rows[:, :, :, :2].transpose(3, 1, 2, 0, 4).reshape(2 * n_frames_id, f * 3)
-                u = (direction @ r01).reshape(-1, f, 3)  # (q, F, 3)
-                d = np.sqrt(np.einsum("qfk,qfk->qf", u, u))
+                # columns component by component, frames within: each component of u is then a
+                # (q, F) slab, so |u| and the rescaling are whole-slab arithmetic (a sum over a
+                # trailing axis of 3 cost more than the sparse products)
+                r01 = corner_rows[:, :, :, :2].transpose(3, 1, 2, 4, 0).reshape(2 * n_frames_id, 3 * f)
+                u = (direction @ r01).reshape(-1, 3, f)  # (q, 3, F)
+                d = np.sqrt(u[:, 0] * u[:, 0] + u[:, 1] * u[:, 1] + u[:, 2] * u[:, 2])
                 scale = np.divide(length[:, None], d, out=np.zeros_like(d), where=d > 0)  # d = 0: u = 0
-                u *= scale[..., None]
-                return (blend @ u.reshape(len(length), f * 3)).reshape(len(rows), f, 3).transpose(1, 0, 2)
+                u *= scale[:, None, :]
+                return (blend @ u.reshape(len(length), 3 * f)).reshape(len(rows), 3, f).transpose(2, 0, 1)
 
             return evaluate
 
