@@ -94,6 +94,10 @@ def test_chunk_size_does_not_change_results(default_scene, default_result):
     small = Engine(default_scene, chunk=7).run(Variant.create())
     np.testing.assert_allclose(small.per_lip, default_result.per_lip)
     np.testing.assert_allclose(small.errors["lve_mm"], default_result.errors["lve_mm"])
+    # the frame-local panel signals are measured chunk by chunk, jitter over the whole run
+    assert list(small.signals) == list(default_result.signals)
+    for name, values in default_result.signals.items():
+        np.testing.assert_array_equal(small.signals[name], values, err_msg=name)
 
 
 def test_a_run_on_threads_equals_the_serial_run_and_can_be_cancelled(default_scene):
@@ -107,6 +111,8 @@ def test_a_run_on_threads_equals_the_serial_run_and_can_be_cancelled(default_sce
     np.testing.assert_array_equal(threaded.summary, serial.summary)
     for name, values in serial.errors.items():
         np.testing.assert_array_equal(threaded.errors[name], values)
+    for name, values in serial.signals.items():
+        np.testing.assert_array_equal(threaded.signals[name], values, err_msg=name)
     asked = []
 
     def cancel_after_two_chunks():

@@ -29,7 +29,7 @@ from faceinspect.metrics.aggregate import SyllableTable, per_syllable, variant_s
 from faceinspect.metrics.agreement import agreement_for
 from faceinspect.metrics.errors import GroundTruthProbe
 from faceinspect.metrics.lips import LipRegions
-from faceinspect.metrics.signals import LipPanel, SignalInput, measure_signals
+from faceinspect.metrics.signals import SIGNAL_NAMES, LipPanel, SignalInput, measure_signals
 from faceinspect.metrics.truth import OVER_SMOOTHED_TOLERANCE, TRUTH_ROUGHNESS, over_smoothed
 
 Progress = Callable[[float, str], object]  # (fraction done, message); its result is ignored
@@ -318,13 +318,15 @@ class Engine:
         if probe is not None:
             errors = {name: np.zeros(n) for name in probe.names}
             per_lip_error = np.zeros((n, len(s.lip_control)))
-        seconds = {"deform": 0.0, "measure": 0.0}  # summed over threads
+        seconds = {"deform": 0.0, "measure": 0.0, "signals": 0.0}  # summed over threads
+        chunk_signals: dict[int, dict[str, np.ndarray]] = {}  # by first frame: the frame-local panel signals
+        truth_roughness = self.truth_roughness
         control_all = self.all_control_displacements  # the engine's caches every chunk reads,
         if probe is not None:  # filled here once rather than by whichever thread comes first
             _ = self._true_measured_all
         truth = self.truth_statistics  # once per scene, before the chunks' threads start
 
-        def measure_chunk(frames: slice) -> tuple[float, float]:
+        def measure_chunk(frames: slice) -> tuple[float, float, float]:
             if cancelled is not None and cancelled():
                 raise Cancelled(variant.label)
             t1 = time.perf_counter()
@@ -346,18 +348,27 @@ class Engine:
             check_finite_chunk(variant.label, frames, {
                 "the deformed head": positions, "roughness": summary[frames], "control residual": residual[frames],
                 **{name: values[frames] for name, values in errors.items()}})
-            return t2 - t1, time.perf_counter() - t2
+            t3 = time.perf_counter()
+            chunk_signals[frames.start] = measure_signals(SignalInput(
+                self.panel, panel_positions[frames], s.times[frames], summary[frames, 2],
+                None if truth_roughness is None else truth_roughness[frames]), frame_local=True)
+            return t2 - t1, t3 - t2, time.perf_counter() - t3
 
         chunks = [slice(start, min(n, start + self.chunk)) for start in range(0, n, self.chunk)]
-        for frames, (deform_s, measure_s) in _each_done(measure_chunk, chunks, self.threads):
+        for frames, (deform_s, measure_s, signals_s) in _each_done(measure_chunk, chunks, self.threads):
             seconds["deform"] += deform_s
             seconds["measure"] += measure_s
+            seconds["signals"] += signals_s
             if progress:
                 progress(frames.stop / n, f"{variant.label}: frame {frames.stop}/{n}")
         t3 = time.perf_counter()
-        truth_roughness = self.truth_roughness
-        signals = measure_signals(SignalInput(self.panel, panel_positions, s.times, summary[:, 2], truth_roughness))
-        seconds["signals"] = time.perf_counter() - t3
+        every_frame = SignalInput(self.panel, panel_positions, s.times, summary[:, 2], truth_roughness)
+        whole = measure_signals(every_frame, frame_local=False)
+        by_chunk = ({name: np.concatenate([chunk_signals[c.start][name] for c in chunks]) for name in chunk_signals[0]}
+                    if chunks else measure_signals(every_frame, frame_local=True))
+        signals = {name: (by_chunk[name] if name in by_chunk else whole[name]) for name in SIGNAL_NAMES
+                   if name in by_chunk or name in whole}  # in the registry's order
+        seconds["signals"] += time.perf_counter() - t3
         table = per_syllable(s.labels, s.times, frame_series(summary, errors, residual, truth_roughness, signals))
         total = time.perf_counter() - t0
         return RunResult(

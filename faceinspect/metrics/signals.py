@@ -399,6 +399,8 @@ class Signal:
     compute: Callable[[SignalInput], np.ndarray | None]
     absent: str
     truth_free: bool = True
+    # each frame's value reads that frame alone: a run may measure it chunk by chunk, on its threads
+    frame_local: bool = True
 
 
 def _closure(x: SignalInput) -> np.ndarray | None:
@@ -450,7 +452,7 @@ SIGNALS: tuple[Signal, ...] = (
     Signal("lip_crossing_mm2", "cross", "mm²", "area where the upper and lower lip pass through each other",
            _crossing, NO_LIPS),
     Signal("jitter_mm_s2", "jit", "mm/s²", "RMS over lip vertices of their acceleration (second differences)",
-           _jitter, ""),
+           _jitter, "", frame_local=False),
     Signal("lip_stretch", "str", "", "mean over lip edges of their stretch against the rest pose", _stretch, ""),
     Signal("lip_compression", "cmp", "", "mean over lip edges of their compression against the rest pose",
            _compression, ""),
@@ -464,10 +466,13 @@ def signal_named(name: str) -> Signal:
     return next(s for s in SIGNALS if s.name == name)
 
 
-def measure_signals(x: SignalInput) -> dict[str, np.ndarray]:
-    """Every signal that this head allows, per frame (the absent ones are left out)."""
+def measure_signals(x: SignalInput, frame_local: bool | None = None) -> dict[str, np.ndarray]:
+    """Every signal that this head allows, per frame (the absent ones are left out); with
+    ``frame_local`` True or False, only those that are (``Signal.frame_local``) or are not."""
     out = {}
     for signal in SIGNALS:
+        if frame_local is not None and signal.frame_local != frame_local:
+            continue
         values = signal.compute(x)
         if values is not None:
             out[signal.name] = np.asarray(values, float)
