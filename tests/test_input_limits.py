@@ -8,12 +8,13 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from faceinspect import paths
 from faceinspect.engine.loading import load_scene
 from faceinspect.engine.processes import capped_workers
-from faceinspect.engine.run import Engine, NonFiniteRun
+from faceinspect.engine.run import Engine, NonFiniteRun, check_finite_chunk
 from faceinspect.engine.study import read_study, run_study
 
 HUGE_EPSILON = "name=X\nvariant=rbf, epsilon beyond its arithmetic\ninterpolation=rbf\nkernel=multiquadric\nepsilon=1e308\n"
@@ -40,6 +41,17 @@ def test_a_variant_of_non_finite_numbers_is_refused_at_its_first_chunk(tmp_path)
     assert done == [0.0]  # refused before any chunk was reported done
     with pytest.raises(NonFiniteRun):
         run_study(variants=[variant], workers=1)
+
+
+def test_the_finite_check_finds_the_first_bad_frame_and_passes_huge_finite_numbers():
+    # the check sums first (NaN and infinity reach the sum); a sum that overflows is looked at value by value
+    huge = np.full((4, 5, 3), 1e308)
+    check_finite_chunk("X", slice(10, 14), {"the deformed head": huge})
+    for bad in (np.nan, np.inf, -np.inf):
+        values = np.ones((4, 5, 3))
+        values[2, 3, 1] = bad
+        with pytest.raises(NonFiniteRun, match="X: the deformed head is not finite from frame 12"):
+            check_finite_chunk("X", slice(10, 14), {"the deformed head": values})
 
 
 def test_the_study_cli_refuses_it_with_one_line_and_writes_no_csv(tmp_path):

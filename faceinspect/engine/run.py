@@ -50,6 +50,10 @@ class NonFiniteRun(FaceinspectError):
 def check_finite_chunk(label: str, frames: slice, values: dict[str, np.ndarray]) -> None:
     """NonFiniteRun naming the quantity and the first frame of ``frames`` where it is not finite."""
     for name, array in values.items():
+        with np.errstate(over="ignore", invalid="ignore"):
+            total = array.sum()
+        if np.isfinite(total):  # NaN and infinity reach the sum: all finite (a sum that overflows is looked at below)
+            continue
         bad = ~np.isfinite(array.reshape(len(array), -1)).all(axis=1)
         if bad.any():
             raise NonFiniteRun(f"variant {label}: {name} is not finite from frame {frames.start + int(np.argmax(bad))} "

@@ -69,10 +69,10 @@ class GroundTruthProbe:
 
         difference = positions - truth
         error = np.sqrt(np.einsum("fvk,fvk->fv", difference, difference))  # (F, len(measured)); no squares temporary
-        lip_error = error[:, rows(self.lip_vertices)]
+        lve = error[:, rows(self.lip_vertices)].max(axis=1)
         out = {
-            "lve_mm2": (lip_error**2).max(axis=1),
-            "lve_mm": lip_error.max(axis=1),
+            "lve_mm2": lve**2,  # the largest square is the square of the largest (squaring is monotone, also rounded)
+            "lve_mm": lve,
             "mve_mm": error[:, rows(self.animated)].mean(axis=1),
         }
         if self.slit_upper is not None:
@@ -80,5 +80,7 @@ class GroundTruthProbe:
             recon = np.linalg.norm(positions[:, lower] - positions[:, upper], axis=2).mean(axis=1)
             true = np.linalg.norm(truth[:, lower] - truth[:, upper], axis=2).mean(axis=1)
             out["aperture_ratio"] = recon / np.maximum(true, 1e-9)
-        per_lip = np.stack([error[:, rows(m)].max(axis=1) for m in self.region_vertex_members], axis=1)
+        members = self.region_vertex_members
+        starts = np.cumsum([0] + [len(m) for m in members[:-1]])
+        per_lip = np.maximum.reduceat(error[:, rows(np.concatenate(members))], starts, axis=1)
         return out, per_lip

@@ -363,7 +363,7 @@ def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
 def edge_strain(positions: np.ndarray, panel: LipPanel) -> np.ndarray:
     """(F, E) each lip edge's length over its rest length, minus 1 (positive: stretched)."""
     vectors = positions[:, panel.edges[:, 1]] - positions[:, panel.edges[:, 0]]
-    return np.linalg.norm(vectors, axis=2) / np.maximum(panel.rest_lengths, 1e-12) - 1.0
+    return np.sqrt(np.einsum("fek,fek->fe", vectors, vectors)) / np.maximum(panel.rest_lengths, 1e-12) - 1.0
 
 
 # -- the registry ------------------------------------------------------------------------------------
@@ -432,12 +432,16 @@ def _jitter(x: SignalInput) -> np.ndarray:
     return np.sqrt((acceleration**2).mean(axis=1))
 
 
+def _strain(x: SignalInput) -> np.ndarray:
+    return x.shared("strain", lambda: edge_strain(x.positions, x.panel))
+
+
 def _stretch(x: SignalInput) -> np.ndarray:
-    return np.maximum(edge_strain(x.positions, x.panel), 0.0).mean(axis=1)
+    return np.maximum(_strain(x), 0.0).mean(axis=1)
 
 
 def _compression(x: SignalInput) -> np.ndarray:
-    return np.maximum(-edge_strain(x.positions, x.panel), 0.0).mean(axis=1)
+    return np.maximum(-_strain(x), 0.0).mean(axis=1)
 
 
 def _roughness_minus_truth(x: SignalInput) -> np.ndarray | None:
