@@ -19,7 +19,7 @@ from faceinspect import paths
 from faceinspect.cli.main import main
 from faceinspect.engine.heads import resolve_head
 from faceinspect.errors import InputError
-from faceinspect.io.blendshapes import ARKIT_NAMES, load_blendshapes
+from faceinspect.io.blendshapes import ARKIT_NAMES_SORTED, load_blendshapes
 from faceinspect.io.mesh import load_head
 from faceinspect.io.setup import parse_setup
 
@@ -57,7 +57,7 @@ def test_a_blender_head_loads_with_its_shape_keys_like_the_glb(heads, kind):
     assert head.n_vertices == glb_head.n_vertices
     np.testing.assert_array_equal(head.faces, glb_head.faces)  # winding and order kept
     np.testing.assert_allclose(head.vertices, glb_head.vertices, atol=1e-3)  # mm, Y-up, float32 metres both
-    assert shapes is not None and glb_shapes is not None and shapes.names == ARKIT_NAMES == glb_shapes.names
+    assert shapes is not None and glb_shapes is not None and shapes.names == ARKIT_NAMES_SORTED == glb_shapes.names
     np.testing.assert_allclose(shapes.matrix.toarray(), glb_shapes.matrix.toarray(), atol=1e-3)
     np.testing.assert_array_equal(head.nape, glb_head.nape)
     assert {a.kind for a in head.accessories} == {"eyes", "teeth"}

@@ -28,7 +28,7 @@ from faceinspect.engine.masks import head_landmarks
 from faceinspect.errors import InputError
 from faceinspect.geometry.landmarks import LANDMARK_NAMES, LIP_NAMES
 from faceinspect.geometry.repair import repair_head
-from faceinspect.io.blendshapes import ARKIT_NAMES, arkit_name
+from faceinspect.io.blendshapes import ARKIT_NAMES_SORTED, arkit_name
 from faceinspect.io.mesh import load_head
 from faceinspect.io.setup import parse_setup
 from faceinspect.metrics.roughness import triangle_roughness
@@ -57,7 +57,7 @@ def test_glb_head_is_read_in_millimetres_with_its_node_transform_and_morph_targe
     assert head.n_vertices == DEFAULT.n_vertices
     np.testing.assert_allclose(head.vertices, DEFAULT.vertices + TRANSLATION_M * 1000, atol=0.02)  # float32 metres
     assert shapes is not None
-    assert shapes.names == ARKIT_NAMES
+    assert shapes.names == ARKIT_NAMES_SORTED
     jaw = shapes.delta("jawOpen")
     assert 25 < np.linalg.norm(jaw, axis=1).max() < 60  # mm, not metres
     assert {a.kind for a in head.accessories} == {"eyes", "teeth"}  # kept for rendering

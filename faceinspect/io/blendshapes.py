@@ -11,21 +11,12 @@ import numpy as np
 import scipy.sparse as sp
 
 from faceinspect.errors import InputError
+from faceinspect.io.arkit import ARKIT_NAMES
 from faceinspect.io.checks import MAX_COORDINATE, check_finite_array, check_indices
 from faceinspect.io.npz import numeric, read_npz, scalar
 
-# Apple ARKit's 52 blend shape locations, as ARKit spells them.
-ARKIT_NAMES = (
-    "browDownLeft", "browDownRight", "browInnerUp", "browOuterUpLeft", "browOuterUpRight", "cheekPuff",
-    "cheekSquintLeft", "cheekSquintRight", "eyeBlinkLeft", "eyeBlinkRight", "eyeLookDownLeft", "eyeLookDownRight",
-    "eyeLookInLeft", "eyeLookInRight", "eyeLookOutLeft", "eyeLookOutRight", "eyeLookUpLeft", "eyeLookUpRight",
-    "eyeSquintLeft", "eyeSquintRight", "eyeWideLeft", "eyeWideRight", "jawForward", "jawLeft", "jawOpen",
-    "jawRight", "mouthClose", "mouthDimpleLeft", "mouthDimpleRight", "mouthFrownLeft", "mouthFrownRight",
-    "mouthFunnel", "mouthLeft", "mouthLowerDownLeft", "mouthLowerDownRight", "mouthPressLeft", "mouthPressRight",
-    "mouthPucker", "mouthRight", "mouthRollLower", "mouthRollUpper", "mouthShrugLower", "mouthShrugUpper",
-    "mouthSmileLeft", "mouthSmileRight", "mouthStretchLeft", "mouthStretchRight", "mouthUpperUpLeft",
-    "mouthUpperUpRight", "noseSneerLeft", "noseSneerRight", "tongueOut",
-)
+# The embedded head and the shape sets list ARKit's shapes alphabetically.
+ARKIT_NAMES_SORTED = tuple(sorted(ARKIT_NAMES))
 _ARKIT_KEYS = {n.lower(): n for n in ARKIT_NAMES}
 
 

@@ -11,7 +11,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from faceinspect.errors import InputError
-from faceinspect.io.blendshapes import ARKIT_NAMES, Blendshapes, arkit_name
+from faceinspect.io.blendshapes import Blendshapes, arkit_name
 from faceinspect.io.mesh import load_mesh_arrays
 
 NEUTRAL = "neutral"
@@ -42,5 +42,5 @@ def read_shape_set(folder: str | Path, n_vertices: int | None = None) -> Blendsh
         names.append(name)
         rows.append((vertices - neutral).ravel())
     if not names:
-        raise InputError(folder, None, f"expected <arkitName>.obj shapes beside neutral.obj (e.g. {ARKIT_NAMES[24]}.obj)")
+        raise InputError(folder, None, "expected <arkitName>.obj shapes beside neutral.obj (e.g. jawOpen.obj)")
     return Blendshapes(tuple(names), sp.csr_matrix(np.asarray(rows)))

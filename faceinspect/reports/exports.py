@@ -86,8 +86,8 @@ def syllable_rows(result: RunResult, perceptual: PerceptualTable | None, report:
             row[name] = float(values[i])
         if perceptual is not None and syllable in perceptual.syllables:
             anim, real = perceptual.lookup(syllable)
-            row.update(animation_recognition_pct=anim, real_video_recognition_pct=real,
-                       difficult_animation=int(anim < DIFFICULT_BELOW_PCT), difficult_real_video=int(real < DIFFICULT_BELOW_PCT))
+            row.update(perceptual.scores(syllable))
+            row.update(difficult_animation=int(anim < DIFFICULT_BELOW_PCT), difficult_real_video=int(real < DIFFICULT_BELOW_PCT))
         if predicted is not None:
             row["predicted_difficult"] = int(syllable in predicted)
         rows.append(row)
