@@ -72,13 +72,13 @@ async def test_frames_syllables_compare_with_the_study_and_face_at_80x24(default
         await pilot.press(COMPARE.key)
         compare = app.query_one("#compare-table", TextTable)
         for done, row in enumerate(rows[:5], start=1):
-            app.post_message(StudyProgress(done, len(rows), row.letter, row))
+            app.post_message(StudyProgress(done, len(rows), row.letter, row, app.scene_key()))
         await until(pilot, lambda: compare.row_count == 5)  # this session's B and the study's A, C, D, E
         assert status(app).startswith("barycentrics2: mean 0.11810")  # in sight in every view:
         assert status(app).endswith(f" · study 5/{len(rows)}")
         assert app.query_one("#study-progress").display
         for done, row in enumerate(rows[5:], start=6):
-            app.post_message(StudyProgress(done, len(rows), row.letter, row))
+            app.post_message(StudyProgress(done, len(rows), row.letter, row, app.scene_key()))
         await until(pilot, lambda: compare.row_count == len(rows))
         assert compare.shown_titles[:6] == ("★", "#", "variant", "mean", "var", "LVE") and says_hidden(compare)
         drawn = [compare.render_line(y).text for y in range(1, compare.scrollable_content_region.height)]

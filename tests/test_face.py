@@ -268,7 +268,9 @@ async def test_a_study_row_pins_and_shows_in_the_face_view_without_running_again
             return original(variant, **kw)
 
         monkeypatch.setattr(app.session, "run", counting)
-        app.post_message(StudyFinished([row], 1.0))
+        scene_key = app.scene_key()
+        assert scene_key is not None
+        app.post_message(StudyFinished([row], 1.0, scene_key))
         await pilot.press("3")
         table = app.query_one("#compare-table", TextTable)
         await until(pilot, lambda: table.row_count == 2 and app.focused is table)

@@ -177,3 +177,53 @@ def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
             context.close()
         finally:
             browser.close()
+
+
+@pytest.mark.tui
+@pytest.mark.asyncio
+async def test_after_m_the_study_rows_of_the_replaced_mask_go_and_the_next_study_runs_on_the_new_one(
+        default_app, default_result, tmp_path, monkeypatch):
+    """The study's rows are numbers of one mask: after m (the same profile, a mask generated on
+    corrected landmarks) Compare drops them, a study that was still running on the old mask
+    brings none back, and S runs the study on the corrected landmarks."""
+    from tui_helpers import until
+
+    import faceinspect.engine.study as study_module
+    from faceinspect.engine.masks import head_landmarks, landmarks_json
+    from faceinspect.engine.study import StudyVariant, row_from_result
+    from faceinspect.tui.messages import StudyFinished
+    from faceinspect.tui.widgets.compare import CompareView
+    from faceinspect.tui.widgets.landmarks import LandmarksView
+
+    app = default_app
+    async with app.run_test(size=(120, 40)) as pilot:
+        await until(pilot, lambda: app.result is not None)
+        scene = app.session.scene
+        assert scene is not None
+        found_mask = app.scene_key()
+        row = row_from_result(StudyVariant("B", "B", default_result.variant), default_result, scene)
+        compare = app.query_one(CompareView)
+        app.post_message(StudyFinished([row], 1.0, found_mask))
+        await until(pilot, lambda: len(compare.study_rows) == 1)
+
+        corrected = tmp_path / "default.landmarks.json"
+        corrected.write_text(landmarks_json(scene.head, head_landmarks(scene.head, scene.blendshapes, None)))
+        app.post_message(LandmarksView.Regenerate(corrected))
+        await until(pilot, lambda: app.session.landmarks == corrected and app.result is not None, timeout=180)
+        assert app.scene_key() == (scene.name, corrected) != found_mask
+        assert compare.study_rows == {}
+        app.post_message(StudyFinished([row], 1.0, found_mask))  # a study started before m ends
+        await pilot.pause()
+        await pilot.pause()
+        assert compare.study_rows == {}
+
+        asked: list = []
+
+        def recorded_study(*args, **kwargs):
+            asked.append(kwargs.get("landmarks"))
+            return [], 0.0
+
+        monkeypatch.setattr(study_module, "run_study", recorded_study)
+        await pilot.press("S")
+        await until(pilot, lambda: asked != [])
+        assert asked == [corrected]

@@ -24,6 +24,7 @@ class Session:
     setup: SetupFile | None = None
     scene: Scene | None = None
     engine: Engine | None = None
+    landmarks: Path | None = None  # the file the scene's mask was generated on, when not the profile's own
     results: dict[tuple, RunResult] = field(default_factory=dict)  # variant key -> result, run order
     pinned: set[tuple] = field(default_factory=set)
     threshold: str = "mean"
@@ -46,12 +47,13 @@ class Session:
                 self.results.clear()
                 self.pinned.clear()
             self.scene, self.engine = scene, Engine(scene, threads=interactive_threads())
+            self.landmarks = landmarks
         return scene
 
     def forget_scene(self) -> None:
         """After a profile failed to load: no scene, no results (they belong to another one)."""
         with self._lock:
-            self.scene, self.engine = None, None
+            self.scene, self.engine, self.landmarks = None, None, None
             self.results.clear()
             self.pinned.clear()
 

@@ -142,19 +142,19 @@ def _lenient(setup):
     return setup if isinstance(setup, SetupFile) else read_setup(setup, lenient=True)
 
 
-def _init_worker(setup, profile, control):
+def _init_worker(setup, profile, control, landmarks=None):
     end_with_parent(os.getppid())  # an orphan would go on running variants nobody collects
     if "engine" in _WORKER:  # forked from run_study's process, which loaded the scene: inherited
         return
-    scene = load_scene(_lenient(setup), profile, control)
+    scene = load_scene(_lenient(setup), profile, control, landmarks)
     _WORKER["engine"] = Engine(scene)
 
 
-def _load_before_fork(setup, profile, control) -> None:
+def _load_before_fork(setup, profile, control, landmarks=None) -> None:
     """The scene and what its variants share, once in this process before the pool forks:
     every worker inherits them (copy-on-write) rather than loading and computing them again,
     once per worker, on the same cores."""
-    _WORKER["engine"] = Engine(load_scene(_lenient(setup), profile, control)).prepare_shared()
+    _WORKER["engine"] = Engine(load_scene(_lenient(setup), profile, control, landmarks)).prepare_shared()
 
 
 def _study_row(engine: Engine, study: StudyVariant, threshold: str, keep_result: bool) -> StudyRow:
@@ -180,6 +180,7 @@ def run_study(
     executor: Executor | None = None,
     cancelled: Callable[[], bool] | None = None,
     keep_results: bool = False,
+    landmarks: Path | None = None,
 ) -> tuple[list[StudyRow], float]:
     """Rows in study order and the wall time. ``workers=1`` runs in this process; otherwise a
     process pool (or the given ``executor``, e.g. a Dask client's) whose workers each load the
@@ -188,13 +189,14 @@ def run_study(
     asked after each variant; when it says so the variants not started are dropped, the pool
     is shut down and :class:`faceinspect.engine.run.Cancelled` is raised. ``keep_results``: each
     row also holds its whole run (``StudyRow.result``, a few hundred kB), for a caller that shows
-    the variants frame by frame rather than running them again."""
+    the variants frame by frame rather than running them again. ``landmarks``: a landmarks file
+    to generate the mask on, as :meth:`Session.load` takes it (the inspector's corrected mask)."""
     variants = read_study() if variants is None else variants
     workers, _ = capped_workers(workers, len(variants))
     start = time.perf_counter()
     rows: dict[str, StudyRow] = {}
     if workers <= 1 and executor is None:
-        scene = load_scene(_lenient(setup or paths.DEFAULT_SETUP), profile, control)
+        scene = load_scene(_lenient(setup or paths.DEFAULT_SETUP), profile, control, landmarks)
         engine = Engine(scene)
         for i, study in enumerate(variants):
             rows[study.letter] = _study_row(engine, study, threshold, keep_results)
@@ -207,9 +209,9 @@ def run_study(
         if pool is None:
             context = process_context()
             if context.get_start_method() == "fork":
-                _load_before_fork(setup or paths.DEFAULT_SETUP, profile, control)
+                _load_before_fork(setup or paths.DEFAULT_SETUP, profile, control, landmarks)
             pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
-                                       initargs=(setup or paths.DEFAULT_SETUP, profile, control))
+                                       initargs=(setup or paths.DEFAULT_SETUP, profile, control, landmarks))
         try:
             futures = {pool.submit(_run_in_worker, s, threshold, keep_results): s for s in variants}
             for i, future in enumerate(as_completed(futures)):

@@ -26,13 +26,13 @@ from faceinspect import paths
 from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.session import Session
-from faceinspect.engine.study import StudyRow
 from faceinspect.engine.variant import Variant
 from faceinspect.errors import FaceinspectError
 from faceinspect.tui.messages import (
     FileWritten,
     RunFinished,
     RunProgress,
+    SceneKey,
     SceneLoaded,
     StudyFinished,
     StudyProgress,
@@ -156,7 +156,9 @@ class FaceInspectApp(App[None]):
         # the status bar's widgets, held: a worker's message may still arrive while the app closes
         self.status = StatusLine("starting…", id="status")
         self.progress = ProgressBar(total=1.0, show_eta=False, show_percentage=False, id="progress")
-        self._study_scene: str | None = None  # the scene the Compare view's study rows are of
+        # the scene the Compare view's study rows are of: its profile and the landmarks file
+        # its mask was generated on (after m, the same profile's numbers on another mask)
+        self._study_scene: SceneKey | None = None
         try:
             setup_file = self.session.read()
             self.profiles = setup_file.names() + list(setup_file.broken)  # a broken one shows its error when picked
@@ -252,6 +254,11 @@ class FaceInspectApp(App[None]):
     def on_unmount(self) -> None:
         gc.unfreeze()  # the process goes on without the inspector (tests, a caller of run_tui)
 
+    def scene_key(self) -> SceneKey | None:
+        """What a study's rows must have been run on to be the loaded scene's numbers."""
+        scene = self.session.scene
+        return None if scene is None else (scene.name, self.session.landmarks)
+
     # -- workers (their errors all go to on_worker_state_changed) --------------------------------
     def next_request(self) -> int:
         """A new run request (on the UI thread): the scenes and results of older ones are stale."""
@@ -304,11 +311,9 @@ class FaceInspectApp(App[None]):
     def report_progress(self, fraction: float, text: str) -> None:  # on a worker thread
         self.post_message(RunProgress(fraction, text))
 
-    def report_study(self, done: int, total: int, row: StudyRow) -> None:  # on a worker thread
-        self.post_message(StudyProgress(done, total, row.letter, row))
-
     @work(thread=True, exclusive=True, group="study", exit_on_error=False)
-    def run_study(self) -> None:
+    def run_study(self, on: SceneKey) -> None:
+        """The study on the scene on show (``on``: its profile and, after m, its corrected landmarks)."""
         from faceinspect.engine.study import run_study, study_plan
 
         worker = get_current_worker()
@@ -316,13 +321,14 @@ class FaceInspectApp(App[None]):
             variants, left_out = study_plan()
             if left_out:
                 self.call_from_thread(self.notify, "\n".join(left_out), severity="warning", timeout=10)
-            rows, seconds = run_study(self.session.setup_path, self.scene.name, self.control, variants,
-                                      progress=lambda i, n, row: self.report_study(i, n, row),
+            rows, seconds = run_study(self.session.setup_path, on[0], self.control, variants,
+                                      progress=lambda i, n, row: self.post_message(StudyProgress(i, n, row.letter, row, on)),
                                       cancelled=lambda: worker.is_cancelled,  # quitting ends the pool
-                                      keep_results=True)  # a study row is a run: pinned and drawn as it is
+                                      keep_results=True,  # a study row is a run: pinned and drawn as it is
+                                      landmarks=on[1])
         except Cancelled:
             return
-        self.post_message(StudyFinished(rows, seconds))
+        self.post_message(StudyFinished(rows, seconds, on))
 
     @work(thread=True, group="export", exit_on_error=False)
     def export(self, result: RunResult, folder: str) -> None:
@@ -429,7 +435,7 @@ class FaceInspectApp(App[None]):
         self.sub_title = (
             f"{scene.name}: {scene.head.n_vertices} head vertices, {len(scene.control.vertices)} control, {scene.n_frames} frames"
         )
-        if scene.name != self._study_scene:  # the study's rows are another profile's numbers
+        if self.scene_key() != self._study_scene:  # the study's rows are another profile's or mask's numbers
             self.query_one(CompareView).forget_study()
             self._study_scene = None
         pickers = self.query_one(Pickers)
@@ -478,15 +484,18 @@ class FaceInspectApp(App[None]):
         """The count in the status line (in sight in every view) and in Compare, whose table
         gets each variant's row as it finishes."""
         self.status.show_study(message.done, message.total)
-        row = message.row if message.row is None or self.adopt_study_runs([message.row]) else None
+        row = message.row if message.row is None or self.adopt_study_runs([message.row], message.scene) else None
         self.query_one(CompareView).show_study_progress(message.done, message.total, row)
         self.refresh_compare()
 
-    def adopt_study_runs(self, rows: list) -> bool:
+    def adopt_study_runs(self, rows: list, on: SceneKey) -> bool:
         """The study's runs join the session's (one already run here stays as it is), so that a
         study row pins and shows in the Face view without running it again; False if they are
-        of another profile than the one loaded (it changed while the study ran)."""
+        of another profile or mask than the one loaded (it changed while the study ran)."""
         scene = self.session.scene
+        if on != self.scene_key():
+            return False
+        self._study_scene = on
         for row in rows:
             run = row.result
             if run is None:  # adopted as it arrived
@@ -496,14 +505,13 @@ class FaceInspectApp(App[None]):
             if self.session.cached(run.variant) is None:
                 self.session.add(run.relabelled(scene.labels))  # the tier on show, if another was picked
             row.result = None  # the session holds it
-            self._study_scene = scene.name
         return True
 
     def on_study_finished(self, message: StudyFinished) -> None:
         self.status.study_done()
         scene = self.session.scene
-        if not self.adopt_study_runs(message.rows) or scene is None or self._study_scene != scene.name:
-            self.notify("the study ran on a profile no longer loaded: its rows are dropped", title="study",
+        if not self.adopt_study_runs(message.rows, message.scene) or scene is None:
+            self.notify("the study ran on a profile or mask no longer loaded: its rows are dropped", title="study",
                         severity="warning")
             return
         self.query_one(CompareView).show_study(message.rows)
@@ -737,7 +745,9 @@ class FaceInspectApp(App[None]):
             return
         self.notify("running the study's variants (setups/study.txt) in the background…", title="study")
         self.action_tab(COMPARE.id)
-        self.run_study()
+        on = self.scene_key()
+        assert on is not None
+        self.run_study(on)
 
 
 def run_tui(setup: Path | None = None, profile: str | None = None, control: Path | None = None,

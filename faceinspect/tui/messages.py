@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from textual.message import Message
 
 from faceinspect.engine.run import RunResult
@@ -38,17 +40,22 @@ class WorkFailed(Message):
         super().__init__()
 
 
-class StudyProgress(Message):
-    """``row``: the variant that has just finished."""
+# What a study ran on: the profile and the landmarks file its mask was generated on (None: the
+# profile's own), so that rows of the same profile on a mask since replaced (m) are not taken.
+SceneKey = tuple[str, Path | None]
 
-    def __init__(self, done: int, total: int, letter: str, row: StudyRow | None = None) -> None:
-        self.done, self.total, self.letter, self.row = done, total, letter, row
+
+class StudyProgress(Message):
+    """``row``: the variant that has just finished; ``scene``: what the study ran on."""
+
+    def __init__(self, done: int, total: int, letter: str, row: StudyRow | None, scene: SceneKey) -> None:
+        self.done, self.total, self.letter, self.row, self.scene = done, total, letter, row, scene
         super().__init__()
 
 
 class StudyFinished(Message):
-    def __init__(self, rows: list, seconds: float) -> None:
-        self.rows, self.seconds = rows, seconds
+    def __init__(self, rows: list, seconds: float, scene: SceneKey) -> None:
+        self.rows, self.seconds, self.scene = rows, seconds, scene
         super().__init__()
 
 
