@@ -3,9 +3,10 @@ stderr and draws on a real tty), read back with capture-pane."""
 
 import re
 import time
+from pathlib import Path
 
 import pytest
-from terminal import Tmux, alive, descendants
+from terminal import Tmux, alive, children, descendants
 
 from faceinspect.engine.study import read_study
 from faceinspect.tui.views import VIEWS
@@ -128,6 +129,46 @@ def test_sigterm_during_the_study_ends_the_app_and_every_process_it_started(tmux
         time.sleep(0.2)
     assert not [p for p in family if alive(p)]
 
+
+
+def fork_server_workers(app: int) -> tuple[int, list[int]] | None:
+    """The inspector's fork server and the study workers it forked, once there are two."""
+    for pid in children(app):
+        try:
+            command = Path(f"/proc/{pid}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"forkserver" in command:
+            workers = [child for child in children(pid) if alive(child)]
+            return (pid, workers) if len(workers) >= 2 else None
+    return None
+
+
+def test_a_killed_inspectors_study_workers_and_fork_server_die_within_2_s(tmux):
+    """SIGKILL leaves the inspector no clean-up: its fork server must die with it (the
+    kernel's parent-death signal, armed as the fork server starts), and the study's workers
+    with the fork server. Without that the fork server waited for the workers, which hold its
+    pipe, and they went on running variants nobody would collect."""
+    import os
+    import signal
+
+    tmux.wait_for(lambda s: "mean 0." in s)
+    app = tmux.app_pid()
+    tmux.press("S")
+    deadline = time.monotonic() + 120
+    while (found := fork_server_workers(app)) is None:
+        assert time.monotonic() < deadline, "the study's workers did not start:\n" + tmux.screen()
+        time.sleep(0.05)
+    fork_server, workers = found
+    family = [app, *descendants(app)]
+    assert fork_server in family and set(workers) <= set(family)
+    os.kill(app, signal.SIGKILL)
+    killed = time.monotonic()
+    while [p for p in family if alive(p)] and time.monotonic() - killed < 2.0:
+        time.sleep(0.02)
+    assert not [p for p in family if alive(p)], (
+        f"alive 2 s after the inspector's SIGKILL: {[p for p in family if alive(p)]} "
+        f"(fork server {fork_server}, workers {workers})")
 
 @pytest.mark.slow
 def test_the_bench_times_keystrokes_on_the_inspector_in_a_pseudo_terminal():

@@ -4,7 +4,6 @@ process pool or a Dask cluster, resumable, into Parquet and CSV (see docs/sweeps
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 from typing import Any
 
@@ -185,17 +184,20 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         console.print(f"connecting to the Dask scheduler at {args.scheduler} (waiting up to {CONNECT_TIMEOUT_S:g} s "
                       "for it to answer)")
         client = dask_client(args.scheduler)
-    outcomes = run_cells(todo, workers, client, start_method="fork" if os.name == "posix" else None)
+    outcomes = run_cells(todo, workers, client)
     try:
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), Rate(),
-                      TextColumn("ETA"), TimeRemainingColumn(), TimeElapsedColumn(), console=console) as bar:
+                      TextColumn("ETA"), TimeRemainingColumn(), TimeElapsedColumn(), console=console,
+                      auto_refresh=False) as bar:  # no refresh thread: the pool may fork
             task = bar.add_task("cells", total=len(todo))
+            bar.refresh()
             for outcome in outcomes:
                 if isinstance(outcome, CellFailed):
                     failures.append(outcome)
                 else:
                     store.add(outcome)
                 bar.advance(task)
+                bar.refresh()
     except KeyboardInterrupt:
         interrupted = True
     finally:

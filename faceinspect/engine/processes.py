@@ -1,6 +1,7 @@
-"""Where worker processes come from: the one place that decides the start method.
+"""Where worker processes come from: the one place that decides the start method, starts the
+pools and makes every process it starts die with its parent.
 
-- A single-threaded program (the CLI's ``study``, ``bench``) forks: cheapest, and safe
+- A single-threaded program (the CLI's ``study``, ``sweep``, ``bench``) forks: cheapest, and safe
   because no other thread can hold a lock at the moment of the fork.
 - A threaded program (the inspector runs the study from a worker thread) must not fork
   itself. It uses a *fork server*: a clean process started early, which forks the workers.
@@ -13,6 +14,12 @@
 - A process that has imported bpy (Blender's peers, a .blend or .fbx head) counts as threaded:
   Blender runs its own task threads, which Python's thread count does not see.
 - Elsewhere (Windows) spawn is the only method.
+
+Nothing outlives its parent, even one that is SIGKILLed (:func:`end_with_parent`): a pool's
+workers (:func:`worker_pool`), the fork server (it imports :mod:`faceinspect.engine.fork_server`
+first) and a process started with :data:`PARENT_PID_VARIABLE` naming its parent (``faceinspect
+serve``'s tabs, ``python -m faceinspect``). A worker of the fork server follows the fork server,
+which follows its owner.
 """
 
 from __future__ import annotations
@@ -22,10 +29,17 @@ import os
 import subprocess
 import sys
 import threading
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from multiprocessing.context import BaseContext
 
-PRELOAD = ["faceinspect.engine.study"]  # numpy, scipy, trimesh and the engine, imported once in the server
+# imported once in the fork server: first what makes it die with its owner, then numpy, scipy,
+# trimesh and the engine, which its workers then start with
+PRELOAD = ["faceinspect.engine.fork_server", "faceinspect.engine.study"]
+PARENT_PID_VARIABLE = "FACEINSPECT_END_WITH_PARENT"  # the pid a process started with it dies with
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
 _prepared = False
+_fork_server_pid: int | None = None  # in the fork server and the workers it forks: the fork server
 
 
 def interactive_threads() -> int:
@@ -63,16 +77,15 @@ def prepare_processes() -> None:
     except (AttributeError, OSError, ValueError):
         return  # no usable stderr even now: leave the decision to process_context
     forkserver.set_forkserver_preload(PRELOAD)
-    resource_tracker.ensure_running()
-    forkserver.ensure_running()
-    _prepared = True
-
-
-def stderr_is_real() -> bool:
+    resource_tracker.ensure_running()  # before the variable is set: the tracker ends by itself (below)
+    # the fork server learns its owner from the environment it starts with (its command line is
+    # multiprocessing's); nothing started later is told, as this process is not its parent
+    os.environ[PARENT_PID_VARIABLE] = str(os.getpid())
     try:
-        return sys.stderr.fileno() >= 0
-    except (AttributeError, OSError, ValueError):
-        return False
+        forkserver.ensure_running()
+    finally:
+        del os.environ[PARENT_PID_VARIABLE]
+    _prepared = True
 
 
 def process_context(threaded: bool | None = None) -> BaseContext:
@@ -87,12 +100,31 @@ def process_context(threaded: bool | None = None) -> BaseContext:
         return multiprocessing.get_context("fork")
     if not has_fork_server():
         return multiprocessing.get_context("spawn")
-    if not (_prepared or stderr_is_real()):
+    prepare_processes()  # a no-op when done already; the fork server must start with PRELOAD
+    if not _prepared:
         # forkserver and spawn would both fail on the missing descriptor, and forking a
         # threaded program can deadlock the child: a bug of the caller, said plainly
         raise RuntimeError("worker processes were not prepared before stderr was replaced "
                            "(call faceinspect.engine.processes.prepare_processes() first)")
     return multiprocessing.get_context("forkserver")
+
+
+def worker_pool(workers: int, context: BaseContext | None = None,
+                initializer: Callable[..., object] | None = None, initargs: tuple = ()) -> ProcessPoolExecutor:
+    """A pool of ``workers`` processes (the start method of ``context``, by default
+    :func:`process_context`'s) each of which first runs :func:`start_pool_worker`, so that it
+    dies with its parent, then ``initializer(*initargs)``."""
+    context = process_context() if context is None else context
+    # a fork server's worker is the fork server's child, not ours: it learns the fork server's pid from it
+    parent = None if context.get_start_method() == "forkserver" else os.getpid()
+    return ProcessPoolExecutor(workers, mp_context=context, initializer=_start_worker,
+                               initargs=(parent, initializer, initargs))
+
+
+def _start_worker(parent: int | None, initializer: Callable[..., object] | None, initargs: tuple) -> None:
+    start_pool_worker(parent)
+    if initializer is not None:
+        initializer(*initargs)
 
 
 def end_process(process: subprocess.Popen, timeout: float) -> None:
@@ -106,18 +138,13 @@ def end_process(process: subprocess.Popen, timeout: float) -> None:
         process.wait()
 
 
-PARENT_PID_VARIABLE = "FACEINSPECT_END_WITH_PARENT"  # set by 'faceinspect serve' for each tab's inspector
-PR_SET_PDEATHSIG = 1  # linux/prctl.h
-
-
 def end_with_parent(parent: int) -> bool:
     """Have the kernel kill this process the moment ``parent`` ends, however it ends (also by
     SIGKILL, when it can run no clean-up of its own): Linux' parent-death signal,
     ``prctl(PR_SET_PDEATHSIG, SIGKILL)``. A watchdog thread on the parent's pid or on stdin
     would poll, and would then have to bring down a process that may be busy or stuck; the
-    kernel's signal needs nothing from this process. The fork server
-    and its workers follow by themselves: they end when the pipes from this process close.
-    False where there is no such call (not Linux)."""
+    kernel's signal needs nothing from this process. If ``parent`` has ended already, this
+    process exits at once. False where there is no such call (not Linux)."""
     import ctypes
     import ctypes.util
     import signal
@@ -132,21 +159,34 @@ def end_with_parent(parent: int) -> bool:
     return True
 
 
-def end_with_server() -> None:
-    """:func:`end_with_parent` of the server named in the environment, if any (see ``serve``).
-    The variable is removed: it names this process' parent, not that of its own children."""
+def end_with_starter() -> bool:
+    """:func:`end_with_parent` of the process named in :data:`PARENT_PID_VARIABLE`, if this
+    process was started with it (``faceinspect serve`` names itself for each tab's inspector,
+    :func:`prepare_processes` for the fork server). The variable is removed: it names this
+    process' parent, not that of the processes it starts."""
     value = os.environ.pop(PARENT_PID_VARIABLE, None)
-    if value and value.isdigit():
-        end_with_parent(int(value))
+    if not (value and value.isdigit()):
+        return False
+    return end_with_parent(int(value))
+
+
+def arm_fork_server() -> None:
+    """In the fork server, at its start: die with its owner, and let the workers it forks
+    know whose death to follow (theirs is the fork server's; the owner's pipes close only
+    once every worker has gone too, so the fork server alone would wait for them)."""
+    global _fork_server_pid
+    _fork_server_pid = os.getpid()
+    end_with_starter()
 
 
 def start_pool_worker(parent: int | None = None) -> None:
     """What every pool worker does first: leave Ctrl+C to its parent (which stops the pool
     cleanly), and die with it, also when it is SIGKILLed (:func:`end_with_parent`): an orphaned
     worker would go on computing cells nobody collects. ``parent``: the pool's owner, for a
-    forked pool; None for a fork server's worker, whose parent (the fork server) ends itself
-    when its owner's pipes close."""
+    forked or spawned pool; None for a fork server's worker, whose parent is the fork server."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    end_with_parent(os.getppid() if parent is None else parent)
+    if parent is None:
+        parent = _fork_server_pid or os.getppid()
+    end_with_parent(parent)

@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import csv
 import functools
-import os
 import time
 from collections.abc import Callable
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -17,7 +16,7 @@ import numpy as np
 from faceinspect import paths
 from faceinspect.algorithms import NEEDS_EXTRA, unknown_algorithm
 from faceinspect.engine.loading import load_scene
-from faceinspect.engine.processes import capped_workers, end_with_parent, process_context
+from faceinspect.engine.processes import capped_workers, process_context, worker_pool
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene
@@ -143,7 +142,6 @@ def _lenient(setup):
 
 
 def _init_worker(setup, profile, control, landmarks=None):
-    end_with_parent(os.getppid())  # an orphan would go on running variants nobody collects
     if "engine" in _WORKER:  # forked from run_study's process, which loaded the scene: inherited
         return
     scene = load_scene(_lenient(setup), profile, control, landmarks)
@@ -210,8 +208,7 @@ def run_study(
             context = process_context()
             if context.get_start_method() == "fork":
                 _load_before_fork(setup or paths.DEFAULT_SETUP, profile, control, landmarks)
-            pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
-                                       initargs=(setup or paths.DEFAULT_SETUP, profile, control, landmarks))
+            pool = worker_pool(workers, context, _init_worker, (setup or paths.DEFAULT_SETUP, profile, control, landmarks))
         try:
             futures = {pool.submit(_run_in_worker, s, threshold, keep_results): s for s in variants}
             for i, future in enumerate(as_completed(futures)):

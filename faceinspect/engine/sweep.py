@@ -11,14 +11,13 @@ from __future__ import annotations
 
 import itertools
 import json
-import multiprocessing
 import os
 import signal
 import socket
 import threading
 import time
 from collections.abc import Generator
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +27,7 @@ import numpy as np
 
 from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY, parameters_of
 from faceinspect.engine.loading import load_scene
-from faceinspect.engine.processes import start_pool_worker
+from faceinspect.engine.processes import process_context, worker_pool
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.study import frame_series
@@ -293,8 +292,7 @@ class CellFailed(Exception):
         super().__init__(f"{cell.profile}: {cell.variant.label}: {type(error).__name__}: {error}")
 
 
-def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None,
-              start_method: str | None = None) -> Generator[dict[str, Any] | CellFailed, None, None]:
+def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None) -> Generator[dict[str, Any] | CellFailed, None, None]:
     """Outcomes as cells finish (any order): in this process (``workers=1``), a process pool,
     or the Dask cluster at ``scheduler`` (its address, or a ``distributed.Client``). Closing the
     iterator (or Ctrl+C while it waits) cancels what has not started."""
@@ -309,27 +307,24 @@ def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None,
             except Exception as exc:
                 yield CellFailed(cell, exc)
     else:
-        yield from run_on_pool(cells, workers, start_method)
+        yield from run_on_pool(cells, workers)
 
 
-def run_on_pool(
-    cells: list[Cell], workers: int, start_method: str | None = None
-) -> Generator[dict[str, Any] | CellFailed, None, None]:
-    """Outcomes from a pool of ``workers`` processes (even one), each loading its scenes itself.
+def run_on_pool(cells: list[Cell], workers: int) -> Generator[dict[str, Any] | CellFailed, None, None]:
+    """Outcomes from a pool of ``workers`` processes (even one, started as
+    :func:`faceinspect.engine.processes.process_context` says), each loading its scenes itself.
 
     A worker that dies (SIGKILL, the out-of-memory killer, a crash in native code) breaks a
     ``ProcessPoolExecutor`` and fails every cell not yet finished. Those cells are run again on
     a new pool; only the cells the dead worker was running (each worker marks the cell it runs,
     :class:`RunningMarks`) count a death, and a cell whose worker died ``RETRIES + 1`` times is
     reported as failed, so a cell that crashes its worker cannot stop the others."""
-    method = start_method or ("fork" if os.name == "posix" and threading.active_count() == 1 else "spawn")
-    context = multiprocessing.get_context(method)
-    parent = os.getpid() if method == "fork" else None
+    context = process_context()  # once: every new pool after a death starts the same way
     deaths: dict[str, int] = {}
     todo = list(cells)
     with RunningMarks() as marks:
         while todo:
-            pool = ProcessPoolExecutor(workers, mp_context=context, initializer=start_pool_worker, initargs=(parent,))
+            pool = worker_pool(workers, context)
             pending: dict[Future, Cell] = {}
             broken: list[Cell] = []
             try:

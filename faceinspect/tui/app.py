@@ -752,9 +752,8 @@ class FaceInspectApp(App[None]):
 
 def run_tui(setup: Path | None = None, profile: str | None = None, control: Path | None = None,
             sweep: Path | None = None) -> int:
-    from faceinspect.engine.processes import end_with_server, prepare_processes
+    from faceinspect.engine.processes import prepare_processes
 
-    end_with_server()  # a browser tab's inspector dies with 'faceinspect serve', even if that is killed
     prepare_processes()  # the study's fork server needs the real stderr, which Textual replaces
     FaceInspectApp(setup, profile, control, sweep=sweep).run()
     return 0
