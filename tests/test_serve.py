@@ -133,7 +133,10 @@ def test_a_process_that_asked_to_end_with_its_parent_dies_when_the_parent_is_kil
         assert log.read_text().strip() == "armed"
         parent.kill()
         parent.wait()
-        wait_until(lambda: True if not alive(child) else None, 20, "the child outlived its SIGKILLed parent")
+        killed = time.monotonic()
+        while alive(child) and time.monotonic() - killed < 2.0:
+            time.sleep(0.02)
+        assert not alive(child), "the child outlived its SIGKILLed parent by 2 s"
     finally:
         if alive(child):
             os.kill(child, 9)

@@ -111,26 +111,6 @@ def test_after_a_pause_the_face_view_shows_the_frame_it_paused_on(tmux):
     assert image_rows(tmux.screen_ansi()) == after_pause
 
 
-def test_sigterm_during_the_study_ends_the_app_and_every_process_it_started(tmux):
-    import os
-    import signal
-
-    tmux.wait_for(lambda s: "mean 0." in s)
-    tmux.press("S")
-    time.sleep(1.5)  # the pool is up and working
-    app = tmux.app_pid()
-    family = [app, *descendants(app)]
-    assert len(family) >= 3  # the fork server / resource tracker / workers
-    os.kill(app, signal.SIGTERM)
-    screen = tmux.wait_for(lambda s: "EXITED" in s, timeout=30)
-    assert "EXITED 0" in screen  # a clean exit, the terminal given back
-    deadline = time.monotonic() + 20
-    while any(alive(p) for p in family) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert not [p for p in family if alive(p)]
-
-
-
 def fork_server_workers(app: int) -> tuple[int, list[int]] | None:
     """The inspector's fork server and the study workers it forked, once there are two."""
     for pid in children(app):
@@ -144,6 +124,33 @@ def fork_server_workers(app: int) -> tuple[int, list[int]] | None:
     return None
 
 
+def study_workers(app: int, timeout: float = 120) -> tuple[int, list[int]]:
+    """The inspector's fork server and its study workers, once both workers are up."""
+    deadline = time.monotonic() + timeout
+    while (found := fork_server_workers(app)) is None:
+        assert time.monotonic() < deadline, "the study's workers did not start"
+        time.sleep(0.05)
+    return found
+
+
+def test_sigterm_during_the_study_ends_the_app_and_every_process_it_started(tmux):
+    import os
+    import signal
+
+    tmux.wait_for(lambda s: "mean 0." in s)
+    app = tmux.app_pid()
+    tmux.press("S")
+    study_workers(app)
+    family = [app, *descendants(app)]
+    os.kill(app, signal.SIGTERM)
+    screen = tmux.wait_for(lambda s: "EXITED" in s, timeout=30)
+    assert "EXITED 0" in screen  # a clean exit, the terminal given back
+    deadline = time.monotonic() + 20
+    while any(alive(p) for p in family) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not [p for p in family if alive(p)]
+
+
 def test_a_killed_inspectors_study_workers_and_fork_server_die_within_2_s(tmux):
     """SIGKILL leaves the inspector no clean-up: its fork server must die with it (the
     kernel's parent-death signal, armed as the fork server starts), and the study's workers
@@ -155,20 +162,20 @@ def test_a_killed_inspectors_study_workers_and_fork_server_die_within_2_s(tmux):
     tmux.wait_for(lambda s: "mean 0." in s)
     app = tmux.app_pid()
     tmux.press("S")
-    deadline = time.monotonic() + 120
-    while (found := fork_server_workers(app)) is None:
-        assert time.monotonic() < deadline, "the study's workers did not start:\n" + tmux.screen()
-        time.sleep(0.05)
-    fork_server, workers = found
+    fork_server, workers = study_workers(app)
     family = [app, *descendants(app)]
-    assert fork_server in family and set(workers) <= set(family)
-    os.kill(app, signal.SIGKILL)
-    killed = time.monotonic()
-    while [p for p in family if alive(p)] and time.monotonic() - killed < 2.0:
-        time.sleep(0.02)
-    assert not [p for p in family if alive(p)], (
-        f"alive 2 s after the inspector's SIGKILL: {[p for p in family if alive(p)]} "
-        f"(fork server {fork_server}, workers {workers})")
+    try:
+        os.kill(app, signal.SIGKILL)
+        killed = time.monotonic()
+        while [p for p in family if alive(p)] and time.monotonic() - killed < 2.0:
+            time.sleep(0.02)
+        assert not [p for p in family if alive(p)], (
+            f"alive 2 s after the inspector's SIGKILL: {[p for p in family if alive(p)]} "
+            f"(fork server {fork_server}, workers {workers})")
+    finally:
+        for pid in family:  # orphans, should the test fail
+            if alive(pid):
+                os.kill(pid, signal.SIGKILL)
 
 @pytest.mark.slow
 def test_the_bench_times_keystrokes_on_the_inspector_in_a_pseudo_terminal():
