@@ -77,8 +77,8 @@ def test_switch_seconds_cover_every_study_variant(default_scene):
 def test_face_render_timing_covers_every_mode(default_engine):
     import os
 
+    from faceinspect.bench.face_renders import face_render_ms
     from faceinspect.render.backend import available_platforms
-    from faceinspect.render.timing import face_render_ms
 
     if not available_platforms() and not os.environ.get("PYOPENGL_PLATFORM"):
         import pytest

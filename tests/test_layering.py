@@ -11,7 +11,7 @@ import tomllib
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parent.parent / "faceinspect"
-ORDER = ["io", "geometry", "metrics", "algorithms", "engine", "reports", "bench", "render", "tui", "cli"]
+ORDER = ["io", "geometry", "metrics", "algorithms", "engine", "reports", "render", "tui", "bench", "cli"]
 
 
 def imports_of(path: Path) -> set[str]:

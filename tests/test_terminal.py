@@ -179,7 +179,7 @@ def test_a_killed_inspectors_study_workers_and_fork_server_die_within_2_s(tmux):
 
 @pytest.mark.slow
 def test_the_bench_times_keystrokes_on_the_inspector_in_a_pseudo_terminal():
-    from faceinspect.tui.timing import keystroke_ms
+    from faceinspect.bench.keystrokes import keystroke_ms
 
     report = keystroke_ms(steps=3)
     for view in ("frames", "face"):

@@ -1,6 +1,8 @@
 """``faceinspect bench``: the engine's stages timed against their baselines (``core``), Blender's
-deformers side by side with ours (``peers``) and the sweep's executors (``sweep``). The code lives
-in those modules; this names what callers use."""
+deformers side by side with ours (``peers``), the sweep's executors (``sweep``), the Face view's
+renders (``face_renders``) and the inspector's keystrokes in a pseudo-terminal (``keystrokes``).
+The code lives in those modules; this names what callers use, but not the last two, which
+import the renderer and the inspector's views (only the bench's own command needs them)."""
 
 from faceinspect.bench.core import (
     brute_force_projection,

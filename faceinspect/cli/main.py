@@ -690,12 +690,12 @@ def cmd_doctor(args) -> int:
 
 def _interactive_bench(quick: bool, progress) -> dict:
     """The inspector's figures (render and tui sit above bench, so they are measured here)."""
+    from faceinspect.bench.face_renders import face_render_ms
+    from faceinspect.bench.keystrokes import keystroke_ms
     from faceinspect.engine.loading import load_scene
     from faceinspect.engine.run import Engine
     from faceinspect.engine.variant import Variant
     from faceinspect.render.backend import RenderUnavailable
-    from faceinspect.render.timing import face_render_ms
-    from faceinspect.tui.timing import keystroke_ms
 
     out: dict = {}
     progress("Face view render per frame (320x320)…")
