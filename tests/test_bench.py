@@ -1,7 +1,10 @@
 """The benchmark's baselines compute the same things as the engine (so its ratios compare
 like with like); no timing is asserted here (targets are the benchmark's, README "Performance")."""
 
+from dataclasses import replace
+
 import numpy as np
+import pytest
 
 from faceinspect.bench import (
     brute_force_projection,
@@ -10,6 +13,7 @@ from faceinspect.bench import (
     subdivided_scene,
     trimesh_roughness,
 )
+from faceinspect.engine.loading import head_jaw_regions, scene_on_head
 from faceinspect.engine.run import Engine
 from faceinspect.engine.variant import Variant
 from faceinspect.geometry.projection import project_one_to_one
@@ -66,6 +70,18 @@ def test_subdivided_head_keeps_the_mask_and_the_ground_truth(default_scene):
     np.testing.assert_allclose(truth[:n], default_scene.true_displacements(slice(16, 17))[0], atol=1e-6)
     r = Engine(dense, chunk=64).run(Variant.create())
     assert np.isfinite(r.summary).all() and r.control_residual.max() < 1e-9
+    # built as the loader builds a scene: the jaw regions of its own jawOpen, not the fallback
+    # from geodesics to the control points (which a head with blendshapes never takes)
+    assert dense.head_region is not None and default_scene.head_region is not None
+    np.testing.assert_array_equal(dense.head_region, head_jaw_regions(dense.blendshapes))
+    np.testing.assert_array_equal(dense.head_region[:n], default_scene.head_region)
+
+
+def test_a_scene_moves_only_onto_a_refinement_of_its_head(default_scene):
+    head = default_scene.head
+    moved = replace(head, vertices=head.vertices[::-1].copy())
+    with pytest.raises(ValueError, match="first"):
+        scene_on_head(default_scene, moved, default_scene.blendshapes)
 
 
 def test_switch_seconds_cover_every_study_variant(default_scene):

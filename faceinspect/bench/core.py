@@ -25,7 +25,7 @@ from faceinspect.algorithms import get_algorithm
 from faceinspect.algorithms.reference import reference_deform
 from faceinspect.algorithms.weights import associate
 from faceinspect.bench.peers import blender_side_by_side, own_study
-from faceinspect.engine.loading import load_scene
+from faceinspect.engine.loading import load_scene, scene_on_head
 from faceinspect.engine.processes import interactive_threads
 from faceinspect.engine.run import Engine
 from faceinspect.engine.scene import Scene
@@ -167,7 +167,7 @@ def subdivided_scene(scene: Scene, times: int) -> Scene:
     shapes = np.stack([attributes[f"s{i}"] for i in range(len(dense))]).reshape(len(dense), -1)
     matrix = sp.csr_matrix(np.where(np.abs(shapes) > 1e-9, shapes, 0.0))
     head = HeadMesh(vertices, faces, attributes["nape"] > 0.999, None, scene.head.units, {})
-    return replace(scene, head=head, blendshapes=Blendshapes(blendshapes.names, matrix), head_region=None)
+    return scene_on_head(scene, head, Blendshapes(blendshapes.names, matrix))
 
 
 def scaling_point(times: int, chunk: int, variants: list[Variant]) -> dict:

@@ -3,6 +3,7 @@ projection, animation, labels, perceptual table (load → register → project).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -158,12 +159,7 @@ def load_scene(
 
     jaw = _jaw_unit(control)
     control_region = jaw_regions(jaw) if jaw is not None else None
-    head_region = None
-    if shapes is not None:
-        try:
-            head_region = jaw_regions(shapes.delta("jawOpen"))
-        except KeyError:
-            head_region = None
+    head_region = head_jaw_regions(shapes)
     if fixed_projection is not None:
         projection = fixed_projection
     else:
@@ -195,6 +191,29 @@ def load_scene(
         label_tiers=tiers, label_tier=(profile.get("labeltier") or (tiers[0] if tiers else None)),
         landmarks=landmarks if landmarks is not None else _default_landmarks(head),
     )
+
+
+def head_jaw_regions(shapes: Blendshapes | None) -> np.ndarray | None:
+    """Upper face (0) or lower jaw (1) of each head vertex, from the head's own ``jawOpen``
+    blendshape; None without one."""
+    if shapes is None:
+        return None
+    try:
+        return jaw_regions(shapes.delta("jawOpen"))
+    except KeyError:
+        return None
+
+
+def scene_on_head(scene: Scene, head: HeadMesh, shapes: Blendshapes | None) -> Scene:
+    """``scene`` on ``head``, a refinement of its head whose first vertices are the original's,
+    in their order (a midpoint subdivision keeps them), with ``shapes`` its blendshapes: the
+    control points keep their head vertices (the registration and projection hold), what the
+    loader derives from a head is derived again (its jaw regions), and nothing bound or measured
+    on the original head carries over."""
+    n = scene.head.n_vertices
+    if head.n_vertices < n or not np.array_equal(head.vertices[:n], scene.head.vertices):
+        raise ValueError(f"expected a head whose first {n} vertices are the scene's own head's")
+    return replace(scene, head=head, blendshapes=shapes, head_region=head_jaw_regions(shapes))
 
 
 def _default_landmarks(head: HeadMesh) -> FaceLandmarks | None:
