@@ -13,7 +13,7 @@ What differs from textual-serve's own server (docs/architecture.md, "Browser mod
 - the page gives the terminal keyboard focus on load, so keys work before any click;
 - SIGTERM ends the server within seconds with tabs open (the tabs' inspectors are asked to
   quit, and cut off if they take longer than ``QUIT_GRACE_S``), and each tab's inspector dies
-  with the server even if it is SIGKILLed (``end_with_parent``)."""
+  with the server even if it is SIGKILLed (``children_end_with_this_process``)."""
 
 from __future__ import annotations
 
@@ -168,7 +168,7 @@ def _server_class():
             """Before aiohttp waits for the sessions (which would last until the browser's
             heartbeat times out): each is cancelled, which asks its inspector to quit; one
             that is still at it after ``QUIT_GRACE_S`` is cancelled again, which stops waiting
-            for it (its inspector dies with this process, ``end_with_parent``)."""
+            for it (its inspector dies with this process, ``children_end_with_this_process``)."""
             await super().on_shutdown(app)
             for attempt in range(2):
                 pending = [task for task in self.sessions if not task.done()]
@@ -183,7 +183,7 @@ def _server_class():
 
 def cmd_serve(args: argparse.Namespace) -> int:
     from faceinspect.cli.serve_access import Access, new_token
-    from faceinspect.engine.processes import PARENT_PID_VARIABLE
+    from faceinspect.engine.processes import children_end_with_this_process
     from faceinspect.errors import InputError
 
     # a token on the command line is visible to every local user (ps); the environment is not
@@ -201,7 +201,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     access = Access.for_server(None if args.no_token else token, args.host, args.port, args.public_url)
     if args.no_token:
         print(NO_TOKEN_WARNING.format(where=f"{args.host}:{args.port}"), file=sys.stderr, flush=True)
-    os.environ[PARENT_PID_VARIABLE] = str(os.getpid())  # the tabs' inspectors inherit it (end_with_server)
+    children_end_with_this_process()  # each tab's inspector, even if this process is SIGKILLed
     with tempfile.TemporaryDirectory(prefix="faceinspect-serve-") as templates:
         page = local_template((shipped / "templates" / TEMPLATE).read_text(encoding="utf-8"), fonts)
         (Path(templates) / TEMPLATE).write_text(page, encoding="utf-8")

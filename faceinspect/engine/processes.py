@@ -80,7 +80,7 @@ def prepare_processes() -> None:
     resource_tracker.ensure_running()  # before the variable is set: the tracker ends by itself (below)
     # the fork server learns its owner from the environment it starts with (its command line is
     # multiprocessing's); nothing started later is told, as this process is not its parent
-    os.environ[PARENT_PID_VARIABLE] = str(os.getpid())
+    children_end_with_this_process()
     try:
         forkserver.ensure_running()
     finally:
@@ -168,6 +168,14 @@ def end_with_starter() -> bool:
     if not (value and value.isdigit()):
         return False
     return end_with_parent(int(value))
+
+
+def children_end_with_this_process() -> None:
+    """Every process this one starts from now on is told this process' pid (in
+    :data:`PARENT_PID_VARIABLE`), and one that calls :func:`end_with_starter` first, as
+    ``python -m faceinspect`` does, dies with it (``faceinspect serve``: each tab's inspector,
+    started by textual-serve)."""
+    os.environ[PARENT_PID_VARIABLE] = str(os.getpid())
 
 
 def arm_fork_server() -> None:
