@@ -71,6 +71,25 @@ def test_a_killed_worker_costs_only_its_own_cells_which_are_run_again(tmp_path):
     assert len(rows) == 12 and all(r["mean_roughness"] is not None for r in rows)
 
 
+def test_a_killed_study_worker_costs_only_its_variant_which_runs_again(tmp_path):
+    """As a sweep's: the study's pool comes from the same place (engine/processes.py)."""
+    from faceinspect.engine.study import read_study
+
+    proc = subprocess.Popen([sys.executable, "-m", "faceinspect", "study", "--workers", "2"], env=env(), cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        workers = wait_for(lambda: pool_workers(proc.pid, 2), 120, "the pool's workers did not start")
+        assert proc.poll() is None, "the study ended before a worker could be killed"
+        os.kill(workers[0], signal.SIGKILL)  # at work on its first variant: the pool submits them all at once
+        printed, _ = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, printed
+    assert "Traceback" not in printed and "BrokenProcessPool" not in printed
+    assert f"thesis study: {len(read_study())} variants" in printed
+
+
 @pytest.mark.parametrize("command", [
     ["sweep", *GRID, "--workers", "2", "--out", "{tmp}/out"],
     ["study", "--workers", "2"],

@@ -29,9 +29,12 @@ import os
 import subprocess
 import sys
 import threading
-from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Generator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.context import BaseContext
+from pathlib import Path
+from typing import TypeVar
 
 # imported once in the fork server: first what makes it die with its owner, then numpy, scipy,
 # trimesh and the engine, which its workers then start with
@@ -40,6 +43,9 @@ PARENT_PID_VARIABLE = "FACEINSPECT_END_WITH_PARENT"  # the pid a process started
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
 _prepared = False
 _fork_server_pid: int | None = None  # in the fork server and the workers it forks: the fork server
+RETRIES = 2  # new pools a task gets after its worker died while running it
+Task = TypeVar("Task")
+Outcome = TypeVar("Outcome")
 
 
 def interactive_threads() -> int:
@@ -125,6 +131,106 @@ def _start_worker(parent: int | None, initializer: Callable[..., object] | None,
     start_pool_worker(parent)
     if initializer is not None:
         initializer(*initargs)
+
+
+class WorkerDied(Exception):
+    """The process running a task ended without an answer (killed, out of memory, crashed)."""
+
+
+def run_on_workers(
+    function: Callable[[Task], Outcome], tasks: Sequence[Task], workers: int, context: BaseContext | None = None,
+    initializer: Callable[..., object] | None = None, initargs: tuple = (), retries: int = RETRIES,
+) -> Generator[tuple[int, Outcome | Exception], None, None]:
+    """``(index, function(tasks[index]))`` as tasks finish, in any order, from a :func:`worker_pool`;
+    ``(index, the exception)`` for one that raised. Closing the generator stops the pool (the
+    tasks not started never are).
+
+    A worker that dies (SIGKILL, the out-of-memory killer, a crash in native code) breaks a
+    ``ProcessPoolExecutor`` and fails every task not yet finished. Those tasks are run again on
+    a new pool; only the tasks the dead worker was running count a death (each worker marks the
+    task it runs, :class:`RunningMarks`), and one whose worker died ``retries + 1`` times comes
+    back as :class:`WorkerDied`, so a task that crashes its worker cannot stop the others."""
+    context = process_context() if context is None else context  # once: every new pool starts the same way
+    deaths: dict[int, int] = {}
+    todo = list(range(len(tasks)))
+    with RunningMarks() as marks:
+        while todo:
+            pool = worker_pool(workers, context, initializer, initargs)
+            broken: list[int] = []
+            try:
+                pending = {pool.submit(_run_marked, function, index, tasks[index], marks.folder): index for index in todo}
+                while pending:
+                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        index = pending.pop(future)
+                        error = future.exception()
+                        if isinstance(error, BrokenProcessPool):
+                            broken.append(index)
+                        else:
+                            yield index, (error if isinstance(error, Exception) else future.result())
+            finally:
+                pool.shutdown(wait=True, cancel_futures=True)
+            killed = marks.take_dead()
+            todo = []
+            for index in broken:
+                deaths[index] = deaths.get(index, 0) + (index in killed)
+                if deaths[index] > retries:
+                    yield index, WorkerDied(f"its worker process died {deaths[index]} times")
+                else:
+                    todo.append(index)
+
+
+class RunningMarks:
+    """A private folder where each pool worker marks the task it is running: ``<pid>`` holds
+    the task's index while it runs. After a pool breaks, the marks of processes that died
+    mid-task name the tasks that cost a worker; a worker the broken pool stopped itself
+    (SIGTERM) removes its mark on the way out."""
+
+    def __init__(self) -> None:
+        import tempfile
+
+        self.folder = tempfile.mkdtemp(prefix="faceinspect-running-")
+
+    def __enter__(self) -> RunningMarks:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import shutil
+
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+    def take_dead(self) -> set[int]:
+        """The indices of tasks whose worker died while running them; their marks are removed."""
+        indices = set()
+        for mark in Path(self.folder).iterdir():
+            try:
+                indices.add(int(mark.read_text(encoding="utf-8")))
+                mark.unlink()
+            except (OSError, ValueError):
+                continue
+        return indices
+
+
+def _run_marked(function: Callable[[Task], Outcome], index: int, task: Task, marks: str) -> Outcome:
+    """``function(task)`` with this process' mark set in ``marks`` while it runs."""
+    import signal
+
+    mark = Path(marks) / str(os.getpid())
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _unmark_and_exit(mark))
+    mark.write_text(str(index), encoding="utf-8")
+    try:
+        return function(task)
+    finally:
+        mark.unlink(missing_ok=True)
+
+
+def _unmark_and_exit(mark: Path) -> Callable[[int, object], None]:
+    def handler(signum: int, frame: object) -> None:
+        mark.unlink(missing_ok=True)
+        os._exit(128 + signum)
+
+    return handler
 
 
 def end_process(process: subprocess.Popen, timeout: float) -> None:

@@ -6,9 +6,10 @@ from __future__ import annotations
 import csv
 import functools
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
+from multiprocessing.context import BaseContext
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +17,7 @@ import numpy as np
 from faceinspect import paths
 from faceinspect.algorithms import NEEDS_EXTRA, unknown_algorithm
 from faceinspect.engine.loading import load_scene
-from faceinspect.engine.processes import capped_workers, process_context, worker_pool
+from faceinspect.engine.processes import capped_workers, process_context, run_on_workers
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene
@@ -167,6 +168,34 @@ def _run_in_worker(study: StudyVariant, threshold: str, keep_result: bool) -> St
     return _study_row(_WORKER["engine"], study, threshold, keep_result)
 
 
+def _rows_from_pool(variants: list[StudyVariant], workers: int, context: BaseContext, threshold: str,
+                    keep_results: bool, scene: tuple) -> Generator[StudyRow, None, None]:
+    """Rows as they finish on a pool whose workers load ``scene`` (``_init_worker``'s
+    arguments) once; a worker that dies costs only the variant it ran, which runs again."""
+    run = functools.partial(_run_in_worker, threshold=threshold, keep_result=keep_results)
+    outcomes = run_on_workers(run, variants, workers, context, _init_worker, scene)
+    try:
+        for _, outcome in outcomes:
+            if isinstance(outcome, Exception):
+                raise outcome
+            yield outcome
+    finally:
+        outcomes.close()
+
+
+def _rows_from_executor(executor: Executor, variants: list[StudyVariant], threshold: str,
+                        keep_results: bool) -> Generator[StudyRow, None, None]:
+    """Rows as they finish on ``executor`` (a Dask client's, whose workers load the scene
+    themselves); closing cancels the variants not started."""
+    futures = [executor.submit(_run_in_worker, s, threshold, keep_results) for s in variants]
+    try:
+        for future in as_completed(futures):
+            yield future.result()
+    finally:
+        for future in futures:
+            future.cancel()
+
+
 def run_study(
     setup: Path | str | None = None,
     profile: str | None = None,
@@ -203,24 +232,23 @@ def run_study(
             if cancelled is not None and cancelled():
                 raise Cancelled()
     else:
-        pool = executor
-        if pool is None:
+        if executor is None:
             context = process_context()
             if context.get_start_method() == "fork":
                 _load_before_fork(setup or paths.DEFAULT_SETUP, profile, control, landmarks)
-            pool = worker_pool(workers, context, _init_worker, (setup or paths.DEFAULT_SETUP, profile, control, landmarks))
+            outcomes = _rows_from_pool(variants, workers, context, threshold, keep_results,
+                                       (setup or paths.DEFAULT_SETUP, profile, control, landmarks))
+        else:
+            outcomes = _rows_from_executor(executor, variants, threshold, keep_results)
         try:
-            futures = {pool.submit(_run_in_worker, s, threshold, keep_results): s for s in variants}
-            for i, future in enumerate(as_completed(futures)):
-                row = future.result()
+            for i, row in enumerate(outcomes):
                 rows[row.letter] = row
                 if progress:
                     progress(i + 1, len(variants), row)
                 if cancelled is not None and cancelled():
                     raise Cancelled()
         finally:
-            if executor is None:
-                pool.shutdown(cancel_futures=True)  # after a cancel or an error: the rest never start
+            outcomes.close()  # after a cancel or an error: the rest never start
             _WORKER.pop("engine", None)  # this process' copy: the next study may be another scene
     return [rows[s.letter] for s in variants], time.perf_counter() - start
 

@@ -12,13 +12,10 @@ from __future__ import annotations
 import itertools
 import json
 import os
-import signal
 import socket
 import threading
 import time
 from collections.abc import Generator
-from concurrent.futures import FIRST_COMPLETED, Future, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,7 +24,7 @@ import numpy as np
 
 from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY, parameters_of
 from faceinspect.engine.loading import load_scene
-from faceinspect.engine.processes import process_context, worker_pool
+from faceinspect.engine.processes import run_on_workers
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.study import frame_series
@@ -44,7 +41,7 @@ ERROR_NAMES = ("lve_mm2", "lve_mm", "mve_mm", "aperture_ratio")
 FILE_KINDS = {"meshpath": "head mesh", "teethpath": "teeth mesh", "registration": "registration file",
               "animation": "animation file", "controlpath": "control mesh", "labels": "label file",
               "perceptual": "perceptual table", "blendshapes": "blendshape file"}
-RETRIES = 2  # Dask retries of a cell whose task raised (a lost worker is rescheduled by Dask anyway)
+RETRIES = 2  # runs again of a cell whose pool worker died, or whose Dask task raised (Dask reschedules a lost worker's)
 
 
 @dataclass(frozen=True)
@@ -311,98 +308,16 @@ def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None) -> Gen
 
 
 def run_on_pool(cells: list[Cell], workers: int) -> Generator[dict[str, Any] | CellFailed, None, None]:
-    """Outcomes from a pool of ``workers`` processes (even one, started as
-    :func:`faceinspect.engine.processes.process_context` says), each loading its scenes itself.
-
-    A worker that dies (SIGKILL, the out-of-memory killer, a crash in native code) breaks a
-    ``ProcessPoolExecutor`` and fails every cell not yet finished. Those cells are run again on
-    a new pool; only the cells the dead worker was running (each worker marks the cell it runs,
-    :class:`RunningMarks`) count a death, and a cell whose worker died ``RETRIES + 1`` times is
-    reported as failed, so a cell that crashes its worker cannot stop the others."""
-    context = process_context()  # once: every new pool after a death starts the same way
-    deaths: dict[str, int] = {}
-    todo = list(cells)
-    with RunningMarks() as marks:
-        while todo:
-            pool = worker_pool(workers, context)
-            pending: dict[Future, Cell] = {}
-            broken: list[Cell] = []
-            try:
-                pending = {pool.submit(run_marked_cell, cell, marks.folder): cell for cell in todo}
-                while pending:
-                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in done:
-                        cell = pending.pop(future)
-                        error = future.exception()
-                        if isinstance(error, BrokenProcessPool):
-                            broken.append(cell)
-                        else:
-                            yield CellFailed(cell, error) if error is not None else future.result()
-            finally:
-                pool.shutdown(wait=True, cancel_futures=True)
-            killed = marks.take_dead()
-            todo = []
-            for cell in broken:
-                deaths[cell.key] = deaths.get(cell.key, 0) + (cell.key in killed)
-                if deaths[cell.key] > RETRIES:
-                    yield CellFailed(cell, WorkerDied(f"its worker process died {deaths[cell.key]} times"))
-                else:
-                    todo.append(cell)
-
-
-class WorkerDied(Exception):
-    """The process running a cell ended without an answer (killed, out of memory, crashed)."""
-
-
-class RunningMarks:
-    """A private folder where each pool worker marks the cell it is running: ``<pid>`` holds
-    the cell's key while it runs. After a pool breaks, the marks of processes that died
-    mid-cell name the cells that cost a worker; a worker the broken pool stopped itself
-    (SIGTERM) removes its mark on the way out."""
-
-    def __init__(self) -> None:
-        import tempfile
-
-        self.folder = tempfile.mkdtemp(prefix="faceinspect-running-")
-
-    def __enter__(self) -> RunningMarks:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        import shutil
-
-        shutil.rmtree(self.folder, ignore_errors=True)
-
-    def take_dead(self) -> set[str]:
-        """The keys of cells whose worker died while running them; their marks are removed."""
-        keys = set()
-        for mark in Path(self.folder).iterdir():
-            try:
-                keys.add(mark.read_text(encoding="utf-8"))
-                mark.unlink()
-            except OSError:
-                continue
-        return keys
-
-
-def run_marked_cell(cell: Cell, marks: str) -> dict[str, Any]:
-    """:func:`run_cell` with this process' mark set in ``marks`` while it runs."""
-    mark = Path(marks) / str(os.getpid())
-    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
-        signal.signal(signal.SIGTERM, _unmark_and_exit(mark))
-    mark.write_text(cell.key, encoding="utf-8")
+    """Outcomes from a pool of ``workers`` processes (even one), each loading its scenes itself:
+    :func:`faceinspect.engine.processes.run_on_workers`, so a worker that dies costs only the
+    cell it was running, which runs again (a cell whose worker died ``RETRIES + 1`` times is
+    reported as failed, so a cell that crashes its worker cannot stop the others)."""
+    outcomes = run_on_workers(run_cell, cells, workers, retries=RETRIES)
     try:
-        return run_cell(cell)
+        for index, outcome in outcomes:
+            yield CellFailed(cells[index], outcome) if isinstance(outcome, BaseException) else outcome
     finally:
-        mark.unlink(missing_ok=True)
-
-
-def _unmark_and_exit(mark: Path):
-    def handler(signum: int, frame: object) -> None:
-        mark.unlink(missing_ok=True)
-        os._exit(128 + signum)
-
-    return handler
+        outcomes.close()
 
 
 CONNECT_TIMEOUT_S = 10.0
