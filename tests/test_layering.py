@@ -51,6 +51,24 @@ def test_stages_import_only_stages_below_them():
                 assert ORDER.index(bits[1]) <= level, f"{'/'.join(parts)} imports {name}"
 
 
+def test_worker_processes_start_in_one_place():
+    """Pools, start methods and the fork server are engine/processes.py's alone (so every worker
+    dies with its parent, and a dead one is replaced, wherever it runs); others may name its
+    context's type."""
+    for parts, _ in modules():
+        if parts == ("engine", "processes.py"):
+            continue
+        for node in ast.walk(ast.parse((PACKAGE.joinpath(*parts)).read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                assert not [a for a in node.names if a.name.split(".")[0] == "multiprocessing"], "/".join(parts)
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = {a.name for a in node.names}
+                if node.module.split(".")[0] == "multiprocessing":
+                    assert node.module == "multiprocessing.context" and names == {"BaseContext"}, "/".join(parts)
+                if node.module.startswith("concurrent.futures"):
+                    assert "ProcessPoolExecutor" not in names, "/".join(parts)
+
+
 def test_bpy_only_in_io_blender():
     """Blender is imported in one place, on first use, under its lock (faceinspect/io/blender.py);
     tests/test_blender.py checks that importing faceinspect does not import it."""
