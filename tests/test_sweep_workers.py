@@ -112,3 +112,26 @@ def test_workers_die_with_their_killed_parent(tmp_path, command):
         for pid in family:
             if alive(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+def test_a_fork_server_started_again_is_told_whose_death_to_follow():
+    """multiprocessing starts a dead fork server again by itself, with the environment of the
+    moment: the new one must be told its owner too, or it and its workers outlive a SIGKILL."""
+    from faceinspect.engine.processes import PARENT_PID_VARIABLE, process_context, worker_pool
+
+    def fork_servers() -> list[int]:
+        return [pid for pid in children(os.getpid()) if b"forkserver" in Path(f"/proc/{pid}/cmdline").read_bytes()]
+
+    process_context(threaded=True)  # the session's fork server (conftest prepared it)
+    (first,) = fork_servers()
+    os.kill(first, signal.SIGKILL)
+    deadline = time.monotonic() + 30
+    while alive(first):
+        assert time.monotonic() < deadline
+        time.sleep(0.02)
+    with worker_pool(1, process_context(threaded=True)) as pool:  # a pool, and a fork server again
+        assert pool.submit(os.getpid).result(timeout=60) != os.getpid()
+    (second,) = [pid for pid in fork_servers() if pid != first and alive(pid)]
+    told = Path(f"/proc/{second}/environ").read_bytes().split(b"\0")
+    assert f"{PARENT_PID_VARIABLE}={os.getpid()}".encode() in told
+    assert PARENT_PID_VARIABLE not in os.environ  # nothing started later is told

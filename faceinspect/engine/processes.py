@@ -84,14 +84,21 @@ def prepare_processes() -> None:
         return  # no usable stderr even now: leave the decision to process_context
     forkserver.set_forkserver_preload(PRELOAD)
     resource_tracker.ensure_running()  # before the variable is set: the tracker ends by itself (below)
-    # the fork server learns its owner from the environment it starts with (its command line is
-    # multiprocessing's); nothing started later is told, as this process is not its parent
+    _start_fork_server()
+    _prepared = True
+
+
+def _start_fork_server() -> None:
+    """The fork server, started if it is not running (first, or again after it died), told
+    whose death to follow: it learns it from the environment it starts with (its command line
+    is multiprocessing's), and nothing started later is told, as this process is not its parent."""
+    from multiprocessing import forkserver
+
     children_end_with_this_process()
     try:
         forkserver.ensure_running()
     finally:
         del os.environ[PARENT_PID_VARIABLE]
-    _prepared = True
 
 
 def process_context(threaded: bool | None = None) -> BaseContext:
@@ -112,6 +119,7 @@ def process_context(threaded: bool | None = None) -> BaseContext:
         # threaded program can deadlock the child: a bug of the caller, said plainly
         raise RuntimeError("worker processes were not prepared before stderr was replaced "
                            "(call faceinspect.engine.processes.prepare_processes() first)")
+    _start_fork_server()  # else multiprocessing would start one again itself, not told its owner
     return multiprocessing.get_context("forkserver")
 
 
