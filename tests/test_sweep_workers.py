@@ -50,42 +50,41 @@ def pool_workers(pid: int, count: int) -> list[int] | None:
     return found if len(found) >= count else None
 
 
-def test_a_killed_worker_costs_only_its_own_cells_which_are_run_again(tmp_path):
-    out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "faceinspect", "sweep", *GRID, "--workers", "2", "--out", str(out)],
-                            env=env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+def run_killing_a_worker(args: list[str], cwd: Path, at_work=lambda: True) -> tuple[int, str]:
+    """``faceinspect ARGS`` with 2 workers, one of them SIGKILLed once ``at_work()`` says so:
+    its exit status and what it printed."""
+    proc = subprocess.Popen([sys.executable, "-m", "faceinspect", *args, "--workers", "2"], env=env(), cwd=cwd,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         workers = wait_for(lambda: pool_workers(proc.pid, 2), 120, "the pool's workers did not start")
-        # mid-sweep: the first cells written, the others still running
-        wait_for(lambda: list((out / "parts").glob("cells-*.parquet")) or proc.poll() is not None, 300,
-                 "no cell finished")
-        assert proc.poll() is None, "the sweep ended before a worker could be killed"
+        wait_for(lambda: at_work() or proc.poll() is not None, 300, "the workers did not get to work")
+        assert proc.poll() is None, "the run ended before a worker could be killed"
         os.kill(workers[0], signal.SIGKILL)
         printed, _ = proc.communicate(timeout=600)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 0, printed
+    return proc.returncode, printed
+
+
+def test_a_killed_worker_costs_only_its_own_cells_which_are_run_again(tmp_path):
+    out = tmp_path / "out"
+    # mid-sweep: the first cells written, the others still running
+    code, printed = run_killing_a_worker(["sweep", *GRID, "--out", str(out)], tmp_path,
+                                         lambda: list((out / "parts").glob("cells-*.parquet")))
+    assert code == 0, printed
     assert "failed" not in printed and "Traceback" not in printed
     rows = pq.read_table(out / "sweep.parquet").to_pylist()
     assert len(rows) == 12 and all(r["mean_roughness"] is not None for r in rows)
 
 
 def test_a_killed_study_worker_costs_only_its_variant_which_runs_again(tmp_path):
-    """As a sweep's: the study's pool comes from the same place (engine/processes.py)."""
+    """As a sweep's: the study's pool comes from the same place (engine/processes.py). The pool
+    is handed every variant at once, so a worker is at work from its start."""
     from faceinspect.engine.study import read_study
 
-    proc = subprocess.Popen([sys.executable, "-m", "faceinspect", "study", "--workers", "2"], env=env(), cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        workers = wait_for(lambda: pool_workers(proc.pid, 2), 120, "the pool's workers did not start")
-        assert proc.poll() is None, "the study ended before a worker could be killed"
-        os.kill(workers[0], signal.SIGKILL)  # at work on its first variant: the pool submits them all at once
-        printed, _ = proc.communicate(timeout=600)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 0, printed
+    code, printed = run_killing_a_worker(["study"], tmp_path)
+    assert code == 0, printed
     assert "Traceback" not in printed and "BrokenProcessPool" not in printed
     assert f"thesis study: {len(read_study())} variants" in printed
 
