@@ -60,14 +60,16 @@ def registered(monkeypatch):
 
 def test_a_new_algorithm_is_one_module_and_one_registry_line(registered, default_engine, tmp_path):
     from faceinspect.engine.profiles import variant_from_profile
-    from faceinspect.engine.variant import Variant
+    from faceinspect.engine.variant import Variant, VariantError
     from faceinspect.io.setup import parse_setup
 
     assert [p.name for p in parameters_of(registered)] == ["throwaway_gain"]
-    with pytest.raises(ValueError, match="throwaway-nearest does not take weights"):
+    with pytest.raises(VariantError, match="throwaway-nearest does not take weights") as refused:
         Variant.create(registered, "distance", "10")
-    with pytest.raises(ValueError, match="throwaway_gain: expected at least 0"):
+    assert (refused.value.key, refused.value.value) == ("weights", "distance")
+    with pytest.raises(VariantError, match="throwaway_gain: expected at least 0") as refused:
         Variant.create(registered, params={"throwaway_gain": -1})
+    assert (refused.value.key, refused.value.value, refused.value.reason) == ("throwaway_gain", -1, "expected at least 0, got -1.0")
 
     # a setup profile names it and its parameter without any change to io/setup.py
     setup = parse_setup(f"name=t\ninterpolation={registered}\nthrowaway_gain=0.5\n", tmp_path / "t.txt")

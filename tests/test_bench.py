@@ -91,8 +91,7 @@ def test_face_render_timing_covers_every_mode(default_engine):
 
 def test_the_blender_figures_are_skipped_with_the_reason_without_the_extra(default_scene, monkeypatch):
     from faceinspect.algorithms import NEEDS_EXTRA
-    from faceinspect.bench import blender_side_by_side
-    from faceinspect.cli.main import blender_rows
+    from faceinspect.bench import blender_rows, blender_side_by_side
 
     monkeypatch.setitem(NEEDS_EXTRA, "blender_surfacedeform", "blender")
     assert str(blender_rows(blender_side_by_side(default_scene))[0][2]).endswith("CPython 3.11 only)")

@@ -165,7 +165,7 @@ def test_the_bench_times_surface_deform_beside_our_fastest_linear_variant_and_pl
     assert peers["fastest_linear"]["variant"] not in PEERS
     assert peers["surfacedeform_vs_linear"] == pytest.approx(peers["surfacedeform_ms"] / peers["fastest_linear"]["ms"])
     assert peers["surfacedeform_vs_planarbones"] == pytest.approx(peers["surfacedeform_ms"] / peers["planarbones"]["ms"])
-    from faceinspect.cli.main import blender_rows
+    from faceinspect.bench import blender_rows
 
     rows = blender_rows(peers)
     assert [r[0] for r in rows] == ["Blender's Surface Deform per frame", "Blender's Laplacian Deform per frame"]

@@ -12,7 +12,9 @@ import pytest
 from rich.console import Console
 
 from faceinspect import paths
-from faceinspect.cli.main import algorithms_table, build_parser, letter_span, main
+from faceinspect.cli.algorithms import algorithms_table
+from faceinspect.cli.common import letter_span
+from faceinspect.cli.main import build_parser, main
 
 
 def parsers(parser: argparse.ArgumentParser, path: tuple[str, ...] = ("faceinspect",)):

@@ -12,7 +12,7 @@ from faceinspect.algorithms.base import Parameter
 from faceinspect.algorithms.context import BindContext
 from faceinspect.algorithms.reference import REFERENCE_ALGORITHMS, reference_deform
 from faceinspect.algorithms.weights import associate
-from faceinspect.engine.variant import Variant
+from faceinspect.engine.variant import Variant, VariantError
 from faceinspect.io.setup import Radius
 
 
@@ -75,7 +75,7 @@ def test_parameter_values_refuse_nan_and_infinity():
     assert normalize.validate("0") == 0
     with pytest.raises(ValueError):
         normalize.validate("2")
-    with pytest.raises(ValueError):
+    with pytest.raises(VariantError, match="alpha: expected a finite number"):
         Variant.create("renato2", params={"alpha": float("nan")})
 
 

@@ -444,6 +444,7 @@ def test_stale_temporaries_of_dead_runs_are_removed(tmp_path, default_result):
 NOISY_COMMAND = """
 import sys
 import numpy as np
+import faceinspect.cli.algorithms as command
 import faceinspect.cli.main as cli
 from faceinspect.errors import InputError
 
@@ -452,7 +453,7 @@ def noisy(args):
     np.float64(1e308) * 10  # overflow
     raise InputError(None, None, "the one line")
 
-cli.COMMANDS["algorithms"] = noisy
+command.run = noisy
 sys.exit(cli.main(["algorithms"]))
 """
 

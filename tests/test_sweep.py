@@ -132,7 +132,7 @@ def test_a_parameter_no_algorithm_of_the_block_declares_is_an_error_before_anyth
 
 def test_bad_values_and_names_are_one_line_errors(tmp_path, capsys):
     for args, expected in ((["--profiles", "nosuch"], "no profile named 'nosuch'"),
-                           (["--radii", "ten", "--weights", "distance"], "--radius: expected a number"),
+                           (["--radii", "ten", "--weights", "distance"], "radii: expected a non-negative number"),
                            (["--weights", "distance"], "needs a radius"),
                            (["--algorithms", "nosuch"], "unknown algorithm 'nosuch'"),
                            (["--param", "local"], "--param: expected NAME=V1,V2")):

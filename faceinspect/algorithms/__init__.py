@@ -44,13 +44,6 @@ def unknown_algorithm(name: str) -> str:
     return unknown_name("algorithm", name, REGISTRY)
 
 
-def check_algorithm(name: str) -> str:
-    """``name`` when it is registered; ValueError saying what is wrong (or what to install) otherwise."""
-    if name not in REGISTRY:
-        raise ValueError(unknown_algorithm(name))
-    return name
-
-
 def get_algorithm(name: str) -> Algorithm:
     try:
         return REGISTRY[name]()
@@ -65,4 +58,4 @@ def parameters_of(name: str) -> tuple[Parameter, ...]:
     return (COMMON_PARAMETERS if cls.weightable else ()) + cls.parameters
 
 
-__all__ = ["NEEDS_EXTRA", "REGISTRY", "WEIGHT_SYSTEMS", "check_algorithm", "get_algorithm", "parameters_of", "unknown_algorithm"]
+__all__ = ["NEEDS_EXTRA", "REGISTRY", "WEIGHT_SYSTEMS", "get_algorithm", "parameters_of", "unknown_algorithm"]

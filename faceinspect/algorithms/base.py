@@ -38,8 +38,9 @@ class Parameter:
         return self.applies is None or self.applies(values)
 
     def validate(self, value):
-        """``value`` converted to the parameter's kind and checked; ValueError (naming the
-        parameter and what was expected) otherwise. NaN and infinities are never valid."""
+        """``value`` converted to the parameter's kind and checked; ValueError saying what was
+        expected otherwise (the reason alone: ``engine.variant.check_parameter`` adds the name).
+        NaN and infinities are never valid."""
         expected = {float: "a number", int: "an integer"}.get(self.kind, self.kind.__name__)
         if self.choices:
             expected = "one of " + ", ".join(map(str, self.choices))
@@ -53,15 +54,15 @@ class Parameter:
             else:
                 value = self.kind(value)
         except (TypeError, ValueError, OverflowError):
-            raise ValueError(f"{self.name}: expected {expected}, got {value!r}") from None
+            raise ValueError(f"expected {expected}, got {value!r}") from None
         if self.kind in (float, int) and not math.isfinite(value):
-            raise ValueError(f"{self.name}: expected a finite number, got {value!r}")
+            raise ValueError(f"expected a finite number, got {value!r}")
         if self.choices and value not in self.choices:
-            raise ValueError(f"{self.name}: {unknown_name(self.name, value, self.choices)}")
+            raise ValueError(unknown_name(self.name, value, self.choices))
         if self.minimum is not None and value < self.minimum:
-            raise ValueError(f"{self.name}: expected at least {self.minimum:g}, got {value!r}")
+            raise ValueError(f"expected at least {self.minimum:g}, got {value!r}")
         if self.maximum is not None and value > self.maximum:
-            raise ValueError(f"{self.name}: expected at most {self.maximum:g}, got {value!r}")
+            raise ValueError(f"expected at most {self.maximum:g}, got {value!r}")
         return value
 
 

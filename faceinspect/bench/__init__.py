@@ -1,6 +1,6 @@
 """``faceinspect bench``: the engine's stages timed against their baselines (``core``), Blender's
-deformers side by side with ours (``peers``) and the sweep's executors (``sweep``). The code lives
-in those modules; this names what callers use."""
+deformers side by side with ours (``peers``), the sweep's executors (``sweep``) and the table of
+them all (``table``). The code lives in those modules; this names what callers use."""
 
 from faceinspect.bench.core import (
     brute_force_projection,
@@ -13,8 +13,11 @@ from faceinspect.bench.core import (
     trimesh_roughness,
 )
 from faceinspect.bench.peers import blender_side_by_side, own_study
+from faceinspect.bench.table import bench_table, blender_rows
 
 __all__ = [
+    "bench_table",
+    "blender_rows",
     "blender_side_by_side",
     "brute_force_projection",
     "check_targets",

@@ -1,17 +1,21 @@
-"""Checks of the command line's own values, run before any work starts: a bad ``--threshold`` or
-an export folder that cannot be written is reported at once, not after a whole run."""
+"""The options commands share, each declared once with the check of its value (an argparse
+``type=``), so that a bad value is reported at once, not after a whole run; and the rule that an
+output file is replaced only with ``--overwrite``. A check raises InputError, which argparse
+lets through: the CLI prints it as every other error, ``faceinspect: error: OPTION: ...``."""
 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from faceinspect.errors import InputError, unknown_name
+from faceinspect.errors import InputError
 
 
-def check_threshold(rule: str, option: str = "--threshold") -> str:
+def threshold_rule(rule: str, option: str = "--threshold") -> str:
+    """``--threshold``: mean, median or pNN."""
     from faceinspect.metrics.agreement import threshold_value
 
     try:
@@ -21,43 +25,85 @@ def check_threshold(rule: str, option: str = "--threshold") -> str:
     return rule
 
 
-def check_variant_options(args: argparse.Namespace) -> None:
-    """Names and values given on the command line for a variant: algorithm, weight system,
-    radius, discontinuity and ``--param NAME=VALUE`` (checked against the algorithm when it is
-    given, since a profile may choose another)."""
-    from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of, unknown_algorithm
-    from faceinspect.algorithms.context import DISCONTINUITIES
-    from faceinspect.io.setup import Radius
+def integer_at_least(option: str, minimum: int, expected: str) -> Callable[[str], int]:
+    """An integer option's ``type=``: ``OPTION: expected EXPECTED, got N`` below ``minimum``."""
 
-    algorithm = getattr(args, "algorithm", None)
-    if algorithm is not None and algorithm not in REGISTRY:
-        raise InputError(None, None, f"--algorithm: {unknown_algorithm(algorithm)}")
-    weights = getattr(args, "weights", None)
-    if weights is not None and weights not in WEIGHT_SYSTEMS:
-        raise InputError(None, None, f"--weights: {unknown_name('weight system', weights, WEIGHT_SYSTEMS)}")
-    radius = getattr(args, "radius", None)
-    if radius is not None:
+    def parse(text: str) -> int:
         try:
-            Radius.parse(radius)
+            value = int(text)
         except ValueError:
-            raise InputError(None, None, f"--radius: expected a non-negative number, optionally with %, got {radius!r}") from None
-    discontinuity = getattr(args, "discontinuity", None)
-    if discontinuity is not None and discontinuity not in DISCONTINUITIES:
-        raise InputError(None, None, f"--discontinuity: {unknown_name('discontinuity', discontinuity, DISCONTINUITIES)}")
-    pairs = getattr(args, "param", None) or []
-    declared = {p.name: p for p in parameters_of(algorithm)} if algorithm is not None else {}
-    for pair in pairs:
-        name, sep, value = pair.partition("=")
-        if not sep or not name.strip():
-            raise InputError(None, None, f"--param: expected NAME=VALUE, got {pair!r}")
-        parameter = declared.get(name.strip())
-        if parameter is not None:
-            try:
-                checked = parameter.validate(value.strip())
-            except ValueError as exc:
-                raise InputError(None, None, f"--param {exc}") from None
-            if isinstance(checked, float) and not np.isfinite(checked):
-                raise InputError(None, None, f"--param {name.strip()}: expected a finite number, got {value.strip()!r}")
+            raise argparse.ArgumentTypeError(f"invalid int value: {text!r}") from None
+        if value < minimum:
+            raise InputError(None, None, f"{option}: expected {expected}, got {value}")
+        return value
+
+    return parse
+
+
+workers_count = integer_at_least("--workers", 1, "at least 1")
+frame_number = integer_at_least("--frame", 0, "a frame number 0 or more")
+
+
+def variant_value(key: str) -> Callable[[str], object]:
+    """The ``type=`` of the option that gives a variant's ``key``: the variant's own check
+    (``engine.variant.VALUE_CHECKS``), its reason under the option's name. The registry is
+    imported only when the option is given: ``faceinspect --version`` stays quick."""
+
+    def parse(text: str) -> object:
+        from faceinspect.engine.variant import VALUE_CHECKS, VariantError
+
+        try:
+            return VALUE_CHECKS[key](text)
+        except VariantError as exc:
+            raise InputError(None, None, f"{option_of(key)}: {exc.reason}") from None
+
+    parse.__name__ = key  # argparse names a type by it
+    return parse
+
+
+def param_pair(text: str) -> tuple[str, str]:
+    """``--param NAME=VALUE``."""
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise InputError(None, None, f"--param: expected NAME=VALUE, got {text!r}")
+    return name.strip(), value.strip()
+
+
+def option_of(key: str) -> str:
+    """The option that gives a variant's ``key`` (``VariantError.key``)."""
+    return f"--{key}" if key in ("algorithm", "weights", "radius", "discontinuity") else f"--param {key}"
+
+
+def add_profile_options(p: argparse.ArgumentParser, variant: bool = True) -> None:
+    p.add_argument("--setup", type=Path, help="setup file (default: the embedded setups/setup.txt)")
+    p.add_argument("--profile", help="profile name in the setup file (default: the one with default=1)")
+    p.add_argument("--control", type=Path, help="control mesh .wfm overriding the profile's controlpath")
+    if variant:
+        p.add_argument("--algorithm", type=variant_value("algorithm"),
+                       help="interpolation algorithm (see 'faceinspect algorithms')")
+        p.add_argument("--weights", type=variant_value("weights"), help="weight system: none, distance or planarbones")
+        p.add_argument("--radius", type=variant_value("radius"),
+                       help="weight radius: head units (mm on the default head) or N%% of the element's longest edge")
+        p.add_argument("--discontinuity", type=variant_value("discontinuity"), help="geodesic (default), mask or none")
+        p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", type=param_pair,
+                       help="an algorithm parameter, repeatable (e.g. --param local=2)")
+
+
+def add_threshold_option(p: argparse.ArgumentParser, help: str = "agreement threshold: mean, median or pNN") -> None:
+    p.add_argument("--threshold", default="mean", type=threshold_rule, help=help)
+
+
+def add_render_options(p: argparse.ArgumentParser, default_size: str = "800x800", default_view: str = "front") -> None:
+    p.add_argument("--frame", type=frame_number, default=0, help="frame number (default 0)")
+    p.add_argument(
+        "--size",
+        default=default_size,
+        type=parse_size,
+        help=f"WxH pixels of the PNG (of each panel of a strip), caption included (default {default_size})",
+    )
+    p.add_argument("--view", default=default_view, choices=("front", "three-quarter", "lips"),
+                   help=f"camera: the face from the front, from three-quarter, or the lips close up (default {default_view})")
+    p.add_argument("--control-overlay", action="store_true", help="draw the control mesh and its lip landmarks over the face")
 
 
 MAX_PICTURE_PIXELS = 4096 * 4096  # a picture's budget: a side may reach 8192 only if the other is smaller
@@ -94,7 +140,7 @@ def add_overwrite_options(sub: argparse._SubParsersAction) -> None:
                                           help="replace the output files if they exist (else an existing one is an error)")
 
 
-def written_files(command: str, attribute: str, path: Path) -> list[Path]:
+def written_files(command: str, path: Path) -> list[Path]:
     """The files an output option names: the file itself and what is written beside it."""
     if command == "study":
         from faceinspect.reports.validity import study_sidecars
@@ -109,35 +155,13 @@ def written_files(command: str, attribute: str, path: Path) -> list[Path]:
 
 def check_outputs(args: argparse.Namespace) -> None:
     """No silent overwrite: an output file that exists is an error unless ``--overwrite``."""
-    if getattr(args, "overwrite", False):
+    if args.command not in FILE_OUTPUTS or args.overwrite:
         return
-    for attribute in FILE_OUTPUTS.get(args.command, ()):
-        value = getattr(args, attribute, None)
+    for attribute in FILE_OUTPUTS[args.command]:
+        value = vars(args)[attribute]
         if value is None:
             continue
-        for path in written_files(args.command, attribute, Path(value)):
+        for path in written_files(args.command, Path(value)):
             if path.exists() or path.is_symlink():
                 option = "--" + attribute.replace("_", "-")
                 raise InputError(path, None, f"{option}: the file exists; --overwrite replaces it")
-
-
-def check_options(args: argparse.Namespace) -> None:
-    """Every option of ``args.command`` that can be checked without loading anything."""
-    command = args.command
-    if getattr(args, "threshold", None) is not None:
-        check_threshold(args.threshold)
-    if command in ("run", "snapshot", "chart"):
-        check_variant_options(args)
-    check_outputs(args)
-    workers = getattr(args, "workers", None)
-    if workers is not None and workers < 1:
-        raise InputError(None, None, f"--workers: expected at least 1, got {workers}")
-    frame = getattr(args, "frame", None)
-    if frame is not None and frame < 0:
-        raise InputError(None, None, f"--frame: expected a frame number 0 or more, got {frame}")
-    if command in ("snapshot", "strip"):
-        parse_size(args.size)
-    if command == "run":
-        from faceinspect.reports.exports import export_folder
-
-        export_folder(args.export, args.overwrite)

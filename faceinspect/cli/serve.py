@@ -58,7 +58,7 @@ FOCUS_ON_LOAD = """<script>
 """
 
 
-def add_serve_parser(sub) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     serve = sub.add_parser("serve", help="serve the inspector to a web browser (textual-serve)")
     serve.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
     serve.add_argument("--port", type=int, default=8000, help="port (default 8000)")
@@ -181,7 +181,7 @@ def _server_class():
     return InspectorServer
 
 
-def cmd_serve(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     from faceinspect.cli.serve_access import Access, new_token
     from faceinspect.engine.processes import PARENT_PID_VARIABLE
     from faceinspect.errors import InputError

@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 import os
 from pathlib import Path
-from typing import Any
+
+from faceinspect.cli.options import workers_count
 
 EXIT_INTERRUPTED = 130
 EXIT_CELLS_FAILED = 1
@@ -56,7 +57,7 @@ def _confirmed_size(todo: list, workers: int, where: str) -> None:
                                      "run again with --yes to start it")
 
 
-def add_sweep_parser(sub: Any) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sweep", help="run a grid of variants x parameters x profiles (locally or on a Dask cluster) into Parquet")
     p.add_argument("--setup", type=Path, help="setup file (default: the embedded setups/setup.txt)")
     p.add_argument("--profiles", help="comma list of profiles (default: the setup's default profile)")
@@ -71,7 +72,8 @@ def add_sweep_parser(sub: Any) -> None:
                    help="sweep file: key=value blocks whose values may be comma lists; the options fill what a block leaves out")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="folder for sweep.parquet, sweep.csv, labels.parquet, frames.parquet, validity.json (re-running resumes)")
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: one per core; 1 runs in this process)")
+    p.add_argument("--workers", type=workers_count, default=None,
+                   help="local processes (default: one per core; 1 runs in this process)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", type=scheduler_address,
                    help="run on the Dask cluster of this scheduler instead")
     p.add_argument("--yes", action="store_true",
@@ -115,7 +117,7 @@ def sweep_blocks(args: argparse.Namespace) -> list:
     return blocks
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -136,8 +138,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from faceinspect.io.setup import read_setup
     from faceinspect.reports.sweep_tables import SweepStore, validity_lines
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError(None, None, f"--workers: expected at least 1, got {args.workers}")
     if args.workers is not None and args.scheduler:
         raise InputError(None, None, "--workers and --scheduler: give one (a cluster has its own workers)")
     setup = read_setup(args.setup or paths.DEFAULT_SETUP)

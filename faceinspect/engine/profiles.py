@@ -1,13 +1,17 @@
-"""The variant a profile asks for, with command-line (or UI) overrides, validated with the
-profile's file and line when the bad value came from it."""
+"""The variant a profile asks for, with command-line (or UI) overrides. A wrong value that came
+from the profile is reported with the profile's file and line; one that came from an override
+stays a VariantError, for the caller to name in its own terms (an option, a picker)."""
 
 from __future__ import annotations
 
-from faceinspect.algorithms import REGISTRY, parameters_of, unknown_algorithm
+from faceinspect.algorithms import REGISTRY, parameters_of
 from faceinspect.algorithms.base import Parameter
-from faceinspect.engine.variant import Variant
-from faceinspect.errors import InputError, unknown_name
-from faceinspect.io.setup import SETUP_KEYS, Profile, Radius
+from faceinspect.engine.variant import Variant, VariantError, check_algorithm, check_parameter
+from faceinspect.errors import unknown_name
+from faceinspect.io.setup import SETUP_KEYS, Profile
+
+# A variant's key -> the setup key that gives it (the others are their own).
+SETUP_KEY_OF = {"algorithm": "interpolation"}
 
 
 def registry_parameters() -> dict[str, Parameter]:
@@ -31,9 +35,9 @@ def check_parameters(profile: Profile | None) -> dict[str, object]:
         if key not in declared:
             raise profile.error(key, unknown_name("key", key, SETUP_KEYS + tuple(sorted(declared))))
         try:
-            out[key] = declared[key].validate(value)
-        except ValueError as exc:
-            raise InputError(profile.path, profile.line_of(key), str(exc)) from None
+            out[key] = check_parameter(declared[key], value)
+        except VariantError as exc:
+            raise profile.error(key, exc.reason) from None
     return out
 
 
@@ -47,41 +51,25 @@ def variant_from_profile(
 ) -> Variant:
     """Overrides win over the profile; the profile's parameters that the chosen algorithm does
     not declare are left alone (a setup's ``alpha`` is Renato's, not Barycentrics')."""
-    get = (lambda k: profile.get(k)) if profile is not None else (lambda k: None)
-    chosen = algorithm or get("interpolation") or "barycentrics2"
-    if chosen not in REGISTRY:
-        return _fail(profile, "interpolation" if algorithm is None else None,
-                     unknown_algorithm(chosen))
-    declared = {p.name for p in parameters_of(chosen)}
-    merged = {k: v for k, v in check_parameters(profile).items() if k in declared}
-    merged.update(params or {})
-    w = weights or get("weights") or "none"
-    r = radius if radius is not None else get("radius")
-    if isinstance(r, str):
-        try:
-            r = Radius.parse(r)
-        except ValueError:
-            raise InputError(None, None, f"--radius: expected a number, optionally with %, got {r!r}") from None
-    d = discontinuity or get("discontinuity") or "geodesic"
+    overrides = {"algorithm": algorithm, "weights": weights, "radius": radius, "discontinuity": discontinuity,
+                 **(params or {})}
+    given = {key: value for key, value in overrides.items() if value is not None}
+
+    def chosen(key: str, default: object) -> object:
+        if key in given:
+            return given[key]
+        value = profile.get(SETUP_KEY_OF.get(key, key)) if profile is not None else None
+        return default if value is None else value
+
     try:
-        return Variant.create(chosen, w, r, merged, d)
-    except ValueError as exc:
-        key = None
-        text = str(exc)
-        if weights is None and "weight" in text:
-            key = "weights"
-        elif radius is None and "radius" in text:
-            key = "radius"
-        elif discontinuity is None and "discontinuity" in text:
-            key = "discontinuity"
-        else:
-            for name in merged:
-                if text.startswith(f"{name}:") and not (params and name in params):
-                    key = name
-        return _fail(profile, key, text)
-
-
-def _fail(profile: Profile | None, key: str | None, message: str):
-    if profile is not None and key is not None and profile.line_of(key) is not None:
-        raise profile.error(key, message)
-    raise InputError(None, None, message)
+        name = check_algorithm(str(chosen("algorithm", "barycentrics2")))
+        declared = {p.name for p in parameters_of(name)}
+        merged = {k: v for k, v in check_parameters(profile).items() if k in declared}
+        merged.update(params or {})
+        return Variant.create(name, chosen("weights", "none"), chosen("radius", None), merged,
+                              chosen("discontinuity", "geodesic"))
+    except VariantError as exc:
+        key = SETUP_KEY_OF.get(exc.key, exc.key)
+        if exc.key not in given and profile is not None and profile.line_of(key) is not None:
+            raise profile.error(key, exc.reason) from None
+        raise

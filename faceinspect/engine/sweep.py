@@ -32,7 +32,7 @@ from faceinspect.engine.processes import start_pool_worker
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.study import frame_series
-from faceinspect.engine.variant import Variant
+from faceinspect.engine.variant import Variant, VariantError
 from faceinspect.errors import InputError
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.io.setup import PATH_KEYS, SetupFile
@@ -93,6 +93,10 @@ def _count(n: int, thing: str) -> str:
 
 
 # -- grid expansion --------------------------------------------------------------------------
+# A variant's key -> the sweep's key for its values (a parameter's is its name).
+AXIS_OF = {"algorithm": "algorithms", "weights": "weights", "radius": "radii", "discontinuity": "discontinuity"}
+
+
 def _axis(block: SweepBlock, name: str) -> list[str | None]:
     return list(block.values.get(name, [])) or [None]
 
@@ -161,10 +165,9 @@ def expand_grid(blocks: list[SweepBlock], setup: SetupFile, control: str | Path 
                     weights, radius = "none", None
                 try:
                     variant = variant_from_profile(profile, algorithm, weights, radius, given, discontinuity)
-                except InputError as exc:
-                    if exc.path is not None:  # the profile's own line is the better pointer
-                        raise
-                    raise block.error(_key_named(exc.expected, names), exc.expected) from None
+                except VariantError as exc:  # a value of the block's (the profile's own have its file and line)
+                    axis = AXIS_OF.get(exc.key, exc.key)
+                    raise block.error(axis, f"{axis}: {exc.reason}") from None
                 reasons += _not_applying(variant, radius, given)
                 for reason in reasons:
                     left_out[reason] = left_out.get(reason, 0) + 1
@@ -185,17 +188,6 @@ def _not_applying(variant: Variant, radius: str | None, given: dict[str, str | N
         if not parameter.applies_to(setting):
             reasons.append(f"{name} applies only {parameter.applies_when}")
     return reasons
-
-
-def _key_named(message: str, params: list[str]) -> str | None:
-    for name in params:
-        if f"'{name}'" in message or message.startswith(f"{name}:"):
-            return name
-    for axis, word in (("radii", "radius"), ("weights", "weight"), ("discontinuity", "discontinuity"),
-                       ("algorithms", "algorithm")):
-        if word in message:
-            return axis
-    return None
 
 
 # -- worker side -------------------------------------------------------------------------------

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, check_algorithm, parameters_of
+from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of, unknown_algorithm
+from faceinspect.algorithms.base import Parameter
 from faceinspect.algorithms.context import DISCONTINUITIES
-from faceinspect.errors import check_name
+from faceinspect.errors import InputError, unknown_name
 from faceinspect.io.setup import Radius
 
 UNSAFE_IN_FILE_NAMES = re.compile(r"[^\w.=-]+")  # \w keeps accented letters: profile names may have them
@@ -17,6 +19,74 @@ UNSAFE_IN_FILE_NAMES = re.compile(r"[^\w.=-]+")  # \w keeps accented letters: pr
 def file_name_part(text: str) -> str:
     """``text`` safe in a file name and a download's name: no slash, space, ``%`` or quote."""
     return UNSAFE_IN_FILE_NAMES.sub("_", text).strip("_") or "_"
+
+
+class VariantError(InputError):
+    """A variant's value refused: ``key`` is ``algorithm``, ``weights``, ``radius``,
+    ``discontinuity`` or a parameter's name, ``value`` what was given and ``reason`` why. Each
+    front end names the key its own way and adds the reason: the CLI its option (``--radius:
+    REASON``), a setup profile its key and line (``setup.txt:4: radius: REASON``), the TUI its
+    picker; on its own it reads ``radius: REASON``."""
+
+    def __init__(self, key: str, value: object, reason: str) -> None:
+        super().__init__(None, None, f"{key}: {reason}")
+        self.key, self.value, self.reason = key, value, reason
+
+
+# The checks of a variant's values, each once; Variant.create runs them all, the CLI's options
+# and the TUI's fields run one each as the value is typed.
+def check_algorithm(name: str) -> str:
+    if name not in REGISTRY:
+        raise VariantError("algorithm", name, unknown_algorithm(name))
+    return name
+
+
+def check_weights(name: str) -> str:
+    if name not in WEIGHT_SYSTEMS:
+        raise VariantError("weights", name, unknown_name("weight system", name, WEIGHT_SYSTEMS))
+    return name
+
+
+def check_discontinuity(name: str) -> str:
+    if name not in DISCONTINUITIES:
+        raise VariantError("discontinuity", name, unknown_name("discontinuity", name, DISCONTINUITIES))
+    return name
+
+
+def check_radius(value: str | float | Radius) -> Radius:
+    """A radius as typed (``10``, ``50%``) or a number of head units."""
+    if isinstance(value, Radius):
+        return value
+    try:
+        return Radius.parse(str(value))
+    except ValueError:
+        raise VariantError("radius", value, f"expected a non-negative number, optionally with %, got {value!r}") from None
+
+
+def check_parameter(parameter: Parameter, value: object) -> object:
+    """``value`` converted to the parameter's kind and checked (``Parameter.validate``)."""
+    try:
+        return parameter.validate(value)
+    except ValueError as exc:
+        raise VariantError(parameter.name, value, str(exc)) from None
+
+
+# The check of each of a variant's own values by its key (a parameter's is check_parameter).
+VALUE_CHECKS: dict[str, Callable[[str], object]] = {
+    "algorithm": check_algorithm, "weights": check_weights, "radius": check_radius, "discontinuity": check_discontinuity,
+}
+
+
+def check_params_of(algorithm: str, params: Mapping[str, object]) -> dict[str, object]:
+    """``params`` (name -> value) checked against ``algorithm``'s declarations and converted."""
+    declared = {p.name: p for p in parameters_of(algorithm)}
+    values = {}
+    for name, value in params.items():
+        if name not in declared:
+            raise VariantError(name, value, f"{algorithm} has no parameter {name!r} "
+                                            f"(parameters: {', '.join(declared) or 'none'})")
+        values[name] = check_parameter(declared[name], value)
+    return values
 
 
 @dataclass(frozen=True)
@@ -31,29 +101,24 @@ class Variant:
     @classmethod
     def create(cls, algorithm="barycentrics2", weights="none", radius=None, params=None,
                discontinuity="geodesic", letter=None) -> Variant:
-        """Validated construction: unknown names and bad parameter values raise ValueError. A
-        parameter equal to its default, or one that does not apply to this setting
-        (``Parameter.applies``, e.g. ``local`` without distance weights), is left out, as a
-        radius without weights is: variants that compute the same thing have one key."""
+        """Validated construction, the one place every value of a variant is checked: a wrong
+        one raises VariantError. A parameter equal to its default, or one that does not apply
+        to this setting (``Parameter.applies``, e.g. ``local`` without distance weights), is
+        left out, as a radius without weights is: variants that compute the same thing have one
+        key."""
         check_algorithm(algorithm)
-        check_name("weight system", weights, WEIGHT_SYSTEMS)
-        check_name("discontinuity", discontinuity, DISCONTINUITIES)
-        if isinstance(radius, str):
-            radius = Radius.parse(radius)
-        elif isinstance(radius, (int, float)):
-            radius = Radius(float(radius))
+        check_weights(weights)
+        check_discontinuity(discontinuity)
+        if radius is not None:
+            radius = check_radius(radius)
         if weights != "none" and not REGISTRY[algorithm].weightable:
-            raise ValueError(f"{algorithm} does not take weights")
+            raise VariantError("weights", weights, f"{algorithm} does not take weights")
         if weights != "none" and radius is None:
-            raise ValueError(f"weights={weights} needs a radius")
+            raise VariantError("weights", weights, f"weights={weights} needs a radius")
         declared = {p.name: p for p in parameters_of(algorithm)}
-        values = {}
-        for name, value in (params or {}).items():
-            if name not in declared:
-                raise ValueError(f"{algorithm} has no parameter {name!r} (parameters: {', '.join(declared) or 'none'})")
-            value = declared[name].validate(value)
-            if value != declared[name].default:  # defaults are implied: equal variants, equal keys
-                values[name] = value
+        # defaults are implied: equal variants, equal keys
+        values = {name: value for name, value in check_params_of(algorithm, params or {}).items()
+                  if value != declared[name].default}
         setting = {"weights": weights, **{p.name: p.default for p in declared.values()}, **values}
         values = {name: value for name, value in values.items() if declared[name].applies_to(setting)}
         return cls(algorithm, weights, radius if weights != "none" else None, tuple(sorted(values.items())),
