@@ -69,7 +69,8 @@ def test_a_new_algorithm_is_one_module_and_one_registry_line(registered, default
     assert (refused.value.key, refused.value.value) == ("weights", "distance")
     with pytest.raises(VariantError, match="throwaway_gain: expected at least 0") as refused:
         Variant.create(registered, params={"throwaway_gain": -1})
-    assert (refused.value.key, refused.value.value, refused.value.reason) == ("throwaway_gain", -1, "expected at least 0, got -1.0")
+    error = refused.value
+    assert (error.key, error.value, error.reason) == ("throwaway_gain", -1, "expected at least 0, got -1.0")
 
     # a setup profile names it and its parameter without any change to io/setup.py
     setup = parse_setup(f"name=t\ninterpolation={registered}\nthrowaway_gain=0.5\n", tmp_path / "t.txt")

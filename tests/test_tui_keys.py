@@ -97,7 +97,7 @@ async def test_leaving_a_field_applies_it_and_a_wrong_value_is_refused(default_a
         field.focus()
         await pilot.press("home", "ctrl+k", *"ten", "enter")  # refused on Enter: red, kept to be mended
         assert field.has_class("-invalid") and app.focused is field and field.value == "ten"
-        assert any("radius: expected a number" in m for m in seen)
+        assert any("radius: expected a non-negative number, optionally with %, got 'ten'" in m for m in seen)
         await pilot.press("backspace")
         assert not field.has_class("-invalid")  # edited: no longer the refused value
         await pilot.press("tab")  # refused on leaving: the applied value is back, not a wrong one on show
@@ -120,7 +120,7 @@ async def test_a_wrong_parameter_is_refused_in_its_field(default_app):
         local = app.query_one("#param-local", Input)
         local.focus()
         await pilot.press("home", "ctrl+k", *"-1", "enter")
-        assert local.has_class("-invalid") and any("local: expected a number ≥ 0" in m for m in seen)
+        assert local.has_class("-invalid") and any("local: expected at least 0, got -1.0" in m for m in seen)
         await pilot.press("escape")
         assert local.value == "2.0" and app.result is not first and app.result.variant.params == ()
 

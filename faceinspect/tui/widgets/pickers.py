@@ -11,6 +11,7 @@ weights, ``local`` and ``n`` outside their weight system) are disabled."""
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from typing import Any, ClassVar
 
 from textual import on
@@ -19,39 +20,32 @@ from textual.app import ComposeResult
 from textual.binding import Binding, BindingType
 from textual.containers import VerticalScroll
 from textual.message import Message
-from textual.validation import Function
+from textual.validation import ValidationResult, Validator
 from textual.widget import Widget
 from textual.widgets import Input, Label, Select
 
 from faceinspect.algorithms import REGISTRY, WEIGHT_SYSTEMS, parameters_of
-from faceinspect.algorithms.base import COMMON_PARAMETERS, WEIGHT_SYSTEM_PARAMETER, Parameter
+from faceinspect.algorithms.base import COMMON_PARAMETERS, WEIGHT_SYSTEM_PARAMETER
 from faceinspect.algorithms.context import DISCONTINUITIES
-from faceinspect.engine.variant import Variant
-from faceinspect.io.setup import Radius
+from faceinspect.engine.variant import Variant, VariantError, check_parameter, check_radius
 
 RADIUS_TITLE = "radius (mm or N%)"
 
 
-def accepted_by(parse: Callable[[str], object]) -> Callable[[str], bool]:
-    """Whether ``parse`` takes a text without a ValueError (a field's validator)."""
+class VariantValue(Validator):
+    """A field's check: the variant's own (``engine.variant``), whose reason the field shows as
+    the CLI and the setup files show it."""
 
-    def valid(text: str) -> bool:
+    def __init__(self, check: Callable[[str], object]) -> None:
+        super().__init__()
+        self.check = check
+
+    def validate(self, value: str) -> ValidationResult:
         try:
-            parse(text)
-        except ValueError:
-            return False
-        return True
-
-    return valid
-
-
-def parameter_validator(parameter: Parameter) -> Function:
-    expected = {float: "a number", int: "an integer"}.get(parameter.kind, "a value")
-    if parameter.minimum is not None:
-        expected += f" ≥ {parameter.minimum:g}"
-    if parameter.maximum is not None:
-        expected += f" ≤ {parameter.maximum:g}"
-    return Function(accepted_by(parameter.validate), expected)
+            self.check(value)
+        except VariantError as exc:
+            return self.failure(exc.reason)
+        return self.success()
 
 
 class Pickers(VerticalScroll):
@@ -96,7 +90,7 @@ class Pickers(VerticalScroll):
         yield Select([(d, d) for d in DISCONTINUITIES], allow_blank=False, id="discontinuity", value="geodesic", compact=True)
         yield self._title("radius", RADIUS_TITLE)
         yield Input(placeholder="e.g. 10 or 50%", id="radius",
-                    validators=[Function(accepted_by(Radius.parse), "a number, optionally with %")],
+                    validators=[VariantValue(check_radius)],
                     valid_empty=True, validate_on=["submitted"], disabled=True, compact=True)
         yield Label("parameters", id="params-title")
         yield VerticalScroll(id="params")
@@ -183,7 +177,7 @@ class Pickers(VerticalScroll):
     def _refused(self, field: Input, reasons: list[str], kept: bool) -> None:
         name = "radius" if field.id == "radius" else str(field.id).removeprefix("param-")
         applied = self._applied.get(str(field.id)) or "none"
-        self.notify(f"{name}: expected {'; '.join(reasons)}, got {field.value!r}" + (f"; kept {applied}" if kept else ""),
+        self.notify(f"{name}: {'; '.join(reasons)}" + (f"; kept {applied}" if kept else ""),
                     severity="error", title="input")
 
     def action_undo_field(self) -> None:
@@ -262,7 +256,7 @@ class Pickers(VerticalScroll):
                                       id=f"param-{p.name}", classes="param", compact=True, tooltip=p.help))
             else:
                 widgets.append(Input(str(current), id=f"param-{p.name}", classes="param", compact=True, tooltip=p.help,
-                                     validators=[parameter_validator(p)], validate_on=["submitted"]))
+                                     validators=[VariantValue(partial(check_parameter, p))], validate_on=["submitted"]))
         if widgets:
             await box.mount(*widgets)
         self._enable_fields()
