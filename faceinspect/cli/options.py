@@ -14,14 +14,14 @@ import numpy as np
 from faceinspect.errors import InputError
 
 
-def threshold_rule(rule: str, option: str = "--threshold") -> str:
+def threshold_rule(rule: str) -> str:
     """``--threshold``: mean, median or pNN."""
     from faceinspect.metrics.agreement import threshold_value
 
     try:
         threshold_value(np.array([0.0, 1.0]), rule)
     except ValueError as exc:
-        raise InputError(None, None, f"{option}: {exc}") from None
+        raise InputError(None, None, f"--threshold: {exc}") from None
     return rule
 
 
@@ -70,8 +70,11 @@ def param_pair(text: str) -> tuple[str, str]:
 
 
 def option_of(key: str) -> str:
-    """The option that gives a variant's ``key`` (``VariantError.key``)."""
-    return f"--{key}" if key in ("algorithm", "weights", "radius", "discontinuity") else f"--param {key}"
+    """The option that gives a variant's ``key`` (``VariantError.key``): ``--radius``, or
+    ``--param local`` for a parameter."""
+    from faceinspect.engine.variant import VALUE_CHECKS
+
+    return f"--{key}" if key in VALUE_CHECKS else f"--param {key}"
 
 
 def add_profile_options(p: argparse.ArgumentParser, variant: bool = True) -> None:

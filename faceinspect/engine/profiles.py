@@ -8,7 +8,7 @@ from faceinspect.algorithms import REGISTRY, parameters_of
 from faceinspect.algorithms.base import Parameter
 from faceinspect.engine.variant import Variant, VariantError, check_algorithm, check_parameter
 from faceinspect.errors import unknown_name
-from faceinspect.io.setup import SETUP_KEYS, Profile
+from faceinspect.io.setup import SETUP_KEYS, Profile, Radius
 
 # A variant's key -> the setup key that gives it (the others are their own).
 SETUP_KEY_OF = {"algorithm": "interpolation"}
@@ -45,7 +45,7 @@ def variant_from_profile(
     profile: Profile | None,
     algorithm: str | None = None,
     weights: str | None = None,
-    radius: str | None = None,
+    radius: str | Radius | None = None,
     params: dict | None = None,
     discontinuity: str | None = None,
 ) -> Variant:
