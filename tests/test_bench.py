@@ -73,7 +73,9 @@ def test_subdivided_head_keeps_the_mask_and_the_ground_truth(default_scene):
     # built as the loader builds a scene: the jaw regions of its own jawOpen, not the fallback
     # from geodesics to the control points (which a head with blendshapes never takes)
     assert dense.head_region is not None and default_scene.head_region is not None
-    np.testing.assert_array_equal(dense.head_region, head_jaw_regions(dense.blendshapes))
+    own_regions = head_jaw_regions(dense.blendshapes)
+    assert own_regions is not None
+    np.testing.assert_array_equal(dense.head_region, own_regions)
     np.testing.assert_array_equal(dense.head_region[:n], default_scene.head_region)
 
 
@@ -107,8 +109,7 @@ def test_face_render_timing_covers_every_mode(default_engine):
 
 def test_the_blender_figures_are_skipped_with_the_reason_without_the_extra(default_scene, monkeypatch):
     from faceinspect.algorithms import NEEDS_EXTRA
-    from faceinspect.bench import blender_side_by_side
-    from faceinspect.cli.main import blender_rows
+    from faceinspect.bench import blender_rows, blender_side_by_side
 
     monkeypatch.setitem(NEEDS_EXTRA, "blender_surfacedeform", "blender")
     assert str(blender_rows(blender_side_by_side(default_scene))[0][2]).endswith("CPython 3.11 only)")
