@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import csv
 import functools
-import os
 import time
-from collections.abc import Callable
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Generator
+from concurrent.futures import Executor, as_completed
 from dataclasses import dataclass, field
+from multiprocessing.context import BaseContext
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +17,7 @@ import numpy as np
 from faceinspect import paths
 from faceinspect.algorithms import NEEDS_EXTRA, unknown_algorithm
 from faceinspect.engine.loading import load_scene
-from faceinspect.engine.processes import capped_workers, end_with_parent, process_context
+from faceinspect.engine.processes import capped_workers, process_context, run_on_workers
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Cancelled, Engine, RunResult
 from faceinspect.engine.scene import Scene
@@ -142,19 +142,18 @@ def _lenient(setup):
     return setup if isinstance(setup, SetupFile) else read_setup(setup, lenient=True)
 
 
-def _init_worker(setup, profile, control):
-    end_with_parent(os.getppid())  # an orphan would go on running variants nobody collects
+def _init_worker(setup, profile, control, landmarks=None):
     if "engine" in _WORKER:  # forked from run_study's process, which loaded the scene: inherited
         return
-    scene = load_scene(_lenient(setup), profile, control)
+    scene = load_scene(_lenient(setup), profile, control, landmarks)
     _WORKER["engine"] = Engine(scene)
 
 
-def _load_before_fork(setup, profile, control) -> None:
+def _load_before_fork(setup, profile, control, landmarks=None) -> None:
     """The scene and what its variants share, once in this process before the pool forks:
     every worker inherits them (copy-on-write) rather than loading and computing them again,
     once per worker, on the same cores."""
-    _WORKER["engine"] = Engine(load_scene(_lenient(setup), profile, control)).prepare_shared()
+    _WORKER["engine"] = Engine(load_scene(_lenient(setup), profile, control, landmarks)).prepare_shared()
 
 
 def _study_row(engine: Engine, study: StudyVariant, threshold: str, keep_result: bool) -> StudyRow:
@@ -169,6 +168,34 @@ def _run_in_worker(study: StudyVariant, threshold: str, keep_result: bool) -> St
     return _study_row(_WORKER["engine"], study, threshold, keep_result)
 
 
+def _rows_from_pool(variants: list[StudyVariant], workers: int, context: BaseContext, threshold: str,
+                    keep_results: bool, scene: tuple) -> Generator[StudyRow, None, None]:
+    """Rows as they finish on a pool whose workers load ``scene`` (``_init_worker``'s
+    arguments) once; a worker that dies costs only the variant it ran, which runs again."""
+    run = functools.partial(_run_in_worker, threshold=threshold, keep_result=keep_results)
+    outcomes = run_on_workers(run, variants, workers, context, _init_worker, scene)
+    try:
+        for _, outcome in outcomes:
+            if isinstance(outcome, Exception):
+                raise outcome
+            yield outcome
+    finally:
+        outcomes.close()
+
+
+def _rows_from_executor(executor: Executor, variants: list[StudyVariant], threshold: str,
+                        keep_results: bool) -> Generator[StudyRow, None, None]:
+    """Rows as they finish on ``executor`` (a Dask client's, whose workers load the scene
+    themselves); closing cancels the variants not started."""
+    futures = [executor.submit(_run_in_worker, s, threshold, keep_results) for s in variants]
+    try:
+        for future in as_completed(futures):
+            yield future.result()
+    finally:
+        for future in futures:
+            future.cancel()
+
+
 def run_study(
     setup: Path | str | None = None,
     profile: str | None = None,
@@ -180,6 +207,7 @@ def run_study(
     executor: Executor | None = None,
     cancelled: Callable[[], bool] | None = None,
     keep_results: bool = False,
+    landmarks: Path | None = None,
 ) -> tuple[list[StudyRow], float]:
     """Rows in study order and the wall time. ``workers=1`` runs in this process; otherwise a
     process pool (or the given ``executor``, e.g. a Dask client's) whose workers each load the
@@ -188,13 +216,14 @@ def run_study(
     asked after each variant; when it says so the variants not started are dropped, the pool
     is shut down and :class:`faceinspect.engine.run.Cancelled` is raised. ``keep_results``: each
     row also holds its whole run (``StudyRow.result``, a few hundred kB), for a caller that shows
-    the variants frame by frame rather than running them again."""
+    the variants frame by frame rather than running them again. ``landmarks``: a landmarks file
+    to generate the mask on, as :meth:`Session.load` takes it (the inspector's corrected mask)."""
     variants = read_study() if variants is None else variants
     workers, _ = capped_workers(workers, len(variants))
     start = time.perf_counter()
     rows: dict[str, StudyRow] = {}
     if workers <= 1 and executor is None:
-        scene = load_scene(_lenient(setup or paths.DEFAULT_SETUP), profile, control)
+        scene = load_scene(_lenient(setup or paths.DEFAULT_SETUP), profile, control, landmarks)
         engine = Engine(scene)
         for i, study in enumerate(variants):
             rows[study.letter] = _study_row(engine, study, threshold, keep_results)
@@ -203,25 +232,23 @@ def run_study(
             if cancelled is not None and cancelled():
                 raise Cancelled()
     else:
-        pool = executor
-        if pool is None:
+        if executor is None:
             context = process_context()
             if context.get_start_method() == "fork":
-                _load_before_fork(setup or paths.DEFAULT_SETUP, profile, control)
-            pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_init_worker,
-                                       initargs=(setup or paths.DEFAULT_SETUP, profile, control))
+                _load_before_fork(setup or paths.DEFAULT_SETUP, profile, control, landmarks)
+            outcomes = _rows_from_pool(variants, workers, context, threshold, keep_results,
+                                       (setup or paths.DEFAULT_SETUP, profile, control, landmarks))
+        else:
+            outcomes = _rows_from_executor(executor, variants, threshold, keep_results)
         try:
-            futures = {pool.submit(_run_in_worker, s, threshold, keep_results): s for s in variants}
-            for i, future in enumerate(as_completed(futures)):
-                row = future.result()
+            for i, row in enumerate(outcomes):
                 rows[row.letter] = row
                 if progress:
                     progress(i + 1, len(variants), row)
                 if cancelled is not None and cancelled():
                     raise Cancelled()
         finally:
-            if executor is None:
-                pool.shutdown(cancel_futures=True)  # after a cancel or an error: the rest never start
+            outcomes.close()  # after a cancel or an error: the rest never start
             _WORKER.pop("engine", None)  # this process' copy: the next study may be another scene
     return [rows[s.letter] for s in variants], time.perf_counter() - start
 
