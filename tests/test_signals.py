@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from faceinspect.geometry.triangles import TriangleMesh
 from faceinspect.metrics.signals import (
     SIGNAL_NAMES,
     SIGNALS,
@@ -85,7 +86,7 @@ def tooth_box():
     """A closed box, 10 x 10 x 6 mm, its front face at z = 0: a tooth behind the lips."""
     box = trimesh.creation.box(extents=(10.0, 10.0, 6.0))
     box.apply_translation((0.0, 0.0, -3.0))
-    return box
+    return TriangleMesh(np.asarray(box.vertices), np.asarray(box.faces))
 
 
 def lip_in_front_of_a_tooth(anchor_vertices: int = 4):
@@ -219,7 +220,7 @@ def open_tooth():
     """The tooth box open at the back: an open sheet, as the default head's teeth are."""
     box = tooth_box()
     kept = np.flatnonzero(~np.isclose(box.triangles_center[:, 2], -6.0))
-    return trimesh.Trimesh(box.vertices, box.faces[kept], process=False)
+    return TriangleMesh(box.vertices, box.faces[kept])
 
 
 @pytest.mark.parametrize(("tooth", "clearance"), [(open_tooth, 1.0), (tooth_box, 0.0)])

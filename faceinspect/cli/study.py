@@ -24,6 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
     from rich.console import Console
     from rich.progress import Progress
     from rich.table import Table
@@ -58,9 +59,9 @@ def run(args: argparse.Namespace) -> int:
     console.print(table)
     theirs = [r.thesis_mean for r in rows if r.thesis_mean is not None]
     if len(theirs) == len(rows):
-        from scipy.stats import spearmanr
+        from faceinspect.metrics.agreement import spearman_rho  # not scipy.stats: its import alone is 0.3 s
 
-        rho = spearmanr([r.mean for r in rows], theirs).statistic
+        rho = spearman_rho(np.array([r.mean for r in rows]), np.array(theirs))
         console.print(f"rank correlation of mean roughness with the thesis' (Spearman): {rho:.3f}")
     for line in left_out:
         console.print(line, soft_wrap=True, markup=False)

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-import trimesh
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from faceinspect.geometry.triangles import TriangleMesh
 from faceinspect.io.blendshapes import Blendshapes, arkit_name
 from faceinspect.io.mesh import Accessory, HeadMesh
 from faceinspect.metrics.signals import TeethPiece
@@ -116,7 +116,5 @@ def teeth_pieces(rigs: tuple[AccessoryRig, ...]) -> tuple[TeethPiece, ...]:
         for p, anchors in enumerate(rig.anchors):
             own = faces[(rig.piece[faces] == p).all(axis=1)]
             if len(own):
-                mesh = trimesh.Trimesh(rig.accessory.vertices, own, process=False)
-                mesh.remove_unreferenced_vertices()
-                out.append(TeethPiece(mesh, np.asarray(anchors)))
+                out.append(TeethPiece(TriangleMesh.compact(rig.accessory.vertices, own), np.asarray(anchors)))
     return tuple(out)

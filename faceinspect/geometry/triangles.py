@@ -1,8 +1,60 @@
-"""Point-triangle queries, vectorised over pairs of points and triangles."""
+"""Point-triangle queries, vectorised over pairs of points and triangles, and a rigid
+triangle surface's rest geometry (``TriangleMesh``)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import cached_property
+
 import numpy as np
+
+from faceinspect.geometry.topology import cross3, face_normals
+
+
+@dataclass(frozen=True)
+class TriangleMesh:
+    """A triangle surface (a piece of the teeth): its vertices ``(v, 3)``, faces ``(t, 3)`` and
+    what the lip-teeth signals read of it, each computed once. Not trimesh's ``Trimesh``:
+    importing trimesh alone cost a cold ``faceinspect study`` about half a second."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+
+    @classmethod
+    def compact(cls, vertices: np.ndarray, faces: np.ndarray) -> TriangleMesh:
+        """The surface of ``faces`` with only the vertices they use, renumbered in order."""
+        used, renumbered = np.unique(np.asarray(faces), return_inverse=True)
+        return cls(np.asarray(vertices, float)[used], renumbered.reshape(-1, 3))
+
+    @cached_property
+    def triangles(self) -> np.ndarray:
+        """(t, 3, 3) corner positions."""
+        return self.vertices[self.faces]
+
+    @cached_property
+    def triangles_center(self) -> np.ndarray:
+        """(t, 3) centroids."""
+        return self.triangles.mean(axis=1)
+
+    @cached_property
+    def face_normals(self) -> np.ndarray:
+        """(t, 3) unit normals by the winding (zero for a degenerate triangle)."""
+        return face_normals(self.vertices, self.faces)
+
+    @cached_property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) the corners of the axis-aligned box around the surface."""
+        return np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)])
+
+    def reversed(self) -> TriangleMesh:
+        """The same surface wound the other way (its normals turned)."""
+        return TriangleMesh(self.vertices, self.faces[:, ::-1])
+
+
+def triangle_areas(triangles: np.ndarray) -> np.ndarray:
+    """(k,) areas of triangles ``(k, 3, 3)``."""
+    normal = cross3(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    return 0.5 * np.sqrt(np.einsum("pk,pk->p", normal, normal))
 
 
 def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -19,11 +19,16 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-import trimesh
 from scipy.spatial import cKDTree
 
 from faceinspect.geometry.topology import cross3
-from faceinspect.geometry.triangles import degenerate, plane_barycentrics, point_triangle_distance
+from faceinspect.geometry.triangles import (
+    TriangleMesh,
+    degenerate,
+    plane_barycentrics,
+    point_triangle_distance,
+    triangle_areas,
+)
 from faceinspect.metrics.truth import ROUGHNESS_MINUS_TRUTH
 
 SLIT_BAND = 0.25  # closure is measured on the lip vertices within this fraction of the mouth's width of its middle
@@ -40,7 +45,7 @@ class TeethPiece:
     """One rigid piece of the teeth at rest (the upper or the lower teeth) and the head
     vertices whose mean displacement moves it (``engine.accessories``)."""
 
-    mesh: trimesh.Trimesh
+    mesh: TriangleMesh
     anchors: np.ndarray  # head vertices
     # per lip vertex of a panel, its rest distance to the region behind the piece
     # (``behind_distance``): a lip vertex that moved less than this, relative to the piece,
@@ -80,7 +85,7 @@ class LipPanel:
         rest = np.asarray(rest_vertices, float)[vertices]
         edges = np.unique(np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1), axis=0)
         rest_lengths = np.linalg.norm(rest[edges[:, 1]] - rest[edges[:, 0]], axis=1)
-        areas = trimesh.triangles.area(rest[faces])
+        areas = triangle_areas(rest[faces])
         vertex_area = np.bincount(faces.ravel(), np.repeat(areas / 3.0, 3), minlength=len(vertices))
         slit_points = slit_triangles = crossing = None
         if region is not None:
@@ -92,7 +97,7 @@ class LipPanel:
                    crossing, tuple(teeth), teeth_rows)
 
 
-def _at_rest(mesh: trimesh.Trimesh, anchors: np.ndarray, lips: np.ndarray) -> TeethPiece:
+def _at_rest(mesh: TriangleMesh, anchors: np.ndarray, lips: np.ndarray) -> TeethPiece:
     """The piece with each lip vertex's clearance from it at rest (``TeethPiece.clearance``);
     0 everywhere when the piece has a degenerate triangle, whose region is not a prism."""
     triangles = mesh.triangles
@@ -279,7 +284,7 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
     return out
 
 
-def depth_behind(points: np.ndarray, mesh: trimesh.Trimesh) -> np.ndarray:
+def depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
     """(k,) how far each point is behind the surface ``mesh`` (0 in front of it): among the
     ``TEETH_CANDIDATES`` triangles with the nearest centres, those whose plane the point
     projects into (it is straight behind or in front of them), the nearest one's signed plane
@@ -296,7 +301,7 @@ def depth_behind(points: np.ndarray, mesh: trimesh.Trimesh) -> np.ndarray:
     return depth
 
 
-def _depth_behind(points: np.ndarray, mesh: trimesh.Trimesh) -> np.ndarray:
+def _depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
     depth = np.zeros(len(points))
     k = min(TEETH_CANDIDATES, len(mesh.faces))
     nearest = np.asarray(cKDTree(mesh.triangles_center).query(points, k=k)[1]).reshape(len(points), k)
@@ -312,13 +317,13 @@ def _depth_behind(points: np.ndarray, mesh: trimesh.Trimesh) -> np.ndarray:
     return depth
 
 
-def facing(mesh: trimesh.Trimesh, front: np.ndarray) -> trimesh.Trimesh:
+def facing(mesh: TriangleMesh, front: np.ndarray) -> TriangleMesh:
     """``mesh`` wound so that its normals point to the side the ``front`` points are on (the
     lips at rest are in front of the teeth)."""
     nearest = np.asarray(cKDTree(mesh.triangles_center).query(front)[1])
     side = np.einsum("ij,ij->i", front - mesh.triangles_center[nearest], mesh.face_normals[nearest])
     if side.sum() < 0:
-        return trimesh.Trimesh(mesh.vertices, mesh.faces[:, ::-1], process=False)
+        return mesh.reversed()
     return mesh
 
 
