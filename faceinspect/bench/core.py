@@ -208,6 +208,13 @@ SCALING_VARIANTS = [Variant.create("barycentrics2"), Variant.create("barycentric
                     Variant.create("surfaceoriented", "distance", "10"), Variant.create("planarbones"),
                     Variant.create("pointdistance_all")]
 QUICK_SCALING = SCALING_VARIANTS[:2]
+# The loop reference binds and deforms in one pass per frame (it has no separate bind), so both
+# sides are timed on one frame: with more, the reference would bind again for each. On 150
+# vertices the vectorised side's time is mostly what it pays once per call whatever the vertex
+# count (every element's frames, the sparse assembly: 150 -> 500 vertices cost it 1.0-1.8x, the
+# reference 4x), so the ratio measured per-call overhead rather than the per-vertex work; 500 is
+# nearer the 3,176 vertices a run binds.
+REFERENCE_VERTICES, REFERENCE_VERTICES_FULL = 500, 1000
 SPEEDUP_VARIANTS = [Variant.create("barycentrics2", "distance", "10"), Variant.create("planarbones", "planarbones", "50%"),
                     Variant.create("geometric")]
 
@@ -290,9 +297,10 @@ class StageClock:
 
 def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
     """The figures; ``quick``: fewer frames in the Blender comparison and a 40-cell sweep;
-    ``full``: the loop reference and scaling at full size (500 vertices x 2 frames, every
+    ``full``: the loop reference and scaling at full size (1000 vertices x 1 frame, every
     scaling variant, the head subdivided twice) and the 200-cell sweep on every executor. By
-    default the slow baselines run at the quick size and there is no sweep."""
+    default the loop reference runs on 500 vertices x 1 frame, scaling at the quick size, and there
+    is no sweep."""
     report: dict = {"machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
                                 "platform": platform.platform(), "processor": platform.processor() or platform.machine(),
                                 "load_average_before": os.getloadavg()},
@@ -349,7 +357,8 @@ def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
                            "max_difference": float(np.abs(ours - theirs).max())}
 
     progress("vectorised against the loop reference…")
-    speedups = [reference_speedup(scene, v, 150 if small else 500, [16] if small else [16, 100]) for v in SPEEDUP_VARIANTS]
+    vertices = REFERENCE_VERTICES_FULL if full else REFERENCE_VERTICES
+    speedups = [reference_speedup(scene, v, vertices, [16]) for v in SPEEDUP_VARIANTS]
     report["reference"] = speedups
     report["speedup_vs_reference"] = statistics.median(s["speedup"] for s in speedups)
 
