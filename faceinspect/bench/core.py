@@ -24,7 +24,7 @@ import scipy.sparse as sp
 from faceinspect.algorithms import get_algorithm
 from faceinspect.algorithms.reference import reference_deform
 from faceinspect.algorithms.weights import associate
-from faceinspect.bench.peers import blender_side_by_side, own_study
+from faceinspect.bench.peers import blender_side_by_side, own_study, write_own_study
 from faceinspect.engine.loading import load_scene, scene_on_head
 from faceinspect.engine.processes import interactive_threads
 from faceinspect.engine.run import Engine
@@ -260,13 +260,16 @@ def check_targets(report: dict, full: bool = False) -> list[dict]:
 
 
 def cli_study_seconds() -> dict:
-    """``faceinspect study`` as a user starts it: a new interpreter, imports, the scene and
-    every variant this installation runs, to the printed table (the wall time of the process)."""
+    """``faceinspect study`` as a user starts it: a new interpreter, imports, the scene and the
+    study's variants but Blender's (the 20 the target is set for; with the ``blender`` extra the
+    study also runs Blender's two, each several seconds of bpy), to the printed table (the wall
+    time of the process)."""
     with tempfile.TemporaryDirectory() as folder:
         table = Path(folder) / "study.csv"
+        variants = write_own_study(Path(folder) / "study.txt")
         start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "faceinspect", "study", "--csv", str(table)], check=True,
-                       capture_output=True, text=True)
+        subprocess.run([sys.executable, "-m", "faceinspect", "study", "--variants", str(variants), "--csv", str(table)],
+                       check=True, capture_output=True, text=True)
         wall = time.perf_counter() - start
         variants = table.read_text().count("\n") - 1
     imports = subprocess.run([sys.executable, "-X", "importtime", "-c", "import faceinspect.engine.study"],
@@ -307,7 +310,7 @@ def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
                     "mode": "full" if full else "quick" if quick else "default"}
     progress = StageClock(progress)
     small = not full  # the slow baselines' size
-    progress("study, cold, from the CLI (every variant this installation runs)…")
+    progress("study, cold, from the CLI (the study's variants but Blender's)…")
     cold = cli_study_seconds()
     report["study_seconds"] = cold["seconds"]
     report["study_variants"] = cold["variants"]

@@ -5,8 +5,11 @@ it). Skipped, with the reason, where bpy is not installed."""
 
 from __future__ import annotations
 
+import re
 import time
+from pathlib import Path
 
+from faceinspect import paths
 from faceinspect.algorithms import NEEDS_EXTRA, unknown_algorithm
 from faceinspect.algorithms.base import LinearBinding
 from faceinspect.algorithms.blender import BlenderLaplacian, BlenderSurfaceDeform
@@ -22,6 +25,16 @@ PEER_ALGORITHMS = (BlenderSurfaceDeform.name, BlenderLaplacian.name)
 def own_study() -> list[StudyVariant]:
     """The study's variants but Blender's (timed here, side by side, rather than in every loop)."""
     return [s for s in read_study() if s.variant.algorithm not in PEER_ALGORITHMS]
+
+
+def write_own_study(path: Path) -> Path:
+    """``path``: the study file with Blender's blocks left out (``own_study``'s variants), for
+    a cold ``faceinspect study`` whose figure is the same whether or not bpy is installed."""
+    blocks = re.split(r"\n\s*\n", paths.STUDY_SETUP.read_text(encoding="utf-8"))
+    peers = {f"interpolation={name}" for name in PEER_ALGORITHMS}
+    kept = [b for b in blocks if not peers & {line.strip() for line in b.splitlines()}]
+    path.write_text("\n\n".join(kept) + "\n", encoding="utf-8")
+    return path
 
 
 def whole_head_ms(engine: Engine, variant: Variant, frames: slice) -> float:
