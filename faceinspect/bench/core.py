@@ -266,9 +266,9 @@ def cli_study_seconds() -> dict:
     time of the process)."""
     with tempfile.TemporaryDirectory() as folder:
         table = Path(folder) / "study.csv"
-        variants = write_own_study(Path(folder) / "study.txt")
+        study_file = write_own_study(Path(folder) / "study.txt")
         start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "faceinspect", "study", "--variants", str(variants), "--csv", str(table)],
+        subprocess.run([sys.executable, "-m", "faceinspect", "study", "--variants", str(study_file), "--csv", str(table)],
                        check=True, capture_output=True, text=True)
         wall = time.perf_counter() - start
         variants = table.read_text().count("\n") - 1
