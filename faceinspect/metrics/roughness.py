@@ -65,19 +65,23 @@ class RoughnessOperator:
         subset = frames.shape[1] == len(self.vertices_needed) and frames.shape[1] != self.n_vertices
         face_vertices = self._subset_faces if subset else self.face_vertices
         normals = face_normals(frames, face_vertices)  # (F, f, 3), zero where degenerate
-        n_a, n_b = normals[:, self.pair[:, 0]], normals[:, self.pair[:, 1]]
-        valid = ((np.abs(n_a).sum(-1) > 0) & (np.abs(n_b).sum(-1) > 0)).astype(float)  # (F, e)
-        rho = (1.0 - self.orientation * np.einsum("fek,fek->fe", n_a, n_b)) * valid
+        # component by component rather than reductions over a trailing axis of 3, which cost
+        # numpy a loop per row (the same sums, in the same order)
+        usable = (normals[..., 0] != 0) | (normals[..., 1] != 0) | (normals[..., 2] != 0)  # (F, f)
+        first, second = self.pair[:, 0], self.pair[:, 1]
+        valid = (usable[:, first] & usable[:, second]).astype(float)  # (F, e)
+        rho = (1.0 - self.orientation * np.einsum("fek,fek->fe", normals[:, first], normals[:, second])) * valid
         count = (self.incidence @ valid.T).T  # (F, v)
         total = (self.incidence @ rho.T).T
         total_sq = (self.incidence @ (rho * rho).T).T
         safe = np.maximum(count, 1.0)
         mean = total / safe
         variance = np.maximum(total_sq / safe - mean * mean, 0.0)
-        g = mean[:, self.target_corners]  # (F, t, 3)
-        v = variance[:, self.target_corners]
-        v_sum = v.sum(axis=2)
-        gv = (g * v).sum(axis=2)
+        corners = self.target_corners.T  # (3, t): each triangle's first, second, third corner
+        g0, g1, g2 = (mean[:, c] for c in corners)  # (F, t) each
+        v0, v1, v2 = (variance[:, c] for c in corners)
+        v_sum = v0 + v1 + v2
+        gv = g0 * v0 + g1 * v1 + g2 * v2
         out = np.divide(gv, v_sum, out=np.zeros_like(gv), where=v_sum > FLAT)
         return out[0] if single else out
 
