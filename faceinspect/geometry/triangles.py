@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from faceinspect.geometry.topology import cross3, face_normals
 
@@ -35,6 +36,11 @@ class TriangleMesh:
     def triangles_center(self) -> np.ndarray:
         """(t, 3) centroids."""
         return self.triangles.mean(axis=1)
+
+    @cached_property
+    def centre_tree(self) -> cKDTree:
+        """A k-d tree of ``triangles_center`` (built once, not per query)."""
+        return cKDTree(self.triangles_center)
 
     @cached_property
     def face_normals(self) -> np.ndarray:

@@ -198,14 +198,14 @@ def segments_cross_triangles(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.
     ray parameter limited to the segment); a segment in the triangle's plane does not."""
     direction = q - p
     e1, e2 = b - a, c - a
-    h = np.cross(direction, e2)
+    h = cross3(direction, e2)
     det = np.einsum("ij,ij->i", e1, h)
     ok = np.abs(det) > 1e-12 * np.maximum(np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1), 1e-300) \
         * np.linalg.norm(direction, axis=1)
     inv = np.divide(1.0, det, out=np.zeros_like(det), where=ok)
     s = p - a
     u = np.einsum("ij,ij->i", s, h) * inv
-    qv = np.cross(s, e1)
+    qv = cross3(s, e1)
     v = np.einsum("ij,ij->i", direction, qv) * inv
     t = np.einsum("ij,ij->i", e2, qv) * inv
     return ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)
@@ -216,9 +216,30 @@ def plane_sides(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, 
     the plane of ``triangles[i]`` (both ``(k, 3, 3)``), and ``(k,)`` a margin below which such a
     value is taken as on the plane (a billionth of the pair's size: far above rounding)."""
     normal = cross3(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
-    side = np.einsum("pik,pk->pi", points - triangles[:, :1], normal)
-    size = np.abs(points - triangles[:, :1]).max(axis=(1, 2)) + np.abs(triangles - triangles[:, :1]).max(axis=(1, 2))
+    offsets = points - triangles[:, :1]
+    side = np.einsum("pik,pk->pi", offsets, normal)
+    size = largest_entry(np.abs(offsets)) + largest_entry(np.abs(triangles - triangles[:, :1]))
     return side, 1e-9 * size * np.sqrt(np.einsum("pk,pk->p", normal, normal))
+
+
+def largest_entry(values: np.ndarray) -> np.ndarray:
+    """(k,) the largest of each ``values[i]`` (any trailing shape), one column at a time: a
+    reduction over a few trailing entries costs numpy a loop per row, several times more."""
+    columns = values.reshape(len(values), -1) if len(values) else np.zeros((0, 1))
+    out = columns[:, 0].copy()
+    for i in range(1, columns.shape[1]):
+        np.maximum(out, columns[:, i], out=out)
+    return out
+
+
+def smallest_of_three(values: np.ndarray) -> np.ndarray:
+    """``values.min(axis=-1)`` for a last axis of 3, as whole-array minima."""
+    return np.minimum(np.minimum(values[..., 0], values[..., 1]), values[..., 2])
+
+
+def largest_of_three(values: np.ndarray) -> np.ndarray:
+    """``values.max(axis=-1)`` for a last axis of 3, as whole-array maxima."""
+    return np.maximum(np.maximum(values[..., 0], values[..., 1]), values[..., 2])
 
 
 def triangles_intersect(first: np.ndarray, second: np.ndarray) -> np.ndarray:
@@ -233,15 +254,16 @@ def triangles_intersect(first: np.ndarray, second: np.ndarray) -> np.ndarray:
     second_sides, second_margin = plane_sides(second, first)
 
     def spans(side, margin):
-        return (side.min(axis=1) <= margin) & (side.max(axis=1) >= -margin)
+        return (smallest_of_three(side) <= margin) & (largest_of_three(side) >= -margin)
 
     hit = np.zeros(len(first), bool)
     both = np.flatnonzero(spans(first_sides, first_margin) & spans(second_sides, second_margin))
     for edge_of, other, side, margin in ((first, second, first_sides, first_margin),
                                          (second, first, second_sides, second_margin)):
+        sides, margins = side[both], margin[both]
         for i, j in ((0, 1), (1, 2), (2, 0)):
-            ends = side[both][:, [i, j]]
-            test = both[(ends.min(axis=1) <= margin[both]) & (ends.max(axis=1) >= -margin[both])]
+            first_end, second_end = sides[:, i], sides[:, j]
+            test = both[(np.minimum(first_end, second_end) <= margins) & (np.maximum(first_end, second_end) >= -margins)]
             corners = other[test]
             hit[test] |= segments_cross_triangles(edge_of[test, i], edge_of[test, j], corners[:, 0], corners[:, 1], corners[:, 2])
     return hit
@@ -272,12 +294,13 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
         f = len(block)
         corners = block[:, faces]  # (f, T, 3, 3)
         # only pairs whose bounding boxes overlap can intersect: the exact test runs on those
-        frame_of, pair_of = overlapping_boxes(corners.min(axis=2), corners.max(axis=2), pairs)
+        a, b, c = corners[:, :, 0], corners[:, :, 1], corners[:, :, 2]  # (as whole-array extremes, not a reduction over 3)
+        frame_of, pair_of = overlapping_boxes(np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c), pairs)
         hit = triangles_intersect(corners[frame_of, pairs[pair_of, 0]], corners[frame_of, pairs[pair_of, 1]])
         frame_hit = frame_of[hit]
         involved = np.unique(np.concatenate([frame_hit * len(faces) + pairs[pair_of[hit], 0],
                                              frame_hit * len(faces) + pairs[pair_of[hit], 1]]))
-        triangle = corners.reshape(-1, 3, 3)[involved]
+        triangle = corners[involved // len(faces), involved % len(faces)]  # (not a reshape: corners is a strided gather)
         normal = cross3(triangle[:, 1] - triangle[:, 0], triangle[:, 2] - triangle[:, 0])
         area = 0.5 * np.sqrt(np.einsum("pk,pk->p", normal, normal))
         out[start:start + f] = 0.5 * np.bincount(involved // len(faces), area, minlength=f)
@@ -294,7 +317,8 @@ def depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
     open sheets (the default head's are)."""
     depth = np.zeros(len(points))
     lo, hi = mesh.bounds
-    boxed = np.flatnonzero(((points >= lo) & (points <= hi)).all(axis=1))  # behind a tooth is within its bounds
+    within = (points >= lo) & (points <= hi)
+    boxed = np.flatnonzero(within[:, 0] & within[:, 1] & within[:, 2])  # behind a tooth is within its bounds
     if not len(boxed):
         return depth
     depth[boxed] = _depth_behind(points[boxed], mesh)
@@ -304,10 +328,11 @@ def depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
 def _depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
     depth = np.zeros(len(points))
     k = min(TEETH_CANDIDATES, len(mesh.faces))
-    nearest = np.asarray(cKDTree(mesh.triangles_center).query(points, k=k)[1]).reshape(len(points), k)
+    nearest = np.asarray(mesh.centre_tree.query(points, k=k)[1]).reshape(len(points), k)
     corners = mesh.triangles[nearest.ravel()]
     repeated = np.repeat(points, k, axis=0)
-    inside = (plane_barycentrics(repeated, corners[:, 0], corners[:, 1], corners[:, 2]) >= 0).all(axis=1)
+    coordinates = plane_barycentrics(repeated, corners[:, 0], corners[:, 1], corners[:, 2])
+    inside = (coordinates[:, 0] >= 0) & (coordinates[:, 1] >= 0) & (coordinates[:, 2] >= 0)
     signed = np.einsum("ij,ij->i", repeated - corners[:, 0], mesh.face_normals[nearest.ravel()])
     distance = np.where(inside, np.abs(signed), np.inf).reshape(len(points), k)
     best = np.argmin(distance, axis=1)
@@ -320,7 +345,7 @@ def _depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
 def facing(mesh: TriangleMesh, front: np.ndarray) -> TriangleMesh:
     """``mesh`` wound so that its normals point to the side the ``front`` points are on (the
     lips at rest are in front of the teeth)."""
-    nearest = np.asarray(cKDTree(mesh.triangles_center).query(front)[1])
+    nearest = np.asarray(mesh.centre_tree.query(front)[1])
     side = np.einsum("ij,ij->i", front - mesh.triangles_center[nearest], mesh.face_normals[nearest])
     if side.sum() < 0:
         return mesh.reversed()
@@ -335,14 +360,17 @@ def teeth_penetration(positions: np.ndarray, panel: LipPanel) -> tuple[np.ndarra
     rows = panel.lip_rows
     depth = np.zeros((f, len(rows)))
     rest = panel.rest[rows]
+    lips = positions[:, rows]
     for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
         shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (F, 3)
-        local = positions[:, rows] - shift[:, None, :]
+        local = lips - shift[:, None, :]
         # only a vertex that moved, relative to the piece, at least its clearance can be behind it
         # (the margin, a billionth of the piece's size, is far above rounding)
         clearance = np.zeros(len(rows)) if piece.clearance is None else piece.clearance
         margin = 1e-9 * float(np.linalg.norm(np.ptp(piece.mesh.bounds, axis=0)))
-        moved = np.linalg.norm(local - rest[None], axis=2)
+        offset = local - rest[None]
+        # the norm component by component (numpy's over an axis of 3 loops per row; the same sum)
+        moved = np.sqrt(offset[..., 0] * offset[..., 0] + offset[..., 1] * offset[..., 1] + offset[..., 2] * offset[..., 2])
         frame_of, vertex_of = np.nonzero(moved >= clearance[None] - margin)
         piece_depth = depth_behind(local[frame_of, vertex_of], piece.mesh)
         depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], piece_depth)
