@@ -92,6 +92,20 @@ def test_switch_seconds_cover_every_study_variant(default_scene):
     rows = switch_seconds(default_scene)
     assert [r["letter"] for r in rows] == [s.letter for s in own_study()]  # Blender's: blender_side_by_side
     assert all(r["seconds"] > 0 for r in rows)
+def test_the_cold_study_runs_the_study_but_blenders_variants(tmp_path):
+    from faceinspect.bench import own_study
+    from faceinspect.bench.peers import PEER_ALGORITHMS, write_own_study
+    from faceinspect.engine.study import read_study
+    from faceinspect.io.setup import read_setup
+
+    written = write_own_study(tmp_path / "study.txt")
+    profiles = read_setup(written).profiles
+    assert [p.name for p in profiles] == [s.letter for s in own_study()]
+    assert not {p.get("interpolation") for p in profiles} & set(PEER_ALGORITHMS)
+    kept = {s.letter: s.variant for s in read_study(written)}
+    assert kept == {s.letter: s.variant for s in own_study()}  # each block whole: the same variants
+
+
 def test_face_render_timing_covers_every_mode(default_engine):
     import os
 

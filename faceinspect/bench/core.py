@@ -267,14 +267,19 @@ def cli_study_seconds() -> dict:
     with tempfile.TemporaryDirectory() as folder:
         table = Path(folder) / "study.csv"
         study_file = write_own_study(Path(folder) / "study.txt")
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         subprocess.run([sys.executable, "-m", "faceinspect", "study", "--variants", str(study_file), "--csv", str(table)],
                        check=True, capture_output=True, text=True)
         wall = time.perf_counter() - start
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)  # the study and its workers (each waited for)
         variants = table.read_text().count("\n") - 1
     imports = subprocess.run([sys.executable, "-X", "importtime", "-c", "import faceinspect.engine.study"],
                              capture_output=True, text=True, check=True).stderr.strip().splitlines()
-    return {"seconds": wall, "variants": variants,
+    # the processor time of the study and its workers: on a machine that other jobs load, the
+    # wall time follows the load, the processor time much less (compare runs by it)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"seconds": wall, "variants": variants, "cpu_s": cpu,
             "imports_s": int(imports[-1].split("|")[1]) / 1e6}  # the cumulative microseconds of its last line
 
 
@@ -315,6 +320,7 @@ def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
     report["study_seconds"] = cold["seconds"]
     report["study_variants"] = cold["variants"]
     report["study_imports_s"] = cold["imports_s"]
+    report["study_cpu_s"] = cold["cpu_s"]
 
     progress("scene and projection…")
     load_s, scene = timed(load_scene)

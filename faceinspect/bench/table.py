@@ -37,6 +37,9 @@ def bench_table(report: dict[str, Any]) -> Table:
     table.add_row("  slowest switch", slowest, ", ".join(f"{k} {v:.2f}" for k, v in report["switch_seconds"].items()) + " s")
     table.add_row("  study: its imports alone", f"{report['study_imports_s']:.2f} s",
                   f"{report['study_variants']} variants; python -X importtime -c 'import faceinspect.engine.study'")
+    if "study_cpu_s" in report:
+        table.add_row("  study: processor time", f"{report['study_cpu_s']:.2f} s",
+                      "the study and its workers, user + system (the wall time follows the machine's load more)")
     p = report["projection"]
     table.add_row(
         "projection (kd-tree)", f"{p['kdtree_ms']:.2f} ms", f"brute force {p['brute_force_ms']:.2f} ms ({p['speedup']:.1f}x)"
