@@ -403,3 +403,57 @@ def test_units_of_a_centimetre_export_and_of_a_whole_avatar_in_metres(tmp_path):
     tall = head.vertices * np.array([1.0, 7.0, 1.0])  # 1.9 m tall, like a full-body avatar
     body = load_head(write_glb(tmp_path / "body.glb", [{"name": "Body", "vertices": tall / 1000, "faces": head.faces}]))
     np.testing.assert_allclose(body.vertices, tall, atol=0.05)
+
+
+def _trimesh_arrays(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and faces as trimesh reads a single-mesh file, order kept."""
+    mesh = trimesh.load(path, process=False, maintain_order=True, skip_materials=True)
+    assert isinstance(mesh, trimesh.Trimesh)
+    return np.asarray(mesh.vertices), np.asarray(mesh.faces)
+
+
+def test_a_plain_obj_is_read_as_trimesh_reads_it(tmp_path):
+    from faceinspect.io.mesh import load_mesh_arrays, plain_obj_arrays
+
+    shipped = sorted((paths.ASSETS / "head").glob("*.obj"))
+    assert shipped
+    for path in shipped:
+        plain = plain_obj_arrays(path)
+        assert plain is not None, path
+        np.testing.assert_array_equal(plain[0], _trimesh_arrays(path)[0])
+        np.testing.assert_array_equal(plain[1], _trimesh_arrays(path)[1])
+    # anything else (a quad, texture references, negative indices) is left to trimesh
+    for face in ("f 1 2 3 4", "f 1/1 2/2 3/3", "f -4 -3 -2"):
+        other = tmp_path / "other.obj"
+        other.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\n" + face + "\n")
+        assert plain_obj_arrays(other) is None
+        vertices, faces = load_mesh_arrays(other)
+        theirs = _trimesh_arrays(other)
+        np.testing.assert_array_equal(vertices, theirs[0])
+        np.testing.assert_array_equal(faces, theirs[1])
+    unreferenced = tmp_path / "unreferenced.obj"  # trimesh keeps a plain file's unused vertices too
+    unreferenced.write_text("# a comment\nv 0 0 0\nv 5 5 5\nv 1 0 0\nv 1 1 0\n\nf 1 3 4\nf 4 3 1\n")
+    plain = plain_obj_arrays(unreferenced)
+    assert plain is not None
+    theirs = _trimesh_arrays(unreferenced)
+    np.testing.assert_array_equal(plain[0], theirs[0])
+    np.testing.assert_array_equal(plain[1], theirs[1])
+
+
+def test_consistent_faces_skip_trimeshs_winding_repair_and_come_back_the_same():
+    from helpers import grid_mesh
+
+    from faceinspect.geometry.repair import consistent_winding, winding_is_consistent
+
+    head_vertices, head_faces = _trimesh_arrays(paths.DEFAULT_HEAD)
+    assert winding_is_consistent(head_faces)
+    fixed = trimesh.Trimesh(head_vertices, head_faces.copy(), process=False)
+    trimesh.repair.fix_winding(fixed)  # the traversal the check stands in for leaves such faces alone
+    np.testing.assert_array_equal(fixed.faces, head_faces)
+    vertices, faces = grid_mesh()
+    assert winding_is_consistent(faces)
+    faces = faces.copy()
+    faces[40] = faces[40][::-1]
+    assert not winding_is_consistent(faces)  # the flipped one runs its neighbours' edges their way
+    repaired, flipped = consistent_winding(vertices, faces)
+    assert flipped == 1 and winding_is_consistent(repaired)

@@ -63,15 +63,32 @@ def triangle_pieces(faces: np.ndarray, n_vertices: int) -> np.ndarray:
 
 def consistent_winding(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, int]:
     """Faces wound consistently (trimesh's traversal of the face adjacency), then turned outward
-    (area-weighted normals pointing away from the centroid); returns them and how many changed."""
-    import trimesh
+    (area-weighted normals pointing away from the centroid); returns them and how many changed.
+    Faces already consistent are kept as they are without trimesh, whose traversal would flip
+    none of them (and whose import cost every cold study about a third of a second)."""
+    if winding_is_consistent(faces):
+        fixed = np.asarray(faces, int)
+    else:
+        import trimesh
 
-    mesh = trimesh.Trimesh(vertices, faces.copy(), process=False)
-    trimesh.repair.fix_winding(mesh)
-    fixed = np.asarray(mesh.faces, int)
+        mesh = trimesh.Trimesh(vertices, faces.copy(), process=False)
+        trimesh.repair.fix_winding(mesh)
+        fixed = np.asarray(mesh.faces, int)
     if outwardness(vertices, fixed) < 0:
         fixed = fixed[:, ::-1]
     return fixed, int(np.count_nonzero(~_same_cycle(fixed, faces)))
+
+
+def winding_is_consistent(faces: np.ndarray) -> bool:
+    """No two triangles run an edge in the same direction: every edge two triangles share is
+    run both ways (and none is shared by more, which would need a direction twice)."""
+    faces = np.asarray(faces, np.int64)
+    if not len(faces):
+        return True
+    start = faces.ravel()
+    end = faces[:, [1, 2, 0]].ravel()
+    directed = start * (int(faces.max()) + 1) + end
+    return len(np.unique(directed)) == len(directed)
 
 
 def _same_cycle(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -74,13 +74,47 @@ class HeadMesh:
         return len(self.vertices)
 
 
+def plain_obj_arrays(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
+    """Vertices and triangles of an OBJ file made only of comments, ``v x y z`` and
+    ``f i j k`` lines (positive indices, no texture or normal references), as the shipped
+    assets are; None for any other file, which trimesh then reads. The same arrays as
+    trimesh's (tests/test_mesh_io.py), without importing it: trimesh's import alone was about
+    a third of a second of every cold study."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
+    vertices: list[str] = []
+    faces: list[str] = []
+    for line in text.splitlines():
+        words = line.split()
+        if not words or words[0].startswith("#"):
+            continue
+        if words[0] == "v" and len(words) == 4:
+            vertices.extend(words[1:])
+        elif words[0] == "f" and len(words) == 4 and all(w.isdigit() for w in words[1:]):
+            faces.extend(words[1:])
+        else:
+            return None
+    try:
+        coordinates = np.array(vertices, dtype=float).reshape(-1, 3)
+    except ValueError:
+        return None
+    if not faces:
+        return None
+    return coordinates, np.array(faces, dtype=np.int64).reshape(-1, 3) - 1
+
+
 def load_mesh_arrays(path: str | Path, submesh: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Vertices and triangles of a mesh file, in file order; ``submesh`` picks one geometry of a
     scene (the legacy ``meshindex``)."""
-    import trimesh
-
     path = Path(path)
     check_path(path, "mesh file (obj, ply, stl, off, glb)")
+    plain = plain_obj_arrays(path) if path.suffix.lower() == ".obj" and submesh in (None, 0) else None
+    if plain is not None:
+        return validate_mesh_arrays(*plain, path)
+    import trimesh
+
     try:
         loaded = trimesh.load(path, process=False, maintain_order=True, skip_materials=True)
     except Exception as exc:  # trimesh raises many kinds for malformed files
