@@ -134,3 +134,31 @@ def test_a_fork_server_started_again_is_told_whose_death_to_follow():
     told = Path(f"/proc/{second}/environ").read_bytes().split(b"\0")
     assert f"{PARENT_PID_VARIABLE}={os.getpid()}".encode() in told
     assert PARENT_PID_VARIABLE not in os.environ  # nothing started later is told
+
+
+def _blas_threads() -> list[int]:
+    """The thread count of every OpenBLAS this process has loaded, by their own getters."""
+    import ctypes
+
+    maps = Path("/proc/self/maps").read_text(encoding="utf-8").splitlines()
+    counts = []
+    for path in sorted({line.split()[-1] for line in maps if "openblas" in line.lower() and line.endswith(".so")}):
+        library = ctypes.CDLL(path)
+        for name in ("openblas_get_num_threads64_", "openblas_get_num_threads", "scipy_openblas_get_num_threads"):
+            getter = getattr(library, name, None)
+            if getter is not None:
+                counts.append(int(getter()))
+                break
+    return counts
+
+
+def test_pool_workers_keep_their_linear_algebra_to_one_thread():
+    import numpy  # noqa: F401  (its OpenBLAS loaded, then forked with the pool)
+    import scipy.linalg  # noqa: F401
+
+    from faceinspect.engine.processes import process_context, worker_pool
+
+    if not _blas_threads():
+        pytest.skip("numpy and scipy here use no OpenBLAS")
+    with worker_pool(1, process_context(threaded=False)) as pool:
+        assert set(pool.submit(_blas_threads).result()) == {1}

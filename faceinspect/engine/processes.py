@@ -304,11 +304,47 @@ def arm_fork_server() -> None:
 def start_pool_worker(parent: int | None = None) -> None:
     """What every pool worker does first: leave Ctrl+C to its parent (which stops the pool
     cleanly), and die with it, also when it is SIGKILLed (:func:`end_with_parent`): an orphaned
-    worker would go on computing cells nobody collects. ``parent``: the pool's owner, for a
-    forked or spawned pool; None for a fork server's worker, whose parent is the fork server."""
+    worker would go on computing cells nobody collects; and keep its linear algebra to one
+    thread (:func:`one_blas_thread`). ``parent``: the pool's owner, for a forked or spawned pool;
+    None for a fork server's worker, whose parent is the fork server."""
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if parent is None:
         parent = _fork_server_pid or os.getppid()
     end_with_parent(parent)
+    one_blas_thread()
+
+
+# what the OpenBLAS builds numpy and scipy ship call their thread count setter
+BLAS_THREAD_SETTERS = ("openblas_set_num_threads64_", "openblas_set_num_threads", "scipy_openblas_set_num_threads",
+                       "scipy_openblas_set_num_threads64_")
+
+
+def one_blas_thread() -> int:
+    """Limit every OpenBLAS this process has loaded to one thread; returns how many it limited.
+    A pool has one worker per core already: each worker's BLAS threads would only take the
+    other workers' cores, and OpenBLAS's idle threads spin while they wait (a cold study of 20
+    variants on two workers spent 0.5-0.9 s more processor time with them). The libraries read
+    ``OPENBLAS_NUM_THREADS`` only when they load, which in a forked worker was long before; so
+    their own setter is called, found by name in the loaded libraries (Linux' map of them)."""
+    import ctypes
+
+    try:
+        with open("/proc/self/maps", encoding="utf-8") as maps:
+            libraries = {line.split()[-1] for line in maps if "openblas" in line.lower() and line.rstrip().endswith(".so")}
+    except OSError:
+        return 0  # not Linux: the libraries keep their own thread counts
+    limited = 0
+    for path in sorted(libraries):
+        try:
+            library = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for name in BLAS_THREAD_SETTERS:
+            setter = getattr(library, name, None)
+            if setter is not None:
+                setter(1)
+                limited += 1
+                break
+    return limited
