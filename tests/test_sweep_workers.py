@@ -93,3 +93,30 @@ def test_workers_die_with_their_killed_parent(tmp_path, command):
         for pid in family:
             if alive(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+def _started_worker() -> None:
+    from faceinspect.engine.processes import start_pool_worker
+
+    start_pool_worker(os.getppid())
+
+
+def test_a_ctrl_c_while_the_workers_start_is_held_until_they_ignore_it():
+    # was: a Ctrl+C to the process group in the moment a sweep's pool started its workers killed
+    # each one that had not yet ignored it, with a KeyboardInterrupt traceback apiece
+    import multiprocessing
+
+    from faceinspect.engine.processes import ctrl_c_held
+
+    # a terminal's Ctrl+C meets Python's handler; CI may start us with SIGINT ignored, which the worker would inherit
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with ctrl_c_held():
+            worker = multiprocessing.get_context("fork").Process(target=_started_worker)
+            worker.start()
+            assert worker.pid is not None
+            os.kill(worker.pid, signal.SIGINT)  # before it can have run a line of its own
+    finally:
+        signal.signal(signal.SIGINT, inherited)
+    worker.join(60)
+    assert worker.exitcode == 0

@@ -17,11 +17,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
+import signal
 import subprocess
 import sys
 import threading
+from collections.abc import Iterator
 from multiprocessing.context import BaseContext
 
 PRELOAD = ["faceinspect.engine.study"]  # numpy, scipy, trimesh and the engine, imported once in the server
@@ -146,7 +149,23 @@ def start_pool_worker(parent: int | None = None) -> None:
     worker would go on computing cells nobody collects. ``parent``: the pool's owner, for a
     forked pool; None for a fork server's worker, whose parent (the fork server) ends itself
     when its owner's pipes close."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl+C held back since the fork is dropped
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # as it was held back (ctrl_c_held)
     end_with_parent(os.getppid() if parent is None else parent)
+
+
+@contextlib.contextmanager
+def ctrl_c_held() -> Iterator[None]:
+    """Ctrl+C (SIGINT) blocked, not lost, while pool workers are started: a worker inherits the
+    block, so one that has not yet run :func:`start_pool_worker` (which ignores it) cannot die
+    of a KeyboardInterrupt, a traceback each, from a Ctrl+C to the whole process group; this
+    process gets its Ctrl+C as the block ends. Nothing is held where there is no signal mask."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)

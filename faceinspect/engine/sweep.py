@@ -28,7 +28,7 @@ import numpy as np
 
 from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY, parameters_of
 from faceinspect.engine.loading import load_scene
-from faceinspect.engine.processes import start_pool_worker
+from faceinspect.engine.processes import ctrl_c_held, start_pool_worker
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.study import frame_series
@@ -333,7 +333,8 @@ def run_on_pool(
             pending: dict[Future, Cell] = {}
             broken: list[Cell] = []
             try:
-                pending = {pool.submit(run_marked_cell, cell, marks.folder): cell for cell in todo}
+                with ctrl_c_held():  # the submissions start the workers
+                    pending = {pool.submit(run_marked_cell, cell, marks.folder): cell for cell in todo}
                 while pending:
                     done, _ = wait(pending, return_when=FIRST_COMPLETED)
                     for future in done:
