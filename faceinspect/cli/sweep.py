@@ -5,8 +5,18 @@ from __future__ import annotations
 
 import argparse
 import os
+import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+    from faceinspect.engine.sweep import Cell, CellFailed
+    from faceinspect.reports.sweep_tables import SweepStore
+
+    Outcome = dict[str, Any] | CellFailed
 
 EXIT_INTERRUPTED = 130
 EXIT_CELLS_FAILED = 1
@@ -16,7 +26,6 @@ SCHEDULER_SCHEMES = ("tcp", "tls")
 # A sweep beyond either needs --yes: a typo in a comma list should not start days of work.
 CONFIRM_CELLS = 1000
 CONFIRM_MINUTES = 10
-FASTEST_CELL_S = 0.5  # a cell on the default head takes 0.5-5 s: below this many, one is not timed
 
 
 def scheduler_address(text: str) -> str:
@@ -36,24 +45,60 @@ def scheduler_address(text: str) -> str:
     return text
 
 
-def _confirmed_size(todo: list, workers: int, where: str) -> None:
-    """Time the first cell (scene loading included, so the estimate errs long); an InputError
-    with the estimate when the sweep is over CONFIRM_CELLS cells or CONFIRM_MINUTES minutes."""
-    import time
+def timed_first_cell(cell: Cell, client: Any = None, clock: Callable[[], float] = time.perf_counter) -> tuple[Outcome, float]:
+    """Run ``cell`` alone and time it, scene loading included (so an estimate from it errs
+    long): here, or on the Dask cluster of ``client``. Its outcome (a failure too) is the
+    sweep's first, kept like any other."""
+    from faceinspect.engine.sweep import run_cells
 
-    from faceinspect.engine.sweep import run_cell
+    start = clock()
+    outcomes = run_cells([cell], 1, client)
+    try:
+        outcome = next(outcomes)
+    finally:
+        outcomes.close()
+    return outcome, clock() - start
+
+
+def cluster_threads(client: Any) -> int:
+    """How many cells a Dask cluster runs at once: its workers' threads."""
+    return max(1, sum(client.nthreads().values()))
+
+
+def size_refusal(cells: int, seconds_per_cell: float, workers: int, where: str) -> str | None:
+    """Why a sweep of ``cells`` cells, one taking ``seconds_per_cell`` on each of ``workers``,
+    needs --yes (more than CONFIRM_CELLS cells or CONFIRM_MINUTES minutes); None when it does not."""
+    minutes = seconds_per_cell * cells / max(workers, 1) / 60
+    if cells <= CONFIRM_CELLS and minutes <= CONFIRM_MINUTES:
+        return None
+    return (f"{cells} cells, about {minutes:.0f} min on {where} ({seconds_per_cell:.2g} s for the first): "
+            f"more than {CONFIRM_CELLS} cells or {CONFIRM_MINUTES} min; run again with --yes to start it")
+
+
+def first_cell_confirmed(todo: list[Cell], at_once: int, where: str, store: SweepStore, client: Any,
+                         clock: Callable[[], float], console: Console) -> list[CellFailed]:
+    """Unless the sweep lasts one cell anyway (no more of them than run at once), run the first
+    of ``todo`` alone, take it out of ``todo`` and keep its outcome in ``store`` (a failure is
+    returned); an InputError with the estimate when the sweep needs --yes (``size_refusal``)."""
+    from faceinspect.engine.sweep import CellFailed
     from faceinspect.errors import InputError
 
-    if len(todo) <= CONFIRM_CELLS and len(todo) * FASTEST_CELL_S / workers < CONFIRM_MINUTES * 60:
-        return  # not even at the fastest a cell runs could it pass the limit: no need to time one
-    start = time.perf_counter()
-    run_cell(todo[0])
-    per_cell = time.perf_counter() - start
-    minutes = per_cell * len(todo) / max(workers, 1) / 60
-    if len(todo) > CONFIRM_CELLS or minutes > CONFIRM_MINUTES:
-        raise InputError(None, None, f"{len(todo)} cells, about {minutes:.0f} min on {where} ({per_cell:.2g} s for the "
-                                     f"first): more than {CONFIRM_CELLS} cells or {CONFIRM_MINUTES} min; "
-                                     "run again with --yes to start it")
+    if len(todo) <= at_once:
+        return []
+    cells = len(todo)
+    outcome, seconds = timed_first_cell(todo.pop(0), client, clock)
+    failures = []
+    if isinstance(outcome, CellFailed):
+        failures.append(outcome)
+    else:
+        store.add(outcome)
+        store.flush()  # kept: a sweep run again after a refusal does not run it again
+    refusal = size_refusal(cells, seconds, at_once, where)
+    if refusal is not None:
+        kept = f"the first failed: {failures[0]}" if failures else "the first cell is kept"
+        raise InputError(None, None, f"{refusal} ({kept})")
+    console.print(f"the first cell took {seconds:.2g} s: about {seconds * cells / at_once / 60:.0f} min for all {cells}")
+    return failures
 
 
 def add_sweep_parser(sub: Any) -> None:
@@ -115,7 +160,7 @@ def sweep_blocks(args: argparse.Namespace) -> list:
     return blocks
 
 
-def cmd_sweep(args: argparse.Namespace) -> int:
+def cmd_sweep(args: argparse.Namespace, clock: Callable[[], float] = time.perf_counter) -> int:
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -166,18 +211,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         console.print(f"note: {capped}")
     where = f"Dask cluster {args.scheduler}" if args.scheduler else (
         "this process" if workers <= 1 else f"{workers} local processes")
-    if not args.yes and len(todo) > 1:
-        _confirmed_size(todo, 1 if args.scheduler else workers, where)
-
-    console.print(f"running {len(todo)} cells on {where}")
-
-    class Rate(ProgressColumn):
-        def render(self, task) -> Text:
-            speed = task.finished_speed or task.speed
-            return Text("" if speed is None else f"{speed:.2f} cells/s", style="cyan")
-
-    failures: list[CellFailed] = []
-    interrupted = False
     client = None
     if args.scheduler:
         from faceinspect.engine.sweep import CONNECT_TIMEOUT_S, dask_client
@@ -185,11 +218,28 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         console.print(f"connecting to the Dask scheduler at {args.scheduler} (waiting up to {CONNECT_TIMEOUT_S:g} s "
                       "for it to answer)")
         client = dask_client(args.scheduler)
+    at_once = workers if client is None else cluster_threads(client)
+    cells = len(todo)
+    try:
+        failures = [] if args.yes else first_cell_confirmed(todo, at_once, where, store, client, clock, console)
+    except BaseException:  # refused or interrupted: nothing more runs on the cluster
+        if client is not None:
+            client.close()
+        raise
+
+    console.print(f"running {cells} cells on {where}")
+
+    class Rate(ProgressColumn):
+        def render(self, task) -> Text:
+            speed = task.finished_speed or task.speed
+            return Text("" if speed is None else f"{speed:.2f} cells/s", style="cyan")
+
+    interrupted = False
     outcomes = run_cells(todo, workers, client, start_method="fork" if os.name == "posix" else None)
     try:
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), Rate(),
                       TextColumn("ETA"), TimeRemainingColumn(), TimeElapsedColumn(), console=console) as bar:
-            task = bar.add_task("cells", total=len(todo))
+            task = bar.add_task("cells", total=cells, completed=cells - len(todo))  # the first, timed, is done
             for outcome in outcomes:
                 if isinstance(outcome, CellFailed):
                     failures.append(outcome)
