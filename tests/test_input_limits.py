@@ -202,3 +202,28 @@ def test_a_picture_beyond_the_pixel_budget_is_refused_before_any_work():
     with pytest.raises(InputError, match=r"--size: expected at most 16,777,216 pixels"):
         parse_size("8192x8192")
 
+
+def test_a_strip_beyond_its_pixel_budget_is_refused_before_it_renders(tmp_path, monkeypatch, capsys):
+    # was: only each panel was held to the picture's budget, so a strip of many panels at
+    # 4096x4096 (16.7 Mpx each) was rendered, however many there were
+    from faceinspect.cli.main import main
+    from faceinspect.cli.options import MAX_PICTURE_PIXELS, MAX_STRIP_PIXELS, check_strip_pixels
+    from faceinspect.errors import InputError
+    from faceinspect.render import snapshot
+
+    assert MAX_STRIP_PIXELS == 4 * MAX_PICTURE_PIXELS == 67_108_864
+    check_strip_pixels(4, (4096, 4096))
+    check_strip_pixels(27, (1536, 1536))  # every study letter and the truth, three times the default size
+    with pytest.raises(InputError, match=r"expected a strip of at most 67,108,864 pixels \(its panels together\), "
+                                         r"got 5 panels of 4096x4096 \(83,886,080\)"):
+        check_strip_pixels(5, (4096, 4096))
+
+    def rendered(*args, **kwargs):
+        raise AssertionError("the strip was rendered")
+
+    monkeypatch.setattr(snapshot, "render_strip", rendered)
+    out = tmp_path / "strip.png"
+    assert main(["strip", "--variants", "A,B,C,D,E", "--size", "4096x4096", "--out", str(out)]) == 2
+    error = capsys.readouterr().err
+    assert "expected a strip of at most 67,108,864 pixels" in error and len(error.strip().splitlines()) == 1, error
+    assert not out.exists()

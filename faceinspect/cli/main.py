@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from faceinspect.cli.options import check_options, parse_size
+from faceinspect.cli.options import check_options, check_strip_pixels, parse_size
 
 if TYPE_CHECKING:
     from rich.text import Text
@@ -616,8 +616,9 @@ def cmd_strip(args) -> int:
     panels = resolve_variants(args.variants, scene)
     if scene.has_ground_truth:
         panels = [(GROUND_TRUTH, None), *panels]
-    measured = render_strip(engine, panels, args.frame, args.out, parse_size(args.size), args.view, args.heatmap,
-                            args.control_overlay)
+    size = parse_size(args.size)
+    check_strip_pixels(len(panels), size)
+    measured = render_strip(engine, panels, args.frame, args.out, size, args.view, args.heatmap, args.control_overlay)
     for m in measured:
         lve = f", LVE {m['lve_mm']:.2f} mm" if "lve_mm" in m else ""
         print(f"  {m['panel']}: lip roughness {m['roughness']:.4f}{lve}")

@@ -77,6 +77,19 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
+MAX_STRIP_PIXELS = 4 * MAX_PICTURE_PIXELS  # a strip's panels together: what four pictures may hold
+
+
+def check_strip_pixels(panels: int, size: tuple[int, int]) -> None:
+    """``strip``: ``panels`` pictures of ``size`` side by side, MAX_STRIP_PIXELS in all (each
+    is already within MAX_PICTURE_PIXELS: ``parse_size``)."""
+    w, h = size
+    if panels * w * h > MAX_STRIP_PIXELS:
+        raise InputError(None, None, f"--variants, --size: expected a strip of at most {MAX_STRIP_PIXELS:,} pixels "
+                                     f"(its panels together), got {panels} panels of {w}x{h} ({panels * w * h:,}); "
+                                     "give fewer variants or a smaller --size")
+
+
 # Every file a command writes where an option says: (command, option's attribute). An existing
 # file there is replaced only with --overwrite (a folder of exports: run --export, sweep --out,
 # has its own rule).
