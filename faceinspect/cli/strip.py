@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from faceinspect.cli.common import check_frame, letter_span, load, render_errors, study_letters
-from faceinspect.cli.options import add_profile_options, add_render_options
+from faceinspect.cli.options import add_profile_options, add_render_options, check_strip_pixels
 
 if TYPE_CHECKING:
     from faceinspect.engine.scene import Scene
@@ -66,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
     panels = resolve_variants(args.variants, scene)
     if scene.has_ground_truth:
         panels = [(GROUND_TRUTH, None), *panels]
+    check_strip_pixels(len(panels), args.size)
     measured = render_strip(engine, panels, args.frame, args.out, args.size, args.view, args.heatmap,
                             args.control_overlay)
     for m in measured:
