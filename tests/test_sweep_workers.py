@@ -189,3 +189,19 @@ def test_a_ctrl_c_while_the_workers_start_is_held_until_they_ignore_it():
         signal.signal(signal.SIGINT, inherited)
     worker.join(60)
     assert worker.exitcode == 0
+
+
+def test_an_engine_on_several_threads_keeps_blas_to_one_thread_each():
+    code = ("import sys, json; sys.path.insert(0, sys.argv[1]); import numpy, scipy.linalg\n"
+            "from test_sweep_workers import _blas_threads\n"
+            "from faceinspect.engine.run import Engine\n"
+            "before = _blas_threads(); Engine(None, threads=2)\n"
+            "print(json.dumps([before, _blas_threads()]))")
+    out = subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent)], capture_output=True, text=True,
+                         env=env(), check=True)
+    import json
+
+    before, after = json.loads(out.stdout)
+    if not before or max(before) == 1:
+        pytest.skip("no OpenBLAS with more than one thread here")
+    assert set(after) == {1}

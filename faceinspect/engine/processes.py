@@ -329,9 +329,10 @@ BLAS_THREAD_SETTERS = ("openblas_set_num_threads64_", "openblas_set_num_threads"
 
 def one_blas_thread() -> int:
     """Limit every OpenBLAS this process has loaded to one thread; returns how many it limited.
-    A pool has one worker per core already: each worker's BLAS threads would only take the
-    other workers' cores, and OpenBLAS's idle threads spin while they wait (a cold study of 20
-    variants on two workers spent 0.5-0.9 s more processor time with them). The libraries read
+    A pool has one worker per core already, and an engine that measures a run on several
+    threads has a thread per core: BLAS threads on top would only take those cores, and
+    OpenBLAS's idle threads spin while they wait (a cold study of 20 variants on two workers
+    spent about 1 s more processor time with them). The libraries read
     ``OPENBLAS_NUM_THREADS`` only when they load, which in a forked worker was long before; so
     their own setter is called, found by name in the loaded libraries (Linux' map of them)."""
     import ctypes

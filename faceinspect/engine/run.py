@@ -21,6 +21,7 @@ from faceinspect.algorithms import get_algorithm
 from faceinspect.algorithms.base import Binding
 from faceinspect.algorithms.weights import associate
 from faceinspect.engine.accessories import teeth_pieces
+from faceinspect.engine.processes import one_blas_thread
 from faceinspect.engine.scene import Scene
 from faceinspect.engine.variant import Variant
 from faceinspect.errors import FaceinspectError
@@ -143,6 +144,11 @@ class Engine:
         # chunks of one run measured on this many threads at once: the inspector, which waits for
         # a single run, uses the machine's cores; a study or sweep worker is already one per core
         self.threads = max(1, threads)
+        if self.threads > 1:
+            # each of its threads makes its own BLAS calls: OpenBLAS's threads on top only took
+            # the cores back and spun (at load 4, switching to T took 0.9-2.3 s with them,
+            # 0.5-0.6 s without; S 0.7-1.0 and 0.4-0.6 s)
+            one_blas_thread()
         self._bindings: dict[tuple, Binding] = {}
         self._restricted: dict[tuple, Binding] = {}
 
