@@ -64,8 +64,9 @@ def triangle_pieces(faces: np.ndarray, n_vertices: int) -> np.ndarray:
 def consistent_winding(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, int]:
     """Faces wound consistently (trimesh's traversal of the face adjacency), then turned outward
     (area-weighted normals pointing away from the centroid); returns them and how many changed.
-    Faces already consistent are kept as they are without trimesh, whose traversal would flip
-    none of them (and whose import cost every cold study about a third of a second)."""
+    Faces already consistent are kept as they are without trimesh: its ``fix_winding`` returns
+    at once for them (its own test, that every edge two triangles share is run both ways,
+    passes), and its import cost every cold study about a third of a second."""
     if winding_is_consistent(faces):
         fixed = np.asarray(faces, int)
     else:
