@@ -22,7 +22,8 @@ from faceinspect.engine.sweep import Cell, expand_grid, run_cells
 from faceinspect.errors import InputError
 from faceinspect.io.setup import read_setup
 from faceinspect.io.sweep import SweepBlock, parse_sweep
-from faceinspect.reports.sweep_tables import SWEEP_COLUMNS, SweepStore
+from faceinspect.reports.sweep_store import SweepStore
+from faceinspect.reports.sweep_tables import SWEEP_COLUMNS
 
 REPO = Path(__file__).resolve().parent.parent
 # 2 algorithms x 3 radii x 2 exponents: 12 distinct cells

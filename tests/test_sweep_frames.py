@@ -112,7 +112,8 @@ def test_skipped_means_only_already_done_an_algorithm_not_installed_is_not_run(t
 
 
 def test_a_level_left_empty_says_why():
-    from faceinspect.reports.validity import ValidityData, validity_markdown, validity_report
+    from faceinspect.metrics.validity_report import ValidityData, validity_report
+    from faceinspect.reports.validity import validity_markdown
 
     lve = np.arange(6.0)
     data = ValidityData("means only", [f"v{i}" for i in range(6)], ["a"] * 3 + ["b"] * 3,

@@ -13,7 +13,7 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from faceinspect.reports.sweep_tables import TABLE_FILES
+from faceinspect.reports.sweep_store import TABLE_FILES
 
 REPO = Path(__file__).resolve().parent.parent
 # A child that rewrites the tables of a folder of 40 finished cells, a different number of
@@ -21,7 +21,8 @@ REPO = Path(__file__).resolve().parent.parent
 WRITER = """
 import sys
 from types import SimpleNamespace
-from faceinspect.reports.sweep_tables import SWEEP_SCHEMA, SweepStore
+from faceinspect.reports.sweep_store import SweepStore
+from faceinspect.reports.sweep_tables import SWEEP_SCHEMA
 
 store = SweepStore(sys.argv[1])
 cells = []

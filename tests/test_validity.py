@@ -15,7 +15,8 @@ from faceinspect.metrics.validity import (
     permutation_spearman,
     within_groups,
 )
-from faceinspect.reports.validity import ValidityData, validity_markdown, validity_report
+from faceinspect.metrics.validity_report import ValidityData, validity_report
+from faceinspect.reports.validity import validity_markdown
 
 FAMILIES = 4
 PER_FAMILY = 6

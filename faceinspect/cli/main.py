@@ -488,9 +488,10 @@ def cmd_validity(args) -> int:
 
     from faceinspect.errors import InputError
     from faceinspect.metrics.validity import PERMUTATIONS, SEED
+    from faceinspect.metrics.validity_report import validity_report
     from faceinspect.render.charts import validity_scatters
     from faceinspect.reports.sweep_tables import read_sweep_data
-    from faceinspect.reports.validity import read_study_tables, validity_report, write_report
+    from faceinspect.reports.validity import read_study_tables, write_report
 
     permutations = PERMUTATIONS if args.permutations is None else args.permutations
     if permutations < 99:

@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     from rich.console import Console
 
     from faceinspect.engine.sweep import Cell, CellFailed
-    from faceinspect.reports.sweep_tables import SweepStore
+    from faceinspect.reports.sweep_store import SweepStore
 
     Outcome = dict[str, Any] | CellFailed
 
@@ -179,7 +179,8 @@ def cmd_sweep(args: argparse.Namespace, clock: Callable[[], float] = time.perf_c
     from faceinspect.engine.sweep import CellFailed, expand_grid, run_cells
     from faceinspect.errors import InputError
     from faceinspect.io.setup import read_setup
-    from faceinspect.reports.sweep_tables import SweepStore, validity_lines
+    from faceinspect.reports.sweep_store import SweepStore
+    from faceinspect.reports.validity import validity_lines
 
     if args.workers is not None and args.workers < 1:
         raise InputError(None, None, f"--workers: expected at least 1, got {args.workers}")

@@ -97,7 +97,7 @@ def variant_chart(rows, title: str, path: Path) -> None:
 def validity_scatters(report, data, out: Path) -> list[Path]:
     """``validity-strongest.png`` and ``validity-weakest.png``: the signal-error pairs with the
     largest and smallest |rho| over the variants, one point per distinct variant, coloured by
-    algorithm family, each named (``report``/``data`` from ``faceinspect.reports.validity``)."""
+    algorithm family, each named (``report``/``data`` from ``faceinspect.metrics.validity_report``)."""
     from faceinspect.reports.validity import ERROR_TITLES, RHO, pairs_by_strength
 
     plt = _pyplot()
