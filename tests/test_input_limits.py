@@ -170,24 +170,24 @@ def test_the_estimate_is_the_first_cells_time_by_the_cells_over_the_workers():
 def test_a_sweep_of_slow_cells_under_the_cell_limit_asks_and_keeps_its_first_cell(tmp_path, monkeypatch):
     # was: under 1,000 cells a sweep was timed only if it could pass 10 minutes at 0.5 s a cell,
     # so 3 cells of 5 minutes each started unasked; and a timed cell was run again by the pool
-    from faceinspect.cli.sweep import cmd_sweep
+    from faceinspect.cli import sweep
     from faceinspect.errors import InputError
 
     runs, given = _counted_runs(monkeypatch)
     with pytest.raises(InputError, match=r"3 cells, about 15 min on this process \(3e\+02 s for the first\): .*"
                                          r"run again with --yes to start it \(the first cell is kept\)"):
-        cmd_sweep(_sweep_args(tmp_path, *SLOW_GRID), clock=_clock(300.0))
+        sweep.run(_sweep_args(tmp_path, *SLOW_GRID), clock=_clock(300.0))
     assert len(runs) == 1 and given == [runs]  # timed alone
-    assert cmd_sweep(_sweep_args(tmp_path, *SLOW_GRID, "--yes")) == 0
+    assert sweep.run(_sweep_args(tmp_path, *SLOW_GRID, "--yes")) == 0
     assert len(runs) == len(set(runs)) == 3 and given[1] == runs[1:]  # resumed: the kept cell is not run again
     assert len(pq.read_table(tmp_path / "sweep" / "sweep.parquet")) == 3
 
 
 def test_the_timed_first_cell_is_the_sweeps_first_and_is_not_run_again(tmp_path, monkeypatch, capsys):
-    from faceinspect.cli.sweep import cmd_sweep
+    from faceinspect.cli import sweep
 
     runs, given = _counted_runs(monkeypatch)
-    assert cmd_sweep(_sweep_args(tmp_path, *SLOW_GRID), clock=_clock(1.0)) == 0
+    assert sweep.run(_sweep_args(tmp_path, *SLOW_GRID), clock=_clock(1.0)) == 0
     assert "the first cell took 1 s: about 0 min for all 3" in capsys.readouterr().out
     assert len(runs) == len(set(runs)) == 3
     assert given == [runs[:1], runs[1:]]  # the first alone, then the others

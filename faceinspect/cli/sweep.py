@@ -4,11 +4,12 @@ process pool or a Dask cluster, resumable, into Parquet and CSV (see docs/sweeps
 from __future__ import annotations
 
 import argparse
-import os
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+from faceinspect.cli.options import workers_count
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -101,7 +102,7 @@ def first_cell_confirmed(todo: list[Cell], at_once: int, where: str, store: Swee
     return failures
 
 
-def add_sweep_parser(sub: Any) -> None:
+def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sweep", help="run a grid of variants x parameters x profiles (locally or on a Dask cluster) into Parquet")
     p.add_argument("--setup", type=Path, help="setup file (default: the embedded setups/setup.txt)")
     p.add_argument("--profiles", help="comma list of profiles (default: the setup's default profile)")
@@ -116,7 +117,8 @@ def add_sweep_parser(sub: Any) -> None:
                    help="sweep file: key=value blocks whose values may be comma lists; the options fill what a block leaves out")
     p.add_argument("--out", type=Path, required=True, metavar="DIR",
                    help="folder for sweep.parquet, sweep.csv, labels.parquet, frames.parquet, validity.json (re-running resumes)")
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: one per core; 1 runs in this process)")
+    p.add_argument("--workers", type=workers_count, default=None,
+                   help="local processes (default: one per core; 1 runs in this process)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", type=scheduler_address,
                    help="run on the Dask cluster of this scheduler instead")
     p.add_argument("--yes", action="store_true",
@@ -160,7 +162,7 @@ def sweep_blocks(args: argparse.Namespace) -> list:
     return blocks
 
 
-def cmd_sweep(args: argparse.Namespace, clock: Callable[[], float] = time.perf_counter) -> int:
+def run(args: argparse.Namespace, clock: Callable[[], float] = time.perf_counter) -> int:
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -182,8 +184,6 @@ def cmd_sweep(args: argparse.Namespace, clock: Callable[[], float] = time.perf_c
     from faceinspect.reports.sweep_store import SweepStore
     from faceinspect.reports.validity import validity_lines
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError(None, None, f"--workers: expected at least 1, got {args.workers}")
     if args.workers is not None and args.scheduler:
         raise InputError(None, None, "--workers and --scheduler: give one (a cluster has its own workers)")
     setup = read_setup(args.setup or paths.DEFAULT_SETUP)
@@ -236,17 +236,20 @@ def cmd_sweep(args: argparse.Namespace, clock: Callable[[], float] = time.perf_c
             return Text("" if speed is None else f"{speed:.2f} cells/s", style="cyan")
 
     interrupted = False
-    outcomes = run_cells(todo, workers, client, start_method="fork" if os.name == "posix" else None)
+    outcomes = run_cells(todo, workers, client)
     try:
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), Rate(),
-                      TextColumn("ETA"), TimeRemainingColumn(), TimeElapsedColumn(), console=console) as bar:
+                      TextColumn("ETA"), TimeRemainingColumn(), TimeElapsedColumn(), console=console,
+                      auto_refresh=False) as bar:  # no refresh thread: the pool may fork
             task = bar.add_task("cells", total=cells, completed=cells - len(todo))  # the first, timed, is done
+            bar.refresh()
             for outcome in outcomes:
                 if isinstance(outcome, CellFailed):
                     failures.append(outcome)
                 else:
                     store.add(outcome)
                 bar.advance(task)
+                bar.refresh()
     except KeyboardInterrupt:
         interrupted = True
     finally:

@@ -11,15 +11,11 @@ from __future__ import annotations
 
 import itertools
 import json
-import multiprocessing
 import os
-import signal
 import socket
 import threading
 import time
 from collections.abc import Generator
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -28,11 +24,11 @@ import numpy as np
 
 from faceinspect.algorithms import NEEDS_EXTRA, REGISTRY, parameters_of
 from faceinspect.engine.loading import load_scene
-from faceinspect.engine.processes import ctrl_c_held, start_pool_worker
+from faceinspect.engine.processes import run_on_workers
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.run import Engine, RunResult
 from faceinspect.engine.study import frame_series
-from faceinspect.engine.variant import Variant
+from faceinspect.engine.variant import Variant, VariantError
 from faceinspect.errors import InputError
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.io.setup import PATH_KEYS, SetupFile
@@ -45,7 +41,7 @@ ERROR_NAMES = ("lve_mm2", "lve_mm", "mve_mm", "aperture_ratio")
 FILE_KINDS = {"meshpath": "head mesh", "teethpath": "teeth mesh", "registration": "registration file",
               "animation": "animation file", "controlpath": "control mesh", "labels": "label file",
               "perceptual": "perceptual table", "blendshapes": "blendshape file"}
-RETRIES = 2  # Dask retries of a cell whose task raised (a lost worker is rescheduled by Dask anyway)
+RETRIES = 2  # runs again of a cell whose pool worker died, or whose Dask task raised (Dask reschedules a lost worker's)
 
 
 @dataclass(frozen=True)
@@ -93,6 +89,10 @@ def _count(n: int, thing: str) -> str:
 
 
 # -- grid expansion --------------------------------------------------------------------------
+# A variant's key -> the sweep's key for its values (a parameter's is its name).
+AXIS_OF = {"algorithm": "algorithms", "weights": "weights", "radius": "radii", "discontinuity": "discontinuity"}
+
+
 def _axis(block: SweepBlock, name: str) -> list[str | None]:
     return list(block.values.get(name, [])) or [None]
 
@@ -161,10 +161,9 @@ def expand_grid(blocks: list[SweepBlock], setup: SetupFile, control: str | Path 
                     weights, radius = "none", None
                 try:
                     variant = variant_from_profile(profile, algorithm, weights, radius, given, discontinuity)
-                except InputError as exc:
-                    if exc.path is not None:  # the profile's own line is the better pointer
-                        raise
-                    raise block.error(_key_named(exc.expected, names), exc.expected) from None
+                except VariantError as exc:  # a value of the block's (the profile's own have its file and line)
+                    axis = AXIS_OF.get(exc.key, exc.key)
+                    raise block.error(axis, f"{axis}: {exc.reason}") from None
                 reasons += _not_applying(variant, radius, given)
                 for reason in reasons:
                     left_out[reason] = left_out.get(reason, 0) + 1
@@ -185,17 +184,6 @@ def _not_applying(variant: Variant, radius: str | None, given: dict[str, str | N
         if not parameter.applies_to(setting):
             reasons.append(f"{name} applies only {parameter.applies_when}")
     return reasons
-
-
-def _key_named(message: str, params: list[str]) -> str | None:
-    for name in params:
-        if f"'{name}'" in message or message.startswith(f"{name}:"):
-            return name
-    for axis, word in (("radii", "radius"), ("weights", "weight"), ("discontinuity", "discontinuity"),
-                       ("algorithms", "algorithm")):
-        if word in message:
-            return axis
-    return None
 
 
 # -- worker side -------------------------------------------------------------------------------
@@ -293,8 +281,7 @@ class CellFailed(Exception):
         super().__init__(f"{cell.profile}: {cell.variant.label}: {type(error).__name__}: {error}")
 
 
-def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None,
-              start_method: str | None = None) -> Generator[dict[str, Any] | CellFailed, None, None]:
+def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None) -> Generator[dict[str, Any] | CellFailed, None, None]:
     """Outcomes as cells finish (any order): in this process (``workers=1``), a process pool,
     or the Dask cluster at ``scheduler`` (its address, or a ``distributed.Client``). Closing the
     iterator (or Ctrl+C while it waits) cancels what has not started."""
@@ -309,106 +296,20 @@ def run_cells(cells: list[Cell], workers: int = 1, scheduler: Any = None,
             except Exception as exc:
                 yield CellFailed(cell, exc)
     else:
-        yield from run_on_pool(cells, workers, start_method)
+        yield from run_on_pool(cells, workers)
 
 
-def run_on_pool(
-    cells: list[Cell], workers: int, start_method: str | None = None
-) -> Generator[dict[str, Any] | CellFailed, None, None]:
-    """Outcomes from a pool of ``workers`` processes (even one), each loading its scenes itself.
-
-    A worker that dies (SIGKILL, the out-of-memory killer, a crash in native code) breaks a
-    ``ProcessPoolExecutor`` and fails every cell not yet finished. Those cells are run again on
-    a new pool; only the cells the dead worker was running (each worker marks the cell it runs,
-    :class:`RunningMarks`) count a death, and a cell whose worker died ``RETRIES + 1`` times is
-    reported as failed, so a cell that crashes its worker cannot stop the others."""
-    method = start_method or ("fork" if os.name == "posix" and threading.active_count() == 1 else "spawn")
-    context = multiprocessing.get_context(method)
-    parent = os.getpid() if method == "fork" else None
-    deaths: dict[str, int] = {}
-    todo = list(cells)
-    with RunningMarks() as marks:
-        while todo:
-            pool = ProcessPoolExecutor(workers, mp_context=context, initializer=start_pool_worker, initargs=(parent,))
-            pending: dict[Future, Cell] = {}
-            broken: list[Cell] = []
-            try:
-                with ctrl_c_held():  # the submissions start the workers
-                    pending = {pool.submit(run_marked_cell, cell, marks.folder): cell for cell in todo}
-                while pending:
-                    done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                    for future in done:
-                        cell = pending.pop(future)
-                        error = future.exception()
-                        if isinstance(error, BrokenProcessPool):
-                            broken.append(cell)
-                        else:
-                            yield CellFailed(cell, error) if error is not None else future.result()
-            finally:
-                pool.shutdown(wait=True, cancel_futures=True)
-            killed = marks.take_dead()
-            todo = []
-            for cell in broken:
-                deaths[cell.key] = deaths.get(cell.key, 0) + (cell.key in killed)
-                if deaths[cell.key] > RETRIES:
-                    yield CellFailed(cell, WorkerDied(f"its worker process died {deaths[cell.key]} times"))
-                else:
-                    todo.append(cell)
-
-
-class WorkerDied(Exception):
-    """The process running a cell ended without an answer (killed, out of memory, crashed)."""
-
-
-class RunningMarks:
-    """A private folder where each pool worker marks the cell it is running: ``<pid>`` holds
-    the cell's key while it runs. After a pool breaks, the marks of processes that died
-    mid-cell name the cells that cost a worker; a worker the broken pool stopped itself
-    (SIGTERM) removes its mark on the way out."""
-
-    def __init__(self) -> None:
-        import tempfile
-
-        self.folder = tempfile.mkdtemp(prefix="faceinspect-running-")
-
-    def __enter__(self) -> RunningMarks:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        import shutil
-
-        shutil.rmtree(self.folder, ignore_errors=True)
-
-    def take_dead(self) -> set[str]:
-        """The keys of cells whose worker died while running them; their marks are removed."""
-        keys = set()
-        for mark in Path(self.folder).iterdir():
-            try:
-                keys.add(mark.read_text(encoding="utf-8"))
-                mark.unlink()
-            except OSError:
-                continue
-        return keys
-
-
-def run_marked_cell(cell: Cell, marks: str) -> dict[str, Any]:
-    """:func:`run_cell` with this process' mark set in ``marks`` while it runs."""
-    mark = Path(marks) / str(os.getpid())
-    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
-        signal.signal(signal.SIGTERM, _unmark_and_exit(mark))
-    mark.write_text(cell.key, encoding="utf-8")
+def run_on_pool(cells: list[Cell], workers: int) -> Generator[dict[str, Any] | CellFailed, None, None]:
+    """Outcomes from a pool of ``workers`` processes (even one), each loading its scenes itself:
+    :func:`faceinspect.engine.processes.run_on_workers`, so a worker that dies costs only the
+    cell it was running, which runs again (a cell whose worker died ``RETRIES + 1`` times is
+    reported as failed, so a cell that crashes its worker cannot stop the others)."""
+    outcomes = run_on_workers(run_cell, cells, workers, retries=RETRIES)
     try:
-        return run_cell(cell)
+        for index, outcome in outcomes:
+            yield CellFailed(cells[index], outcome) if isinstance(outcome, BaseException) else outcome
     finally:
-        mark.unlink(missing_ok=True)
-
-
-def _unmark_and_exit(mark: Path):
-    def handler(signum: int, frame: object) -> None:
-        mark.unlink(missing_ok=True)
-        os._exit(128 + signum)
-
-    return handler
+        outcomes.close()
 
 
 CONNECT_TIMEOUT_S = 10.0
