@@ -2,7 +2,34 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
+import pytest
+
+from faceinspect.errors import InputError
+
+REPO = Path(__file__).resolve().parent.parent
+CHILD_ENV = {**os.environ, "PYTHONPATH": str(REPO)}  # a subprocess imports this tree's faceinspect
+# a variant whose numbers overflow: rbf's multiquadric kernel with epsilon near the largest float
+HUGE_EPSILON = "name=X\nvariant=rbf, epsilon beyond its arithmetic\ninterpolation=rbf\nkernel=multiquadric\nepsilon=1e308\n"
+
+
+def run_cli(*argv: str, cwd: Path) -> subprocess.CompletedProcess:
+    """``faceinspect ARGV`` in a subprocess: a FIFO read by mistake would block the test for ever."""
+    return subprocess.run([sys.executable, "-m", "faceinspect", *argv], capture_output=True, text=True, cwd=cwd,
+                          env=CHILD_ENV, timeout=120)
+
+
+def raises_naming(path: Path, func, *args, match: str | None = None) -> InputError:
+    """The InputError ``func(*args)`` raises, asserted to name the file ``path``."""
+    with pytest.raises(InputError, match=match) as info:
+        func(*args)
+    assert info.value.path is not None and info.value.path.name == path.name
+    return info.value
 
 
 def grid_mesh(n: int = 11, size: float = 2.0) -> tuple[np.ndarray, np.ndarray]:

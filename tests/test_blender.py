@@ -99,7 +99,7 @@ def test_laplacian_deform_holds_the_nape_and_follows_the_control_points():
 @needs_bpy
 @pytest.mark.parametrize("name", PEERS)
 def test_a_control_point_of_no_triangle_drives_nothing(name):
-    from test_fidelity import with_stray_point
+    from test_weights import with_stray_point
 
     ctx, stray = with_stray_point()
     binding = bind(ctx, name)

@@ -2,9 +2,12 @@ import dataclasses
 
 import numpy as np
 import pytest
+from helpers import HUGE_EPSILON
 
+from faceinspect import paths
 from faceinspect.engine.loading import load_scene
-from faceinspect.engine.run import Cancelled, Engine
+from faceinspect.engine.run import Cancelled, Engine, NonFiniteRun
+from faceinspect.engine.study import read_study, run_study
 from faceinspect.engine.variant import Variant
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
 from faceinspect.io.syllables import THESIS_SYLLABLES
@@ -180,3 +183,46 @@ def test_profile_reach_sets_the_geodesic_test(tmp_path, default_scene):
     loose, tight = default_scene.bind_context().closest, strict.bind_context().closest
     assert len(tight.vertex) <= len(loose.vertex)
     assert not (np.array_equal(loose.vertex, tight.vertex) and np.array_equal(loose.element, tight.element))
+
+
+def test_extreme_but_valid_numbers_give_finite_tables(tmp_path, default_result):
+    from faceinspect.reports.exports import export_run
+
+    # the head near the edge of the coordinate range, turned almost all the way round, at 9999 fps;
+    # then a control-point animation with 10 m displacements over 0..86000 s
+    (tmp_path / "s.txt").write_text("name=far\nposition=900000 -900000 900000\nrotation=359 -179 90\nfps=9999\n\n"
+                                    "name=wild\nanimation=a.npz\n")
+    rng = np.random.default_rng(0)
+    np.savez(tmp_path / "a.npz", displacements=rng.uniform(-1e4, 1e4, (4, 111, 3)), times=np.array([0, 1e-6, 2e-6, 86000.0]))
+    far = load_scene(tmp_path / "s.txt", "far")
+    result = Engine(far).run(Variant.create())
+    # roughness does not depend on where the head is: the default placement's numbers, up to the
+    # rounding of coordinates near 1e6 (measured: 2e-5 at most on values about 0.1-0.3)
+    np.testing.assert_allclose(result.summary, default_result.summary, rtol=1e-3, atol=1e-6)
+    assert result.times[-1] == pytest.approx((far.n_frames - 1) / 9999)
+    wild = Engine(load_scene(tmp_path / "s.txt", "wild"))
+    for variant in (
+        Variant.create(),
+        Variant.create("renato1", "distance", "1e5"),
+        Variant.create("rbf", params={"smoothing": 1e6}),
+    ):
+        r = wild.run(variant)
+        for values in (r.per_lip, r.summary, r.syllables.mean_roughness, r.control_residual):
+            assert np.all(np.isfinite(values)), variant.label
+        folder = export_run(r, tmp_path / "out")
+        assert "nan" not in (folder / "dataMetrics.txt").read_text() and "inf" not in (folder / "syllables.csv").read_text()
+
+
+def test_a_variant_of_non_finite_numbers_is_refused_at_its_first_chunk(tmp_path):
+    # was: study wrote nan into lve, lve_mm, mve, aperture_ratio and control_residual, exit 0
+    study_file = tmp_path / "study.txt"
+    study_file.write_text(HUGE_EPSILON)
+    (variant,) = read_study(study_file)
+    engine = Engine(load_scene(paths.DEFAULT_SETUP), chunk=32)
+    assert engine.scene.n_frames > 2 * engine.chunk
+    done: list[float] = []
+    with pytest.raises(NonFiniteRun, match=r"epsilon=1e\+308.*not finite from frame 0"):
+        engine.run(variant.variant, progress=lambda fraction, _: done.append(fraction))
+    assert done == [0.0]  # refused before any chunk was reported done
+    with pytest.raises(NonFiniteRun):
+        run_study(variants=[variant], workers=1)

@@ -128,3 +128,24 @@ def test_profile_overrides_and_undeclared_parameters():
     assert v.weights == "planarbones" and v.radius == Radius(50, True)
     with pytest.raises(InputError, match="radius"):
         variant_from_profile(parse_setup("name=y\nweights=distance\n").profile())
+
+
+def test_setup_fps_out_of_range_and_far_placement_are_errors_on_their_line(tmp_path, default_scene):
+    for body, line in (("fps=1e-320", 2), ("position=0 0 1e308", 2), ("fps=1e9", 2)):
+        setup = tmp_path / "s.txt"
+        setup.write_text(f"name=t\n{body}\n")
+        with pytest.raises(InputError) as info:
+            load_scene(setup)
+        assert info.value.line == line and info.value.path == setup
+
+
+@pytest.mark.parametrize(("line", "expected"), [
+    ("scale=1e-300", r"scale=1e-300 makes the head 0 mm across; expected 1 to"),  # was an internal error
+    ("lipvertices=99999999999999999999999 3", r"s\.txt:3: lipvertices: expected"),  # was an overflow
+    ("rings=99999999999999999999999", r"s\.txt:3: rings: expected"),
+])
+def test_typed_counts_and_scales_beyond_their_bounds_are_errors(tmp_path, line, expected):
+    setup = tmp_path / "s.txt"
+    setup.write_text(f"name=t\ndefault=1\n{line}\n")
+    with pytest.raises(InputError, match=expected):
+        load_scene(setup)

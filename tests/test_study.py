@@ -1,7 +1,11 @@
 import csv
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
+from helpers import HUGE_EPSILON
 
 from faceinspect import paths
 from faceinspect.cli.main import main
@@ -71,7 +75,6 @@ def test_a_forked_study_loads_its_scene_once_before_the_workers(tmp_path, monkey
     """Where the pool forks, the scene is loaded in the study's process and inherited: no
     worker loads it again (each one did, on the same cores as the others' runs)."""
     import multiprocessing
-    import os
 
     import faceinspect.engine.study as study
 
@@ -91,3 +94,13 @@ def test_a_forked_study_loads_its_scene_once_before_the_workers(tmp_path, monkey
     assert loads.read_text().split() == [str(os.getpid())]
     assert [r.letter for r in rows] == ["B", "K"] and all(np.isfinite(r.mean) for r in rows)
     assert "engine" not in study._WORKER  # the next study may be another scene
+
+
+def test_the_study_cli_refuses_it_with_one_line_and_writes_no_csv(tmp_path):
+    study_file = tmp_path / "study.txt"
+    study_file.write_text(HUGE_EPSILON)
+    done = subprocess.run([sys.executable, "-m", "faceinspect", "study", "--variants", str(study_file), "--workers", "1000",
+                           "--csv", str(tmp_path / "study.csv")], capture_output=True, text=True, timeout=600)
+    assert done.returncode != 0 and not (tmp_path / "study.csv").exists()
+    assert "not finite" in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
+    assert f"--workers 1000: using 1 (at most one per core, {os.cpu_count()}, and per task, 1)" in done.stdout

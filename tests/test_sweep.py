@@ -1,6 +1,8 @@
-"""``faceinspect sweep``: grid expansion, the tables, resuming after Ctrl+C, and a real Dask
-cluster (``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1)."""
+"""``faceinspect sweep``: grid expansion, the tables, resuming after Ctrl+C, a real Dask cluster
+(``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1), the ``--scheduler`` option's
+checks, and the estimate from the first cell that a long sweep needs ``--yes`` for."""
 
+import itertools
 import json
 import os
 import re
@@ -460,3 +462,114 @@ async def test_sweep_compare_sorts_from_the_keyboard_and_a_refused_filter_is_not
         assert any("still showing radius=20" in m for m in seen)
         await pilot.press("tab")  # left unapplied: the applied filter is what the field shows
         assert field.value == "radius=20" and not field.has_class("-invalid") and table.row_count == 4
+
+
+def _sweep_cli(tmp_path, *options: str, without_dask: bool = False) -> subprocess.CompletedProcess:
+    hide = "import sys; sys.modules['distributed'] = None; " if without_dask else "import sys; "
+    code = hide + "from faceinspect.cli.main import main; sys.exit(main(sys.argv[1:]))"
+    return subprocess.run([sys.executable, "-c", code, "sweep", "--out", str(tmp_path / "sweep"), "--algorithms",
+                           "barycentrics1", *options], capture_output=True, text=True, timeout=300)
+
+
+def test_a_malformed_scheduler_address_is_refused_where_the_option_is_read(tmp_path):
+    # was: a clear error, then a traceback from distributed's Client.__del__ twenty seconds later
+    done = _sweep_cli(tmp_path, "--scheduler", "nonsense")
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "--scheduler: expected a Dask scheduler address tcp://HOST:PORT" in done.stderr
+
+
+def test_without_dask_the_scheduler_says_how_to_install_it(tmp_path):
+    # was: ModuleNotFoundError, exit 70
+    done = _sweep_cli(tmp_path, "--scheduler", "tcp://127.0.0.1:1", without_dask=True)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert "pip install 'faceinspect[dask]'" in done.stderr
+
+
+def test_a_closed_port_says_what_it_waited_for():
+    from faceinspect.engine.sweep import dask_client
+
+    with pytest.raises(InputError, match=r"no Dask scheduler answered at tcp://127\.0\.0\.1:1 within 0\.5 s"):
+        dask_client("tcp://127.0.0.1:1", timeout=0.5)
+
+
+def test_a_sweep_of_over_a_thousand_cells_asks_for_yes_with_its_estimate(tmp_path):
+    # was: a 10,000-cell sweep started on one process with no estimate and no warning
+    epsilons = ",".join(str(i) for i in range(1, 1002))
+    done = _sweep_cli(tmp_path, "--param", f"epsilon={epsilons}", "--algorithms", "rbf", "--param", "kernel=gaussian",
+                      "--workers", "1")
+    assert done.returncode == 2, done.stderr
+    assert "1001 cells, about" in done.stderr and "run again with --yes" in done.stderr
+    assert not (tmp_path / "sweep" / "sweep.parquet").exists()
+
+
+SLOW_GRID = ("--algorithms", "barycentrics2", "--weights", "distance", "--radii", "10,20,30", "--workers", "1")
+
+
+def _sweep_args(tmp_path, *options: str):
+    from faceinspect.cli.main import build_parser
+
+    return build_parser().parse_args(["sweep", "--out", str(tmp_path / "sweep"), *options])
+
+
+def _clock(seconds_per_reading: float):
+    """A clock each reading of which is ``seconds_per_reading`` after the one before: what a
+    cell costs is then fixed, not the machine's."""
+    readings = itertools.count()
+    return lambda: next(readings) * seconds_per_reading
+
+
+def _counted_runs(monkeypatch) -> tuple[list[str], list[list[str]]]:
+    """The keys of the cells run, each time one is run, and the cells given to each executor."""
+    from faceinspect.engine import sweep
+
+    runs: list[str] = []
+    given: list[list[str]] = []
+    run_cell, run_cells = sweep.run_cell, sweep.run_cells
+
+    def counted_cell(cell):
+        runs.append(cell.key)
+        return run_cell(cell)
+
+    def counted_cells(cells, *args, **kwargs):
+        given.append([c.key for c in cells])
+        return run_cells(cells, *args, **kwargs)
+
+    monkeypatch.setattr(sweep, "run_cell", counted_cell)
+    monkeypatch.setattr(sweep, "run_cells", counted_cells)
+    return runs, given
+
+
+def test_the_estimate_is_the_first_cells_time_by_the_cells_over_the_workers():
+    from faceinspect.cli.sweep import size_refusal
+
+    # the issue's case: 1,000 cells of 3 s on 2 workers is 25 minutes, which started unasked
+    assert "1000 cells, about 25 min on 2 local processes" in str(size_refusal(1000, 3.0, 2, "2 local processes"))
+    assert "1001 cells" in str(size_refusal(1001, 0.01, 8, "8 local processes"))
+    assert size_refusal(999, 1.0, 2, "2 local processes") is None  # 8 minutes
+    assert size_refusal(20, 60.0, 2, "2 local processes") is None and size_refusal(21, 60.0, 2, "x") is not None
+
+
+def test_a_sweep_of_slow_cells_under_the_cell_limit_asks_and_keeps_its_first_cell(tmp_path, monkeypatch):
+    # was: under 1,000 cells a sweep was timed only if it could pass 10 minutes at 0.5 s a cell,
+    # so 3 cells of 5 minutes each started unasked; and a timed cell was run again by the pool
+    from faceinspect.cli import sweep
+
+    runs, given = _counted_runs(monkeypatch)
+    with pytest.raises(InputError, match=r"3 cells, about 15 min on this process \(3e\+02 s for the first\): .*"
+                                         r"run again with --yes to start it \(the first cell is kept\)"):
+        sweep.run(_sweep_args(tmp_path, *SLOW_GRID), clock=_clock(300.0))
+    assert len(runs) == 1 and given == [runs]  # timed alone
+    assert sweep.run(_sweep_args(tmp_path, *SLOW_GRID, "--yes")) == 0
+    assert len(runs) == len(set(runs)) == 3 and given[1] == runs[1:]  # resumed: the kept cell is not run again
+    assert len(pq.read_table(tmp_path / "sweep" / "sweep.parquet")) == 3
+
+
+def test_the_timed_first_cell_is_the_sweeps_first_and_is_not_run_again(tmp_path, monkeypatch, capsys):
+    from faceinspect.cli import sweep
+
+    runs, given = _counted_runs(monkeypatch)
+    assert sweep.run(_sweep_args(tmp_path, *SLOW_GRID), clock=_clock(1.0)) == 0
+    assert "the first cell took 1 s: about 0 min for all 3" in capsys.readouterr().out
+    assert len(runs) == len(set(runs)) == 3
+    assert given == [runs[:1], runs[1:]]  # the first alone, then the others
+    assert set(pq.read_table(tmp_path / "sweep" / "sweep.parquet").column("cell").to_pylist()) == set(runs)

@@ -1,11 +1,14 @@
 """A variant is checked in one place (``engine/variant.py``), which raises VariantError(key,
 value, reason); the CLI names the key by its option, a setup profile by its key and line, the
-sweep by its block's key, each with the same reason."""
+sweep by its block's key, each with the same reason. A parameter's value is a finite number
+(``algorithms/base.py`` ``Parameter.validate``)."""
 
 from __future__ import annotations
 
 import pytest
 
+from faceinspect.algorithms import parameters_of
+from faceinspect.algorithms.base import Parameter
 from faceinspect.cli.main import main
 from faceinspect.engine.profiles import variant_from_profile
 from faceinspect.engine.variant import Variant, VariantError
@@ -84,3 +87,18 @@ def test_the_sweep_names_the_blocks_key_and_line(tmp_path):
     with pytest.raises(InputError) as refused:
         expand_grid(parse_sweep(sweep.read_text(), sweep), read_setup(paths.DEFAULT_SETUP))
     assert str(refused.value) == f"{sweep}:3: radii: expected a non-negative number, optionally with %, got 'ten'"
+
+
+def test_parameter_values_refuse_nan_and_infinity():
+    alpha = Parameter("alpha", float, 2.0, "", minimum=1e-6)
+    for bad in ("nan", float("nan"), "inf", float("-inf"), "1e999"):
+        with pytest.raises(ValueError, match="finite"):
+            alpha.validate(bad)
+    with pytest.raises(ValueError, match="expected a number"):
+        alpha.validate("two")
+    normalize = {p.name: p for p in parameters_of("planarbones")}["normalize"]
+    assert normalize.validate("0") == 0
+    with pytest.raises(ValueError):
+        normalize.validate("2")
+    with pytest.raises(VariantError, match="alpha: expected a finite number"):
+        Variant.create("renato2", params={"alpha": float("nan")})
