@@ -10,10 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from faceinspect import paths
 from faceinspect.errors import InputError
+from faceinspect.io.blendshapes import load_blendshapes
 
 REPO = Path(__file__).resolve().parent.parent
 CHILD_ENV = {**os.environ, "PYTHONPATH": str(REPO)}  # a subprocess imports this tree's faceinspect
+HEAD_NAMES = load_blendshapes(paths.DEFAULT_BLENDSHAPES).names  # the embedded head's 52 units, in its order
 # a variant whose numbers overflow: rbf's multiquadric kernel with epsilon near the largest float
 HUGE_EPSILON = "name=X\nvariant=rbf, epsilon beyond its arithmetic\ninterpolation=rbf\nkernel=multiquadric\nepsilon=1e308\n"
 

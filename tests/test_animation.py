@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from faceinspect.errors import InputError
@@ -22,3 +23,18 @@ def test_fau_header_and_row_widths_must_agree():
     assert info.value.line == 2
     with pytest.raises(InputError):
         parse_fau("time,Jaw drop\n0,0.1,0.2,0.3\n", "a.csv", ("Jaw drop", "Lip stretcher", "X", "Y"))
+
+
+def test_fau_plain_and_named():
+    anim = parse_fau("# t a0 a1\n0 0.1 0.2\n0.04 0.3 0.4\n", "v.fau", ("Jaw drop", "Lip stretcher", "Other"))
+    assert anim.weights is not None
+    assert anim.kind == "au" and anim.weights.shape == (2, 3)
+    np.testing.assert_allclose(anim.weights[1], [0.3, 0.4, 0])
+    named = parse_fau("time,Lip stretcher\n0,0.5\n", "v.csv", ("Jaw drop", "Lip stretcher"))
+    assert named.weights is not None
+    np.testing.assert_allclose(named.weights, [[0, 0.5]])
+    with pytest.raises(InputError) as info:
+        parse_fau("0 1 2\n0.04 1\n", "v.fau")
+    assert info.value.line == 2
+    with pytest.raises(InputError, match="unknown AU"):
+        parse_fau("time,Smile\n0,1\n", "v.csv", ("Jaw drop",))

@@ -12,6 +12,7 @@ from helpers import raises_naming
 
 from faceinspect.errors import InputError
 from faceinspect.io.animation import read_npz_animation
+from faceinspect.io.animation_files import read_animation
 from faceinspect.io.blendshapes import load_blendshapes
 
 
@@ -117,3 +118,15 @@ def test_zip_with_a_huge_declared_member_is_refused(tmp_path):
             "positions.npy", b"\x93NUMPY\x01\x00" + b"v\x00{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999,), }"
         )
     raises_naming(path, read_npz_animation, path)
+
+
+def test_npz_animation(tmp_path):
+    path = tmp_path / "a.npz"
+    np.savez(path, positions=np.zeros((4, 5, 3)), fps=50.0)
+    anim = read_npz_animation(path, 5)
+    assert anim.kind == "positions" and np.allclose(anim.times, np.arange(4) / 50)
+    with pytest.raises(InputError, match="expected 7 control points"):
+        read_npz_animation(path, 7)
+    np.savez(tmp_path / "b.npz", other=np.zeros(3))
+    with pytest.raises(InputError, match="positions"):
+        read_animation(tmp_path / "b.npz")

@@ -1,17 +1,17 @@
-"""Praat TextGrids (faceinspect/io/textgrid.py): times and counts found by fuzzing the reader."""
+"""Praat TextGrids (faceinspect/io/textgrid.py): times and counts found by fuzzing the reader, and
+tier names kept on one line in an error."""
 
 from __future__ import annotations
 
 import pytest
+from test_captures import textgrid_text
 
 from faceinspect.errors import InputError
+from faceinspect.io.labels import Label
+from faceinspect.io.textgrid import parse_textgrid, read_textgrid, tier_labels
 
 
 def _one_interval_grid(start: str, end: str, short: bool) -> str:
-    from test_captures import textgrid_text
-
-    from faceinspect.io.labels import Label
-
     text = textgrid_text([("IntervalTier", "s", [Label(0.25, 0.75, "pa")])], 1.0, short)
     return text.replace("0.25", start).replace("0.75", end)
 
@@ -20,8 +20,6 @@ def _one_interval_grid(start: str, end: str, short: bool) -> str:
 def test_textgrid_times_in_exponent_notation_are_read(short):
     """Praat writes small and large numbers as ``1e-05``; praatio's long-format parser took only
     plain digits and rejected the file."""
-    from faceinspect.io.textgrid import parse_textgrid
-
     (tier,) = parse_textgrid(_one_interval_grid("2.5e-05", "7.5E-1", short), "t.TextGrid")
     assert [(label.start, label.end, label.text) for label in tier.labels] == [(2.5e-05, 0.75, "pa")]
 
@@ -31,8 +29,6 @@ def test_textgrid_times_in_exponent_notation_are_read(short):
 def test_textgrid_negative_or_infinite_times_are_input_errors(start, end, short):
     """praatio's long-format parser dropped a minus sign (-0.25 read as 0.25); the short format
     let infinite times through as labels."""
-    from faceinspect.io.textgrid import parse_textgrid
-
     with pytest.raises(InputError, match=r"time|xmin") as info:
         parse_textgrid(_one_interval_grid(start, end, short), "t.TextGrid")
     assert info.value.path is not None and info.value.path.name == "t.TextGrid" and "\n" not in str(info.value)
@@ -41,14 +37,19 @@ def test_textgrid_negative_or_infinite_times_are_input_errors(start, end, short)
 @pytest.mark.parametrize("short", [False, True], ids=["long", "short"])
 def test_a_textgrid_count_of_thousands_of_digits_is_an_input_error(short):
     """Found by fuzzing: a tier count too long for int() raised a bare ValueError."""
-    from test_captures import textgrid_text
-
-    from faceinspect.io.labels import Label
-    from faceinspect.io.textgrid import parse_textgrid
-
     lines = textgrid_text([("IntervalTier", "s", [Label(0.25, 0.75, "pa")])], 1.0, short).split("\n")
     count = next(i for i, line in enumerate(lines) if "<exists>" in line) + 1  # the number of tiers follows
     lines[count] = lines[count].replace("1", "9" * 5000)
     with pytest.raises(InputError, match="5000 digits") as info:
         parse_textgrid("\n".join(lines), "t.TextGrid")
     assert info.value.path is not None and info.value.path.name == "t.TextGrid" and info.value.line == count + 1
+
+
+@pytest.mark.parametrize("breaks", ["\r", "\x0b", "\u2028"])
+def test_a_tier_name_with_a_line_break_stays_on_one_line(tmp_path, breaks):
+    # was two lines: the point tiers' names were joined into the message as they are
+    path = tmp_path / "points.TextGrid"
+    path.write_text(textgrid_text([("TextTier", f"clicks{breaks}and pops", [Label(0.5, 0.5, "k")])], 1.0), newline="")
+    with pytest.raises(InputError, match=r"only point tiers \(clicks\\\w+and pops\)") as caught:
+        tier_labels(read_textgrid(path), path)
+    assert len(str(caught.value).splitlines()) == 1
