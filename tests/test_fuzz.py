@@ -18,12 +18,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from captures import ROTATIONS as LLF_ROTATIONS
+from captures import textgrid_text
 from helpers import audacity_track
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
-from test_captures import ROTATIONS as LLF_ROTATIONS
-from test_captures import textgrid_text
 
 from faceinspect.errors import InputError
 from faceinspect.io.animation import parse_fau, read_npz_animation

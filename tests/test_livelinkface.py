@@ -5,11 +5,17 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from captures import (
+    camel_csv_text,
+    live_link_text,
+    take,
+)
 from helpers import HEAD_NAMES, assert_a_prefix
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from faceinspect.errors import InputError
+from faceinspect.io.arkit import ARKIT_NAMES
 from faceinspect.io.livelinkface import parse_live_link_csv
 
 
@@ -63,3 +69,38 @@ def test_a_truncated_live_link_file_is_an_error_or_its_first_frames(cut):
     except InputError:
         return
     assert_a_prefix(parsed, full, None)  # the last column, HeadYaw, is not read
+
+
+def test_timecodes_give_the_times_sub_frames_included():
+    header = "Timecode,BlendShapeCount,JawOpen\n"
+    rows = "09:59:59:59.500,1,0.1\n10:00:00:00.250,1,0.2\n10:00:00:02.000,1,0.3\n"
+    anim = parse_live_link_csv(header + rows, "t.csv", HEAD_NAMES, fps=60)
+    np.testing.assert_allclose(anim.times, [0, 0.75 / 60, 2.5 / 60])
+    assert len(anim.warnings) == 1 and "51 ARKit blendshape(s), weight 0" in anim.warnings[0]
+    at_30 = parse_live_link_csv(header + rows.replace(":59.500", ":29.500"), "t.csv", HEAD_NAMES, fps=30)
+    np.testing.assert_allclose(at_30.times, [0, 0.75 / 30, 2.5 / 30])
+
+
+def test_header_names_match_in_any_case():
+    lower = "timecode,blendshapecount,jawopen,MOUTHCLOSE,headyaw\n00:00:00:00,2,0.5,0.25,3\n"
+    anim = parse_live_link_csv(lower, "t.csv", HEAD_NAMES)
+    assert anim.weights is not None
+    assert anim.weights[0, HEAD_NAMES.index("jawOpen")] == 0.5 and anim.weights[0, HEAD_NAMES.index("mouthClose")] == 0.25
+
+
+def test_a_truncated_take_is_an_error_or_its_first_frames():
+    from faceinspect.io.arkit_csv import parse_arkit_csv
+
+    anim = take()
+    read = 0
+    for text, parse, last in ((live_link_text(anim)[:8000], parse_live_link_csv, None),  # ends with a rotation
+                              (camel_csv_text(anim)[:8000], parse_arkit_csv, HEAD_NAMES.index(ARKIT_NAMES[-1]))):
+        full = parse(text[: text.rindex("\n") + 1], "t.csv", HEAD_NAMES)
+        for cut in range(0, len(text), 5):
+            try:
+                parsed = parse(text[:cut], "t.csv", HEAD_NAMES)
+            except InputError:
+                continue
+            assert_a_prefix(parsed, full, last)
+            read += 1
+    assert read > 0  # some cuts fall between rows

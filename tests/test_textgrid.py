@@ -4,9 +4,16 @@ tier names kept on one line in an error."""
 from __future__ import annotations
 
 import pytest
-from test_captures import textgrid_text
+from captures import (
+    TAKE_LABELS,
+    take,
+    take_tiers,
+    textgrid_text,
+    write_textgrid,
+)
 
 from faceinspect.errors import InputError
+from faceinspect.io.label_files import read_labels
 from faceinspect.io.labels import Label
 from faceinspect.io.textgrid import parse_textgrid, read_textgrid, tier_labels
 
@@ -53,3 +60,40 @@ def test_a_tier_name_with_a_line_break_stays_on_one_line(tmp_path, breaks):
     with pytest.raises(InputError, match=r"only point tiers \(clicks\\\w+and pops\)") as caught:
         tier_labels(read_textgrid(path), path)
     assert len(str(caught.value).splitlines()) == 1
+
+
+@pytest.mark.parametrize("short", [False, True], ids=["long", "short"])
+@pytest.mark.parametrize("utf16", [False, True], ids=["utf8", "utf16"])
+def test_textgrid_both_formats_both_encodings(tmp_path, short, utf16):
+    anim = take()
+    path = write_textgrid(tmp_path / "t.TextGrid", anim, short, utf16)
+    raw = path.read_bytes()
+    assert raw.startswith(b"\xfe\xff") == utf16
+    if utf16:
+        little = write_textgrid(tmp_path / "le.TextGrid", anim, short, utf16, little_endian=True)
+        assert read_textgrid(little) == read_textgrid(path)
+    if not short:
+        assert b'item []: ' in raw.replace(b"\x00", b"")
+    tiers = read_textgrid(path)
+    assert [(t.name, t.kind) for t in tiers] == [("sílabas", "IntervalTier"), ("bell", "TextTier"), ("words", "IntervalTier")]
+    labels = read_labels(path)  # the first interval tier; empty intervals are not segments
+    assert [label.text for label in labels] == list(TAKE_LABELS)
+    assert [(label.start, label.end) for label in labels] == [(label.start, label.end) for label in anim.labels]
+    assert [label.text for label in read_labels(path, "words")] == ["pa mí", 'pa "fu" pa']
+    lines = (raw[2:].decode("utf-16-be") if utf16 else raw.decode()).splitlines()
+    assert tiers[1].line is not None
+    assert lines[tiers[1].line - 1].strip() in ('class = "TextTier"', '"TextTier"')
+
+
+@pytest.mark.parametrize("short", [False, True], ids=["long", "short"])
+def test_a_truncated_textgrid_is_an_error_never_fewer_labels(short):
+
+    xmax, tiers = take_tiers(take())
+    text = textgrid_text(tiers, xmax, short)
+    full = parse_textgrid(text, "t.TextGrid")
+    for cut in range(1, len(text) - 1):
+        try:
+            parsed = parse_textgrid(text[:cut], "t.TextGrid")
+        except InputError:
+            continue
+        assert parsed == full, f"cut at {cut} read as fewer labels"

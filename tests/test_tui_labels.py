@@ -2,7 +2,7 @@
 TextGrid with several interval tiers, one "whole take" row for a take without labels."""
 
 import pytest
-from test_captures import live_link_text, take, write_textgrid
+from captures import live_link_text, take, write_textgrid
 from textual.widgets import Select
 from tui_helpers import until
 

@@ -10,7 +10,7 @@ import uuid
 from pathlib import Path
 
 import pytest
-from test_captures import live_link_text, take, write_textgrid
+from captures import live_link_text, take, write_textgrid
 
 pytestmark = pytest.mark.tui
 
