@@ -2,7 +2,37 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
+import pytest
+
+from faceinspect import paths
+from faceinspect.errors import InputError
+from faceinspect.io.blendshapes import load_blendshapes
+
+REPO = Path(__file__).resolve().parent.parent
+CHILD_ENV = {**os.environ, "PYTHONPATH": str(REPO)}  # a subprocess imports this tree's faceinspect
+HEAD_NAMES = load_blendshapes(paths.DEFAULT_BLENDSHAPES).names  # the embedded head's 52 units, in its order
+# a variant whose numbers overflow: rbf's multiquadric kernel with epsilon near the largest float
+HUGE_EPSILON = "name=X\nvariant=rbf, epsilon beyond its arithmetic\ninterpolation=rbf\nkernel=multiquadric\nepsilon=1e308\n"
+
+
+def run_cli(*argv: str, cwd: Path) -> subprocess.CompletedProcess:
+    """``faceinspect ARGV`` in a subprocess: a FIFO read by mistake would block the test for ever."""
+    return subprocess.run([sys.executable, "-m", "faceinspect", *argv], capture_output=True, text=True, cwd=cwd,
+                          env=CHILD_ENV, timeout=120)
+
+
+def raises_naming(path: Path, func, *args, match: str | None = None) -> InputError:
+    """The InputError ``func(*args)`` raises, asserted to name the file ``path``."""
+    with pytest.raises(InputError, match=match) as info:
+        func(*args)
+    assert info.value.path is not None and info.value.path.name == path.name
+    return info.value
 
 
 def grid_mesh(n: int = 11, size: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
@@ -35,3 +65,28 @@ def assert_a_prefix(parsed, full, last_column: int | None) -> None:
     if last_column is not None:
         same[last_column] = True
     assert same.all(), f"frame {n - 1} read as other weights"
+
+
+def blas_threads() -> list[int]:
+    """The thread count of every OpenBLAS this process has loaded, by their own getters."""
+    import ctypes
+
+    maps = Path("/proc/self/maps").read_text(encoding="utf-8").splitlines()
+    counts = []
+    for path in sorted({line.split()[-1] for line in maps if "openblas" in line.lower() and line.endswith(".so")}):
+        library = ctypes.CDLL(path)
+        for name in ("openblas_get_num_threads64_", "openblas_get_num_threads", "scipy_openblas_get_num_threads"):
+            getter = getattr(library, name, None)
+            if getter is not None:
+                counts.append(int(getter()))
+                break
+    return counts
+
+
+def trimesh_arrays(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and faces as trimesh reads a single-mesh file, order kept."""
+    import trimesh
+
+    mesh = trimesh.load(path, process=False, maintain_order=True, skip_materials=True)
+    assert isinstance(mesh, trimesh.Trimesh)
+    return np.asarray(mesh.vertices), np.asarray(mesh.faces)

@@ -136,34 +136,6 @@ def test_a_fork_server_started_again_is_told_whose_death_to_follow():
     assert PARENT_PID_VARIABLE not in os.environ  # nothing started later is told
 
 
-def _blas_threads() -> list[int]:
-    """The thread count of every OpenBLAS this process has loaded, by their own getters."""
-    import ctypes
-
-    maps = Path("/proc/self/maps").read_text(encoding="utf-8").splitlines()
-    counts = []
-    for path in sorted({line.split()[-1] for line in maps if "openblas" in line.lower() and line.endswith(".so")}):
-        library = ctypes.CDLL(path)
-        for name in ("openblas_get_num_threads64_", "openblas_get_num_threads", "scipy_openblas_get_num_threads"):
-            getter = getattr(library, name, None)
-            if getter is not None:
-                counts.append(int(getter()))
-                break
-    return counts
-
-
-def test_pool_workers_keep_their_linear_algebra_to_one_thread():
-    import numpy  # noqa: F401  (its OpenBLAS loaded, then forked with the pool)
-    import scipy.linalg  # noqa: F401
-
-    from faceinspect.engine.processes import process_context, worker_pool
-
-    if not _blas_threads():
-        pytest.skip("numpy and scipy here use no OpenBLAS")
-    with worker_pool(1, process_context(threaded=False)) as pool:
-        assert set(pool.submit(_blas_threads).result()) == {1}
-
-
 def _started_worker() -> None:
     from faceinspect.engine.processes import start_pool_worker
 
@@ -189,19 +161,3 @@ def test_a_ctrl_c_while_the_workers_start_is_held_until_they_ignore_it():
         signal.signal(signal.SIGINT, inherited)
     worker.join(60)
     assert worker.exitcode == 0
-
-
-def test_an_engine_on_several_threads_keeps_blas_to_one_thread_each():
-    code = ("import sys, json; sys.path.insert(0, sys.argv[1]); import numpy, scipy.linalg\n"
-            "from test_sweep_workers import _blas_threads\n"
-            "from faceinspect.engine.run import Engine\n"
-            "before = _blas_threads(); Engine(None, threads=2)\n"
-            "print(json.dumps([before, _blas_threads()]))")
-    out = subprocess.run([sys.executable, "-c", code, str(Path(__file__).parent)], capture_output=True, text=True,
-                         env=env(), check=True)
-    import json
-
-    before, after = json.loads(out.stdout)
-    if not before or max(before) == 1:
-        pytest.skip("no OpenBLAS with more than one thread here")
-    assert set(after) == {1}

@@ -9,15 +9,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from faceinspect.cli.options import workers_count
+
 if TYPE_CHECKING:
     from rich.console import Console
 
     from faceinspect.engine.sweep import Cell, CellFailed
-    from faceinspect.reports.sweep_tables import SweepStore
+    from faceinspect.reports.sweep_store import SweepStore
 
     Outcome = dict[str, Any] | CellFailed
-
-from faceinspect.cli.options import workers_count
 
 EXIT_INTERRUPTED = 130
 EXIT_CELLS_FAILED = 1
@@ -181,7 +181,8 @@ def run(args: argparse.Namespace, clock: Callable[[], float] = time.perf_counter
     from faceinspect.engine.sweep import CellFailed, expand_grid, run_cells
     from faceinspect.errors import InputError
     from faceinspect.io.setup import read_setup
-    from faceinspect.reports.sweep_tables import SweepStore, validity_lines
+    from faceinspect.reports.sweep_store import SweepStore
+    from faceinspect.reports.validity import validity_lines
 
     if args.workers is not None and args.scheduler:
         raise InputError(None, None, "--workers and --scheduler: give one (a cluster has its own workers)")

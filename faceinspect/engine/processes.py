@@ -225,8 +225,6 @@ class RunningMarks:
 
 def _run_marked(function: Callable[[Task], Outcome], index: int, task: Task, marks: str) -> Outcome:
     """``function(task)`` with this process' mark set in ``marks`` while it runs."""
-    import signal
-
     mark = Path(marks) / str(os.getpid())
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
         signal.signal(signal.SIGTERM, _unmark_and_exit(mark))
@@ -265,7 +263,6 @@ def end_with_parent(parent: int) -> bool:
     process exits at once. False where there is no such call (not Linux)."""
     import ctypes
     import ctypes.util
-    import signal
 
     if not sys.platform.startswith("linux"):
         return False
@@ -311,8 +308,6 @@ def start_pool_worker(parent: int | None = None) -> None:
     worker would go on computing cells nobody collects; and keep its linear algebra to one
     thread (:func:`one_blas_thread`). ``parent``: the pool's owner, for a forked or spawned pool;
     None for a fork server's worker, whose parent is the fork server."""
-    import signal
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl+C held back since the fork is dropped
     if hasattr(signal, "pthread_sigmask"):
         signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # as it was held back (ctrl_c_held)
@@ -359,10 +354,11 @@ def one_blas_thread() -> int:
 
 @contextlib.contextmanager
 def ctrl_c_held() -> Iterator[None]:
-    """Ctrl+C (SIGINT) blocked, not lost, while pool workers are started: a worker inherits the
-    block, so one that has not yet run :func:`start_pool_worker` (which ignores it) cannot die
-    of a KeyboardInterrupt, a traceback each, from a Ctrl+C to the whole process group; this
-    process gets its Ctrl+C as the block ends. Nothing is held where there is no signal mask."""
+    """Ctrl+C (SIGINT) blocked, not lost, while pool workers are started: a forked worker
+    inherits the block, so one that has not yet run :func:`start_pool_worker` (which ignores
+    it) cannot die of a KeyboardInterrupt, a traceback each, from a Ctrl+C to the whole process
+    group; this process gets its Ctrl+C as the block ends. Nothing is held where there is no
+    signal mask."""
     if not hasattr(signal, "pthread_sigmask"):
         yield
         return
