@@ -250,7 +250,7 @@ def test_a_variant_of_non_finite_numbers_is_refused_at_its_first_chunk(tmp_path)
         run_study(variants=[variant], workers=1)
 
 
-def test_an_engine_on_several_threads_keeps_blas_to_one_thread_each():
+def test_an_engine_keeps_blas_to_one_thread_serial_or_on_threads():
     code = ("import sys, json; sys.path.insert(0, sys.argv[1]); import numpy, scipy.linalg\n"
             "from helpers import blas_threads\n"
             "from faceinspect.engine.run import Engine\n"

@@ -144,11 +144,12 @@ class Engine:
         # chunks of one run measured on this many threads at once: the inspector, which waits for
         # a single run, uses the machine's cores; a study or sweep worker is already one per core
         self.threads = max(1, threads)
-        if self.threads > 1:
-            # each of its threads makes its own BLAS calls: OpenBLAS's threads on top only took
-            # the cores back and spun (at load 4, switching to T took 0.9-2.3 s with them,
-            # 0.5-0.6 s without; S 0.7-1.0 and 0.4-0.6 s)
-            one_blas_thread()
+        # OpenBLAS on one thread, however this engine runs: on several threads each makes its
+        # own BLAS calls, and OpenBLAS's threads on top only took the cores back and spun (at
+        # load 4, switching to T took 0.9-2.3 s with them, 0.5-0.6 s without; S 0.7-1.0 and
+        # 0.4-0.6 s); and its results depend on its thread count in the last bit, so a serial
+        # run, a run on threads and a pool worker's run (one_blas_thread too) are bitwise the same
+        one_blas_thread()
         self._bindings: dict[tuple, Binding] = {}
         self._restricted: dict[tuple, Binding] = {}
 
