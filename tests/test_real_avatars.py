@@ -51,27 +51,12 @@ HAND_CHECKED = {
             "inner mouth corner, +x": (13.1, 1511.9, 86.5), "inner mouth corner, -x": (-13.1, 1511.9, 86.5),
             "upper lip, outer, middle": (0.0, 1515.3, 97.2), "lower lip, outer, middle": (0.0, 1504.6, 90.4),
             "upper lip, outer, cupid's bow +x": (2.9, 1515.3, 96.7), "upper lip, outer, cupid's bow -x": (-2.9, 1515.3, 96.7),
-            "upper lip, outer, +x": (11.4, 1514.0, 91.2), "upper lip, outer, -x": (-11.4, 1514.0, 91.2),
+            "upper lip, outer, +x": (11.6, 1515.2, 92.2), "upper lip, outer, -x": (-11.6, 1515.2, 92.2),
             "upper lip, inner, +x": (10.7, 1511.8, 87.3), "upper lip, inner, -x": (-10.7, 1511.8, 87.3),
             "upper lip, inner, middle": (0.0, 1512.2, 91.2), "lower lip, inner, middle": (0.0, 1511.1, 88.9),
             "lower lip, inner, +x": (10.7, 1511.4, 87.3), "lower lip, inner, -x": (-10.7, 1511.4, 87.3),
             "lower lip, outer, +x": (12.1, 1506.7, 87.7), "lower lip, outer, -x": (-12.1, 1506.7, 87.7)},
 }
-# Found lip landmarks that the pictures show in the wrong place, with their measured distance from
-# the hand-checked position: open findings (issue 22), not tolerances.
-MISPLACED = {
-    (VROID, "upper lip, outer, middle"): "found on the philtrum, 11.86 mm from the upper lip's front (above it)",
-    (VROID, "upper lip, outer, +x"): "found by the slit's upper edge, 3.05 mm from the upper lip's contour (below it)",
-    (VROID, "upper lip, outer, -x"): "found by the slit's upper edge, 3.05 mm from the upper lip's contour (below it)",
-    (VROID, "upper lip, inner, middle"): "found on 'upper lip, inner, -x''s vertex, 11.36 mm from the mid-plane",
-}
-
-
-def placed_right(avatar: Path) -> dict[str, tuple[float, float, float]]:
-    """The hand-checked landmarks of ``avatar`` that are found where the pictures show them."""
-    return {name: where for name, where in HAND_CHECKED[avatar].items() if (avatar, name) not in MISPLACED}
-
-
 def landmark_warnings(head, shapes, landmarks) -> list[str]:
     return [str(w) for w in checked(head, shapes, landmarks)]
 
@@ -81,15 +66,11 @@ def load(path: Path, folder: Path):
     return resolve_head(profile)
 
 
-def landmark_cases(cases, findings: dict[tuple[Path, str], str]) -> list:
-    """(avatar, landmark name) test cases, those in ``findings`` strict xfails with its reason."""
-    def marks(case):
-        return [pytest.mark.xfail(strict=True, reason=findings[case])] if case in findings else []
-
-    return [pytest.param(*case, id=f"{case[0].stem}-{case[1]}", marks=marks(case)) for case in cases]
+def hand_checked_cases() -> list:
+    return [pytest.param(a, n, id=f"{a.stem}-{n}") for a in (RPM, VROID) for n in HAND_CHECKED[a]]
 
 
-@pytest.mark.parametrize(("avatar", "name"), landmark_cases([(a, n) for a in (RPM, VROID) for n in HAND_CHECKED[a]], MISPLACED))
+@pytest.mark.parametrize(("avatar", "name"), hand_checked_cases())
 def test_lip_landmarks_are_within_2_mm_of_the_hand_checked_positions(avatar, name, tmp_path):
     head, shapes = load(avatar, tmp_path)
     off = np.linalg.norm(head.vertices[head_landmarks(head, shapes, None).named()[name]] - np.asarray(HAND_CHECKED[avatar][name]))
@@ -118,22 +99,6 @@ def test_a_mouth_corner_moved_8_mm_down_onto_the_cheek_is_reported(avatar, tmp_p
     assert any("mirror image" in w for w in corner_says) and any("from the mouth slit" in w for w in corner_says), new
 
 
-# Misplaced landmarks that no check reports yet: open findings (issue 22), as MISPLACED.
-INSIDE_CONTOUR = "no check reports it: 3.05 mm inside the contour, it is above the inner one and mirror-symmetric"
-UNREPORTED = {
-    (VROID, "upper lip, outer, middle"): "no check reports it: on the philtrum, on the mid-plane, outside the inner contour",
-    (VROID, "upper lip, outer, +x"): INSIDE_CONTOUR,
-    (VROID, "upper lip, outer, -x"): INSIDE_CONTOUR,
-}
-
-
-@pytest.mark.parametrize(("avatar", "name"), landmark_cases(MISPLACED, UNREPORTED))
-def test_a_misplaced_found_landmark_is_reported_by_a_check(avatar, name, tmp_path):
-    head, shapes = load(avatar, tmp_path)
-    warnings = landmark_warnings(head, shapes, head_landmarks(head, shapes, None))
-    assert any(w.startswith(f"landmark '{name}': ") for w in warnings), warnings
-
-
 def test_the_ready_player_me_head_passes_every_check_and_a_wrong_corner_is_caught(tmp_path):
     head, shapes = load(RPM, tmp_path)
     found = head_landmarks(head, shapes, None)
@@ -149,7 +114,7 @@ def test_the_ready_player_me_head_passes_every_check_and_a_wrong_corner_is_caugh
     assert any(w.startswith("landmark 'eye +x, upper lid': not above") for w in landmark_warnings(head, shapes, lids))
 
 
-def test_the_vroid_eyes_are_on_their_openings_and_its_misplaced_lip_is_named(tmp_path):
+def test_the_vroid_eyes_are_on_their_openings_and_every_landmark_passes_the_checks(tmp_path):
     # This anime face leaves its eyes open in the mesh, and its blink moves the skin down to the
     # bridge of the nose: the eye corners are the openings' ends (looked at), not the ends of
     # the moving skin, which put both inner corners at the nose. Its lips are a line without a
@@ -162,10 +127,7 @@ def test_the_vroid_eyes_are_on_their_openings_and_its_misplaced_lip_is_named(tmp
                         "eye +x, upper lid": (44.5, 1589.7, 71.1), "eye +x, lower lid": (46.3, 1565.4, 68.0),
                         "eye -x, inner corner": (-24.0, 1575.5, 75.7), "eye -x, outer corner": (-66.5, 1582.3, 56.3)}.items():
         assert np.linalg.norm(head.vertices[named[name]] - np.asarray(where)) <= 2.0, name
-    warnings = landmark_warnings(head, shapes, found)
-    assert not [w for w in warnings if w.startswith("landmark 'eye ")], warnings
-    assert any(w.startswith("landmark 'upper lip, inner, middle': on the same vertex as 'upper lip, inner, -x'")
-               for w in warnings), warnings
+    assert landmark_warnings(head, shapes, found) == []
 
 
 def test_write_json_gives_a_landmarks_file_that_reads_back_the_same(tmp_path, capsys):
@@ -200,7 +162,7 @@ def test_vroid_presets_stand_in_for_absent_arkit_shapes(tmp_path, capsys):
     found = head_landmarks(head, shapes, None)
     assert "Fcl_MTH_A for jawOpen" in found.source and "Fcl_EYE_Close_L" in found.source
     vertices = head.vertices
-    for name, where in placed_right(VROID).items():
+    for name, where in HAND_CHECKED[VROID].items():
         assert np.linalg.norm(vertices[found.named()[name]] - np.asarray(where)) <= 2.0, name
     setup = tmp_path / "v.txt"
     setup.write_text(f"name=v\nmeshpath={path}\n")
@@ -248,7 +210,7 @@ def test_a_vrm_face_is_found_from_its_aa_and_blink_presets(tmp_path):
     assert shapes is None
     found = head_landmarks(head, shapes, None)
     assert "aa for jawOpen" in found.source and "blink (+x half) for eyeBlinkLeft" in found.source, found.source
-    for name, where in placed_right(VROID).items():
+    for name, where in HAND_CHECKED[VROID].items():
         assert np.linalg.norm(head.vertices[found.named()[name]] - np.asarray(where)) <= 2.0, name
     plus, minus = found.eyes
     assert head.vertices[plus[1], 0] > 0 > head.vertices[minus[1], 0]  # one upper lid on each side

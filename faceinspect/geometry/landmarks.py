@@ -22,7 +22,14 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components, dijkstra
 from scipy.spatial import cKDTree
 
-from faceinspect.geometry.topology import mean_edge_length, unique_edges, vertex_adjacency, vertex_normals
+from faceinspect.geometry.topology import (
+    face_normals,
+    interior_edge_faces,
+    mean_edge_length,
+    unique_edges,
+    vertex_adjacency,
+    vertex_normals,
+)
 
 # (CANDIDE-3 index, role, lip, contour, signed fraction of the half mouth width).
 # +x is CANDIDE's (and the head's) positive x side. Fractions are CANDIDE-3's own rest layout.
@@ -62,6 +69,8 @@ MOUTH_SHAPES = ("mouthFunnel", "mouthPucker", "mouthRollUpper", "mouthRollLower"
 SLIT_DX_MM = 0.6  # x neighbourhood in which a slit-edge vertex is the lowest
 CORNER_FRACTION = 0.6  # beyond this fraction of the half width the slit slopes up to the corner
 PROFILE_STEP_MM = 1.0  # how far behind the lip's front the surface must step to end the vermilion
+FOLD_DEGREES = 45.0  # faces meeting at a vertex at a sharper angle than this fold the surface there
+SLIT_FOLD_MM = 1.0  # a fold this near the slit (in y) is the lip turning into the mouth, not its border
 SLIT_GAP_MM = 2.0  # lips closer than this across the slit count as touching (at least 1.5 edges)
 SLIT_DETOUR = 3.0  # across the slit the surface path is this many times the straight line or more
 
@@ -177,21 +186,63 @@ def _column(members: np.ndarray, x: np.ndarray, target: float, half_width: float
     return members[distance <= max(distance.min() + 1.5, 0.06 * half_width)]
 
 
-def profile_edge(column: np.ndarray, vertices: np.ndarray, upward: bool, step_back: float = PROFILE_STEP_MM) -> int:
-    """Outer contour of a lip along one column of its surface: walking from the mouth slit
-    outward (up for the upper lip), the last vertex before the surface steps back (towards -z)
-    more than ``step_back`` behind the lip's most forward point so far. The vermilion border is
-    where the lip's forward bulge ends (the philtrum above, the mentolabial fold below)."""
-    order = column[np.argsort(vertices[column, 1])]
-    if not upward:
-        order = order[::-1]
+def fold_angles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Per vertex, the largest angle (degrees) between the normals of the two faces on one of
+    its edges (docs/algorithms.md, eq. L5): 0 where the surface is flat, large on a fold."""
+    edges, pair = interior_edge_faces(faces)
+    normals = face_normals(vertices, faces)
+    cosine = np.einsum("ij,ij->i", normals[pair[:, 0]], normals[pair[:, 1]])
+    angle = np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
+    folds = np.zeros(len(vertices))
+    np.maximum.at(folds, edges[:, 0], angle)
+    np.maximum.at(folds, edges[:, 1], angle)
+    return folds
+
+
+def depth_at(column: np.ndarray, vertices: np.ndarray, normals: np.ndarray, x: float) -> np.ndarray:
+    """Depth (z) of the surface at ``x`` beside each column vertex, along the vertex's tangent
+    plane (eq. L5): a column of a few vertices' width mixes vertices further out, which lie
+    further back where the lip recedes towards the corner without its profile stepping back."""
+    n = normals[column]
+    slope = -n[:, 0] / np.maximum(n[:, 2], FRONTAL_COS)  # dz/dx on the tangent plane
+    return vertices[column, 2] + slope * (x - vertices[column, 0])
+
+
+def profile_edge(column: np.ndarray, vertices: np.ndarray, upward: bool, target_x: float | None = None,
+                 normals: np.ndarray | None = None, folds: np.ndarray | None = None,
+                 step_back: float = PROFILE_STEP_MM) -> int:
+    """Outer contour of a lip along one column of its surface (docs/algorithms.md, eq. L5).
+
+    Walking from the mouth slit outward (up for the upper lip), the last vertex before the
+    surface steps back (towards -z) more than ``step_back`` behind the lip's most forward point
+    so far, or the first ``SLIT_FOLD_MM`` or more from the slit where the surface folds
+    (``folds`` above ``FOLD_DEGREES``; nearer, a closed slit's lips fold into the mouth). The
+    vermilion border is where the lip's forward bulge ends (the philtrum above, the
+    mentolabial fold below) or, on a lip that does not bulge (a stylised face whose upper lip
+    is a band facing down), the fold where that band turns up into the philtrum.
+
+    Parameters
+    ----------
+    column : the column's vertices.
+    vertices : the head's.
+    upward : walk up (the upper lip) or down (the lower).
+    target_x : the column's x. With ``normals``, depths are taken there (``depth_at``); of
+        vertices level with each other (to 0.1 mm), the one nearer it comes first.
+    normals, folds : the head's vertex normals and ``fold_angles``, when known.
+    """
+    y = np.round(vertices[column, 1], 1) * (1.0 if upward else -1.0)
+    across = np.zeros(len(column)) if target_x is None else np.abs(vertices[column, 0] - target_x)
+    rank = np.lexsort((across, y))
+    z = vertices[column, 2] if normals is None or target_x is None else depth_at(column, vertices, normals, target_x)
     front = -np.inf
-    pick = int(order[0])
-    for v in order:
-        front = max(front, vertices[v, 2])
-        if vertices[v, 2] < front - step_back:
+    pick = int(column[rank[0]])
+    for k in rank:
+        front = max(front, z[k])
+        if z[k] < front - step_back:
             break
-        pick = int(v)
+        pick = int(column[k])
+        if folds is not None and folds[pick] > FOLD_DEGREES and abs(y[k] - y[rank[0]]) >= SLIT_FOLD_MM:
+            break
     return pick
 
 
@@ -291,20 +342,25 @@ def slit_corners(vertices: np.ndarray, faces: np.ndarray, slit: MouthSlit, visib
 
 
 def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray,
-                  surfaces: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+                  surfaces: tuple[np.ndarray, np.ndarray] | None = None, faces: np.ndarray | None = None) -> np.ndarray:
     """The 18 lip landmarks: corners at the vermilion's x extremes, then per CANDIDE-3 role the
     vertex of the column at the role's fraction of the half mouth width: the vermilion's
     highest or lowest vertex; or, given ``surfaces`` (the visible upper-face and lower-jaw
-    vertices around the mouth, when the vermilion is only estimated), the outer contours by
-    ``profile_edge`` and the lower lip's inner contour as the jaw surface's highest vertex."""
+    vertices around the mouth, when the vermilion is only estimated) and the head's ``faces``,
+    the outer contours by ``profile_edge``, the lower lip's inner contour as the jaw surface's
+    highest vertex and the upper lip's inner middle as the upper face's lowest vertex above it."""
     x, y = vertices[:, 0], vertices[:, 1]
     lips = np.concatenate([upper, lower])
     corner = {1.0: lips[np.argmax(x[lips])], -1.0: lips[np.argmin(x[lips])]}
     half_width = 0.5 * (x[corner[1.0]] - x[corner[-1.0]])
     centre_x = 0.5 * (x[corner[1.0]] + x[corner[-1.0]])
     bow_peak = {1.0: np.inf, -1.0: np.inf}
-    chosen = []
-    for _index, _role, lip, contour, fraction in CANDIDE_LIP_ROLES:
+    if surfaces is not None:
+        if faces is None:
+            raise ValueError("lip_landmarks needs the faces with the surfaces")
+        normals, folds = vertex_normals(vertices, faces), fold_angles(vertices, faces)
+    chosen: list[int] = []
+    for _index, role, lip, contour, fraction in CANDIDE_LIP_ROLES:
         if lip == "corner":
             chosen.append(corner[fraction])
             continue
@@ -317,11 +373,29 @@ def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray,
             edge = slit_edge(upper, vertices)
             chosen.append(edge[np.argmin(np.abs(x[edge] - target))])
             continue
+        if surfaces is not None and role == "upper lip, inner, middle":
+            # The estimated vermilion may leave the middle of the slit's upper edge out (VRoid's
+            # mouth presets barely move it); the upper face's midline does not. The slit is level
+            # in the middle, so the lower lip's inner middle bounds it from below.
+            column = _column(surfaces[0], x, target, half_width)
+            lower_middle = chosen[LIP_NAMES.index("lower lip, inner, middle")]
+            above = column[y[column] > y[lower_middle]]
+            chosen.append(int(above[np.argmin(y[above])]) if len(above) else int(column[np.argmax(y[column])]))
+            continue
         if surfaces is not None and (contour == "outer" or lip == "lower"):
             surface = surfaces[0] if lip == "upper" else surfaces[1]
             column = _column(surface, x, target, half_width)
-            pick = column[np.argmax(y[column])] if contour == "inner" else profile_edge(column, vertices, lip == "upper")
-            chosen.append(pick)
+            if contour == "inner":
+                chosen.append(int(column[np.argmax(y[column])]))
+            else:
+                # Only the upper lip's walk takes depths at the column's x and stops at folds: it
+                # starts along the slit, where the lip's underside faces down and vertices a
+                # column apart differ in depth more than its profile does (VRoid). The lower
+                # lip's walk goes down its front, whose rounding a tangent 1 mm aside hides (the
+                # default head's 1.4 mm step into the mentolabial fold would read 0.9 mm).
+                upper_walk = lip == "upper"
+                chosen.append(profile_edge(column, vertices, upper_walk, target if upper_walk else None,
+                                           normals, folds if upper_walk else None))
             continue
         if lip == "upper" and contour == "outer" and abs(fraction) > 0.3:
             # The vermilion border falls from the cupid's bow peaks towards the corners.
@@ -479,7 +553,7 @@ def find_landmarks(vertices: np.ndarray, faces: np.ndarray, shapes, groups: dict
     else:
         upper, lower, surfaces = vermilion_from_shapes(vertices, faces, shapes)
         source = "the head's ARKit shapes"
-    lips = lip_landmarks(vertices, upper, lower, surfaces)
+    lips = lip_landmarks(vertices, upper, lower, surfaces, faces)
     if surfaces is not None:
         # The vermilion estimated from the shapes spills onto the cheek at its lateral ends: the
         # corners are where the lips meet across the slit.
