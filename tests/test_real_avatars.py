@@ -19,7 +19,7 @@ from faceinspect.cli.main import main
 from faceinspect.engine.heads import resolve_head
 from faceinspect.engine.masks import head_landmarks
 from faceinspect.engine.masks import landmark_warnings as checked
-from faceinspect.geometry.landmarks import LANDMARK_NAMES, LIP_NAMES, landmarks_from_mapping
+from faceinspect.geometry.landmarks import LANDMARK_NAMES, LIP_NAMES, REMEDY, landmarks_from_mapping
 from faceinspect.io.gltf import read_gltf
 from faceinspect.io.setup import parse_setup
 
@@ -97,6 +97,57 @@ def test_a_mouth_corner_moved_8_mm_down_onto_the_cheek_is_reported(avatar, tmp_p
     new = [w for w in landmark_warnings(head, shapes, wrong) if w not in before]
     corner_says = [w for w in new if w.startswith("landmark 'mouth corner, +x': ")]
     assert any("mirror image" in w for w in corner_says) and any("from the mouth slit" in w for w in corner_says), new
+
+
+def vertex_seen_near(head, point, reference, exclude=()) -> int:
+    """The head vertex nearest ``point`` as seen from the front (x-y), of those no more than
+    10 mm behind ``reference`` (the face, not the back of the head) and not in ``exclude``."""
+    vertices = head.vertices
+    ok = vertices[:, 2] > reference[2] - 10.0
+    ok[list(exclude)] = False
+    across = np.linalg.norm((vertices - point)[:, :2], axis=1)
+    return int(np.argmin(np.where(ok, across, np.inf)))
+
+
+def moved_wrong(head, named, how: str) -> dict[str, int]:
+    """Lip landmarks moved where the finder once put VRoid's (or a hand edit could), mirror
+    twins both, as the finder does: landmark -> its wrong vertex."""
+    p = {name: head.vertices[v] for name, v in named.items()}
+    if how == "outer middle up the philtrum":
+        middle = p["upper lip, outer, middle"]
+        return {"upper lip, outer, middle": vertex_seen_near(head, middle + np.array([0.0, 12.0, 0.0]), middle)}
+    if how == "inner middle onto inner -x":
+        return {"upper lip, inner, middle": named["upper lip, inner, -x"]}
+    lip, towards_slit = ("upper", -1.0) if how == "upper outer +-x down by the slit" else ("lower", 1.0)
+    assert how in ("upper outer +-x down by the slit", "lower outer +-x up by the slit")
+    moved = {}
+    for side in ("+x", "-x"):
+        inner = f"{lip} lip, inner, {side}"
+        moved[f"{lip} lip, outer, {side}"] = vertex_seen_near(head, p[inner] - np.array([0.0, 0.6 * towards_slit, 0.0]), p[inner],
+                                                              [named[inner]])
+    return moved
+
+
+WRONG_MOVES = ("outer middle up the philtrum", "upper outer +-x down by the slit", "lower outer +-x up by the slit",
+               "inner middle onto inner -x")
+
+
+@pytest.mark.parametrize("how", WRONG_MOVES)
+@pytest.mark.parametrize("avatar", [RPM, VROID], ids=["ready-player-me", "vroid"])
+def test_lip_landmarks_moved_wrong_are_caught_by_a_check(avatar, how, tmp_path):
+    # the very mistakes the finder made on VRoid's upper lip, made on purpose on every avatar
+    head, shapes = load(avatar, tmp_path)
+    found = head_landmarks(head, shapes, None)
+    assert landmark_warnings(head, shapes, found) == []
+    named = found.named()
+    moved = moved_wrong(head, named, how)
+    assert all(vertex != named[name] for name, vertex in moved.items())
+    warnings = landmark_warnings(head, shapes, landmarks_from_mapping({**named, **moved}, head.n_vertices, "test"))
+    for name, vertex in moved.items():
+        says = [w for w in warnings if w.startswith(f"landmark '{name}': ")]
+        assert says and all(w.endswith(REMEDY) for w in says), (name, np.round(head.vertices[vertex], 1), warnings)
+    if how == "inner middle onto inner -x":  # beside sharing a vertex, it is off the mid-plane
+        assert any("from the head's mid-plane" in w for w in warnings if w.startswith("landmark 'upper lip, inner, middle'"))
 
 
 def test_the_ready_player_me_head_passes_every_check_and_a_wrong_corner_is_caught(tmp_path):

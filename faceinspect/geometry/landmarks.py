@@ -615,9 +615,37 @@ def mirror_pairs() -> list[tuple[str, str]]:
 
 
 def midline_x(vertices: np.ndarray, named: dict[str, int]) -> float:
-    """The head's mid-plane x: the mean x of its midline landmarks (eq. L3)."""
-    middle = [named[n] for n in ("upper lip, outer, middle", "lower lip, outer, middle", "nose tip", "chin")]
-    return float(vertices[middle, 0].mean())
+    """The head's mid-plane x: the median of the mirror pairs' midpoints (eq. L3), which one
+    misplaced landmark does not move."""
+    return float(np.median([0.5 * (vertices[named[plus], 0] + vertices[named[minus], 0]) for plus, minus in mirror_pairs()]))
+
+
+MIDLINE_NAMES = ("upper lip, outer, middle", "lower lip, outer, middle", "upper lip, inner, middle",
+                 "lower lip, inner, middle", "nose tip", "chin")
+MIDLINE_MM = 2.0  # largest distance of a midline landmark from the head's mid-plane
+BOW_DIP_MM = 1.0  # how far the upper lip's outer middle may stand above its cupid's bows
+THIN_LIP = 1.0 / 3.0  # least height of a lip at +-x (outer over inner contour), of its height at the middle
+
+
+def lip_shape_warnings(p: dict[str, np.ndarray]) -> list[LandmarkWarning]:
+    """The lip outline checks of eq. L3: the outer middle dips between the cupid's bows, and
+    each lip is, at +-x, at least ``THIN_LIP`` as tall as at its middle (``p``: name -> position)."""
+    warnings = []
+    bows = max(p["upper lip, outer, cupid's bow +x"][1], p["upper lip, outer, cupid's bow -x"][1])
+    above = float(p["upper lip, outer, middle"][1] - bows)
+    if above > BOW_DIP_MM:
+        warnings.append(LandmarkWarning("upper lip, outer, middle", f"{above:.1f} mm above the cupid's bows (tolerance "
+                                        f"{BOW_DIP_MM:g} mm): the lip's outline dips between them, so it is on the skin "
+                                        "above the lip"))
+    for lip, up in (("upper", 1.0), ("lower", -1.0)):
+        middle = up * float(p[f"{lip} lip, outer, middle"][1] - p[f"{lip} lip, inner, middle"][1])
+        for side in ("+x", "-x"):
+            height = up * float(p[f"{lip} lip, outer, {side}"][1] - p[f"{lip} lip, inner, {side}"][1])
+            if middle > 0 and 0 < height < THIN_LIP * middle:
+                warnings.append(LandmarkWarning(f"{lip} lip, outer, {side}", f"the lip is {height:.1f} mm tall there, under "
+                                                f"a third of its {middle:.1f} mm at the middle: it lies by the mouth slit, "
+                                                "not on the lip's outer contour"))
+    return warnings
 
 
 def check_landmarks(vertices: np.ndarray, landmarks: FaceLandmarks,
@@ -633,10 +661,13 @@ def check_landmarks(vertices: np.ndarray, landmarks: FaceLandmarks,
     Returns
     -------
     list of LandmarkWarning
-        Landmarks sharing a vertex; mirror twins further than ``MIRROR_MM`` from each other's mirror image in the mid-plane;
-        outer lip contours not outside the inner ones; eyelids not on the eye opening (upper lid
-        above the lower, between the eye's corners); inner mouth corners further than
-        ``ON_SLIT_MM`` from the slit's vertices, mouth corners further than ``CORNER_REACH_MM``.
+        Landmarks sharing a vertex; mirror twins further than ``MIRROR_MM`` from each other's
+        mirror image in the mid-plane; middle landmarks further than ``MIDLINE_MM`` from it; an
+        upper lip's outer middle above its cupid's bows (``lip_shape_warnings``), a lip thinner
+        at +-x than ``THIN_LIP`` of its middle; outer lip contours not outside the inner ones;
+        eyelids not on the eye opening (upper lid above the lower, between the eye's corners);
+        inner mouth corners further than ``ON_SLIT_MM`` from the slit's vertices, mouth corners
+        further than ``CORNER_REACH_MM``.
     """
     named = landmarks.named()
     p = {name: vertices[v] for name, v in named.items()}
@@ -655,6 +686,12 @@ def check_landmarks(vertices: np.ndarray, landmarks: FaceLandmarks,
             for name, twin in ((plus, minus), (minus, plus)):
                 warnings.append(LandmarkWarning(name, f"{off:.1f} mm from the mirror image of '{twin}' in the head's "
                                                       f"mid-plane (tolerance {MIRROR_MM:g} mm): one of the two is misplaced"))
+    for name in MIDLINE_NAMES:
+        off = abs(float(p[name][0]) - centre)
+        if off > MIDLINE_MM:
+            warnings.append(LandmarkWarning(name, f"{off:.1f} mm from the head's mid-plane (tolerance {MIDLINE_MM:g} mm): "
+                                                  "a middle landmark lies on it"))
+    warnings += lip_shape_warnings(p)
     for where in ("middle", "+x", "-x"):
         if p[f"upper lip, outer, {where}"][1] <= p[f"upper lip, inner, {where}"][1]:
             warnings.append(LandmarkWarning(f"upper lip, outer, {where}", f"not above 'upper lip, inner, {where}': "
