@@ -44,7 +44,10 @@ def test_move_a_landmark_write_the_file_and_regenerate_the_mask_in_tmux_at_80x24
     try:
         before = mean_of(term.wait_for(lambda s: "mean 0." in s, timeout=180))
         term.press("5")
-        term.wait_for(lambda s: "1 upper lip, outer, middle: vertex" in s and s.count("▀") > 100)
+        # the view's lines are drawn in the repaint after the handler that also gives it the
+        # focus (TabActivated): once they show, the keys are the view's
+        term.wait_for(lambda s: "1 upper lip, outer, middle: vertex" in s and s.count("▀") > 100
+                      and "mask from the head's ARKit shapes" in s)
         term.press("]", "]")
         screen = term.wait_for(lambda s: "3 mouth corner, +x: vertex" in s)
         found = corner_vertex(screen)
@@ -57,8 +60,10 @@ def test_move_a_landmark_write_the_file_and_regenerate_the_mask_in_tmux_at_80x24
         written = json.loads((tmp_path / "me.landmarks.json").read_text())
         assert written["mouth corner, +x"] == moved
         term.press("m")
-        after = mean_of(term.wait_for(lambda s: "mean 0." in s and mean_of(s) != before, timeout=180))
-        assert after != before  # the mask made on the moved corner, the variant run again
+        # the mask made on the written file, the variant run again on it: new numbers
+        screen = term.wait_for(lambda s: "mask from me.landmarks.json" in s and "mean 0." in s and mean_of(s) != before,
+                               timeout=180)
+        assert corner_vertex(screen) == moved  # the new scene's landmarks are the file's
     finally:
         term.close()
 

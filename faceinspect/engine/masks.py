@@ -60,7 +60,7 @@ def head_landmarks(head: HeadMesh, arkit: Blendshapes | None, profile: Profile |
             return replace(merged, lip_upper=found.lip_upper, lip_lower=found.lip_lower,
                            source=f"{value.name} over {found.source}")
         try:
-            return landmarks_from_mapping(mapping, head.n_vertices, str(value))
+            return landmarks_from_mapping(mapping, head.n_vertices, value.name)
         except MissingLandmarks as exc:
             raise InputError(value, None, f"the mask needs these landmarks too: {exc}") from None
     try:

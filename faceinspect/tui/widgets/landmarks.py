@@ -121,8 +121,11 @@ class LandmarksView(Vertical, can_focus=True):
         name = LANDMARK_NAMES[self.selected]
         problems = [w.problem for w in self.warnings if w.landmark == name]
         status = problems[0] if problems else "passes its checks"
-        self._info(f"{self.selected + 1} {name}: vertex {self.scene.head.to_file_vertex(self.named[name])} — {status}\n"
-                   f"[ ] landmark  arrows move  w write  m mask  ({len(failed)} failing)")
+        # what the scene's mask was made from (after m, the file) and the keys first: at 80x24 the
+        # selected landmark's reason takes up to three lines, and only its tail may be cut
+        self._info(f"mask from {self._source} ({len(failed)} failing)\n"
+                   "[ ] landmark  arrows move  w write  m mask\n"
+                   f"{self.selected + 1} {name}: vertex {self.scene.head.to_file_vertex(self.named[name])} — {status}")
         self._request_picture()
 
     def _info(self, text: str) -> None:
