@@ -132,11 +132,19 @@ def skin_drawn(image: np.ndarray) -> bool:
     return int(((r > 150) & (g > 110) & (b > 90) & (r - b > 25)).sum()) > 50000
 
 
+def means(data: bytes | bytearray) -> list[bytes]:
+    """The status bar's means in the order the screen updates brought them."""
+    return re.findall(rb": mean (0\.\d{5})", bytes(data))
+
+
 @pytest.mark.tui
-def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
+def test_the_landmarks_view_in_a_browser_moves_writes_and_regenerates(tmp_path):
+    """In ``faceinspect serve``: move the +x mouth corner, ``w`` (the file arrives as a
+    download and is written beside the setup), ``m``: the view says the mask now comes from
+    that file, the new scene's corner is the moved one, and the status bar has new numbers."""
     import time
 
-    from test_serve import CHROMIUM, FLAGS, need, serving, shot, wait_until
+    from test_serve import CHROMIUM, FLAGS, ScreenUpdates, need, serving, shot, wait_until
 
     from faceinspect.engine.heads import resolve_head
     from faceinspect.engine.masks import head_landmarks
@@ -153,6 +161,7 @@ def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
         try:
             context = browser.new_context(accept_downloads=True, viewport={"width": 1100, "height": 700})
             page = context.new_page()
+            screen = ScreenUpdates(page)  # the app's screen as the websocket brings it
             page.goto(url)  # the printed URL, with the server's token
             start = shot(page)
             # the app's own screen, many colours (a key sent to the black terminal before
@@ -178,6 +187,18 @@ def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
             moved = written()
             assert moved == json.loads((tmp_path / "me.landmarks.json").read_text())
             assert moved["mouth corner, +x"] != found
+            screen.wait_for(page, b": mean 0.")  # the found mask's run drawn in the status bar
+            before = means(screen.data)[-1]
+            since = screen.mark()
+            page.keyboard.press("m")
+            # the mask made on the written file, the variant run again on it
+            screen.wait_for(page, b"mask from me.landmarks.json", since, timeout=180)
+            deadline = time.monotonic() + 180
+            while not set(means(screen.data[since:])) - {before}:  # page.wait_for_timeout: the frames arrive meanwhile
+                assert time.monotonic() < deadline, "no new numbers after m"
+                page.wait_for_timeout(100)
+            corners = re.findall(rb"3 mouth corner, \+x: vertex (\d+)", bytes(screen.data[since:]))
+            assert corners and int(corners[-1]) == moved["mouth corner, +x"]
 
             context.close()
         finally:
