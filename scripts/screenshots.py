@@ -10,6 +10,9 @@ HTML export) and in the browser through ``faceinspect serve``:
 Needs tmux and /usr/bin/chromium (Debian's). Run from the repository:
 
     .venv/bin/python scripts/screenshots.py
+
+(``scripts/screenshots.py landmarks``: docs/tui-80x24-landmarks.png alone, the Landmarks view on
+the Ready Player Me head of tests/data.)
 """
 
 from __future__ import annotations
@@ -113,6 +116,23 @@ def view_screens(truecolor: bool, sweep: Path, take_setup: Path) -> dict[str, st
     return screens
 
 
+def landmarks_ansi() -> str:
+    """The Landmarks view at 80x24 on the Ready Player Me head of tests/data, its +x mouth
+    corner moved three vertices down: the check that catches it, and the keys."""
+    folder = Path(tempfile.mkdtemp())
+    (folder / "rpm.txt").write_text(f"name=rpm\nmeshpath={REPO / 'tests' / 'data' / 'rpm_brunette.glb'}\n")
+    term = Terminal("tui --setup rpm.txt", cwd=str(folder))
+    try:
+        term.until(lambda s: "mean 0." in s)
+        term.press("5")
+        term.until(lambda s: "mask from the head's ARKit shapes" in s and s.count("▀") > 100)
+        term.press("]", "]", "Down", "Down", "Down")
+        term.until(lambda s: "mirror image of" in s)
+        return term.ansi()
+    finally:
+        term.close()
+
+
 def wait_for(condition, timeout=120.0):
     deadline = time.monotonic() + timeout
     while not condition():
@@ -177,11 +197,28 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def save_landmarks(docs: Path) -> None:
+    """docs/tui-80x24-landmarks.png alone (``scripts/screenshots.py landmarks``)."""
+    from playwright.sync_api import sync_playwright
+
+    ansi = landmarks_ansi()
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        page = browser.new_page(viewport={"width": 676, "height": 338})
+        page.set_content(ansi_html(ansi))
+        save_png(page, docs / "tui-80x24-landmarks.png")
+        browser.close()
+
+
 def main() -> int:
     from playwright.sync_api import sync_playwright
 
     docs = REPO / "docs"
     docs.mkdir(exist_ok=True)
+    save_landmarks(docs)
+    if sys.argv[1:] == ["landmarks"]:
+        print(f"wrote {docs / 'tui-80x24-landmarks.png'}")
+        return 0
     inputs = Path(tempfile.mkdtemp())
     sweep, take_setup = make_inputs(inputs)
     views = {truecolor: view_screens(truecolor, sweep, take_setup) for truecolor in (True, False)}
