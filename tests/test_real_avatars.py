@@ -26,6 +26,8 @@ from faceinspect.io.setup import parse_setup
 DATA = Path(__file__).parent / "data"
 RPM = DATA / "rpm_brunette.glb"
 VROID = DATA / "vroid_head.glb"
+AVATARS = (RPM, VROID)
+AVATAR_IDS = ("ready-player-me", "vroid")
 # Looked at (tests/data/README.md says how): the corners where the opening ends under jawOpen and
 # the slit ends at rest, then each lip landmark on the lips close-up and the profile of
 # 'faceinspect landmarks --out': outer contours on the borders of the lips' bulge, inner ones on
@@ -51,12 +53,14 @@ HAND_CHECKED = {
             "inner mouth corner, +x": (13.1, 1511.9, 86.5), "inner mouth corner, -x": (-13.1, 1511.9, 86.5),
             "upper lip, outer, middle": (0.0, 1515.3, 97.2), "lower lip, outer, middle": (0.0, 1504.6, 90.4),
             "upper lip, outer, cupid's bow +x": (2.9, 1515.3, 96.7), "upper lip, outer, cupid's bow -x": (-2.9, 1515.3, 96.7),
-            "upper lip, outer, +x": (11.6, 1515.2, 92.2), "upper lip, outer, -x": (-11.6, 1515.2, 92.2),
+            "upper lip, outer, +x": (8.6, 1515.3, 94.2), "upper lip, outer, -x": (-8.6, 1515.3, 94.2),
             "upper lip, inner, +x": (10.7, 1511.8, 87.3), "upper lip, inner, -x": (-10.7, 1511.8, 87.3),
             "upper lip, inner, middle": (0.0, 1512.2, 91.2), "lower lip, inner, middle": (0.0, 1511.1, 88.9),
-            "lower lip, inner, +x": (10.7, 1511.4, 87.3), "lower lip, inner, -x": (-10.7, 1511.4, 87.3),
-            "lower lip, outer, +x": (12.1, 1506.7, 87.7), "lower lip, outer, -x": (-12.1, 1506.7, 87.7)},
+            "lower lip, inner, +x": (8.1, 1511.3, 88.0), "lower lip, inner, -x": (-8.1, 1511.3, 88.0),
+            "lower lip, outer, +x": (8.9, 1505.8, 88.8), "lower lip, outer, -x": (-8.9, 1505.8, 88.8)},
 }
+
+
 def landmark_warnings(head, shapes, landmarks) -> list[str]:
     return [str(w) for w in checked(head, shapes, landmarks)]
 
@@ -67,7 +71,7 @@ def load(path: Path, folder: Path):
 
 
 def hand_checked_cases() -> list:
-    return [pytest.param(a, n, id=f"{a.stem}-{n}") for a in (RPM, VROID) for n in HAND_CHECKED[a]]
+    return [pytest.param(a, n, id=f"{a.stem}-{n}") for a in AVATARS for n in HAND_CHECKED[a]]
 
 
 @pytest.mark.parametrize(("avatar", "name"), hand_checked_cases())
@@ -78,10 +82,10 @@ def test_lip_landmarks_are_within_2_mm_of_the_hand_checked_positions(avatar, nam
 
 
 def test_every_lip_landmark_is_hand_checked_on_every_avatar():
-    assert all(set(HAND_CHECKED[avatar]) == set(LIP_NAMES) for avatar in (RPM, VROID))
+    assert all(set(HAND_CHECKED[avatar]) == set(LIP_NAMES) for avatar in AVATARS)
 
 
-@pytest.mark.parametrize("avatar", [RPM, VROID], ids=["ready-player-me", "vroid"])
+@pytest.mark.parametrize("avatar", AVATARS, ids=AVATAR_IDS)
 def test_a_mouth_corner_moved_8_mm_down_onto_the_cheek_is_reported(avatar, tmp_path):
     head, shapes = load(avatar, tmp_path)
     found = head_landmarks(head, shapes, None)
@@ -133,7 +137,7 @@ WRONG_MOVES = ("outer middle up the philtrum", "upper outer +-x down by the slit
 
 
 @pytest.mark.parametrize("how", WRONG_MOVES)
-@pytest.mark.parametrize("avatar", [RPM, VROID], ids=["ready-player-me", "vroid"])
+@pytest.mark.parametrize("avatar", AVATARS, ids=AVATAR_IDS)
 def test_lip_landmarks_moved_wrong_are_caught_by_a_check(avatar, how, tmp_path):
     # the very mistakes the finder made on VRoid's upper lip, made on purpose on every avatar
     head, shapes = load(avatar, tmp_path)

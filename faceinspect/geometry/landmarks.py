@@ -70,6 +70,7 @@ SLIT_DX_MM = 0.6  # x neighbourhood in which a slit-edge vertex is the lowest
 CORNER_FRACTION = 0.6  # beyond this fraction of the half width the slit slopes up to the corner
 PROFILE_STEP_MM = 1.0  # how far behind the lip's front the surface must step to end the vermilion
 FOLD_DEGREES = 45.0  # faces meeting at a vertex at a sharper angle than this fold the surface there
+ROW_MM = 0.5  # vertices of a column nearer each other than this in height are one row of the mesh
 SLIT_FOLD_MM = 1.0  # a fold this near the slit (in y) is the lip turning into the mouth, not its border
 SLIT_GAP_MM = 2.0  # lips closer than this across the slit count as touching (at least 1.5 edges)
 SLIT_DETOUR = 3.0  # across the slit the surface path is this many times the straight line or more
@@ -208,6 +209,15 @@ def depth_at(column: np.ndarray, vertices: np.ndarray, normals: np.ndarray, x: f
     return vertices[column, 2] + slope * (x - vertices[column, 0])
 
 
+def nearest_in_rows(column: np.ndarray, vertices: np.ndarray, target_x: float, row: float = ROW_MM) -> np.ndarray:
+    """The column's vertices with no other within ``row`` in height nearer ``target_x``: one
+    per row of the mesh. A column a few vertices wide mixes in vertices further out, which lie
+    further back where the lip recedes towards the corner (eq. L5)."""
+    y, across = vertices[column, 1], np.abs(vertices[column, 0] - target_x)
+    same_row = np.abs(y[:, None] - y[None, :]) < row
+    return column[across <= np.where(same_row, across[None, :], np.inf).min(axis=1)]
+
+
 def profile_edge(column: np.ndarray, vertices: np.ndarray, upward: bool, target_x: float | None = None,
                  normals: np.ndarray | None = None, folds: np.ndarray | None = None,
                  step_back: float = PROFILE_STEP_MM) -> int:
@@ -227,22 +237,32 @@ def profile_edge(column: np.ndarray, vertices: np.ndarray, upward: bool, target_
     vertices : the head's.
     upward : walk up (the upper lip) or down (the lower).
     target_x : the column's x. With ``normals``, depths are taken there (``depth_at``); of
-        vertices level with each other (to 0.1 mm), the one nearer it comes first.
+        vertices level with each other (to 0.1 mm), the one nearer it comes first. Without,
+        only the vertex of each row nearest it is walked (``nearest_in_rows``).
     normals, folds : the head's vertex normals and ``fold_angles``, when known.
     """
+    if target_x is not None and normals is None:
+        column = nearest_in_rows(column, vertices, target_x)
     y = np.round(vertices[column, 1], 1) * (1.0 if upward else -1.0)
     across = np.zeros(len(column)) if target_x is None else np.abs(vertices[column, 0] - target_x)
     rank = np.lexsort((across, y))
     z = vertices[column, 2] if normals is None or target_x is None else depth_at(column, vertices, normals, target_x)
     front = -np.inf
     pick = int(column[rank[0]])
+    since_front: list[int] = []  # the walk's vertices from its most forward one on
     for k in rank:
-        front = max(front, z[k])
+        if z[k] > front:
+            front, since_front = z[k], []
         if z[k] < front - step_back:
             break
         pick = int(column[k])
+        since_front.append(pick)
         if folds is not None and folds[pick] > FOLD_DEGREES and abs(y[k] - y[rank[0]]) >= SLIT_FOLD_MM:
-            break
+            return pick
+    if folds is not None and since_front:
+        # Where the lip recedes gradually into the skin above it (a scanned face), the border is
+        # the ridge between: the most folded vertex from the lip's front on.
+        return max(since_front, key=lambda v: folds[v])
     return pick
 
 
@@ -342,16 +362,24 @@ def slit_corners(vertices: np.ndarray, faces: np.ndarray, slit: MouthSlit, visib
 
 
 def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray,
-                  surfaces: tuple[np.ndarray, np.ndarray] | None = None, faces: np.ndarray | None = None) -> np.ndarray:
+                  surfaces: tuple[np.ndarray, np.ndarray] | None = None, faces: np.ndarray | None = None,
+                  corners: tuple[int, int] | None = None) -> np.ndarray:
     """The 18 lip landmarks: corners at the vermilion's x extremes, then per CANDIDE-3 role the
     vertex of the column at the role's fraction of the half mouth width: the vermilion's
     highest or lowest vertex; or, given ``surfaces`` (the visible upper-face and lower-jaw
     vertices around the mouth, when the vermilion is only estimated) and the head's ``faces``,
     the outer contours by ``profile_edge``, the lower lip's inner contour as the jaw surface's
-    highest vertex and the upper lip's inner middle as the upper face's lowest vertex above it."""
+    highest vertex and the upper lip's inner middle as the upper face's lowest vertex above it.
+    ``corners`` (+x, -x), when known (the slit's), bound the vermilion's x extremes: those
+    beyond them lie on the cheeks."""
     x, y = vertices[:, 0], vertices[:, 1]
     lips = np.concatenate([upper, lower])
     corner = {1.0: lips[np.argmax(x[lips])], -1.0: lips[np.argmin(x[lips])]}
+    if corners is not None:
+        middle = 0.5 * (x[corners[0]] + x[corners[1]])
+        for side, known in zip((1.0, -1.0), corners, strict=True):
+            if abs(x[known] - middle) < abs(x[corner[side]] - middle):
+                corner[side] = known
     half_width = 0.5 * (x[corner[1.0]] - x[corner[-1.0]])
     centre_x = 0.5 * (x[corner[1.0]] + x[corner[-1.0]])
     bow_peak = {1.0: np.inf, -1.0: np.inf}
@@ -394,8 +422,8 @@ def lip_landmarks(vertices: np.ndarray, upper: np.ndarray, lower: np.ndarray,
                 # lip's walk goes down its front, whose rounding a tangent 1 mm aside hides (the
                 # default head's 1.4 mm step into the mentolabial fold would read 0.9 mm).
                 upper_walk = lip == "upper"
-                chosen.append(profile_edge(column, vertices, upper_walk, target if upper_walk else None,
-                                           normals, folds if upper_walk else None))
+                chosen.append(profile_edge(column, vertices, upper_walk, target, normals if upper_walk else None,
+                                           folds if upper_walk else None))
             continue
         if lip == "upper" and contour == "outer" and abs(fraction) > 0.3:
             # The vermilion border falls from the cupid's bow peaks towards the corners.
@@ -558,6 +586,13 @@ def find_landmarks(vertices: np.ndarray, faces: np.ndarray, shapes, groups: dict
         # The vermilion estimated from the shapes spills onto the cheek at its lateral ends: the
         # corners are where the lips meet across the slit.
         lips = corners_on_slit(vertices, faces, lips, slit_from_shapes(vertices, faces, shapes))
+        # Where the estimated vermilion reaches past those corners onto the cheeks (shapes that
+        # move the whole lower face, a scan's), the roles' fractions are of the half width
+        # between the corners (eq. L2).
+        ends = [CORNER_ROLE[1.0], CORNER_ROLE[-1.0], INNER_CORNER_ROLE[1.0], INNER_CORNER_ROLE[-1.0]]
+        again = lip_landmarks(vertices, upper, lower, surfaces, faces, (int(lips[ends[0]]), int(lips[ends[1]])))
+        again[ends] = lips[ends]
+        lips = again
     centre_x = 0.5 * float(vertices[lips[2], 0] + vertices[lips[5], 0])  # between the mouth corners
     eyes = []
     for name in ("eyeBlinkLeft", "eyeBlinkRight"):
