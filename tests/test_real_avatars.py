@@ -26,8 +26,9 @@ from faceinspect.io.setup import parse_setup
 DATA = Path(__file__).parent / "data"
 RPM = DATA / "rpm_brunette.glb"
 VROID = DATA / "vroid_head.glb"
-AVATARS = (RPM, VROID)
-AVATAR_IDS = ("ready-player-me", "vroid")
+ICT = DATA / "ict_face.glb"
+AVATARS = (RPM, VROID, ICT)
+AVATAR_IDS = ("ready-player-me", "vroid", "ict-face")
 # Looked at (tests/data/README.md says how): the corners where the opening ends under jawOpen and
 # the slit ends at rest, then each lip landmark on the lips close-up and the profile of
 # 'faceinspect landmarks --out': outer contours on the borders of the lips' bulge, inner ones on
@@ -58,6 +59,19 @@ HAND_CHECKED = {
             "upper lip, inner, middle": (0.0, 1512.2, 91.2), "lower lip, inner, middle": (0.0, 1511.1, 88.9),
             "lower lip, inner, +x": (8.1, 1511.3, 88.0), "lower lip, inner, -x": (-8.1, 1511.3, 88.0),
             "lower lip, outer, +x": (8.9, 1505.8, 88.8), "lower lip, outer, -x": (-8.9, 1505.8, 88.8)},
+    # A face scan's model (no texture; tests/data/README.md): the slit open, its ends the corners;
+    # the outer contours on the ridge where each lip's bulge meets the skin (the folds a lip's
+    # profile makes there, and where the model's authors put their own lip landmarks, the
+    # Multi-PIE 68 points of ICT-FaceKit's README: vertices 0, 5518, 5533, 5517, 6216, 6470, 6461).
+    ICT: {"upper lip, outer, middle": (0.0, -24.8, 118.4), "lower lip, outer, middle": (0.0, -43.8, 115.5),
+          "mouth corner, +x": (22.4, -35.0, 101.5), "upper lip, outer, cupid's bow +x": (3.7, -24.4, 118.1),
+          "lower lip, inner, middle": (0.0, -34.0, 112.5), "mouth corner, -x": (-22.4, -35.0, 101.5),
+          "upper lip, outer, cupid's bow -x": (-3.7, -24.4, 118.1), "upper lip, outer, +x": (10.5, -24.4, 116.0),
+          "upper lip, outer, -x": (-10.5, -24.4, 116.0), "upper lip, inner, +x": (10.0, -33.0, 110.9),
+          "upper lip, inner, -x": (-10.0, -33.0, 110.9), "lower lip, inner, +x": (10.7, -33.8, 110.4),
+          "lower lip, inner, -x": (-10.7, -33.8, 110.4), "lower lip, outer, +x": (10.3, -43.0, 113.9),
+          "lower lip, outer, -x": (-10.3, -43.0, 113.9), "upper lip, inner, middle": (0.0, -33.2, 112.8),
+          "inner mouth corner, +x": (21.1, -33.5, 105.7), "inner mouth corner, -x": (-21.1, -33.5, 105.7)},
 }
 
 
@@ -95,7 +109,8 @@ def test_a_mouth_corner_moved_8_mm_down_onto_the_cheek_is_reported(avatar, tmp_p
     in_front = head.vertices[:, 2] > corner[2] - 10.0
     across = np.linalg.norm((head.vertices - (corner - [0.0, 8.0, 0.0]))[:, :2], axis=1)
     cheek = int(np.argmin(np.where(in_front, across, np.inf)))
-    assert across[cheek] < 1.0 and np.linalg.norm(head.vertices[cheek] - corner) < 9.0
+    # a vertex there (the scan's are 1-2 mm apart)
+    assert across[cheek] < 1.5 and np.linalg.norm(head.vertices[cheek] - corner) < 9.0
     wrong = landmarks_from_mapping({**named, "mouth corner, +x": cheek}, head.n_vertices, "test")
     before = set(landmark_warnings(head, shapes, found))
     new = [w for w in landmark_warnings(head, shapes, wrong) if w not in before]
