@@ -26,9 +26,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from faceinspect.errors import InputError
     from faceinspect.metrics.validity import PERMUTATIONS, SEED
+    from faceinspect.metrics.validity_report import validity_report
     from faceinspect.render.charts import validity_scatters
     from faceinspect.reports.sweep_tables import read_sweep_data
-    from faceinspect.reports.validity import read_study_tables, validity_report, write_report
+    from faceinspect.reports.validity import read_study_tables, write_report
 
     permutations = PERMUTATIONS if args.permutations is None else args.permutations
     data = read_study_tables(args.study) if args.study is not None else read_sweep_data(args.sweep)

@@ -24,12 +24,14 @@ which follows its owner.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
+import signal
 import subprocess
 import sys
 import threading
-from collections.abc import Callable, Generator, Sequence
+from collections.abc import Callable, Generator, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.context import BaseContext
@@ -166,7 +168,9 @@ def run_on_workers(
             pool = worker_pool(workers, context, initializer, initargs)
             broken: list[int] = []
             try:
-                pending = {pool.submit(_run_marked, function, index, tasks[index], marks.folder): index for index in todo}
+                with ctrl_c_held():  # the submissions start the workers
+                    pending = {pool.submit(_run_marked, function, index, tasks[index], marks.folder): index
+                               for index in todo}
                 while pending:
                     done, _ = wait(pending, return_when=FIRST_COMPLETED)
                     for future in done:
@@ -221,8 +225,6 @@ class RunningMarks:
 
 def _run_marked(function: Callable[[Task], Outcome], index: int, task: Task, marks: str) -> Outcome:
     """``function(task)`` with this process' mark set in ``marks`` while it runs."""
-    import signal
-
     mark = Path(marks) / str(os.getpid())
     if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
         signal.signal(signal.SIGTERM, _unmark_and_exit(mark))
@@ -261,7 +263,6 @@ def end_with_parent(parent: int) -> bool:
     process exits at once. False where there is no such call (not Linux)."""
     import ctypes
     import ctypes.util
-    import signal
 
     if not sys.platform.startswith("linux"):
         return False
@@ -306,9 +307,26 @@ def start_pool_worker(parent: int | None = None) -> None:
     cleanly), and die with it, also when it is SIGKILLed (:func:`end_with_parent`): an orphaned
     worker would go on computing cells nobody collects. ``parent``: the pool's owner, for a
     forked or spawned pool; None for a fork server's worker, whose parent is the fork server."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a Ctrl+C held back since the fork is dropped
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # as it was held back (ctrl_c_held)
     if parent is None:
         parent = _fork_server_pid or os.getppid()
     end_with_parent(parent)
+
+
+@contextlib.contextmanager
+def ctrl_c_held() -> Iterator[None]:
+    """Ctrl+C (SIGINT) blocked, not lost, while pool workers are started: a forked worker
+    inherits the block, so one that has not yet run :func:`start_pool_worker` (which ignores
+    it) cannot die of a KeyboardInterrupt, a traceback each, from a Ctrl+C to the whole process
+    group; this process gets its Ctrl+C as the block ends. Nothing is held where there is no
+    signal mask."""
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)
