@@ -44,7 +44,10 @@ def test_move_a_landmark_write_the_file_and_regenerate_the_mask_in_tmux_at_80x24
     try:
         before = mean_of(term.wait_for(lambda s: "mean 0." in s, timeout=180))
         term.press("5")
-        term.wait_for(lambda s: "1 upper lip, outer, middle: vertex" in s and s.count("▀") > 100)
+        # the view's lines are drawn in the repaint after the handler that also gives it the
+        # focus (TabActivated): once they show, the keys are the view's
+        term.wait_for(lambda s: "1 upper lip, outer, middle: vertex" in s and s.count("▀") > 100
+                      and "mask from the head's ARKit shapes" in s)
         term.press("]", "]")
         screen = term.wait_for(lambda s: "3 mouth corner, +x: vertex" in s)
         found = corner_vertex(screen)
@@ -57,8 +60,10 @@ def test_move_a_landmark_write_the_file_and_regenerate_the_mask_in_tmux_at_80x24
         written = json.loads((tmp_path / "me.landmarks.json").read_text())
         assert written["mouth corner, +x"] == moved
         term.press("m")
-        after = mean_of(term.wait_for(lambda s: "mean 0." in s and mean_of(s) != before, timeout=180))
-        assert after != before  # the mask made on the moved corner, the variant run again
+        # the mask made on the written file, the variant run again on it: new numbers
+        screen = term.wait_for(lambda s: "mask from me.landmarks.json" in s and "mean 0." in s and mean_of(s) != before,
+                               timeout=180)
+        assert corner_vertex(screen) == moved  # the new scene's landmarks are the file's
     finally:
         term.close()
 
@@ -127,11 +132,19 @@ def skin_drawn(image: np.ndarray) -> bool:
     return int(((r > 150) & (g > 110) & (b > 90) & (r - b > 25)).sum()) > 50000
 
 
+def means(data: bytes | bytearray) -> list[bytes]:
+    """The status bar's means in the order the screen updates brought them."""
+    return re.findall(rb": mean (0\.\d{5})", bytes(data))
+
+
 @pytest.mark.tui
-def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
+def test_the_landmarks_view_in_a_browser_moves_writes_and_regenerates(tmp_path):
+    """In ``faceinspect serve``: move the +x mouth corner, ``w`` (the file arrives as a
+    download and is written beside the setup), ``m``: the view says the mask now comes from
+    that file, the new scene's corner is the moved one, and the status bar has new numbers."""
     import time
 
-    from test_serve import CHROMIUM, FLAGS, need, serving, shot, wait_until
+    from test_serve import CHROMIUM, FLAGS, ScreenUpdates, need, serving, shot, wait_until
 
     from faceinspect.engine.heads import resolve_head
     from faceinspect.engine.masks import head_landmarks
@@ -148,6 +161,7 @@ def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
         try:
             context = browser.new_context(accept_downloads=True, viewport={"width": 1100, "height": 700})
             page = context.new_page()
+            screen = ScreenUpdates(page)  # the app's screen as the websocket brings it
             page.goto(url)  # the printed URL, with the server's token
             start = shot(page)
             # the app's own screen, many colours (a key sent to the black terminal before
@@ -173,6 +187,18 @@ def test_the_landmarks_view_in_a_browser_writes_the_moved_landmark(tmp_path):
             moved = written()
             assert moved == json.loads((tmp_path / "me.landmarks.json").read_text())
             assert moved["mouth corner, +x"] != found
+            screen.wait_for(page, b": mean 0.")  # the found mask's run drawn in the status bar
+            before = means(screen.data)[-1]
+            since = screen.mark()
+            page.keyboard.press("m")
+            # the mask made on the written file, the variant run again on it
+            screen.wait_for(page, b"mask from me.landmarks.json", since, timeout=180)
+            deadline = time.monotonic() + 180
+            while not set(means(screen.data[since:])) - {before}:  # page.wait_for_timeout: the frames arrive meanwhile
+                assert time.monotonic() < deadline, "no new numbers after m"
+                page.wait_for_timeout(100)
+            corners = re.findall(rb"3 mouth corner, \+x: vertex (\d+)", bytes(screen.data[since:]))
+            assert corners and int(corners[-1]) == moved["mouth corner, +x"]
 
             context.close()
         finally:

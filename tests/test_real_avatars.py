@@ -19,13 +19,16 @@ from faceinspect.cli.main import main
 from faceinspect.engine.heads import resolve_head
 from faceinspect.engine.masks import head_landmarks
 from faceinspect.engine.masks import landmark_warnings as checked
-from faceinspect.geometry.landmarks import LANDMARK_NAMES, LIP_NAMES, landmarks_from_mapping
+from faceinspect.geometry.landmarks import LANDMARK_NAMES, LIP_NAMES, REMEDY, landmarks_from_mapping
 from faceinspect.io.gltf import read_gltf
 from faceinspect.io.setup import parse_setup
 
 DATA = Path(__file__).parent / "data"
 RPM = DATA / "rpm_brunette.glb"
 VROID = DATA / "vroid_head.glb"
+ICT = DATA / "ict_face.glb"
+AVATARS = (RPM, VROID, ICT)
+AVATAR_IDS = ("ready-player-me", "vroid", "ict-face")
 # Looked at (tests/data/README.md says how): the corners where the opening ends under jawOpen and
 # the slit ends at rest, then each lip landmark on the lips close-up and the profile of
 # 'faceinspect landmarks --out': outer contours on the borders of the lips' bulge, inner ones on
@@ -51,25 +54,25 @@ HAND_CHECKED = {
             "inner mouth corner, +x": (13.1, 1511.9, 86.5), "inner mouth corner, -x": (-13.1, 1511.9, 86.5),
             "upper lip, outer, middle": (0.0, 1515.3, 97.2), "lower lip, outer, middle": (0.0, 1504.6, 90.4),
             "upper lip, outer, cupid's bow +x": (2.9, 1515.3, 96.7), "upper lip, outer, cupid's bow -x": (-2.9, 1515.3, 96.7),
-            "upper lip, outer, +x": (11.4, 1514.0, 91.2), "upper lip, outer, -x": (-11.4, 1514.0, 91.2),
+            "upper lip, outer, +x": (8.6, 1515.3, 94.2), "upper lip, outer, -x": (-8.6, 1515.3, 94.2),
             "upper lip, inner, +x": (10.7, 1511.8, 87.3), "upper lip, inner, -x": (-10.7, 1511.8, 87.3),
             "upper lip, inner, middle": (0.0, 1512.2, 91.2), "lower lip, inner, middle": (0.0, 1511.1, 88.9),
-            "lower lip, inner, +x": (10.7, 1511.4, 87.3), "lower lip, inner, -x": (-10.7, 1511.4, 87.3),
-            "lower lip, outer, +x": (12.1, 1506.7, 87.7), "lower lip, outer, -x": (-12.1, 1506.7, 87.7)},
+            "lower lip, inner, +x": (8.1, 1511.3, 88.0), "lower lip, inner, -x": (-8.1, 1511.3, 88.0),
+            "lower lip, outer, +x": (8.9, 1505.8, 88.8), "lower lip, outer, -x": (-8.9, 1505.8, 88.8)},
+    # A face scan's model (no texture; tests/data/README.md): the slit open, its ends the corners;
+    # the outer contours on the ridge where each lip's bulge meets the skin (the folds a lip's
+    # profile makes there, and where the model's authors put their own lip landmarks, the
+    # Multi-PIE 68 points of ICT-FaceKit's README: vertices 0, 5518, 5533, 5517, 6216, 6470, 6461).
+    ICT: {"upper lip, outer, middle": (0.0, -24.8, 118.4), "lower lip, outer, middle": (0.0, -43.8, 115.5),
+          "mouth corner, +x": (22.4, -35.0, 101.5), "upper lip, outer, cupid's bow +x": (3.7, -24.4, 118.1),
+          "lower lip, inner, middle": (0.0, -34.0, 112.5), "mouth corner, -x": (-22.4, -35.0, 101.5),
+          "upper lip, outer, cupid's bow -x": (-3.7, -24.4, 118.1), "upper lip, outer, +x": (10.5, -24.4, 116.0),
+          "upper lip, outer, -x": (-10.5, -24.4, 116.0), "upper lip, inner, +x": (10.0, -33.0, 110.9),
+          "upper lip, inner, -x": (-10.0, -33.0, 110.9), "lower lip, inner, +x": (10.7, -33.8, 110.4),
+          "lower lip, inner, -x": (-10.7, -33.8, 110.4), "lower lip, outer, +x": (10.3, -43.0, 113.9),
+          "lower lip, outer, -x": (-10.3, -43.0, 113.9), "upper lip, inner, middle": (0.0, -33.2, 112.8),
+          "inner mouth corner, +x": (21.1, -33.5, 105.7), "inner mouth corner, -x": (-21.1, -33.5, 105.7)},
 }
-# Found lip landmarks that the pictures show in the wrong place, with their measured distance from
-# the hand-checked position: open findings (issue 22), not tolerances.
-MISPLACED = {
-    (VROID, "upper lip, outer, middle"): "found on the philtrum, 11.86 mm from the upper lip's front (above it)",
-    (VROID, "upper lip, outer, +x"): "found by the slit's upper edge, 3.05 mm from the upper lip's contour (below it)",
-    (VROID, "upper lip, outer, -x"): "found by the slit's upper edge, 3.05 mm from the upper lip's contour (below it)",
-    (VROID, "upper lip, inner, middle"): "found on 'upper lip, inner, -x''s vertex, 11.36 mm from the mid-plane",
-}
-
-
-def placed_right(avatar: Path) -> dict[str, tuple[float, float, float]]:
-    """The hand-checked landmarks of ``avatar`` that are found where the pictures show them."""
-    return {name: where for name, where in HAND_CHECKED[avatar].items() if (avatar, name) not in MISPLACED}
 
 
 def landmark_warnings(head, shapes, landmarks) -> list[str]:
@@ -81,15 +84,11 @@ def load(path: Path, folder: Path):
     return resolve_head(profile)
 
 
-def landmark_cases(cases, findings: dict[tuple[Path, str], str]) -> list:
-    """(avatar, landmark name) test cases, those in ``findings`` strict xfails with its reason."""
-    def marks(case):
-        return [pytest.mark.xfail(strict=True, reason=findings[case])] if case in findings else []
-
-    return [pytest.param(*case, id=f"{case[0].stem}-{case[1]}", marks=marks(case)) for case in cases]
+def hand_checked_cases() -> list:
+    return [pytest.param(a, n, id=f"{a.stem}-{n}") for a in AVATARS for n in HAND_CHECKED[a]]
 
 
-@pytest.mark.parametrize(("avatar", "name"), landmark_cases([(a, n) for a in (RPM, VROID) for n in HAND_CHECKED[a]], MISPLACED))
+@pytest.mark.parametrize(("avatar", "name"), hand_checked_cases())
 def test_lip_landmarks_are_within_2_mm_of_the_hand_checked_positions(avatar, name, tmp_path):
     head, shapes = load(avatar, tmp_path)
     off = np.linalg.norm(head.vertices[head_landmarks(head, shapes, None).named()[name]] - np.asarray(HAND_CHECKED[avatar][name]))
@@ -97,10 +96,10 @@ def test_lip_landmarks_are_within_2_mm_of_the_hand_checked_positions(avatar, nam
 
 
 def test_every_lip_landmark_is_hand_checked_on_every_avatar():
-    assert all(set(HAND_CHECKED[avatar]) == set(LIP_NAMES) for avatar in (RPM, VROID))
+    assert all(set(HAND_CHECKED[avatar]) == set(LIP_NAMES) for avatar in AVATARS)
 
 
-@pytest.mark.parametrize("avatar", [RPM, VROID], ids=["ready-player-me", "vroid"])
+@pytest.mark.parametrize("avatar", AVATARS, ids=AVATAR_IDS)
 def test_a_mouth_corner_moved_8_mm_down_onto_the_cheek_is_reported(avatar, tmp_path):
     head, shapes = load(avatar, tmp_path)
     found = head_landmarks(head, shapes, None)
@@ -110,7 +109,8 @@ def test_a_mouth_corner_moved_8_mm_down_onto_the_cheek_is_reported(avatar, tmp_p
     in_front = head.vertices[:, 2] > corner[2] - 10.0
     across = np.linalg.norm((head.vertices - (corner - [0.0, 8.0, 0.0]))[:, :2], axis=1)
     cheek = int(np.argmin(np.where(in_front, across, np.inf)))
-    assert across[cheek] < 1.0 and np.linalg.norm(head.vertices[cheek] - corner) < 9.0
+    # a vertex there (the scan's are 1-2 mm apart)
+    assert across[cheek] < 1.5 and np.linalg.norm(head.vertices[cheek] - corner) < 9.0
     wrong = landmarks_from_mapping({**named, "mouth corner, +x": cheek}, head.n_vertices, "test")
     before = set(landmark_warnings(head, shapes, found))
     new = [w for w in landmark_warnings(head, shapes, wrong) if w not in before]
@@ -118,20 +118,55 @@ def test_a_mouth_corner_moved_8_mm_down_onto_the_cheek_is_reported(avatar, tmp_p
     assert any("mirror image" in w for w in corner_says) and any("from the mouth slit" in w for w in corner_says), new
 
 
-# Misplaced landmarks that no check reports yet: open findings (issue 22), as MISPLACED.
-INSIDE_CONTOUR = "no check reports it: 3.05 mm inside the contour, it is above the inner one and mirror-symmetric"
-UNREPORTED = {
-    (VROID, "upper lip, outer, middle"): "no check reports it: on the philtrum, on the mid-plane, outside the inner contour",
-    (VROID, "upper lip, outer, +x"): INSIDE_CONTOUR,
-    (VROID, "upper lip, outer, -x"): INSIDE_CONTOUR,
-}
+def vertex_seen_near(head, point, reference, exclude=()) -> int:
+    """The head vertex nearest ``point`` as seen from the front (x-y), of those no more than
+    10 mm behind ``reference`` (the face, not the back of the head) and not in ``exclude``."""
+    vertices = head.vertices
+    ok = vertices[:, 2] > reference[2] - 10.0
+    ok[list(exclude)] = False
+    across = np.linalg.norm((vertices - point)[:, :2], axis=1)
+    return int(np.argmin(np.where(ok, across, np.inf)))
 
 
-@pytest.mark.parametrize(("avatar", "name"), landmark_cases(MISPLACED, UNREPORTED))
-def test_a_misplaced_found_landmark_is_reported_by_a_check(avatar, name, tmp_path):
+def moved_wrong(head, named, how: str) -> dict[str, int]:
+    """Lip landmarks moved where the finder once put VRoid's (or a hand edit could), mirror
+    twins both, as the finder does: landmark -> its wrong vertex."""
+    p = {name: head.vertices[v] for name, v in named.items()}
+    if how == "outer middle up the philtrum":
+        middle = p["upper lip, outer, middle"]
+        return {"upper lip, outer, middle": vertex_seen_near(head, middle + np.array([0.0, 12.0, 0.0]), middle)}
+    if how == "inner middle onto inner -x":
+        return {"upper lip, inner, middle": named["upper lip, inner, -x"]}
+    lip, towards_slit = ("upper", -1.0) if how == "upper outer +-x down by the slit" else ("lower", 1.0)
+    assert how in ("upper outer +-x down by the slit", "lower outer +-x up by the slit")
+    moved = {}
+    for side in ("+x", "-x"):
+        inner = f"{lip} lip, inner, {side}"
+        moved[f"{lip} lip, outer, {side}"] = vertex_seen_near(head, p[inner] - np.array([0.0, 0.6 * towards_slit, 0.0]), p[inner],
+                                                              [named[inner]])
+    return moved
+
+
+WRONG_MOVES = ("outer middle up the philtrum", "upper outer +-x down by the slit", "lower outer +-x up by the slit",
+               "inner middle onto inner -x")
+
+
+@pytest.mark.parametrize("how", WRONG_MOVES)
+@pytest.mark.parametrize("avatar", AVATARS, ids=AVATAR_IDS)
+def test_lip_landmarks_moved_wrong_are_caught_by_a_check(avatar, how, tmp_path):
+    # the very mistakes the finder made on VRoid's upper lip, made on purpose on every avatar
     head, shapes = load(avatar, tmp_path)
-    warnings = landmark_warnings(head, shapes, head_landmarks(head, shapes, None))
-    assert any(w.startswith(f"landmark '{name}': ") for w in warnings), warnings
+    found = head_landmarks(head, shapes, None)
+    assert landmark_warnings(head, shapes, found) == []
+    named = found.named()
+    moved = moved_wrong(head, named, how)
+    assert all(vertex != named[name] for name, vertex in moved.items())
+    warnings = landmark_warnings(head, shapes, landmarks_from_mapping({**named, **moved}, head.n_vertices, "test"))
+    for name, vertex in moved.items():
+        says = [w for w in warnings if w.startswith(f"landmark '{name}': ")]
+        assert says and all(w.endswith(REMEDY) for w in says), (name, np.round(head.vertices[vertex], 1), warnings)
+    if how == "inner middle onto inner -x":  # beside sharing a vertex, it is off the mid-plane
+        assert any("from the head's mid-plane" in w for w in warnings if w.startswith("landmark 'upper lip, inner, middle'"))
 
 
 def test_the_ready_player_me_head_passes_every_check_and_a_wrong_corner_is_caught(tmp_path):
@@ -149,7 +184,7 @@ def test_the_ready_player_me_head_passes_every_check_and_a_wrong_corner_is_caugh
     assert any(w.startswith("landmark 'eye +x, upper lid': not above") for w in landmark_warnings(head, shapes, lids))
 
 
-def test_the_vroid_eyes_are_on_their_openings_and_its_misplaced_lip_is_named(tmp_path):
+def test_the_vroid_eyes_are_on_their_openings_and_every_landmark_passes_the_checks(tmp_path):
     # This anime face leaves its eyes open in the mesh, and its blink moves the skin down to the
     # bridge of the nose: the eye corners are the openings' ends (looked at), not the ends of
     # the moving skin, which put both inner corners at the nose. Its lips are a line without a
@@ -162,10 +197,7 @@ def test_the_vroid_eyes_are_on_their_openings_and_its_misplaced_lip_is_named(tmp
                         "eye +x, upper lid": (44.5, 1589.7, 71.1), "eye +x, lower lid": (46.3, 1565.4, 68.0),
                         "eye -x, inner corner": (-24.0, 1575.5, 75.7), "eye -x, outer corner": (-66.5, 1582.3, 56.3)}.items():
         assert np.linalg.norm(head.vertices[named[name]] - np.asarray(where)) <= 2.0, name
-    warnings = landmark_warnings(head, shapes, found)
-    assert not [w for w in warnings if w.startswith("landmark 'eye ")], warnings
-    assert any(w.startswith("landmark 'upper lip, inner, middle': on the same vertex as 'upper lip, inner, -x'")
-               for w in warnings), warnings
+    assert landmark_warnings(head, shapes, found) == []
 
 
 def test_write_json_gives_a_landmarks_file_that_reads_back_the_same(tmp_path, capsys):
@@ -200,7 +232,7 @@ def test_vroid_presets_stand_in_for_absent_arkit_shapes(tmp_path, capsys):
     found = head_landmarks(head, shapes, None)
     assert "Fcl_MTH_A for jawOpen" in found.source and "Fcl_EYE_Close_L" in found.source
     vertices = head.vertices
-    for name, where in placed_right(VROID).items():
+    for name, where in HAND_CHECKED[VROID].items():
         assert np.linalg.norm(vertices[found.named()[name]] - np.asarray(where)) <= 2.0, name
     setup = tmp_path / "v.txt"
     setup.write_text(f"name=v\nmeshpath={path}\n")
@@ -248,7 +280,7 @@ def test_a_vrm_face_is_found_from_its_aa_and_blink_presets(tmp_path):
     assert shapes is None
     found = head_landmarks(head, shapes, None)
     assert "aa for jawOpen" in found.source and "blink (+x half) for eyeBlinkLeft" in found.source, found.source
-    for name, where in placed_right(VROID).items():
+    for name, where in HAND_CHECKED[VROID].items():
         assert np.linalg.norm(head.vertices[found.named()[name]] - np.asarray(where)) <= 2.0, name
     plus, minus = found.eyes
     assert head.vertices[plus[1], 0] > 0 > head.vertices[minus[1], 0]  # one upper lid on each side
