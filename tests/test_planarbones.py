@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from test_algorithms import bind, defaults, small_scene
 
 from faceinspect.algorithms.reference import reference_deform
@@ -29,21 +28,3 @@ def test_planar_bones_unnormalised_is_the_printed_equation():
     out = bind(ctx, "planarbones", "planarbones", Radius(150, True), normalize=0).deform(displacement[None])[0]
     np.testing.assert_allclose(out, reference_deform("planarbones", ctx, "planarbones", Radius(150, True), params, displacement),
                                atol=1e-9)
-
-
-def test_compiled_corner_terms_give_the_numpy_paths_bits(monkeypatch):
-    pytest.importorskip("numba")
-    from faceinspect.algorithms import corner_kernel
-
-    ctx = small_scene("none")
-    displacement = np.random.default_rng(2).normal(scale=0.3, size=(20, ctx.n_control, 3))
-    runs = {}
-    for disabled in ("1", ""):
-        monkeypatch.setenv(corner_kernel.DISABLE_ENV, disabled)
-        corner_kernel.compiled_corner_terms.cache_clear()
-        binding = bind(ctx, "planarbones", "planarbones", Radius(150, True))
-        assert binding.extra is not None  # corner pairs at this radius
-        runs[disabled] = binding.deform(displacement)
-    corner_kernel.compiled_corner_terms.cache_clear()
-    assert corner_kernel.compiled_corner_terms() is not None
-    np.testing.assert_array_equal(runs[""], runs["1"])

@@ -35,7 +35,6 @@ from faceinspect.algorithms.base import (
     pair_barycentrics,
 )
 from faceinspect.algorithms.context import INSIDE_EPS, BindContext
-from faceinspect.algorithms.corner_kernel import compiled_corner_terms
 from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
 from faceinspect.algorithms.weights import Pairs
 from faceinspect.geometry.topology import cross3
@@ -179,18 +178,6 @@ class PlanarBones(Algorithm):
             length = weighted_distance[keep]
             blend = sp.csr_matrix((np.ones(len(keep)), (position[pairs.vertex[corner][keep]], np.arange(len(keep)))),
                                   shape=(len(rows), len(keep)))
-
-            kernel = compiled_corner_terms()
-            if kernel is not None:
-                kept_element, first_row = e[keep], 3 + 3 * slot[corner][keep]  # r_0 of frame slot s: row 3 + 3 s
-                l0, l1 = np.ascontiguousarray(in_plane[corner[keep], 0]), np.ascontiguousarray(in_plane[corner[keep], 1])
-                row = position[pairs.vertex[corner][keep]]
-
-                def evaluate_compiled(feats):
-                    table = np.ascontiguousarray(feats).reshape(len(feats), ctx.n_elements, per, 3)
-                    return kernel(table, kept_element, first_row, l0, l1, length, row, len(rows))
-
-                return evaluate_compiled
 
             def evaluate(feats):
                 f = len(feats)
