@@ -37,6 +37,8 @@ async def test_tier_picker_relabels_without_a_rerun(take_setup):
         await pilot.press(SYLLABLES.key)
         await until(pilot, lambda: len(label_rows(app)) == 3)
         assert [r[:2] for r in label_rows(app)] == [["pa", "3"], ["mí", "1"], ["fu", "1"]]
+        # one of the three labels is over-smoothed: the summary counts it in the singular
+        assert "; 1 label over-smoothed: over 2% below it)" in str(app.query_one("#label-summary").render())
         picker = app.query_one("#label-tier", Select)
         assert app.query_one("#tier-row").display and picker.value == "sílabas"
         assert app.result is not None

@@ -107,7 +107,8 @@ class SyllablesView(Vertical):
         beside = ""
         if result.truth_mean is not None:
             flagged = int(smoother.sum()) if smoother is not None else 0
-            beside = (f" (true motion {result.truth_mean:.5f}; {flagged} labels {OVER_SMOOTHED_FLAG}: "
+            labels = "label" if flagged == 1 else "labels"
+            beside = (f" (true motion {result.truth_mean:.5f}; {flagged} {labels} {OVER_SMOOTHED_FLAG}: "
                       f"over {OVER_SMOOTHED_TOLERANCE:.0%} below it)")
         self.query_one("#label-summary", Static).update(
             f"{len(t.syllables)} labels in {n_segments} segments; mean {mean:.5f}{beside}, {spread}; "
