@@ -91,7 +91,7 @@ def view_screens(truecolor: bool, sweep: Path, take_setup: Path) -> dict[str, st
         term.until(lambda s: " pred " in s)
         screens["syllables"] = term.ansi()
         term.press("S", "3")
-        term.until(lambda s: re.search(r"study 1[0-9]/20", s) is not None)  # halfway: its count and rows so far
+        term.until(lambda s: re.search(r"study 1[0-9]/2[0-9]", s) is not None)  # halfway: its count and rows so far
         screens["compare-study"] = term.ansi()
         term.until(lambda s: "study" not in s.splitlines()[1])  # finished
         term.press("4", *["right"] * 16, "v")  # "pa": the mouth open, in the lips view
