@@ -80,22 +80,24 @@ def plain_obj_arrays(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
     assets are; None for any other file, which trimesh then reads. The same arrays as
     trimesh's (tests/test_mesh_io.py), without importing it: trimesh's import alone was about
     a third of a second of every cold study."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        return None
     vertices: list[str] = []
     faces: list[str] = []
-    for line in text.splitlines():
-        words = line.split()
-        if not words or words[0].startswith("#"):
-            continue
-        if words[0] == "v" and len(words) == 4:
-            vertices.extend(words[1:])
-        elif words[0] == "f" and len(words) == 4 and all(w.isdigit() for w in words[1:]):
-            faces.extend(words[1:])
-        else:
-            return None
+    try:
+        # line by line: a file that is not plain is given up at its first other line, before
+        # the rest is read, as trimesh then reads it whole
+        with path.open(encoding="utf-8") as lines:
+            for line in lines:
+                words = line.split()
+                if not words or words[0].startswith("#"):
+                    continue
+                if words[0] == "v" and len(words) == 4:
+                    vertices.extend(words[1:])
+                elif words[0] == "f" and len(words) == 4 and all(w.isdigit() for w in words[1:]):
+                    faces.extend(words[1:])
+                else:
+                    return None
+    except (OSError, UnicodeDecodeError):
+        return None
     try:
         coordinates = np.array(vertices, dtype=float).reshape(-1, 3)
     except ValueError:
