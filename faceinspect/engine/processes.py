@@ -38,8 +38,8 @@ from multiprocessing.context import BaseContext
 from pathlib import Path
 from typing import TypeVar
 
-# imported once in the fork server: first what makes it die with its owner, then numpy, scipy,
-# trimesh and the engine, which its workers then start with
+# imported once in the fork server: first what makes it die with its owner, then numpy, scipy
+# and the engine (the study's imports), which its workers then start with
 PRELOAD = ["faceinspect.engine.fork_server", "faceinspect.engine.study"]
 PARENT_PID_VARIABLE = "FACEINSPECT_END_WITH_PARENT"  # the pid a process started with it dies with
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
