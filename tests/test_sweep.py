@@ -573,3 +573,39 @@ def test_the_timed_first_cell_is_the_sweeps_first_and_is_not_run_again(tmp_path,
     assert len(runs) == len(set(runs)) == 3
     assert given == [runs[:1], runs[1:]]  # the first alone, then the others
     assert set(pq.read_table(tmp_path / "sweep" / "sweep.parquet").column("cell").to_pylist()) == set(runs)
+
+
+def test_ctrl_c_while_the_first_cell_is_timed_is_the_sweeps_interrupt(tmp_path, monkeypatch, capsys):
+    # was: the timed first cell ran outside the sweep's Ctrl+C handling, so an interrupt there
+    # printed only "faceinspect: interrupted" (seen once on a loaded machine)
+    from faceinspect.cli import sweep
+    from faceinspect.engine import sweep as engine_sweep
+
+    def interrupted_cell(cell):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(engine_sweep, "run_cell", interrupted_cell)
+    assert sweep.run(_sweep_args(tmp_path, *SLOW_GRID), clock=_clock(1.0)) == 130
+    assert "interrupted: 0 of 3 cells are kept; run the same command again to finish" in capsys.readouterr().out
+
+
+def test_ctrl_c_just_after_the_first_cell_is_kept_reports_it_and_the_rerun_skips_it(tmp_path, monkeypatch, capsys):
+    # the moment of the failure seen: the first cell's part written, the pool not yet started
+    from faceinspect.cli import sweep
+
+    flush = SweepStore.flush
+    calls = itertools.count()
+
+    def flush_then_ctrl_c(self):
+        flush(self)
+        if next(calls) == 0:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(SweepStore, "flush", flush_then_ctrl_c)
+    runs, given = _counted_runs(monkeypatch)
+    assert sweep.run(_sweep_args(tmp_path, *SLOW_GRID), clock=_clock(1.0)) == 130
+    assert "interrupted: 1 of 3 cells are kept" in capsys.readouterr().out
+    assert len(runs) == 1 and given == [runs]  # the pool never started
+    assert sweep.run(_sweep_args(tmp_path, *SLOW_GRID)) == 0
+    assert "skipping 1 cells finished earlier" in capsys.readouterr().out
+    assert len(runs) == len(set(runs)) == 3

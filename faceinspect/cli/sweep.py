@@ -221,23 +221,23 @@ def run(args: argparse.Namespace, clock: Callable[[], float] = time.perf_counter
         client = dask_client(args.scheduler)
     at_once = workers if client is None else cluster_threads(client)
     cells = len(todo)
-    try:
-        failures = [] if args.yes else first_cell_confirmed(todo, at_once, where, store, client, clock, console)
-    except BaseException:  # refused or interrupted: nothing more runs on the cluster
-        if client is not None:
-            client.close()
-        raise
-
-    console.print(f"running {cells} cells on {where}")
 
     class Rate(ProgressColumn):
         def render(self, task) -> Text:
             speed = task.finished_speed or task.speed
             return Text("" if speed is None else f"{speed:.2f} cells/s", style="cyan")
 
+    # One interrupt handler from the timed first cell to the last: a Ctrl+C at any moment in
+    # between keeps what finished and says so (a refusal, an InputError, leaves the same way
+    # without the tables).
     interrupted = False
-    outcomes = run_cells(todo, workers, client)
+    failures: list[CellFailed] = []
+    outcomes = None
     try:
+        if not args.yes:
+            failures = first_cell_confirmed(todo, at_once, where, store, client, clock, console)
+        console.print(f"running {cells} cells on {where}")
+        outcomes = run_cells(todo, workers, client)
         with Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), Rate(),
                       TextColumn("ETA"), TimeRemainingColumn(), TimeElapsedColumn(), console=console,
                       auto_refresh=False) as bar:  # no refresh thread: the pool may fork
@@ -253,9 +253,10 @@ def run(args: argparse.Namespace, clock: Callable[[], float] = time.perf_counter
     except KeyboardInterrupt:
         interrupted = True
     finally:
-        outcomes.close()
+        if outcomes is not None:
+            outcomes.close()
         store.flush()
-        if client is not None:
+        if client is not None:  # refused or interrupted too: nothing more runs on the cluster
             client.close()
     rows, report = store.write_tables(grid.cells)
     out = args.out

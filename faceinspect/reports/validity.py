@@ -101,6 +101,8 @@ def _cell(test: dict[str, Any]) -> tuple[str, str]:
 
 
 def validity_markdown(report: dict[str, Any]) -> str:
+    if not report["variants"]:  # a sweep interrupted or failed before its first cell finished
+        return f"# Validity: {report['source']}\n\nNo finished cell: nothing to test.\n"
     lines = [f"# Validity: {report['source']}", "",
              f"{report['distinct_variants']} distinct variants of {report['variants']} (identical results count once); "
              f"Spearman's {RHO}, two-sided permutation p ({report['permutations']} permutations, exact up to 8 items, "
