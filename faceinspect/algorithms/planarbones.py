@@ -18,22 +18,26 @@ prints it without normalisation; by default (``normalize=1``) the weights are no
 to 1, so a rigid motion is reproduced. ``normalize=0`` runs the printed equation: where the
 weights sum to s, the deformed position is about s times the rest position (a vertex with no
 element within the radius keeps its closest element at weight 1).
+
+How a frame is computed (``PlanarBonesBinding``): the frames' rows are few distinct vectors per
+element (the corners, which are control points, the unit normal ``n'`` and the three unit sides
+``(e_i' x n')/|.|``), so every pair but its corner rescaling is a fixed linear combination of
+the control points, the normals and the sides, summed per head vertex into one sparse matrix.
+A corner pair's rescaling needs ``d = |L_0 r_0 + L_1 r_1|`` with unit sides ``r_0, r_1``:
+``d^2 = L_0^2 + L_1^2 + 2 L_0 L_1 (r_0 . r_1)``, one dot product per corner and frame. A
+deformed frame that degenerates (which the thesis' data never does) is found by a closed-form
+bound on its determinant and, where that is not clear, by the same test as at rest; its pairs
+are then corrected to the RA frame, as ``all_frames`` would have replaced it.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.sparse as sp
 
-from faceinspect.algorithms.base import (
-    Algorithm,
-    Binding,
-    FrameBinding,
-    NonlinearPart,
-    Parameter,
-    ParamValues,
-    pair_barycentrics,
-)
+from faceinspect.algorithms.base import Algorithm, Binding, Parameter, ParamValues, pair_barycentrics
 from faceinspect.algorithms.context import INSIDE_EPS, BindContext
 from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
 from faceinspect.algorithms.weights import Pairs
@@ -45,6 +49,12 @@ NORMALIZE = Parameter("normalize", int, 1, "1: eq. 2.15 with weights normalised 
                       minimum=0, maximum=1,
                       # without weights each vertex has its one closest element at weight 1: nothing to normalise
                       applies=lambda v: v["weights"] != "none", applies_when="with weights")
+USABLE_DET = 1e-9  # a frame is usable when |det| > USABLE_DET |frame|^3 (Frobenius norm)
+# A deformed frame whose closed-form determinant is this far above the threshold is usable
+# however its rows round (their errors are ~1e-15 |frame|^3); only the others take all_frames' test.
+CLEAR_DET = 1e3 * USABLE_DET
+FRAME_BLOCK = 16  # frames deformed at once: the corner pairs' per-frame arrays then stay in cache
+FEATURE_BLOCKS = 8  # blocks whose features are computed at once (fewer, larger passes over small arrays)
 
 
 def _unit(v):
@@ -64,10 +74,10 @@ def all_frames(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     frames = np.concatenate([ra[..., None, :, :], rb, rc], axis=-3)
     area_ok = np.einsum("...k,...k->...", n, n) > 0
     # det of rows (r0, r1, r2) as the triple product; the Frobenius norm without linalg's
-    # per-matrix loop (this runs on every element of every frame)
+    # per-matrix loop
     det = np.abs(np.einsum("...k,...k->...", cross3(frames[..., 0, :], frames[..., 1, :]), frames[..., 2, :]))
     size = np.sqrt(np.einsum("...ij,...ij->...", frames, frames))
-    usable = (det > 1e-9 * np.maximum(size**3, 1e-300)) & area_ok[..., None]
+    usable = (det > USABLE_DET * np.maximum(size**3, 1e-300)) & area_ok[..., None]
     return frames, usable
 
 
@@ -81,6 +91,240 @@ def classify(lam_closest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     corner = np.argmax(lam_closest, axis=1)
     feature = np.where(kind == RB, edge, np.where(kind == RC, corner, 0))
     return kind, feature
+
+
+def _cross_rows(u: np.ndarray, v: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``u x v`` with the components on axis -2 (frames last), cross3's arithmetic."""
+    np.multiply(u[..., 1, :], v[..., 2, :], out=out[..., 0, :])
+    out[..., 0, :] -= u[..., 2, :] * v[..., 1, :]
+    np.multiply(u[..., 2, :], v[..., 0, :], out=out[..., 1, :])
+    out[..., 1, :] -= u[..., 0, :] * v[..., 2, :]
+    np.multiply(u[..., 0, :], v[..., 1, :], out=out[..., 2, :])
+    out[..., 2, :] -= u[..., 1, :] * v[..., 0, :]
+    return out
+
+
+def _square_norm_rows(v: np.ndarray) -> np.ndarray:
+    """``|v|^2`` with the components on axis -2."""
+    return v[..., 0, :] * v[..., 0, :] + v[..., 1, :] * v[..., 1, :] + v[..., 2, :] * v[..., 2, :]
+
+
+def deformed_features(corners: np.ndarray, normal: np.ndarray, sides: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The deformed frames' distinct rows from ``corners (..., k, 3, 3, F)`` (element, corner,
+    component, frame): writes the unit normals into ``normal (..., k, 3, F)`` and the unit sides
+    ``(e_i x n)/|.|`` into ``sides (..., k, 3, 3, F)``; returns ``side_i . side_{i-1}``
+    ``(..., k, 3, F)`` and whether each element's 7 frames are all clearly usable in every frame
+    ``(..., k)``: their closed-form determinants (RA ``|N|``, RB_i ``|e_i x n|``, RC_i
+    ``|N| / (|e_i| |e_{i-1}|)``, N = (b - a) x (c - a)) against ``CLEAR_DET`` times the frame's
+    norm cubed."""
+    edges = np.empty_like(corners)  # e_i = corner i+1 - corner i
+    for i in range(3):
+        np.subtract(corners[..., (i + 1) % 3, :, :], corners[..., i, :, :], out=edges[..., i, :, :])
+    area = _cross_rows(edges[..., 0, :, :], corners[..., 2, :, :] - corners[..., 0, :, :], np.empty_like(normal))
+    area_length = np.sqrt(_square_norm_rows(area))  # |N|, N = (b - a) x (c - a)
+    _normalise(area, area_length, normal)
+    across = _cross_rows(edges, normal[..., None, :, :], np.empty_like(sides))  # e_i x n
+    across_length = np.sqrt(_square_norm_rows(across))
+    _normalise(across, across_length, sides)
+    previous = sides[..., [2, 0, 1], :, :]  # side_{i-1}
+    cosine = (sides * previous).sum(axis=-2)
+    edge_square = _square_norm_rows(edges)  # |e_i|^2
+    clear = area_length > CLEAR_DET * (edge_square[..., 0, :] + edge_square[..., 2, :] + 1.0) ** 1.5  # RA
+    clear &= (across_length > CLEAR_DET * (edge_square + 2.0) ** 1.5).all(axis=-2)  # RB_i
+    corner_products = np.sqrt(edge_square * edge_square[..., [2, 0, 1], :])  # |e_i| |e_{i-1}|
+    clear &= (area_length[..., None, :] > CLEAR_DET * 3.0**1.5 * corner_products).all(axis=-2)  # RC_i
+    return cosine, clear.all(axis=-1)
+
+
+def _normalise(v: np.ndarray, length: np.ndarray, out: np.ndarray) -> None:
+    """``v / length`` into ``out`` (components on axis -2), zero where the length is zero."""
+    np.divide(v, length[..., None, :], out=out)
+    zero = length == 0
+    if zero.any():
+        out[np.broadcast_to(zero[..., None, :], out.shape)] = 0.0
+
+
+@dataclass(frozen=True)
+class PlanarTerms:
+    """A Planar Bones binding over every head vertex, in terms of the deformed features
+    ``[control points; normals (element e); sides (3 e + i)]`` (``m = c + 4 k`` rows)."""
+
+    linear: sp.csr_matrix  # (n_head, m): every pair's terms but the corner rescaling
+    weight: np.ndarray  # (n_head,) the sum of |w| over each vertex's pairs (0: not bound)
+    # corner pairs, eq. 2.12-2.14: w D (L_0 r_0 + L_1 r_1) / |L_0 r_0 + L_1 r_1|, r_j sides of
+    # element e at corners i and i-1 (a pair at the corner itself, L = 0, adds nothing)
+    corner_vertex: np.ndarray  # (q,)
+    corner_element: np.ndarray  # (q,)
+    corner_index: np.ndarray  # (q,) i
+    corner_local: np.ndarray  # (q, 2) L_0, L_1 of S
+    corner_length: np.ndarray  # (q,) w D
+    # every RB and corner pair, for a deformed frame that degenerates: its rows become the RA
+    # frame's, b' - a' and c' - a' (the origin and L_2 n' stay)
+    other_vertex: np.ndarray  # (h,)
+    other_element: np.ndarray  # (h,)
+    other_slot: np.ndarray  # (h,) 1..6
+    other_local: np.ndarray  # (h, 2)
+    other_weight: np.ndarray  # (h,) w (RB) or w D (corner)
+    other_corner: np.ndarray  # (h,) index into the corner pairs, -1 for an RB pair
+
+
+class PlanarBonesBinding(Binding):
+    """Deforms head rows ``rows`` (all by default) from ``PlanarTerms``, ``FRAME_BLOCK`` frames
+    at a time: the features, one sparse product, the corner pairs' rescaled in-plane terms."""
+
+    def __init__(self, ctx: BindContext, terms: PlanarTerms, rows: np.ndarray | None = None):
+        self.ctx, self.terms = ctx, terms
+        self.rows = np.arange(ctx.n_head) if rows is None else np.asarray(rows)
+        n_rows, k = len(self.rows), ctx.n_elements
+        position = np.full(ctx.n_head, -1)
+        position[self.rows] = np.arange(n_rows)
+        self.linear = terms.linear[self.rows]
+        self.bound = terms.weight[self.rows] > 0
+        self.rest = ctx.head_vertices[self.rows]
+        keep = np.flatnonzero(position[terms.corner_vertex] >= 0)
+        local, index, element = terms.corner_local[keep], terms.corner_index[keep], terms.corner_element[keep]
+        q = len(keep)
+        self.corner_frame = 3 * element + index  # the row of side_i . side_{i-1}
+        # u = L_0 side_i + L_1 side_{i-1} from the sides' rows of the features
+        side_rows = np.column_stack([3 * element + index, 3 * element + (index + 2) % 3])
+        self.direction = sp.csr_matrix((local.ravel(), (np.arange(q).repeat(2), side_rows.ravel())), shape=(q, 3 * k))
+        self.blend = sp.csr_matrix((np.ones(q), (position[terms.corner_vertex[keep]], np.arange(q))), shape=(n_rows, q))
+        self.corner_square = (local * local).sum(axis=1)[:, None]  # L_0^2 + L_1^2
+        self.corner_cross = (2.0 * local[:, 0] * local[:, 1])[:, None]  # 2 L_0 L_1
+        self.corner_length = terms.corner_length[keep][:, None]
+        renumber = np.full(len(terms.corner_vertex), -1)
+        renumber[keep] = np.arange(q)
+        other = np.flatnonzero(position[terms.other_vertex] >= 0)
+        self.other_row = position[terms.other_vertex[other]]
+        self.other_element, self.other_slot = terms.other_element[other], terms.other_slot[other]
+        self.other_local, self.other_weight = terms.other_local[other], terms.other_weight[other]
+        corner_of = terms.other_corner[other]
+        self.other_corner = np.full(len(other), -1)
+        self.other_corner[corner_of >= 0] = renumber[corner_of[corner_of >= 0]]
+
+    def restricted(self, rows: np.ndarray) -> PlanarBonesBinding:
+        return PlanarBonesBinding(self.ctx, self.terms, self.rows[rows])
+
+    def deform(self, control_displacements: np.ndarray) -> np.ndarray:
+        n_frames = len(control_displacements)
+        out = np.empty((n_frames, len(self.rows), 3))
+        step = FEATURE_BLOCKS * FRAME_BLOCK
+        for start in range(0, n_frames, step):
+            features, cosine, clear = self._features(control_displacements[start : start + step])
+            for block in range(len(features)):
+                first = start + block * FRAME_BLOCK
+                n = min(FRAME_BLOCK, n_frames - first)
+                positions = self._positions(features[block], cosine[block], clear[block])
+                np.subtract(positions[:, :, :n].transpose(2, 0, 1), self.rest[None], out=out[first : first + n])
+        if not self.bound.all():
+            out[:, ~self.bound] = 0.0
+        return out
+
+    def _features(self, displacements: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per block of ``FRAME_BLOCK`` frames (the last one padded with the rest pose), the
+        deformed features ``(blocks, m, 3, FRAME_BLOCK)``, the corners' ``side_i . side_{i-1}``
+        ``(blocks, 3 k, FRAME_BLOCK)`` and which elements are clearly usable ``(blocks, k)``."""
+        ctx = self.ctx
+        c, k = ctx.n_control, ctx.n_elements
+        blocks = -(-len(displacements) // FRAME_BLOCK)
+        padded = np.zeros((blocks * FRAME_BLOCK, c, 3))
+        padded[: len(displacements)] = displacements
+        features = np.empty((blocks, c + 4 * k, 3, FRAME_BLOCK))
+        moved = features[:, :c]
+        np.add(ctx.control_points[None, :, :, None], padded.reshape(blocks, FRAME_BLOCK, c, 3).transpose(0, 2, 3, 1), out=moved)
+        sides = features[:, c + k :].reshape(blocks, k, 3, 3, FRAME_BLOCK)  # a view: splits one axis
+        cosine, clear = deformed_features(moved[:, ctx.control_faces], features[:, c : c + k], sides)
+        return features, cosine.reshape(blocks, 3 * k, FRAME_BLOCK), clear
+
+    def _positions(self, features: np.ndarray, cosine: np.ndarray, clear: np.ndarray) -> np.ndarray:
+        """Deformed positions ``(rows, 3, F)`` (component, then frame) from one block's
+        ``features (m, 3, F)``, its corners' ``side_i . side_{i-1}`` ``(3 k, F)`` and which
+        elements are clearly usable ``(k,)``."""
+        c, k = self.ctx.n_control, self.ctx.n_elements
+        f = features.shape[2]
+        replaced = None if clear.all() else self._replaced(features[:c], ~clear)
+        positions = self.linear @ features.reshape(len(features), 3 * f)
+        if len(self.corner_frame):
+            scale = np.take(cosine, self.corner_frame, axis=0)  # r_0 . r_1
+            scale *= self.corner_cross
+            scale += self.corner_square  # d^2 = L_0^2 + L_1^2 + 2 L_0 L_1 r_0 . r_1
+            np.sqrt(scale, out=scale)
+            np.divide(self.corner_length, scale, out=scale)  # w D / d
+            if replaced is not None:  # a degenerate frame's corner pairs are added below instead
+                hit_frame, hit = replaced[0], replaced[1]
+                corner = self.other_corner[hit] >= 0
+                scale[self.other_corner[hit[corner]], hit_frame[corner]] = 0.0
+            u = self.direction @ features[c + k :].reshape(3 * k, 3 * f)
+            u.reshape(-1, 3, f)[...] *= scale[:, None, :]
+            positions += self.blend @ u
+        positions = positions.reshape(-1, 3, f)
+        if replaced is not None:
+            hit_frame, hit, change = replaced
+            np.add.at(positions, (self.other_row[hit][:, None], np.arange(3), hit_frame[:, None]), change)
+        return positions
+
+    def _replaced(self, moved: np.ndarray, unclear: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Degenerate deformed frames among the elements ``unclear`` (all_frames' test), as
+        the frames and RB/corner pairs they hit and each hit's change of position to the RA
+        frame's rows; None if every frame is usable after all."""
+        elements = np.flatnonzero(unclear)
+        corners = moved.transpose(2, 0, 1)[:, self.ctx.control_faces[elements]]  # (F, k', 3, 3)
+        frames, usable = all_frames(corners)
+        local_element = np.full(self.ctx.n_elements, -1)
+        local_element[elements] = np.arange(len(elements))
+        candidate = np.flatnonzero(local_element[self.other_element] >= 0)
+        hit_frame, which = np.nonzero(~usable[:, local_element[self.other_element[candidate]], self.other_slot[candidate]])
+        if not len(hit_frame):
+            return None
+        hit = candidate[which]
+        frame = frames[hit_frame, local_element[self.other_element[hit]]]  # (h, 7, 3, 3)
+        now = frame[np.arange(len(hit)), self.other_slot[hit], :2]  # the rows used above
+        ra = frame[:, 0, :2]  # b' - a', c' - a'
+        local = self.other_local[hit]
+        weight = self.other_weight[hit][:, None]
+        to_ra = np.einsum("hj,hjk->hk", local, ra)
+        corner = self.other_corner[hit] >= 0
+        change = np.where(corner[:, None], 0.0, weight * (to_ra - np.einsum("hj,hjk->hk", local, now)))
+        length = np.linalg.norm(to_ra, axis=1)[:, None]
+        rescaled = np.divide(weight * to_ra, length, out=np.zeros_like(to_ra), where=length > 0)
+        change = np.where(corner[:, None], rescaled, change)
+        return hit_frame, hit, change
+
+
+def planar_terms(ctx: BindContext, pairs: Pairs, slot: np.ndarray, local: np.ndarray, in_plane: np.ndarray,
+                 corner_distance: np.ndarray) -> PlanarTerms:
+    """The binding's terms from each pair's frame ``slot`` (0 RA, 1 + i RB_i, 4 + i RC_i, the
+    origin corner 0 for RA and i otherwise), its local coordinates in that frame and, for a
+    corner pair, those of its projection S and S's distance to the corner."""
+    c, k = ctx.n_control, ctx.n_elements
+    w, element = pairs.weight, pairs.element
+    is_ra, is_corner = slot == 0, slot >= 4
+    index = np.where(is_ra, 0, (slot - 1) % 3)  # the origin corner i
+    faces = ctx.control_faces[element]
+    rows = np.arange(len(slot))
+    l0, l1, l2 = local.T
+    # RA: (1 - L_0 - L_1) a + L_0 b + L_1 c + L_2 n; RB_i: (1 - L_0) a_i + L_0 a_{i+1} + L_1 side_i
+    # + L_2 n; a corner pair: a_i + L_2 n, and its rescaled in-plane term apart
+    columns = np.column_stack([faces[rows, index], faces[rows, (index + 1) % 3],
+                               np.where(is_ra, faces[:, 2], c + k + 3 * element + index), c + element])
+    values = np.column_stack([np.where(is_ra, 1.0 - l0 - l1, np.where(is_corner, 1.0, 1.0 - l0)), l0, l1, l2]) * w[:, None]
+    used = np.ones(columns.shape, bool)
+    used[is_corner, 1:3] = False
+    linear = sp.csr_matrix((values[used], (np.broadcast_to(pairs.vertex[:, None], columns.shape)[used], columns[used])),
+                           shape=(ctx.n_head, c + 4 * k))
+    corner = np.flatnonzero(is_corner & (in_plane[:, :2] != 0).any(axis=1))
+    corner_number = np.full(len(slot), -1)
+    corner_number[corner] = np.arange(len(corner))
+    # RB pairs and the corner pairs that add something
+    other = np.flatnonzero(~is_ra & (~is_corner | (corner_number >= 0)))
+    other_local = np.where(is_corner[other, None], in_plane[other, :2], local[other, :2])
+    other_weight = np.where(is_corner[other], w[other] * corner_distance[other], w[other])
+    return PlanarTerms(
+        linear=linear, weight=np.bincount(pairs.vertex, np.abs(w), minlength=ctx.n_head),
+        corner_vertex=pairs.vertex[corner], corner_element=element[corner], corner_index=index[corner],
+        corner_local=in_plane[corner, :2], corner_length=w[corner] * corner_distance[corner],
+        other_vertex=pairs.vertex[other], other_element=element[other], other_slot=slot[other],
+        other_local=other_local, other_weight=other_weight, other_corner=corner_number[other])
 
 
 class PlanarBones(Algorithm):
@@ -114,85 +358,4 @@ class PlanarBones(Algorithm):
         s = p - np.einsum("pj,pj->p", p - corners[:, 0], normal)[:, None] * normal  # projection S
         in_plane = np.einsum("pj,pjk->pk", s - origin, inverse)
         corner_distance = np.linalg.norm(s - origin, axis=1)
-        is_corner = kind == RC
-        # Per element features each frame: origins a'_0..2 (3 vectors) then the 7 frames' rows
-        # (21 vectors), a degenerate frame replaced by the RA frame.
-        per = 3 + 7 * 3
-        linear = ~is_corner
-        origin_col = per * pairs.element + origin_index
-        frame_col = per * pairs.element[:, None] + 3 + 3 * slot[:, None] + np.arange(3)
-        coefficient = np.column_stack([np.ones(len(local)), local]) * pairs.weight[:, None]
-        columns = np.column_stack([origin_col, frame_col])
-        matrix = sp.csr_matrix(
-            (coefficient[linear].ravel(), (pairs.vertex[linear].repeat(4), columns[linear].ravel())),
-            shape=(ctx.n_head, per * ctx.n_elements),
-        )
-
-        def features(deformed):
-            moved = deformed[:, ctx.control_faces]  # (F, k, 3, 3)
-            frames, usable = all_frames(moved)  # (F, k, 7, 3, 3), (F, k, 7)
-            if not usable.all():  # a degenerate frame this frame: the RA frame instead
-                frames = np.where(usable[..., None, None], frames, frames[:, :, :1])
-            stacked = np.concatenate([moved, frames.reshape(len(deformed), ctx.n_elements, 21, 3)], axis=2)
-            return stacked.reshape(len(deformed), -1, 3)
-
-        corner = np.flatnonzero(is_corner)
-        extra = None
-        if len(corner):
-            extra = self._corner_part(ctx, pairs, corner, slot, in_plane, corner_distance, per)
-            # their linear part, a'_i + L_2 n', joins the matrix
-            linear_part = sp.csr_matrix(
-                (np.column_stack([np.ones(len(corner)), local[corner, 2]]).ravel() * pairs.weight[corner].repeat(2),
-                 (pairs.vertex[corner].repeat(2), np.column_stack([origin_col[corner], frame_col[corner, 2]]).ravel())),
-                shape=matrix.shape)
-            matrix = matrix + linear_part
-        return FrameBinding(ctx, features, matrix, extra)
-
-    @staticmethod
-    def _corner_part(ctx, pairs, corner, slot, in_plane, corner_distance, per):
-        """RC pairs, eq. 2.12-2.14: ``P' = a' + (D / d) (L_0 r_0 + L_1 r_1) + L_2 n'`` with
-        ``d = |L_0 r_0 + L_1 r_1|``; the linear ``a' + L_2 n'`` is in the binding's matrix.
-
-        ``P - S`` lies along ``n``, the corner frame's third row, so the first two local
-        coordinates of P and of its projection S are the same: the in-plane term is the vector
-        ``u = L_0 r_0 + L_1 r_1`` scaled to length D (the rest distance of S to the corner).
-        Per frame that is three steps over all pairs at once: ``u`` by a fixed sparse product
-        with the corner frames' rows, its length rescaled pair by pair, and the blended sum per
-        head row by a second fixed sparse product."""
-        e = pairs.element[corner]
-        frame_id = 3 * e + (slot[corner] - 4)  # (element, corner i)
-        n_frames_id = 3 * ctx.n_elements
-        weighted_distance = pairs.weight[corner] * corner_distance[corner]  # w D
-        weight = np.bincount(pairs.vertex[corner], np.abs(pairs.weight[corner]), minlength=ctx.n_head)
-        q = len(corner)
-        # u_p = L_0 r_0[c_p] + L_1 r_1[c_p], the r_0 rows first then the r_1 rows
-        in_plane_direction = sp.csr_matrix(
-            (in_plane[corner, :2].ravel(), (np.arange(q).repeat(2), (frame_id[:, None] + n_frames_id * np.arange(2)).ravel())),
-            shape=(q, 2 * n_frames_id))
-
-        def make(rows):
-            position = -np.ones(ctx.n_head, int)
-            position[rows] = np.arange(len(rows))
-            keep = np.flatnonzero(position[pairs.vertex[corner]] >= 0)
-            direction = in_plane_direction[keep]
-            length = weighted_distance[keep]
-            blend = sp.csr_matrix((np.ones(len(keep)), (position[pairs.vertex[corner][keep]], np.arange(len(keep)))),
-                                  shape=(len(rows), len(keep)))
-
-            def evaluate(feats):
-                f = len(feats)
-                table = feats.reshape(f, ctx.n_elements, per, 3)
-                corner_rows = table[:, :, 3 + 3 * 4 :].reshape(f, ctx.n_elements, 3, 3, 3)  # (F, k, corner, row, 3)
-                # columns component by component, frames within: each component of u is then a
-                # (q, F) slab, so |u| and the rescaling are whole-slab arithmetic (a sum over a
-                # trailing axis of 3 cost more than the sparse products)
-                r01 = corner_rows[:, :, :, :2].transpose(3, 1, 2, 4, 0).reshape(2 * n_frames_id, 3 * f)
-                u = (direction @ r01).reshape(-1, 3, f)  # (q, 3, F)
-                d = np.sqrt(u[:, 0] * u[:, 0] + u[:, 1] * u[:, 1] + u[:, 2] * u[:, 2])
-                scale = np.divide(length[:, None], d, out=np.zeros_like(d), where=d > 0)  # d = 0: u = 0
-                u *= scale[:, None, :]
-                return (blend @ u.reshape(len(length), 3 * f)).reshape(len(rows), 3, f).transpose(2, 0, 1)
-
-            return evaluate
-
-        return NonlinearPart(make, weight)
+        return PlanarBonesBinding(ctx, planar_terms(ctx, pairs, slot, local, in_plane, corner_distance))
