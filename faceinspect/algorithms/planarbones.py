@@ -55,6 +55,11 @@ USABLE_DET = 1e-9  # a frame is usable when |det| > USABLE_DET |frame|^3 (Froben
 CLEAR_DET = 1e3 * USABLE_DET
 FRAME_BLOCK = 16  # frames deformed at once: the corner pairs' per-frame arrays then stay in cache
 FEATURE_BLOCKS = 8  # blocks whose features are computed at once (fewer, larger passes over small arrays)
+PAIR_PIECE = 2048  # corner pairs rescaled at once: a block's arrays of them then fit in a core's cache
+# |r_0 . r_1| up to which a corner's d comes from d^2 = L_0^2 + L_1^2 + 2 L_0 L_1 (r_0 . r_1): its
+# relative error is about 1.5 eps / (1 - |r_0 . r_1|), 7e-13 here (a corner of 1.4 degrees); a
+# sharper corner, or a block with a degenerate frame, takes d = |L_0 r_0 + L_1 r_1| instead
+COSINE_LIMIT = 1.0 - 2.0**-11
 
 
 def _unit(v):
@@ -168,6 +173,49 @@ class PlanarTerms:
     other_corner: np.ndarray  # (h,) index into the corner pairs, -1 for an RB pair
 
 
+@dataclass(frozen=True)
+class CornerPiece:
+    """Up to ``PAIR_PIECE`` corner pairs of a binding, of consecutive head rows ``rows``."""
+
+    start: int  # the first pair's index among the binding's corner pairs
+    rows: slice
+    direction: sp.csr_matrix  # (pairs, 3 k): u = L_0 side_i + L_1 side_{i-1} from the sides' rows
+    blend: sp.csr_matrix  # (rows, pairs): each pair's term summed into its head row
+    frame: np.ndarray  # (pairs,) the row 3 e + i of its corner's side_i . side_{i-1}
+    square: np.ndarray  # (pairs, 1) L_0^2 + L_1^2
+    cross: np.ndarray  # (pairs, 1) 2 L_0 L_1
+    length: np.ndarray  # (pairs, 1) w D
+
+    @classmethod
+    def of(cls, terms: PlanarTerms, pairs: np.ndarray, start: int, position: np.ndarray, k: int) -> CornerPiece:
+        """The piece of corner pairs ``pairs`` (indices into ``terms``, by row; the first is
+        the binding's ``start``-th), whose vertex is row ``position[vertex]`` of the binding,
+        among ``k`` elements."""
+        local, frame = terms.corner_local[pairs], 3 * terms.corner_element[pairs] + terms.corner_index[pairs]
+        previous = frame - terms.corner_index[pairs] + (terms.corner_index[pairs] + 2) % 3  # side_{i-1}
+        n = len(pairs)
+        direction = sp.csr_matrix((local.ravel(), (np.arange(n).repeat(2), np.column_stack([frame, previous]).ravel())),
+                                  shape=(n, 3 * k))
+        row = position[terms.corner_vertex[pairs]]
+        blend = sp.csr_matrix((np.ones(n), (row - row[0], np.arange(n))), shape=(row[-1] - row[0] + 1, n))
+        return cls(start, slice(int(row[0]), int(row[-1]) + 1), direction, blend,
+                   frame, (local * local).sum(axis=1)[:, None], (2.0 * local[:, 0] * local[:, 1])[:, None],
+                   terms.corner_length[pairs][:, None])
+
+    def scale_by_cosine(self, cosine: np.ndarray) -> np.ndarray:
+        """``w D / d`` ``(pairs, F)`` by ``d^2 = L_0^2 + L_1^2 + 2 L_0 L_1 (r_0 . r_1)`` (unit sides)."""
+        scale = np.take(cosine, self.frame, axis=0)
+        scale *= self.cross
+        scale += self.square
+        np.sqrt(scale, out=scale)
+        return np.divide(self.length, scale, out=scale)
+
+    def scale_by_length(self, in_plane: np.ndarray) -> np.ndarray:
+        """``w D / d`` ``(pairs, F)`` from ``u = L_0 r_0 + L_1 r_1`` ``(pairs, 3, F)`` itself; 0 where u is."""
+        d = np.sqrt(_square_norm_rows(in_plane))
+        return np.divide(self.length, d, out=np.zeros_like(d), where=d > 0)
+
+
 class PlanarBonesBinding(Binding):
     """Deforms head rows ``rows`` (all by default) from ``PlanarTerms``, ``FRAME_BLOCK`` frames
     at a time: the features, one sparse product, the corner pairs' rescaled in-plane terms."""
@@ -182,18 +230,12 @@ class PlanarBonesBinding(Binding):
         self.bound = terms.weight[self.rows] > 0
         self.rest = ctx.head_vertices[self.rows]
         keep = np.flatnonzero(position[terms.corner_vertex] >= 0)
-        local, index, element = terms.corner_local[keep], terms.corner_index[keep], terms.corner_element[keep]
-        q = len(keep)
-        self.corner_frame = 3 * element + index  # the row of side_i . side_{i-1}
-        # u = L_0 side_i + L_1 side_{i-1} from the sides' rows of the features
-        side_rows = np.column_stack([3 * element + index, 3 * element + (index + 2) % 3])
-        self.direction = sp.csr_matrix((local.ravel(), (np.arange(q).repeat(2), side_rows.ravel())), shape=(q, 3 * k))
-        self.blend = sp.csr_matrix((np.ones(q), (position[terms.corner_vertex[keep]], np.arange(q))), shape=(n_rows, q))
-        self.corner_square = (local * local).sum(axis=1)[:, None]  # L_0^2 + L_1^2
-        self.corner_cross = (2.0 * local[:, 0] * local[:, 1])[:, None]  # 2 L_0 L_1
-        self.corner_length = terms.corner_length[keep][:, None]
+        keep = keep[np.argsort(position[terms.corner_vertex[keep]], kind="stable")]  # by row: a piece is a few rows
+        self.pieces = [CornerPiece.of(terms, keep[start : start + PAIR_PIECE], start, position, k)
+                       for start in range(0, len(keep), PAIR_PIECE)]
+        self.corner_frames = np.unique(3 * terms.corner_element[keep] + terms.corner_index[keep])
         renumber = np.full(len(terms.corner_vertex), -1)
-        renumber[keep] = np.arange(q)
+        renumber[keep] = np.arange(len(keep))
         other = np.flatnonzero(position[terms.other_vertex] >= 0)
         self.other_row = position[terms.other_vertex[other]]
         self.other_element, self.other_slot = terms.other_element[other], terms.other_slot[other]
@@ -244,19 +286,20 @@ class PlanarBonesBinding(Binding):
         f = features.shape[2]
         replaced = None if clear.all() else self._replaced(features[:c], ~clear)
         positions = self.linear @ features.reshape(len(features), 3 * f)
-        if len(self.corner_frame):
-            scale = np.take(cosine, self.corner_frame, axis=0)  # r_0 . r_1
-            scale *= self.corner_cross
-            scale += self.corner_square  # d^2 = L_0^2 + L_1^2 + 2 L_0 L_1 r_0 . r_1
-            np.sqrt(scale, out=scale)
-            np.divide(self.corner_length, scale, out=scale)  # w D / d
-            if replaced is not None:  # a degenerate frame's corner pairs are added below instead
-                hit_frame, hit = replaced[0], replaced[1]
-                corner = self.other_corner[hit] >= 0
-                scale[self.other_corner[hit[corner]], hit_frame[corner]] = 0.0
-            u = self.direction @ features[c + k :].reshape(3 * k, 3 * f)
-            u.reshape(-1, 3, f)[...] *= scale[:, None, :]
-            positions += self.blend @ u
+        if self.pieces:
+            sides = features[c + k :].reshape(3 * k, 3 * f)
+            by_cosine = bool(clear.all()) and np.abs(cosine[self.corner_frames]).max() <= COSINE_LIMIT
+            for piece in self.pieces:
+                u = piece.direction @ sides  # L_0 r_0 + L_1 r_1, (pairs, 3 F)
+                in_plane = u.reshape(-1, 3, f)
+                scale = piece.scale_by_cosine(cosine) if by_cosine else piece.scale_by_length(in_plane)
+                if replaced is not None:  # a degenerate frame's corner pairs are added below instead
+                    hit_frame, hit = replaced[0], replaced[1]
+                    corner = self.other_corner[hit] - piece.start
+                    inside = (corner >= 0) & (corner < len(scale))
+                    scale[corner[inside], hit_frame[inside]] = 0.0
+                in_plane *= scale[:, None, :]
+                positions[piece.rows] += piece.blend @ u
         positions = positions.reshape(-1, 3, f)
         if replaced is not None:
             hit_frame, hit, change = replaced
