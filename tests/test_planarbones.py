@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from test_algorithms import bind, defaults, small_scene
 
+from faceinspect.algorithms import planarbones
 from faceinspect.algorithms.reference import reference_deform
 from faceinspect.algorithms.weights import associate
 from faceinspect.io.setup import Radius
@@ -28,3 +30,61 @@ def test_planar_bones_unnormalised_is_the_printed_equation():
     out = bind(ctx, "planarbones", "planarbones", Radius(150, True), normalize=0).deform(displacement[None])[0]
     np.testing.assert_allclose(out, reference_deform("planarbones", ctx, "planarbones", Radius(150, True), params, displacement),
                                atol=1e-9)
+
+
+def _collapse(ctx, element: int, collinear: bool) -> np.ndarray:
+    """A displacement of every control point (small, random) that makes control triangle
+    ``element`` degenerate: its second corner onto its first, or onto the line through the other two."""
+    displacement = np.random.default_rng(3).normal(scale=0.05, size=(ctx.n_control, 3))
+    a, b, c = ctx.control_faces[element]
+    moved = ctx.control_points + displacement
+    target = moved[a] + 0.4 * (moved[c] - moved[a]) if collinear else moved[a]
+    displacement[b] = target - ctx.control_points[b]
+    return displacement
+
+
+@pytest.mark.parametrize("piece", [None, 5])
+@pytest.mark.parametrize("collinear", [False, True])
+@pytest.mark.parametrize("system, radius", [("none", None), ("planarbones", Radius(150, True)), ("distance", Radius(0.8))])
+def test_a_deformed_element_that_degenerates_takes_its_ra_frame_as_the_loop_reference(monkeypatch, system, radius, collinear,
+                                                                                        piece):
+    if piece is not None:  # corner pairs in many pieces
+        monkeypatch.setattr(planarbones, "PAIR_PIECE", piece)
+    ctx = small_scene()
+    binding = bind(ctx, "planarbones", system, radius)
+    pairs = associate(ctx, system, radius)
+    element = int(np.bincount(pairs.element, minlength=ctx.n_elements).argmax())  # the most used element
+    degenerate = _collapse(ctx, element, collinear)
+    still = np.random.default_rng(4).normal(scale=0.3, size=(ctx.n_control, 3))
+    out = binding.deform(np.stack([still, degenerate, still]))  # one block: the degenerate frame between two others
+    for frame, displacement in enumerate([still, degenerate, still]):
+        expected = reference_deform("planarbones", ctx, system, radius, defaults("planarbones"), displacement)
+        np.testing.assert_allclose(out[frame], expected, atol=1e-12)
+    assert np.isfinite(out).all()
+
+
+@pytest.mark.parametrize("system, radius", [("planarbones", Radius(150, True)), ("distance", Radius(0.8))])
+def test_corner_lengths_from_the_cosine_and_from_u_both_match_the_loop_reference(monkeypatch, system, radius):
+    ctx = small_scene()
+    displacement = np.random.default_rng(5).normal(scale=0.3, size=(ctx.n_control, 3))
+    expected = reference_deform("planarbones", ctx, system, radius, defaults("planarbones"), displacement)
+    out = {}
+    # this scene's hull has slivers (|r0.r1| up to 0.9999): by default it takes d = |u|
+    for path, limit in (("cosine", 1.0), ("length", -1.0)):
+        monkeypatch.setattr(planarbones, "COSINE_LIMIT", limit)
+        out[path] = bind(ctx, "planarbones", system, radius).deform(displacement[None])[0]
+        np.testing.assert_allclose(out[path], expected, atol=1e-12)
+    assert not np.array_equal(out["cosine"], out["length"])  # two computations, not one
+
+
+def test_corner_pieces_and_restricted_rows_compute_the_same(monkeypatch):
+    ctx = small_scene()
+    displacement = np.random.default_rng(6).normal(scale=0.3, size=(3, ctx.n_control, 3))
+    whole = bind(ctx, "planarbones", "planarbones", Radius(150, True))
+    expected = whole.deform(displacement)
+    monkeypatch.setattr(planarbones, "PAIR_PIECE", 5)  # pieces that split a head row's corner pairs
+    pieces = bind(ctx, "planarbones", "planarbones", Radius(150, True))
+    assert isinstance(pieces, planarbones.PlanarBonesBinding) and len(pieces.pieces) > 3
+    np.testing.assert_allclose(pieces.deform(displacement), expected, atol=1e-12)
+    rows = np.array([150, 3, 40, 99, 0, 168])  # unsorted, with a nape vertex and an unbound one
+    np.testing.assert_allclose(pieces.restricted(rows).deform(displacement), expected[:, rows], atol=1e-12)
