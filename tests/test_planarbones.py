@@ -84,7 +84,7 @@ def test_corner_pieces_and_restricted_rows_compute_the_same(monkeypatch):
     expected = whole.deform(displacement)
     monkeypatch.setattr(planarbones, "PAIR_PIECE", 5)  # pieces that split a head row's corner pairs
     pieces = bind(ctx, "planarbones", "planarbones", Radius(150, True))
-    assert isinstance(pieces, planarbones.PlanarBonesBinding) and len(pieces.pieces) > 3
+    assert isinstance(pieces, planarbones.PlanarBonesBinding) and len(pieces.corners.pieces) > 3
     np.testing.assert_allclose(pieces.deform(displacement), expected, atol=1e-12)
     rows = np.array([150, 3, 40, 99, 0, 168])  # unsorted, with a nape vertex and an unbound one
     np.testing.assert_allclose(pieces.restricted(rows).deform(displacement), expected[:, rows], atol=1e-12)

@@ -33,6 +33,7 @@ are then corrected to the RA frame, as ``all_frames`` would have replaced it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.sparse as sp
@@ -194,10 +195,12 @@ class CornerPiece:
         local, frame = terms.corner_local[pairs], 3 * terms.corner_element[pairs] + terms.corner_index[pairs]
         previous = frame - terms.corner_index[pairs] + (terms.corner_index[pairs] + 2) % 3  # side_{i-1}
         n = len(pairs)
-        direction = sp.csr_matrix((local.ravel(), (np.arange(n).repeat(2), np.column_stack([frame, previous]).ravel())),
+        # both built from their CSR arrays (two entries a row; each pair once, rows ascending)
+        direction = sp.csr_matrix((local.ravel(), np.column_stack([frame, previous]).ravel(), np.arange(0, 2 * n + 1, 2)),
                                   shape=(n, 3 * k))
         row = position[terms.corner_vertex[pairs]]
-        blend = sp.csr_matrix((np.ones(n), (row - row[0], np.arange(n))), shape=(row[-1] - row[0] + 1, n))
+        per_row = np.bincount(row - row[0])
+        blend = sp.csr_matrix((np.ones(n), np.arange(n), np.concatenate([[0], np.cumsum(per_row)])), shape=(len(per_row), n))
         return cls(start, slice(int(row[0]), int(row[-1]) + 1), direction, blend,
                    frame, (local * local).sum(axis=1)[:, None], (2.0 * local[:, 0] * local[:, 1])[:, None],
                    terms.corner_length[pairs][:, None])
@@ -216,6 +219,38 @@ class CornerPiece:
         return np.divide(self.length, d, out=np.zeros_like(d), where=d > 0)
 
 
+@dataclass(frozen=True)
+class CornerLayout:
+    """A binding's corner pairs in pieces, and its RB and corner pairs for degenerate frames."""
+
+    pieces: list[CornerPiece]
+    frames: np.ndarray  # the rows 3 e + i of the corners they use
+    other_row: np.ndarray  # the RB and corner pairs (PlanarTerms.other_*) of the binding's rows
+    other_element: np.ndarray
+    other_slot: np.ndarray
+    other_local: np.ndarray
+    other_weight: np.ndarray
+    other_corner: np.ndarray  # index among the pieces' pairs, -1 for an RB pair
+
+    @classmethod
+    def of(cls, terms: PlanarTerms, rows: np.ndarray, k: int) -> CornerLayout:
+        position = np.full(len(terms.weight), -1)
+        position[rows] = np.arange(len(rows))
+        keep = np.flatnonzero(position[terms.corner_vertex] >= 0)
+        keep = keep[np.argsort(position[terms.corner_vertex[keep]], kind="stable")]  # by row: a piece is a few rows
+        pieces = [CornerPiece.of(terms, keep[start : start + PAIR_PIECE], start, position, k)
+                  for start in range(0, len(keep), PAIR_PIECE)]
+        renumber = np.full(len(terms.corner_vertex), -1)
+        renumber[keep] = np.arange(len(keep))
+        other = np.flatnonzero(position[terms.other_vertex] >= 0)
+        corner_of = terms.other_corner[other]
+        other_corner = np.full(len(other), -1)
+        other_corner[corner_of >= 0] = renumber[corner_of[corner_of >= 0]]
+        return cls(pieces, np.unique(3 * terms.corner_element[keep] + terms.corner_index[keep]),
+                   position[terms.other_vertex[other]], terms.other_element[other], terms.other_slot[other],
+                   terms.other_local[other], terms.other_weight[other], other_corner)
+
+
 class PlanarBonesBinding(Binding):
     """Deforms head rows ``rows`` (all by default) from ``PlanarTerms``, ``FRAME_BLOCK`` frames
     at a time: the features, one sparse product, the corner pairs' rescaled in-plane terms."""
@@ -223,26 +258,18 @@ class PlanarBonesBinding(Binding):
     def __init__(self, ctx: BindContext, terms: PlanarTerms, rows: np.ndarray | None = None):
         self.ctx, self.terms = ctx, terms
         self.rows = np.arange(ctx.n_head) if rows is None else np.asarray(rows)
-        n_rows, k = len(self.rows), ctx.n_elements
-        position = np.full(ctx.n_head, -1)
-        position[self.rows] = np.arange(n_rows)
-        self.linear = terms.linear[self.rows]
+        self.linear = terms.linear if rows is None else terms.linear[self.rows]
         self.bound = terms.weight[self.rows] > 0
         self.rest = ctx.head_vertices[self.rows]
-        keep = np.flatnonzero(position[terms.corner_vertex] >= 0)
-        keep = keep[np.argsort(position[terms.corner_vertex[keep]], kind="stable")]  # by row: a piece is a few rows
-        self.pieces = [CornerPiece.of(terms, keep[start : start + PAIR_PIECE], start, position, k)
-                       for start in range(0, len(keep), PAIR_PIECE)]
-        self.corner_frames = np.unique(3 * terms.corner_element[keep] + terms.corner_index[keep])
-        renumber = np.full(len(terms.corner_vertex), -1)
-        renumber[keep] = np.arange(len(keep))
-        other = np.flatnonzero(position[terms.other_vertex] >= 0)
-        self.other_row = position[terms.other_vertex[other]]
-        self.other_element, self.other_slot = terms.other_element[other], terms.other_slot[other]
-        self.other_local, self.other_weight = terms.other_local[other], terms.other_weight[other]
-        corner_of = terms.other_corner[other]
-        self.other_corner = np.full(len(other), -1)
-        self.other_corner[corner_of >= 0] = renumber[corner_of[corner_of >= 0]]
+        if rows is not None:  # made to be deformed (a run's), maybe on several threads: laid out now
+            _ = self.corners
+
+    @cached_property
+    def corners(self) -> CornerLayout:
+        """The corner pairs and RB pairs of these rows; the whole head's on its first
+        deformation (the engine's is restricted to a run's rows, and deformed only for a
+        snapshot or an export)."""
+        return CornerLayout.of(self.terms, self.rows, self.ctx.n_elements)
 
     def restricted(self, rows: np.ndarray) -> PlanarBonesBinding:
         return PlanarBonesBinding(self.ctx, self.terms, self.rows[rows])
@@ -284,18 +311,19 @@ class PlanarBonesBinding(Binding):
         elements are clearly usable ``(k,)``."""
         c, k = self.ctx.n_control, self.ctx.n_elements
         f = features.shape[2]
+        layout = self.corners
         replaced = None if clear.all() else self._replaced(features[:c], ~clear)
         positions = self.linear @ features.reshape(len(features), 3 * f)
-        if self.pieces:
+        if layout.pieces:
             sides = features[c + k :].reshape(3 * k, 3 * f)
-            by_cosine = bool(clear.all()) and np.abs(cosine[self.corner_frames]).max() <= COSINE_LIMIT
-            for piece in self.pieces:
+            by_cosine = bool(clear.all()) and np.abs(cosine[layout.frames]).max() <= COSINE_LIMIT
+            for piece in layout.pieces:
                 u = piece.direction @ sides  # L_0 r_0 + L_1 r_1, (pairs, 3 F)
                 in_plane = u.reshape(-1, 3, f)
                 scale = piece.scale_by_cosine(cosine) if by_cosine else piece.scale_by_length(in_plane)
                 if replaced is not None:  # a degenerate frame's corner pairs are added below instead
                     hit_frame, hit = replaced[0], replaced[1]
-                    corner = self.other_corner[hit] - piece.start
+                    corner = layout.other_corner[hit] - piece.start
                     inside = (corner >= 0) & (corner < len(scale))
                     scale[corner[inside], hit_frame[inside]] = 0.0
                 in_plane *= scale[:, None, :]
@@ -303,30 +331,31 @@ class PlanarBonesBinding(Binding):
         positions = positions.reshape(-1, 3, f)
         if replaced is not None:
             hit_frame, hit, change = replaced
-            np.add.at(positions, (self.other_row[hit][:, None], np.arange(3), hit_frame[:, None]), change)
+            np.add.at(positions, (layout.other_row[hit][:, None], np.arange(3), hit_frame[:, None]), change)
         return positions
 
     def _replaced(self, moved: np.ndarray, unclear: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Degenerate deformed frames among the elements ``unclear`` (all_frames' test), as
         the frames and RB/corner pairs they hit and each hit's change of position to the RA
         frame's rows; None if every frame is usable after all."""
+        layout = self.corners
         elements = np.flatnonzero(unclear)
         corners = moved.transpose(2, 0, 1)[:, self.ctx.control_faces[elements]]  # (F, k', 3, 3)
         frames, usable = all_frames(corners)
         local_element = np.full(self.ctx.n_elements, -1)
         local_element[elements] = np.arange(len(elements))
-        candidate = np.flatnonzero(local_element[self.other_element] >= 0)
-        hit_frame, which = np.nonzero(~usable[:, local_element[self.other_element[candidate]], self.other_slot[candidate]])
+        candidate = np.flatnonzero(local_element[layout.other_element] >= 0)
+        hit_frame, which = np.nonzero(~usable[:, local_element[layout.other_element[candidate]], layout.other_slot[candidate]])
         if not len(hit_frame):
             return None
         hit = candidate[which]
-        frame = frames[hit_frame, local_element[self.other_element[hit]]]  # (h, 7, 3, 3)
-        now = frame[np.arange(len(hit)), self.other_slot[hit], :2]  # the rows used above
+        frame = frames[hit_frame, local_element[layout.other_element[hit]]]  # (h, 7, 3, 3)
+        now = frame[np.arange(len(hit)), layout.other_slot[hit], :2]  # the rows used above
         ra = frame[:, 0, :2]  # b' - a', c' - a'
-        local = self.other_local[hit]
-        weight = self.other_weight[hit][:, None]
+        local = layout.other_local[hit]
+        weight = layout.other_weight[hit][:, None]
         to_ra = np.einsum("hj,hjk->hk", local, ra)
-        corner = self.other_corner[hit] >= 0
+        corner = layout.other_corner[hit] >= 0
         change = np.where(corner[:, None], 0.0, weight * (to_ra - np.einsum("hj,hjk->hk", local, now)))
         length = np.linalg.norm(to_ra, axis=1)[:, None]
         rescaled = np.divide(weight * to_ra, length, out=np.zeros_like(to_ra), where=length > 0)
