@@ -60,8 +60,11 @@ def associate(ctx: BindContext, system: str, radius: Radius | None, local: float
             else np.full((1, ctx.n_elements), radius.value)
         )
         within = (d < r) & ctx.element_reachable(block)
-        w = distance_weight(d, local) if system == "distance" else planarbones_weight(d, np.broadcast_to(r, d.shape), n)
-        w = np.where(within, w, 0.0)
+        # the weight only where it counts (a few elements of each vertex), the rest 0 as before
+        near = np.nonzero(within)
+        w = np.zeros(d.shape)
+        w[near] = (distance_weight(d[near], local) if system == "distance"
+                   else planarbones_weight(d[near], np.broadcast_to(r, d.shape)[near], n))
         total = w.sum(axis=1)
         rows, cols = np.nonzero(w > 0)  # so total > 0 on every such row
         verts_out.append(block[rows])
