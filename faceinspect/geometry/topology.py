@@ -58,8 +58,12 @@ def outwardness(vertices: np.ndarray, faces: np.ndarray, sums: np.ndarray | None
 def unique_edges(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Sorted unique edges ``(e, 2)`` and, per face corner edge, its index (``(m, 3)``;
     corner edge ``i`` joins corners ``i`` and ``i+1``)."""
-    half = np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
-    edges, inverse = np.unique(np.sort(half, axis=1), axis=0, return_inverse=True)
+    half = np.sort(np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2), axis=1)
+    # one integer per edge, ordered as its (low, high) pair: np.unique on it is the rows'
+    # lexicographic unique without axis=0's sort of structured rows (a few times slower)
+    span = int(half.max()) + 1 if len(half) else 1
+    keys, inverse = np.unique(half[:, 0].astype(np.int64) * span + half[:, 1], return_inverse=True)
+    edges = np.column_stack([keys // span, keys % span]).astype(half.dtype, copy=False)
     return edges, inverse.reshape(-1, 3)
 
 
