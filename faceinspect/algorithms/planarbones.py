@@ -122,23 +122,27 @@ def deformed_features(corners: np.ndarray, normal: np.ndarray, sides: np.ndarray
     ``(..., k, 3, F)`` and whether each element's 7 frames are all clearly usable in every frame
     ``(..., k)``: their closed-form determinants (RA ``|N|``, RB_i ``|e_i x n|``, RC_i
     ``|N| / (|e_i| |e_{i-1}|)``, N = (b - a) x (c - a)) against ``CLEAR_DET`` times the frame's
-    norm cubed."""
+    norm cubed (``|e_0|^2 + |e_2|^2 + 1``, ``|e_i|^2 + 2`` and 3 squared)."""
     edges = np.empty_like(corners)  # e_i = corner i+1 - corner i
     for i in range(3):
         np.subtract(corners[..., (i + 1) % 3, :, :], corners[..., i, :, :], out=edges[..., i, :, :])
-    area = _cross_rows(edges[..., 0, :, :], corners[..., 2, :, :] - corners[..., 0, :, :], np.empty_like(normal))
-    area_length = np.sqrt(_square_norm_rows(area))  # |N|, N = (b - a) x (c - a)
-    _normalise(area, area_length, normal)
+    # N = (b - a) x (c - a) = e_2 x e_0 (c - a is -e_2 exactly: the same products, the same bits)
+    area = _cross_rows(edges[..., 2, :, :], edges[..., 0, :, :], np.empty_like(normal))
+    area_square = _square_norm_rows(area)
+    _normalise(area, np.sqrt(area_square), normal)
     across = _cross_rows(edges, normal[..., None, :, :], np.empty_like(sides))  # e_i x n
-    across_length = np.sqrt(_square_norm_rows(across))
-    _normalise(across, across_length, sides)
-    previous = sides[..., [2, 0, 1], :, :]  # side_{i-1}
-    cosine = (sides * previous).sum(axis=-2)
-    edge_square = _square_norm_rows(edges)  # |e_i|^2
-    clear = area_length > CLEAR_DET * (edge_square[..., 0, :] + edge_square[..., 2, :] + 1.0) ** 1.5  # RA
-    clear &= (across_length > CLEAR_DET * (edge_square + 2.0) ** 1.5).all(axis=-2)  # RB_i
-    corner_products = np.sqrt(edge_square * edge_square[..., [2, 0, 1], :])  # |e_i| |e_{i-1}|
-    clear &= (area_length[..., None, :] > CLEAR_DET * 3.0**1.5 * corner_products).all(axis=-2)  # RC_i
+    across_square = _square_norm_rows(across)
+    _normalise(across, np.sqrt(across_square), sides)
+    cosine = (sides * sides[..., [2, 0, 1], :, :]).sum(axis=-2)  # side_i . side_{i-1}
+    # the bounds squared (no roots): RA |N|^2 > C^2 (|e_0|^2 + |e_2|^2 + 1)^3, RB_i |e_i x n|^2 >
+    # C^2 (|e_i|^2 + 2)^3, RC_i |N|^2 > 27 C^2 |e_i|^2 |e_{i-1}|^2
+    edge_square = _square_norm_rows(edges)
+    limit = CLEAR_DET**2
+    size = edge_square[..., 0, :] + edge_square[..., 2, :] + 1.0
+    clear = area_square > limit * size * size * size
+    size = edge_square + 2.0
+    clear &= (across_square > limit * size * size * size).all(axis=-2)
+    clear &= (area_square[..., None, :] > 27.0 * limit * edge_square * edge_square[..., [2, 0, 1], :]).all(axis=-2)
     return cosine, clear.all(axis=-1)
 
 
@@ -296,8 +300,10 @@ class PlanarBonesBinding(Binding):
         ctx = self.ctx
         c, k = ctx.n_control, ctx.n_elements
         blocks = -(-len(displacements) // FRAME_BLOCK)
-        padded = np.zeros((blocks * FRAME_BLOCK, c, 3))
-        padded[: len(displacements)] = displacements
+        padded = displacements
+        if len(displacements) % FRAME_BLOCK:
+            padded = np.zeros((blocks * FRAME_BLOCK, c, 3))
+            padded[: len(displacements)] = displacements
         features = np.empty((blocks, c + 4 * k, 3, FRAME_BLOCK))
         moved = features[:, :c]
         np.add(ctx.control_points[None, :, :, None], padded.reshape(blocks, FRAME_BLOCK, c, 3).transpose(0, 2, 3, 1), out=moved)
