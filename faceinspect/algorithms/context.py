@@ -108,7 +108,7 @@ class BindContext:
         ``discontinuity=geodesic`` (and not ``euclidean``), else Euclidean."""
         if self.discontinuity == "geodesic" and not euclidean:
             return self.geodesic[:, vertices].T
-        return np.linalg.norm(self.head_vertices[vertices, None, :] - self.control_points[None], axis=2)
+        return lengths(self.head_vertices[vertices, None, :] - self.control_points[None])
 
     def point_reachable(self, vertices: np.ndarray) -> np.ndarray:
         """(len(vertices), c) bool: control point may influence the vertex."""
@@ -158,8 +158,8 @@ class BindContext:
             element_region = self.element_region
             assert element_region is not None  # mask_regions() checked control_region
             return head_region[vertices, None] == element_region[None, :]
-        euclid = self.point_distances(vertices, euclidean=True)[:, self.control_faces].min(axis=2)
-        geo = self.geodesic[:, vertices].T[:, self.control_faces].min(axis=2)
+        euclid = nearest_corner(self.point_distances(vertices, euclidean=True), self.control_faces)
+        geo = nearest_corner(self.geodesic[:, vertices].T, self.control_faces)
         return geo <= self.reach_factor * euclid + self.mean_edge
 
     def element_distances(self, vertices: np.ndarray) -> np.ndarray:
@@ -168,7 +168,7 @@ class BindContext:
         return self._from_tables(vertices, 0, self._element_distances)
 
     def _element_distances(self, vertices: np.ndarray) -> np.ndarray:
-        return self.point_distances(vertices)[:, self.control_faces].min(axis=2)
+        return nearest_corner(self.point_distances(vertices), self.control_faces)
 
     # -- closest element ----------------------------------------------------------------------
     @cached_property
@@ -178,18 +178,21 @@ class BindContext:
         element = np.full(len(verts), -1)
         distance = np.full(len(verts), np.inf)
         centroids = self.element_corners.mean(axis=1)
-        spans = np.linalg.norm(self.element_corners - centroids[:, None], axis=2).max(axis=1)
+        spans = lengths(self.element_corners - centroids[:, None]).max(axis=1)
         k = min(CLOSEST_CANDIDATES, self.n_elements)
         for start in range(0, len(verts), self.chunk):
             block = verts[start : start + self.chunk]
             # No point of an element is nearer than its centroid distance minus its span.
-            bound = np.linalg.norm(self.head_vertices[block, None] - centroids[None], axis=2) - spans[None]
-            order = np.argsort(bound, axis=1)
-            e, d = self._closest_among(block, order[:, :k])
-            if k < self.n_elements:  # a vertex whose best beats no remaining bound needs all
+            bound = lengths(self.head_vertices[block, None] - centroids[None]) - spans[None]
+            if k < self.n_elements:  # the k smallest bounds first, in any order, then the (k+1)-th
+                order = np.argpartition(bound, k, axis=1)
+                e, d = self._closest_among(block, order[:, :k])
+                # a vertex whose best beats no remaining bound needs all
                 unsure = np.flatnonzero(d > np.take_along_axis(bound, order[:, k : k + 1], axis=1)[:, 0])
                 if len(unsure):
                     e[unsure], d[unsure] = self._closest_among(block[unsure], order[unsure])
+            else:
+                e, d = self._closest_among(block, np.broadcast_to(np.arange(k), bound.shape))
             element[start : start + len(block)], distance[start : start + len(block)] = e, d
         found = element >= 0
         verts, element, distance = verts[found], element[found], distance[found]
@@ -211,6 +214,19 @@ class BindContext:
         best = np.argmin(np.where(tied, candidates, np.iinfo(candidates.dtype).max), axis=1)
         best_e = np.where(np.isfinite(best_d), candidates[np.arange(len(block)), best], -1)
         return best_e, best_d
+
+
+def lengths(offsets: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(offsets, axis=-1)`` for a last axis of 3, bitwise, as whole-array
+    arithmetic on the components (numpy's reduction over an axis of 3 loops per row)."""
+    x, y, z = offsets[..., 0], offsets[..., 1], offsets[..., 2]
+    return np.sqrt(x * x + y * y + z * z)
+
+
+def nearest_corner(per_point: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """``(rows, k)`` the least of ``per_point`` ``(rows, c)`` over each face's three corners:
+    ``per_point[:, faces].min(axis=2)``, without the ``(rows, k, 3)`` gather."""
+    return np.minimum(np.minimum(per_point[:, faces[:, 0]], per_point[:, faces[:, 1]]), per_point[:, faces[:, 2]])
 
 
 @dataclass(frozen=True)
