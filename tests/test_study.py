@@ -104,3 +104,18 @@ def test_the_study_cli_refuses_it_with_one_line_and_writes_no_csv(tmp_path):
     assert done.returncode != 0 and not (tmp_path / "study.csv").exists()
     assert "not finite" in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
     assert f"--workers 1000: using 1 (at most one per core, {os.cpu_count()}, and per task, 1)" in done.stdout
+
+
+def test_a_study_with_its_csv_imports_none_of_the_heavy_libraries_it_does_not_use(tmp_path):
+    # was: --csv checked its sidecar paths through the validity report's module, so every cold
+    # study imported scipy.stats (0.3-0.5 s) before it started
+    study_file = tmp_path / "study.txt"
+    study_file.write_text("name=B\nvariant=Barycentrics 2\ninterpolation=barycentrics2\n")
+    heavy = ("scipy.stats", "trimesh", "textual", "pyrender", "bpy")
+    script = ("import sys; from faceinspect.cli.main import main; code = main(sys.argv[1:]); "
+              f"print(sorted(m for m in {heavy!r} if m in sys.modules)); sys.exit(code)")
+    done = subprocess.run([sys.executable, "-c", script, "study", "--variants", str(study_file), "--workers", "1",
+                           "--csv", str(tmp_path / "study.csv")], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "[]"
+    assert (tmp_path / "study.frames.csv").exists() and (tmp_path / "study.labels.csv").exists()

@@ -159,7 +159,7 @@ def add_overwrite_options(sub: argparse._SubParsersAction) -> None:
 def written_files(command: str, path: Path) -> list[Path]:
     """The files an output option names: the file itself and what is written beside it."""
     if command == "study":
-        from faceinspect.reports.validity import study_sidecars
+        from faceinspect.reports.sidecars import study_sidecars
 
         return [path, *study_sidecars(path)]
     if command == "mask":

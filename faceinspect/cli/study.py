@@ -66,8 +66,8 @@ def run(args: argparse.Namespace) -> int:
     for line in left_out:
         console.print(line, soft_wrap=True, markup=False)
     if args.csv:
+        from faceinspect.reports.sidecars import study_sidecars
         from faceinspect.reports.tables import study_frame_records, study_label_records
-        from faceinspect.reports.validity import study_sidecars
 
         frames_path, labels_path = study_sidecars(args.csv)
         write_text_atomic(frames_path, format_csv(study_frame_records(rows)))

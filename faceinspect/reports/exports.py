@@ -112,22 +112,21 @@ def segment_rows(result: RunResult) -> list[dict]:
 
 def _csv_value(value: object) -> object:
     """Floats as C++ streams print them, yes/no flags as 1 and 0."""
-    if isinstance(value, bool):
-        return int(value)
-    return cpp_stream_number(value) if isinstance(value, float) else value
+    if isinstance(value, float):  # numpy's float64 too
+        return cpp_stream_number(value)
+    return int(value) if isinstance(value, bool) else value
 
 
 def format_csv(rows: list[dict]) -> str:
+    """``rows`` as CSV: the columns in the order they first appear, a missing cell empty."""
     if not rows:
         return ""
-    columns = list(rows[0])
-    for row in rows[1:]:
-        columns += [c for c in row if c not in columns]
+    columns = list(dict.fromkeys(column for row in rows for column in row))
     out = io.StringIO()
-    writer = csv.DictWriter(out, columns, lineterminator="\n")
-    writer.writeheader()
-    for row in rows:
-        writer.writerow({k: _csv_value(v) for k, v in row.items()})
+    writer = csv.writer(out, lineterminator="\n")
+    writer.writerow(columns)
+    # a plain writer over lists: csv.DictWriter checks every row's keys, a third of the time
+    writer.writerows([_csv_value(row.get(column, "")) for column in columns] for row in rows)
     return out.getvalue()
 
 

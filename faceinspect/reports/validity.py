@@ -25,17 +25,12 @@ from faceinspect.metrics.validity_report import (
     add_errors,
     summary_over_variants,
 )
+from faceinspect.reports.sidecars import study_sidecars
 
 ERROR_TITLES = {"lve_mm2": "LVE (mm²)", "lve_mm": "LVE (mm)", "mve_mm": "MVE (mm)", "aperture_error": "|1 − aperture|"}
 STUDY_ERROR_COLUMNS = {"lve_mm2": "lve", "lve_mm": "lve_mm", "mve_mm": "mve", "aperture_ratio": "aperture_ratio"}
 SCORE_TITLES = {SCORE_COLUMNS[0]: "animation recognition %", SCORE_COLUMNS[1]: "real video recognition %"}
 RHO = "\N{GREEK SMALL LETTER RHO}"
-
-
-def study_sidecars(csv_path: Path | str) -> tuple[Path, Path]:
-    """The per-frame and per-label tables ``faceinspect study --csv FILE`` writes beside FILE."""
-    path = Path(csv_path)
-    return path.with_name(path.stem + ".frames.csv"), path.with_name(path.stem + ".labels.csv")
 
 
 def parse_number(text: object) -> float:
