@@ -47,3 +47,32 @@ def test_screen_cells_are_formatted_and_empty_where_nothing_applies(rows):
     assert cells["#"] == "" and cells["thesis"] == "" and cells["th.var"] == ""
     assert cells["variant"] == rows[1].variant.label
     assert cells["mean"] == f"{rows[1].mean:.4f}" and float(cells["var"]) == pytest.approx(rows[1].variance, rel=0.1)
+
+
+def test_the_study_frames_csv_is_one_record_per_variant_and_frame_as_format_csv_writes_it():
+    import dataclasses
+
+    import numpy as np
+
+    from faceinspect.engine.study import StudyRow
+    from faceinspect.engine.variant import Variant
+    from faceinspect.reports.exports import format_csv
+    from faceinspect.reports.tables import study_frames_csv
+
+    def row(letter: str, algorithm: str, frames: dict) -> StudyRow:
+        return StudyRow(letter=letter, title=letter, variant=Variant(algorithm), mean=0.1, variance=0.0,
+                        errors={}, control_residual=0.0, seconds=0.0, syllable_roughness=np.zeros(1),
+                        summary=np.zeros(len(frames["time_s"])), frames=frames)
+
+    first = row("A", "barycentrics2", {"time_s": np.array([0.0, 0.04, 0.08]),
+                                                    "roughness": np.array([0.1234567, 1e-7, 2.0])})
+    second = row("B", "renato1", {"time_s": np.array([0.0, 0.04, 0.08]), "lve_mm2": np.array([3.0, np.pi, 1e12])})
+    empty = dataclasses.replace(second, letter="C", summary=np.zeros(0), frames={"time_s": np.zeros(0)})
+    rows = [first, empty, second]
+    # one dict per variant and frame, as the table was written before it was built by columns
+    records = [{"letter": r.letter, "variant": r.variant.label, "algorithm": r.variant.algorithm, "frame": f,
+                **{name: float(values[f]) for name, values in r.frames.items()}}
+               for r in rows for f in range(len(r.summary))]
+    assert study_frames_csv(rows) == format_csv(records)
+    assert study_frames_csv(rows).splitlines()[0] == "letter,variant,algorithm,frame,time_s,roughness,lve_mm2"
+    assert study_frames_csv([empty]) == "" == format_csv([])

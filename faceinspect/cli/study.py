@@ -67,10 +67,10 @@ def run(args: argparse.Namespace) -> int:
         console.print(line, soft_wrap=True, markup=False)
     if args.csv:
         from faceinspect.reports.sidecars import study_sidecars
-        from faceinspect.reports.tables import study_frame_records, study_label_records
+        from faceinspect.reports.tables import study_frames_csv, study_label_records
 
         frames_path, labels_path = study_sidecars(args.csv)
-        write_text_atomic(frames_path, format_csv(study_frame_records(rows)))
+        write_text_atomic(frames_path, study_frames_csv(rows))
         write_text_atomic(labels_path, format_csv(study_label_records(rows)))
         write_text_atomic(args.csv, format_csv(study_records(rows)))  # last: the tables beside it are already there
         console.print(f"wrote {args.csv} (and {frames_path.name}, {labels_path.name})")
