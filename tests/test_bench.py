@@ -89,9 +89,24 @@ def test_a_scene_moves_only_onto_a_refinement_of_its_head(default_scene):
 def test_switch_seconds_cover_every_study_variant(default_scene):
     from faceinspect.bench import own_study, switch_seconds
 
-    rows = switch_seconds(default_scene)
+    rows = switch_seconds(default_scene, rounds=1)
     assert [r["letter"] for r in rows] == [s.letter for s in own_study()]  # Blender's: blender_side_by_side
-    assert all(r["seconds"] > 0 for r in rows)
+    assert all(r["seconds"] > 0 and r["rounds_s"] == [r["seconds"]] for r in rows)
+
+
+def test_every_round_of_switches_binds_again_and_the_figure_is_the_median(default_scene, monkeypatch):
+    import statistics
+
+    from faceinspect.bench import core, own_study
+    from faceinspect.engine import run
+
+    monkeypatch.setattr(core, "own_study", lambda: own_study()[:2])
+    binds = []
+    associate = run.associate
+    monkeypatch.setattr(run, "associate", lambda *a, **k: binds.append(1) or associate(*a, **k))
+    rows = core.switch_seconds(default_scene, rounds=3)
+    assert len(binds) == 2 * 3  # a switch binds: nothing of the round before is kept
+    assert all(len(r["rounds_s"]) == 3 and r["seconds"] == statistics.median(r["rounds_s"]) for r in rows)
 def test_the_cold_study_runs_the_study_but_blenders_variants(tmp_path):
     from faceinspect.bench import own_study
     from faceinspect.bench.peers import PEER_ALGORITHMS, write_own_study

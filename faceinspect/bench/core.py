@@ -35,6 +35,10 @@ from faceinspect.io.blendshapes import Blendshapes
 from faceinspect.io.mesh import HeadMesh
 from faceinspect.metrics.roughness import RoughnessOperator, triangle_roughness
 
+# the two targets' figures are medians of this many runs: one run on a shared machine can be
+# lucky or unlucky by a fifth (docs/performance.md)
+TIMING_ROUNDS = 3
+
 
 def peak_memory_mb() -> float:
     """Peak resident set of this process (Linux reports kilobytes)."""
@@ -102,17 +106,23 @@ def deform_and_roughness_ms(engine: Engine, variant: Variant) -> tuple[float, fl
     return bind_s, (time.perf_counter() - start) / n * 1000.0
 
 
-def switch_seconds(scene: Scene) -> list[dict]:
+def switch_seconds(scene: Scene, rounds: int = TIMING_ROUNDS) -> list[dict]:
     """Bind + run of every study variant (but Blender's) with the scene loaded and everything the variants
     share (bind context, lip regions, ground truth and its roughness) already computed: what switching variant in
-    the inspector waits for (its engine measures a run's chunks on several threads)."""
+    the inspector waits for (its engine measures a run's chunks on several threads). Each variant is switched to
+    ``rounds`` times, its binding forgotten before each, the variants in study order in every round; ``seconds``
+    is the median, ``rounds_s`` every round's."""
     engine = Engine(scene, threads=interactive_threads()).prepare_shared()
-    out = []
-    for study in own_study():
-        start = time.perf_counter()
-        engine.run(study.variant)  # first run of this variant: binds it
-        out.append({"letter": study.letter, "variant": study.variant.label, "seconds": time.perf_counter() - start})
-    return out
+    studies = own_study()
+    times: dict[str, list[float]] = {study.letter: [] for study in studies}
+    for _ in range(rounds):
+        for study in studies:
+            engine.forget(study.variant)
+            start = time.perf_counter()
+            engine.run(study.variant)  # binds it
+            times[study.letter].append(time.perf_counter() - start)
+    return [{"letter": study.letter, "variant": study.variant.label, "seconds": statistics.median(times[study.letter]),
+             "rounds_s": times[study.letter]} for study in studies]
 
 
 def reference_speedup(scene: Scene, variant: Variant, n_vertices: int, frames: list[int]) -> dict:
@@ -259,27 +269,31 @@ def check_targets(report: dict, full: bool = False) -> list[dict]:
     return [row for row in out if row is not None]
 
 
-def cli_study_seconds() -> dict:
+def cli_study_seconds(rounds: int = TIMING_ROUNDS) -> dict:
     """``faceinspect study`` as a user starts it: a new interpreter, imports, the scene and the
     study's variants but Blender's (the 20 the target is set for; with the ``blender`` extra the
     study also runs Blender's two, each several seconds of bpy), to the printed table (the wall
-    time of the process)."""
+    time of the process). Run ``rounds`` times, each a new process: ``seconds`` and ``cpu_s`` are
+    the medians, ``rounds_s`` and ``rounds_cpu_s`` every run's."""
+    walls, cpus = [], []
     with tempfile.TemporaryDirectory() as folder:
-        table = Path(folder) / "study.csv"
         study_file = write_own_study(Path(folder) / "study.txt")
-        before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "faceinspect", "study", "--variants", str(study_file), "--csv", str(table)],
-                       check=True, capture_output=True, text=True)
-        wall = time.perf_counter() - start
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)  # the study and its workers (each waited for)
+        for i in range(rounds):
+            table = Path(folder) / f"study-{i}.csv"
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "faceinspect", "study", "--variants", str(study_file), "--csv",
+                            str(table)], check=True, capture_output=True, text=True)
+            walls.append(time.perf_counter() - start)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)  # the study and its workers (each waited for)
+            # the processor time of the study and its workers: on a machine that other jobs load, the
+            # wall time follows the load, the processor time much less (compare runs by it)
+            cpus.append((after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime))
         variants = table.read_text().count("\n") - 1
     imports = subprocess.run([sys.executable, "-X", "importtime", "-c", "import faceinspect.engine.study"],
                              capture_output=True, text=True, check=True).stderr.strip().splitlines()
-    # the processor time of the study and its workers: on a machine that other jobs load, the
-    # wall time follows the load, the processor time much less (compare runs by it)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return {"seconds": wall, "variants": variants, "cpu_s": cpu,
+    return {"seconds": statistics.median(walls), "variants": variants, "cpu_s": statistics.median(cpus),
+            "rounds_s": walls, "rounds_cpu_s": cpus,
             "imports_s": int(imports[-1].split("|")[1]) / 1e6}  # the cumulative microseconds of its last line
 
 
@@ -321,6 +335,8 @@ def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
     report["study_variants"] = cold["variants"]
     report["study_imports_s"] = cold["imports_s"]
     report["study_cpu_s"] = cold["cpu_s"]
+    report["study_rounds_s"] = cold["rounds_s"]
+    report["study_rounds_cpu_s"] = cold["rounds_cpu_s"]
 
     progress("scene and projection…")
     load_s, scene = timed(load_scene)
@@ -340,6 +356,7 @@ def run_bench(quick: bool = False, full: bool = False, progress=print) -> dict:
     switches = switch_seconds(scene)
     report["switch_seconds"] = {row["letter"]: row["seconds"] for row in switches}
     report["switch_seconds_max"] = max(row["seconds"] for row in switches)
+    report["switch_rounds_s"] = {row["letter"]: row["rounds_s"] for row in switches}
 
     progress("bind and per-frame deform + roughness, every study variant…")
     per_variant: list[dict[str, Any]] = []

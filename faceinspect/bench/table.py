@@ -34,7 +34,11 @@ def bench_table(report: dict[str, Any]) -> Table:
         verdict = "met" if target["met"] else "[bold red]NOT met[/bold red]"
         table.add_row(target["what"], f"{target['value']:.3g} {target['unit']}", f"target {target['target']}: {verdict}")
     slowest = max(report["switch_seconds"], key=report["switch_seconds"].get)
-    table.add_row("  slowest switch", slowest, ", ".join(f"{k} {v:.2f}" for k, v in report["switch_seconds"].items()) + " s")
+    table.add_row("  slowest switch", slowest, ", ".join(f"{k} {v:.2f}" for k, v in report["switch_seconds"].items())
+                  + " s (each the median of its rounds)")
+    if "study_rounds_s" in report:
+        table.add_row("  study: every run", ", ".join(f"{v:.2f}" for v in report["study_rounds_s"]) + " s",
+                      "each a new process; the figure is their median")
     table.add_row("  study: its imports alone", f"{report['study_imports_s']:.2f} s",
                   f"{report['study_variants']} variants; python -X importtime -c 'import faceinspect.engine.study'")
     if "study_cpu_s" in report:
