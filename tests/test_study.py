@@ -111,7 +111,7 @@ def test_a_study_with_its_csv_imports_none_of_the_heavy_libraries_it_does_not_us
     # study imported scipy.stats (0.3-0.5 s) before it started
     study_file = tmp_path / "study.txt"
     study_file.write_text("name=B\nvariant=Barycentrics 2\ninterpolation=barycentrics2\n")
-    heavy = ("scipy.stats", "trimesh", "textual", "pyrender", "bpy")
+    heavy = ("scipy.stats", "trimesh", "textual", "pyrender", "bpy", "asyncio")
     script = ("import sys; from faceinspect.cli.main import main; code = main(sys.argv[1:]); "
               f"print(sorted(m for m in {heavy!r} if m in sys.modules)); sys.exit(code)")
     done = subprocess.run([sys.executable, "-c", script, "study", "--variants", str(study_file), "--workers", "1",

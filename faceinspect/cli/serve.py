@@ -18,7 +18,6 @@ What differs from textual-serve's own server (docs/architecture.md, "Browser mod
 from __future__ import annotations
 
 import argparse
-import asyncio
 import os
 import re
 import shlex
@@ -106,6 +105,8 @@ def local_template(original: str, fonts: list[str]) -> str:
 
 
 def _server_class():
+    import asyncio  # here: every command's start imports this module, only serve needs asyncio
+
     import aiohttp_jinja2
     import jinja2
     from aiohttp import web
