@@ -92,7 +92,7 @@ def plain_obj_arrays(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
                     continue
                 if words[0] == "v" and len(words) == 4:
                     vertices.extend(words[1:])
-                elif words[0] == "f" and len(words) == 4 and all(w.isdigit() for w in words[1:]):
+                elif words[0] == "f" and len(words) == 4 and words[1].isdigit() and words[2].isdigit() and words[3].isdigit():
                     faces.extend(words[1:])
                 else:
                     return None
