@@ -103,7 +103,12 @@ def test_every_round_of_switches_binds_again_and_the_figure_is_the_median(defaul
     monkeypatch.setattr(core, "own_study", lambda: own_study()[:2])
     binds = []
     associate = run.associate
-    monkeypatch.setattr(run, "associate", lambda *a, **k: binds.append(1) or associate(*a, **k))
+
+    def counted(*args, **kwargs):
+        binds.append(args)
+        return associate(*args, **kwargs)
+
+    monkeypatch.setattr(run, "associate", counted)
     rows = core.switch_seconds(default_scene, rounds=3)
     assert len(binds) == 2 * 3  # a switch binds: nothing of the round before is kept
     assert all(len(r["rounds_s"]) == 3 and r["seconds"] == statistics.median(r["rounds_s"]) for r in rows)
