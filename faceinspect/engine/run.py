@@ -28,7 +28,7 @@ from faceinspect.errors import FaceinspectError
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.aggregate import SyllableTable, per_syllable, variant_summary
 from faceinspect.metrics.agreement import agreement_for
-from faceinspect.metrics.errors import GroundTruthProbe
+from faceinspect.metrics.errors import GroundTruthProbe, ProbeRows, slit_gap
 from faceinspect.metrics.lips import LipRegions
 from faceinspect.metrics.signals import SIGNAL_NAMES, LipPanel, SignalInput, measure_signals
 from faceinspect.metrics.truth import OVER_SMOOTHED_TOLERANCE, TRUTH_ROUGHNESS, over_smoothed
@@ -159,7 +159,7 @@ class Engine:
         control displacements): what a variant switch then need not wait for, and what a
         study's forked workers inherit instead of each computing it."""
         _ = (self.scene.bind_context().closest, self.measured_vertices, self.probe, self.true_measured(slice(0, 1)),
-             self.all_control_displacements, self.panel, self.truth_roughness)
+             self.probe_rows, self._true_slit_gap, self.all_control_displacements, self.panel, self.truth_roughness)
         return self
 
     @cached_property
@@ -202,21 +202,39 @@ class Engine:
 
     @cached_property
     def _true_measured_all(self) -> np.ndarray | None:
-        """(F, len(measured_vertices), 3) true positions of the vertices a run compares, every
-        frame: gathered once for every variant (the gather cost a run about as much as the
-        errors themselves); None when too big (then per chunk)."""
+        """(len(measured_vertices), F, 3) true positions of the vertices a run compares, every
+        frame, laid out vertex by vertex as a run's deformed positions are (``vertex_major``):
+        gathered once for every variant (the gather cost a run about as much as the errors
+        themselves); None when too big (then per chunk)."""
         s = self.scene
         if not s.has_ground_truth or s.n_frames * len(self.measured_vertices) * 24 > TRUTH_CACHE_BYTES:
             return None
         measured = self.measured_vertices
-        return s.head.vertices[measured][None] + s.true_displacements_at(measured)
+        displacements = s.true_displacements_at(measured)
+        assert displacements is not None  # has_ground_truth checked it
+        return add_rest(vertex_major(displacements), s.head.vertices[measured])
 
     def true_measured(self, frames: slice) -> np.ndarray:
-        """True positions of ``measured_vertices`` over ``frames``."""
+        """True positions ``(F, len(measured_vertices), 3)`` of ``measured_vertices`` over ``frames``
+        (a view, laid out vertex by vertex, when they are cached)."""
         cached = self._true_measured_all
         if cached is not None:
-            return cached[frames]
+            return cached[:, frames].transpose(1, 0, 2)
         return self.true_positions(frames)[:, self.measured_vertices]
+
+    @cached_property
+    def probe_rows(self) -> ProbeRows | None:
+        """The probe's vertices as rows of ``measured_vertices`` (None without ground truth)."""
+        return None if self.probe is None else self.probe.rows(self.measured_vertices)
+
+    @cached_property
+    def _true_slit_gap(self) -> np.ndarray | None:
+        """(F,) the truth's slit gap, the denominator of every variant's aperture ratio: computed
+        once when the true positions are cached (else per chunk, with the errors)."""
+        rows = self.probe_rows
+        if rows is None or rows.slit_upper is None or self._true_measured_all is None:
+            return None
+        return slit_gap(self.true_measured(slice(None)), rows)
 
     @cached_property
     def truth_statistics(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -317,7 +335,7 @@ class Engine:
             ("rough", self.roughness.vertices_needed), ("control", s.projection[s.element_vertices]),
             ("panel", self.panel.vertices))}
         rest = s.head.vertices[measured]
-        still = s.head.nape[measured]
+        still = np.flatnonzero(s.head.nape[measured])
         n = s.n_frames
         per_lip = np.zeros((n, len(s.lip_control), 3))
         summary = np.zeros((n, 3))
@@ -325,7 +343,7 @@ class Engine:
         panel_positions = np.zeros((n, len(self.panel.vertices), 3))
         errors: dict[str, np.ndarray] = {}
         per_lip_error = None
-        probe = self.probe
+        probe, probe_rows = self.probe, self.probe_rows
         if probe is not None:
             errors = {name: np.zeros(n) for name in probe.names}
             per_lip_error = np.zeros((n, len(s.lip_control)))
@@ -333,28 +351,29 @@ class Engine:
         chunk_signals: dict[int, dict[str, np.ndarray]] = {}  # by first frame: the frame-local panel signals
         truth_roughness = self.truth_roughness
         control_all = self.all_control_displacements  # the engine's caches every chunk reads,
-        if probe is not None:  # filled here once rather than by whichever thread comes first
-            _ = self._true_measured_all
-        truth = self.truth_statistics  # once per scene, before the chunks' threads start
+        true_gap = self._true_slit_gap if probe is not None else None  # filled here once rather than by
+        truth = self.truth_statistics  # whichever thread comes first; once per scene, before the chunks' threads start
 
         def measure_chunk(frames: slice) -> tuple[float, float, float]:
             if cancelled is not None and cancelled():
                 raise Cancelled(variant.label)
             t1 = time.perf_counter()
             control = control_all[frames]
-            disp = binding.deform(control)
-            disp[:, still] = 0.0
-            positions = rest[None] + disp
+            # (measured, F, 3): every step below reads each vertex's frames as one contiguous run
+            by_vertex = vertex_major(binding.deform(control))
+            by_vertex[still] = 0.0
+            residual[frames] = control_residual(by_vertex[local["control"]], control[:, s.element_vertices])
+            positions = add_rest(by_vertex, rest).transpose(1, 0, 2)  # (F, measured, 3), in place
             panel_positions[frames] = positions[:, local["panel"]]
             t2 = time.perf_counter()
             rough = self.roughness(positions[:, local["rough"]])
             per_lip[frames], summary[frames] = self.regions.statistics(rough)
-            residual[frames] = np.linalg.norm(disp[:, local["control"]] - control[:, s.element_vertices], axis=2).max(axis=1)
             if probe is not None:
-                frame_errors, lip_error = probe.measure_rows(positions, measured, self.true_measured(frames))
+                assert probe_rows is not None and per_lip_error is not None  # made with the probe
+                frame_errors, lip_error = probe.measure_rows(positions, probe_rows, self.true_measured(frames),
+                                                             None if true_gap is None else true_gap[frames])
                 for name, values in frame_errors.items():
                     errors[name][frames] = values
-                assert per_lip_error is not None  # allocated with the probe
                 per_lip_error[frames] = lip_error
             check_finite_chunk(variant.label, frames, {
                 "the deformed head": positions, "roughness": summary[frames], "control residual": residual[frames],
@@ -407,3 +426,29 @@ def _each_done(function: Callable[[slice], T], chunks: list[slice], threads: int
         finally:
             for future in futures:
                 future.cancel()
+
+
+def vertex_major(displacements: np.ndarray) -> np.ndarray:
+    """``(F, n, 3)`` displacements as a C-contiguous ``(n, F, 3)`` array: a view when they are
+    already laid out so (a linear binding's product is), else a copy. Owned by the caller, who
+    may write into it as a run does."""
+    by_vertex = displacements.transpose(1, 0, 2)
+    return by_vertex if by_vertex.flags.c_contiguous else np.ascontiguousarray(by_vertex)
+
+
+def add_rest(by_vertex: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """``by_vertex`` ``(n, F, 3)`` plus the rest positions ``rest`` ``(n, 3)``, in place and
+    returned: one component at a time, so each addition runs over a vertex's frames rather than
+    numpy looping once per row of three."""
+    for k in range(3):
+        by_vertex[:, :, k] += rest[:, k, None]
+    return by_vertex
+
+
+def control_residual(by_vertex: np.ndarray, control: np.ndarray) -> np.ndarray:
+    """(F,) largest distance between the displacements ``by_vertex`` ``(c, F, 3)`` of the
+    control points' head vertices and the control displacements ``control`` ``(F, c, 3)``; the
+    squares summed in ``numpy.linalg.norm``'s order, so bitwise its result."""
+    difference = by_vertex - control.transpose(1, 0, 2)
+    np.multiply(difference, difference, out=difference)
+    return np.sqrt((difference[..., 0] + difference[..., 1]) + difference[..., 2]).max(axis=0)

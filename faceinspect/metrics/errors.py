@@ -56,31 +56,68 @@ class GroundTruthProbe:
         vertices = np.unique(np.concatenate([lips, animated]))
         return cls(vertices, lips, members, animated, upper, lower)
 
-    def measure(self, positions: np.ndarray, measured: np.ndarray, truth: np.ndarray) -> tuple[dict, np.ndarray]:
-        """``positions`` ``(F, len(measured), 3)`` rows for head vertices ``measured``;
-        ``truth`` ``(F, n, 3)`` true positions of every head vertex."""
-        return self.measure_rows(positions, measured, truth[:, measured])
-
-    def measure_rows(self, positions: np.ndarray, measured: np.ndarray, truth: np.ndarray) -> tuple[dict, np.ndarray]:
-        """As ``measure``, with ``truth`` already ``(F, len(measured), 3)``: the rows of
-        ``measured`` (an engine gathers them once for every variant)."""
+    def rows(self, measured: np.ndarray) -> ProbeRows:
+        """Where this probe's vertices are among the sorted head vertices ``measured``."""
         def rows(idx):
             return np.searchsorted(measured, idx)
 
-        difference = positions - truth
-        error = np.sqrt(np.einsum("fvk,fvk->fv", difference, difference))  # (F, len(measured)); no squares temporary
-        lve = error[:, rows(self.lip_vertices)].max(axis=1)
+        members = self.region_vertex_members
+        starts = np.cumsum([0] + [len(m) for m in members[:-1]])
+        slit = self.slit_upper is not None
+        return ProbeRows(rows(self.lip_vertices), rows(self.animated), rows(np.concatenate(members)), starts,
+                         rows(self.slit_lower) if slit else None, rows(self.slit_upper) if slit else None)
+
+    def measure(self, positions: np.ndarray, measured: np.ndarray, truth: np.ndarray) -> tuple[dict, np.ndarray]:
+        """``positions`` ``(F, len(measured), 3)`` rows for head vertices ``measured``;
+        ``truth`` ``(F, n, 3)`` true positions of every head vertex."""
+        return self.measure_rows(positions, self.rows(measured), truth[:, measured])
+
+    def measure_rows(self, positions: np.ndarray, rows: ProbeRows, truth: np.ndarray,
+                     true_gap: np.ndarray | None = None) -> tuple[dict, np.ndarray]:
+        """As ``measure``, with ``truth`` already ``(F, len(measured), 3)``: the rows of
+        ``measured`` (an engine gathers them once for every variant), and ``rows`` this probe's
+        rows among them. ``true_gap``: the truth's slit gap over the same frames
+        (``slit_gap(truth, rows)``), which an engine computes once for every variant.
+
+        Fastest when ``positions`` and ``truth`` are laid out vertex by vertex (each vertex's
+        frames contiguous, as a linear binding deforms), the layout the engine keeps."""
+        error = np.sqrt(squared_distances(positions, truth))  # (F, len(measured))
+        lve = error[:, rows.lips].max(axis=1)
         out = {
             "lve_mm2": lve**2,  # the largest square is the square of the largest (squaring is monotone, also rounded)
             "lve_mm": lve,
-            "mve_mm": error[:, rows(self.animated)].mean(axis=1),
+            "mve_mm": error[:, rows.animated].mean(axis=1),
         }
-        if self.slit_upper is not None:
-            lower, upper = rows(self.slit_lower), rows(self.slit_upper)
-            recon = np.linalg.norm(positions[:, lower] - positions[:, upper], axis=2).mean(axis=1)
-            true = np.linalg.norm(truth[:, lower] - truth[:, upper], axis=2).mean(axis=1)
-            out["aperture_ratio"] = recon / np.maximum(true, 1e-9)
-        members = self.region_vertex_members
-        starts = np.cumsum([0] + [len(m) for m in members[:-1]])
-        per_lip = np.maximum.reduceat(error[:, rows(np.concatenate(members))], starts, axis=1)
+        if rows.slit_upper is not None:
+            true = slit_gap(truth, rows) if true_gap is None else true_gap
+            out["aperture_ratio"] = slit_gap(positions, rows) / np.maximum(true, 1e-9)
+        per_lip = np.maximum.reduceat(error[:, rows.members], rows.member_starts, axis=1)
         return out, per_lip
+
+
+@dataclass(frozen=True)
+class ProbeRows:
+    """A probe's vertices as rows of an array of measured head vertices (``GroundTruthProbe.rows``)."""
+
+    lips: np.ndarray
+    animated: np.ndarray
+    members: np.ndarray  # every lip region's vertices, region after region
+    member_starts: np.ndarray  # (L,) where each region starts in ``members``
+    slit_lower: np.ndarray | None
+    slit_upper: np.ndarray | None
+
+
+def squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``|a - b|^2`` over the last axis of ``(..., 3)`` arrays, component by component (numpy's
+    reductions over a trailing axis of 3 loop once per row), summed in the order numpy's einsum
+    sums three terms (the first and third, then the second), so bitwise what
+    ``einsum("...k,...k->...", d, d)`` gives; the result keeps the inputs' layout."""
+    d = a - b
+    np.multiply(d, d, out=d)
+    return (d[..., 0] + d[..., 2]) + d[..., 1]
+
+
+def slit_gap(positions: np.ndarray, rows: ProbeRows) -> np.ndarray:
+    """(F,) mean distance of the slit's vertex pairs, from positions ``(F, len(measured), 3)``."""
+    assert rows.slit_lower is not None and rows.slit_upper is not None  # a probe with a slit
+    return np.linalg.norm(positions[:, rows.slit_lower] - positions[:, rows.slit_upper], axis=2).mean(axis=1)

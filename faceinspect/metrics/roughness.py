@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from faceinspect.geometry.topology import face_normals, interior_edge_faces
+from faceinspect.geometry.topology import interior_edge_faces
 
 FLAT = 1e-15  # variance sums below this are flat surface: roughness 0
 
@@ -64,26 +64,53 @@ class RoughnessOperator:
         frames = positions[None] if single else positions
         subset = frames.shape[1] == len(self.vertices_needed) and frames.shape[1] != self.n_vertices
         face_vertices = self._subset_faces if subset else self.face_vertices
-        normals = face_normals(frames, face_vertices)  # (F, f, 3), zero where degenerate
-        # component by component rather than reductions over a trailing axis of 3, which cost
-        # numpy a loop per row (the same sums, in the same order)
-        usable = (normals[..., 0] != 0) | (normals[..., 1] != 0) | (normals[..., 2] != 0)  # (F, f)
+        # every array below is laid out (component, element, frame): each operation then runs
+        # over long contiguous rows of frames instead of numpy's loop per row of 3 components,
+        # and the vertex sums are one sparse product without transposes
+        by_component = np.ascontiguousarray(frames.transpose(2, 1, 0))  # (3, n, F)
+        normals = unit_normals(by_component, face_vertices)  # (3, f, F), zero where degenerate
+        usable = (normals[0] != 0) | (normals[1] != 0) | (normals[2] != 0)  # (f, F)
         first, second = self.pair[:, 0], self.pair[:, 1]
-        valid = (usable[:, first] & usable[:, second]).astype(float)  # (F, e)
-        rho = (1.0 - self.orientation * np.einsum("fek,fek->fe", normals[:, first], normals[:, second])) * valid
-        count = (self.incidence @ valid.T).T  # (F, v)
-        total = (self.incidence @ rho.T).T
-        total_sq = (self.incidence @ (rho * rho).T).T
+        valid = (usable[first] & usable[second]).astype(float)  # (e, F)
+        dot = sum_of_three(np.take(normals, first, axis=1) * np.take(normals, second, axis=1))
+        rho = (1.0 - self.orientation[:, None] * dot) * valid
+        n_frames = valid.shape[1]
+        # one product for the three sums over each vertex's edges (the same additions, in the
+        # same order, as three products: each column is summed on its own)
+        sums = self.incidence @ np.concatenate([valid, rho, rho * rho], axis=1)  # (v, 3F)
+        count, total, total_sq = sums[:, :n_frames], sums[:, n_frames:2 * n_frames], sums[:, 2 * n_frames:]
         safe = np.maximum(count, 1.0)
         mean = total / safe
         variance = np.maximum(total_sq / safe - mean * mean, 0.0)
-        corners = self.target_corners.T  # (3, t): each triangle's first, second, third corner
-        g0, g1, g2 = (mean[:, c] for c in corners)  # (F, t) each
-        v0, v1, v2 = (variance[:, c] for c in corners)
+        g0, g1, g2 = (mean[c] for c in self.target_corners.T)  # (t, F) each: each triangle's corners
+        v0, v1, v2 = (variance[c] for c in self.target_corners.T)
         v_sum = v0 + v1 + v2
         gv = g0 * v0 + g1 * v1 + g2 * v2
-        out = np.divide(gv, v_sum, out=np.zeros_like(gv), where=v_sum > FLAT)
+        out = np.divide(gv, v_sum, out=np.zeros_like(gv), where=v_sum > FLAT).T  # (F, t)
         return out[0] if single else out
+
+
+def sum_of_three(products: np.ndarray) -> np.ndarray:
+    """``products[0] + products[1] + products[2]`` over a leading axis of 3, added as numpy's
+    ``einsum`` adds a contraction of three terms (the first and third, then the second), so
+    the normals and their dot products are bitwise what an einsum over the components gives."""
+    return (products[0] + products[2]) + products[1]
+
+
+def unit_normals(by_component: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Unit normals ``(3, f, F)`` of triangles ``faces`` from positions ``(3, n, F)``; zero for a
+    degenerate triangle, never NaN (``geometry.topology.face_normals``' arithmetic, laid out by
+    component)."""
+    # np.take rather than fancy indexing: its result is laid out (3, f, F) too, not (f, 3, F)
+    a = np.take(by_component, faces[:, 0], axis=1)
+    u = np.take(by_component, faces[:, 1], axis=1) - a
+    v = np.take(by_component, faces[:, 2], axis=1) - a
+    n = np.empty_like(u)
+    for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):  # cross3's products, in its order
+        np.multiply(u[i], v[j], out=n[k])
+        n[k] -= u[j] * v[i]
+    length = np.sqrt(sum_of_three(n * n))
+    return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
 
 
 def runs_forward(faces: np.ndarray, edges: np.ndarray) -> np.ndarray:
