@@ -152,13 +152,14 @@ class Engine:
         one_blas_thread()
         self._bindings: dict[tuple, Binding] = {}
         self._restricted: dict[tuple, Binding] = {}
+        self._rest_tiles: dict[int, np.ndarray] = {}
 
     def prepare_shared(self) -> Engine:
         """Compute now what every variant's run shares (bind context and closest elements, lip
         regions, ground truth and its roughness, the panel's rest geometry, every frame's
         control displacements): what a variant switch then need not wait for, and what a
         study's forked workers inherit instead of each computing it."""
-        _ = (self.scene.bind_context().closest, self.measured_vertices, self.probe, self.true_measured(slice(0, 1)),
+        _ = (self.scene.bind_context().closest, self.measured_vertices, self.probe, self._true_measured_blocks,
              self.probe_rows, self._true_slit_gap, self.all_control_displacements, self.panel, self.truth_roughness)
         return self
 
@@ -201,26 +202,50 @@ class Engine:
         return s.head.vertices[None] + s.true_displacements(slice(None))
 
     @cached_property
-    def _true_measured_all(self) -> np.ndarray | None:
-        """(len(measured_vertices), F, 3) true positions of the vertices a run compares, every
-        frame, laid out vertex by vertex as a run's deformed positions are (``vertex_major``):
-        gathered once for every variant (the gather cost a run about as much as the errors
-        themselves); None when too big (then per chunk)."""
+    def chunks(self) -> list[slice]:
+        """The frames of a run's chunks, in order."""
+        n = self.scene.n_frames
+        return [slice(start, min(n, start + self.chunk)) for start in range(0, n, self.chunk)]
+
+    @cached_property
+    def _true_measured_blocks(self) -> dict[int, np.ndarray] | None:
+        """True positions of the vertices a run compares, one C-contiguous
+        ``(len(measured_vertices), frames, 3)`` block per chunk (by its first frame), laid out
+        vertex by vertex as a run's deformed positions are (``vertex_major``): gathered once for
+        every variant (the gather cost a run about as much as the errors themselves), and
+        contiguous because numpy subtracts a contiguous block about twice as fast as a slice
+        of a whole-run array; None when too big (then per chunk)."""
         s = self.scene
         if not s.has_ground_truth or s.n_frames * len(self.measured_vertices) * 24 > TRUTH_CACHE_BYTES:
             return None
-        measured = self.measured_vertices
-        displacements = s.true_displacements_at(measured)
+        displacements = s.true_displacements_at(self.measured_vertices)
         assert displacements is not None  # has_ground_truth checked it
-        return add_rest(vertex_major(displacements), s.head.vertices[measured])
+        blocks = {frames.start: vertex_major(displacements[frames]) for frames in self.chunks}
+        for frames in self.chunks:
+            blocks[frames.start] += self._rest_by_vertex(frames)
+        return blocks
+
+    def _rest_by_vertex(self, frames: slice) -> np.ndarray:
+        """``(len(measured_vertices), frames, 3)`` rest positions of the measured vertices repeated
+        over ``frames`` (one per chunk length, kept): added to a vertex-major block as one
+        contiguous addition rather than numpy's loop per row of three."""
+        count = frames.stop - frames.start
+        tile = self._rest_tiles.get(count)
+        if tile is None:
+            rest = self.scene.head.vertices[self.measured_vertices]
+            tile = self._rest_tiles[count] = np.tile(rest, count).reshape(len(rest), count, 3)
+        return tile
 
     def true_measured(self, frames: slice) -> np.ndarray:
         """True positions ``(F, len(measured_vertices), 3)`` of ``measured_vertices`` over ``frames``
         (a view, laid out vertex by vertex, when they are cached)."""
-        cached = self._true_measured_all
-        if cached is not None:
-            return cached[:, frames].transpose(1, 0, 2)
-        return self.true_positions(frames)[:, self.measured_vertices]
+        blocks = self._true_measured_blocks
+        if blocks is None:
+            return self.true_positions(frames)[:, self.measured_vertices]
+        block = blocks.get(frames.start)
+        if block is None or block.shape[1] != len(range(*frames.indices(self.scene.n_frames))) or frames.step not in (None, 1):
+            block = np.concatenate(list(blocks.values()), axis=1)[:, frames]
+        return block.transpose(1, 0, 2)
 
     @cached_property
     def probe_rows(self) -> ProbeRows | None:
@@ -232,9 +257,9 @@ class Engine:
         """(F,) the truth's slit gap, the denominator of every variant's aperture ratio: computed
         once when the true positions are cached (else per chunk, with the errors)."""
         rows = self.probe_rows
-        if rows is None or rows.slit_upper is None or self._true_measured_all is None:
+        if rows is None or rows.slit_upper is None or self._true_measured_blocks is None:
             return None
-        return slit_gap(self.true_measured(slice(None)), rows)
+        return np.concatenate([slit_gap(self.true_measured(frames), rows) for frames in self.chunks])
 
     @cached_property
     def truth_statistics(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -248,8 +273,7 @@ class Engine:
         rows = np.searchsorted(self.measured_vertices, self.roughness.vertices_needed)
         n = s.n_frames
         per_lip, summary = np.zeros((n, len(s.lip_control), 3)), np.zeros((n, 3))
-        for start in range(0, n, self.chunk):
-            frames = slice(start, min(n, start + self.chunk))
+        for frames in self.chunks:
             per_lip[frames], summary[frames] = self.regions.statistics(self.roughness(self.true_measured(frames)[:, rows]))
         return per_lip, summary
 
@@ -334,7 +358,6 @@ class Engine:
         local = {name: np.searchsorted(measured, idx) for name, idx in (
             ("rough", self.roughness.vertices_needed), ("control", s.projection[s.element_vertices]),
             ("panel", self.panel.vertices))}
-        rest = s.head.vertices[measured]
         still = np.flatnonzero(s.head.nape[measured])
         n = s.n_frames
         per_lip = np.zeros((n, len(s.lip_control), 3))
@@ -363,7 +386,7 @@ class Engine:
             by_vertex = vertex_major(binding.deform(control))
             by_vertex[still] = 0.0
             residual[frames] = control_residual(by_vertex[local["control"]], control[:, s.element_vertices])
-            positions = add_rest(by_vertex, rest).transpose(1, 0, 2)  # (F, measured, 3), in place
+            positions = np.add(by_vertex, self._rest_by_vertex(frames), out=by_vertex).transpose(1, 0, 2)  # (F, measured, 3)
             panel_positions[frames] = positions[:, local["panel"]]
             t2 = time.perf_counter()
             rough = self.roughness(positions[:, local["rough"]])
@@ -384,7 +407,7 @@ class Engine:
                 None if truth_roughness is None else truth_roughness[frames]), frame_local=True)
             return t2 - t1, t3 - t2, time.perf_counter() - t3
 
-        chunks = [slice(start, min(n, start + self.chunk)) for start in range(0, n, self.chunk)]
+        chunks = self.chunks
         for frames, (deform_s, measure_s, signals_s) in _each_done(measure_chunk, chunks, self.threads):
             seconds["deform"] += deform_s
             seconds["measure"] += measure_s
@@ -434,15 +457,6 @@ def vertex_major(displacements: np.ndarray) -> np.ndarray:
     may write into it as a run does."""
     by_vertex = displacements.transpose(1, 0, 2)
     return by_vertex if by_vertex.flags.c_contiguous else np.ascontiguousarray(by_vertex)
-
-
-def add_rest(by_vertex: np.ndarray, rest: np.ndarray) -> np.ndarray:
-    """``by_vertex`` ``(n, F, 3)`` plus the rest positions ``rest`` ``(n, 3)``, in place and
-    returned: one component at a time, so each addition runs over a vertex's frames rather than
-    numpy looping once per row of three."""
-    for k in range(3):
-        by_vertex[:, :, k] += rest[:, k, None]
-    return by_vertex
 
 
 def control_residual(by_vertex: np.ndarray, control: np.ndarray) -> np.ndarray:
