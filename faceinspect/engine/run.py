@@ -456,7 +456,14 @@ def vertex_major(displacements: np.ndarray) -> np.ndarray:
     already laid out so (a linear binding's product is), else a copy. Owned by the caller, who
     may write into it as a run does."""
     by_vertex = displacements.transpose(1, 0, 2)
-    return by_vertex if by_vertex.flags.c_contiguous else np.ascontiguousarray(by_vertex)
+    if by_vertex.flags.c_contiguous:
+        return by_vertex
+    if not displacements.flags.c_contiguous:
+        return np.ascontiguousarray(by_vertex)
+    # each vertex's three components moved as one item: numpy otherwise copies them one at a
+    # time in a loop per row of three, twice as slow (20 rather than 40 ms for the default truth)
+    triples = displacements.view(np.dtype((np.void, 3 * displacements.itemsize)))[..., 0]  # (F, n)
+    return np.ascontiguousarray(triples.T)[..., None].view(displacements.dtype)
 
 
 def control_residual(by_vertex: np.ndarray, control: np.ndarray) -> np.ndarray:

@@ -42,10 +42,22 @@ class SyllableTable:
 
 
 def _segment_means(series: np.ndarray, ranges: np.ndarray) -> np.ndarray:
-    sums = np.concatenate([[0.0], np.cumsum(series)])
+    """``(S, G)`` mean of each series ``(S, F)`` over each segment's frames, 0 for an empty one."""
+    sums = np.concatenate([np.zeros((len(series), 1)), np.cumsum(series, axis=1)], axis=1)  # each row in frame order
     counts = ranges[:, 1] - ranges[:, 0]
-    totals = sums[ranges[:, 1]] - sums[ranges[:, 0]]
-    return np.divide(totals, counts, out=np.zeros(len(ranges)), where=counts > 0)
+    totals = sums[:, ranges[:, 1]] - sums[:, ranges[:, 0]]
+    return np.divide(totals, counts, out=np.zeros(totals.shape), where=counts > 0)
+
+
+def _label_means(series: np.ndarray, frames: list[np.ndarray]) -> np.ndarray:
+    """``(S, labels)`` mean of each series ``(S, F)`` over each label's frames, 0 for a label
+    without frames. Each mean is over one contiguous row of the label's frames, as numpy
+    averages a single series' ``series[frames]`` (the same sum, bitwise)."""
+    out = np.zeros((len(series), len(frames)))
+    for i, f in enumerate(frames):
+        if len(f):
+            out[:, i] = np.take(series, f, axis=1).mean(axis=1)
+    return out
 
 
 def per_syllable(labels: list[Label], times: np.ndarray, per_frame: dict[str, np.ndarray]) -> SyllableTable:
@@ -63,8 +75,11 @@ def per_syllable(labels: list[Label], times: np.ndarray, per_frame: dict[str, np
     for name in order:
         parts = [np.arange(*ranges[s]) for s in segments_of[name]]
         frames.append(np.unique(np.concatenate(parts)) if parts else np.zeros(0, int))
-    columns = {name: np.array([series[f].mean() if len(f) else 0.0 for f in frames]) for name, series in per_frame.items()}
-    segment_columns = {name: _segment_means(np.asarray(series, float), ranges) for name, series in per_frame.items()}
+    # every series at once, one row each: a label's means are then one call, not one per series
+    names = list(per_frame)
+    series = np.stack([np.asarray(per_frame[name], float) for name in names]).reshape(len(names), len(times))
+    columns = dict(zip(names, _label_means(series, frames), strict=True))
+    segment_columns = dict(zip(names, _segment_means(series, ranges), strict=True))
     segments = SegmentTable(
         [label.text for label in labels], np.array([label.start for label in labels]), np.array([label.end for label in labels]),
         ranges[:, 1] - ranges[:, 0], segment_columns.pop("roughness"), segment_columns)
