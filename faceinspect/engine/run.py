@@ -372,10 +372,13 @@ class Engine:
             per_lip_error = np.zeros((n, len(s.lip_control)))
         seconds = {"deform": 0.0, "measure": 0.0, "signals": 0.0}  # summed over threads
         chunk_signals: dict[int, dict[str, np.ndarray]] = {}  # by first frame: the frame-local panel signals
+        # the engine's caches every chunk reads, filled here once (once per scene) rather than by
+        # whichever of the chunks' threads comes first
         truth_roughness = self.truth_roughness
-        control_all = self.all_control_displacements  # the engine's caches every chunk reads,
-        true_gap = self._true_slit_gap if probe is not None else None  # filled here once rather than by
-        truth = self.truth_statistics  # whichever thread comes first; once per scene, before the chunks' threads start
+        control_all = self.all_control_displacements
+        true_gap = self._true_slit_gap if probe is not None else None
+        rest = {frames.stop - frames.start: self._rest_by_vertex(frames) for frames in self.chunks}
+        truth = self.truth_statistics
 
         def measure_chunk(frames: slice) -> tuple[float, float, float]:
             if cancelled is not None and cancelled():
@@ -386,7 +389,7 @@ class Engine:
             by_vertex = vertex_major(binding.deform(control))
             by_vertex[still] = 0.0
             residual[frames] = control_residual(by_vertex[local["control"]], control[:, s.element_vertices])
-            positions = np.add(by_vertex, self._rest_by_vertex(frames), out=by_vertex).transpose(1, 0, 2)  # (F, measured, 3)
+            positions = np.add(by_vertex, rest[frames.stop - frames.start], out=by_vertex).transpose(1, 0, 2)  # (F, measured, 3)
             panel_positions[frames] = positions[:, local["panel"]]
             t2 = time.perf_counter()
             rough = self.roughness(positions[:, local["rough"]])
