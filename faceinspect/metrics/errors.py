@@ -23,6 +23,7 @@ from faceinspect.io.mesh import HeadMesh
 from faceinspect.metrics.lips import LipRegions
 
 SLIT_PAIRS = 8
+VERTEX_BLOCK = 256  # vertices per block of the distances: 0.8 MB temporaries at 128 frames
 
 
 @dataclass
@@ -81,7 +82,7 @@ class GroundTruthProbe:
 
         Fastest when ``positions`` and ``truth`` are laid out vertex by vertex (each vertex's
         frames contiguous, as a linear binding deforms), the layout the engine keeps."""
-        error = np.sqrt(squared_distances(positions, truth))  # (F, len(measured))
+        error = distances(positions, truth)  # (F, len(measured))
         lve = error[:, rows.lips].max(axis=1)
         out = {
             "lve_mm2": lve**2,  # the largest square is the square of the largest (squaring is monotone, also rounded)
@@ -107,14 +108,24 @@ class ProbeRows:
     slit_upper: np.ndarray | None
 
 
-def squared_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``|a - b|^2`` over the last axis of ``(..., 3)`` arrays, component by component (numpy's
-    reductions over a trailing axis of 3 loop once per row), summed in the order numpy's einsum
-    sums three terms (the first and third, then the second), so bitwise what
-    ``einsum("...k,...k->...", d, d)`` gives; the result keeps the inputs' layout."""
-    d = a - b
-    np.multiply(d, d, out=d)
-    return (d[..., 0] + d[..., 2]) + d[..., 1]
+def distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``|a - b|`` over the last axis of ``(F, n, 3)`` arrays: ``(F, n)``, laid out vertex by vertex.
+
+    Component by component (numpy's reductions over a trailing axis of 3 loop once per row),
+    the squares summed in the order numpy's einsum sums three terms (the first and third, then
+    the second), so bitwise ``sqrt(einsum("fvk,fvk->fv", d, d))``; and ``VERTEX_BLOCK``
+    vertices at a time, so each block's temporaries stay in cache (vertex-major inputs then
+    give contiguous blocks)."""
+    frames, n, _ = a.shape
+    out = np.empty((n, frames))
+    for start in range(0, n, VERTEX_BLOCK):
+        block = slice(start, start + VERTEX_BLOCK)
+        d = a[:, block] - b[:, block]  # (F, v, 3)
+        np.multiply(d, d, out=d)
+        square = out[block].T  # (F, v) view into the result
+        np.add(d[..., 0], d[..., 2], out=square)
+        square += d[..., 1]
+    return np.sqrt(out, out=out).T
 
 
 def slit_gap(positions: np.ndarray, rows: ProbeRows) -> np.ndarray:
