@@ -11,7 +11,7 @@ from helpers import HUGE_EPSILON
 
 from faceinspect import paths
 from faceinspect.engine.loading import load_scene
-from faceinspect.engine.run import Cancelled, Engine, NonFiniteRun, check_finite_chunk
+from faceinspect.engine.run import Cancelled, Engine, NonFiniteRun, check_finite_chunk, vertex_major
 from faceinspect.engine.study import read_study, run_study
 from faceinspect.engine.variant import Variant
 from faceinspect.geometry.mask import CANDIDE_LIP_VERTICES
@@ -64,6 +64,43 @@ def test_ground_truth_is_the_blendshape_motion(default_scene):
     expected = np.einsum("fs,svk->fvk", w, default_scene.blendshapes.matrix.toarray().reshape(52, -1, 3))
     np.testing.assert_allclose(truth, expected, atol=1e-9)
     np.testing.assert_allclose(default_scene.control_displacements(slice(10, 12)), truth[:, default_scene.projection], atol=1e-9)
+
+
+def test_ground_truth_errors_and_residual_match_their_definitions_frame_by_frame(default_engine, default_result):
+    # the run measures chunks of vertex-major rows of a restricted deformation; here each frame
+    # comes from the whole head's deformation and truth, one frame at a time
+    engine, run = default_engine, default_result
+    s, probe = engine.scene, engine.probe
+    frames = [0, 1, s.n_frames // 2, s.n_frames - 1]
+    deformed = np.concatenate([engine.deformed(run.variant, slice(f, f + 1)) for f in frames])
+    truth = s.head.vertices[None] + np.concatenate([s.true_displacements(slice(f, f + 1)) for f in frames])
+    control = s.control_displacements(slice(None))[frames]
+    for i, frame in enumerate(frames):
+        error = np.linalg.norm(deformed[i] - truth[i], axis=1)
+        lve = error[probe.lip_vertices].max()
+        np.testing.assert_allclose(run.errors["lve_mm"][frame], lve, rtol=1e-12)
+        np.testing.assert_allclose(run.errors["lve_mm2"][frame], lve**2, rtol=1e-12)
+        np.testing.assert_allclose(run.errors["mve_mm"][frame], error[probe.animated].mean(), rtol=1e-12)
+        regions = [error[members].max() for members in probe.region_vertex_members]
+        np.testing.assert_allclose(run.per_lip_error[frame], regions, rtol=1e-12)
+        gap = [np.linalg.norm(x[probe.slit_lower] - x[probe.slit_upper], axis=1).mean() for x in (deformed[i], truth[i])]
+        np.testing.assert_allclose(run.errors["aperture_ratio"][frame], gap[0] / gap[1], rtol=1e-12)
+        moved = deformed[i, s.projection[s.element_vertices]] - s.head.vertices[s.projection[s.element_vertices]]
+        residual = np.linalg.norm(moved - control[i, s.element_vertices], axis=1).max()
+        np.testing.assert_allclose(run.control_residual[frame], residual, rtol=1e-9, atol=1e-12)
+
+
+def test_vertex_major_is_a_view_of_a_vertex_major_array_and_a_copy_of_any_other():
+    rng = np.random.default_rng(4)
+    by_frame = rng.normal(size=(5, 7, 3))
+    for displacements in (by_frame, by_frame[:, ::2], np.asfortranarray(by_frame)):
+        out = vertex_major(displacements)
+        assert out.flags.c_contiguous and not np.shares_memory(out, displacements)
+        np.testing.assert_array_equal(out, displacements.transpose(1, 0, 2))
+    by_vertex = np.ascontiguousarray(by_frame.transpose(1, 0, 2)).transpose(1, 0, 2)
+    out = vertex_major(by_vertex)
+    assert np.shares_memory(out, by_vertex)
+    np.testing.assert_array_equal(out, by_frame.transpose(1, 0, 2))
 
 
 def test_bindings_are_cached_and_variants_differ(default_engine, default_result):

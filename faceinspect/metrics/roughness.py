@@ -110,7 +110,12 @@ def unit_normals(by_component: np.ndarray, faces: np.ndarray) -> np.ndarray:
         np.multiply(u[i], v[j], out=n[k])
         n[k] -= u[j] * v[i]
     length = np.sqrt(sum_of_three(n * n))
-    return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(n, length, out=n)  # in place, then the degenerate ones zeroed: cheaper than a masked divide
+    degenerate = ~(length > 0)  # zero, or NaN
+    if degenerate.any():
+        n[:, degenerate] = 0.0
+    return n
 
 
 def runs_forward(faces: np.ndarray, edges: np.ndarray) -> np.ndarray:
