@@ -10,6 +10,7 @@ import pytest
 from helpers import HUGE_EPSILON
 
 from faceinspect import paths
+from faceinspect.algorithms.base import Binding
 from faceinspect.engine.loading import load_scene
 from faceinspect.engine.run import Cancelled, Engine, NonFiniteRun, check_finite_chunk, vertex_major
 from faceinspect.engine.study import read_study, run_study
@@ -285,6 +286,28 @@ def test_a_variant_of_non_finite_numbers_is_refused_at_its_first_chunk(tmp_path)
     assert done == [0.0]  # refused before any chunk was reported done
     with pytest.raises(NonFiniteRun):
         run_study(variants=[variant], workers=1)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_non_finite_deformed_vertex_is_named_at_its_first_frame(default_scene, bad):
+    # the run skips summing the deformed head when the errors are finite; when they are not,
+    # the head is still the quantity named, at the first frame it goes wrong
+    engine = Engine(default_scene, chunk=32)
+    variant = Variant.create()
+    binding, probe = engine._measuring_binding(variant), engine.probe
+    assert probe is not None
+    row = int(np.searchsorted(engine.measured_vertices, probe.lip_vertices[0]))
+
+    class Broken(Binding):
+        def deform(self, control_displacements):
+            out = binding.deform(control_displacements)
+            if len(out) > 8:
+                out[8, row, 1] = bad  # the ninth frame of every chunk
+            return out
+
+    engine._restricted[variant.key] = Broken()
+    with pytest.raises(NonFiniteRun, match=r"the deformed head is not finite from frame 8 "):
+        engine.run(variant)
 
 
 def test_an_engine_keeps_blas_to_one_thread_serial_or_on_threads():

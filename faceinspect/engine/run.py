@@ -379,6 +379,11 @@ class Engine:
         true_gap = self._true_slit_gap if probe is not None else None
         rest = {frames.stop - frames.start: self._rest_by_vertex(frames) for frames in self.chunks}
         truth = self.truth_statistics
+        # every row of the deformed head is an animated vertex, whose error the mean vertex error
+        # adds up, or a nape vertex, left at its rest position: a finite mean error then says the
+        # whole chunk is finite, and its sum (a pass over every position) is not needed
+        head_in_errors = (probe_rows is not None and len(np.union1d(probe_rows.animated, still)) == len(measured)
+                          and bool(np.isfinite(s.head.vertices[measured[still]]).all()))
 
         def measure_chunk(frames: slice) -> tuple[float, float, float]:
             if cancelled is not None and cancelled():
@@ -401,9 +406,11 @@ class Engine:
                 for name, values in frame_errors.items():
                     errors[name][frames] = values
                 per_lip_error[frames] = lip_error
-            check_finite_chunk(variant.label, frames, {
-                "the deformed head": positions, "roughness": summary[frames], "control residual": residual[frames],
-                **{name: values[frames] for name, values in errors.items()}})
+            checked = {"roughness": summary[frames], "control residual": residual[frames],
+                       **{name: values[frames] for name, values in errors.items()}}
+            if not (head_in_errors and np.isfinite(errors["mve_mm"][frames]).all()):
+                checked = {"the deformed head": positions, **checked}  # first, as the first thing that went wrong
+            check_finite_chunk(variant.label, frames, checked)
             t3 = time.perf_counter()
             chunk_signals[frames.start] = measure_signals(SignalInput(
                 self.panel, panel_positions[frames], s.times[frames], summary[frames, 2],
