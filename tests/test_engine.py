@@ -289,23 +289,27 @@ def test_a_variant_of_non_finite_numbers_is_refused_at_its_first_chunk(tmp_path)
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
-def test_a_non_finite_deformed_vertex_is_named_at_its_first_frame(default_scene, bad):
+def test_a_non_finite_deformed_vertex_is_named_at_its_first_frame(default_scene, bad, monkeypatch):
     # the run skips summing the deformed head when the errors are finite; when they are not,
     # the head is still the quantity named, at the first frame it goes wrong
     engine = Engine(default_scene, chunk=32)
     variant = Variant.create()
-    binding, probe = engine._measuring_binding(variant), engine.probe
+    probe, full = engine.probe, engine.binding(variant)
     assert probe is not None
     row = int(np.searchsorted(engine.measured_vertices, probe.lip_vertices[0]))
 
     class Broken(Binding):
+        def __init__(self, binding: Binding):
+            self.binding = binding
+
         def deform(self, control_displacements):
-            out = binding.deform(control_displacements)
+            out = self.binding.deform(control_displacements)
             if len(out) > 8:
                 out[8, row, 1] = bad  # the ninth frame of every chunk
             return out
 
-    engine._restricted[variant.key] = Broken()
+    restricted = full.restricted
+    monkeypatch.setattr(full, "restricted", lambda rows: Broken(restricted(rows)))
     with pytest.raises(NonFiniteRun, match=r"the deformed head is not finite from frame 8 "):
         engine.run(variant)
 
