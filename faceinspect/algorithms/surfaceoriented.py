@@ -37,9 +37,11 @@ def safe_inverse(frames: np.ndarray) -> np.ndarray:
     det = np.linalg.det(frames)
     scale = np.linalg.norm(frames, axis=(-2, -1)) ** 3
     ok = np.abs(det) > 1e-12 * np.maximum(scale, 1e-300)
-    out = np.linalg.pinv(frames)
+    out = np.empty_like(frames)
     if ok.any():
         out[ok] = np.linalg.inv(frames[ok])
+    if not ok.all():  # the SVD only where it is needed
+        out[~ok] = np.linalg.pinv(frames[~ok])
     return out
 
 
