@@ -89,16 +89,6 @@ ParamValues = Mapping[str, Any]
 Features = Callable[[np.ndarray], np.ndarray]
 
 
-@dataclass(frozen=True)
-class NonlinearPart:
-    """Pairs of a frame-based binding that are not linear in their element's features (Planar
-    Bones' corner regions), added on top of the sparse product."""
-
-    # head rows -> (features (F, m, 3) -> their blended contribution (F, len(rows), 3))
-    evaluator_for: Callable[[np.ndarray], Features]
-    weight: np.ndarray  # (n,) pair weight each head vertex has in this part
-
-
 class Binding:
     """Deforms frames: control displacements ``(F, c, 3)`` to head displacements ``(F, n, 3)``."""
 
@@ -114,22 +104,15 @@ class FrameBinding(Binding):
     """Non-linear (frame-based) algorithms. Each frame, ``features(deformed_control)`` gives a
     few vectors per control element (``(F, m, 3)``: deformed origins and frame rows); each
     pair's deformed position is a fixed linear combination of them (its local coordinates), so
-    after blending by the pair weights the whole head is one sparse product ``G @ features``.
-    Pairs that are not linear in their element's features (Planar Bones' corner regions) come
-    as a ``NonlinearPart`` (``extra``)."""
+    after blending by the pair weights the whole head is one sparse product ``G @ features``
+    (Planar Bones, whose corner regions are not linear in them, has its own binding)."""
 
-    def __init__(self, ctx: BindContext, features: Features, matrix: sp.csr_matrix,
-                 extra: NonlinearPart | None = None, rows: np.ndarray | None = None):
-        self.ctx, self.features, self.extra = ctx, features, extra
+    def __init__(self, ctx: BindContext, features: Features, matrix: sp.csr_matrix, rows: np.ndarray | None = None):
+        self.ctx, self.features = ctx, features
         self.full_matrix = matrix.tocsr()
         self.rows = np.arange(ctx.n_head) if rows is None else np.asarray(rows)
         self.matrix = self.full_matrix if rows is None else self.full_matrix[self.rows]
-        weight = np.asarray(abs(self.matrix).sum(axis=1)).ravel()
-        self.extra_evaluate: Features | None = None
-        if extra is not None:
-            self.extra_evaluate = extra.evaluator_for(self.rows)
-            weight = weight + extra.weight[self.rows]
-        self.bound = weight > 0
+        self.bound = np.asarray(abs(self.matrix).sum(axis=1)).ravel() > 0
         self.rest = ctx.head_vertices[self.rows]
 
     @staticmethod
@@ -141,20 +124,17 @@ class FrameBinding(Binding):
 
     def deform(self, control_displacements: np.ndarray) -> np.ndarray:
         out = np.empty((len(control_displacements), len(self.rows), 3))
-        # a few frames at a time: the per-frame features and corner terms then stay in cache,
-        # which made Planar Bones at large radii about twice as fast as whole chunks
+        # a few frames at a time: the per-frame features then stay in cache
         for start in range(0, len(control_displacements), FRAME_BLOCK):
             block = slice(start, start + FRAME_BLOCK)
             deformed = self.ctx.control_points[None] + control_displacements[block]
             features = self.features(deformed)
             positions = self.apply(self.matrix, features)
-            if self.extra_evaluate is not None:
-                positions += self.extra_evaluate(features)
             out[block] = np.where(self.bound[None, :, None], positions - self.rest[None], 0.0)
         return out
 
     def restricted(self, rows: np.ndarray) -> FrameBinding:
-        return FrameBinding(self.ctx, self.features, self.full_matrix, self.extra, self.rows[rows])
+        return FrameBinding(self.ctx, self.features, self.full_matrix, self.rows[rows])
 
 
 class LinearBinding(Binding):
