@@ -39,7 +39,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from faceinspect.algorithms.base import Algorithm, Binding, Parameter, ParamValues, pair_barycentrics
-from faceinspect.algorithms.context import INSIDE_EPS, BindContext
+from faceinspect.algorithms.context import INSIDE_EPS, BindContext, lengths
 from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
 from faceinspect.algorithms.weights import Pairs
 from faceinspect.geometry.topology import cross3
@@ -89,12 +89,14 @@ def all_frames(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def classify(lam_closest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Region and feature from the barycentrics of the closest point on the triangle."""
+    # column by column: numpy's reductions over an axis of 3 loop per row
     zero = lam_closest <= 1e-9
-    n_zero = zero.sum(axis=1)
+    n_zero = zero[:, 0].astype(int) + zero[:, 1] + zero[:, 2]
     kind = np.where(n_zero == 0, RA, np.where(n_zero == 1, RB, RC))
     # RB: the zero coordinate is the vertex opposite edge i = (i, i+1), i.e. i = zero + 1
-    edge = (np.argmax(zero, axis=1) + 1) % 3
-    corner = np.argmax(lam_closest, axis=1)
+    edge = np.where(zero[:, 0], 1, np.where(zero[:, 1], 2, 0))
+    l0, l1, l2 = lam_closest.T
+    corner = np.where(l0 >= l1, np.where(l0 >= l2, 0, 2), np.where(l1 >= l2, 1, 2))  # argmax: the first largest
     feature = np.where(kind == RB, edge, np.where(kind == RC, corner, 0))
     return kind, feature
 
@@ -390,7 +392,7 @@ def planar_terms(ctx: BindContext, pairs: Pairs, slot: np.ndarray, local: np.nda
     used[is_corner, 1:3] = False
     linear = sp.csr_matrix((values[used], (np.broadcast_to(pairs.vertex[:, None], columns.shape)[used], columns[used])),
                            shape=(ctx.n_head, c + 4 * k))
-    corner = np.flatnonzero(is_corner & (in_plane[:, :2] != 0).any(axis=1))
+    corner = np.flatnonzero(is_corner & ((in_plane[:, 0] != 0) | (in_plane[:, 1] != 0)))
     corner_number = np.full(len(slot), -1)
     corner_number[corner] = np.arange(len(corner))
     # RB pairs and the corner pairs that add something
@@ -420,7 +422,8 @@ class PlanarBones(Algorithm):
         closest = closest_points(p, corners[:, 0], corners[:, 1], corners[:, 2])
         lam_closest = plane_barycentrics(closest, corners[:, 0], corners[:, 1], corners[:, 2])
         kind, feature = classify(np.clip(lam_closest, 0, None))
-        kind = np.where((lam >= -INSIDE_EPS).all(axis=1), RA, kind)
+        inside = (lam[:, 0] >= -INSIDE_EPS) & (lam[:, 1] >= -INSIDE_EPS) & (lam[:, 2] >= -INSIDE_EPS)
+        kind = np.where(inside, RA, kind)
         slot = np.where(kind == RA, 0, np.where(kind == RB, 1 + feature, 4 + feature))
         # the 7 frames of each element and their inverses, once per element (not per pair)
         element_frames_, element_usable = all_frames(ctx.element_corners)
@@ -435,5 +438,5 @@ class PlanarBones(Algorithm):
         normal = element_frames_[pairs.element, 0, 2]
         s = p - np.einsum("pj,pj->p", p - corners[:, 0], normal)[:, None] * normal  # projection S
         in_plane = np.einsum("pj,pjk->pk", s - origin, inverse)
-        corner_distance = np.linalg.norm(s - origin, axis=1)
+        corner_distance = lengths(s - origin)
         return PlanarBonesBinding(ctx, planar_terms(ctx, pairs, slot, local, in_plane, corner_distance))
