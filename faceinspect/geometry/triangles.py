@@ -63,8 +63,27 @@ def triangle_areas(triangles: np.ndarray) -> np.ndarray:
     return 0.5 * np.sqrt(np.einsum("pk,pk->p", normal, normal))
 
 
+Components = tuple[np.ndarray, np.ndarray, np.ndarray]  # the x, y, z of 3-vectors, as three arrays
+
+
+def components(u: np.ndarray) -> Components:
+    """The three coordinate arrays of ``u`` ``(..., 3)`` (views)."""
+    return u[..., 0], u[..., 1], u[..., 2]
+
+
+def dot3(u: Components, v: Components) -> np.ndarray:
+    """``u . v`` from components, summed as numpy's ``einsum`` sums three products,
+    ``(u0 v0 + u2 v2) + u1 v1``: the values are einsum's, bit for bit, without its per-row
+    loop over an axis of 3 (which dominated these queries)."""
+    return (u[0] * v[0] + u[2] * v[2]) + u[1] * v[1]
+
+
+def _minus(u: Components, v: Components) -> Components:
+    return u[0] - v[0], u[1] - v[1], u[2] - v[2]
+
+
 def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.einsum("...k,...k->...", u, v)
+    return dot3(components(u), components(v))
 
 
 def _well_shaped(det: np.ndarray, d11: np.ndarray, d22: np.ndarray) -> np.ndarray:
@@ -86,17 +105,7 @@ def plane_barycentrics(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarra
     """Barycentric coordinates ``(k, 3)`` of the orthogonal projection of ``p`` on the plane of
     triangle ``abc`` (thesis eq. 2.22-2.23); they sum to 1 and are negative outside. Degenerate
     triangles give the nearest vertex's coordinates (1 there, 0 elsewhere), never NaN."""
-    e1, e2, d = b - a, c - a, p - a
-    d11 = np.einsum("ij,ij->i", e1, e1)
-    d12 = np.einsum("ij,ij->i", e1, e2)
-    d22 = np.einsum("ij,ij->i", e2, e2)
-    dp1 = np.einsum("ij,ij->i", d, e1)
-    dp2 = np.einsum("ij,ij->i", d, e2)
-    det = d11 * d22 - d12 * d12
-    ok = _well_shaped(det, d11, d22)
-    safe = np.where(ok, det, 1.0)
-    l1 = (d22 * dp1 - d12 * dp2) / safe
-    l2 = (d11 * dp2 - d12 * dp1) / safe
+    l1, l2, ok = _plane_coordinates(components(p), components(a), components(b), components(c))[3:]
     out = np.stack([1.0 - l1 - l2, l1, l2], axis=1)
     if not ok.all():
         bad = ~ok
@@ -106,30 +115,40 @@ def plane_barycentrics(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarra
     return out
 
 
-def _in_face(p, a, b, c):
+def _plane_coordinates(p: Components, a: Components, b: Components, c: Components) \
+        -> tuple[Components, Components, Components, np.ndarray, np.ndarray, np.ndarray]:
     """``p - a``, the edges ``b - a`` and ``c - a``, the plane barycentrics ``l1, l2`` of p's
-    projection (eq. 2.22-2.23) and whether that projection is inside a non-degenerate triangle."""
-    e1, e2, d = b - a, c - a, p - a
-    d11, d12, d22 = _dot(e1, e1), _dot(e1, e2), _dot(e2, e2)
-    dp1, dp2 = _dot(d, e1), _dot(d, e2)
+    projection (eq. 2.22-2.23) and whether the triangle is well shaped (else ``l1, l2`` are
+    meaningless)."""
+    e1, e2, d = _minus(b, a), _minus(c, a), _minus(p, a)
+    d11, d12, d22 = dot3(e1, e1), dot3(e1, e2), dot3(e2, e2)
+    dp1, dp2 = dot3(d, e1), dot3(d, e2)
     det = d11 * d22 - d12 * d12
     ok = _well_shaped(det, d11, d22)
     safe = np.where(ok, det, 1.0)
     l1 = (d22 * dp1 - d12 * dp2) / safe
     l2 = (d11 * dp2 - d12 * dp1) / safe
+    return d, e1, e2, l1, l2, ok
+
+
+def _in_face(p: Components, a: Components, b: Components, c: Components) \
+        -> tuple[Components, Components, Components, np.ndarray, np.ndarray, np.ndarray]:
+    """``_plane_coordinates`` with, last, whether p's projection is inside a non-degenerate
+    triangle."""
+    d, e1, e2, l1, l2, ok = _plane_coordinates(p, a, b, c)
     inside = ok & (l1 >= 0) & (l2 >= 0) & (1.0 - l1 - l2 >= 0)
     return d, e1, e2, l1, l2, inside
 
 
-def _edge_offsets(p, a, b, c):
-    """``p`` minus the nearest point of each edge ab, bc, ca: three ``(..., 3)`` arrays."""
+def _edge_offsets(p: Components, a: Components, b: Components, c: Components) -> list[Components]:
+    """``p`` minus the nearest point of each edge ab, bc, ca: three offsets, as components."""
     out = []
     for u, v in ((a, b), (b, c), (c, a)):
-        e, w = v - u, p - u
-        ee = _dot(e, e)
-        along = _dot(w, e)
+        e, w = _minus(v, u), _minus(p, u)
+        ee = dot3(e, e)
+        along = dot3(w, e)
         t = np.clip(np.divide(along, ee, out=np.zeros_like(along), where=ee > 0), 0.0, 1.0)
-        out.append(w - t[..., None] * e)
+        out.append((w[0] - t * e[0], w[1] - t * e[1], w[2] - t * e[2]))
     return out
 
 
@@ -138,17 +157,24 @@ def point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.n
     broadcast) leading axes: where the orthogonal projection of ``p`` falls inside the triangle
     (eq. 2.22-2.23), the distance to it; elsewhere, and on a degenerate triangle (which is its
     edges), the distance to the nearest point of the three edges."""
+    return point_triangle_distances(components(p), components(a), components(b), components(c))
+
+
+def point_triangle_distances(p: Components, a: Components, b: Components, c: Components) -> np.ndarray:
+    """``point_triangle_distance`` of points and corners given as components (three arrays
+    each, e.g. ``(f, k)`` gathered from per-axis positions): the same values, bit for bit."""
     d, e1, e2, l1, l2, inside = _in_face(p, a, b, c)
-    off = d - l1[..., None] * e1 - l2[..., None] * e2
-    squared = np.minimum.reduce([_dot(o, o) for o in _edge_offsets(p, a, b, c)])
-    return np.sqrt(np.where(inside, _dot(off, off), squared))
+    off = (d[0] - l1 * e1[0] - l2 * e2[0], d[1] - l1 * e1[1] - l2 * e2[1], d[2] - l1 * e1[2] - l2 * e2[2])
+    squared = np.minimum.reduce([dot3(o, o) for o in _edge_offsets(p, a, b, c)])
+    return np.sqrt(np.where(inside, dot3(off, off), squared))
 
 
 def closest_points(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """The point of triangle ``abc`` closest to each ``p`` (``(..., 3)``), as
     ``point_triangle_distance`` finds it."""
-    _, e1, e2, l1, l2, inside = _in_face(p, a, b, c)
-    offsets = _edge_offsets(p, a, b, c)
+    _, e1, e2, l1, l2, inside = _in_face(components(p), components(a), components(b), components(c))
+    offsets = [np.stack(o, axis=-1) for o in _edge_offsets(components(p), components(a), components(b), components(c))]
     nearest = np.argmin(np.stack([_dot(o, o) for o in offsets]), axis=0)
     edge_offset = np.choose(nearest[..., None], offsets)
-    return np.where(inside[..., None], a + l1[..., None] * e1 + l2[..., None] * e2, p - edge_offset)
+    on_face = a + l1[..., None] * np.stack(e1, axis=-1) + l2[..., None] * np.stack(e2, axis=-1)
+    return np.where(inside[..., None], on_face, p - edge_offset)

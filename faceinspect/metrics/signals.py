@@ -23,10 +23,12 @@ from scipy.spatial import cKDTree
 
 from faceinspect.geometry.topology import cross3
 from faceinspect.geometry.triangles import (
+    Components,
     TriangleMesh,
     degenerate,
     plane_barycentrics,
     point_triangle_distance,
+    point_triangle_distances,
     triangle_areas,
 )
 from faceinspect.metrics.truth import ROUGHNESS_MINUS_TRUTH
@@ -182,15 +184,30 @@ def _slit_geometry(rest, faces, rows, side, edges, rest_lengths, width_axis):
 # -- per-frame geometry, vectorised over frames and pairs ----------------------------------------
 def slit_gap(positions: np.ndarray, faces: np.ndarray, points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """(F,) smallest distance from a slit vertex to a triangle of the other lip
-    (docs/metrics.md#lip-closure): ``min over (v, T) of |v - closest point of T|``."""
+    (docs/metrics.md#lip-closure): ``min over (v, T) of |v - closest point of T|``.
+
+    The pairs are gathered from per-axis positions, ``(f, pairs)`` arrays one coordinate each:
+    the same arithmetic as on ``(f, K, candidates, 3, 3)`` corners, several times cheaper."""
     out = np.empty(len(positions))
-    corner_rows = faces[triangles]  # (K, candidates, 3)
+    point_of = np.repeat(points, triangles.shape[1])
+    corner_rows = faces[triangles.ravel()]  # (pairs, 3)
     for start in range(0, len(positions), FRAME_BLOCK):
-        block = positions[start:start + FRAME_BLOCK]
-        corners = block[:, corner_rows]  # (f, K, candidates, 3, 3)
-        distance = point_triangle_distance(block[:, points, None], corners[..., 0, :], corners[..., 1, :], corners[..., 2, :])
-        out[start:start + len(block)] = distance.reshape(len(block), -1).min(axis=1)
+        axes = per_axis(positions[start:start + FRAME_BLOCK])
+        point = gathered(axes, point_of)
+        a, b, c = (gathered(axes, corner_rows[:, i]) for i in range(3))
+        out[start:start + len(axes[0])] = point_triangle_distances(point, a, b, c).min(axis=1)
     return out
+
+
+def per_axis(positions: np.ndarray) -> Components:
+    """``positions`` ``(f, n, 3)`` as three contiguous ``(f, n)`` coordinate arrays."""
+    x, y, z = np.ascontiguousarray(np.moveaxis(positions, 2, 0))
+    return x, y, z
+
+
+def gathered(axes: Components, rows: np.ndarray) -> Components:
+    """The coordinates of the ``rows`` of ``per_axis`` positions, ``(f, len(rows))`` each."""
+    return axes[0][:, rows], axes[1][:, rows], axes[2][:, rows]
 
 
 def segments_cross_triangles(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
