@@ -78,7 +78,7 @@ def dot3(u: Components, v: Components) -> np.ndarray:
     return (u[0] * v[0] + u[2] * v[2]) + u[1] * v[1]
 
 
-def _minus(u: Components, v: Components) -> Components:
+def minus(u: Components, v: Components) -> Components:
     return u[0] - v[0], u[1] - v[1], u[2] - v[2]
 
 
@@ -86,7 +86,7 @@ def _dot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return dot3(components(u), components(v))
 
 
-def _well_shaped(det: np.ndarray, d11: np.ndarray, d22: np.ndarray) -> np.ndarray:
+def well_shaped(det: np.ndarray, d11: np.ndarray, d22: np.ndarray) -> np.ndarray:
     """Whether a triangle whose edge Gram matrix is ``[[d11, d12], [d12, d22]]`` (determinant
     ``det``) has an area (not a tiny fraction of its edges' product): the barycentrics need it."""
     return det > 1e-12 * np.maximum(d11 * d22, 1e-300)
@@ -98,7 +98,7 @@ def degenerate(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     e1, e2 = b - a, c - a
     d11, d22 = _dot(e1, e1), _dot(e2, e2)
     d12 = _dot(e1, e2)
-    return ~_well_shaped(d11 * d22 - d12 * d12, d11, d22)
+    return ~well_shaped(d11 * d22 - d12 * d12, d11, d22)
 
 
 def plane_barycentrics(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
@@ -120,11 +120,11 @@ def _plane_coordinates(p: Components, a: Components, b: Components, c: Component
     """``p - a``, the edges ``b - a`` and ``c - a``, the plane barycentrics ``l1, l2`` of p's
     projection (eq. 2.22-2.23) and whether the triangle is well shaped (else ``l1, l2`` are
     meaningless)."""
-    e1, e2, d = _minus(b, a), _minus(c, a), _minus(p, a)
+    e1, e2, d = minus(b, a), minus(c, a), minus(p, a)
     d11, d12, d22 = dot3(e1, e1), dot3(e1, e2), dot3(e2, e2)
     dp1, dp2 = dot3(d, e1), dot3(d, e2)
     det = d11 * d22 - d12 * d12
-    ok = _well_shaped(det, d11, d22)
+    ok = well_shaped(det, d11, d22)
     safe = np.where(ok, det, 1.0)
     l1 = (d22 * dp1 - d12 * dp2) / safe
     l2 = (d11 * dp2 - d12 * dp1) / safe
@@ -144,7 +144,7 @@ def _edge_offsets(p: Components, a: Components, b: Components, c: Components) ->
     """``p`` minus the nearest point of each edge ab, bc, ca: three offsets, as components."""
     out = []
     for u, v in ((a, b), (b, c), (c, a)):
-        e, w = _minus(v, u), _minus(p, u)
+        e, w = minus(v, u), minus(p, u)
         ee = dot3(e, e)
         along = dot3(w, e)
         t = np.clip(np.divide(along, ee, out=np.zeros_like(along), where=ee > 0), 0.0, 1.0)

@@ -25,11 +25,14 @@ from faceinspect.geometry.topology import cross3
 from faceinspect.geometry.triangles import (
     Components,
     TriangleMesh,
+    components,
     degenerate,
-    plane_barycentrics,
+    dot3,
+    minus,
     point_triangle_distance,
     point_triangle_distances,
     triangle_areas,
+    well_shaped,
 )
 from faceinspect.metrics.truth import ROUGHNESS_MINUS_TRUTH
 
@@ -40,6 +43,7 @@ CROSSING_REACH = 2.0  # triangle pairs whose centroids are within this many mean
 SEPARATION_RINGS = 3  # a vertex and a triangle within this many edge rings are joined by the mesh (mouth corners)
 TEETH_CANDIDATES = 8  # teeth triangles (nearest centres) a lip vertex is measured against
 FRAME_BLOCK = 64  # frames measured at once by the pairwise tests (bounded memory on long takes)
+BOX_FRAMES = 16  # frames whose pairs' vertical box overlap is tested at once (``overlapping_boxes``)
 
 
 @dataclass(frozen=True)
@@ -210,79 +214,116 @@ def gathered(axes: Components, rows: np.ndarray) -> Components:
     return axes[0][:, rows], axes[1][:, rows], axes[2][:, rows]
 
 
+Triangles = tuple[Components, Components, Components]  # the three corners of triangles, as components
+
+
+def triangle_corners(triangles: np.ndarray) -> Triangles:
+    """Triangles ``(k, 3, 3)`` as the components of their three corners."""
+    return components(triangles[:, 0]), components(triangles[:, 1]), components(triangles[:, 2])
+
+
+def cross(u: Components, v: Components) -> Components:
+    """``u x v`` from components, ``cross3``'s arithmetic."""
+    return u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]
+
+
+def norm(u: Components) -> np.ndarray:
+    """``|u|`` from components, summed as ``numpy.linalg.norm`` sums over an axis of 3."""
+    return np.sqrt((u[0] * u[0] + u[1] * u[1]) + u[2] * u[2])
+
+
 def segments_cross_triangles(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """(k,) whether segment ``pq`` passes through triangle ``abc`` (Möller–Trumbore with the
     ray parameter limited to the segment); a segment in the triangle's plane does not."""
-    direction = q - p
-    e1, e2 = b - a, c - a
-    h = cross3(direction, e2)
-    det = np.einsum("ij,ij->i", e1, h)
-    ok = np.abs(det) > 1e-12 * np.maximum(np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1), 1e-300) \
-        * np.linalg.norm(direction, axis=1)
+    return segments_cross(components(p), components(q), components(a), components(b), components(c))
+
+
+def segments_cross(p: Components, q: Components, a: Components, b: Components, c: Components) -> np.ndarray:
+    """``segments_cross_triangles`` of segments and triangles given as components."""
+    direction = minus(q, p)
+    e1, e2 = minus(b, a), minus(c, a)
+    h = cross(direction, e2)
+    det = dot3(e1, h)
+    ok = np.abs(det) > 1e-12 * np.maximum(norm(e1) * norm(e2), 1e-300) * norm(direction)
     inv = np.divide(1.0, det, out=np.zeros_like(det), where=ok)
-    s = p - a
-    u = np.einsum("ij,ij->i", s, h) * inv
-    qv = cross3(s, e1)
-    v = np.einsum("ij,ij->i", direction, qv) * inv
-    t = np.einsum("ij,ij->i", e2, qv) * inv
+    s = minus(p, a)
+    u = dot3(s, h) * inv
+    qv = cross(s, e1)
+    v = dot3(direction, qv) * inv
+    t = dot3(e2, qv) * inv
     return ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)
 
 
-def plane_sides(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(k, 3)`` signed distances, times the normal's length, of the three ``points[i]`` to
-    the plane of ``triangles[i]`` (both ``(k, 3, 3)``), and ``(k,)`` a margin below which such a
-    value is taken as on the plane (a billionth of the pair's size: far above rounding)."""
-    normal = cross3(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
-    offsets = points - triangles[:, :1]
-    side = np.einsum("pik,pk->pi", offsets, normal)
-    size = largest_entry(np.abs(offsets)) + largest_entry(np.abs(triangles - triangles[:, :1]))
-    return side, 1e-9 * size * np.sqrt(np.einsum("pk,pk->p", normal, normal))
+def plane_sides(points: Triangles, triangles: Triangles) -> tuple[Components, np.ndarray]:
+    """The signed distances, times the normal's length, of the three corners ``points`` to the
+    planes of ``triangles`` (pair by pair), and ``(k,)`` a margin below which such a value is
+    taken as on the plane (a billionth of the pair's size: far above rounding)."""
+    t0, t1, t2 = triangles
+    normal = cross(minus(t1, t0), minus(t2, t0))
+    offsets = [minus(corner, t0) for corner in points]
+    side = (dot3(offsets[0], normal), dot3(offsets[1], normal), dot3(offsets[2], normal))
+    size = largest([np.abs(x) for offset in offsets for x in offset]) \
+        + largest([np.abs(x) for edge in (minus(t1, t0), minus(t2, t0)) for x in edge])
+    return side, 1e-9 * size * np.sqrt(dot3(normal, normal))
 
 
-def largest_entry(values: np.ndarray) -> np.ndarray:
-    """(k,) the largest of each ``values[i]`` (any trailing shape), one column at a time: a
-    reduction over a few trailing entries costs numpy a loop per row, several times more."""
-    columns = values.reshape(len(values), -1) if len(values) else np.zeros((0, 1))
-    out = columns[:, 0].copy()
-    for i in range(1, columns.shape[1]):
-        np.maximum(out, columns[:, i], out=out)
+def largest(values: list[np.ndarray]) -> np.ndarray:
+    """The elementwise largest of ``values`` (arrays of one shape)."""
+    out = values[0].copy()
+    for value in values[1:]:
+        np.maximum(out, value, out=out)
     return out
 
 
-def smallest_of_three(values: np.ndarray) -> np.ndarray:
-    """``values.min(axis=-1)`` for a last axis of 3, as whole-array minima."""
-    return np.minimum(np.minimum(values[..., 0], values[..., 1]), values[..., 2])
+def spans(side: Components, margin: np.ndarray) -> np.ndarray:
+    """Whether three signed plane distances are not all on one side, within ``margin``."""
+    return (np.minimum(np.minimum(side[0], side[1]), side[2]) <= margin) \
+        & (np.maximum(np.maximum(side[0], side[1]), side[2]) >= -margin)
 
 
-def largest_of_three(values: np.ndarray) -> np.ndarray:
-    """``values.max(axis=-1)`` for a last axis of 3, as whole-array maxima."""
-    return np.maximum(np.maximum(values[..., 0], values[..., 1]), values[..., 2])
+def rows_of(u: Components, rows: np.ndarray | tuple[np.ndarray, np.ndarray]) -> Components:
+    """The ``rows`` (an index, or frame and column indices) of vectors given as components."""
+    return u[0][rows], u[1][rows], u[2][rows]
+
+
+def subset(triangles: Triangles, rows: np.ndarray | tuple[np.ndarray, np.ndarray]) -> Triangles:
+    """The ``rows`` of triangles given as components."""
+    return rows_of(triangles[0], rows), rows_of(triangles[1], rows), rows_of(triangles[2], rows)
 
 
 def triangles_intersect(first: np.ndarray, second: np.ndarray) -> np.ndarray:
     """(k,) whether triangle ``first[i]`` ``(k, 3, 3)`` intersects ``second[i]``: some edge of
-    one passes through the other (two triangles in general position cross exactly then).
+    one passes through the other (two triangles in general position cross exactly then)."""
+    return triangles_cross(triangle_corners(first), triangle_corners(second))
+
+
+def triangles_cross(first: Triangles, second: Triangles) -> np.ndarray:
+    """``triangles_intersect`` of triangles given as components.
 
     An edge can pass through a triangle only if its ends are not both on one side of the
-    triangle's plane, and then each triangle has points on the other's plane: the segment test
-    runs only on the edges whose ends straddle the plane, within a margin (``plane_sides``),
-    of pairs where both triangles do."""
+    triangle's plane, and then each triangle has points on the other's plane: the second
+    triangle's sides are measured only where the first's corners span its plane, within a margin
+    (``plane_sides``), and the segment test runs only on the edges whose ends straddle the plane,
+    of pairs where both triangles do. Each pair's values are its own: measuring fewer pairs
+    changes none of them."""
+    hit = np.zeros(len(first[0][0]), bool)
     first_sides, first_margin = plane_sides(first, second)  # first's corners against second's plane
-    second_sides, second_margin = plane_sides(second, first)
-
-    def spans(side, margin):
-        return (smallest_of_three(side) <= margin) & (largest_of_three(side) >= -margin)
-
-    hit = np.zeros(len(first), bool)
-    both = np.flatnonzero(spans(first_sides, first_margin) & spans(second_sides, second_margin))
-    for edge_of, other, side, margin in ((first, second, first_sides, first_margin),
-                                         (second, first, second_sides, second_margin)):
-        sides, margins = side[both], margin[both]
+    spanning = np.flatnonzero(spans(first_sides, first_margin))
+    second_sides, second_margin = plane_sides(subset(second, spanning), subset(first, spanning))
+    kept = spans(second_sides, second_margin)
+    both = spanning[kept]
+    if not len(both):
+        return hit
+    first_at, second_at = subset(first, both), subset(second, both)
+    measured = ((first_at, second_at, rows_of(first_sides, both), first_margin[both]),
+                (second_at, first_at, rows_of(second_sides, kept), second_margin[kept]))
+    for edge_of, other, sides, margins in measured:
         for i, j in ((0, 1), (1, 2), (2, 0)):
-            first_end, second_end = sides[:, i], sides[:, j]
-            test = both[(np.minimum(first_end, second_end) <= margins) & (np.maximum(first_end, second_end) >= -margins)]
-            corners = other[test]
-            hit[test] |= segments_cross_triangles(edge_of[test, i], edge_of[test, j], corners[:, 0], corners[:, 1], corners[:, 2])
+            first_end, second_end = sides[i], sides[j]
+            straddle = (np.minimum(first_end, second_end) <= margins) & (np.maximum(first_end, second_end) >= -margins)
+            test = np.flatnonzero(straddle)
+            if len(test):
+                hit[both[test]] |= segments_cross(rows_of(edge_of[i], test), rows_of(edge_of[j], test), *subset(other, test))
     return hit
 
 
@@ -290,9 +331,17 @@ def overlapping_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tupl
     """Frames and pairs (index arrays) where the bounding boxes ``lo``, ``hi`` ``(f, T, 3)`` of
     both triangles of a pair overlap on every axis: one axis at a time, each on the pairs the
     previous ones kept, the most selective first (the lips' vertical axis, 1)."""
-    first, second = pairs[:, 0], pairs[:, 1]
+    first, second = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
     lo_1, hi_1 = np.ascontiguousarray(lo[..., 1]), np.ascontiguousarray(hi[..., 1])
-    frame_of, pair_of = np.nonzero((lo_1[:, first] <= hi_1[:, second]) & (lo_1[:, second] <= hi_1[:, first]))
+    # the first axis on every pair, a few frames at a time: (frames, pairs) gathers of a whole
+    # block cost several times more per value (fresh memory for each large temporary)
+    found = []
+    for start in range(0, len(lo_1), BOX_FRAMES):
+        lo_s, hi_s = lo_1[start:start + BOX_FRAMES], hi_1[start:start + BOX_FRAMES]
+        frames, pairs_kept = np.nonzero((lo_s[:, first] <= hi_s[:, second]) & (lo_s[:, second] <= hi_s[:, first]))
+        found.append((frames + start, pairs_kept))
+    frame_of = np.concatenate([f for f, _ in found]) if found else np.zeros(0, int)
+    pair_of = np.concatenate([p for _, p in found]) if found else np.zeros(0, int)
     for axis in (2, 0):
         a, b = first[pair_of], second[pair_of]
         keep = (lo[frame_of, a, axis] <= hi[frame_of, b, axis]) & (lo[frame_of, b, axis] <= hi[frame_of, a, axis])
@@ -309,15 +358,21 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
     for start in range(0, len(positions), FRAME_BLOCK):
         block = positions[start:start + FRAME_BLOCK]
         f = len(block)
-        corners = block[:, faces]  # (f, T, 3, 3)
+        axes = per_axis(block)
+        corner = [gathered(axes, faces[:, i]) for i in range(3)]  # (f, T) per corner and axis
         # only pairs whose bounding boxes overlap can intersect: the exact test runs on those
-        a, b, c = corners[:, :, 0], corners[:, :, 1], corners[:, :, 2]  # (as whole-array extremes, not a reduction over 3)
-        frame_of, pair_of = overlapping_boxes(np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c), pairs)
-        hit = triangles_intersect(corners[frame_of, pairs[pair_of, 0]], corners[frame_of, pairs[pair_of, 1]])
+        # (the boxes axis by axis, (3, f, T) arrays seen as (f, T, 3))
+        lo, hi = np.empty((3, f, len(faces))), np.empty((3, f, len(faces)))
+        for k in range(3):
+            np.minimum(np.minimum(corner[0][k], corner[1][k]), corner[2][k], out=lo[k])
+            np.maximum(np.maximum(corner[0][k], corner[1][k]), corner[2][k], out=hi[k])
+        frame_of, pair_of = overlapping_boxes(np.moveaxis(lo, 0, -1), np.moveaxis(hi, 0, -1), pairs)
+        corners = (corner[0], corner[1], corner[2])
+        hit = triangles_cross(subset(corners, (frame_of, pairs[pair_of, 0])), subset(corners, (frame_of, pairs[pair_of, 1])))
         frame_hit = frame_of[hit]
         involved = np.unique(np.concatenate([frame_hit * len(faces) + pairs[pair_of[hit], 0],
                                              frame_hit * len(faces) + pairs[pair_of[hit], 1]]))
-        triangle = corners[involved // len(faces), involved % len(faces)]  # (not a reshape: corners is a strided gather)
+        triangle = block[(involved // len(faces))[:, None], faces[involved % len(faces)]]  # (k, 3, 3)
         normal = cross3(triangle[:, 1] - triangle[:, 0], triangle[:, 2] - triangle[:, 0])
         area = 0.5 * np.sqrt(np.einsum("pk,pk->p", normal, normal))
         out[start:start + f] = 0.5 * np.bincount(involved // len(faces), area, minlength=f)
@@ -345,12 +400,27 @@ def depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
 def _depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
     depth = np.zeros(len(points))
     k = min(TEETH_CANDIDATES, len(mesh.faces))
-    nearest = np.asarray(mesh.centre_tree.query(points, k=k)[1]).reshape(len(points), k)
-    corners = mesh.triangles[nearest.ravel()]
-    repeated = np.repeat(points, k, axis=0)
-    coordinates = plane_barycentrics(repeated, corners[:, 0], corners[:, 1], corners[:, 2])
-    inside = (coordinates[:, 0] >= 0) & (coordinates[:, 1] >= 0) & (coordinates[:, 2] >= 0)
-    signed = np.einsum("ij,ij->i", repeated - corners[:, 0], mesh.face_normals[nearest.ravel()])
+    nearest = np.asarray(mesh.centre_tree.query(points, k=k)[1]).reshape(len(points), k).ravel()
+    # the piece is rigid: its triangles' edges and Gram matrices are computed once per call, on
+    # its few triangles, and gathered, rather than per (point, candidate) pair (the same values)
+    triangles = mesh.triangles
+    a, b, c = (components(triangles[:, i]) for i in range(3))
+    e1, e2 = minus(b, a), minus(c, a)
+    d11, d12, d22 = dot3(e1, e1), dot3(e1, e2), dot3(e2, e2)
+    det = d11 * d22 - d12 * d12
+    ok = well_shaped(det, d11, d22)
+    safe = np.where(ok, det, 1.0)
+    normal = components(mesh.face_normals)
+    p = components(np.repeat(points, k, axis=0))
+    d = (p[0] - a[0][nearest], p[1] - a[1][nearest], p[2] - a[2][nearest])
+    dp1, dp2 = dot3(d, tuple(x[nearest] for x in e1)), dot3(d, tuple(x[nearest] for x in e2))
+    d11, d12, d22, safe = d11[nearest], d12[nearest], d22[nearest], safe[nearest]
+    l1 = (d22 * dp1 - d12 * dp2) / safe
+    l2 = (d11 * dp2 - d12 * dp1) / safe
+    # plane_barycentrics' coordinates, >= 0 inside; a degenerate triangle's are its nearest
+    # corner's (1, 0, 0 in some order), inside too
+    inside = ~ok[nearest] | ((1.0 - l1 - l2 >= 0) & (l1 >= 0) & (l2 >= 0))
+    signed = dot3(d, tuple(x[nearest] for x in normal))
     distance = np.where(inside, np.abs(signed), np.inf).reshape(len(points), k)
     best = np.argmin(distance, axis=1)
     rows = np.arange(len(points))
@@ -377,20 +447,26 @@ def teeth_penetration(positions: np.ndarray, panel: LipPanel) -> tuple[np.ndarra
     rows = panel.lip_rows
     depth = np.zeros((f, len(rows)))
     rest = panel.rest[rows]
-    lips = positions[:, rows]
+    lips = per_axis(positions[:, rows])
     for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
         shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (F, 3)
-        local = lips - shift[:, None, :]
+        local = tuple(lips[i] - shift[:, i, None] for i in range(3))  # (F, V) each
         # only a vertex that moved, relative to the piece, at least its clearance can be behind it
-        # (the margin, a billionth of the piece's size, is far above rounding)
+        # (the margin, a billionth of the piece's size, is far above rounding), and behind a tooth
+        # is within its bounds (``depth_behind``): the depth is measured on the few that are both
         clearance = np.zeros(len(rows)) if piece.clearance is None else piece.clearance
         margin = 1e-9 * float(np.linalg.norm(np.ptp(piece.mesh.bounds, axis=0)))
-        offset = local - rest[None]
-        # the norm component by component (numpy's over an axis of 3 loops per row; the same sum)
-        moved = np.sqrt(offset[..., 0] * offset[..., 0] + offset[..., 1] * offset[..., 1] + offset[..., 2] * offset[..., 2])
-        frame_of, vertex_of = np.nonzero(moved >= clearance[None] - margin)
-        piece_depth = depth_behind(local[frame_of, vertex_of], piece.mesh)
-        depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], piece_depth)
+        offset = tuple(local[i] - rest[None, :, i] for i in range(3))
+        moved = np.sqrt(offset[0] * offset[0] + offset[1] * offset[1] + offset[2] * offset[2])
+        candidate = moved >= clearance[None] - margin
+        lo, hi = piece.mesh.bounds
+        for i in range(3):
+            candidate &= (local[i] >= lo[i]) & (local[i] <= hi[i])
+        frame_of, vertex_of = np.nonzero(candidate)
+        if not len(frame_of):
+            continue
+        points = np.stack([local[i][frame_of, vertex_of] for i in range(3)], axis=1)
+        depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], _depth_behind(points, piece.mesh))
     return depth.max(axis=1), ((depth > 0) * panel.vertex_area[rows]).sum(axis=1)
 
 
