@@ -13,7 +13,7 @@ frame is then measured with array operations over those pairs.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -42,8 +42,20 @@ SLIT_REACH = 3.0  # head units: slit vertices farther than this beyond the small
 CROSSING_REACH = 2.0  # triangle pairs whose centroids are within this many mean lip edges at rest may cross
 SEPARATION_RINGS = 3  # a vertex and a triangle within this many edge rings are joined by the mesh (mouth corners)
 TEETH_CANDIDATES = 8  # teeth triangles (nearest centres) a lip vertex is measured against
-FRAME_BLOCK = 64  # frames measured at once by the pairwise tests (bounded memory on long takes)
-BOX_FRAMES = 16  # frames whose pairs' vertical box overlap is tested at once (``overlapping_boxes``)
+# values per temporary array of a per-frame test (frames x pairs, frames x vertices): the frames
+# are measured a block at a time, so that a block's temporaries stay in the processor's cache
+# (bounded memory on long takes, too). The distance queries hold some forty temporaries at once,
+# the box and clearance tests and the edge lengths a few (measured: 2-3x cheaper than whole
+# chunks of 128 frames, and than blocks twice as large)
+QUERY_VALUES = 8192
+TEST_VALUES = 32768
+FRAME_BLOCK = 64  # frames of one crossing_area block (its exact test is some hundred small array operations)
+
+
+def frame_blocks(frames: int, width: int, values: int) -> Iterator[slice]:
+    """Slices of ``frames`` frames, each of about ``values`` values when a frame has ``width``."""
+    step = max(1, values // max(width, 1))
+    return (slice(start, min(frames, start + step)) for start in range(0, frames, step))
 
 
 @dataclass(frozen=True)
@@ -195,11 +207,11 @@ def slit_gap(positions: np.ndarray, faces: np.ndarray, points: np.ndarray, trian
     out = np.empty(len(positions))
     point_of = np.repeat(points, triangles.shape[1])
     corner_rows = faces[triangles.ravel()]  # (pairs, 3)
-    for start in range(0, len(positions), FRAME_BLOCK):
-        axes = per_axis(positions[start:start + FRAME_BLOCK])
+    for block in frame_blocks(len(positions), len(point_of), QUERY_VALUES):
+        axes = per_axis(positions[block])
         point = gathered(axes, point_of)
         a, b, c = (gathered(axes, corner_rows[:, i]) for i in range(3))
-        out[start:start + len(axes[0])] = point_triangle_distances(point, a, b, c).min(axis=1)
+        out[block] = point_triangle_distances(point, a, b, c).min(axis=1)
     return out
 
 
@@ -333,13 +345,12 @@ def overlapping_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tupl
     previous ones kept, the most selective first (the lips' vertical axis, 1)."""
     first, second = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
     lo_1, hi_1 = np.ascontiguousarray(lo[..., 1]), np.ascontiguousarray(hi[..., 1])
-    # the first axis on every pair, a few frames at a time: (frames, pairs) gathers of a whole
-    # block cost several times more per value (fresh memory for each large temporary)
+    # the first axis on every pair, a few frames at a time (``frame_blocks``)
     found = []
-    for start in range(0, len(lo_1), BOX_FRAMES):
-        lo_s, hi_s = lo_1[start:start + BOX_FRAMES], hi_1[start:start + BOX_FRAMES]
+    for block in frame_blocks(len(lo_1), len(pairs), TEST_VALUES):
+        lo_s, hi_s = lo_1[block], hi_1[block]
         frames, pairs_kept = np.nonzero((lo_s[:, first] <= hi_s[:, second]) & (lo_s[:, second] <= hi_s[:, first]))
-        found.append((frames + start, pairs_kept))
+        found.append((frames + block.start, pairs_kept))
     frame_of = np.concatenate([f for f, _ in found]) if found else np.zeros(0, int)
     pair_of = np.concatenate([p for _, p in found]) if found else np.zeros(0, int)
     for axis in (2, 0):
@@ -355,8 +366,8 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
     out = np.zeros(len(positions))
     if not len(pairs):
         return out
-    for start in range(0, len(positions), FRAME_BLOCK):
-        block = positions[start:start + FRAME_BLOCK]
+    for frames in frame_blocks(len(positions), 1, FRAME_BLOCK):
+        block = positions[frames]
         f = len(block)
         axes = per_axis(block)
         corner = [gathered(axes, faces[:, i]) for i in range(3)]  # (f, T) per corner and axis
@@ -375,7 +386,7 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
         triangle = block[(involved // len(faces))[:, None], faces[involved % len(faces)]]  # (k, 3, 3)
         normal = cross3(triangle[:, 1] - triangle[:, 0], triangle[:, 2] - triangle[:, 0])
         area = 0.5 * np.sqrt(np.einsum("pk,pk->p", normal, normal))
-        out[start:start + f] = 0.5 * np.bincount(involved // len(faces), area, minlength=f)
+        out[frames] = 0.5 * np.bincount(involved // len(faces), area, minlength=f)
     return out
 
 
@@ -446,28 +457,33 @@ def teeth_penetration(positions: np.ndarray, panel: LipPanel) -> tuple[np.ndarra
     f = len(positions)
     rows = panel.lip_rows
     depth = np.zeros((f, len(rows)))
+    for frames in frame_blocks(f, len(rows), TEST_VALUES):
+        for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
+            _deepen(depth[frames], positions[frames], panel, piece, anchor_rows)
+    return depth.max(axis=1), ((depth > 0) * panel.vertex_area[rows]).sum(axis=1)
+
+
+def _deepen(depth: np.ndarray, positions: np.ndarray, panel: LipPanel, piece: TeethPiece, anchor_rows: np.ndarray) -> None:
+    """Raise ``depth`` ``(f, V)`` of the lip vertices to their depth behind ``piece``."""
+    rows = panel.lip_rows
     rest = panel.rest[rows]
-    lips = per_axis(positions[:, rows])
-    for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
-        shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (F, 3)
-        local = tuple(lips[i] - shift[:, i, None] for i in range(3))  # (F, V) each
-        # only a vertex that moved, relative to the piece, at least its clearance can be behind it
-        # (the margin, a billionth of the piece's size, is far above rounding), and behind a tooth
-        # is within its bounds (``depth_behind``): the depth is measured on the few that are both
-        clearance = np.zeros(len(rows)) if piece.clearance is None else piece.clearance
-        margin = 1e-9 * float(np.linalg.norm(np.ptp(piece.mesh.bounds, axis=0)))
-        offset = tuple(local[i] - rest[None, :, i] for i in range(3))
-        moved = np.sqrt(offset[0] * offset[0] + offset[1] * offset[1] + offset[2] * offset[2])
-        candidate = moved >= clearance[None] - margin
-        lo, hi = piece.mesh.bounds
-        for i in range(3):
-            candidate &= (local[i] >= lo[i]) & (local[i] <= hi[i])
-        frame_of, vertex_of = np.nonzero(candidate)
-        if not len(frame_of):
-            continue
+    shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (f, 3)
+    local = tuple(positions[:, rows, i] - shift[:, i, None] for i in range(3))  # (f, V) each
+    # only a vertex that moved, relative to the piece, at least its clearance can be behind it
+    # (the margin, a billionth of the piece's size, is far above rounding), and behind a tooth
+    # is within its bounds (``depth_behind``): the depth is measured on the few that are both
+    clearance = np.zeros(len(rows)) if piece.clearance is None else piece.clearance
+    margin = 1e-9 * float(np.linalg.norm(np.ptp(piece.mesh.bounds, axis=0)))
+    offset = tuple(local[i] - rest[None, :, i] for i in range(3))
+    moved = np.sqrt(offset[0] * offset[0] + offset[1] * offset[1] + offset[2] * offset[2])
+    candidate = moved >= clearance[None] - margin
+    lo, hi = piece.mesh.bounds
+    for i in range(3):
+        candidate &= (local[i] >= lo[i]) & (local[i] <= hi[i])
+    frame_of, vertex_of = np.nonzero(candidate)
+    if len(frame_of):
         points = np.stack([local[i][frame_of, vertex_of] for i in range(3)], axis=1)
         depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], _depth_behind(points, piece.mesh))
-    return depth.max(axis=1), ((depth > 0) * panel.vertex_area[rows]).sum(axis=1)
 
 
 def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -488,8 +504,15 @@ def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
 
 def edge_strain(positions: np.ndarray, panel: LipPanel) -> np.ndarray:
     """(F, E) each lip edge's length over its rest length, minus 1 (positive: stretched)."""
-    vectors = positions[:, panel.edges[:, 1]] - positions[:, panel.edges[:, 0]]
-    return np.sqrt(np.einsum("fek,fek->fe", vectors, vectors)) / np.maximum(panel.rest_lengths, 1e-12) - 1.0
+    # edge-major, as einsum laid out its (F, E) result: the means over edges then add the same
+    # values in the same order, so the stretch and compression are bitwise what they were
+    out = np.empty((len(panel.edges), len(positions))).T
+    rest = np.maximum(panel.rest_lengths, 1e-12)
+    for frames in frame_blocks(len(positions), len(panel.edges), TEST_VALUES):
+        axes = per_axis(positions[frames])
+        vector = minus(gathered(axes, panel.edges[:, 1]), gathered(axes, panel.edges[:, 0]))
+        out[frames] = np.sqrt(dot3(vector, vector)) / rest - 1.0
+    return out
 
 
 # -- the registry ------------------------------------------------------------------------------------
@@ -554,7 +577,20 @@ def _teeth(which: int) -> Callable[[SignalInput], np.ndarray | None]:
 
 
 def _jitter(x: SignalInput) -> np.ndarray:
-    acceleration = second_difference(x.positions[:, x.panel.lip_rows], x.times)
+    rows, f = x.panel.lip_rows, len(x.positions)
+    if f < 4:
+        acceleration = second_difference(x.positions[:, rows], x.times)
+        return np.sqrt((acceleration**2).mean(axis=1))
+    # a block of frames at a time (cache-sized temporaries), each with its neighbours: a frame's
+    # second difference reads the frames beside it, so every block's values are the whole run's.
+    # Vertex-major, as numpy lays out second_difference's result from 4 frames on: the mean over
+    # the vertices adds the same values in the same order as on the whole run, bit for bit
+    acceleration = np.empty((len(rows), f)).T
+    for frames in frame_blocks(f, 3 * len(rows), TEST_VALUES):
+        first, last = max(frames.start - 1, 0), min(frames.stop + 1, f)
+        first, last = max(0, min(first, last - 3)), min(f, max(last, first + 3))  # three frames at least
+        window = second_difference(x.positions[first:last, rows], x.times[first:last])
+        acceleration[frames] = window[frames.start - first:frames.stop - first]
     return np.sqrt((acceleration**2).mean(axis=1))
 
 
