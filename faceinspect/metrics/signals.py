@@ -53,7 +53,8 @@ FRAME_BLOCK = 64  # frames of one crossing_area block (its exact test is some hu
 
 
 def frame_blocks(frames: int, width: int, values: int) -> Iterator[slice]:
-    """Slices of ``frames`` frames, each of about ``values`` values when a frame has ``width``."""
+    """Slices of ``frames`` frames (or other rows), each of about ``values`` values when a frame
+    has ``width``."""
     step = max(1, values // max(width, 1))
     return (slice(start, min(frames, start + step)) for start in range(0, frames, step))
 
@@ -344,13 +345,15 @@ def overlapping_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tupl
     both triangles of a pair overlap on every axis: one axis at a time, each on the pairs the
     previous ones kept, the most selective first (the lips' vertical axis, 1)."""
     first, second = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
-    lo_1, hi_1 = np.ascontiguousarray(lo[..., 1]), np.ascontiguousarray(hi[..., 1])
-    # the first axis on every pair, a few frames at a time (``frame_blocks``)
+    # the first axis on every pair, triangle-major (a pair's frames are one row: gathering rows
+    # copies them whole) and a few pairs at a time (``frame_blocks``); the frames and pairs kept
+    # are in no particular order
+    lo_1, hi_1 = np.ascontiguousarray(lo[..., 1].T), np.ascontiguousarray(hi[..., 1].T)
     found = []
-    for block in frame_blocks(len(lo_1), len(pairs), TEST_VALUES):
-        lo_s, hi_s = lo_1[block], hi_1[block]
-        frames, pairs_kept = np.nonzero((lo_s[:, first] <= hi_s[:, second]) & (lo_s[:, second] <= hi_s[:, first]))
-        found.append((frames + block.start, pairs_kept))
+    for block in frame_blocks(len(pairs), len(lo), TEST_VALUES):
+        a, b = first[block], second[block]
+        pairs_kept, frames = np.nonzero((lo_1[a] <= hi_1[b]) & (lo_1[b] <= hi_1[a]))
+        found.append((frames, pairs_kept + block.start))
     frame_of = np.concatenate([f for f, _ in found]) if found else np.zeros(0, int)
     pair_of = np.concatenate([p for _, p in found]) if found else np.zeros(0, int)
     for axis in (2, 0):
@@ -366,14 +369,19 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
     out = np.zeros(len(positions))
     if not len(pairs):
         return out
+    # only the triangles of some pair are measured, renumbered in order (the same triangles'
+    # areas are then added in the same order)
+    used, renumbered = np.unique(pairs, return_inverse=True)
+    pairs, faces = renumbered.reshape(pairs.shape), faces[used]
+    n = len(faces)
     for frames in frame_blocks(len(positions), 1, FRAME_BLOCK):
         block = positions[frames]
         f = len(block)
         axes = per_axis(block)
-        corner = [gathered(axes, faces[:, i]) for i in range(3)]  # (f, T) per corner and axis
+        corner = [gathered(axes, faces[:, i]) for i in range(3)]  # (f, n) per corner and axis
         # only pairs whose bounding boxes overlap can intersect: the exact test runs on those
-        # (the boxes axis by axis, (3, f, T) arrays seen as (f, T, 3))
-        lo, hi = np.empty((3, f, len(faces))), np.empty((3, f, len(faces)))
+        # (the boxes axis by axis, (3, f, n) arrays seen as (f, n, 3))
+        lo, hi = np.empty((3, f, n)), np.empty((3, f, n))
         for k in range(3):
             np.minimum(np.minimum(corner[0][k], corner[1][k]), corner[2][k], out=lo[k])
             np.maximum(np.maximum(corner[0][k], corner[1][k]), corner[2][k], out=hi[k])
@@ -381,12 +389,11 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
         corners = (corner[0], corner[1], corner[2])
         hit = triangles_cross(subset(corners, (frame_of, pairs[pair_of, 0])), subset(corners, (frame_of, pairs[pair_of, 1])))
         frame_hit = frame_of[hit]
-        involved = np.unique(np.concatenate([frame_hit * len(faces) + pairs[pair_of[hit], 0],
-                                             frame_hit * len(faces) + pairs[pair_of[hit], 1]]))
-        triangle = block[(involved // len(faces))[:, None], faces[involved % len(faces)]]  # (k, 3, 3)
+        involved = np.unique(np.concatenate([frame_hit * n + pairs[pair_of[hit], 0], frame_hit * n + pairs[pair_of[hit], 1]]))
+        triangle = block[(involved // n)[:, None], faces[involved % n]]  # (k, 3, 3)
         normal = cross3(triangle[:, 1] - triangle[:, 0], triangle[:, 2] - triangle[:, 0])
         area = 0.5 * np.sqrt(np.einsum("pk,pk->p", normal, normal))
-        out[frames] = 0.5 * np.bincount(involved // len(faces), area, minlength=f)
+        out[frames] = 0.5 * np.bincount(involved // n, area, minlength=f)
     return out
 
 
