@@ -476,21 +476,24 @@ def _deepen(depth: np.ndarray, positions: np.ndarray, panel: LipPanel, piece: Te
     rest = panel.rest[rows]
     shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (f, 3)
     local = tuple(positions[:, rows, i] - shift[:, i, None] for i in range(3))  # (f, V) each
-    # only a vertex that moved, relative to the piece, at least its clearance can be behind it
-    # (the margin, a billionth of the piece's size, is far above rounding), and behind a tooth
-    # is within its bounds (``depth_behind``): the depth is measured on the few that are both
+    # behind a tooth is within its bounds (``depth_behind``), and only a vertex that moved,
+    # relative to the piece, at least its clearance can be behind it (the margin, a billionth of
+    # the piece's size, is far above rounding): the depth is measured on the few that are both,
+    # the clearance tested on the vertices in the box
     clearance = np.zeros(len(rows)) if piece.clearance is None else piece.clearance
     margin = 1e-9 * float(np.linalg.norm(np.ptp(piece.mesh.bounds, axis=0)))
-    offset = tuple(local[i] - rest[None, :, i] for i in range(3))
-    moved = np.sqrt(offset[0] * offset[0] + offset[1] * offset[1] + offset[2] * offset[2])
-    candidate = moved >= clearance[None] - margin
     lo, hi = piece.mesh.bounds
-    for i in range(3):
-        candidate &= (local[i] >= lo[i]) & (local[i] <= hi[i])
-    frame_of, vertex_of = np.nonzero(candidate)
-    if len(frame_of):
-        points = np.stack([local[i][frame_of, vertex_of] for i in range(3)], axis=1)
-        depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], _depth_behind(points, piece.mesh))
+    boxed = (local[0] >= lo[0]) & (local[0] <= hi[0])
+    for i in (1, 2):
+        boxed &= (local[i] >= lo[i]) & (local[i] <= hi[i])
+    frame_of, vertex_of = np.nonzero(boxed)
+    points = np.stack([local[i][frame_of, vertex_of] for i in range(3)], axis=1)
+    offset = points - rest[vertex_of]
+    moved = np.sqrt(offset[:, 0] * offset[:, 0] + offset[:, 1] * offset[:, 1] + offset[:, 2] * offset[:, 2])
+    near = np.flatnonzero(moved >= clearance[vertex_of] - margin)
+    if len(near):
+        frame_of, vertex_of = frame_of[near], vertex_of[near]
+        depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], _depth_behind(points[near], piece.mesh))
 
 
 def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
