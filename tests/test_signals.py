@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from faceinspect.geometry.triangles import TriangleMesh
+from faceinspect.geometry.triangles import TriangleMesh, point_triangle_distance
 from faceinspect.metrics.signals import (
     SIGNAL_NAMES,
     SIGNALS,
@@ -20,6 +20,7 @@ from faceinspect.metrics.signals import (
     overlapping_boxes,
     segments_cross_triangles,
     signal_named,
+    slit_gap,
     teeth_penetration,
     triangles_intersect,
 )
@@ -241,3 +242,30 @@ def test_the_clearance_skips_only_vertices_that_cannot_be_behind_the_tooth(tooth
     assert (every_vertex > 0).sum() > 100  # the motions reach behind the tooth's face
     np.testing.assert_array_equal(depth, every_vertex.max(axis=1))
     np.testing.assert_array_equal(area, ((every_vertex > 0) * panel.vertex_area[lips]).sum(axis=1))
+
+
+def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair():
+    # points among triangles of every size and shape (some degenerate), many pairs about as near
+    # as the nearest: the culling may skip only pairs that cannot be the smallest, so the gap is
+    # the brute-force minimum bit for bit
+    rng = np.random.default_rng(11)
+    n_vertices, n_frames = 60, 40
+    positions = rng.normal(size=(n_frames, n_vertices, 3)) * rng.uniform(0.01, 5, size=(n_frames, 1, 1))
+    faces = rng.integers(0, n_vertices, size=(25, 3))
+    faces[3, 1] = faces[3, 0]  # a degenerate triangle: coincident corners
+    points = rng.choice(n_vertices, size=12, replace=False)
+    triangles = rng.integers(0, len(faces), size=(12, 6))
+    corners = positions[:, faces[triangles]]  # (f, K, 6, 3, 3)
+    expected = point_triangle_distance(positions[:, points, None], corners[..., 0, :], corners[..., 1, :],
+                                       corners[..., 2, :]).reshape(n_frames, -1).min(axis=1)
+    assert slit_gap(positions, faces, points, triangles).tobytes() == expected.tobytes()
+    # the nearest triangle is not the one with the nearest centre: a point 1 above a large
+    # triangle's side, a small triangle 1.05 above the point (its centre much nearer)
+    vertices = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [4.5, 4.4, 1.0],
+                         [4.49, 4.39, 2.05], [4.51, 4.39, 2.05], [4.5, 4.41, 2.05]])
+    gap = slit_gap(vertices[None], np.array([[0, 1, 2], [4, 5, 6]]), np.array([3]), np.array([[1, 0, 1, 1, 1, 1]]))
+    assert gap[0] == pytest.approx(1.0, abs=1e-12)
+    # a point in a triangle's plane, nearly touching it: distance 0 must not be culled
+    touching = positions.copy()
+    touching[:, points[0]] = positions[:, faces[triangles[0, 2]]].mean(axis=1)
+    assert (slit_gap(touching, faces, points, triangles) <= 1e-12).all()
