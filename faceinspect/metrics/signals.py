@@ -456,7 +456,7 @@ def depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
 def _depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
     depth = np.zeros(len(points))
     k = min(TEETH_CANDIDATES, len(mesh.faces))
-    nearest = np.asarray(mesh.centre_tree.query(points, k=k)[1]).reshape(len(points), k).ravel()
+    nearest = np.asarray(mesh.centre_tree.query(points, k=k)[1]).reshape(len(points), k)  # (n, k) arrays below
     # the piece is rigid: its triangles' edges and Gram matrices are computed once per call, on
     # its few triangles, and gathered, rather than per (point, candidate) pair (the same values)
     triangles = mesh.triangles
@@ -467,7 +467,7 @@ def _depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
     ok = well_shaped(det, d11, d22)
     safe = np.where(ok, det, 1.0)
     normal = components(mesh.face_normals)
-    p = components(np.repeat(points, k, axis=0))
+    p = (points[:, :1], points[:, 1:2], points[:, 2:])  # (n, 1): against each candidate
     d = (p[0] - a[0][nearest], p[1] - a[1][nearest], p[2] - a[2][nearest])
     dp1, dp2 = dot3(d, tuple(x[nearest] for x in e1)), dot3(d, tuple(x[nearest] for x in e2))
     d11, d12, d22, safe = d11[nearest], d12[nearest], d22[nearest], safe[nearest]
@@ -477,11 +477,11 @@ def _depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
     # corner's (1, 0, 0 in some order), inside too
     inside = ~ok[nearest] | ((1.0 - l1 - l2 >= 0) & (l1 >= 0) & (l2 >= 0))
     signed = dot3(d, tuple(x[nearest] for x in normal))
-    distance = np.where(inside, np.abs(signed), np.inf).reshape(len(points), k)
+    distance = np.where(inside, np.abs(signed), np.inf)
     best = np.argmin(distance, axis=1)
     rows = np.arange(len(points))
     found = np.isfinite(distance[rows, best])
-    depth[found] = np.maximum(0.0, -signed.reshape(len(points), k)[rows, best][found])
+    depth[found] = np.maximum(0.0, -signed[rows, best][found])
     return depth
 
 
