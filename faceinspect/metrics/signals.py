@@ -203,55 +203,17 @@ def slit_gap(positions: np.ndarray, faces: np.ndarray, points: np.ndarray, trian
     """(F,) smallest distance from a slit vertex to a triangle of the other lip
     (docs/metrics.md#lip-closure): ``min over (v, T) of |v - closest point of T|``.
 
-    The exact distance runs on each frame's pair nearest a triangle's centre, then only on the
-    pairs that can be nearer than that one (``gap_bounds``), on ``(f, pairs)`` coordinate arrays
-    gathered from per-axis positions: the minimum is the one over every pair, bit for bit."""
+    The pairs are gathered from per-axis positions, ``(f, pairs)`` arrays one coordinate each:
+    the same arithmetic as on ``(f, K, candidates, 3, 3)`` corners, several times cheaper."""
     out = np.empty(len(positions))
     point_of = np.repeat(points, triangles.shape[1])
-    used, triangle_of = np.unique(triangles.ravel(), return_inverse=True)
-    corner_rows = faces[used]  # (triangles, 3)
+    corner_rows = faces[triangles.ravel()]  # (pairs, 3)
     for block in frame_blocks(len(positions), len(point_of), QUERY_VALUES):
         axes = per_axis(positions[block])
-        a, b, c = (gathered(axes, corner_rows[:, i]) for i in range(3))  # (f, triangles) each
         point = gathered(axes, point_of)
-        lower, upper, margin = gap_bounds(point, (a, b, c), triangle_of)
-        best = np.argmin(upper, axis=1)
-        gap = _pair_distances(point, (a, b, c), triangle_of, np.arange(len(best)), best)
-        frame_of, pair_of = np.nonzero(lower <= gap[:, None] + margin)
-        np.minimum.at(gap, frame_of, _pair_distances(point, (a, b, c), triangle_of, frame_of, pair_of))
-        out[block] = gap
+        a, b, c = (gathered(axes, corner_rows[:, i]) for i in range(3))
+        out[block] = point_triangle_distances(point, a, b, c).min(axis=1)
     return out
-
-
-def _pair_distances(point: Components, corners: Triangles, triangle_of: np.ndarray, frame_of: np.ndarray,
-                    pair_of: np.ndarray) -> np.ndarray:
-    """``point_triangle_distances`` of the (frame, pair) pairs: the same values as on all pairs."""
-    triangle = (frame_of, triangle_of[pair_of])
-    return point_triangle_distances(rows_of(point, (frame_of, pair_of)), *subset(corners, triangle))
-
-
-def gap_bounds(point: Components, corners: Triangles, triangle_of: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Lower and upper bounds ``(f, pairs)`` of the distance between ``point`` and the triangle
-    ``triangle_of`` of each pair (``corners`` ``(f, triangles)``), and a margin (a billionth of
-    the pair's size, far above the bounds' rounding).
-
-    A triangle is within its circumradius ``r`` of its centroid ``c`` and in its plane, so its
-    distance from ``p`` is at most ``|p - c|``, at least ``|p - c| - r`` and at least ``p``'s
-    distance to the plane (measured on a well-shaped triangle, whose unit normal is accurate)."""
-    a, b, c = corners
-    centre = ((a[0] + b[0] + c[0]) / 3.0, (a[1] + b[1] + c[1]) / 3.0, (a[2] + b[2] + c[2]) / 3.0)
-    reach = largest([dot3(offset, offset) for offset in (minus(a, centre), minus(b, centre), minus(c, centre))])
-    e1, e2 = minus(b, a), minus(c, a)
-    normal = cross(e1, e2)
-    d11, d12, d22 = dot3(e1, e1), dot3(e1, e2), dot3(e2, e2)
-    length = np.sqrt(dot3(normal, normal))
-    scale = np.divide(1.0, length, out=np.zeros_like(length), where=well_shaped(d11 * d22 - d12 * d12, d11, d22))
-    unit = (normal[0] * scale, normal[1] * scale, normal[2] * scale)
-    to_centre = minus(point, gathered(centre, triangle_of))
-    upper = np.sqrt(dot3(to_centre, to_centre))
-    radius = np.sqrt(reach)[:, triangle_of]
-    plane = np.abs(dot3(minus(point, gathered(a, triangle_of)), gathered(unit, triangle_of)))
-    return np.maximum(upper - radius, plane), upper, 1e-9 * (upper + radius)
 
 
 def per_axis(positions: np.ndarray) -> Components:
