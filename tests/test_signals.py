@@ -18,6 +18,7 @@ from faceinspect.metrics.signals import (
     depth_behind,
     measure_signals,
     overlapping_boxes,
+    second_difference,
     segments_cross_triangles,
     signal_named,
     slit_gap,
@@ -269,3 +270,18 @@ def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair():
     touching = positions.copy()
     touching[:, points[0]] = positions[:, faces[triangles[0, 2]]].mean(axis=1)
     assert (slit_gap(touching, faces, points, triangles) <= 1e-12).all()
+
+
+@pytest.mark.parametrize("n_frames", [3, 4, 50, 199, 200])
+def test_jitter_measured_block_by_block_is_the_whole_runs(n_frames):
+    # blocks of frames, each with its neighbours, the last block as short as one frame: every
+    # frame's jitter is the one of the whole run's second differences, bit for bit
+    vertices, faces, region = two_lips(2.0)
+    panel = LipPanel.build(vertices, faces, region)
+    rng = np.random.default_rng(n_frames)
+    positions = panel.rest[None] + rng.normal(size=(n_frames, *panel.rest.shape))
+    times = np.cumsum(rng.uniform(0.02, 0.06, size=n_frames))
+    acceleration = second_difference(positions[:, panel.lip_rows], times)
+    expected = np.sqrt((acceleration**2).mean(axis=1))
+    jitter = signals_of(panel, positions, times)["jitter_mm_s2"]
+    assert jitter.tobytes() == expected.tobytes()

@@ -512,6 +512,16 @@ def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
     return np.concatenate([magnitude[:1], magnitude, magnitude[-1:]])
 
 
+def _acceleration_magnitude(axes: Components, times: np.ndarray) -> np.ndarray:
+    """(f - 2, V) ``second_difference``'s magnitudes at the inner frames of ``axes`` (``(f, V)``
+    coordinates, f >= 3): the same arithmetic, one coordinate at a time."""
+    t = np.asarray(times, float)
+    dt = np.maximum(np.diff(t), 1e-12)[:, None]
+    span = np.maximum(t[2:] - t[:-2], 1e-12)[:, None]
+    x, y, z = (2.0 * np.diff(np.diff(axis, axis=0) / dt, axis=0) / span for axis in axes)
+    return np.sqrt((x * x + y * y) + z * z)  # numpy.linalg.norm's sum over an axis of 3
+
+
 def edge_strain(positions: np.ndarray, panel: LipPanel) -> np.ndarray:
     """(F, E) each lip edge's length over its rest length, minus 1 (positive: stretched)."""
     # edge-major, as einsum laid out its (F, E) result: the means over edges then add the same
@@ -592,15 +602,17 @@ def _jitter(x: SignalInput) -> np.ndarray:
         acceleration = second_difference(x.positions[:, rows], x.times)
         return np.sqrt((acceleration**2).mean(axis=1))
     # a block of frames at a time (cache-sized temporaries), each with its neighbours: a frame's
-    # second difference reads the frames beside it, so every block's values are the whole run's.
+    # second difference reads the frames beside it, so every block's values are the whole run's
+    # (``second_difference``'s, one coordinate at a time).
     # Vertex-major, as numpy lays out second_difference's result from 4 frames on: the mean over
     # the vertices adds the same values in the same order as on the whole run, bit for bit
     acceleration = np.empty((len(rows), f)).T
     for frames in frame_blocks(f, 3 * len(rows), TEST_VALUES):
         first, last = max(frames.start - 1, 0), min(frames.stop + 1, f)
         first, last = max(0, min(first, last - 3)), min(f, max(last, first + 3))  # three frames at least
-        window = second_difference(x.positions[first:last, rows], x.times[first:last])
-        acceleration[frames] = window[frames.start - first:frames.stop - first]
+        magnitude = _acceleration_magnitude(per_axis(x.positions[first:last, rows]), x.times[first:last])
+        # second_difference's ends: the first and last frames take their neighbour's value
+        acceleration[frames] = magnitude[np.clip(np.arange(frames.start, frames.stop), 1, f - 2) - first - 1]
     return np.sqrt((acceleration**2).mean(axis=1))
 
 
