@@ -28,7 +28,7 @@ from faceinspect.errors import FaceinspectError
 from faceinspect.io.perceptual import PerceptualTable
 from faceinspect.metrics.aggregate import SyllableTable, per_syllable, variant_summary
 from faceinspect.metrics.agreement import agreement_for
-from faceinspect.metrics.errors import GroundTruthProbe
+from faceinspect.metrics.errors import GroundTruthProbe, ProbeRows, slit_gap
 from faceinspect.metrics.lips import LipRegions
 from faceinspect.metrics.signals import SIGNAL_NAMES, LipPanel, SignalInput, measure_signals
 from faceinspect.metrics.truth import OVER_SMOOTHED_TOLERANCE, TRUTH_ROUGHNESS, over_smoothed
@@ -152,14 +152,15 @@ class Engine:
         one_blas_thread()
         self._bindings: dict[tuple, Binding] = {}
         self._restricted: dict[tuple, Binding] = {}
+        self._rest_tiles: dict[int, np.ndarray] = {}
 
     def prepare_shared(self) -> Engine:
         """Compute now what every variant's run shares (bind context and closest elements, lip
         regions, ground truth and its roughness, the panel's rest geometry, every frame's
         control displacements): what a variant switch then need not wait for, and what a
         study's forked workers inherit instead of each computing it."""
-        _ = (self.scene.bind_context().closest, self.measured_vertices, self.probe, self.true_measured(slice(0, 1)),
-             self.all_control_displacements, self.panel, self.truth_roughness)
+        _ = (self.scene.bind_context().closest, self.measured_vertices, self.probe, self._true_measured_blocks,
+             self.probe_rows, self._true_slit_gap, self.all_control_displacements, self.panel, self.truth_roughness)
         return self
 
     @cached_property
@@ -201,22 +202,64 @@ class Engine:
         return s.head.vertices[None] + s.true_displacements(slice(None))
 
     @cached_property
-    def _true_measured_all(self) -> np.ndarray | None:
-        """(F, len(measured_vertices), 3) true positions of the vertices a run compares, every
-        frame: gathered once for every variant (the gather cost a run about as much as the
-        errors themselves); None when too big (then per chunk)."""
+    def chunks(self) -> list[slice]:
+        """The frames of a run's chunks, in order."""
+        n = self.scene.n_frames
+        return [slice(start, min(n, start + self.chunk)) for start in range(0, n, self.chunk)]
+
+    @cached_property
+    def _true_measured_blocks(self) -> dict[int, np.ndarray] | None:
+        """True positions of the vertices a run compares, one C-contiguous
+        ``(len(measured_vertices), frames, 3)`` block per chunk (by its first frame), laid out
+        vertex by vertex as a run's deformed positions are (``vertex_major``): gathered once for
+        every variant (the gather cost a run about as much as the errors themselves), and
+        contiguous because numpy subtracts a contiguous block about twice as fast as a slice
+        of a whole-run array; None when too big (then per chunk)."""
         s = self.scene
         if not s.has_ground_truth or s.n_frames * len(self.measured_vertices) * 24 > TRUTH_CACHE_BYTES:
             return None
-        measured = self.measured_vertices
-        return s.head.vertices[measured][None] + s.true_displacements_at(measured)
+        displacements = s.true_displacements_at(self.measured_vertices)
+        assert displacements is not None  # has_ground_truth checked it
+        blocks = {frames.start: vertex_major(displacements[frames]) for frames in self.chunks}
+        for frames in self.chunks:
+            blocks[frames.start] += self._rest_by_vertex(frames)
+        return blocks
+
+    def _rest_by_vertex(self, frames: slice) -> np.ndarray:
+        """``(len(measured_vertices), frames, 3)`` rest positions of the measured vertices repeated
+        over ``frames`` (one per chunk length, kept): added to a vertex-major block as one
+        contiguous addition rather than numpy's loop per row of three."""
+        count = frames.stop - frames.start
+        tile = self._rest_tiles.get(count)
+        if tile is None:
+            rest = self.scene.head.vertices[self.measured_vertices]
+            tile = self._rest_tiles[count] = np.tile(rest, count).reshape(len(rest), count, 3)
+        return tile
 
     def true_measured(self, frames: slice) -> np.ndarray:
-        """True positions of ``measured_vertices`` over ``frames``."""
-        cached = self._true_measured_all
-        if cached is not None:
-            return cached[frames]
-        return self.true_positions(frames)[:, self.measured_vertices]
+        """True positions ``(F, len(measured_vertices), 3)`` of ``measured_vertices`` over ``frames``
+        (a view, laid out vertex by vertex, when they are cached)."""
+        blocks = self._true_measured_blocks
+        if blocks is None:
+            return self.true_positions(frames)[:, self.measured_vertices]
+        block = blocks.get(frames.start)
+        if block is None or block.shape[1] != len(range(*frames.indices(self.scene.n_frames))) or frames.step not in (None, 1):
+            block = np.concatenate(list(blocks.values()), axis=1)[:, frames]
+        return block.transpose(1, 0, 2)
+
+    @cached_property
+    def probe_rows(self) -> ProbeRows | None:
+        """The probe's vertices as rows of ``measured_vertices`` (None without ground truth)."""
+        return None if self.probe is None else self.probe.rows(self.measured_vertices)
+
+    @cached_property
+    def _true_slit_gap(self) -> np.ndarray | None:
+        """(F,) the truth's slit gap, the denominator of every variant's aperture ratio: computed
+        once when the true positions are cached (else per chunk, with the errors)."""
+        rows = self.probe_rows
+        if rows is None or rows.slit_upper is None or self._true_measured_blocks is None:
+            return None
+        return np.concatenate([slit_gap(self.true_measured(frames), rows) for frames in self.chunks])
 
     @cached_property
     def truth_statistics(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -230,8 +273,7 @@ class Engine:
         rows = np.searchsorted(self.measured_vertices, self.roughness.vertices_needed)
         n = s.n_frames
         per_lip, summary = np.zeros((n, len(s.lip_control), 3)), np.zeros((n, 3))
-        for start in range(0, n, self.chunk):
-            frames = slice(start, min(n, start + self.chunk))
+        for frames in self.chunks:
             per_lip[frames], summary[frames] = self.regions.statistics(self.roughness(self.true_measured(frames)[:, rows]))
         return per_lip, summary
 
@@ -316,8 +358,7 @@ class Engine:
         local = {name: np.searchsorted(measured, idx) for name, idx in (
             ("rough", self.roughness.vertices_needed), ("control", s.projection[s.element_vertices]),
             ("panel", self.panel.vertices))}
-        rest = s.head.vertices[measured]
-        still = s.head.nape[measured]
+        still = np.flatnonzero(s.head.nape[measured])
         n = s.n_frames
         per_lip = np.zeros((n, len(s.lip_control), 3))
         summary = np.zeros((n, 3))
@@ -325,47 +366,58 @@ class Engine:
         panel_positions = np.zeros((n, len(self.panel.vertices), 3))
         errors: dict[str, np.ndarray] = {}
         per_lip_error = None
-        probe = self.probe
+        probe, probe_rows = self.probe, self.probe_rows
         if probe is not None:
             errors = {name: np.zeros(n) for name in probe.names}
             per_lip_error = np.zeros((n, len(s.lip_control)))
         seconds = {"deform": 0.0, "measure": 0.0, "signals": 0.0}  # summed over threads
         chunk_signals: dict[int, dict[str, np.ndarray]] = {}  # by first frame: the frame-local panel signals
+        # the engine's caches every chunk reads, filled here once (once per scene) rather than by
+        # whichever of the chunks' threads comes first
         truth_roughness = self.truth_roughness
-        control_all = self.all_control_displacements  # the engine's caches every chunk reads,
-        if probe is not None:  # filled here once rather than by whichever thread comes first
-            _ = self._true_measured_all
-        truth = self.truth_statistics  # once per scene, before the chunks' threads start
+        control_all = self.all_control_displacements
+        true_gap = self._true_slit_gap if probe is not None else None
+        rest = {frames.stop - frames.start: self._rest_by_vertex(frames) for frames in self.chunks}
+        truth = self.truth_statistics
+        # every row of the deformed head is an animated vertex, whose error the mean vertex error
+        # adds up, or a nape vertex, left at its rest position: a finite mean error then says the
+        # whole chunk is finite, and its sum (a pass over every position) is not needed
+        head_in_errors = (probe_rows is not None and len(np.union1d(probe_rows.animated, still)) == len(measured)
+                          and bool(np.isfinite(s.head.vertices[measured[still]]).all()))
 
         def measure_chunk(frames: slice) -> tuple[float, float, float]:
             if cancelled is not None and cancelled():
                 raise Cancelled(variant.label)
             t1 = time.perf_counter()
             control = control_all[frames]
-            disp = binding.deform(control)
-            disp[:, still] = 0.0
-            positions = rest[None] + disp
+            # (measured, F, 3): every step below reads each vertex's frames as one contiguous run
+            by_vertex = vertex_major(binding.deform(control))
+            by_vertex[still] = 0.0
+            residual[frames] = control_residual(by_vertex[local["control"]], control[:, s.element_vertices])
+            positions = np.add(by_vertex, rest[frames.stop - frames.start], out=by_vertex).transpose(1, 0, 2)  # (F, measured, 3)
             panel_positions[frames] = positions[:, local["panel"]]
             t2 = time.perf_counter()
             rough = self.roughness(positions[:, local["rough"]])
             per_lip[frames], summary[frames] = self.regions.statistics(rough)
-            residual[frames] = np.linalg.norm(disp[:, local["control"]] - control[:, s.element_vertices], axis=2).max(axis=1)
             if probe is not None:
-                frame_errors, lip_error = probe.measure_rows(positions, measured, self.true_measured(frames))
+                assert probe_rows is not None and per_lip_error is not None  # made with the probe
+                frame_errors, lip_error = probe.measure_rows(positions, probe_rows, self.true_measured(frames),
+                                                             None if true_gap is None else true_gap[frames])
                 for name, values in frame_errors.items():
                     errors[name][frames] = values
-                assert per_lip_error is not None  # allocated with the probe
                 per_lip_error[frames] = lip_error
-            check_finite_chunk(variant.label, frames, {
-                "the deformed head": positions, "roughness": summary[frames], "control residual": residual[frames],
-                **{name: values[frames] for name, values in errors.items()}})
+            checked = {"roughness": summary[frames], "control residual": residual[frames],
+                       **{name: values[frames] for name, values in errors.items()}}
+            if not (head_in_errors and np.isfinite(errors["mve_mm"][frames]).all()):
+                checked = {"the deformed head": positions, **checked}  # first, as the first thing that went wrong
+            check_finite_chunk(variant.label, frames, checked)
             t3 = time.perf_counter()
             chunk_signals[frames.start] = measure_signals(SignalInput(
                 self.panel, panel_positions[frames], s.times[frames], summary[frames, 2],
                 None if truth_roughness is None else truth_roughness[frames]), frame_local=True)
             return t2 - t1, t3 - t2, time.perf_counter() - t3
 
-        chunks = [slice(start, min(n, start + self.chunk)) for start in range(0, n, self.chunk)]
+        chunks = self.chunks
         for frames, (deform_s, measure_s, signals_s) in _each_done(measure_chunk, chunks, self.threads):
             seconds["deform"] += deform_s
             seconds["measure"] += measure_s
@@ -407,3 +459,27 @@ def _each_done(function: Callable[[slice], T], chunks: list[slice], threads: int
         finally:
             for future in futures:
                 future.cancel()
+
+
+def vertex_major(displacements: np.ndarray) -> np.ndarray:
+    """``(F, n, 3)`` displacements as a C-contiguous ``(n, F, 3)`` array: a view when they are
+    already laid out so (a linear binding's product is), else a copy. Owned by the caller, who
+    may write into it as a run does."""
+    by_vertex = displacements.transpose(1, 0, 2)
+    if by_vertex.flags.c_contiguous:
+        return by_vertex
+    if not displacements.flags.c_contiguous:
+        return np.ascontiguousarray(by_vertex)
+    # each vertex's three components moved as one item: numpy otherwise copies them one at a
+    # time in a loop per row of three, twice as slow (20 rather than 40 ms for the default truth)
+    triples = displacements.view(np.dtype((np.void, 3 * displacements.itemsize)))[..., 0]  # (F, n)
+    return np.ascontiguousarray(triples.T)[..., None].view(displacements.dtype)
+
+
+def control_residual(by_vertex: np.ndarray, control: np.ndarray) -> np.ndarray:
+    """(F,) largest distance between the displacements ``by_vertex`` ``(c, F, 3)`` of the
+    control points' head vertices and the control displacements ``control`` ``(F, c, 3)``; the
+    squares summed in ``numpy.linalg.norm``'s order, so bitwise its result."""
+    difference = by_vertex - control.transpose(1, 0, 2)
+    np.multiply(difference, difference, out=difference)
+    return np.sqrt((difference[..., 0] + difference[..., 1]) + difference[..., 2]).max(axis=0)
