@@ -12,7 +12,7 @@ import numpy as np
 from faceinspect.errors import check_name
 from faceinspect.geometry.geodesic import edge_geodesics
 from faceinspect.geometry.topology import mean_edge_length
-from faceinspect.geometry.triangles import plane_barycentrics, point_triangle_distance
+from faceinspect.geometry.triangles import lengths, plane_barycentrics, point_triangle_distance
 
 DISCONTINUITIES = ("geodesic", "mask", "none")
 INSIDE_EPS = 1e-9
@@ -214,13 +214,6 @@ class BindContext:
         best = np.argmin(np.where(tied, candidates, np.iinfo(candidates.dtype).max), axis=1)
         best_e = np.where(np.isfinite(best_d), candidates[np.arange(len(block)), best], -1)
         return best_e, best_d
-
-
-def lengths(offsets: np.ndarray) -> np.ndarray:
-    """``np.linalg.norm(offsets, axis=-1)`` for a last axis of 3, bitwise, as whole-array
-    arithmetic on the components (numpy's reduction over an axis of 3 loops per row)."""
-    x, y, z = offsets[..., 0], offsets[..., 1], offsets[..., 2]
-    return np.sqrt(x * x + y * y + z * z)
 
 
 def nearest_corner(per_point: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from faceinspect.geometry.triangles import TriangleMesh
+from faceinspect.geometry.triangles import TriangleMesh, lengths
 from faceinspect.io.blendshapes import Blendshapes, arkit_name
 from faceinspect.io.mesh import Accessory, HeadMesh
 from faceinspect.metrics.signals import TeethPiece
@@ -62,9 +62,8 @@ def aligned_shapes(own: Blendshapes | None, names: tuple[str, ...], n_vertices: 
     if all(r is None for r in rows):
         return None
     dense = np.zeros((len(names), 3 * n_vertices))
-    for i, r in enumerate(rows):
-        if r is not None:
-            dense[i] = own.matrix[r].toarray().ravel()
+    found = [(i, r) for i, r in enumerate(rows) if r is not None]
+    dense[[i for i, _ in found]] = own.matrix[[r for _, r in found]].toarray()  # one gather, not one per shape
     return sp.csr_matrix(dense)
 
 
@@ -82,15 +81,16 @@ def rig_accessory(accessory: Accessory, head: HeadMesh, shapes: Blendshapes | No
             jaw = amount > JAW_FRACTION * amount.max()
         except KeyError:
             jaw = None
-        stillness = np.linalg.norm(shapes.matrix.toarray().reshape(len(shapes.names), -1, 3), axis=2).sum(axis=0)
+        all_deltas = shapes.matrix.toarray().reshape(len(shapes.names), -1, 3)  # (k, n, 3)
+        stillness = lengths(all_deltas).sum(axis=0)
     if own is not None and shapes is not None:
-        head_deltas = shapes.matrix.toarray().reshape(len(shapes.names), -1, 3)[:, movable]  # (k, m, 3)
+        head_deltas = all_deltas[:, movable]  # (k, m, 3)
         own_deltas = own.toarray().reshape(len(shapes.names), n, 3)
     for p in range(piece.max() + 1):
         members = piece == p
         if own is not None and np.abs(own_deltas[:, members]).max() > 0:
             piece_motion = own_deltas[:, members].mean(axis=1)  # (k, 3)
-            mismatch = np.linalg.norm(head_deltas - piece_motion[:, None, :], axis=2).sum(axis=0)
+            mismatch = lengths(head_deltas - piece_motion[:, None, :]).sum(axis=0)
             anchors.append(movable[np.argsort(mismatch)[:ANCHORS]])
         else:  # the head vertices closest to the piece's surface (the gums, the eye socket)
             gap = cKDTree(accessory.vertices[members]).query(head.vertices[movable])[0]

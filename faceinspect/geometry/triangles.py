@@ -78,6 +78,17 @@ def dot3(u: Components, v: Components) -> np.ndarray:
     return (u[0] * v[0] + u[2] * v[2]) + u[1] * v[1]
 
 
+def norm3(u: Components) -> np.ndarray:
+    """``|u|`` from components, summed as ``numpy.linalg.norm`` sums over an axis of 3,
+    ``(u0² + u1²) + u2²``: its values, bit for bit, without the per-row loop."""
+    return np.sqrt((u[0] * u[0] + u[1] * u[1]) + u[2] * u[2])
+
+
+def lengths(u: np.ndarray) -> np.ndarray:
+    """``np.linalg.norm(u, axis=-1)`` for ``u`` ``(..., 3)``, bitwise (``norm3``)."""
+    return norm3(components(u))
+
+
 def minus(u: Components, v: Components) -> Components:
     return u[0] - v[0], u[1] - v[1], u[2] - v[2]
 

@@ -29,6 +29,7 @@ from faceinspect.geometry.triangles import (
     degenerate,
     dot3,
     minus,
+    norm3,
     point_triangle_distance,
     point_triangle_distances,
     triangle_areas,
@@ -240,11 +241,6 @@ def cross(u: Components, v: Components) -> Components:
     return u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]
 
 
-def norm(u: Components) -> np.ndarray:
-    """``|u|`` from components, summed as ``numpy.linalg.norm`` sums over an axis of 3."""
-    return np.sqrt((u[0] * u[0] + u[1] * u[1]) + u[2] * u[2])
-
-
 def segments_cross_triangles(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """(k,) whether segment ``pq`` passes through triangle ``abc`` (Möller–Trumbore with the
     ray parameter limited to the segment); a segment in the triangle's plane does not."""
@@ -257,7 +253,7 @@ def segments_cross(p: Components, q: Components, a: Components, b: Components, c
     e1, e2 = minus(b, a), minus(c, a)
     h = cross(direction, e2)
     det = dot3(e1, h)
-    ok = np.abs(det) > 1e-12 * np.maximum(norm(e1) * norm(e2), 1e-300) * norm(direction)
+    ok = np.abs(det) > 1e-12 * np.maximum(norm3(e1) * norm3(e2), 1e-300) * norm3(direction)
     inv = np.divide(1.0, det, out=np.zeros_like(det), where=ok)
     s = minus(p, a)
     u = dot3(s, h) * inv
