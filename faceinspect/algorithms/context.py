@@ -17,7 +17,7 @@ from faceinspect.geometry.triangles import lengths, plane_barycentrics, point_tr
 DISCONTINUITIES = ("geodesic", "mask", "none")
 INSIDE_EPS = 1e-9
 TIE = 1e-12  # relative: distances this close count as equal
-CLOSEST_CANDIDATES = 24  # elements tried first per vertex, by a lower bound of their distance
+CLOSEST_CANDIDATES = 16  # elements tried first per vertex, by a lower bound of their distance (fastest of 8-32)
 ELEMENT_TABLE_BYTES = 64 << 20  # vertex-element distances and reachability kept for every variant up to this size
 
 
