@@ -13,7 +13,7 @@ frame is then measured with array operations over those pairs.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,11 +23,17 @@ from scipy.spatial import cKDTree
 
 from faceinspect.geometry.topology import cross3
 from faceinspect.geometry.triangles import (
+    Components,
     TriangleMesh,
+    components,
     degenerate,
-    plane_barycentrics,
+    dot3,
+    minus,
+    norm3,
     point_triangle_distance,
+    point_triangle_distances,
     triangle_areas,
+    well_shaped,
 )
 from faceinspect.metrics.truth import ROUGHNESS_MINUS_TRUTH
 
@@ -37,7 +43,21 @@ SLIT_REACH = 3.0  # head units: slit vertices farther than this beyond the small
 CROSSING_REACH = 2.0  # triangle pairs whose centroids are within this many mean lip edges at rest may cross
 SEPARATION_RINGS = 3  # a vertex and a triangle within this many edge rings are joined by the mesh (mouth corners)
 TEETH_CANDIDATES = 8  # teeth triangles (nearest centres) a lip vertex is measured against
-FRAME_BLOCK = 64  # frames measured at once by the pairwise tests (bounded memory on long takes)
+# values per temporary array of a per-frame test (frames x pairs, frames x vertices): the frames
+# are measured a block at a time, so that a block's temporaries stay in the processor's cache
+# (bounded memory on long takes, too). The distance queries hold some forty temporaries at once,
+# the box and clearance tests and the edge lengths a few (measured: 2-3x cheaper than whole
+# chunks of 128 frames, and than blocks twice as large)
+QUERY_VALUES = 8192
+TEST_VALUES = 32768
+FRAME_BLOCK = 64  # frames of one crossing_area block (its exact test is some hundred small array operations)
+
+
+def frame_blocks(frames: int, width: int, values: int) -> Iterator[slice]:
+    """Slices of ``frames`` frames (or other rows), each of about ``values`` values when a frame
+    has ``width``."""
+    step = max(1, values // max(width, 1))
+    return (slice(start, min(frames, start + step)) for start in range(0, frames, step))
 
 
 @dataclass(frozen=True)
@@ -182,90 +202,137 @@ def _slit_geometry(rest, faces, rows, side, edges, rest_lengths, width_axis):
 # -- per-frame geometry, vectorised over frames and pairs ----------------------------------------
 def slit_gap(positions: np.ndarray, faces: np.ndarray, points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """(F,) smallest distance from a slit vertex to a triangle of the other lip
-    (docs/metrics.md#lip-closure): ``min over (v, T) of |v - closest point of T|``."""
+    (docs/metrics.md#lip-closure): ``min over (v, T) of |v - closest point of T|``.
+
+    The pairs are gathered from per-axis positions, ``(f, pairs)`` arrays one coordinate each:
+    the same arithmetic as on ``(f, K, candidates, 3, 3)`` corners, several times cheaper."""
     out = np.empty(len(positions))
-    corner_rows = faces[triangles]  # (K, candidates, 3)
-    for start in range(0, len(positions), FRAME_BLOCK):
-        block = positions[start:start + FRAME_BLOCK]
-        corners = block[:, corner_rows]  # (f, K, candidates, 3, 3)
-        distance = point_triangle_distance(block[:, points, None], corners[..., 0, :], corners[..., 1, :], corners[..., 2, :])
-        out[start:start + len(block)] = distance.reshape(len(block), -1).min(axis=1)
+    point_of = np.repeat(points, triangles.shape[1])
+    corner_rows = faces[triangles.ravel()]  # (pairs, 3)
+    for block in frame_blocks(len(positions), len(point_of), QUERY_VALUES):
+        axes = per_axis(positions[block])
+        point = gathered(axes, point_of)
+        a, b, c = (gathered(axes, corner_rows[:, i]) for i in range(3))
+        out[block] = point_triangle_distances(point, a, b, c).min(axis=1)
     return out
+
+
+def per_axis(positions: np.ndarray) -> Components:
+    """``positions`` ``(f, n, 3)`` as three contiguous ``(f, n)`` coordinate arrays."""
+    x, y, z = np.ascontiguousarray(np.moveaxis(positions, 2, 0))
+    return x, y, z
+
+
+def gathered(axes: Components, rows: np.ndarray) -> Components:
+    """The coordinates of the ``rows`` of ``per_axis`` positions, ``(f, len(rows))`` each."""
+    return axes[0][:, rows], axes[1][:, rows], axes[2][:, rows]
+
+
+Triangles = tuple[Components, Components, Components]  # the three corners of triangles, as components
+
+
+def triangle_corners(triangles: np.ndarray) -> Triangles:
+    """Triangles ``(k, 3, 3)`` as the components of their three corners."""
+    return components(triangles[:, 0]), components(triangles[:, 1]), components(triangles[:, 2])
+
+
+def cross(u: Components, v: Components) -> Components:
+    """``u x v`` from components, ``cross3``'s arithmetic."""
+    return u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]
 
 
 def segments_cross_triangles(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
     """(k,) whether segment ``pq`` passes through triangle ``abc`` (Möller–Trumbore with the
     ray parameter limited to the segment); a segment in the triangle's plane does not."""
-    direction = q - p
-    e1, e2 = b - a, c - a
-    h = cross3(direction, e2)
-    det = np.einsum("ij,ij->i", e1, h)
-    ok = np.abs(det) > 1e-12 * np.maximum(np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1), 1e-300) \
-        * np.linalg.norm(direction, axis=1)
+    return segments_cross(components(p), components(q), components(a), components(b), components(c))
+
+
+def segments_cross(p: Components, q: Components, a: Components, b: Components, c: Components) -> np.ndarray:
+    """``segments_cross_triangles`` of segments and triangles given as components."""
+    direction = minus(q, p)
+    e1, e2 = minus(b, a), minus(c, a)
+    h = cross(direction, e2)
+    det = dot3(e1, h)
+    ok = np.abs(det) > 1e-12 * np.maximum(norm3(e1) * norm3(e2), 1e-300) * norm3(direction)
     inv = np.divide(1.0, det, out=np.zeros_like(det), where=ok)
-    s = p - a
-    u = np.einsum("ij,ij->i", s, h) * inv
-    qv = cross3(s, e1)
-    v = np.einsum("ij,ij->i", direction, qv) * inv
-    t = np.einsum("ij,ij->i", e2, qv) * inv
+    s = minus(p, a)
+    u = dot3(s, h) * inv
+    qv = cross(s, e1)
+    v = dot3(direction, qv) * inv
+    t = dot3(e2, qv) * inv
     return ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t <= 1)
 
 
-def plane_sides(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(k, 3)`` signed distances, times the normal's length, of the three ``points[i]`` to
-    the plane of ``triangles[i]`` (both ``(k, 3, 3)``), and ``(k,)`` a margin below which such a
-    value is taken as on the plane (a billionth of the pair's size: far above rounding)."""
-    normal = cross3(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
-    offsets = points - triangles[:, :1]
-    side = np.einsum("pik,pk->pi", offsets, normal)
-    size = largest_entry(np.abs(offsets)) + largest_entry(np.abs(triangles - triangles[:, :1]))
-    return side, 1e-9 * size * np.sqrt(np.einsum("pk,pk->p", normal, normal))
+def plane_sides(points: Triangles, triangles: Triangles) -> tuple[Components, np.ndarray]:
+    """The signed distances, times the normal's length, of the three corners ``points`` to the
+    planes of ``triangles`` (pair by pair), and ``(k,)`` a margin below which such a value is
+    taken as on the plane (a billionth of the pair's size: far above rounding)."""
+    t0, t1, t2 = triangles
+    normal = cross(minus(t1, t0), minus(t2, t0))
+    offsets = [minus(corner, t0) for corner in points]
+    side = (dot3(offsets[0], normal), dot3(offsets[1], normal), dot3(offsets[2], normal))
+    size = largest([np.abs(x) for offset in offsets for x in offset]) \
+        + largest([np.abs(x) for edge in (minus(t1, t0), minus(t2, t0)) for x in edge])
+    return side, 1e-9 * size * np.sqrt(dot3(normal, normal))
 
 
-def largest_entry(values: np.ndarray) -> np.ndarray:
-    """(k,) the largest of each ``values[i]`` (any trailing shape), one column at a time: a
-    reduction over a few trailing entries costs numpy a loop per row, several times more."""
-    columns = values.reshape(len(values), -1) if len(values) else np.zeros((0, 1))
-    out = columns[:, 0].copy()
-    for i in range(1, columns.shape[1]):
-        np.maximum(out, columns[:, i], out=out)
+def largest(values: list[np.ndarray]) -> np.ndarray:
+    """The elementwise largest of ``values`` (arrays of one shape)."""
+    out = values[0].copy()
+    for value in values[1:]:
+        np.maximum(out, value, out=out)
     return out
 
 
-def smallest_of_three(values: np.ndarray) -> np.ndarray:
-    """``values.min(axis=-1)`` for a last axis of 3, as whole-array minima."""
-    return np.minimum(np.minimum(values[..., 0], values[..., 1]), values[..., 2])
+def spans(side: Components, margin: np.ndarray) -> np.ndarray:
+    """Whether three signed plane distances are not all on one side, within ``margin``."""
+    return (np.minimum(np.minimum(side[0], side[1]), side[2]) <= margin) \
+        & (np.maximum(np.maximum(side[0], side[1]), side[2]) >= -margin)
 
 
-def largest_of_three(values: np.ndarray) -> np.ndarray:
-    """``values.max(axis=-1)`` for a last axis of 3, as whole-array maxima."""
-    return np.maximum(np.maximum(values[..., 0], values[..., 1]), values[..., 2])
+def rows_of(u: Components, rows: np.ndarray | tuple[np.ndarray, np.ndarray]) -> Components:
+    """The ``rows`` (an index, or frame and column indices) of vectors given as components."""
+    return u[0][rows], u[1][rows], u[2][rows]
+
+
+def subset(triangles: Triangles, rows: np.ndarray | tuple[np.ndarray, np.ndarray]) -> Triangles:
+    """The ``rows`` of triangles given as components."""
+    return rows_of(triangles[0], rows), rows_of(triangles[1], rows), rows_of(triangles[2], rows)
 
 
 def triangles_intersect(first: np.ndarray, second: np.ndarray) -> np.ndarray:
     """(k,) whether triangle ``first[i]`` ``(k, 3, 3)`` intersects ``second[i]``: some edge of
-    one passes through the other (two triangles in general position cross exactly then).
+    one passes through the other (two triangles in general position cross exactly then)."""
+    return triangles_cross(triangle_corners(first), triangle_corners(second))
+
+
+def triangles_cross(first: Triangles, second: Triangles) -> np.ndarray:
+    """``triangles_intersect`` of triangles given as components.
 
     An edge can pass through a triangle only if its ends are not both on one side of the
-    triangle's plane, and then each triangle has points on the other's plane: the segment test
-    runs only on the edges whose ends straddle the plane, within a margin (``plane_sides``),
-    of pairs where both triangles do."""
+    triangle's plane, and then each triangle has points on the other's plane: the second
+    triangle's sides are measured only where the first's corners span its plane, within a margin
+    (``plane_sides``), and the segment test runs only on the edges whose ends straddle the plane,
+    of pairs where both triangles do. Each pair's values are its own: measuring fewer pairs
+    changes none of them."""
+    hit = np.zeros(len(first[0][0]), bool)
     first_sides, first_margin = plane_sides(first, second)  # first's corners against second's plane
-    second_sides, second_margin = plane_sides(second, first)
-
-    def spans(side, margin):
-        return (smallest_of_three(side) <= margin) & (largest_of_three(side) >= -margin)
-
-    hit = np.zeros(len(first), bool)
-    both = np.flatnonzero(spans(first_sides, first_margin) & spans(second_sides, second_margin))
-    for edge_of, other, side, margin in ((first, second, first_sides, first_margin),
-                                         (second, first, second_sides, second_margin)):
-        sides, margins = side[both], margin[both]
+    spanning = np.flatnonzero(spans(first_sides, first_margin))
+    second_sides, second_margin = plane_sides(subset(second, spanning), subset(first, spanning))
+    kept = spans(second_sides, second_margin)
+    both = spanning[kept]
+    if not len(both):
+        return hit
+    first_at, second_at = subset(first, both), subset(second, both)
+    measured = ((first_at, second_at, rows_of(first_sides, both), first_margin[both]),
+                (second_at, first_at, rows_of(second_sides, kept), second_margin[kept]))
+    for edge_of, other, sides, margins in measured:
         for i, j in ((0, 1), (1, 2), (2, 0)):
-            first_end, second_end = sides[:, i], sides[:, j]
-            test = both[(np.minimum(first_end, second_end) <= margins) & (np.maximum(first_end, second_end) >= -margins)]
-            corners = other[test]
-            hit[test] |= segments_cross_triangles(edge_of[test, i], edge_of[test, j], corners[:, 0], corners[:, 1], corners[:, 2])
+            first_end, second_end = sides[i], sides[j]
+            straddle = (np.minimum(first_end, second_end) <= margins) & (np.maximum(first_end, second_end) >= -margins)
+            test = np.flatnonzero(straddle)
+            if len(test):
+                hit[both[test]] |= segments_cross(rows_of(edge_of[i], test), rows_of(edge_of[j], test), *subset(other, test))
     return hit
 
 
@@ -273,9 +340,18 @@ def overlapping_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tupl
     """Frames and pairs (index arrays) where the bounding boxes ``lo``, ``hi`` ``(f, T, 3)`` of
     both triangles of a pair overlap on every axis: one axis at a time, each on the pairs the
     previous ones kept, the most selective first (the lips' vertical axis, 1)."""
-    first, second = pairs[:, 0], pairs[:, 1]
-    lo_1, hi_1 = np.ascontiguousarray(lo[..., 1]), np.ascontiguousarray(hi[..., 1])
-    frame_of, pair_of = np.nonzero((lo_1[:, first] <= hi_1[:, second]) & (lo_1[:, second] <= hi_1[:, first]))
+    first, second = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
+    # the first axis on every pair, triangle-major (a pair's frames are one row: gathering rows
+    # copies them whole) and a few pairs at a time (``frame_blocks``); the frames and pairs kept
+    # are in no particular order
+    lo_1, hi_1 = np.ascontiguousarray(lo[..., 1].T), np.ascontiguousarray(hi[..., 1].T)
+    found = []
+    for block in frame_blocks(len(pairs), len(lo), TEST_VALUES):
+        a, b = first[block], second[block]
+        pairs_kept, frames = np.nonzero((lo_1[a] <= hi_1[b]) & (lo_1[b] <= hi_1[a]))
+        found.append((frames, pairs_kept + block.start))
+    frame_of = np.concatenate([f for f, _ in found]) if found else np.zeros(0, int)
+    pair_of = np.concatenate([p for _, p in found]) if found else np.zeros(0, int)
     for axis in (2, 0):
         a, b = first[pair_of], second[pair_of]
         keep = (lo[frame_of, a, axis] <= hi[frame_of, b, axis]) & (lo[frame_of, b, axis] <= hi[frame_of, a, axis])
@@ -289,21 +365,31 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
     out = np.zeros(len(positions))
     if not len(pairs):
         return out
-    for start in range(0, len(positions), FRAME_BLOCK):
-        block = positions[start:start + FRAME_BLOCK]
+    # only the triangles of some pair are measured, renumbered in order (the same triangles'
+    # areas are then added in the same order)
+    used, renumbered = np.unique(pairs, return_inverse=True)
+    pairs, faces = renumbered.reshape(pairs.shape), faces[used]
+    n = len(faces)
+    for frames in frame_blocks(len(positions), 1, FRAME_BLOCK):
+        block = positions[frames]
         f = len(block)
-        corners = block[:, faces]  # (f, T, 3, 3)
+        axes = per_axis(block)
+        corner = [gathered(axes, faces[:, i]) for i in range(3)]  # (f, n) per corner and axis
         # only pairs whose bounding boxes overlap can intersect: the exact test runs on those
-        a, b, c = corners[:, :, 0], corners[:, :, 1], corners[:, :, 2]  # (as whole-array extremes, not a reduction over 3)
-        frame_of, pair_of = overlapping_boxes(np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c), pairs)
-        hit = triangles_intersect(corners[frame_of, pairs[pair_of, 0]], corners[frame_of, pairs[pair_of, 1]])
+        # (the boxes axis by axis, (3, f, n) arrays seen as (f, n, 3))
+        lo, hi = np.empty((3, f, n)), np.empty((3, f, n))
+        for k in range(3):
+            np.minimum(np.minimum(corner[0][k], corner[1][k]), corner[2][k], out=lo[k])
+            np.maximum(np.maximum(corner[0][k], corner[1][k]), corner[2][k], out=hi[k])
+        frame_of, pair_of = overlapping_boxes(np.moveaxis(lo, 0, -1), np.moveaxis(hi, 0, -1), pairs)
+        corners = (corner[0], corner[1], corner[2])
+        hit = triangles_cross(subset(corners, (frame_of, pairs[pair_of, 0])), subset(corners, (frame_of, pairs[pair_of, 1])))
         frame_hit = frame_of[hit]
-        involved = np.unique(np.concatenate([frame_hit * len(faces) + pairs[pair_of[hit], 0],
-                                             frame_hit * len(faces) + pairs[pair_of[hit], 1]]))
-        triangle = corners[involved // len(faces), involved % len(faces)]  # (not a reshape: corners is a strided gather)
+        involved = np.unique(np.concatenate([frame_hit * n + pairs[pair_of[hit], 0], frame_hit * n + pairs[pair_of[hit], 1]]))
+        triangle = block[(involved // n)[:, None], faces[involved % n]]  # (k, 3, 3)
         normal = cross3(triangle[:, 1] - triangle[:, 0], triangle[:, 2] - triangle[:, 0])
         area = 0.5 * np.sqrt(np.einsum("pk,pk->p", normal, normal))
-        out[start:start + f] = 0.5 * np.bincount(involved // len(faces), area, minlength=f)
+        out[frames] = 0.5 * np.bincount(involved // n, area, minlength=f)
     return out
 
 
@@ -328,17 +414,32 @@ def depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
 def _depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
     depth = np.zeros(len(points))
     k = min(TEETH_CANDIDATES, len(mesh.faces))
-    nearest = np.asarray(mesh.centre_tree.query(points, k=k)[1]).reshape(len(points), k)
-    corners = mesh.triangles[nearest.ravel()]
-    repeated = np.repeat(points, k, axis=0)
-    coordinates = plane_barycentrics(repeated, corners[:, 0], corners[:, 1], corners[:, 2])
-    inside = (coordinates[:, 0] >= 0) & (coordinates[:, 1] >= 0) & (coordinates[:, 2] >= 0)
-    signed = np.einsum("ij,ij->i", repeated - corners[:, 0], mesh.face_normals[nearest.ravel()])
-    distance = np.where(inside, np.abs(signed), np.inf).reshape(len(points), k)
+    nearest = np.asarray(mesh.centre_tree.query(points, k=k)[1]).reshape(len(points), k)  # (n, k) arrays below
+    # the piece is rigid: its triangles' edges and Gram matrices are computed once per call, on
+    # its few triangles, and gathered, rather than per (point, candidate) pair (the same values)
+    triangles = mesh.triangles
+    a, b, c = (components(triangles[:, i]) for i in range(3))
+    e1, e2 = minus(b, a), minus(c, a)
+    d11, d12, d22 = dot3(e1, e1), dot3(e1, e2), dot3(e2, e2)
+    det = d11 * d22 - d12 * d12
+    ok = well_shaped(det, d11, d22)
+    safe = np.where(ok, det, 1.0)
+    normal = components(mesh.face_normals)
+    p = (points[:, :1], points[:, 1:2], points[:, 2:])  # (n, 1): against each candidate
+    d = (p[0] - a[0][nearest], p[1] - a[1][nearest], p[2] - a[2][nearest])
+    dp1, dp2 = dot3(d, tuple(x[nearest] for x in e1)), dot3(d, tuple(x[nearest] for x in e2))
+    d11, d12, d22, safe = d11[nearest], d12[nearest], d22[nearest], safe[nearest]
+    l1 = (d22 * dp1 - d12 * dp2) / safe
+    l2 = (d11 * dp2 - d12 * dp1) / safe
+    # plane_barycentrics' coordinates, >= 0 inside; a degenerate triangle's are its nearest
+    # corner's (1, 0, 0 in some order), inside too
+    inside = ~ok[nearest] | ((1.0 - l1 - l2 >= 0) & (l1 >= 0) & (l2 >= 0))
+    signed = dot3(d, tuple(x[nearest] for x in normal))
+    distance = np.where(inside, np.abs(signed), np.inf)
     best = np.argmin(distance, axis=1)
     rows = np.arange(len(points))
     found = np.isfinite(distance[rows, best])
-    depth[found] = np.maximum(0.0, -signed.reshape(len(points), k)[rows, best][found])
+    depth[found] = np.maximum(0.0, -signed[rows, best][found])
     return depth
 
 
@@ -359,22 +460,36 @@ def teeth_penetration(positions: np.ndarray, panel: LipPanel) -> tuple[np.ndarra
     f = len(positions)
     rows = panel.lip_rows
     depth = np.zeros((f, len(rows)))
-    rest = panel.rest[rows]
-    lips = positions[:, rows]
-    for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
-        shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (F, 3)
-        local = lips - shift[:, None, :]
-        # only a vertex that moved, relative to the piece, at least its clearance can be behind it
-        # (the margin, a billionth of the piece's size, is far above rounding)
-        clearance = np.zeros(len(rows)) if piece.clearance is None else piece.clearance
-        margin = 1e-9 * float(np.linalg.norm(np.ptp(piece.mesh.bounds, axis=0)))
-        offset = local - rest[None]
-        # the norm component by component (numpy's over an axis of 3 loops per row; the same sum)
-        moved = np.sqrt(offset[..., 0] * offset[..., 0] + offset[..., 1] * offset[..., 1] + offset[..., 2] * offset[..., 2])
-        frame_of, vertex_of = np.nonzero(moved >= clearance[None] - margin)
-        piece_depth = depth_behind(local[frame_of, vertex_of], piece.mesh)
-        depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], piece_depth)
+    for frames in frame_blocks(f, len(rows), TEST_VALUES):
+        for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
+            _deepen(depth[frames], positions[frames], panel, piece, anchor_rows)
     return depth.max(axis=1), ((depth > 0) * panel.vertex_area[rows]).sum(axis=1)
+
+
+def _deepen(depth: np.ndarray, positions: np.ndarray, panel: LipPanel, piece: TeethPiece, anchor_rows: np.ndarray) -> None:
+    """Raise ``depth`` ``(f, V)`` of the lip vertices to their depth behind ``piece``."""
+    rows = panel.lip_rows
+    rest = panel.rest[rows]
+    shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (f, 3)
+    local = tuple(positions[:, rows, i] - shift[:, i, None] for i in range(3))  # (f, V) each
+    # behind a tooth is within its bounds (``depth_behind``), and only a vertex that moved,
+    # relative to the piece, at least its clearance can be behind it (the margin, a billionth of
+    # the piece's size, is far above rounding): the depth is measured on the few that are both,
+    # the clearance tested on the vertices in the box
+    clearance = np.zeros(len(rows)) if piece.clearance is None else piece.clearance
+    margin = 1e-9 * float(np.linalg.norm(np.ptp(piece.mesh.bounds, axis=0)))
+    lo, hi = piece.mesh.bounds
+    boxed = (local[0] >= lo[0]) & (local[0] <= hi[0])
+    for i in (1, 2):
+        boxed &= (local[i] >= lo[i]) & (local[i] <= hi[i])
+    frame_of, vertex_of = np.nonzero(boxed)
+    points = np.stack([local[i][frame_of, vertex_of] for i in range(3)], axis=1)
+    offset = points - rest[vertex_of]
+    moved = np.sqrt(offset[:, 0] * offset[:, 0] + offset[:, 1] * offset[:, 1] + offset[:, 2] * offset[:, 2])
+    near = np.flatnonzero(moved >= clearance[vertex_of] - margin)
+    if len(near):
+        frame_of, vertex_of = frame_of[near], vertex_of[near]
+        depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], _depth_behind(points[near], piece.mesh))
 
 
 def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -393,10 +508,27 @@ def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
     return np.concatenate([magnitude[:1], magnitude, magnitude[-1:]])
 
 
+def _acceleration_magnitude(axes: Components, times: np.ndarray) -> np.ndarray:
+    """(f - 2, V) ``second_difference``'s magnitudes at the inner frames of ``axes`` (``(f, V)``
+    coordinates, f >= 3): the same arithmetic, one coordinate at a time."""
+    t = np.asarray(times, float)
+    dt = np.maximum(np.diff(t), 1e-12)[:, None]
+    span = np.maximum(t[2:] - t[:-2], 1e-12)[:, None]
+    x, y, z = (2.0 * np.diff(np.diff(axis, axis=0) / dt, axis=0) / span for axis in axes)
+    return np.sqrt((x * x + y * y) + z * z)  # numpy.linalg.norm's sum over an axis of 3
+
+
 def edge_strain(positions: np.ndarray, panel: LipPanel) -> np.ndarray:
     """(F, E) each lip edge's length over its rest length, minus 1 (positive: stretched)."""
-    vectors = positions[:, panel.edges[:, 1]] - positions[:, panel.edges[:, 0]]
-    return np.sqrt(np.einsum("fek,fek->fe", vectors, vectors)) / np.maximum(panel.rest_lengths, 1e-12) - 1.0
+    # edge-major, as einsum laid out its (F, E) result: the means over edges then add the same
+    # values in the same order, so the stretch and compression are bitwise what they were
+    out = np.empty((len(panel.edges), len(positions))).T
+    rest = np.maximum(panel.rest_lengths, 1e-12)
+    for frames in frame_blocks(len(positions), len(panel.edges), TEST_VALUES):
+        axes = per_axis(positions[frames])
+        vector = minus(gathered(axes, panel.edges[:, 1]), gathered(axes, panel.edges[:, 0]))
+        out[frames] = np.sqrt(dot3(vector, vector)) / rest - 1.0
+    return out
 
 
 # -- the registry ------------------------------------------------------------------------------------
@@ -461,7 +593,22 @@ def _teeth(which: int) -> Callable[[SignalInput], np.ndarray | None]:
 
 
 def _jitter(x: SignalInput) -> np.ndarray:
-    acceleration = second_difference(x.positions[:, x.panel.lip_rows], x.times)
+    rows, f = x.panel.lip_rows, len(x.positions)
+    if f < 4:
+        acceleration = second_difference(x.positions[:, rows], x.times)
+        return np.sqrt((acceleration**2).mean(axis=1))
+    # a block of frames at a time (cache-sized temporaries), each with its neighbours: a frame's
+    # second difference reads the frames beside it, so every block's values are the whole run's
+    # (``second_difference``'s, one coordinate at a time).
+    # Vertex-major, as numpy lays out second_difference's result from 4 frames on: the mean over
+    # the vertices adds the same values in the same order as on the whole run, bit for bit
+    acceleration = np.empty((len(rows), f)).T
+    for frames in frame_blocks(f, 3 * len(rows), TEST_VALUES):
+        first, last = max(frames.start - 1, 0), min(frames.stop + 1, f)
+        first, last = max(0, min(first, last - 3)), min(f, max(last, first + 3))  # three frames at least
+        magnitude = _acceleration_magnitude(per_axis(x.positions[first:last, rows]), x.times[first:last])
+        # second_difference's ends: the first and last frames take their neighbour's value
+        acceleration[frames] = magnitude[np.clip(np.arange(frames.start, frames.stop), 1, f - 2) - first - 1]
     return np.sqrt((acceleration**2).mean(axis=1))
 
 
