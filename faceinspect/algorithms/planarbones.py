@@ -39,11 +39,11 @@ import numpy as np
 import scipy.sparse as sp
 
 from faceinspect.algorithms.base import Algorithm, Binding, Parameter, ParamValues, pair_barycentrics
-from faceinspect.algorithms.context import INSIDE_EPS, BindContext, lengths
+from faceinspect.algorithms.context import INSIDE_EPS, BindContext
 from faceinspect.algorithms.surfaceoriented import element_frames, safe_inverse
 from faceinspect.algorithms.weights import Pairs
 from faceinspect.geometry.topology import cross3
-from faceinspect.geometry.triangles import closest_points, plane_barycentrics
+from faceinspect.geometry.triangles import closest_points, lengths, plane_barycentrics
 
 RA, RB, RC = 0, 1, 2
 NORMALIZE = Parameter("normalize", int, 1, "1: eq. 2.15 with weights normalised to sum 1; 0: as printed, unnormalised",
