@@ -150,7 +150,8 @@ def deformed_features(corners: np.ndarray, normal: np.ndarray, sides: np.ndarray
 
 def _normalise(v: np.ndarray, length: np.ndarray, out: np.ndarray) -> None:
     """``v / length`` into ``out`` (components on axis -2), zero where the length is zero."""
-    np.divide(v, length[..., None, :], out=out)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a zero length's 0/0 is overwritten below
+        np.divide(v, length[..., None, :], out=out)
     zero = length == 0
     if zero.any():
         out[np.broadcast_to(zero[..., None, :], out.shape)] = 0.0
