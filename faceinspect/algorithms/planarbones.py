@@ -101,17 +101,6 @@ def classify(lam_closest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return kind, feature
 
 
-def _cross_rows(u: np.ndarray, v: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """``u x v`` with the components on axis -2 (frames last), cross3's arithmetic."""
-    np.multiply(u[..., 1, :], v[..., 2, :], out=out[..., 0, :])
-    out[..., 0, :] -= u[..., 2, :] * v[..., 1, :]
-    np.multiply(u[..., 2, :], v[..., 0, :], out=out[..., 1, :])
-    out[..., 1, :] -= u[..., 0, :] * v[..., 2, :]
-    np.multiply(u[..., 0, :], v[..., 1, :], out=out[..., 2, :])
-    out[..., 2, :] -= u[..., 1, :] * v[..., 0, :]
-    return out
-
-
 def _square_norm_rows(v: np.ndarray) -> np.ndarray:
     """``|v|^2`` with the components on axis -2."""
     return v[..., 0, :] * v[..., 0, :] + v[..., 1, :] * v[..., 1, :] + v[..., 2, :] * v[..., 2, :]
@@ -129,10 +118,10 @@ def deformed_features(corners: np.ndarray, normal: np.ndarray, sides: np.ndarray
     for i in range(3):
         np.subtract(corners[..., (i + 1) % 3, :, :], corners[..., i, :, :], out=edges[..., i, :, :])
     # N = (b - a) x (c - a) = e_2 x e_0 (c - a is -e_2 exactly: the same products, the same bits)
-    area = _cross_rows(edges[..., 2, :, :], edges[..., 0, :, :], np.empty_like(normal))
+    area = cross3(edges[..., 2, :, :], edges[..., 0, :, :], axis=-2, out=np.empty_like(normal))
     area_square = _square_norm_rows(area)
     _normalise(area, np.sqrt(area_square), normal)
-    across = _cross_rows(edges, normal[..., None, :, :], np.empty_like(sides))  # e_i x n
+    across = cross3(edges, normal[..., None, :, :], axis=-2, out=np.empty_like(sides))  # e_i x n
     across_square = _square_norm_rows(across)
     _normalise(across, np.sqrt(across_square), sides)
     cosine = (sides * sides[..., [2, 0, 1], :, :]).sum(axis=-2)  # side_i . side_{i-1}

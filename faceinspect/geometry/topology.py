@@ -15,16 +15,20 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
 
 
-def cross3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``u x v`` over the last axis (length 3), the same arithmetic as ``numpy.cross`` without
-    its axis juggling, which dominated small per-frame batches."""
-    out = np.empty(np.broadcast_shapes(u.shape, v.shape))
-    np.multiply(u[..., 1], v[..., 2], out=out[..., 0])
-    out[..., 0] -= u[..., 2] * v[..., 1]
-    np.multiply(u[..., 2], v[..., 0], out=out[..., 1])
-    out[..., 1] -= u[..., 0] * v[..., 2]
-    np.multiply(u[..., 0], v[..., 1], out=out[..., 2])
-    out[..., 2] -= u[..., 1] * v[..., 0]
+def cross3(u: np.ndarray, v: np.ndarray, axis: int = -1, out: np.ndarray | None = None) -> np.ndarray:
+    """``u x v`` with the components on ``axis`` (length 3; the last by default), the same
+    arithmetic as ``numpy.cross`` without its axis juggling, which dominated small per-frame
+    batches; into ``out`` when given (a layout with frames last keeps each product contiguous)."""
+    if out is None:
+        out = np.empty(np.broadcast_shapes(u.shape, v.shape))
+
+    def part(array: np.ndarray, k: int) -> np.ndarray:  # component k: a view
+        return array[(slice(None),) * (axis % array.ndim) + (k,)]
+
+    for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
+        component = part(out, k)
+        np.multiply(part(u, i), part(v, j), out=component)
+        component -= part(u, j) * part(v, i)
     return out
 
 

@@ -71,8 +71,9 @@ def components(u: np.ndarray) -> Components:
     return u[..., 0], u[..., 1], u[..., 2]
 
 
-def dot3(u: Components, v: Components) -> np.ndarray:
-    """``u . v`` from components, summed as numpy's ``einsum`` sums three products,
+def dot3(u: Components | np.ndarray, v: Components | np.ndarray) -> np.ndarray:
+    """``u . v`` from components (three arrays, or an array whose first axis holds them), summed
+    as numpy's ``einsum`` sums three products,
     ``(u0 v0 + u2 v2) + u1 v1``: the values are einsum's, bit for bit, without its per-row
     loop over an axis of 3 (which dominated these queries)."""
     return (u[0] * v[0] + u[2] * v[2]) + u[1] * v[1]

@@ -20,7 +20,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from faceinspect.geometry.topology import interior_edge_faces
+from faceinspect.geometry.topology import cross3, interior_edge_faces
+from faceinspect.geometry.triangles import dot3
 
 FLAT = 1e-15  # variance sums below this are flat surface: roughness 0
 
@@ -72,7 +73,7 @@ class RoughnessOperator:
         usable = (normals[0] != 0) | (normals[1] != 0) | (normals[2] != 0)  # (f, F)
         first, second = self.pair[:, 0], self.pair[:, 1]
         valid = (usable[first] & usable[second]).astype(float)  # (e, F)
-        dot = sum_of_three(np.take(normals, first, axis=1) * np.take(normals, second, axis=1))
+        dot = dot3(np.take(normals, first, axis=1), np.take(normals, second, axis=1))  # einsum's order, bitwise
         rho = (1.0 - self.orientation[:, None] * dot) * valid
         n_frames = valid.shape[1]
         # one product for the three sums over each vertex's edges (the same additions, in the
@@ -90,13 +91,6 @@ class RoughnessOperator:
         return out[0] if single else out
 
 
-def sum_of_three(products: np.ndarray) -> np.ndarray:
-    """``products[0] + products[1] + products[2]`` over a leading axis of 3, added as numpy's
-    ``einsum`` adds a contraction of three terms (the first and third, then the second), so
-    the normals and their dot products are bitwise what an einsum over the components gives."""
-    return (products[0] + products[2]) + products[1]
-
-
 def unit_normals(by_component: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Unit normals ``(3, f, F)`` of triangles ``faces`` from positions ``(3, n, F)``; zero for a
     degenerate triangle, never NaN (``geometry.topology.face_normals``' arithmetic, laid out by
@@ -105,11 +99,8 @@ def unit_normals(by_component: np.ndarray, faces: np.ndarray) -> np.ndarray:
     a = np.take(by_component, faces[:, 0], axis=1)
     u = np.take(by_component, faces[:, 1], axis=1) - a
     v = np.take(by_component, faces[:, 2], axis=1) - a
-    n = np.empty_like(u)
-    for k, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):  # cross3's products, in its order
-        np.multiply(u[i], v[j], out=n[k])
-        n[k] -= u[j] * v[i]
-    length = np.sqrt(sum_of_three(n * n))
+    n = cross3(u, v, axis=0, out=np.empty_like(u))
+    length = np.sqrt(dot3(n, n))  # einsum's order of the three squares, as face_normals
     with np.errstate(divide="ignore", invalid="ignore"):
         np.divide(n, length, out=n)  # in place, then the degenerate ones zeroed: cheaper than a masked divide
     degenerate = ~(length > 0)  # zero, or NaN
