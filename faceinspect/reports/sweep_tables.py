@@ -161,9 +161,6 @@ def sweep_validity_report(rows: list[dict[str, Any]], labels: list[dict[str, Any
     against every error, pooled and within algorithm families, with permutation p-values, and
     over frames and labels; with several profiles the variants level per profile too (heads and
     control meshes differ in scale)."""
-    if not rows:
-        return {"source": source, "variants": 0, "distinct_variants": 0, "signals": {}, "frames": {}, "labels": {},
-                "profiles": {}}
     report = validity_report(data_from_sweep_rows(rows, labels or [], source, frames))
     report["profiles"] = {}
     profiles = list(dict.fromkeys(r["profile"] for r in rows))
