@@ -161,3 +161,35 @@ def test_a_ctrl_c_while_the_workers_start_is_held_until_they_ignore_it():
         signal.signal(signal.SIGINT, inherited)
     worker.join(60)
     assert worker.exitcode == 0
+
+
+def test_a_pool_that_breaks_while_its_tasks_are_handed_over_runs_them_all_on_the_next(monkeypatch):
+    # was: a worker killed before the last submission made pool.submit raise BrokenProcessPool
+    # out of the study (exit 70, seen once in CI once the variants got faster)
+    from concurrent.futures.process import BrokenProcessPool
+
+    from faceinspect.engine import processes
+
+    real_pool = processes.worker_pool
+    pools = []
+
+    class BreaksOnSecondSubmit:
+        def __init__(self, pool):
+            self.pool, self.submitted = pool, 0
+
+        def submit(self, *args):
+            self.submitted += 1
+            if len(pools) == 1 and self.submitted == 2:
+                raise BrokenProcessPool("a child process terminated abruptly")
+            return self.pool.submit(*args)
+
+        def shutdown(self, **kwargs):
+            self.pool.shutdown(**kwargs)
+
+    def pool(*args, **kwargs):
+        pools.append(BreaksOnSecondSubmit(real_pool(*args, **kwargs)))
+        return pools[-1]
+
+    monkeypatch.setattr(processes, "worker_pool", pool)
+    results = dict(processes.run_on_workers(abs, [-1, -2, -3, -4], 2))
+    assert results == {0: 1, 1: 2, 2: 3, 3: 4} and len(pools) == 2

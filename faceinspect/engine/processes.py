@@ -167,10 +167,15 @@ def run_on_workers(
         while todo:
             pool = worker_pool(workers, context, initializer, initargs)
             broken: list[int] = []
+            pending: dict = {}
             try:
-                with ctrl_c_held():  # the submissions start the workers
-                    pending = {pool.submit(_run_marked, function, index, tasks[index], marks.folder): index
-                               for index in todo}
+                try:
+                    with ctrl_c_held():  # the submissions start the workers
+                        for index in todo:
+                            pending[pool.submit(_run_marked, function, index, tasks[index], marks.folder)] = index
+                except BrokenProcessPool:  # a worker died before every task was handed over
+                    submitted = set(pending.values())
+                    broken.extend(index for index in todo if index not in submitted)  # never started: no death
                 while pending:
                     done, _ = wait(pending, return_when=FIRST_COMPLETED)
                     for future in done:
