@@ -7,6 +7,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pyarrow.parquet as pq
 import pytest
@@ -171,7 +172,7 @@ def test_a_pool_that_breaks_while_its_tasks_are_handed_over_runs_them_all_on_the
     from faceinspect.engine import processes
 
     real_pool = processes.worker_pool
-    pools = []
+    pools: list[Any] = []
 
     class BreaksOnSecondSubmit:
         def __init__(self, pool):
