@@ -172,15 +172,16 @@ class PlanarTerms:
 
 @dataclass(frozen=True)
 class CornerPiece:
-    """Up to ``PAIR_PIECE`` corner pairs of a binding, of consecutive head rows ``rows``."""
+    """Up to ``PAIR_PIECE`` corner pairs of a binding, of consecutive head rows ``rows``. Its
+    products work component by component (rows ``j P + pair``, ``j R + row``): the rescaling
+    multiplies each component by the same ``(pairs, F)`` scale, one flat pass rather than a
+    broadcast whose inner loop is a block's few frames."""
 
     start: int  # the first pair's index among the binding's corner pairs
     rows: slice
-    direction: sp.csr_matrix  # (pairs, 3 k): u = L_0 side_i + L_1 side_{i-1} from the sides' rows
-    blend: sp.csr_matrix  # (rows, pairs): each pair's term summed into its head row
-    frame: np.ndarray  # (pairs,) the row 3 e + i of its corner's side_i . side_{i-1}
-    square: np.ndarray  # (pairs, 1) L_0^2 + L_1^2
-    cross: np.ndarray  # (pairs, 1) 2 L_0 L_1
+    direction: sp.csr_matrix  # (3 pairs, 9 k): u = L_0 side_i + L_1 side_{i-1} from the sides' (component, 3 e + i) rows
+    distance: sp.csr_matrix  # (pairs, 3 k + 1): d^2 = 2 L_0 L_1 cos + (L_0^2 + L_1^2) from the cosines and ones
+    blend: sp.csr_matrix  # (3 rows, 3 pairs): each pair's term summed into its head row, component by component
     length: np.ndarray  # (pairs, 1) w D
 
     @classmethod
@@ -191,27 +192,30 @@ class CornerPiece:
         local, frame = terms.corner_local[pairs], 3 * terms.corner_element[pairs] + terms.corner_index[pairs]
         previous = frame - terms.corner_index[pairs] + (terms.corner_index[pairs] + 2) % 3  # side_{i-1}
         n = len(pairs)
-        # both built from their CSR arrays (two entries a row; each pair once, rows ascending)
-        direction = sp.csr_matrix((local.ravel(), np.column_stack([frame, previous]).ravel(), np.arange(0, 2 * n + 1, 2)),
-                                  shape=(n, 3 * k))
+        component = 3 * k * np.arange(3)[:, None]  # the first row of each component's sides
+        # all built from their CSR arrays (each pair's entries in one row; rows ascending)
+        direction = sp.csr_matrix((np.tile(local.ravel(), 3), (np.column_stack([frame, previous]).ravel() + component).ravel(),
+                                   np.arange(0, 6 * n + 1, 2)), shape=(3 * n, 9 * k))
+        # the cosine's term first: 0 + 2 L_0 L_1 cos is exact, so d^2 rounds as 2 L_0 L_1 cos + (L_0^2 + L_1^2)
+        distance = sp.csr_matrix((np.column_stack([2.0 * local[:, 0] * local[:, 1], (local * local).sum(axis=1)]).ravel(),
+                                  np.column_stack([frame, np.full(n, 3 * k)]).ravel(), np.arange(0, 2 * n + 1, 2)),
+                                 shape=(n, 3 * k + 1))
         row = position[terms.corner_vertex[pairs]]
         per_row = np.bincount(row - row[0])
-        blend = sp.csr_matrix((np.ones(n), np.arange(n), np.concatenate([[0], np.cumsum(per_row)])), shape=(len(per_row), n))
-        return cls(start, slice(int(row[0]), int(row[-1]) + 1), direction, blend,
-                   frame, (local * local).sum(axis=1)[:, None], (2.0 * local[:, 0] * local[:, 1])[:, None],
-                   terms.corner_length[pairs][:, None])
+        blend = sp.csr_matrix((np.ones(3 * n), np.arange(3 * n), np.concatenate([[0], np.cumsum(np.tile(per_row, 3))])),
+                              shape=(3 * len(per_row), 3 * n))
+        return cls(start, slice(int(row[0]), int(row[-1]) + 1), direction, distance, blend, terms.corner_length[pairs][:, None])
 
     def scale_by_cosine(self, cosine: np.ndarray) -> np.ndarray:
-        """``w D / d`` ``(pairs, F)`` by ``d^2 = L_0^2 + L_1^2 + 2 L_0 L_1 (r_0 . r_1)`` (unit sides)."""
-        scale = np.take(cosine, self.frame, axis=0)
-        scale *= self.cross
-        scale += self.square
+        """``w D / d`` ``(pairs, F)`` by ``d^2 = L_0^2 + L_1^2 + 2 L_0 L_1 (r_0 . r_1)`` (unit sides)
+        from the corners' cosines with a last row of ones ``(3 k + 1, F)``."""
+        scale = self.distance @ cosine
         np.sqrt(scale, out=scale)
         return np.divide(self.length, scale, out=scale)
 
     def scale_by_length(self, in_plane: np.ndarray) -> np.ndarray:
-        """``w D / d`` ``(pairs, F)`` from ``u = L_0 r_0 + L_1 r_1`` ``(pairs, 3, F)`` itself; 0 where u is."""
-        d = np.sqrt(_square_norm_rows(in_plane))
+        """``w D / d`` ``(pairs, F)`` from ``u = L_0 r_0 + L_1 r_1`` ``(3, pairs, F)`` itself; 0 where u is."""
+        d = np.sqrt(in_plane[0] * in_plane[0] + in_plane[1] * in_plane[1] + in_plane[2] * in_plane[2])
         return np.divide(self.length, d, out=np.zeros_like(d), where=d > 0)
 
 
@@ -313,19 +317,22 @@ class PlanarBonesBinding(Binding):
         replaced = None if clear.all() else self._replaced(features[:c], ~clear)
         positions = self.linear @ features.reshape(len(features), 3 * f)
         if layout.pieces:
-            sides = features[c + k :].reshape(3 * k, 3 * f)
+            # component-major sides (3, 3 k, F): the pieces' products then give u by component
+            sides = np.ascontiguousarray(features[c + k :].transpose(1, 0, 2)).reshape(9 * k, f)
             by_cosine = bool(clear.all()) and np.abs(cosine[layout.frames]).max() <= COSINE_LIMIT
+            with_ones = np.concatenate([cosine, np.ones((1, f))]) if by_cosine else cosine
+            by_component = positions.reshape(-1, 3, f)
             for piece in layout.pieces:
-                u = piece.direction @ sides  # L_0 r_0 + L_1 r_1, (pairs, 3 F)
-                in_plane = u.reshape(-1, 3, f)
-                scale = piece.scale_by_cosine(cosine) if by_cosine else piece.scale_by_length(in_plane)
+                in_plane = (piece.direction @ sides).reshape(3, -1, f)  # L_0 r_0 + L_1 r_1
+                scale = piece.scale_by_cosine(with_ones) if by_cosine else piece.scale_by_length(in_plane)
                 if replaced is not None:  # a degenerate frame's corner pairs are added below instead
                     hit_frame, hit = replaced[0], replaced[1]
                     corner = layout.other_corner[hit] - piece.start
                     inside = (corner >= 0) & (corner < len(scale))
                     scale[corner[inside], hit_frame[inside]] = 0.0
-                in_plane *= scale[:, None, :]
-                positions[piece.rows] += piece.blend @ u
+                in_plane *= scale
+                summed = piece.blend @ in_plane.reshape(-1, f)
+                by_component[piece.rows] += summed.reshape(3, -1, f).transpose(1, 0, 2)
         positions = positions.reshape(-1, 3, f)
         if replaced is not None:
             hit_frame, hit, change = replaced
