@@ -110,8 +110,8 @@ def deformed_features(corners: np.ndarray, normal: np.ndarray, sides: np.ndarray
     """The deformed frames' distinct rows from ``corners (..., k, 3, 3, F)`` (element, corner,
     component, frame): writes the unit normals into ``normal (..., k, 3, F)`` and the unit sides
     ``(e_i x n)/|.|`` into ``sides (..., k, 3, 3, F)``; returns ``side_i . side_{i-1}``
-    ``(..., k, 3, F)`` and whether each element's 7 frames are all clearly usable in every frame
-    ``(..., k)``: their closed-form determinants (RA ``|N|``, RB_i ``|e_i x n|``, RC_i
+    ``(..., k, 3, F)`` and whether each element's 7 frames are all clearly usable in each frame
+    ``(..., k, F)``: their closed-form determinants (RA ``|N|``, RB_i ``|e_i x n|``, RC_i
     ``|N| / (|e_i| |e_{i-1}|)``, N = (b - a) x (c - a)) against ``CLEAR_DET`` times the frame's
     norm cubed (``|e_0|^2 + |e_2|^2 + 1``, ``|e_i|^2 + 2`` and 3 squared)."""
     edges = np.empty_like(corners)  # e_i = corner i+1 - corner i
@@ -134,7 +134,7 @@ def deformed_features(corners: np.ndarray, normal: np.ndarray, sides: np.ndarray
     size = edge_square + 2.0
     clear &= (across_square > limit * size * size * size).all(axis=-2)
     clear &= (area_square[..., None, :] > 27.0 * limit * edge_square * edge_square[..., [2, 0, 1], :]).all(axis=-2)
-    return cosine, clear.all(axis=-1)
+    return cosine, clear
 
 
 def _normalise(v: np.ndarray, length: np.ndarray, out: np.ndarray) -> None:
@@ -251,6 +251,35 @@ class CornerLayout:
                    terms.other_local[other], terms.other_weight[other], other_corner)
 
 
+@dataclass(frozen=True)
+class DeformedFeatures:
+    """A few blocks' deformed features, each laid out as its product needs it."""
+
+    by_frame: np.ndarray  # (blocks, m, 3 F): every feature, frame then component (the linear product's)
+    sides: np.ndarray  # (blocks, 9 k, F): the sides component-major (component, 3 e + i), the corner products'
+    cosine: np.ndarray  # (blocks, 3 k + 1, F): side_i . side_{i-1} per row 3 e + i, then a row of ones
+    clear: np.ndarray  # (blocks, k): which elements' frames are clearly usable
+    moved: np.ndarray  # (blocks, c, 3, F): the control points
+
+    @classmethod
+    def of(cls, features: np.ndarray, cosine: np.ndarray, clear: np.ndarray, c: int, k: int) -> DeformedFeatures:
+        """Blocks of ``FRAME_BLOCK`` frames from the features ``[c control points; k normals;
+        3 k sides]`` ``(m, 3, frames)`` (component, then frame: deformed_features' layout), the
+        cosines ``(3 k, frames)`` and which elements are clear in each frame ``(k, frames)``."""
+        m, _, n = features.shape
+        blocks, f = n // FRAME_BLOCK, FRAME_BLOCK
+        by_block = features.reshape(m, 3, blocks, f)
+        by_frame = np.empty((blocks, m, f, 3))
+        for j in range(3):  # a component at a time: the transposed copy's inner loop is then the frames
+            by_frame[..., j] = by_block[:, j].transpose(1, 0, 2)
+        sides = np.ascontiguousarray(by_block[c + k :].transpose(2, 1, 0, 3)).reshape(blocks, 9 * k, f)
+        with_ones = np.empty((blocks, 3 * k + 1, f))
+        with_ones[:, : 3 * k] = cosine.reshape(3 * k, blocks, f).transpose(1, 0, 2)
+        with_ones[:, 3 * k] = 1.0
+        moved = by_block[:c].transpose(2, 0, 1, 3)  # a view, read only for a degenerate frame
+        return cls(by_frame.reshape(blocks, m, 3 * f), sides, with_ones, clear.reshape(k, blocks, f).all(axis=2).T, moved)
+
+
 class PlanarBonesBinding(Binding):
     """Deforms head rows ``rows`` (all by default) from ``PlanarTerms``, ``FRAME_BLOCK`` frames
     at a time: the features, one sparse product, the corner pairs' rescaled in-plane terms."""
@@ -275,24 +304,28 @@ class PlanarBonesBinding(Binding):
         return PlanarBonesBinding(self.ctx, self.terms, self.rows[rows])
 
     def deform(self, control_displacements: np.ndarray) -> np.ndarray:
-        n_frames = len(control_displacements)
-        out = np.empty((n_frames, len(self.rows), 3))
+        """Displacements ``(F, rows, 3)``, laid out vertex by vertex (a view of a C-contiguous
+        ``(rows, F, 3)`` array: the layout a run reads them in, so it needs no copy)."""
+        n_frames, n_rows = len(control_displacements), len(self.rows)
+        out = np.empty((n_rows, n_frames, 3))
+        flat = out.reshape(n_rows, 3 * n_frames)
+        rest = np.tile(self.rest, FRAME_BLOCK)  # (rows, 3 FRAME_BLOCK): each frame's rest position
         step = FEATURE_BLOCKS * FRAME_BLOCK
         for start in range(0, n_frames, step):
-            features, cosine, clear = self._features(control_displacements[start : start + step])
-            for block in range(len(features)):
+            features = self._features(control_displacements[start : start + step])
+            for block in range(len(features.clear)):
                 first = start + block * FRAME_BLOCK
-                n = min(FRAME_BLOCK, n_frames - first)
-                positions = self._positions(features[block], cosine[block], clear[block])
-                np.subtract(positions[:, :, :n].transpose(2, 0, 1), self.rest[None], out=out[first : first + n])
+                n = 3 * min(FRAME_BLOCK, n_frames - first)
+                positions = self._positions(features, block)
+                np.subtract(positions[:, :n], rest[:, :n], out=flat[:, 3 * first : 3 * first + n])
         if not self.bound.all():
-            out[:, ~self.bound] = 0.0
-        return out
+            out[~self.bound] = 0.0
+        return out.transpose(1, 0, 2)
 
-    def _features(self, displacements: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per block of ``FRAME_BLOCK`` frames (the last one padded with the rest pose), the
-        deformed features ``(blocks, m, 3, FRAME_BLOCK)``, the corners' ``side_i . side_{i-1}``
-        ``(blocks, 3 k, FRAME_BLOCK)`` and which elements are clearly usable ``(blocks, k)``."""
+    def _features(self, displacements: np.ndarray) -> DeformedFeatures:
+        """The deformed features of each block of ``FRAME_BLOCK`` frames (the last one padded
+        with the rest pose), computed for every block at once: frames are their arrays'
+        contiguous axis, so the longer it is, the fewer numpy's loops over the others."""
         ctx = self.ctx
         c, k = ctx.n_control, ctx.n_elements
         blocks = -(-len(displacements) // FRAME_BLOCK)
@@ -300,43 +333,38 @@ class PlanarBonesBinding(Binding):
         if len(displacements) % FRAME_BLOCK:
             padded = np.zeros((blocks * FRAME_BLOCK, c, 3))
             padded[: len(displacements)] = displacements
-        features = np.empty((blocks, c + 4 * k, 3, FRAME_BLOCK))
-        moved = features[:, :c]
-        np.add(ctx.control_points[None, :, :, None], padded.reshape(blocks, FRAME_BLOCK, c, 3).transpose(0, 2, 3, 1), out=moved)
-        sides = features[:, c + k :].reshape(blocks, k, 3, 3, FRAME_BLOCK)  # a view: splits one axis
-        cosine, clear = deformed_features(moved[:, ctx.control_faces], features[:, c : c + k], sides)
-        return features, cosine.reshape(blocks, 3 * k, FRAME_BLOCK), clear
+        features = np.empty((c + 4 * k, 3, blocks * FRAME_BLOCK))
+        moved = np.add(ctx.control_points[:, :, None], padded.transpose(1, 2, 0), out=features[:c])
+        sides = features[c + k :].reshape(k, 3, 3, -1)  # a view: splits one axis
+        cosine, clear = deformed_features(moved[ctx.control_faces], features[c : c + k], sides)
+        return DeformedFeatures.of(features, cosine.reshape(3 * k, -1), clear, c, k)
 
-    def _positions(self, features: np.ndarray, cosine: np.ndarray, clear: np.ndarray) -> np.ndarray:
-        """Deformed positions ``(rows, 3, F)`` (component, then frame) from one block's
-        ``features (m, 3, F)``, its corners' ``side_i . side_{i-1}`` ``(3 k, F)`` and which
-        elements are clearly usable ``(k,)``."""
-        c, k = self.ctx.n_control, self.ctx.n_elements
-        f = features.shape[2]
+    def _positions(self, features: DeformedFeatures, block: int) -> np.ndarray:
+        """Deformed positions ``(rows, 3 F)`` (frame, then component) of block ``block``."""
         layout = self.corners
-        replaced = None if clear.all() else self._replaced(features[:c], ~clear)
-        positions = self.linear @ features.reshape(len(features), 3 * f)
+        clear = features.clear[block]
+        replaced = None if clear.all() else self._replaced(features.moved[block], ~clear)
+        positions = self.linear @ features.by_frame[block]
         if layout.pieces:
-            # component-major sides (3, 3 k, F): the pieces' products then give u by component
-            sides = np.ascontiguousarray(features[c + k :].transpose(1, 0, 2)).reshape(9 * k, f)
+            cosine = features.cosine[block]
             by_cosine = bool(clear.all()) and np.abs(cosine[layout.frames]).max() <= COSINE_LIMIT
-            with_ones = np.concatenate([cosine, np.ones((1, f))]) if by_cosine else cosine
-            by_component = positions.reshape(-1, 3, f)
+            by_frame = positions.reshape(len(positions), FRAME_BLOCK, 3)
             for piece in layout.pieces:
-                in_plane = (piece.direction @ sides).reshape(3, -1, f)  # L_0 r_0 + L_1 r_1
-                scale = piece.scale_by_cosine(with_ones) if by_cosine else piece.scale_by_length(in_plane)
+                in_plane = (piece.direction @ features.sides[block]).reshape(3, -1, FRAME_BLOCK)  # L_0 r_0 + L_1 r_1
+                scale = piece.scale_by_cosine(cosine) if by_cosine else piece.scale_by_length(in_plane)
                 if replaced is not None:  # a degenerate frame's corner pairs are added below instead
                     hit_frame, hit = replaced[0], replaced[1]
                     corner = layout.other_corner[hit] - piece.start
                     inside = (corner >= 0) & (corner < len(scale))
                     scale[corner[inside], hit_frame[inside]] = 0.0
                 in_plane *= scale
-                summed = piece.blend @ in_plane.reshape(-1, f)
-                by_component[piece.rows] += summed.reshape(3, -1, f).transpose(1, 0, 2)
-        positions = positions.reshape(-1, 3, f)
+                summed = (piece.blend @ in_plane.reshape(-1, FRAME_BLOCK)).reshape(3, -1, FRAME_BLOCK)
+                for j in range(3):  # a component at a time: the transposed add's inner loop is then the frames
+                    by_frame[piece.rows, :, j] += summed[j]
         if replaced is not None:
             hit_frame, hit, change = replaced
-            np.add.at(positions, (layout.other_row[hit][:, None], np.arange(3), hit_frame[:, None]), change)
+            np.add.at(positions.reshape(len(positions), FRAME_BLOCK, 3),
+                      (layout.other_row[hit][:, None], hit_frame[:, None], np.arange(3)), change)
         return positions
 
     def _replaced(self, moved: np.ndarray, unclear: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
