@@ -172,17 +172,20 @@ class PlanarTerms:
 
 @dataclass(frozen=True)
 class CornerPiece:
-    """Up to ``PAIR_PIECE`` corner pairs of a binding, of consecutive head rows ``rows``. Its
-    products work component by component (rows ``j P + pair``, ``j R + row``): the rescaling
-    multiplies each component by the same ``(pairs, F)`` scale, one flat pass rather than a
-    broadcast whose inner loop is a block's few frames."""
+    """Up to ``PAIR_PIECE`` corner pairs of a binding, of consecutive head rows ``rows``. One
+    product gives their in-plane terms u component by component (rows ``j P + pair``), then
+    their ``d^2`` (rows ``3 P + pair``): the rescaling multiplies each component by the same
+    ``(pairs, F)`` scale, one flat pass rather than a broadcast whose inner loop is a block's
+    few frames."""
 
     start: int  # the first pair's index among the binding's corner pairs
     rows: slice
-    direction: sp.csr_matrix  # (3 pairs, 9 k): u = L_0 side_i + L_1 side_{i-1} from the sides' (component, 3 e + i) rows
-    distance: sp.csr_matrix  # (pairs, 3 k + 1): d^2 = 2 L_0 L_1 cos + (L_0^2 + L_1^2) from the cosines and ones
+    # (4 pairs, 12 k + 1) from the corner rows (DeformedFeatures.corner): u = L_0 side_i + L_1 side_{i-1},
+    # then d^2 = 2 L_0 L_1 (side_i . side_{i-1}) + (L_0^2 + L_1^2) (the cosine's term first: 0 + 2 L_0 L_1 cos
+    # is exact, so d^2 rounds as that sum does)
+    terms: sp.csr_matrix
     blend: sp.csr_matrix  # (3 rows, 3 pairs): each pair's term summed into its head row, component by component
-    length: np.ndarray  # (pairs, 1) w D
+    length: np.ndarray  # (pairs, FRAME_BLOCK) w D, repeated: the scale's division is then one flat pass
 
     @classmethod
     def of(cls, terms: PlanarTerms, pairs: np.ndarray, start: int, position: np.ndarray, k: int) -> CornerPiece:
@@ -193,25 +196,23 @@ class CornerPiece:
         previous = frame - terms.corner_index[pairs] + (terms.corner_index[pairs] + 2) % 3  # side_{i-1}
         n = len(pairs)
         component = 3 * k * np.arange(3)[:, None]  # the first row of each component's sides
-        # all built from their CSR arrays (each pair's entries in one row; rows ascending)
-        direction = sp.csr_matrix((np.tile(local.ravel(), 3), (np.column_stack([frame, previous]).ravel() + component).ravel(),
-                                   np.arange(0, 6 * n + 1, 2)), shape=(3 * n, 9 * k))
-        # the cosine's term first: 0 + 2 L_0 L_1 cos is exact, so d^2 rounds as 2 L_0 L_1 cos + (L_0^2 + L_1^2)
-        distance = sp.csr_matrix((np.column_stack([2.0 * local[:, 0] * local[:, 1], (local * local).sum(axis=1)]).ravel(),
-                                  np.column_stack([frame, np.full(n, 3 * k)]).ravel(), np.arange(0, 2 * n + 1, 2)),
-                                 shape=(n, 3 * k + 1))
+        columns = np.concatenate([(np.column_stack([frame, previous]).ravel() + component).ravel(),
+                                  np.column_stack([9 * k + frame, np.full(n, 12 * k)]).ravel()])
+        values = np.concatenate([np.tile(local.ravel(), 3),
+                                 np.column_stack([2.0 * local[:, 0] * local[:, 1], (local * local).sum(axis=1)]).ravel()])
+        # both built from their CSR arrays (two entries a row; each pair's rows ascending)
+        products = sp.csr_matrix((values, columns, np.arange(0, 8 * n + 1, 2)), shape=(4 * n, 12 * k + 1))
         row = position[terms.corner_vertex[pairs]]
         per_row = np.bincount(row - row[0])
         blend = sp.csr_matrix((np.ones(3 * n), np.arange(3 * n), np.concatenate([[0], np.cumsum(np.tile(per_row, 3))])),
                               shape=(3 * len(per_row), 3 * n))
-        return cls(start, slice(int(row[0]), int(row[-1]) + 1), direction, distance, blend, terms.corner_length[pairs][:, None])
+        return cls(start, slice(int(row[0]), int(row[-1]) + 1), products, blend,
+                   np.repeat(terms.corner_length[pairs][:, None], FRAME_BLOCK, axis=1))
 
-    def scale_by_cosine(self, cosine: np.ndarray) -> np.ndarray:
-        """``w D / d`` ``(pairs, F)`` by ``d^2 = L_0^2 + L_1^2 + 2 L_0 L_1 (r_0 . r_1)`` (unit sides)
-        from the corners' cosines with a last row of ones ``(3 k + 1, F)``."""
-        scale = self.distance @ cosine
-        np.sqrt(scale, out=scale)
-        return np.divide(self.length, scale, out=scale)
+    def scale_by_cosine(self, square: np.ndarray) -> np.ndarray:
+        """``w D / d`` ``(pairs, F)`` from ``d^2`` (overwritten)."""
+        np.sqrt(square, out=square)
+        return np.divide(self.length, square, out=square)
 
     def scale_by_length(self, in_plane: np.ndarray) -> np.ndarray:
         """``w D / d`` ``(pairs, F)`` from ``u = L_0 r_0 + L_1 r_1`` ``(3, pairs, F)`` itself; 0 where u is."""
@@ -256,8 +257,9 @@ class DeformedFeatures:
     """A few blocks' deformed features, each laid out as its product needs it."""
 
     by_frame: np.ndarray  # (blocks, m, 3 F): every feature, frame then component (the linear product's)
-    sides: np.ndarray  # (blocks, 9 k, F): the sides component-major (component, 3 e + i), the corner products'
-    cosine: np.ndarray  # (blocks, 3 k + 1, F): side_i . side_{i-1} per row 3 e + i, then a row of ones
+    # (blocks, 12 k + 1, F), the corner products': the sides component-major (component, 3 e + i), their
+    # side_i . side_{i-1} (row 9 k + 3 e + i) and a row of ones
+    corner: np.ndarray
     clear: np.ndarray  # (blocks, k): which elements' frames are clearly usable
     moved: np.ndarray  # (blocks, c, 3, F): the control points
 
@@ -272,12 +274,12 @@ class DeformedFeatures:
         by_frame = np.empty((blocks, m, f, 3))
         for j in range(3):  # a component at a time: the transposed copy's inner loop is then the frames
             by_frame[..., j] = by_block[:, j].transpose(1, 0, 2)
-        sides = np.ascontiguousarray(by_block[c + k :].transpose(2, 1, 0, 3)).reshape(blocks, 9 * k, f)
-        with_ones = np.empty((blocks, 3 * k + 1, f))
-        with_ones[:, : 3 * k] = cosine.reshape(3 * k, blocks, f).transpose(1, 0, 2)
-        with_ones[:, 3 * k] = 1.0
+        corner = np.empty((blocks, 12 * k + 1, f))
+        corner[:, : 9 * k].reshape(blocks, 3, 3 * k, f)[:] = by_block[c + k :].transpose(2, 1, 0, 3)
+        corner[:, 9 * k : 12 * k] = cosine.reshape(3 * k, blocks, f).transpose(1, 0, 2)
+        corner[:, 12 * k] = 1.0
         moved = by_block[:c].transpose(2, 0, 1, 3)  # a view, read only for a degenerate frame
-        return cls(by_frame.reshape(blocks, m, 3 * f), sides, with_ones, clear.reshape(k, blocks, f).all(axis=2).T, moved)
+        return cls(by_frame.reshape(blocks, m, 3 * f), corner, clear.reshape(k, blocks, f).all(axis=2).T, moved)
 
 
 class PlanarBonesBinding(Binding):
@@ -346,12 +348,13 @@ class PlanarBonesBinding(Binding):
         replaced = None if clear.all() else self._replaced(features.moved[block], ~clear)
         positions = self.linear @ features.by_frame[block]
         if layout.pieces:
-            cosine = features.cosine[block]
-            by_cosine = bool(clear.all()) and np.abs(cosine[layout.frames]).max() <= COSINE_LIMIT
+            k = self.ctx.n_elements
+            by_cosine = bool(clear.all()) and np.abs(features.corner[block, 9 * k + layout.frames]).max() <= COSINE_LIMIT
             by_frame = positions.reshape(len(positions), FRAME_BLOCK, 3)
             for piece in layout.pieces:
-                in_plane = (piece.direction @ features.sides[block]).reshape(3, -1, FRAME_BLOCK)  # L_0 r_0 + L_1 r_1
-                scale = piece.scale_by_cosine(cosine) if by_cosine else piece.scale_by_length(in_plane)
+                products = (piece.terms @ features.corner[block]).reshape(4, -1, FRAME_BLOCK)
+                in_plane = products[:3]  # L_0 r_0 + L_1 r_1
+                scale = piece.scale_by_cosine(products[3]) if by_cosine else piece.scale_by_length(in_plane)
                 if replaced is not None:  # a degenerate frame's corner pairs are added below instead
                     hit_frame, hit = replaced[0], replaced[1]
                     corner = layout.other_corner[hit] - piece.start
