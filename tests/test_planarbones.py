@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import gc
+
 import numpy as np
 import pytest
 from test_algorithms import bind, defaults, small_scene
@@ -88,3 +90,61 @@ def test_corner_pieces_and_restricted_rows_compute_the_same(monkeypatch):
     np.testing.assert_allclose(pieces.deform(displacement), expected, atol=1e-12)
     rows = np.array([150, 3, 40, 99, 0, 168])  # unsorted, with a nape vertex and an unbound one
     np.testing.assert_allclose(pieces.restricted(rows).deform(displacement), expected[:, rows], atol=1e-12)
+
+
+def _counting_features(monkeypatch) -> list[int]:
+    """Counts the deformed features planarbones computes (one count per batch of frames)."""
+    calls: list[int] = []
+    computed = planarbones.deformed_features
+
+    def counted(*args):
+        calls.append(1)
+        return computed(*args)
+
+    monkeypatch.setattr(planarbones, "deformed_features", counted)
+    return calls
+
+
+def test_a_second_variant_on_the_same_context_reuses_the_deformed_features(monkeypatch):
+    monkeypatch.setattr(planarbones, "SHARED", planarbones.SharedFeatures(planarbones.SHARED_FEATURES_BYTES))
+    calls = _counting_features(monkeypatch)
+    ctx = small_scene()
+    displacement = np.random.default_rng(7).normal(scale=0.3, size=(5, ctx.n_control, 3))
+    first = bind(ctx, "planarbones", "planarbones", Radius(150, True)).deform(displacement)
+    assert len(calls) == 1
+    second = bind(ctx, "planarbones", "distance", Radius(0.8))
+    reused = second.deform(displacement.copy())  # the same motion, another array
+    assert len(calls) == 1
+    planarbones.SHARED.clear()
+    np.testing.assert_array_equal(reused, second.deform(displacement))  # as computed afresh
+    assert len(calls) == 2
+    assert not np.array_equal(first, reused)
+    moved = displacement.copy()
+    moved[2, 0, 1] += 1e-3  # a middle frame: its first and last frames are the same
+    np.testing.assert_allclose(second.deform(moved)[2], reference_deform("planarbones", ctx, "distance", Radius(0.8),
+                                                                          defaults("planarbones"), moved[2]), atol=1e-12)
+    assert len(calls) == 3
+
+
+def test_shared_features_keep_at_most_their_limit_and_nothing_of_a_context_gone(monkeypatch):
+    shared = planarbones.SharedFeatures(planarbones.SHARED_FEATURES_BYTES)
+    monkeypatch.setattr(planarbones, "SHARED", shared)
+    calls = _counting_features(monkeypatch)
+    ctx = small_scene()
+    displacement = np.random.default_rng(8).normal(scale=0.3, size=(3, ctx.n_control, 3))
+    binding = bind(ctx, "planarbones", "planarbones", Radius(150, True))
+    binding.deform(displacement)
+    one = shared.nbytes
+    assert one > displacement.nbytes
+    shared.limit = one  # room for one batch of frames
+    binding.deform(displacement[::-1])
+    assert shared.nbytes <= one and len(calls) == 2
+    binding.deform(displacement)  # dropped to keep the limit: computed again
+    assert len(calls) == 3
+    shared.limit = planarbones.SHARED_FEATURES_BYTES
+    del binding
+    del ctx
+    gc.collect()
+    other = small_scene()
+    bind(other, "planarbones", "planarbones", Radius(150, True)).deform(displacement)
+    assert shared.nbytes == one  # only the new context's

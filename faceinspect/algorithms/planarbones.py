@@ -32,7 +32,10 @@ are then corrected to the RA frame, as ``all_frames`` would have replaced it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import threading
+import weakref
+from collections import OrderedDict
+from dataclasses import dataclass, fields
 from functools import cached_property
 
 import numpy as np
@@ -61,6 +64,8 @@ PAIR_PIECE = 2048  # corner pairs rescaled at once: a block's arrays of them the
 # relative error is about 1.5 eps / (1 - |r_0 . r_1|), 7e-13 here (a corner of 1.4 degrees); a
 # sharper corner, or a block with a degenerate frame, takes d = |L_0 r_0 + L_1 r_1| instead
 COSINE_LIMIT = 1.0 - 2.0**-11
+# deformed features kept for the next variant (a default scene's whole run is about 20 MB)
+SHARED_FEATURES_BYTES = 64 << 20
 
 
 def _unit(v):
@@ -278,8 +283,84 @@ class DeformedFeatures:
         corner[:, : 9 * k].reshape(blocks, 3, 3 * k, f)[:] = by_block[c + k :].transpose(2, 1, 0, 3)
         corner[:, 9 * k : 12 * k] = cosine.reshape(3 * k, blocks, f).transpose(1, 0, 2)
         corner[:, 12 * k] = 1.0
-        moved = by_block[:c].transpose(2, 0, 1, 3)  # a view, read only for a degenerate frame
-        return cls(by_frame.reshape(blocks, m, 3 * f), corner, clear.reshape(k, blocks, f).all(axis=2).T, moved)
+        moved = np.ascontiguousarray(by_block[:c].transpose(2, 0, 1, 3))  # a copy: kept, not the whole features
+        made = cls(by_frame.reshape(blocks, m, 3 * f), corner, clear.reshape(k, blocks, f).all(axis=2).T, moved)
+        for array in made.arrays():
+            array.flags.writeable = False  # shared by bindings and threads (SharedFeatures)
+        return made
+
+    def arrays(self) -> list[np.ndarray]:
+        return [getattr(self, field.name) for field in fields(self)]
+
+    @property
+    def nbytes(self) -> int:
+        return sum(array.nbytes for array in self.arrays())
+
+
+class SharedFeatures:
+    """The deformed features of the frames last deformed on each bind context, for the next
+    variant: they depend only on the control points' motion, which every Planar Bones variant
+    of a scene shares (a study runs five), so a process computes them once. Up to ``limit``
+    bytes, the least recently used dropped first; a context that is gone takes its own."""
+
+    def __init__(self, limit: int):
+        self.limit = limit
+        self._lock = threading.Lock()  # a run deforms its chunks on several threads
+        # by (context, first and last frames' bytes): the displacements and their features
+        self._entries: OrderedDict[tuple, tuple[weakref.ref, np.ndarray, DeformedFeatures]] = OrderedDict()
+
+    def get(self, ctx: BindContext, displacements: np.ndarray) -> DeformedFeatures:
+        """The features of ``displacements`` ``(F, c, 3)`` on ``ctx``, computed if not kept."""
+        key = (id(ctx), id(ctx.control_points), id(ctx.control_faces), FRAME_BLOCK, displacements.shape,
+               displacements[0].tobytes(), displacements[-1].tobytes())
+        with self._lock:
+            entry = self._entries.get(key)
+            if entry is not None and entry[0]() is ctx and np.array_equal(entry[1], displacements):
+                self._entries.move_to_end(key)
+                return entry[2]
+        features = deformed_blocks(ctx, displacements)
+        with self._lock:
+            self._entries[key] = (weakref.ref(ctx), displacements.copy(), features)
+            self._drop_beyond_limit()
+        return features
+
+    @property
+    def nbytes(self) -> int:
+        """The bytes kept: each entry's displacements and features."""
+        return sum(entry[1].nbytes + entry[2].nbytes for entry in self._entries.values())
+
+    def _drop_beyond_limit(self) -> None:
+        for key in [key for key, entry in self._entries.items() if entry[0]() is None]:
+            del self._entries[key]
+        total = self.nbytes
+        while total > self.limit and self._entries:
+            _, (_, displacements, features) = self._entries.popitem(last=False)
+            total -= displacements.nbytes + features.nbytes
+
+    def clear(self) -> None:
+        with self._lock:
+            self._entries.clear()
+
+
+def deformed_blocks(ctx: BindContext, displacements: np.ndarray) -> DeformedFeatures:
+    """The deformed features of each block of ``FRAME_BLOCK`` frames of ``displacements``
+    ``(F, c, 3)`` (the last block padded with the rest pose), computed for every block at once:
+    frames are their arrays' contiguous axis, so the longer it is, the fewer numpy's loops over
+    the others."""
+    c, k = ctx.n_control, ctx.n_elements
+    blocks = -(-len(displacements) // FRAME_BLOCK)
+    padded = displacements
+    if len(displacements) % FRAME_BLOCK:
+        padded = np.zeros((blocks * FRAME_BLOCK, c, 3))
+        padded[: len(displacements)] = displacements
+    features = np.empty((c + 4 * k, 3, blocks * FRAME_BLOCK))
+    moved = np.add(ctx.control_points[:, :, None], padded.transpose(1, 2, 0), out=features[:c])
+    sides = features[c + k :].reshape(k, 3, 3, -1)  # a view: splits one axis
+    cosine, clear = deformed_features(moved[ctx.control_faces], features[c : c + k], sides)
+    return DeformedFeatures.of(features, cosine.reshape(3 * k, -1), clear, c, k)
+
+
+SHARED = SharedFeatures(SHARED_FEATURES_BYTES)
 
 
 class PlanarBonesBinding(Binding):
@@ -314,7 +395,7 @@ class PlanarBonesBinding(Binding):
         rest = np.tile(self.rest, FRAME_BLOCK)  # (rows, 3 FRAME_BLOCK): each frame's rest position
         step = FEATURE_BLOCKS * FRAME_BLOCK
         for start in range(0, n_frames, step):
-            features = self._features(control_displacements[start : start + step])
+            features = SHARED.get(self.ctx, control_displacements[start : start + step])
             for block in range(len(features.clear)):
                 first = start + block * FRAME_BLOCK
                 n = 3 * min(FRAME_BLOCK, n_frames - first)
@@ -323,23 +404,6 @@ class PlanarBonesBinding(Binding):
         if not self.bound.all():
             out[~self.bound] = 0.0
         return out.transpose(1, 0, 2)
-
-    def _features(self, displacements: np.ndarray) -> DeformedFeatures:
-        """The deformed features of each block of ``FRAME_BLOCK`` frames (the last one padded
-        with the rest pose), computed for every block at once: frames are their arrays'
-        contiguous axis, so the longer it is, the fewer numpy's loops over the others."""
-        ctx = self.ctx
-        c, k = ctx.n_control, ctx.n_elements
-        blocks = -(-len(displacements) // FRAME_BLOCK)
-        padded = displacements
-        if len(displacements) % FRAME_BLOCK:
-            padded = np.zeros((blocks * FRAME_BLOCK, c, 3))
-            padded[: len(displacements)] = displacements
-        features = np.empty((c + 4 * k, 3, blocks * FRAME_BLOCK))
-        moved = np.add(ctx.control_points[:, :, None], padded.transpose(1, 2, 0), out=features[:c])
-        sides = features[c + k :].reshape(k, 3, 3, -1)  # a view: splits one axis
-        cosine, clear = deformed_features(moved[ctx.control_faces], features[c : c + k], sides)
-        return DeformedFeatures.of(features, cosine.reshape(3 * k, -1), clear, c, k)
 
     def _positions(self, features: DeformedFeatures, block: int) -> np.ndarray:
         """Deformed positions ``(rows, 3 F)`` (frame, then component) of block ``block``."""
