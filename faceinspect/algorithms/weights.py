@@ -51,27 +51,25 @@ def associate(ctx: BindContext, system: str, radius: Radius | None, local: float
         return Pairs(closest.vertex, closest.element, np.ones(len(closest.vertex)))
     verts_out, elems_out, weights_out, raw_out = [], [], [], []
     covered = np.zeros(ctx.n_head, bool)
+    r = (ctx.element_longest_edge * (radius.value / 100.0) if radius.percent
+         else np.full(ctx.n_elements, float(radius.value)))
     for start in range(0, len(closest.vertex), ctx.chunk):
         block = closest.vertex[start : start + ctx.chunk]
         d = ctx.element_distances(block)
-        r = (
-            ctx.element_longest_edge[None, :] * (radius.value / 100.0)
-            if radius.percent
-            else np.full((1, ctx.n_elements), radius.value)
-        )
-        within = (d < r) & ctx.element_reachable(block)
-        # the weight only where it counts (a few elements of each vertex), the rest 0 as before
-        near = np.nonzero(within)
+        near_rows, near_cols = np.nonzero((d < r) & ctx.element_reachable(block))
+        # the weight only where it counts (a few elements of each vertex)
+        near = d[near_rows, near_cols]
+        raw = distance_weight(near, local) if system == "distance" else planarbones_weight(near, r[near_cols], n)
         w = np.zeros(d.shape)
-        w[near] = (distance_weight(d[near], local) if system == "distance"
-                   else planarbones_weight(d[near], np.broadcast_to(r, d.shape)[near], n))
-        total = w.sum(axis=1)
-        rows, cols = np.nonzero(w > 0)  # so total > 0 on every such row
+        w[near_rows, near_cols] = raw
+        total = w.sum(axis=1)  # over the whole row: numpy's pairwise sum, as the weights have always been normalised
+        positive = raw > 0  # so total > 0 on every such row
+        rows = near_rows[positive]
         verts_out.append(block[rows])
-        elems_out.append(cols)
-        weights_out.append(w[rows, cols] / total[rows])
-        raw_out.append(w[rows, cols])
-        covered[block[np.unique(rows)]] = True
+        elems_out.append(near_cols[positive])
+        weights_out.append(raw[positive] / total[rows])
+        raw_out.append(raw[positive])
+        covered[block[rows]] = True
     lone = ~covered[closest.vertex]
     verts_out.append(closest.vertex[lone])
     elems_out.append(closest.element[lone])
