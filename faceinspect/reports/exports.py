@@ -34,9 +34,12 @@ EXPORT_FILES = ("dataMetrics.txt", "resultados.txt", "syllables.csv", "segments.
 WHITESPACE = re.compile(r"\s+")
 
 
+CPP_STREAM = "%g"  # how a C++ ``operator<<`` prints a double by default: 6 significant digits
+
+
 def cpp_stream_number(x: float) -> str:
-    """``x`` as a C++ ``operator<<`` prints a double by default (``%g``: 6 significant digits)."""
-    return f"{float(x):g}"
+    """``x`` as a C++ ``operator<<`` prints a double by default (``CPP_STREAM``)."""
+    return CPP_STREAM % float(x)
 
 
 def format_data_metrics(result: RunResult) -> str:

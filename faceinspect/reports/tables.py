@@ -14,7 +14,7 @@ import numpy as np
 from faceinspect.engine.study import StudyRow
 from faceinspect.metrics.signals import SIGNALS
 from faceinspect.metrics.truth import MEAN_MINUS_TRUTH, OVER_SMOOTHED, TRUTH_ROUGHNESS
-from faceinspect.reports.exports import cpp_stream_number
+from faceinspect.reports.exports import CPP_STREAM
 
 SIGNAL_PRIORITY = 8  # the panel's columns go first when the screen is narrow
 TRUTH_PRIORITY = 4  # the truth's roughness beside the mean (as the thesis' mean); its difference and flag one later
@@ -138,26 +138,32 @@ def _identity(row: StudyRow) -> dict[str, object]:
 def study_frames_csv(rows: list[StudyRow]) -> str:
     """The per-frame series ``faceinspect validity`` reads (roughness, the truth's own, the
     errors, the signals) as CSV beside the study's, one line per variant and frame: the text
-    ``format_csv`` makes of one record per line, built column by column (the study's 9,840
-    lines cost a third of the time)."""
+    ``format_csv`` makes of one record per line, each variant's lines formatted at once
+    (``_frame_lines``: the study's 9,840 lines and 150,000 numbers in a tenth of the time
+    of ``csv.writer``)."""
     shown = [row for row in rows if len(row.summary)]
     if not shown:
         return ""
     names = list(dict.fromkeys(name for row in shown for name in row.frames))
-    identity = list(_identity(shown[0]))
     out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    writer.writerow([*identity, "frame", *names])
+    csv.writer(out, lineterminator="\n").writerow([*_identity(shown[0]), "frame", *names])
     for row in shown:
-        n = len(row.summary)
-        columns: list[list[object]] = [[value] * n for value in _identity(row).values()]
-        columns.append(list(range(n)))
-        for name in names:
-            values = row.frames.get(name)
-            columns.append([""] * n if values is None else
-                           [cpp_stream_number(x) for x in np.asarray(values[:n], float).tolist()])
-        writer.writerows(zip(*columns, strict=True))
+        out.write(_frame_lines(row, names))
     return out.getvalue()
+
+
+def _frame_lines(row: StudyRow, names: list[str]) -> str:
+    """One variant's lines of ``study_frames_csv``: its identity as ``csv.writer`` writes it,
+    the frame and each of ``names`` (empty where the row has no such series), every line one
+    %-format of the same template."""
+    n = len(row.summary)
+    identity = io.StringIO()
+    csv.writer(identity, lineterminator="").writerow(_identity(row).values())
+    series = [row.frames.get(name) for name in names]
+    template = ",".join([identity.getvalue().replace("%", "%%"), "%d",
+                         *("" if values is None else CPP_STREAM for values in series)]) + "\n"
+    columns = [np.arange(n, dtype=float), *(np.asarray(values[:n], float) for values in series if values is not None)]
+    return (template * n) % tuple(np.column_stack(columns).ravel().tolist())
 
 
 def study_label_records(rows: list[StudyRow]) -> list[dict[str, object]]:
