@@ -267,11 +267,12 @@ def end_with_parent(parent: int) -> bool:
     kernel's signal needs nothing from this process. If ``parent`` has ended already, this
     process exits at once. False where there is no such call (not Linux)."""
     import ctypes
-    import ctypes.util
 
     if not sys.platform.startswith("linux"):
         return False
-    libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+    # the process' own symbols, libc's among them: ctypes.util.find_library would run ldconfig
+    # in a subprocess, forked from a worker that may hold hundreds of MB, at every pool start
+    libc = ctypes.CDLL(None, use_errno=True)
     if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
         return False
     if os.getppid() != parent:  # it ended before the call: the signal will never come
