@@ -68,7 +68,12 @@ def test_the_study_frames_csv_is_one_record_per_variant_and_frame_as_format_csv_
                                                     "roughness": np.array([0.1234567, 1e-7, 2.0])})
     second = row("B", "renato1", {"time_s": np.array([0.0, 0.04, 0.08]), "lve_mm2": np.array([3.0, np.pi, 1e12])})
     empty = dataclasses.replace(second, letter="C", summary=np.zeros(0), frames={"time_s": np.zeros(0)})
-    rows = [first, empty, second]
+    # a name and label with what CSV quotes and what %-formatting reads (a study file's names are free text)
+    odd = dataclasses.replace(row('D, "50%d"', "planarbones", {"time_s": np.array([0.0, 0.04]),
+                                                               "roughness": np.array([np.nan, -np.inf])}),
+                              variant=Variant.create("planarbones", weights="planarbones", radius="10%"))
+    assert "%" in odd.variant.label
+    rows = [first, empty, second, odd]
     # one dict per variant and frame, as the table was written before it was built by columns
     records = [{"letter": r.letter, "variant": r.variant.label, "algorithm": r.variant.algorithm, "frame": f,
                 **{name: float(values[f]) for name, values in r.frames.items()}}
