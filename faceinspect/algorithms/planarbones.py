@@ -28,6 +28,11 @@ A corner pair's rescaling needs ``d = |L_0 r_0 + L_1 r_1|`` with unit sides ``r_
 deformed frame that degenerates (which the thesis' data never does) is found by a closed-form
 bound on its determinant and, where that is not clear, by the same test as at rest; its pairs
 are then corrected to the RA frame, as ``all_frames`` would have replaced it.
+
+The deformed features depend only on the control points' motion, so every Planar Bones variant
+of a scene shares them (``SharedFeatures``); the corner pairs' products run component by
+component, so their rescaling is one flat pass; positions come out vertex by vertex, the
+layout a run reads them in.
 """
 
 from __future__ import annotations
@@ -306,7 +311,8 @@ class SharedFeatures:
     def __init__(self, limit: int):
         self.limit = limit
         self._lock = threading.Lock()  # a run deforms its chunks on several threads
-        # by (context, first and last frames' bytes): the displacements and their features
+        # by (context, its control points and faces, block size, shape, first and last frames' bytes):
+        # the context, the displacements and their features
         self._entries: OrderedDict[tuple, tuple[weakref.ref, np.ndarray, DeformedFeatures]] = OrderedDict()
 
     def get(self, ctx: BindContext, displacements: np.ndarray) -> DeformedFeatures:
