@@ -62,9 +62,9 @@ USABLE_DET = 1e-9  # a frame is usable when |det| > USABLE_DET |frame|^3 (Froben
 # A deformed frame whose closed-form determinant is this far above the threshold is usable
 # however its rows round (their errors are ~1e-15 |frame|^3); only the others take all_frames' test.
 CLEAR_DET = 1e3 * USABLE_DET
-FRAME_BLOCK = 16  # frames deformed at once: the corner pairs' per-frame arrays then stay in cache
-FEATURE_BLOCKS = 8  # blocks whose features are computed at once (fewer, larger passes over small arrays)
-PAIR_PIECE = 2048  # corner pairs rescaled at once: a block's arrays of them then fit in a core's cache
+FRAME_BLOCK = 32  # frames deformed at once: longer inner loops, and a piece's arrays of them still mostly in cache
+FEATURE_BLOCKS = 4  # blocks whose features are computed at once (fewer, larger passes over small arrays)
+PAIR_PIECE = 2048  # corner pairs rescaled at once (1024 to 8192 measured within a few per cent, 2048 the fastest)
 # |r_0 . r_1| up to which a corner's d comes from d^2 = L_0^2 + L_1^2 + 2 L_0 L_1 (r_0 . r_1): its
 # relative error is about 1.5 eps / (1 - |r_0 . r_1|), 7e-13 here (a corner of 1.4 degrees); a
 # sharper corner, or a block with a degenerate frame, takes d = |L_0 r_0 + L_1 r_1| instead
