@@ -148,3 +148,15 @@ def test_shared_features_keep_at_most_their_limit_and_nothing_of_a_context_gone(
     other = small_scene()
     bind(other, "planarbones", "planarbones", Radius(150, True)).deform(displacement)
     assert shared.nbytes == one  # only the new context's
+
+
+def test_frames_in_several_blocks_and_none_match_the_loop_reference():
+    ctx = small_scene()
+    binding = bind(ctx, "planarbones", "planarbones", Radius(150, True))
+    displacement = np.random.default_rng(9).normal(scale=0.3, size=(planarbones.FRAME_BLOCK + 5, ctx.n_control, 3))
+    out = binding.deform(displacement)  # a whole block, then one padded with the rest pose
+    for frame in (0, planarbones.FRAME_BLOCK - 1, planarbones.FRAME_BLOCK, len(displacement) - 1):
+        expected = reference_deform("planarbones", ctx, "planarbones", Radius(150, True), defaults("planarbones"),
+                                    displacement[frame])
+        np.testing.assert_allclose(out[frame], expected, atol=1e-12)
+    assert binding.deform(displacement[:0]).shape == (0, ctx.n_head, 3)

@@ -222,12 +222,12 @@ class CornerPiece:
     def scale_by_cosine(self, square: np.ndarray) -> np.ndarray:
         """``w D / d`` ``(pairs, F)`` from ``d^2`` (overwritten)."""
         np.sqrt(square, out=square)
-        return np.divide(self.length, square, out=square)
+        return np.divide(self.length[:, : square.shape[1]], square, out=square)
 
     def scale_by_length(self, in_plane: np.ndarray) -> np.ndarray:
         """``w D / d`` ``(pairs, F)`` from ``u = L_0 r_0 + L_1 r_1`` ``(3, pairs, F)`` itself; 0 where u is."""
         d = np.sqrt(in_plane[0] * in_plane[0] + in_plane[1] * in_plane[1] + in_plane[2] * in_plane[2])
-        return np.divide(self.length, d, out=np.zeros_like(d), where=d > 0)
+        return np.divide(self.length[:, : d.shape[1]], d, out=np.zeros_like(d), where=d > 0)
 
 
 @dataclass(frozen=True)
@@ -274,12 +274,12 @@ class DeformedFeatures:
     moved: np.ndarray  # (blocks, c, 3, F): the control points
 
     @classmethod
-    def of(cls, features: np.ndarray, cosine: np.ndarray, clear: np.ndarray, c: int, k: int) -> DeformedFeatures:
-        """Blocks of ``FRAME_BLOCK`` frames from the features ``[c control points; k normals;
+    def of(cls, features: np.ndarray, cosine: np.ndarray, clear: np.ndarray, c: int, k: int, f: int) -> DeformedFeatures:
+        """Blocks of ``f`` frames from the features ``[c control points; k normals;
         3 k sides]`` ``(m, 3, frames)`` (component, then frame: deformed_features' layout), the
         cosines ``(3 k, frames)`` and which elements are clear in each frame ``(k, frames)``."""
         m, _, n = features.shape
-        blocks, f = n // FRAME_BLOCK, FRAME_BLOCK
+        blocks = n // f
         by_block = features.reshape(m, 3, blocks, f)
         by_frame = np.empty((blocks, m, f, 3))
         for j in range(3):  # a component at a time: the transposed copy's inner loop is then the frames
@@ -315,16 +315,17 @@ class SharedFeatures:
         # the context, the displacements and their features
         self._entries: OrderedDict[tuple, tuple[weakref.ref, np.ndarray, DeformedFeatures]] = OrderedDict()
 
-    def get(self, ctx: BindContext, displacements: np.ndarray) -> DeformedFeatures:
-        """The features of ``displacements`` ``(F, c, 3)`` on ``ctx``, computed if not kept."""
-        key = (id(ctx), id(ctx.control_points), id(ctx.control_faces), FRAME_BLOCK, displacements.shape,
+    def get(self, ctx: BindContext, displacements: np.ndarray, block: int) -> DeformedFeatures:
+        """The features of ``displacements`` ``(F, c, 3)`` on ``ctx`` in blocks of ``block``
+        frames, computed if not kept."""
+        key = (id(ctx), id(ctx.control_points), id(ctx.control_faces), block, displacements.shape,
                displacements[0].tobytes(), displacements[-1].tobytes())
         with self._lock:
             entry = self._entries.get(key)
             if entry is not None and entry[0]() is ctx and np.array_equal(entry[1], displacements):
                 self._entries.move_to_end(key)
                 return entry[2]
-        features = deformed_blocks(ctx, displacements)
+        features = deformed_blocks(ctx, displacements, block)
         with self._lock:
             self._entries[key] = (weakref.ref(ctx), displacements.copy(), features)
             self._drop_beyond_limit()
@@ -348,22 +349,22 @@ class SharedFeatures:
             self._entries.clear()
 
 
-def deformed_blocks(ctx: BindContext, displacements: np.ndarray) -> DeformedFeatures:
-    """The deformed features of each block of ``FRAME_BLOCK`` frames of ``displacements``
+def deformed_blocks(ctx: BindContext, displacements: np.ndarray, block: int) -> DeformedFeatures:
+    """The deformed features of each block of ``block`` frames of ``displacements``
     ``(F, c, 3)`` (the last block padded with the rest pose), computed for every block at once:
     frames are their arrays' contiguous axis, so the longer it is, the fewer numpy's loops over
     the others."""
     c, k = ctx.n_control, ctx.n_elements
-    blocks = -(-len(displacements) // FRAME_BLOCK)
+    blocks = -(-len(displacements) // block)
     padded = displacements
-    if len(displacements) % FRAME_BLOCK:
-        padded = np.zeros((blocks * FRAME_BLOCK, c, 3))
+    if len(displacements) % block:
+        padded = np.zeros((blocks * block, c, 3))
         padded[: len(displacements)] = displacements
-    features = np.empty((c + 4 * k, 3, blocks * FRAME_BLOCK))
+    features = np.empty((c + 4 * k, 3, blocks * block))
     moved = np.add(ctx.control_points[:, :, None], padded.transpose(1, 2, 0), out=features[:c])
     sides = features[c + k :].reshape(k, 3, 3, -1)  # a view: splits one axis
     cosine, clear = deformed_features(moved[ctx.control_faces], features[c : c + k], sides)
-    return DeformedFeatures.of(features, cosine.reshape(3 * k, -1), clear, c, k)
+    return DeformedFeatures.of(features, cosine.reshape(3 * k, -1), clear, c, k, block)
 
 
 SHARED = SharedFeatures(SHARED_FEATURES_BYTES)
@@ -398,13 +399,14 @@ class PlanarBonesBinding(Binding):
         n_frames, n_rows = len(control_displacements), len(self.rows)
         out = np.empty((n_rows, n_frames, 3))
         flat = out.reshape(n_rows, 3 * n_frames)
-        rest = np.tile(self.rest, FRAME_BLOCK)  # (rows, 3 FRAME_BLOCK): each frame's rest position
-        step = FEATURE_BLOCKS * FRAME_BLOCK
+        size = max(1, min(FRAME_BLOCK, n_frames))  # a block: no padding for a few frames (a snapshot's one)
+        rest = np.tile(self.rest, size)  # (rows, 3 size): each frame's rest position
+        step = FEATURE_BLOCKS * size
         for start in range(0, n_frames, step):
-            features = SHARED.get(self.ctx, control_displacements[start : start + step])
+            features = SHARED.get(self.ctx, control_displacements[start : start + step], size)
             for block in range(len(features.clear)):
-                first = start + block * FRAME_BLOCK
-                n = 3 * min(FRAME_BLOCK, n_frames - first)
+                first = start + block * size
+                n = 3 * min(size, n_frames - first)
                 positions = self._positions(features, block)
                 np.subtract(positions[:, :n], rest[:, :n], out=flat[:, 3 * first : 3 * first + n])
         if not self.bound.all():
@@ -420,9 +422,10 @@ class PlanarBonesBinding(Binding):
         if layout.pieces:
             k = self.ctx.n_elements
             by_cosine = bool(clear.all()) and np.abs(features.corner[block, 9 * k + layout.frames]).max() <= COSINE_LIMIT
-            by_frame = positions.reshape(len(positions), FRAME_BLOCK, 3)
+            f = features.corner.shape[2]
+            by_frame = positions.reshape(len(positions), f, 3)
             for piece in layout.pieces:
-                products = (piece.terms @ features.corner[block]).reshape(4, -1, FRAME_BLOCK)
+                products = (piece.terms @ features.corner[block]).reshape(4, -1, f)
                 in_plane = products[:3]  # L_0 r_0 + L_1 r_1
                 scale = piece.scale_by_cosine(products[3]) if by_cosine else piece.scale_by_length(in_plane)
                 if replaced is not None:  # a degenerate frame's corner pairs are added below instead
@@ -431,12 +434,12 @@ class PlanarBonesBinding(Binding):
                     inside = (corner >= 0) & (corner < len(scale))
                     scale[corner[inside], hit_frame[inside]] = 0.0
                 in_plane *= scale
-                summed = (piece.blend @ in_plane.reshape(-1, FRAME_BLOCK)).reshape(3, -1, FRAME_BLOCK)
+                summed = (piece.blend @ in_plane.reshape(-1, f)).reshape(3, -1, f)
                 for j in range(3):  # a component at a time: the transposed add's inner loop is then the frames
                     by_frame[piece.rows, :, j] += summed[j]
         if replaced is not None:
             hit_frame, hit, change = replaced
-            np.add.at(positions.reshape(len(positions), FRAME_BLOCK, 3),
+            np.add.at(positions.reshape(len(positions), features.corner.shape[2], 3),
                       (layout.other_row[hit][:, None], hit_frame[:, None], np.arange(3)), change)
         return positions
 
