@@ -419,29 +419,35 @@ class PlanarBonesBinding(Binding):
         clear = features.clear[block]
         replaced = None if clear.all() else self._replaced(features.moved[block], ~clear)
         positions = self.linear @ features.by_frame[block]
+        by_frame = positions.reshape(len(positions), features.corner.shape[2], 3)
         if layout.pieces:
-            k = self.ctx.n_elements
-            by_cosine = bool(clear.all()) and np.abs(features.corner[block, 9 * k + layout.frames]).max() <= COSINE_LIMIT
-            f = features.corner.shape[2]
-            by_frame = positions.reshape(len(positions), f, 3)
-            for piece in layout.pieces:
-                products = (piece.terms @ features.corner[block]).reshape(4, -1, f)
-                in_plane = products[:3]  # L_0 r_0 + L_1 r_1
-                scale = piece.scale_by_cosine(products[3]) if by_cosine else piece.scale_by_length(in_plane)
-                if replaced is not None:  # a degenerate frame's corner pairs are added below instead
-                    hit_frame, hit = replaced[0], replaced[1]
-                    corner = layout.other_corner[hit] - piece.start
-                    inside = (corner >= 0) & (corner < len(scale))
-                    scale[corner[inside], hit_frame[inside]] = 0.0
-                in_plane *= scale
-                summed = (piece.blend @ in_plane.reshape(-1, f)).reshape(3, -1, f)
-                for j in range(3):  # a component at a time: the transposed add's inner loop is then the frames
-                    by_frame[piece.rows, :, j] += summed[j]
+            self._add_corner_terms(by_frame, features, block, replaced)
         if replaced is not None:
             hit_frame, hit, change = replaced
-            np.add.at(positions.reshape(len(positions), features.corner.shape[2], 3),
-                      (layout.other_row[hit][:, None], hit_frame[:, None], np.arange(3)), change)
+            np.add.at(by_frame, (layout.other_row[hit][:, None], hit_frame[:, None], np.arange(3)), change)
         return positions
+
+    def _add_corner_terms(self, by_frame: np.ndarray, features: DeformedFeatures, block: int,
+                          replaced: tuple[np.ndarray, np.ndarray, np.ndarray] | None) -> None:
+        """Adds the corner pairs' rescaled in-plane terms of block ``block`` to the positions
+        ``by_frame`` ``(rows, F, 3)``, but those of the degenerate frames ``replaced``."""
+        layout = self.corners
+        k, f = self.ctx.n_elements, by_frame.shape[1]
+        clear = features.clear[block]
+        by_cosine = bool(clear.all()) and np.abs(features.corner[block, 9 * k + layout.frames]).max() <= COSINE_LIMIT
+        for piece in layout.pieces:
+            products = (piece.terms @ features.corner[block]).reshape(4, -1, f)
+            in_plane = products[:3]  # L_0 r_0 + L_1 r_1
+            scale = piece.scale_by_cosine(products[3]) if by_cosine else piece.scale_by_length(in_plane)
+            if replaced is not None:  # a degenerate frame's corner pairs are added apart
+                hit_frame, hit = replaced[0], replaced[1]
+                corner = layout.other_corner[hit] - piece.start
+                inside = (corner >= 0) & (corner < len(scale))
+                scale[corner[inside], hit_frame[inside]] = 0.0
+            in_plane *= scale
+            summed = (piece.blend @ in_plane.reshape(-1, f)).reshape(3, -1, f)
+            for j in range(3):  # a component at a time: the transposed add's inner loop is then the frames
+                by_frame[piece.rows, :, j] += summed[j]
 
     def _replaced(self, moved: np.ndarray, unclear: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Degenerate deformed frames among the elements ``unclear`` (all_frames' test), as
