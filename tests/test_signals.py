@@ -15,9 +15,12 @@ from faceinspect.metrics.signals import (
     SignalInput,
     TeethPiece,
     behind_distance,
+    behind_distances,
     depth_behind,
     measure_signals,
+    outside_near_prisms,
     overlapping_boxes,
+    prism_planes,
     second_difference,
     segments_cross_triangles,
     signal_named,
@@ -243,6 +246,44 @@ def test_the_clearance_skips_only_vertices_that_cannot_be_behind_the_tooth(tooth
     assert (every_vertex > 0).sum() > 100  # the motions reach behind the tooth's face
     np.testing.assert_array_equal(depth, every_vertex.max(axis=1))
     np.testing.assert_array_equal(area, ((every_vertex > 0) * panel.vertex_area[lips]).sum(axis=1))
+
+
+def test_a_prisms_planes_bound_it():
+    # the four planes of the region behind a triangle: a point is outside one of them exactly
+    # when it is not in the region, and no farther outside any than its distance to the region
+    rng = np.random.default_rng(12)
+    triangles = rng.normal(size=(30, 3, 3)) * rng.uniform(0.1, 10, size=(30, 1, 1))
+    mesh = TriangleMesh(triangles.reshape(-1, 3), np.arange(90).reshape(30, 3))
+    unit, offset = prism_planes(mesh.triangles, mesh.face_normals)
+    np.testing.assert_allclose(np.linalg.norm(unit, axis=2), 1.0)
+    points = rng.normal(size=(400, 3)) * 8
+    levels = np.einsum("tjk,pk->ptj", unit, points) - offset  # (points, triangles, planes)
+    distance = behind_distances(points, mesh.triangles, mesh.face_normals)
+    inside = distance <= 1e-12
+    assert 0.05 < inside.mean() < 0.95  # the points are on both sides
+    assert (levels.max(axis=2)[inside] <= 1e-9).all()
+    assert (levels.max(axis=2)[~inside] > 0).all()
+    assert (levels.max(axis=2) <= distance + 1e-9).all()
+
+
+@pytest.mark.parametrize("tooth", [open_tooth, tooth_box])
+def test_the_near_prisms_skip_only_vertices_that_are_not_behind_the_tooth(tooth):
+    vertices, faces, anchors = lip_in_front_of_a_tooth()
+    panel = LipPanel.build(vertices, faces, None, (TeethPiece(tooth(), anchors),))
+    piece = panel.teeth[0]
+    assert piece.near_prisms is not None
+    lips = panel.rest[panel.lip_rows]
+    rng = np.random.default_rng(8)
+    vertex_of = rng.integers(0, len(lips), size=4000)
+    offset = rng.normal(scale=2.0, size=(4000, 3))
+    moved = np.linalg.norm(offset, axis=1)
+    outside = outside_near_prisms(offset, moved, vertex_of, piece.near_prisms, 1e-9)
+    points = lips[vertex_of] + offset
+    distance = behind_distance(points, piece.mesh.triangles, piece.mesh.face_normals)
+    assert (distance[outside] > 0).all()
+    assert (depth_behind(points[outside], piece.mesh) == 0).all()
+    # and they do skip points (the box's 12 triangles come within reach of the motions most)
+    assert outside.sum() > 0.1 * (distance > 0.1).sum()
 
 
 def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair():

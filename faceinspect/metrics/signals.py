@@ -28,6 +28,7 @@ from faceinspect.geometry.triangles import (
     components,
     degenerate,
     dot3,
+    lengths,
     minus,
     norm3,
     point_triangle_distance,
@@ -43,6 +44,9 @@ SLIT_REACH = 3.0  # head units: slit vertices farther than this beyond the small
 CROSSING_REACH = 2.0  # triangle pairs whose centroids are within this many mean lip edges at rest may cross
 SEPARATION_RINGS = 3  # a vertex and a triangle within this many edge rings are joined by the mesh (mouth corners)
 TEETH_CANDIDATES = 8  # teeth triangles (nearest centres) a lip vertex is measured against
+# per lip vertex, the teeth triangles nearest at rest whose bounding planes may show that a moved
+# vertex is not behind them (on the default head 8 certify 99% of what all 96 would)
+PRISM_CANDIDATES = 8
 # values per temporary array of a per-frame test (frames x pairs, frames x vertices): the frames
 # are measured a block at a time, so that a block's temporaries stay in the processor's cache
 # (bounded memory on long takes, too). The distance queries hold some forty temporaries at once,
@@ -61,6 +65,20 @@ def frame_blocks(frames: int, width: int, values: int) -> Iterator[slice]:
 
 
 @dataclass(frozen=True)
+class NearPrisms:
+    """Per lip vertex of a panel, the bounding planes of the regions behind the
+    ``PRISM_CANDIDATES`` teeth triangles nearest it at rest (``prism_planes``), and how far it
+    may move before another triangle's region can be nearer: what ``outside_near_prisms`` tests."""
+
+    # (V, 4, 4 k): per vertex, rows x, y, z of the planes' unit normals (pointing out of the
+    # regions) and, last, each plane's signed distance from the vertex at rest; a triangle's
+    # four planes side by side. A plane's distance from the vertex moved by o is then
+    # (o, 1) @ planes[vertex]: one small product per point
+    planes: np.ndarray
+    reach: np.ndarray  # (V,) rest distance to the region behind the nearest triangle not among them (inf: none)
+
+
+@dataclass(frozen=True)
 class TeethPiece:
     """One rigid piece of the teeth at rest (the upper or the lower teeth) and the head
     vertices whose mean displacement moves it (``engine.accessories``)."""
@@ -71,6 +89,7 @@ class TeethPiece:
     # (``behind_distance``): a lip vertex that moved less than this, relative to the piece,
     # cannot be behind it (set by ``LipPanel.build``)
     clearance: np.ndarray | None = None
+    near_prisms: NearPrisms | None = None  # set by ``LipPanel.build`` when the piece has no degenerate triangle
 
 
 @dataclass
@@ -118,12 +137,14 @@ class LipPanel:
 
 
 def _at_rest(mesh: TriangleMesh, anchors: np.ndarray, lips: np.ndarray) -> TeethPiece:
-    """The piece with each lip vertex's clearance from it at rest (``TeethPiece.clearance``);
-    0 everywhere when the piece has a degenerate triangle, whose region is not a prism."""
+    """The piece with each lip vertex's clearance from it at rest (``TeethPiece.clearance``)
+    and its nearest triangles' prisms (``TeethPiece.near_prisms``); clearance 0 everywhere and
+    no prisms when the piece has a degenerate triangle, whose region is not a prism."""
     triangles = mesh.triangles
-    usable = not degenerate(triangles[:, 0], triangles[:, 1], triangles[:, 2]).any()
-    clearance = behind_distance(lips, triangles, mesh.face_normals) if usable else np.zeros(len(lips))
-    return TeethPiece(mesh, anchors, clearance)
+    if degenerate(triangles[:, 0], triangles[:, 1], triangles[:, 2]).any():
+        return TeethPiece(mesh, anchors, np.zeros(len(lips)))
+    distances = behind_distances(lips, triangles, mesh.face_normals)
+    return TeethPiece(mesh, anchors, distances.min(axis=1), near_prisms(lips, mesh, distances))
 
 
 def behind_distance(points: np.ndarray, triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
@@ -131,11 +152,65 @@ def behind_distance(points: np.ndarray, triangles: np.ndarray, normals: np.ndarr
     union of each triangle extruded backwards along its unit normal, what ``depth_behind``
     calls behind. In front of a triangle's plane that is the distance to the triangle; behind
     it, the distance of the point's projection on the plane to the triangle."""
+    return behind_distances(points, triangles, normals).min(axis=1)
+
+
+def behind_distances(points: np.ndarray, triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """(k, t) ``behind_distance`` of each point to the region behind each triangle alone (its
+    prism)."""
     a, b, c = (triangles[None, :, i] for i in range(3))
     p = points[:, None]
     signed = np.einsum("ptk,tk->pt", p - a, normals)
     projected = np.where(signed[..., None] > 0, p, p - signed[..., None] * normals[None])
-    return point_triangle_distance(projected, a, b, c).min(axis=1)
+    return point_triangle_distance(projected, a, b, c)
+
+
+def prism_planes(triangles: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The four planes bounding the region behind each well-shaped triangle ``(t, 3, 3)`` (its
+    prism, ``behind_distance``): unit normals ``(t, 4, 3)`` pointing out of it and offsets
+    ``(t, 4)``, the prism being where ``normal . x <= offset`` for all four. The first is the
+    triangle's plane (``normals``, unit, to the front); the others hold an edge and the normal,
+    ``edge x normal`` pointing away from the opposite corner for the winding of ``normals``."""
+    planes = [normals]
+    for i in range(3):
+        wall = cross3(triangles[:, (i + 1) % 3] - triangles[:, i], normals)
+        planes.append(wall / lengths(wall)[:, None])
+    unit = np.stack(planes, axis=1)
+    on = triangles[:, [0, 0, 1, 2]]  # a point of each plane: the triangle's corner, each edge's first end
+    return unit, np.einsum("tjk,tjk->tj", unit, on)
+
+
+def near_prisms(lips: np.ndarray, mesh: TriangleMesh, distances: np.ndarray) -> NearPrisms:
+    """``NearPrisms`` of the lip vertices ``lips`` at rest ``(V, 3)``, whose ``distances``
+    ``(V, t)`` to each triangle's prism are ``behind_distances``'."""
+    v, t = distances.shape
+    k = min(PRISM_CANDIDATES, t)
+    if k < t:  # the k nearest in any order, the next one's distance at k
+        order = np.argpartition(distances, k, axis=1)
+        nearest, reach = order[:, :k], distances[np.arange(v), order[:, k]]
+    else:
+        nearest, reach = np.broadcast_to(np.arange(t), (v, t)), np.full(v, np.inf)
+    unit, offset = prism_planes(mesh.triangles, mesh.face_normals)
+    normals = unit[nearest].reshape(v, 4 * k, 3)  # (V, k triangles x 4 planes, 3)
+    levels = np.einsum("vjk,vk->vj", normals, lips) - offset[nearest].reshape(v, 4 * k)
+    return NearPrisms(np.concatenate([np.moveaxis(normals, 2, 1), levels[:, None]], axis=1), reach)
+
+
+def outside_near_prisms(offset: np.ndarray, moved: np.ndarray, vertex_of: np.ndarray, prisms: NearPrisms,
+                        margin: float) -> np.ndarray:
+    """(n,) whether each lip vertex ``vertex_of``, moved by ``offset`` ``(n, 3)`` from rest
+    (``moved`` its length), is farther than ``margin`` from the region behind every triangle of
+    the piece: outside one of the four planes of each of its ``NearPrisms``, and moved less
+    than their ``reach`` (no other triangle's prism comes nearer than the reach less the
+    motion)."""
+    n = len(moved)
+    moved_by = np.concatenate([offset, np.ones((n, 1))], axis=1)[:, None]  # (n, 1, 4)
+    beyond = np.matmul(moved_by, prisms.planes[vertex_of])[:, 0] > margin  # (n, 4 k)
+    # a triangle's four planes, side by side: any of them (slices, several times cheaper
+    # than a reduction over an axis of 4)
+    beyond = beyond.reshape(n, -1, 4)
+    outside = ((beyond[..., 0] | beyond[..., 1]) | (beyond[..., 2] | beyond[..., 3])).all(axis=1)
+    return outside & (moved < prisms.reach[vertex_of] - margin)
 
 
 def _ring_reach(n: int, edges: np.ndarray, rings: int) -> sp.csr_matrix:
@@ -487,6 +562,13 @@ def _deepen(depth: np.ndarray, positions: np.ndarray, panel: LipPanel, piece: Te
     offset = points - rest[vertex_of]
     moved = np.sqrt(offset[:, 0] * offset[:, 0] + offset[:, 1] * offset[:, 1] + offset[:, 2] * offset[:, 2])
     near = np.flatnonzero(moved >= clearance[vertex_of] - margin)
+    if piece.near_prisms is not None and len(near):
+        # a depth is found only in some triangle's prism (within rounding, far below the
+        # margin), and most of those are outside their nearest triangles' prisms (on the
+        # default head beside them, past the teeth's edges): a few planes each show it, several
+        # times cheaper than the exact depth. A quarter stay, nearly all touching a side wall
+        outside = outside_near_prisms(offset[near], moved[near], vertex_of[near], piece.near_prisms, margin)
+        near = near[~outside]
     if len(near):
         frame_of, vertex_of = frame_of[near], vertex_of[near]
         depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], _depth_behind(points[near], piece.mesh))
