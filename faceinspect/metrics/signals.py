@@ -205,7 +205,7 @@ def outside_near_prisms(offset: np.ndarray, moved: np.ndarray, vertex_of: np.nda
     motion)."""
     n = len(moved)
     moved_by = np.concatenate([offset, np.ones((n, 1))], axis=1)[:, None]  # (n, 1, 4)
-    beyond = np.matmul(moved_by, prisms.planes[vertex_of])[:, 0] > margin  # (n, 4 k)
+    beyond = np.matmul(moved_by, np.take(prisms.planes, vertex_of, axis=0))[:, 0] > margin  # (n, 4 k)
     # a triangle's four planes, side by side: any of them (slices, several times cheaper
     # than a reduction over an axis of 4)
     beyond = beyond.reshape(n, -1, 4)
@@ -536,30 +536,27 @@ def teeth_penetration(positions: np.ndarray, panel: LipPanel) -> tuple[np.ndarra
     rows = panel.lip_rows
     depth = np.zeros((f, len(rows)))
     for frames in frame_blocks(f, len(rows), TEST_VALUES):
+        block = positions[frames]
+        lips_depth = block[:, rows, 2]  # (f, V) the lips' depth axis, gathered once for every piece
         for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
-            _deepen(depth[frames], positions[frames], panel, piece, anchor_rows)
+            _deepen(depth[frames], block, lips_depth, panel, piece, anchor_rows)
     return depth.max(axis=1), ((depth > 0) * panel.vertex_area[rows]).sum(axis=1)
 
 
-def _deepen(depth: np.ndarray, positions: np.ndarray, panel: LipPanel, piece: TeethPiece, anchor_rows: np.ndarray) -> None:
-    """Raise ``depth`` ``(f, V)`` of the lip vertices to their depth behind ``piece``."""
-    rows = panel.lip_rows
-    rest = panel.rest[rows]
+def _deepen(depth: np.ndarray, positions: np.ndarray, lips_depth: np.ndarray, panel: LipPanel, piece: TeethPiece,
+            anchor_rows: np.ndarray) -> None:
+    """Raise ``depth`` ``(f, V)`` of the lip vertices to their depth behind ``piece``
+    (``lips_depth`` the lip vertices' coordinate 2 in ``positions``)."""
+    rest = panel.rest[panel.lip_rows]
     shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (f, 3)
-    local = tuple(positions[:, rows, i] - shift[:, i, None] for i in range(3))  # (f, V) each
     # behind a tooth is within its bounds (``depth_behind``), and only a vertex that moved,
     # relative to the piece, at least its clearance can be behind it (the margin, a billionth of
     # the piece's size, is far above rounding): the depth is measured on the few that are both,
     # the clearance tested on the vertices in the box
-    clearance = np.zeros(len(rows)) if piece.clearance is None else piece.clearance
+    clearance = np.zeros(len(rest)) if piece.clearance is None else piece.clearance
     margin = 1e-9 * float(np.linalg.norm(np.ptp(piece.mesh.bounds, axis=0)))
-    lo, hi = piece.mesh.bounds
-    boxed = (local[0] >= lo[0]) & (local[0] <= hi[0])
-    for i in (1, 2):
-        boxed &= (local[i] >= lo[i]) & (local[i] <= hi[i])
-    frame_of, vertex_of = np.nonzero(boxed)
-    points = np.stack([local[i][frame_of, vertex_of] for i in range(3)], axis=1)
-    offset = points - rest[vertex_of]
+    frame_of, vertex_of, points = _in_box(positions, lips_depth, panel.lip_rows, shift, piece.mesh.bounds)
+    offset = points - np.take(rest, vertex_of, axis=0)
     moved = np.sqrt(offset[:, 0] * offset[:, 0] + offset[:, 1] * offset[:, 1] + offset[:, 2] * offset[:, 2])
     near = np.flatnonzero(moved >= clearance[vertex_of] - margin)
     if piece.near_prisms is not None and len(near):
@@ -567,11 +564,30 @@ def _deepen(depth: np.ndarray, positions: np.ndarray, panel: LipPanel, piece: Te
         # margin), and most of those are outside their nearest triangles' prisms (on the
         # default head beside them, past the teeth's edges): a few planes each show it, several
         # times cheaper than the exact depth. A quarter stay, nearly all touching a side wall
-        outside = outside_near_prisms(offset[near], moved[near], vertex_of[near], piece.near_prisms, margin)
+        outside = outside_near_prisms(np.take(offset, near, axis=0), moved[near], vertex_of[near], piece.near_prisms, margin)
         near = near[~outside]
     if len(near):
         frame_of, vertex_of = frame_of[near], vertex_of[near]
-        depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], _depth_behind(points[near], piece.mesh))
+        depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of],
+                                                _depth_behind(np.take(points, near, axis=0), piece.mesh))
+
+
+def _in_box(positions: np.ndarray, lips_depth: np.ndarray, rows: np.ndarray, shift: np.ndarray,
+            bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The frames and lip vertices (index arrays, ``rows`` of ``positions`` ``(f, P, 3)``) that,
+    moved back by the piece's ``shift`` ``(f, 3)``, are within its ``bounds`` ``(2, 3)``, and
+    those positions ``(n, 3)``. The depth axis (``lips_depth``, ``(f, V)``: the teeth are behind
+    the lips) is tested on every lip vertex, the others only on the few in ten it keeps."""
+    lo, hi = bounds
+    local_depth = lips_depth - shift[:, 2, None]
+    kept = np.flatnonzero((local_depth >= lo[2]) & (local_depth <= hi[2]))
+    frame_of, vertex_of = np.divmod(kept, len(rows))
+    # the same differences as on every vertex, on the kept ones (numpy.take gathers rows
+    # several times faster than indexing)
+    kept_positions = np.take(positions.reshape(-1, 3), frame_of * positions.shape[1] + rows[vertex_of], axis=0)
+    local = kept_positions - np.take(shift, frame_of, axis=0)
+    inside = np.flatnonzero((local[:, 0] >= lo[0]) & (local[:, 0] <= hi[0]) & (local[:, 1] >= lo[1]) & (local[:, 1] <= hi[1]))
+    return frame_of[inside], vertex_of[inside], np.take(local, inside, axis=0)
 
 
 def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
