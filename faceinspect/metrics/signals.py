@@ -413,23 +413,32 @@ def triangles_cross(first: Triangles, second: Triangles) -> np.ndarray:
 
 def overlapping_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Frames and pairs (index arrays) where the bounding boxes ``lo``, ``hi`` ``(f, T, 3)`` of
-    both triangles of a pair overlap on every axis: one axis at a time, each on the pairs the
-    previous ones kept, the most selective first (the lips' vertical axis, 1)."""
+    both triangles of a pair overlap on every axis (``overlapping_triangle_boxes``)."""
+    return overlapping_triangle_boxes(np.ascontiguousarray(np.moveaxis(lo, (2, 1), (0, 1))),
+                                      np.ascontiguousarray(np.moveaxis(hi, (2, 1), (0, 1))), pairs)
+
+
+def overlapping_triangle_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Frames and pairs (index arrays, in no particular order) where the bounding boxes ``lo``,
+    ``hi`` ``(3, T, f)`` (axis, triangle, frame) of both triangles of a pair overlap on every
+    axis: one axis at a time, each on the pairs the previous ones kept, the most selective first
+    (the lips' vertical axis, 1)."""
     first, second = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
-    # the first axis on every pair, triangle-major (a pair's frames are one row: gathering rows
-    # copies them whole) and a few pairs at a time (``frame_blocks``); the frames and pairs kept
-    # are in no particular order
-    lo_1, hi_1 = np.ascontiguousarray(lo[..., 1].T), np.ascontiguousarray(hi[..., 1].T)
+    f = lo.shape[2]
+    # the first axis on every pair: a pair's frames are one row of each triangle's (gathering
+    # rows copies them whole), a few pairs at a time (``frame_blocks``)
     found = []
-    for block in frame_blocks(len(pairs), len(lo), TEST_VALUES):
+    for block in frame_blocks(len(pairs), f, TEST_VALUES):
         a, b = first[block], second[block]
-        pairs_kept, frames = np.nonzero((lo_1[a] <= hi_1[b]) & (lo_1[b] <= hi_1[a]))
+        pairs_kept, frames = np.nonzero((np.take(lo[1], a, axis=0) <= np.take(hi[1], b, axis=0))
+                                        & (np.take(lo[1], b, axis=0) <= np.take(hi[1], a, axis=0)))
         found.append((frames, pairs_kept + block.start))
     frame_of = np.concatenate([f for f, _ in found]) if found else np.zeros(0, int)
     pair_of = np.concatenate([p for _, p in found]) if found else np.zeros(0, int)
-    for axis in (2, 0):
-        a, b = first[pair_of], second[pair_of]
-        keep = (lo[frame_of, a, axis] <= hi[frame_of, b, axis]) & (lo[frame_of, b, axis] <= hi[frame_of, a, axis])
+    for axis in (2, 0):  # the others on the (triangle, frame) cells kept, by flat index
+        at_a, at_b = first[pair_of] * f + frame_of, second[pair_of] * f + frame_of
+        low, high = lo[axis].ravel(), hi[axis].ravel()
+        keep = np.flatnonzero((np.take(low, at_a) <= np.take(high, at_b)) & (np.take(low, at_b) <= np.take(high, at_a)))
         frame_of, pair_of = frame_of[keep], pair_of[keep]
     return frame_of, pair_of
 
@@ -448,24 +457,33 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
     for frames in frame_blocks(len(positions), 1, FRAME_BLOCK):
         block = positions[frames]
         f = len(block)
-        axes = per_axis(block)
-        corner = [gathered(axes, faces[:, i]) for i in range(3)]  # (f, n) per corner and axis
+        # triangle-major, (axis, corner, triangle, frame): a triangle's frames are one row, for
+        # the row gathers of the box tests, and a (triangle, frame) cell is one flat index
+        corner = np.take(np.ascontiguousarray(block.transpose(2, 1, 0)), faces.T, axis=1)
         # only pairs whose bounding boxes overlap can intersect: the exact test runs on those
-        # (the boxes axis by axis, (3, f, n) arrays seen as (f, n, 3))
-        lo, hi = np.empty((3, f, n)), np.empty((3, f, n))
-        for k in range(3):
-            np.minimum(np.minimum(corner[0][k], corner[1][k]), corner[2][k], out=lo[k])
-            np.maximum(np.maximum(corner[0][k], corner[1][k]), corner[2][k], out=hi[k])
-        frame_of, pair_of = overlapping_boxes(np.moveaxis(lo, 0, -1), np.moveaxis(hi, 0, -1), pairs)
-        corners = (corner[0], corner[1], corner[2])
-        hit = triangles_cross(subset(corners, (frame_of, pairs[pair_of, 0])), subset(corners, (frame_of, pairs[pair_of, 1])))
+        lo = np.minimum(np.minimum(corner[:, 0], corner[:, 1]), corner[:, 2])  # (3, n, f)
+        hi = np.maximum(np.maximum(corner[:, 0], corner[:, 1]), corner[:, 2])
+        frame_of, pair_of = overlapping_triangle_boxes(lo, hi, pairs)
+        first, second = pairs[pair_of, 0], pairs[pair_of, 1]
+        hit = triangles_cross(cells(corner, first * f + frame_of), cells(corner, second * f + frame_of))
         frame_hit = frame_of[hit]
-        involved = np.unique(np.concatenate([frame_hit * n + pairs[pair_of[hit], 0], frame_hit * n + pairs[pair_of[hit], 1]]))
+        involved = np.unique(np.concatenate([frame_hit * n + first[hit], frame_hit * n + second[hit]]))
         triangle = block[(involved // n)[:, None], faces[involved % n]]  # (k, 3, 3)
         normal = cross3(triangle[:, 1] - triangle[:, 0], triangle[:, 2] - triangle[:, 0])
         area = 0.5 * np.sqrt(np.einsum("pk,pk->p", normal, normal))
         out[frames] = 0.5 * np.bincount(involved // n, area, minlength=f)
     return out
+
+
+def cells(corner: np.ndarray, at: np.ndarray) -> Triangles:
+    """The triangles at the flat (triangle, frame) indices ``at`` of triangle-major corners
+    ``(3 axes, 3 corners, T, f)``, as components."""
+    flat = corner.reshape(3, 3, -1)
+
+    def at_corner(i: int) -> Components:
+        return np.take(flat[0, i], at), np.take(flat[1, i], at), np.take(flat[2, i], at)
+
+    return at_corner(0), at_corner(1), at_corner(2)
 
 
 def depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
