@@ -421,26 +421,27 @@ def overlapping_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tupl
 def overlapping_triangle_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Frames and pairs (index arrays, in no particular order) where the bounding boxes ``lo``,
     ``hi`` ``(3, T, f)`` (axis, triangle, frame) of both triangles of a pair overlap on every
-    axis: one axis at a time, each on the pairs the previous ones kept, the most selective first
-    (the lips' vertical axis, 1)."""
+    axis: one test at a time, each on the (pair, frame) cells the previous ones kept, the most
+    selective first. On the lips that is the vertical axis (1), and of its two sides the first
+    triangle's bottom below the second's top: a crossing pair is an upper-lip triangle and a
+    lower-lip one, and the upper lip is mostly above the lower (8% of the cells pass it on the
+    default head, 98% the other side)."""
     first, second = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
     f = lo.shape[2]
-    # the first axis on every pair: a pair's frames are one row of each triangle's (gathering
-    # rows copies them whole), a few pairs at a time (``frame_blocks``)
-    found = []
-    for block in frame_blocks(len(pairs), f, TEST_VALUES):
-        a, b = first[block], second[block]
-        pairs_kept, frames = np.nonzero((np.take(lo[1], a, axis=0) <= np.take(hi[1], b, axis=0))
-                                        & (np.take(lo[1], b, axis=0) <= np.take(hi[1], a, axis=0)))
-        found.append((frames, pairs_kept + block.start))
-    frame_of = np.concatenate([f for f, _ in found]) if found else np.zeros(0, int)
-    pair_of = np.concatenate([p for _, p in found]) if found else np.zeros(0, int)
-    for axis in (2, 0):  # the others on the (triangle, frame) cells kept, by flat index
-        at_a, at_b = first[pair_of] * f + frame_of, second[pair_of] * f + frame_of
+    # the first test on every pair: a pair's frames are one row of each triangle's (gathering
+    # rows copies them whole), a few pairs at a time (``frame_blocks``); cells pair * f + frame
+    found = [np.flatnonzero(np.take(lo[1], first[block], axis=0) <= np.take(hi[1], second[block], axis=0))
+             + block.start * f for block in frame_blocks(len(pairs), f, TEST_VALUES)]
+    pair_of, frame_of = np.divmod(np.concatenate(found) if found else np.zeros(0, int), f)
+    # the others on the cells kept, by flat (triangle, frame) index
+    at_first, at_second = first[pair_of] * f + frame_of, second[pair_of] * f + frame_of
+    keep = np.flatnonzero(np.take(lo[1].ravel(), at_second) <= np.take(hi[1].ravel(), at_first))
+    for axis in (2, 0):
+        at_first, at_second, pair_of = at_first[keep], at_second[keep], pair_of[keep]
         low, high = lo[axis].ravel(), hi[axis].ravel()
-        keep = np.flatnonzero((np.take(low, at_a) <= np.take(high, at_b)) & (np.take(low, at_b) <= np.take(high, at_a)))
-        frame_of, pair_of = frame_of[keep], pair_of[keep]
-    return frame_of, pair_of
+        keep = np.flatnonzero((np.take(low, at_first) <= np.take(high, at_second))
+                              & (np.take(low, at_second) <= np.take(high, at_first)))
+    return at_first[keep] % f, pair_of[keep]
 
 
 def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -> np.ndarray:
