@@ -54,7 +54,9 @@ PRISM_CANDIDATES = 8
 # chunks of 128 frames, and than blocks twice as large)
 QUERY_VALUES = 8192
 TEST_VALUES = 32768
-FRAME_BLOCK = 64  # frames of one crossing_area block (its exact test is some hundred small array operations)
+# frames of one crossing_area block: its exact test is some hundred small array operations, so
+# an engine chunk of 128 frames is one block (10.4-11.1 ms per variant run against 12.8-13.4 at 64 or 96)
+FRAME_BLOCK = 128
 
 
 def frame_blocks(frames: int, width: int, values: int) -> Iterator[slice]:
