@@ -51,8 +51,10 @@ PRISM_CANDIDATES = 8
 # are measured a block at a time, so that a block's temporaries stay in the processor's cache
 # (bounded memory on long takes, too). The distance queries hold some forty temporaries at once,
 # the box and clearance tests and the edge lengths a few (measured: 2-3x cheaper than whole
-# chunks of 128 frames, and than blocks twice as large)
-QUERY_VALUES = 8192
+# chunks of 128 frames, and than blocks twice as large). The slit gap's queries, from per-axis
+# gathers, are cheapest at half a chunk (64 frames of its 300 pairs: 13.2-14.2 ms per variant
+# run against 15.5 at 27 frames, 14.6 at 43, 13.8-14.5 at 128)
+QUERY_VALUES = 19200
 TEST_VALUES = 32768
 # frames of one crossing_area block: its exact test is some hundred small array operations, so
 # an engine chunk of 128 frames is one block (10.4-11.1 ms per variant run against 12.8-13.4 at 64 or 96)
