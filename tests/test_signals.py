@@ -301,6 +301,16 @@ def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair():
     expected = point_triangle_distance(positions[:, points, None], corners[..., 0, :], corners[..., 1, :],
                                        corners[..., 2, :]).reshape(n_frames, -1).min(axis=1)
     assert slit_gap(positions, faces, points, triangles).tobytes() == expected.tobytes()
+    # slivers (nearly collinear corners: their normals' directions are not accurate), each point
+    # a micrometre from its first candidate's centre, a frame's pairs nearly as near
+    sliver = positions.copy()
+    sliver[:, faces[:, 2]] = (sliver[:, faces[:, 0]] + sliver[:, faces[:, 1]]) / 2 \
+        + rng.normal(scale=1e-7, size=(n_frames, len(faces), 3))
+    sliver[:, points] = sliver[:, faces[triangles[:, 0]]].mean(axis=2) + rng.normal(scale=1e-6, size=(n_frames, 12, 3))
+    corners = sliver[:, faces[triangles]]
+    expected = point_triangle_distance(sliver[:, points, None], corners[..., 0, :], corners[..., 1, :],
+                                       corners[..., 2, :]).reshape(n_frames, -1).min(axis=1)
+    assert slit_gap(sliver, faces, points, triangles).tobytes() == expected.tobytes()
     # the nearest triangle is not the one with the nearest centre: a point 1 above a large
     # triangle's side, a small triangle 1.05 above the point (its centre much nearer)
     vertices = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [4.5, 4.4, 1.0],

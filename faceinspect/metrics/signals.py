@@ -49,12 +49,12 @@ TEETH_CANDIDATES = 8  # teeth triangles (nearest centres) a lip vertex is measur
 PRISM_CANDIDATES = 8
 # values per temporary array of a per-frame test (frames x pairs, frames x vertices): the frames
 # are measured a block at a time, so that a block's temporaries stay in the processor's cache
-# (bounded memory on long takes, too). The distance queries hold some forty temporaries at once,
-# the box and clearance tests and the edge lengths a few (measured: 2-3x cheaper than whole
-# chunks of 128 frames, and than blocks twice as large). The slit gap's queries, from per-axis
-# gathers, are cheapest at half a chunk (64 frames of its 300 pairs: 13.2-14.2 ms per variant
-# run against 15.5 at 27 frames, 14.6 at 43, 13.8-14.5 at 128)
-QUERY_VALUES = 19200
+# (bounded memory on long takes, too). The box and clearance tests and the edge lengths hold a
+# few temporaries at once (measured: 2-3x cheaper than whole chunks of 128 frames, and than
+# blocks twice as large). The slit gap's bounds, on every pair, and its exact distances, on the
+# few pairs kept, are cheapest on a whole engine chunk (128 frames of its 300 pairs: 9.2-9.7 ms
+# per variant run against 11.5-12.2 at 64 frames)
+QUERY_VALUES = 38400
 TEST_VALUES = 32768
 # frames of one crossing_area block: its exact test is some hundred small array operations, so
 # an engine chunk of 128 frames is one block (10.4-11.1 ms per variant run against 12.8-13.4 at 64 or 96)
@@ -283,17 +283,86 @@ def slit_gap(positions: np.ndarray, faces: np.ndarray, points: np.ndarray, trian
     """(F,) smallest distance from a slit vertex to a triangle of the other lip
     (docs/metrics.md#lip-closure): ``min over (v, T) of |v - closest point of T|``.
 
-    The pairs are gathered from per-axis positions, ``(f, pairs)`` arrays one coordinate each:
-    the same arithmetic as on ``(f, K, candidates, 3, 3)`` corners, several times cheaper."""
+    The exact distance (``point_triangle_distances``) runs only on the pairs that may be a
+    frame's smallest (``_gap_candidates``), and the smallest of those is the smallest of all,
+    bit for bit. Frame-last rows (``vertex_major``): a pair's or a triangle's frames are one row."""
     out = np.empty(len(positions))
     point_of = np.repeat(points, triangles.shape[1])
-    corner_rows = faces[triangles.ravel()]  # (pairs, 3)
+    measured, pair_triangle = np.unique(triangles, return_inverse=True)  # each triangle's bounds once
+    pair_corners = faces[triangles.ravel()]  # (pairs, 3)
     for block in frame_blocks(len(positions), len(point_of), QUERY_VALUES):
-        axes = per_axis(positions[block])
-        point = gathered(axes, point_of)
-        a, b, c = (gathered(axes, corner_rows[:, i]) for i in range(3))
-        out[block] = point_triangle_distances(point, a, b, c).min(axis=1)
+        rows = vertex_major(positions[block])
+        bounds = np.take(triangle_bounds(np.take(rows, faces[measured].T, axis=1)), pair_triangle.ravel(), axis=1)
+        point = np.take(rows, point_of, axis=1)  # (3, pairs, f)
+        pair_of, frame_of = _gap_candidates(rows, point, bounds, point_of, pair_corners)
+        f = rows.shape[2]
+        distance = np.full((len(point_of), f), np.inf)
+        distance[pair_of, frame_of] = _exact_gaps(rows, point_of, pair_corners, pair_of, frame_of)
+        out[block] = distance.min(axis=0)
     return out
+
+
+def vertex_major(positions: np.ndarray) -> np.ndarray:
+    """``positions`` ``(f, n, 3)`` as ``(3, n, f)`` rows: axis, vertex, frame."""
+    return np.ascontiguousarray(positions.transpose(2, 1, 0))
+
+
+def triangle_bounds(corners: np.ndarray) -> np.ndarray:
+    """(8, t, f) what bounds the distance to triangles whose ``corners`` are ``(3 axes, 3
+    corners, t, f)``: the centroid (3 rows) and the largest distance of a corner from it, the
+    unit normal (3 rows) and the plane's offset along it. A triangle that is not well shaped
+    gets a zero normal and offset: its normal's direction is not accurate, and a zero plane
+    distance bounds nothing."""
+    a, b, c = (components_of(corners[:, i]) for i in range(3))
+    centre = tuple(((a[i] + b[i]) + c[i]) / 3.0 for i in range(3))
+    radius = np.sqrt(largest([dot3(minus(corner, centre), minus(corner, centre)) for corner in (a, b, c)]))
+    e1, e2 = minus(b, a), minus(c, a)
+    normal = cross(e1, e2)
+    squared = dot3(normal, normal)  # d11 d22 - d12², the Gram determinant
+    scale = np.divide(1.0, np.sqrt(squared), out=np.zeros_like(squared),
+                      where=well_shaped(squared, dot3(e1, e1), dot3(e2, e2)))
+    unit = (normal[0] * scale, normal[1] * scale, normal[2] * scale)
+    return np.stack([*centre, radius, *unit, dot3(unit, a)])
+
+
+def _gap_candidates(rows: np.ndarray, point: np.ndarray, bounds: np.ndarray, point_of: np.ndarray,
+                    pair_corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The (pair, frame) cells (index arrays) whose distance may be their frame's smallest:
+    those whose lower bound, the larger of the point's distance to the triangle's plane and its
+    distance to the centroid less the radius (``triangle_bounds``, per pair ``(8, pairs, f)``),
+    is within a margin of the frame's upper bound, the exact distance of its pair with the
+    nearest centroid. The margin, a billionth of the largest coordinate, is far above the
+    rounding of both (on the default head 18% of the cells are kept)."""
+    offset = (point[0] - bounds[0], point[1] - bounds[1], point[2] - bounds[2])
+    centre_distance = np.sqrt(dot3(offset, offset))
+    plane = np.abs(dot3(components_of(point), components_of(bounds[4:7])) - bounds[7])
+    lower = np.maximum(plane, centre_distance - bounds[3])
+    frames = np.arange(rows.shape[2])
+    upper = _exact_gaps(rows, point_of, pair_corners, np.argmin(centre_distance, axis=0), frames)
+    margin = 1e-9 * max(float(np.abs(rows).max()), 1.0)
+    # not "lower <= ...": a cell with a NaN is kept, and its frame's gap stays NaN
+    pair_of, frame_of = np.nonzero(~(lower > upper + margin))
+    return pair_of, frame_of
+
+
+def components_of(rows: np.ndarray) -> Components:
+    """The three rows of ``rows`` ``(3, ...)`` as components."""
+    return rows[0], rows[1], rows[2]
+
+
+def _exact_gaps(rows: np.ndarray, point_of: np.ndarray, pair_corners: np.ndarray, pair_of: np.ndarray,
+                frame_of: np.ndarray) -> np.ndarray:
+    """``point_triangle_distances`` of the pairs ``pair_of`` at frames ``frame_of`` (index
+    arrays), gathered by flat (vertex, frame) index from ``vertex_major`` ``rows``."""
+    f = rows.shape[2]
+    flat = rows.reshape(3, -1)
+
+    def at(vertex: np.ndarray) -> Components:
+        cell = vertex * f + frame_of
+        return np.take(flat[0], cell), np.take(flat[1], cell), np.take(flat[2], cell)
+
+    return point_triangle_distances(at(point_of[pair_of]), at(pair_corners[pair_of, 0]), at(pair_corners[pair_of, 1]),
+                                    at(pair_corners[pair_of, 2]))
 
 
 def per_axis(positions: np.ndarray) -> Components:
