@@ -711,14 +711,15 @@ def _acceleration_magnitude(axes: Components, times: np.ndarray) -> np.ndarray:
 def edge_strain(positions: np.ndarray, panel: LipPanel) -> np.ndarray:
     """(F, E) each lip edge's length over its rest length, minus 1 (positive: stretched)."""
     # edge-major, as einsum laid out its (F, E) result: the means over edges then add the same
-    # values in the same order, so the stretch and compression are bitwise what they were
-    out = np.empty((len(panel.edges), len(positions))).T
-    rest = np.maximum(panel.rest_lengths, 1e-12)
+    # values in the same order, so the stretch and compression are bitwise what they were. The
+    # ends gathered as rows of frames (``vertex_major``), one numpy.take, into that layout
+    out = np.empty((len(panel.edges), len(positions)))
+    rest = np.maximum(panel.rest_lengths, 1e-12)[:, None]
     for frames in frame_blocks(len(positions), len(panel.edges), TEST_VALUES):
-        axes = per_axis(positions[frames])
-        vector = minus(gathered(axes, panel.edges[:, 1]), gathered(axes, panel.edges[:, 0]))
-        out[frames] = np.sqrt(dot3(vector, vector)) / rest - 1.0
-    return out
+        ends = np.take(vertex_major(positions[frames]), panel.edges.T, axis=1)  # (3 axes, 2 ends, E, f)
+        vector = components_of(ends[:, 1] - ends[:, 0])
+        out[:, frames] = np.sqrt(dot3(vector, vector)) / rest - 1.0
+    return out.T
 
 
 # -- the registry ------------------------------------------------------------------------------------
