@@ -56,6 +56,10 @@ PRISM_CANDIDATES = 8
 # per variant run against 11.5-12.2 at 64 frames)
 QUERY_VALUES = 38400
 TEST_VALUES = 32768
+# the jitter's blocks: its second differences, on rows of frames, are cheapest on long rows (the
+# default take's 492 frames in one block: 2.2 ms per variant run against 3.5 at 49 frames, 2.5
+# at 198); 4 MB per temporary
+JITTER_VALUES = 1 << 19
 # frames of one crossing_area block: its exact test is some hundred small array operations, so
 # an engine chunk of 128 frames is one block (10.4-11.1 ms per variant run against 12.8-13.4 at 64 or 96)
 FRAME_BLOCK = 128
@@ -285,13 +289,13 @@ def slit_gap(positions: np.ndarray, faces: np.ndarray, points: np.ndarray, trian
 
     The exact distance (``point_triangle_distances``) runs only on the pairs that may be a
     frame's smallest (``_gap_candidates``), and the smallest of those is the smallest of all,
-    bit for bit. Frame-last rows (``vertex_major``): a pair's or a triangle's frames are one row."""
+    bit for bit. Frame-last rows (``frame_rows``): a pair's or a triangle's frames are one row."""
     out = np.empty(len(positions))
     point_of = np.repeat(points, triangles.shape[1])
     measured, pair_triangle = np.unique(triangles, return_inverse=True)  # each triangle's bounds once
     pair_corners = faces[triangles.ravel()]  # (pairs, 3)
     for block in frame_blocks(len(positions), len(point_of), QUERY_VALUES):
-        rows = vertex_major(positions[block])
+        rows = frame_rows(positions[block])
         bounds = np.take(triangle_bounds(np.take(rows, faces[measured].T, axis=1)), pair_triangle.ravel(), axis=1)
         point = np.take(rows, point_of, axis=1)  # (3, pairs, f)
         pair_of, frame_of = _gap_candidates(rows, point, bounds, point_of, pair_corners)
@@ -302,7 +306,7 @@ def slit_gap(positions: np.ndarray, faces: np.ndarray, points: np.ndarray, trian
     return out
 
 
-def vertex_major(positions: np.ndarray) -> np.ndarray:
+def frame_rows(positions: np.ndarray) -> np.ndarray:
     """``positions`` ``(f, n, 3)`` as ``(3, n, f)`` rows: axis, vertex, frame."""
     return np.ascontiguousarray(positions.transpose(2, 1, 0))
 
@@ -353,7 +357,7 @@ def components_of(rows: np.ndarray) -> Components:
 def _exact_gaps(rows: np.ndarray, point_of: np.ndarray, pair_corners: np.ndarray, pair_of: np.ndarray,
                 frame_of: np.ndarray) -> np.ndarray:
     """``point_triangle_distances`` of the pairs ``pair_of`` at frames ``frame_of`` (index
-    arrays), gathered by flat (vertex, frame) index from ``vertex_major`` ``rows``."""
+    arrays), gathered by flat (vertex, frame) index from ``frame_rows`` ``rows``."""
     f = rows.shape[2]
     flat = rows.reshape(3, -1)
 
@@ -363,17 +367,6 @@ def _exact_gaps(rows: np.ndarray, point_of: np.ndarray, pair_corners: np.ndarray
 
     return point_triangle_distances(at(point_of[pair_of]), at(pair_corners[pair_of, 0]), at(pair_corners[pair_of, 1]),
                                     at(pair_corners[pair_of, 2]))
-
-
-def per_axis(positions: np.ndarray) -> Components:
-    """``positions`` ``(f, n, 3)`` as three contiguous ``(f, n)`` coordinate arrays."""
-    x, y, z = np.ascontiguousarray(np.moveaxis(positions, 2, 0))
-    return x, y, z
-
-
-def gathered(axes: Components, rows: np.ndarray) -> Components:
-    """The coordinates of the ``rows`` of ``per_axis`` positions, ``(f, len(rows))`` each."""
-    return axes[0][:, rows], axes[1][:, rows], axes[2][:, rows]
 
 
 Triangles = tuple[Components, Components, Components]  # the three corners of triangles, as components
@@ -533,7 +526,7 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
         f = len(block)
         # triangle-major, (axis, corner, triangle, frame): a triangle's frames are one row, for
         # the row gathers of the box tests, and a (triangle, frame) cell is one flat index
-        corner = np.take(np.ascontiguousarray(block.transpose(2, 1, 0)), faces.T, axis=1)
+        corner = np.take(frame_rows(block), faces.T, axis=1)
         # only pairs whose bounding boxes overlap can intersect: the exact test runs on those
         lo = np.minimum(np.minimum(corner[:, 0], corner[:, 1]), corner[:, 2])  # (3, n, f)
         hi = np.maximum(np.maximum(corner[:, 0], corner[:, 1]), corner[:, 2])
@@ -698,13 +691,13 @@ def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
     return np.concatenate([magnitude[:1], magnitude, magnitude[-1:]])
 
 
-def _acceleration_magnitude(axes: Components, times: np.ndarray) -> np.ndarray:
-    """(f - 2, V) ``second_difference``'s magnitudes at the inner frames of ``axes`` (``(f, V)``
-    coordinates, f >= 3): the same arithmetic, one coordinate at a time."""
+def _acceleration_magnitude(rows: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """(V, f - 2) ``second_difference``'s magnitudes at the inner frames of ``rows`` (``(3, V,
+    f)``, ``frame_rows``, f >= 3): the same arithmetic, one coordinate at a time."""
     t = np.asarray(times, float)
-    dt = np.maximum(np.diff(t), 1e-12)[:, None]
-    span = np.maximum(t[2:] - t[:-2], 1e-12)[:, None]
-    x, y, z = (2.0 * np.diff(np.diff(axis, axis=0) / dt, axis=0) / span for axis in axes)
+    dt = np.maximum(np.diff(t), 1e-12)
+    span = np.maximum(t[2:] - t[:-2], 1e-12)
+    x, y, z = (2.0 * np.diff(np.diff(axis, axis=-1) / dt, axis=-1) / span for axis in rows)
     return np.sqrt((x * x + y * y) + z * z)  # numpy.linalg.norm's sum over an axis of 3
 
 
@@ -712,11 +705,11 @@ def edge_strain(positions: np.ndarray, panel: LipPanel) -> np.ndarray:
     """(F, E) each lip edge's length over its rest length, minus 1 (positive: stretched)."""
     # edge-major, as einsum laid out its (F, E) result: the means over edges then add the same
     # values in the same order, so the stretch and compression are bitwise what they were. The
-    # ends gathered as rows of frames (``vertex_major``), one numpy.take, into that layout
+    # ends gathered as rows of frames (``frame_rows``), one numpy.take, into that layout
     out = np.empty((len(panel.edges), len(positions)))
     rest = np.maximum(panel.rest_lengths, 1e-12)[:, None]
     for frames in frame_blocks(len(positions), len(panel.edges), TEST_VALUES):
-        ends = np.take(vertex_major(positions[frames]), panel.edges.T, axis=1)  # (3 axes, 2 ends, E, f)
+        ends = np.take(frame_rows(positions[frames]), panel.edges.T, axis=1)  # (3 axes, 2 ends, E, f)
         vector = components_of(ends[:, 1] - ends[:, 0])
         out[:, frames] = np.sqrt(dot3(vector, vector)) / rest - 1.0
     return out.T
@@ -793,14 +786,16 @@ def _jitter(x: SignalInput) -> np.ndarray:
     # (``second_difference``'s, one coordinate at a time).
     # Vertex-major, as numpy lays out second_difference's result from 4 frames on: the mean over
     # the vertices adds the same values in the same order as on the whole run, bit for bit
-    acceleration = np.empty((len(rows), f)).T
-    for frames in frame_blocks(f, 3 * len(rows), TEST_VALUES):
+    # (the lips' rows of frames, ``frame_rows``, are that layout)
+    acceleration = np.empty((len(rows), f))
+    for frames in frame_blocks(f, 3 * len(rows), JITTER_VALUES):
         first, last = max(frames.start - 1, 0), min(frames.stop + 1, f)
         first, last = max(0, min(first, last - 3)), min(f, max(last, first + 3))  # three frames at least
-        magnitude = _acceleration_magnitude(per_axis(x.positions[first:last, rows]), x.times[first:last])
+        lips = np.take(frame_rows(x.positions[first:last]), rows, axis=1)
+        magnitude = _acceleration_magnitude(lips, x.times[first:last])
         # second_difference's ends: the first and last frames take their neighbour's value
-        acceleration[frames] = magnitude[np.clip(np.arange(frames.start, frames.stop), 1, f - 2) - first - 1]
-    return np.sqrt((acceleration**2).mean(axis=1))
+        acceleration[:, frames] = magnitude[:, np.clip(np.arange(frames.start, frames.stop), 1, f - 2) - first - 1]
+    return np.sqrt((acceleration.T**2).mean(axis=1))
 
 
 def _strain(x: SignalInput) -> np.ndarray:
