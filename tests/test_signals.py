@@ -8,6 +8,7 @@ import pytest
 import trimesh
 
 from faceinspect.geometry.triangles import TriangleMesh, point_triangle_distance
+from faceinspect.metrics import signals
 from faceinspect.metrics.signals import (
     SIGNAL_NAMES,
     SIGNALS,
@@ -324,11 +325,13 @@ def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair():
 
 
 @pytest.mark.parametrize("n_frames", [3, 4, 50, 199, 200])
-def test_jitter_measured_block_by_block_is_the_whole_runs(n_frames):
+def test_jitter_measured_block_by_block_is_the_whole_runs(n_frames, monkeypatch):
     # blocks of frames, each with its neighbours, the last block as short as one frame: every
     # frame's jitter is the one of the whole run's second differences, bit for bit
     vertices, faces, region = two_lips(2.0)
     panel = LipPanel.build(vertices, faces, region)
+    # blocks of 99 frames (3 coordinates of 110 lip vertices each), whatever the default
+    monkeypatch.setattr(signals, "JITTER_VALUES", 99 * 3 * len(panel.lip_rows))
     rng = np.random.default_rng(n_frames)
     positions = panel.rest[None] + rng.normal(size=(n_frames, *panel.rest.shape))
     times = np.cumsum(rng.uniform(0.02, 0.06, size=n_frames))
