@@ -166,11 +166,18 @@ def behind_distance(points: np.ndarray, triangles: np.ndarray, normals: np.ndarr
 def behind_distances(points: np.ndarray, triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """(k, t) ``behind_distance`` of each point to the region behind each triangle alone (its
     prism)."""
-    a, b, c = (triangles[None, :, i] for i in range(3))
-    p = points[:, None]
-    signed = np.einsum("ptk,tk->pt", p - a, normals)
-    projected = np.where(signed[..., None] > 0, p, p - signed[..., None] * normals[None])
-    return point_triangle_distance(projected, a, b, c)
+    # components, (k, 1) points against (1, t) triangles: the arithmetic of (k, t, 3) arrays
+    # (dot3 sums as einsum does), without their strided axis of 3
+    p = components(points[:, None])
+    a, b, c = (components(triangles[None, :, j]) for j in range(3))
+    n = components(normals[None])
+    signed = dot3(minus(p, a), n)
+    front = signed > 0
+
+    def projected(i: int) -> np.ndarray:
+        return np.where(front, p[i], p[i] - signed * n[i])
+
+    return point_triangle_distances((projected(0), projected(1), projected(2)), a, b, c)
 
 
 def prism_planes(triangles: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
