@@ -229,7 +229,14 @@ def open_tooth():
     return TriangleMesh(box.vertices, box.faces[kept])
 
 
-@pytest.mark.parametrize(("tooth", "clearance"), [(open_tooth, 1.0), (tooth_box, 0.0)])
+def front_face():
+    """The tooth box's front face alone: two triangles, fewer than ``PRISM_CANDIDATES``."""
+    box = tooth_box()
+    kept = np.flatnonzero(np.isclose(box.triangles_center[:, 2], 0.0))
+    return TriangleMesh(box.vertices, box.faces[kept])
+
+
+@pytest.mark.parametrize(("tooth", "clearance"), [(open_tooth, 1.0), (tooth_box, 0.0), (front_face, 1.0)])
 def test_the_clearance_skips_only_vertices_that_cannot_be_behind_the_tooth(tooth, clearance):
     vertices, faces, anchors = lip_in_front_of_a_tooth()
     panel = LipPanel.build(vertices, faces, None, (TeethPiece(tooth(), anchors),))
@@ -267,7 +274,7 @@ def test_a_prisms_planes_bound_it():
     assert (levels.max(axis=2) <= distance + 1e-9).all()
 
 
-@pytest.mark.parametrize("tooth", [open_tooth, tooth_box])
+@pytest.mark.parametrize("tooth", [open_tooth, tooth_box, front_face])
 def test_the_near_prisms_skip_only_vertices_that_are_not_behind_the_tooth(tooth):
     vertices, faces, anchors = lip_in_front_of_a_tooth()
     panel = LipPanel.build(vertices, faces, None, (TeethPiece(tooth(), anchors),))
