@@ -294,7 +294,7 @@ def test_the_near_prisms_skip_only_vertices_that_are_not_behind_the_tooth(tooth)
     assert outside.sum() > 0.1 * (distance > 0.1).sum()
 
 
-def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair():
+def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair(monkeypatch):
     # points among triangles of every size and shape (some degenerate), many pairs about as near
     # as the nearest: the culling may skip only pairs that cannot be the smallest, so the gap is
     # the brute-force minimum bit for bit
@@ -309,6 +309,18 @@ def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair():
     expected = point_triangle_distance(positions[:, points, None], corners[..., 0, :], corners[..., 1, :],
                                        corners[..., 2, :]).reshape(n_frames, -1).min(axis=1)
     assert slit_gap(positions, faces, points, triangles).tobytes() == expected.tobytes()
+    # the points never corners of their triangles (most gaps above 0), the smallest frames first
+    # (a frame's bounds are its own, not another's), in blocks of 7 frames (the last of 5)
+    apart = np.setdiff1d(np.arange(n_vertices), points)[rng.integers(0, n_vertices - 12, size=(25, 3))]
+    order = np.argsort(np.abs(positions).max(axis=(1, 2)))
+    corners = positions[order][:, apart[triangles]]
+    gaps = point_triangle_distance(positions[order][:, points, None], corners[..., 0, :], corners[..., 1, :],
+                                   corners[..., 2, :]).reshape(n_frames, -1).min(axis=1)
+    assert (gaps > 0).all()
+    assert slit_gap(positions[order], apart, points, triangles).tobytes() == gaps.tobytes()
+    with monkeypatch.context() as patched:
+        patched.setattr(signals, "QUERY_VALUES", 7 * triangles.size)
+        assert slit_gap(positions[order], apart, points, triangles).tobytes() == gaps.tobytes()
     # slivers (nearly collinear corners: their normals' directions are not accurate), each point
     # a micrometre from its first candidate's centre, a frame's pairs nearly as near
     sliver = positions.copy()
