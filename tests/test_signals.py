@@ -8,6 +8,7 @@ import pytest
 import trimesh
 
 from faceinspect.geometry.triangles import TriangleMesh, point_triangle_distance
+from faceinspect.metrics import signals
 from faceinspect.metrics.signals import (
     SIGNAL_NAMES,
     SIGNALS,
@@ -15,9 +16,12 @@ from faceinspect.metrics.signals import (
     SignalInput,
     TeethPiece,
     behind_distance,
+    behind_distances,
     depth_behind,
     measure_signals,
+    outside_near_prisms,
     overlapping_boxes,
+    prism_planes,
     second_difference,
     segments_cross_triangles,
     signal_named,
@@ -225,7 +229,14 @@ def open_tooth():
     return TriangleMesh(box.vertices, box.faces[kept])
 
 
-@pytest.mark.parametrize(("tooth", "clearance"), [(open_tooth, 1.0), (tooth_box, 0.0)])
+def front_face():
+    """The tooth box's front face alone: two triangles, fewer than ``PRISM_CANDIDATES``."""
+    box = tooth_box()
+    kept = np.flatnonzero(np.isclose(box.triangles_center[:, 2], 0.0))
+    return TriangleMesh(box.vertices, box.faces[kept])
+
+
+@pytest.mark.parametrize(("tooth", "clearance"), [(open_tooth, 1.0), (tooth_box, 0.0), (front_face, 1.0)])
 def test_the_clearance_skips_only_vertices_that_cannot_be_behind_the_tooth(tooth, clearance):
     vertices, faces, anchors = lip_in_front_of_a_tooth()
     panel = LipPanel.build(vertices, faces, None, (TeethPiece(tooth(), anchors),))
@@ -245,7 +256,45 @@ def test_the_clearance_skips_only_vertices_that_cannot_be_behind_the_tooth(tooth
     np.testing.assert_array_equal(area, ((every_vertex > 0) * panel.vertex_area[lips]).sum(axis=1))
 
 
-def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair():
+def test_a_prisms_planes_bound_it():
+    # the four planes of the region behind a triangle: a point is outside one of them exactly
+    # when it is not in the region, and no farther outside any than its distance to the region
+    rng = np.random.default_rng(12)
+    triangles = rng.normal(size=(30, 3, 3)) * rng.uniform(0.1, 10, size=(30, 1, 1))
+    mesh = TriangleMesh(triangles.reshape(-1, 3), np.arange(90).reshape(30, 3))
+    unit, offset = prism_planes(mesh.triangles, mesh.face_normals)
+    np.testing.assert_allclose(np.linalg.norm(unit, axis=2), 1.0)
+    points = rng.normal(size=(400, 3)) * 8
+    levels = np.einsum("tjk,pk->ptj", unit, points) - offset  # (points, triangles, planes)
+    distance = behind_distances(points, mesh.triangles, mesh.face_normals)
+    inside = distance <= 1e-12
+    assert 0.05 < inside.mean() < 0.95  # the points are on both sides
+    assert (levels.max(axis=2)[inside] <= 1e-9).all()
+    assert (levels.max(axis=2)[~inside] > 0).all()
+    assert (levels.max(axis=2) <= distance + 1e-9).all()
+
+
+@pytest.mark.parametrize("tooth", [open_tooth, tooth_box, front_face])
+def test_the_near_prisms_skip_only_vertices_that_are_not_behind_the_tooth(tooth):
+    vertices, faces, anchors = lip_in_front_of_a_tooth()
+    panel = LipPanel.build(vertices, faces, None, (TeethPiece(tooth(), anchors),))
+    piece = panel.teeth[0]
+    assert piece.near_prisms is not None
+    lips = panel.rest[panel.lip_rows]
+    rng = np.random.default_rng(8)
+    vertex_of = rng.integers(0, len(lips), size=4000)
+    offset = rng.normal(scale=2.0, size=(4000, 3))
+    moved = np.linalg.norm(offset, axis=1)
+    outside = outside_near_prisms(offset, moved, vertex_of, piece.near_prisms, 1e-9)
+    points = lips[vertex_of] + offset
+    distance = behind_distance(points, piece.mesh.triangles, piece.mesh.face_normals)
+    assert (distance[outside] > 0).all()
+    assert (depth_behind(points[outside], piece.mesh) == 0).all()
+    # and they do skip points (the box's 12 triangles come within reach of the motions most)
+    assert outside.sum() > 0.1 * (distance > 0.1).sum()
+
+
+def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair(monkeypatch):
     # points among triangles of every size and shape (some degenerate), many pairs about as near
     # as the nearest: the culling may skip only pairs that cannot be the smallest, so the gap is
     # the brute-force minimum bit for bit
@@ -260,6 +309,28 @@ def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair():
     expected = point_triangle_distance(positions[:, points, None], corners[..., 0, :], corners[..., 1, :],
                                        corners[..., 2, :]).reshape(n_frames, -1).min(axis=1)
     assert slit_gap(positions, faces, points, triangles).tobytes() == expected.tobytes()
+    # the points never corners of their triangles (most gaps above 0), the smallest frames first
+    # (a frame's bounds are its own, not another's), in blocks of 7 frames (the last of 5)
+    apart = np.setdiff1d(np.arange(n_vertices), points)[rng.integers(0, n_vertices - 12, size=(25, 3))]
+    order = np.argsort(np.abs(positions).max(axis=(1, 2)))
+    corners = positions[order][:, apart[triangles]]
+    gaps = point_triangle_distance(positions[order][:, points, None], corners[..., 0, :], corners[..., 1, :],
+                                   corners[..., 2, :]).reshape(n_frames, -1).min(axis=1)
+    assert (gaps > 0).all()
+    assert slit_gap(positions[order], apart, points, triangles).tobytes() == gaps.tobytes()
+    with monkeypatch.context() as patched:
+        patched.setattr(signals, "QUERY_VALUES", 7 * triangles.size)
+        assert slit_gap(positions[order], apart, points, triangles).tobytes() == gaps.tobytes()
+    # slivers (nearly collinear corners: their normals' directions are not accurate), each point
+    # a micrometre from its first candidate's centre, a frame's pairs nearly as near
+    sliver = positions.copy()
+    sliver[:, faces[:, 2]] = (sliver[:, faces[:, 0]] + sliver[:, faces[:, 1]]) / 2 \
+        + rng.normal(scale=1e-7, size=(n_frames, len(faces), 3))
+    sliver[:, points] = sliver[:, faces[triangles[:, 0]]].mean(axis=2) + rng.normal(scale=1e-6, size=(n_frames, 12, 3))
+    corners = sliver[:, faces[triangles]]
+    expected = point_triangle_distance(sliver[:, points, None], corners[..., 0, :], corners[..., 1, :],
+                                       corners[..., 2, :]).reshape(n_frames, -1).min(axis=1)
+    assert slit_gap(sliver, faces, points, triangles).tobytes() == expected.tobytes()
     # the nearest triangle is not the one with the nearest centre: a point 1 above a large
     # triangle's side, a small triangle 1.05 above the point (its centre much nearer)
     vertices = np.array([[0, 0, 0], [10, 0, 0], [0, 10, 0], [4.5, 4.4, 1.0],
@@ -273,11 +344,13 @@ def test_the_culled_slit_gap_is_the_smallest_distance_over_every_pair():
 
 
 @pytest.mark.parametrize("n_frames", [3, 4, 50, 199, 200])
-def test_jitter_measured_block_by_block_is_the_whole_runs(n_frames):
+def test_jitter_measured_block_by_block_is_the_whole_runs(n_frames, monkeypatch):
     # blocks of frames, each with its neighbours, the last block as short as one frame: every
     # frame's jitter is the one of the whole run's second differences, bit for bit
     vertices, faces, region = two_lips(2.0)
     panel = LipPanel.build(vertices, faces, region)
+    # blocks of 99 frames (3 coordinates of 110 lip vertices each), whatever the default
+    monkeypatch.setattr(signals, "JITTER_VALUES", 99 * 3 * len(panel.lip_rows))
     rng = np.random.default_rng(n_frames)
     positions = panel.rest[None] + rng.normal(size=(n_frames, *panel.rest.shape))
     times = np.cumsum(rng.uniform(0.02, 0.06, size=n_frames))

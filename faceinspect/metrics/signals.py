@@ -28,6 +28,7 @@ from faceinspect.geometry.triangles import (
     components,
     degenerate,
     dot3,
+    lengths,
     minus,
     norm3,
     point_triangle_distance,
@@ -43,14 +44,25 @@ SLIT_REACH = 3.0  # head units: slit vertices farther than this beyond the small
 CROSSING_REACH = 2.0  # triangle pairs whose centroids are within this many mean lip edges at rest may cross
 SEPARATION_RINGS = 3  # a vertex and a triangle within this many edge rings are joined by the mesh (mouth corners)
 TEETH_CANDIDATES = 8  # teeth triangles (nearest centres) a lip vertex is measured against
+# per lip vertex, the teeth triangles nearest at rest whose bounding planes may show that a moved
+# vertex is not behind them (on the default head 8 certify 99% of what all 96 would)
+PRISM_CANDIDATES = 8
 # values per temporary array of a per-frame test (frames x pairs, frames x vertices): the frames
 # are measured a block at a time, so that a block's temporaries stay in the processor's cache
-# (bounded memory on long takes, too). The distance queries hold some forty temporaries at once,
-# the box and clearance tests and the edge lengths a few (measured: 2-3x cheaper than whole
-# chunks of 128 frames, and than blocks twice as large)
-QUERY_VALUES = 8192
+# (bounded memory on long takes, too). The box and clearance tests and the edge lengths hold a
+# few temporaries at once (measured: 2-3x cheaper than whole chunks of 128 frames, and than
+# blocks twice as large). The slit gap's bounds, on every pair, and its exact distances, on the
+# few pairs kept, are cheapest on a whole engine chunk (128 frames of its 300 pairs: 9.2-9.7 ms
+# per variant run against 11.5-12.2 at 64 frames)
+QUERY_VALUES = 38400
 TEST_VALUES = 32768
-FRAME_BLOCK = 64  # frames of one crossing_area block (its exact test is some hundred small array operations)
+# the jitter's blocks: its second differences, on rows of frames, are cheapest on long rows (the
+# default take's 492 frames in one block: 2.2 ms per variant run against 3.5 at 49 frames, 2.5
+# at 198); 4 MB per temporary
+JITTER_VALUES = 1 << 19
+# frames of one crossing_area block: its exact test is some hundred small array operations, so
+# an engine chunk of 128 frames is one block (10.4-11.1 ms per variant run against 12.8-13.4 at 64 or 96)
+FRAME_BLOCK = 128
 
 
 def frame_blocks(frames: int, width: int, values: int) -> Iterator[slice]:
@@ -58,6 +70,20 @@ def frame_blocks(frames: int, width: int, values: int) -> Iterator[slice]:
     has ``width``."""
     step = max(1, values // max(width, 1))
     return (slice(start, min(frames, start + step)) for start in range(0, frames, step))
+
+
+@dataclass(frozen=True)
+class NearPrisms:
+    """Per lip vertex of a panel, the bounding planes of the regions behind the
+    ``PRISM_CANDIDATES`` teeth triangles nearest it at rest (``prism_planes``), and how far it
+    may move before another triangle's region can be nearer: what ``outside_near_prisms`` tests."""
+
+    # (V, 4, 4 k): per vertex, rows x, y, z of the planes' unit normals (pointing out of the
+    # regions) and, last, each plane's signed distance from the vertex at rest; a triangle's
+    # four planes side by side. A plane's distance from the vertex moved by o is then
+    # (o, 1) @ planes[vertex]: one small product per point
+    planes: np.ndarray
+    reach: np.ndarray  # (V,) rest distance to the region behind the nearest triangle not among them (inf: none)
 
 
 @dataclass(frozen=True)
@@ -71,6 +97,7 @@ class TeethPiece:
     # (``behind_distance``): a lip vertex that moved less than this, relative to the piece,
     # cannot be behind it (set by ``LipPanel.build``)
     clearance: np.ndarray | None = None
+    near_prisms: NearPrisms | None = None  # set by ``LipPanel.build`` when the piece has no degenerate triangle
 
 
 @dataclass
@@ -118,12 +145,14 @@ class LipPanel:
 
 
 def _at_rest(mesh: TriangleMesh, anchors: np.ndarray, lips: np.ndarray) -> TeethPiece:
-    """The piece with each lip vertex's clearance from it at rest (``TeethPiece.clearance``);
-    0 everywhere when the piece has a degenerate triangle, whose region is not a prism."""
+    """The piece with each lip vertex's clearance from it at rest (``TeethPiece.clearance``)
+    and its nearest triangles' prisms (``TeethPiece.near_prisms``); clearance 0 everywhere and
+    no prisms when the piece has a degenerate triangle, whose region is not a prism."""
     triangles = mesh.triangles
-    usable = not degenerate(triangles[:, 0], triangles[:, 1], triangles[:, 2]).any()
-    clearance = behind_distance(lips, triangles, mesh.face_normals) if usable else np.zeros(len(lips))
-    return TeethPiece(mesh, anchors, clearance)
+    if degenerate(triangles[:, 0], triangles[:, 1], triangles[:, 2]).any():
+        return TeethPiece(mesh, anchors, np.zeros(len(lips)))
+    distances = behind_distances(lips, triangles, mesh.face_normals)
+    return TeethPiece(mesh, anchors, distances.min(axis=1), near_prisms(lips, mesh, distances))
 
 
 def behind_distance(points: np.ndarray, triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
@@ -131,11 +160,72 @@ def behind_distance(points: np.ndarray, triangles: np.ndarray, normals: np.ndarr
     union of each triangle extruded backwards along its unit normal, what ``depth_behind``
     calls behind. In front of a triangle's plane that is the distance to the triangle; behind
     it, the distance of the point's projection on the plane to the triangle."""
-    a, b, c = (triangles[None, :, i] for i in range(3))
-    p = points[:, None]
-    signed = np.einsum("ptk,tk->pt", p - a, normals)
-    projected = np.where(signed[..., None] > 0, p, p - signed[..., None] * normals[None])
-    return point_triangle_distance(projected, a, b, c).min(axis=1)
+    return behind_distances(points, triangles, normals).min(axis=1)
+
+
+def behind_distances(points: np.ndarray, triangles: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """(k, t) ``behind_distance`` of each point to the region behind each triangle alone (its
+    prism)."""
+    # components, (k, 1) points against (1, t) triangles: the arithmetic of (k, t, 3) arrays
+    # (dot3 sums as einsum does), without their strided axis of 3
+    p = components(points[:, None])
+    a, b, c = (components(triangles[None, :, j]) for j in range(3))
+    n = components(normals[None])
+    signed = dot3(minus(p, a), n)
+    front = signed > 0
+
+    def projected(i: int) -> np.ndarray:
+        return np.where(front, p[i], p[i] - signed * n[i])
+
+    return point_triangle_distances((projected(0), projected(1), projected(2)), a, b, c)
+
+
+def prism_planes(triangles: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The four planes bounding the region behind each well-shaped triangle ``(t, 3, 3)`` (its
+    prism, ``behind_distance``): unit normals ``(t, 4, 3)`` pointing out of it and offsets
+    ``(t, 4)``, the prism being where ``normal . x <= offset`` for all four. The first is the
+    triangle's plane (``normals``, unit, to the front); the others hold an edge and the normal,
+    ``edge x normal`` pointing away from the opposite corner for the winding of ``normals``."""
+    planes = [normals]
+    for i in range(3):
+        wall = cross3(triangles[:, (i + 1) % 3] - triangles[:, i], normals)
+        planes.append(wall / lengths(wall)[:, None])
+    unit = np.stack(planes, axis=1)
+    on = triangles[:, [0, 0, 1, 2]]  # a point of each plane: the triangle's corner, each edge's first end
+    return unit, np.einsum("tjk,tjk->tj", unit, on)
+
+
+def near_prisms(lips: np.ndarray, mesh: TriangleMesh, distances: np.ndarray) -> NearPrisms:
+    """``NearPrisms`` of the lip vertices ``lips`` at rest ``(V, 3)``, whose ``distances``
+    ``(V, t)`` to each triangle's prism are ``behind_distances``'."""
+    v, t = distances.shape
+    k = min(PRISM_CANDIDATES, t)
+    if k < t:  # the k nearest in any order, the next one's distance at k
+        order = np.argpartition(distances, k, axis=1)
+        nearest, reach = order[:, :k], distances[np.arange(v), order[:, k]]
+    else:
+        nearest, reach = np.broadcast_to(np.arange(t), (v, t)), np.full(v, np.inf)
+    unit, offset = prism_planes(mesh.triangles, mesh.face_normals)
+    normals = unit[nearest].reshape(v, 4 * k, 3)  # (V, k triangles x 4 planes, 3)
+    levels = np.einsum("vjk,vk->vj", normals, lips) - offset[nearest].reshape(v, 4 * k)
+    return NearPrisms(np.concatenate([np.moveaxis(normals, 2, 1), levels[:, None]], axis=1), reach)
+
+
+def outside_near_prisms(offset: np.ndarray, moved: np.ndarray, vertex_of: np.ndarray, prisms: NearPrisms,
+                        margin: float) -> np.ndarray:
+    """(n,) whether each lip vertex ``vertex_of``, moved by ``offset`` ``(n, 3)`` from rest
+    (``moved`` its length), is farther than ``margin`` from the region behind every triangle of
+    the piece: outside one of the four planes of each of its ``NearPrisms``, and moved less
+    than their ``reach`` (no other triangle's prism comes nearer than the reach less the
+    motion)."""
+    n = len(moved)
+    moved_by = np.concatenate([offset, np.ones((n, 1))], axis=1)[:, None]  # (n, 1, 4)
+    beyond = np.matmul(moved_by, np.take(prisms.planes, vertex_of, axis=0))[:, 0] > margin  # (n, 4 k)
+    # a triangle's four planes, side by side: any of them (slices, several times cheaper
+    # than a reduction over an axis of 4)
+    beyond = beyond.reshape(n, -1, 4)
+    outside = ((beyond[..., 0] | beyond[..., 1]) | (beyond[..., 2] | beyond[..., 3])).all(axis=1)
+    return outside & (moved < prisms.reach[vertex_of] - margin)
 
 
 def _ring_reach(n: int, edges: np.ndarray, rings: int) -> sp.csr_matrix:
@@ -204,28 +294,86 @@ def slit_gap(positions: np.ndarray, faces: np.ndarray, points: np.ndarray, trian
     """(F,) smallest distance from a slit vertex to a triangle of the other lip
     (docs/metrics.md#lip-closure): ``min over (v, T) of |v - closest point of T|``.
 
-    The pairs are gathered from per-axis positions, ``(f, pairs)`` arrays one coordinate each:
-    the same arithmetic as on ``(f, K, candidates, 3, 3)`` corners, several times cheaper."""
+    The exact distance (``point_triangle_distances``) runs only on the pairs that may be a
+    frame's smallest (``_gap_candidates``), and the smallest of those is the smallest of all,
+    bit for bit. Frame-last rows (``frame_rows``): a pair's or a triangle's frames are one row."""
     out = np.empty(len(positions))
     point_of = np.repeat(points, triangles.shape[1])
-    corner_rows = faces[triangles.ravel()]  # (pairs, 3)
+    measured, pair_triangle = np.unique(triangles, return_inverse=True)  # each triangle's bounds once
+    pair_corners = faces[triangles.ravel()]  # (pairs, 3)
     for block in frame_blocks(len(positions), len(point_of), QUERY_VALUES):
-        axes = per_axis(positions[block])
-        point = gathered(axes, point_of)
-        a, b, c = (gathered(axes, corner_rows[:, i]) for i in range(3))
-        out[block] = point_triangle_distances(point, a, b, c).min(axis=1)
+        rows = frame_rows(positions[block])
+        bounds = np.take(triangle_bounds(np.take(rows, faces[measured].T, axis=1)), pair_triangle.ravel(), axis=1)
+        point = np.take(rows, point_of, axis=1)  # (3, pairs, f)
+        pair_of, frame_of = _gap_candidates(rows, point, bounds, point_of, pair_corners)
+        f = rows.shape[2]
+        distance = np.full((len(point_of), f), np.inf)
+        distance[pair_of, frame_of] = _exact_gaps(rows, point_of, pair_corners, pair_of, frame_of)
+        out[block] = distance.min(axis=0)
     return out
 
 
-def per_axis(positions: np.ndarray) -> Components:
-    """``positions`` ``(f, n, 3)`` as three contiguous ``(f, n)`` coordinate arrays."""
-    x, y, z = np.ascontiguousarray(np.moveaxis(positions, 2, 0))
-    return x, y, z
+def frame_rows(positions: np.ndarray) -> np.ndarray:
+    """``positions`` ``(f, n, 3)`` as ``(3, n, f)`` rows: axis, vertex, frame."""
+    return np.ascontiguousarray(positions.transpose(2, 1, 0))
 
 
-def gathered(axes: Components, rows: np.ndarray) -> Components:
-    """The coordinates of the ``rows`` of ``per_axis`` positions, ``(f, len(rows))`` each."""
-    return axes[0][:, rows], axes[1][:, rows], axes[2][:, rows]
+def triangle_bounds(corners: np.ndarray) -> np.ndarray:
+    """(8, t, f) what bounds the distance to triangles whose ``corners`` are ``(3 axes, 3
+    corners, t, f)``: the centroid (3 rows) and the largest distance of a corner from it, the
+    unit normal (3 rows) and the plane's offset along it. A triangle that is not well shaped
+    gets a zero normal and offset: its normal's direction is not accurate, and a zero plane
+    distance bounds nothing."""
+    a, b, c = (components_of(corners[:, i]) for i in range(3))
+    centre = tuple(((a[i] + b[i]) + c[i]) / 3.0 for i in range(3))
+    radius = np.sqrt(largest([dot3(minus(corner, centre), minus(corner, centre)) for corner in (a, b, c)]))
+    e1, e2 = minus(b, a), minus(c, a)
+    normal = cross(e1, e2)
+    squared = dot3(normal, normal)  # d11 d22 - d12², the Gram determinant
+    scale = np.divide(1.0, np.sqrt(squared), out=np.zeros_like(squared),
+                      where=well_shaped(squared, dot3(e1, e1), dot3(e2, e2)))
+    unit = (normal[0] * scale, normal[1] * scale, normal[2] * scale)
+    return np.stack([*centre, radius, *unit, dot3(unit, a)])
+
+
+def _gap_candidates(rows: np.ndarray, point: np.ndarray, bounds: np.ndarray, point_of: np.ndarray,
+                    pair_corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The (pair, frame) cells (index arrays) whose distance may be their frame's smallest:
+    those whose lower bound, the larger of the point's distance to the triangle's plane and its
+    distance to the centroid less the radius (``triangle_bounds``, per pair ``(8, pairs, f)``),
+    is within a margin of the frame's upper bound, the exact distance of its pair with the
+    nearest centroid. The margin, a billionth of the largest coordinate, is far above the
+    rounding of both (on the default head 18% of the cells are kept)."""
+    offset = (point[0] - bounds[0], point[1] - bounds[1], point[2] - bounds[2])
+    centre_distance = np.sqrt(dot3(offset, offset))
+    plane = np.abs(dot3(components_of(point), components_of(bounds[4:7])) - bounds[7])
+    lower = np.maximum(plane, centre_distance - bounds[3])
+    frames = np.arange(rows.shape[2])
+    upper = _exact_gaps(rows, point_of, pair_corners, np.argmin(centre_distance, axis=0), frames)
+    margin = 1e-9 * max(float(np.abs(rows).max()), 1.0)
+    # not "lower <= ...": a cell with a NaN is kept, and its frame's gap stays NaN
+    pair_of, frame_of = np.nonzero(~(lower > upper + margin))
+    return pair_of, frame_of
+
+
+def components_of(rows: np.ndarray) -> Components:
+    """The three rows of ``rows`` ``(3, ...)`` as components."""
+    return rows[0], rows[1], rows[2]
+
+
+def _exact_gaps(rows: np.ndarray, point_of: np.ndarray, pair_corners: np.ndarray, pair_of: np.ndarray,
+                frame_of: np.ndarray) -> np.ndarray:
+    """``point_triangle_distances`` of the pairs ``pair_of`` at frames ``frame_of`` (index
+    arrays), gathered by flat (vertex, frame) index from ``frame_rows`` ``rows``."""
+    f = rows.shape[2]
+    flat = rows.reshape(3, -1)
+
+    def at(vertex: np.ndarray) -> Components:
+        cell = vertex * f + frame_of
+        return np.take(flat[0], cell), np.take(flat[1], cell), np.take(flat[2], cell)
+
+    return point_triangle_distances(at(point_of[pair_of]), at(pair_corners[pair_of, 0]), at(pair_corners[pair_of, 1]),
+                                    at(pair_corners[pair_of, 2]))
 
 
 Triangles = tuple[Components, Components, Components]  # the three corners of triangles, as components
@@ -338,25 +486,35 @@ def triangles_cross(first: Triangles, second: Triangles) -> np.ndarray:
 
 def overlapping_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Frames and pairs (index arrays) where the bounding boxes ``lo``, ``hi`` ``(f, T, 3)`` of
-    both triangles of a pair overlap on every axis: one axis at a time, each on the pairs the
-    previous ones kept, the most selective first (the lips' vertical axis, 1)."""
+    both triangles of a pair overlap on every axis (``overlapping_triangle_boxes``)."""
+    return overlapping_triangle_boxes(np.ascontiguousarray(np.moveaxis(lo, (2, 1), (0, 1))),
+                                      np.ascontiguousarray(np.moveaxis(hi, (2, 1), (0, 1))), pairs)
+
+
+def overlapping_triangle_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Frames and pairs (index arrays, in no particular order) where the bounding boxes ``lo``,
+    ``hi`` ``(3, T, f)`` (axis, triangle, frame) of both triangles of a pair overlap on every
+    axis: one test at a time, each on the (pair, frame) cells the previous ones kept, the most
+    selective first. On the lips that is the vertical axis (1), and of its two sides the first
+    triangle's bottom below the second's top: a crossing pair is an upper-lip triangle and a
+    lower-lip one, and the upper lip is mostly above the lower (8% of the cells pass it on the
+    default head, 98% the other side)."""
     first, second = np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
-    # the first axis on every pair, triangle-major (a pair's frames are one row: gathering rows
-    # copies them whole) and a few pairs at a time (``frame_blocks``); the frames and pairs kept
-    # are in no particular order
-    lo_1, hi_1 = np.ascontiguousarray(lo[..., 1].T), np.ascontiguousarray(hi[..., 1].T)
-    found = []
-    for block in frame_blocks(len(pairs), len(lo), TEST_VALUES):
-        a, b = first[block], second[block]
-        pairs_kept, frames = np.nonzero((lo_1[a] <= hi_1[b]) & (lo_1[b] <= hi_1[a]))
-        found.append((frames, pairs_kept + block.start))
-    frame_of = np.concatenate([f for f, _ in found]) if found else np.zeros(0, int)
-    pair_of = np.concatenate([p for _, p in found]) if found else np.zeros(0, int)
+    f = lo.shape[2]
+    # the first test on every pair: a pair's frames are one row of each triangle's (gathering
+    # rows copies them whole), a few pairs at a time (``frame_blocks``); cells pair * f + frame
+    found = [np.flatnonzero(np.take(lo[1], first[block], axis=0) <= np.take(hi[1], second[block], axis=0))
+             + block.start * f for block in frame_blocks(len(pairs), f, TEST_VALUES)]
+    pair_of, frame_of = np.divmod(np.concatenate(found) if found else np.zeros(0, int), f)
+    # the others on the cells kept, by flat (triangle, frame) index
+    at_first, at_second = first[pair_of] * f + frame_of, second[pair_of] * f + frame_of
+    keep = np.flatnonzero(np.take(lo[1].ravel(), at_second) <= np.take(hi[1].ravel(), at_first))
     for axis in (2, 0):
-        a, b = first[pair_of], second[pair_of]
-        keep = (lo[frame_of, a, axis] <= hi[frame_of, b, axis]) & (lo[frame_of, b, axis] <= hi[frame_of, a, axis])
-        frame_of, pair_of = frame_of[keep], pair_of[keep]
-    return frame_of, pair_of
+        at_first, at_second, pair_of = at_first[keep], at_second[keep], pair_of[keep]
+        low, high = lo[axis].ravel(), hi[axis].ravel()
+        keep = np.flatnonzero((np.take(low, at_first) <= np.take(high, at_second))
+                              & (np.take(low, at_second) <= np.take(high, at_first)))
+    return at_first[keep] % f, pair_of[keep]
 
 
 def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -> np.ndarray:
@@ -373,24 +531,33 @@ def crossing_area(positions: np.ndarray, faces: np.ndarray, pairs: np.ndarray) -
     for frames in frame_blocks(len(positions), 1, FRAME_BLOCK):
         block = positions[frames]
         f = len(block)
-        axes = per_axis(block)
-        corner = [gathered(axes, faces[:, i]) for i in range(3)]  # (f, n) per corner and axis
+        # triangle-major, (axis, corner, triangle, frame): a triangle's frames are one row, for
+        # the row gathers of the box tests, and a (triangle, frame) cell is one flat index
+        corner = np.take(frame_rows(block), faces.T, axis=1)
         # only pairs whose bounding boxes overlap can intersect: the exact test runs on those
-        # (the boxes axis by axis, (3, f, n) arrays seen as (f, n, 3))
-        lo, hi = np.empty((3, f, n)), np.empty((3, f, n))
-        for k in range(3):
-            np.minimum(np.minimum(corner[0][k], corner[1][k]), corner[2][k], out=lo[k])
-            np.maximum(np.maximum(corner[0][k], corner[1][k]), corner[2][k], out=hi[k])
-        frame_of, pair_of = overlapping_boxes(np.moveaxis(lo, 0, -1), np.moveaxis(hi, 0, -1), pairs)
-        corners = (corner[0], corner[1], corner[2])
-        hit = triangles_cross(subset(corners, (frame_of, pairs[pair_of, 0])), subset(corners, (frame_of, pairs[pair_of, 1])))
+        lo = np.minimum(np.minimum(corner[:, 0], corner[:, 1]), corner[:, 2])  # (3, n, f)
+        hi = np.maximum(np.maximum(corner[:, 0], corner[:, 1]), corner[:, 2])
+        frame_of, pair_of = overlapping_triangle_boxes(lo, hi, pairs)
+        first, second = pairs[pair_of, 0], pairs[pair_of, 1]
+        hit = triangles_cross(cells(corner, first * f + frame_of), cells(corner, second * f + frame_of))
         frame_hit = frame_of[hit]
-        involved = np.unique(np.concatenate([frame_hit * n + pairs[pair_of[hit], 0], frame_hit * n + pairs[pair_of[hit], 1]]))
+        involved = np.unique(np.concatenate([frame_hit * n + first[hit], frame_hit * n + second[hit]]))
         triangle = block[(involved // n)[:, None], faces[involved % n]]  # (k, 3, 3)
         normal = cross3(triangle[:, 1] - triangle[:, 0], triangle[:, 2] - triangle[:, 0])
         area = 0.5 * np.sqrt(np.einsum("pk,pk->p", normal, normal))
         out[frames] = 0.5 * np.bincount(involved // n, area, minlength=f)
     return out
+
+
+def cells(corner: np.ndarray, at: np.ndarray) -> Triangles:
+    """The triangles at the flat (triangle, frame) indices ``at`` of triangle-major corners
+    ``(3 axes, 3 corners, T, f)``, as components."""
+    flat = corner.reshape(3, 3, -1)
+
+    def at_corner(i: int) -> Components:
+        return np.take(flat[0, i], at), np.take(flat[1, i], at), np.take(flat[2, i], at)
+
+    return at_corner(0), at_corner(1), at_corner(2)
 
 
 def depth_behind(points: np.ndarray, mesh: TriangleMesh) -> np.ndarray:
@@ -461,35 +628,58 @@ def teeth_penetration(positions: np.ndarray, panel: LipPanel) -> tuple[np.ndarra
     rows = panel.lip_rows
     depth = np.zeros((f, len(rows)))
     for frames in frame_blocks(f, len(rows), TEST_VALUES):
+        block = positions[frames]
+        lips_depth = block[:, rows, 2]  # (f, V) the lips' depth axis, gathered once for every piece
         for piece, anchor_rows in zip(panel.teeth, panel.teeth_rows, strict=True):
-            _deepen(depth[frames], positions[frames], panel, piece, anchor_rows)
+            _deepen(depth[frames], block, lips_depth, panel, piece, anchor_rows)
     return depth.max(axis=1), ((depth > 0) * panel.vertex_area[rows]).sum(axis=1)
 
 
-def _deepen(depth: np.ndarray, positions: np.ndarray, panel: LipPanel, piece: TeethPiece, anchor_rows: np.ndarray) -> None:
-    """Raise ``depth`` ``(f, V)`` of the lip vertices to their depth behind ``piece``."""
-    rows = panel.lip_rows
-    rest = panel.rest[rows]
+def _deepen(depth: np.ndarray, positions: np.ndarray, lips_depth: np.ndarray, panel: LipPanel, piece: TeethPiece,
+            anchor_rows: np.ndarray) -> None:
+    """Raise ``depth`` ``(f, V)`` of the lip vertices to their depth behind ``piece``
+    (``lips_depth`` the lip vertices' coordinate 2 in ``positions``)."""
+    rest = panel.rest[panel.lip_rows]
     shift = (positions[:, anchor_rows] - panel.rest[anchor_rows]).mean(axis=1)  # (f, 3)
-    local = tuple(positions[:, rows, i] - shift[:, i, None] for i in range(3))  # (f, V) each
     # behind a tooth is within its bounds (``depth_behind``), and only a vertex that moved,
     # relative to the piece, at least its clearance can be behind it (the margin, a billionth of
     # the piece's size, is far above rounding): the depth is measured on the few that are both,
     # the clearance tested on the vertices in the box
-    clearance = np.zeros(len(rows)) if piece.clearance is None else piece.clearance
+    clearance = np.zeros(len(rest)) if piece.clearance is None else piece.clearance
     margin = 1e-9 * float(np.linalg.norm(np.ptp(piece.mesh.bounds, axis=0)))
-    lo, hi = piece.mesh.bounds
-    boxed = (local[0] >= lo[0]) & (local[0] <= hi[0])
-    for i in (1, 2):
-        boxed &= (local[i] >= lo[i]) & (local[i] <= hi[i])
-    frame_of, vertex_of = np.nonzero(boxed)
-    points = np.stack([local[i][frame_of, vertex_of] for i in range(3)], axis=1)
-    offset = points - rest[vertex_of]
+    frame_of, vertex_of, points = _in_box(positions, lips_depth, panel.lip_rows, shift, piece.mesh.bounds)
+    offset = points - np.take(rest, vertex_of, axis=0)
     moved = np.sqrt(offset[:, 0] * offset[:, 0] + offset[:, 1] * offset[:, 1] + offset[:, 2] * offset[:, 2])
     near = np.flatnonzero(moved >= clearance[vertex_of] - margin)
+    if piece.near_prisms is not None and len(near):
+        # a depth is found only in some triangle's prism (within rounding, far below the
+        # margin), and most of those are outside their nearest triangles' prisms (on the
+        # default head beside them, past the teeth's edges): a few planes each show it, several
+        # times cheaper than the exact depth. A quarter stay, nearly all touching a side wall
+        outside = outside_near_prisms(np.take(offset, near, axis=0), moved[near], vertex_of[near], piece.near_prisms, margin)
+        near = near[~outside]
     if len(near):
         frame_of, vertex_of = frame_of[near], vertex_of[near]
-        depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of], _depth_behind(points[near], piece.mesh))
+        depth[frame_of, vertex_of] = np.maximum(depth[frame_of, vertex_of],
+                                                _depth_behind(np.take(points, near, axis=0), piece.mesh))
+
+
+def _in_box(positions: np.ndarray, lips_depth: np.ndarray, rows: np.ndarray, shift: np.ndarray,
+            bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The frames and lip vertices (index arrays, ``rows`` of ``positions`` ``(f, P, 3)``) that,
+    moved back by the piece's ``shift`` ``(f, 3)``, are within its ``bounds`` ``(2, 3)``, and
+    those positions ``(n, 3)``. The depth axis (``lips_depth``, ``(f, V)``: the teeth are behind
+    the lips) is tested on every lip vertex, the others only on the few in ten it keeps."""
+    lo, hi = bounds
+    local_depth = lips_depth - shift[:, 2, None]
+    kept = np.flatnonzero((local_depth >= lo[2]) & (local_depth <= hi[2]))
+    frame_of, vertex_of = np.divmod(kept, len(rows))
+    # the same differences as on every vertex, on the kept ones (numpy.take gathers rows
+    # several times faster than indexing)
+    kept_positions = np.take(positions.reshape(-1, 3), frame_of * positions.shape[1] + rows[vertex_of], axis=0)
+    local = kept_positions - np.take(shift, frame_of, axis=0)
+    inside = np.flatnonzero((local[:, 0] >= lo[0]) & (local[:, 0] <= hi[0]) & (local[:, 1] >= lo[1]) & (local[:, 1] <= hi[1]))
+    return frame_of[inside], vertex_of[inside], np.take(local, inside, axis=0)
 
 
 def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -508,27 +698,28 @@ def second_difference(positions: np.ndarray, times: np.ndarray) -> np.ndarray:
     return np.concatenate([magnitude[:1], magnitude, magnitude[-1:]])
 
 
-def _acceleration_magnitude(axes: Components, times: np.ndarray) -> np.ndarray:
-    """(f - 2, V) ``second_difference``'s magnitudes at the inner frames of ``axes`` (``(f, V)``
-    coordinates, f >= 3): the same arithmetic, one coordinate at a time."""
+def _acceleration_magnitude(rows: np.ndarray, times: np.ndarray) -> np.ndarray:
+    """(V, f - 2) ``second_difference``'s magnitudes at the inner frames of ``rows`` (``(3, V,
+    f)``, ``frame_rows``, f >= 3): the same arithmetic, one coordinate at a time."""
     t = np.asarray(times, float)
-    dt = np.maximum(np.diff(t), 1e-12)[:, None]
-    span = np.maximum(t[2:] - t[:-2], 1e-12)[:, None]
-    x, y, z = (2.0 * np.diff(np.diff(axis, axis=0) / dt, axis=0) / span for axis in axes)
+    dt = np.maximum(np.diff(t), 1e-12)
+    span = np.maximum(t[2:] - t[:-2], 1e-12)
+    x, y, z = (2.0 * np.diff(np.diff(axis, axis=-1) / dt, axis=-1) / span for axis in rows)
     return np.sqrt((x * x + y * y) + z * z)  # numpy.linalg.norm's sum over an axis of 3
 
 
 def edge_strain(positions: np.ndarray, panel: LipPanel) -> np.ndarray:
     """(F, E) each lip edge's length over its rest length, minus 1 (positive: stretched)."""
     # edge-major, as einsum laid out its (F, E) result: the means over edges then add the same
-    # values in the same order, so the stretch and compression are bitwise what they were
-    out = np.empty((len(panel.edges), len(positions))).T
-    rest = np.maximum(panel.rest_lengths, 1e-12)
+    # values in the same order, so the stretch and compression are bitwise what they were. The
+    # ends gathered as rows of frames (``frame_rows``), one numpy.take, into that layout
+    out = np.empty((len(panel.edges), len(positions)))
+    rest = np.maximum(panel.rest_lengths, 1e-12)[:, None]
     for frames in frame_blocks(len(positions), len(panel.edges), TEST_VALUES):
-        axes = per_axis(positions[frames])
-        vector = minus(gathered(axes, panel.edges[:, 1]), gathered(axes, panel.edges[:, 0]))
-        out[frames] = np.sqrt(dot3(vector, vector)) / rest - 1.0
-    return out
+        ends = np.take(frame_rows(positions[frames]), panel.edges.T, axis=1)  # (3 axes, 2 ends, E, f)
+        vector = components_of(ends[:, 1] - ends[:, 0])
+        out[:, frames] = np.sqrt(dot3(vector, vector)) / rest - 1.0
+    return out.T
 
 
 # -- the registry ------------------------------------------------------------------------------------
@@ -602,14 +793,16 @@ def _jitter(x: SignalInput) -> np.ndarray:
     # (``second_difference``'s, one coordinate at a time).
     # Vertex-major, as numpy lays out second_difference's result from 4 frames on: the mean over
     # the vertices adds the same values in the same order as on the whole run, bit for bit
-    acceleration = np.empty((len(rows), f)).T
-    for frames in frame_blocks(f, 3 * len(rows), TEST_VALUES):
+    # (the lips' rows of frames, ``frame_rows``, are that layout)
+    acceleration = np.empty((len(rows), f))
+    for frames in frame_blocks(f, 3 * len(rows), JITTER_VALUES):
         first, last = max(frames.start - 1, 0), min(frames.stop + 1, f)
         first, last = max(0, min(first, last - 3)), min(f, max(last, first + 3))  # three frames at least
-        magnitude = _acceleration_magnitude(per_axis(x.positions[first:last, rows]), x.times[first:last])
+        lips = np.take(frame_rows(x.positions[first:last]), rows, axis=1)
+        magnitude = _acceleration_magnitude(lips, x.times[first:last])
         # second_difference's ends: the first and last frames take their neighbour's value
-        acceleration[frames] = magnitude[np.clip(np.arange(frames.start, frames.stop), 1, f - 2) - first - 1]
-    return np.sqrt((acceleration**2).mean(axis=1))
+        acceleration[:, frames] = magnitude[:, np.clip(np.arange(frames.start, frames.stop), 1, f - 2) - first - 1]
+    return np.sqrt((acceleration.T**2).mean(axis=1))
 
 
 def _strain(x: SignalInput) -> np.ndarray:
