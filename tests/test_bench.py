@@ -112,6 +112,28 @@ def test_every_round_of_switches_binds_again_and_the_figure_is_the_median(defaul
     rows = core.switch_seconds(default_scene, rounds=3)
     assert len(binds) == 2 * 3  # a switch binds: nothing of the round before is kept
     assert all(len(r["rounds_s"]) == 3 and r["seconds"] == statistics.median(r["rounds_s"]) for r in rows)
+def test_every_switch_to_planar_bones_computes_the_features_its_variants_share_again(default_scene, monkeypatch):
+    from faceinspect.algorithms import planarbones
+    from faceinspect.bench import core, own_study
+
+    computed = []
+    deformed_blocks = planarbones.deformed_blocks
+
+    def counted(*args, **kwargs):
+        computed.append(len(args[1]))  # the frames of a batch
+        return deformed_blocks(*args, **kwargs)
+
+    monkeypatch.setattr(planarbones, "deformed_blocks", counted)
+    monkeypatch.setattr(core, "own_study", lambda: [s for s in own_study() if s.letter == "I"])
+    core.switch_seconds(default_scene, rounds=1)
+    one_switch = sum(computed)
+    assert one_switch == default_scene.n_frames  # every frame's features, once
+    computed.clear()
+    monkeypatch.setattr(core, "own_study", lambda: [s for s in own_study() if s.letter in "IJ"])
+    core.switch_seconds(default_scene, rounds=2)
+    assert sum(computed) == 4 * one_switch  # none kept from the switch before (I's for J, J's for I)
+
+
 def test_the_cold_study_runs_the_study_but_blenders_variants(tmp_path):
     from faceinspect.bench import own_study
     from faceinspect.bench.peers import PEER_ALGORITHMS, write_own_study

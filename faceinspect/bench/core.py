@@ -22,6 +22,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from faceinspect.algorithms import get_algorithm
+from faceinspect.algorithms.planarbones import SHARED as SHARED_FEATURES
 from faceinspect.algorithms.reference import reference_deform
 from faceinspect.algorithms.weights import associate
 from faceinspect.bench.peers import blender_side_by_side, own_study, write_own_study
@@ -110,14 +111,17 @@ def switch_seconds(scene: Scene, rounds: int = TIMING_ROUNDS) -> list[dict]:
     """Bind + run of every study variant (but Blender's) with the scene loaded and everything the variants
     share (bind context, lip regions, ground truth and its roughness) already computed: what switching variant in
     the inspector waits for (its engine measures a run's chunks on several threads). Each variant is switched to
-    ``rounds`` times, its binding forgotten before each, the variants in study order in every round; ``seconds``
-    is the median, ``rounds_s`` every round's."""
+    ``rounds`` times, its binding and Planar Bones' shared deformed features forgotten before each, the variants
+    in study order in every round; ``seconds`` is the median, ``rounds_s`` every round's."""
     engine = Engine(scene, threads=interactive_threads()).prepare_shared()
     studies = own_study()
     times: dict[str, list[float]] = {study.letter: [] for study in studies}
     for _ in range(rounds):
         for study in studies:
             engine.forget(study.variant)
+            # and the deformed features Planar Bones variants share: the slowest switch is the
+            # first to Planar Bones, which computes them (a later one would find them kept)
+            SHARED_FEATURES.clear()
             start = time.perf_counter()
             engine.run(study.variant)  # binds it
             times[study.letter].append(time.perf_counter() - start)
