@@ -20,7 +20,7 @@ from faceinspect.metrics.signals import (
     depth_behind,
     measure_signals,
     outside_near_prisms,
-    overlapping_boxes,
+    overlapping_triangle_boxes,
     prism_planes,
     second_difference,
     segments_cross_triangles,
@@ -206,7 +206,8 @@ def test_box_overlap_one_axis_at_a_time_is_the_box_overlap():
     hi = lo + rng.uniform(0, 3, size=lo.shape)
     pairs = rng.integers(0, 30, size=(200, 2))
     expected = np.nonzero(((lo[:, pairs[:, 0]] <= hi[:, pairs[:, 1]]) & (lo[:, pairs[:, 1]] <= hi[:, pairs[:, 0]])).all(axis=2))
-    frame_of, pair_of = overlapping_boxes(lo, hi, pairs)
+    # laid out (axis, triangle, frame), as crossing_area builds the boxes
+    frame_of, pair_of = overlapping_triangle_boxes(lo.transpose(2, 1, 0).copy(), hi.transpose(2, 1, 0).copy(), pairs)
     order = np.lexsort((pair_of, frame_of))
     np.testing.assert_array_equal(frame_of[order], expected[0])
     np.testing.assert_array_equal(pair_of[order], expected[1])

@@ -484,13 +484,6 @@ def triangles_cross(first: Triangles, second: Triangles) -> np.ndarray:
     return hit
 
 
-def overlapping_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Frames and pairs (index arrays) where the bounding boxes ``lo``, ``hi`` ``(f, T, 3)`` of
-    both triangles of a pair overlap on every axis (``overlapping_triangle_boxes``)."""
-    return overlapping_triangle_boxes(np.ascontiguousarray(np.moveaxis(lo, (2, 1), (0, 1))),
-                                      np.ascontiguousarray(np.moveaxis(hi, (2, 1), (0, 1))), pairs)
-
-
 def overlapping_triangle_boxes(lo: np.ndarray, hi: np.ndarray, pairs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Frames and pairs (index arrays, in no particular order) where the bounding boxes ``lo``,
     ``hi`` ``(3, T, f)`` (axis, triangle, frame) of both triangles of a pair overlap on every
